@@ -1,0 +1,50 @@
+"""toe_env: passive dynamic walkers stabilised by unactuated toes and lateral arches.
+
+Importing the package registers its Gymnasium environments (string entry points, so
+nothing heavy is imported until ``gym.make``). ``gym.make("toe_env:ToeWalker-v0")``
+works without importing ``toe_env`` first.
+
+Layout (each layer knows nothing of the one above it):
+
+- :mod:`toe_env.analytic` -- the 3D point-mass walker with toe and lateral arch
+  (``shared/MODEL.md``): parameters, symbolic derivation, generated equations,
+  compiled hybrid simulator, scipy reference path, periodic-gait search. No Gymnasium.
+- :mod:`toe_env.bullet` -- the kneed treadmill walker in PyBullet: URDF generation,
+  a simulator layer that owns its client. No Gymnasium.
+- :mod:`toe_env.envs` -- thin Gymnasium envs over those two.
+- :mod:`agents` (a separate top-level package) -- training, hand-tuned baselines,
+  evaluation and the comparison.
+"""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+__version__ = "0.1.0"
+
+# One place for every id: (id, entry point, max_episode_steps, kwargs).
+_ANALYTIC = "toe_env.envs.toe_walker:ToeWalkerEnv"
+_BULLET = "toe_env.envs.treadmill_walker:TreadmillWalkerEnv"
+
+_SPECS: tuple[tuple[str, str, int, dict], ...] = (
+    # 3D walker, toe and lateral arch both set by the action (the project's extension).
+    ("ToeWalker-v0", _ANALYTIC, 100, {"model": "3d", "use_arch": True}),
+    # The paper's own configuration: toe only, arch retracted.
+    ("ToeWalkerToeOnly-v0", _ANALYTIC, 100, {"model": "3d", "use_arch": False}),
+    # Sagittal (planar) limit: k = 0, no roll, toe only.
+    ("ToeWalkerPlanar-v0", _ANALYTIC, 100, {"model": "planar", "use_arch": False}),
+    # The kneed treadmill walker in PyBullet (section V of the paper).
+    ("TreadmillWalker-v0", _BULLET, 50, {}),
+)
+
+ENV_IDS: list[str] = [spec[0] for spec in _SPECS]
+"""Every registered id; the tests run over this list."""
+
+ANALYTIC_ENV_IDS: list[str] = [s[0] for s in _SPECS if s[1] == _ANALYTIC]
+BULLET_ENV_IDS: list[str] = [s[0] for s in _SPECS if s[1] == _BULLET]
+
+for _id, _entry, _steps, _kwargs in _SPECS:
+    if _id not in registry:
+        register(id=_id, entry_point=_entry, max_episode_steps=_steps, kwargs=_kwargs)
+
+__all__ = ["ENV_IDS", "ANALYTIC_ENV_IDS", "BULLET_ENV_IDS", "__version__"]

@@ -1,0 +1,22 @@
+"""The analytic 3D point-mass walker with toe and lateral arch (``shared/MODEL.md``).
+
+This subpackage knows nothing of Gymnasium. Main entry points:
+
+- :class:`WalkerParams`, :class:`FootHeights` -- validated parameters (SI units);
+- :class:`Walker` -- the compiled hybrid simulator (step-to-step map, events, trajectory);
+- :mod:`toe_env.analytic.reference` -- the accurate scipy (DOP853) reference path;
+- :mod:`toe_env.analytic.gait` -- periodic gaits (Newton) and Floquet multipliers;
+- :mod:`toe_env.analytic.derive` -- the symbolic derivation the runtime code is generated from.
+"""
+
+from .params import (NO_TOE, PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE, PAPER_TOE_HEIGHT,
+                     STATE_NAMES, STATE_UNITS, FootHeights, InvalidParameterError,
+                     WalkerParams, toe_height_from_lsx, validate_state)
+from .simulator import Event, StepResult, Trajectory, Walk, Walker
+
+__all__ = [
+    "NO_TOE", "PAPER_INITIAL_STATE", "PAPER_SLOPE", "PAPER_TOE", "PAPER_TOE_HEIGHT",
+    "STATE_NAMES", "STATE_UNITS", "FootHeights", "InvalidParameterError", "WalkerParams",
+    "toe_height_from_lsx", "validate_state", "Event", "StepResult", "Trajectory", "Walk",
+    "Walker",
+]

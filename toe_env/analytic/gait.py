@@ -1,0 +1,161 @@
+"""Periodic gaits: fixed points of the step-to-step map and their Floquet multipliers.
+
+The step map takes a post-strike state to the next post-strike state (coordinates
+mirrored each step, so a period-one fixed point is a symmetric gait). Its image lies on
+the manifold of post-strike states (the new swing foot's momentum fixed by the strike),
+so its Jacobian has trivial zero eigenvalues; ``DP - I`` stays invertible and plain
+Newton works on the full state. The Jacobian is a central finite difference of the
+compiled step map.
+
+In the planar limit the state is (theta, phi, theta_dot, phi_dot); alpha = alpha_dot = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import FootHeights, NO_TOE, WalkerParams
+from .simulator import Walker
+
+PLANAR_IDX = np.array([0, 1, 3, 4])
+FULL_IDX = np.arange(6)
+
+
+class GaitNotFound(RuntimeError):
+    """Newton did not converge to a periodic gait."""
+
+
+@dataclass
+class Gait:
+    """A period-one gait of the step map."""
+
+    state: np.ndarray
+    """Post-strike fixed point (theta, phi, alpha, theta_dot, phi_dot, alpha_dot)."""
+    multipliers: np.ndarray
+    """Eigenvalues of the step map's Jacobian at the fixed point (complex), largest first."""
+    jacobian: np.ndarray
+    period: float
+    """Step time [s]."""
+    step_length: float
+    """[m]"""
+    energy_lost: float
+    """Energy lost per step [J] (equals the potential energy released by the slope)."""
+    contacts: tuple[str, ...]
+    residual: float
+    iterations: int
+    slope: float
+    planar: bool
+
+    @property
+    def speed(self) -> float:
+        """Mean down-slope speed [m/s]."""
+        return self.step_length / self.period
+
+    @property
+    def max_multiplier(self) -> float:
+        """Largest modulus among the multipliers (< 1: stable)."""
+        return float(np.max(np.abs(self.multipliers)))
+
+    @property
+    def stable(self) -> bool:
+        return self.max_multiplier < 1.0
+
+    def scaled_state(self, params: WalkerParams) -> np.ndarray:
+        """The fixed point with rates in Garcia's time unit sqrt(l/g)."""
+        out = self.state.copy()
+        out[3:] *= math.sqrt(params.l / params.g)
+        return out
+
+    def as_dict(self, params: WalkerParams | None = None) -> dict:
+        d = {
+            "slope_rad": self.slope, "planar": self.planar, "state": self.state.tolist(),
+            "multipliers_real": self.multipliers.real.tolist(),
+            "multipliers_imag": self.multipliers.imag.tolist(),
+            "max_multiplier": self.max_multiplier, "stable": self.stable,
+            "period_s": self.period, "step_length_m": self.step_length,
+            "speed_m_per_s": self.speed, "energy_lost_J": self.energy_lost,
+            "contacts": list(self.contacts), "residual": self.residual,
+            "iterations": self.iterations,
+        }
+        if params is not None:
+            d["state_scaled"] = self.scaled_state(params).tolist()
+        return d
+
+
+def _index(walker: Walker) -> np.ndarray:
+    return PLANAR_IDX if walker.params.planar else FULL_IDX
+
+
+def step_map(walker: Walker, x: np.ndarray, heights: FootHeights) -> tuple[np.ndarray, bool]:
+    """Reduced step map: returns (next reduced state, fell)."""
+    idx = _index(walker)
+    y = np.zeros(6)
+    y[idx] = x
+    res = walker.step(y, heights)
+    return res.state[idx], res.fell
+
+
+def jacobian(walker: Walker, x: np.ndarray, heights: FootHeights, eps: float = 1e-6) -> np.ndarray:
+    """Central finite-difference Jacobian of the reduced step map."""
+    n = x.size
+    J = np.empty((n, n))
+    for j in range(n):
+        dx = np.zeros(n)
+        dx[j] = eps * max(1.0, abs(x[j]))
+        fp, fell_p = step_map(walker, x + dx, heights)
+        fm, fell_m = step_map(walker, x - dx, heights)
+        if fell_p or fell_m:
+            raise GaitNotFound("the walker falls within the finite-difference stencil")
+        J[:, j] = (fp - fm) / (2.0 * dx[j])
+    return J
+
+
+def garcia_guess(params: WalkerParams, slope: float) -> np.ndarray:
+    """Garcia et al. 1998's small-slope approximation of the fixed point (theta ~ 0.97
+    gamma^(1/3), theta_dot ~ -0.961 gamma^(1/3) sqrt(g/l)), in SI units; good enough to start Newton on a planar or 3D walker."""
+    th = 0.970 * slope ** (1.0 / 3.0) if slope > 0 else 0.2
+    s = math.sqrt(params.g / params.l)
+    thd = -0.961 * slope ** (1.0 / 3.0) * s if slope > 0 else -0.2 * s
+    return np.array([th, 2 * th, 0.0, thd, thd * (1 - math.cos(2 * th)), 0.0])
+
+
+def find_gait(walker: Walker, heights: FootHeights = NO_TOE, guess=None, tol: float = 1e-10,
+              max_iter: int = 40) -> Gait:
+    """Newton's method on ``P(x) - x = 0``; raises :class:`GaitNotFound`."""
+    idx = _index(walker)
+    y0 = np.asarray(guess if guess is not None else garcia_guess(walker.params, walker.slope),
+                    dtype=float)
+    if y0.shape != (6,):
+        raise ValueError(f"guess must be a full state of shape (6,), got {y0.shape}")
+    x = y0[idx].copy()
+    residual = math.inf
+    for it in range(1, max_iter + 1):
+        fx, fell = step_map(walker, x, heights)
+        if fell:
+            raise GaitNotFound(f"the walker falls from the iterate {x.tolist()} (iteration {it})")
+        r = fx - x
+        residual = float(np.max(np.abs(r)))
+        if residual < tol:
+            break
+        J = jacobian(walker, x, heights)
+        dx = np.linalg.solve(J - np.eye(x.size), -r)
+        # Damp long steps: the basin of Newton is small for unstable gaits.
+        scale = min(1.0, 0.2 / max(1e-300, float(np.max(np.abs(dx)))))
+        x = x + scale * dx
+        if not np.all(np.isfinite(x)):
+            raise GaitNotFound("Newton diverged")
+    else:
+        raise GaitNotFound(f"no convergence in {max_iter} iterations (residual {residual:.3g})")
+    J = jacobian(walker, x, heights)
+    mult = np.linalg.eigvals(J)
+    mult = mult[np.argsort(-np.abs(mult))]
+    y = np.zeros(6)
+    y[idx] = x
+    res = walker.step(y, heights)
+    return Gait(state=y, multipliers=mult, jacobian=J, period=res.duration,
+                step_length=res.step_length, energy_lost=res.energy_lost,
+                contacts=res.contacts, residual=residual, iterations=it,
+                slope=walker.slope, planar=bool(walker.params.planar))

@@ -1,0 +1,308 @@
+"""The fast path: a compiled Dormand-Prince 5(4) integrator with event location, and the
+whole step-to-step map (one heel strike to the next) in one compiled call.
+
+The integrator is Hairer & Wanner's DOPRI5 with its 4th-order dense output; an event is
+a guard of :func:`toe_env.analytic.dynamics.guards` falling through zero between two
+accepted steps, located on the dense output by the Illinois method to ~1e-14 in time.
+The scipy reference path (:mod:`toe_env.analytic.reference`) checks it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .dynamics import (ARCH, EV_TIMEOUT, G_ARCH, G_HEEL, G_TOE, HEEL, N_GUARDS, P_PLANAR,
+                       P_TMAX, TOE, guards, heel_strike, heel_strike_allowed, pivot_impact,
+                       rhs)
+
+_jit = nb.njit(cache=True, nogil=True)
+
+EV_FAILURE = 7  # the integrator could not proceed (step size underflow / non-finite state)
+MAX_EVENTS = 8
+
+# Dormand-Prince 5(4) tableau.
+C2, C3, C4, C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
+A21 = 1.0 / 5.0
+A31, A32 = 3.0 / 40.0, 9.0 / 40.0
+A41, A42, A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+A51, A52, A53, A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+A61, A62, A63, A64, A65 = (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0,
+                           -5103.0 / 18656.0)
+A71, A73, A74, A75, A76 = (35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0,
+                           11.0 / 84.0)
+E1, E3, E4, E5, E6, E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
+                          22.0 / 525.0, -1.0 / 40.0)
+D1, D3, D4, D5, D6, D7 = (-12715105075.0 / 11282082432.0, 87487479700.0 / 32700410799.0,
+                          -10690763975.0 / 1880347072.0, 701980252875.0 / 199316789632.0,
+                          -1453857185.0 / 822651844.0, 69997945.0 / 29380423.0)
+
+
+@_jit
+def _interp(cont, s, out):
+    """Dense output at fraction s in [0, 1] of the last step."""
+    for i in range(6):
+        out[i] = cont[0, i] + s * (cont[1, i] + (1.0 - s) * (
+            cont[2, i] + s * (cont[3, i] + (1.0 - s) * cont[4, i])))
+
+
+@_jit
+def _guard_at(cont, s, par, p, offsets, active, which, ytmp, gtmp):
+    _interp(cont, s, ytmp)
+    guards(ytmp, par, p, offsets, active, gtmp)
+    return gtmp[which]
+
+
+@_jit
+def _locate(cont, g0, g1, par, p, offsets, active, which, ytmp, gtmp):
+    """Illinois regula falsi for the guard's zero in s in [0, 1] (g0 > 0 >= g1)."""
+    a, b = 0.0, 1.0
+    fa, fb = g0, g1
+    side = 0
+    for _ in range(100):
+        s = (a * fb - b * fa) / (fb - fa)
+        fs = _guard_at(cont, s, par, p, offsets, active, which, ytmp, gtmp)
+        if fs > 0.0:
+            a, fa = s, fs
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        else:
+            b, fb = s, fs
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        if b - a < 1e-15 or fs == 0.0:
+            break
+    return b
+
+
+@_jit
+def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,
+                    rec_t, rec_y, rec_n, rec_pivot, rec_pw, pivot_world):
+    """Integrate from (t0, y0) with pivot p until a guard fires or t_end.
+
+    Returns ``(code, t, y, h_last, n_rhs)``; code is the guard index, EV_TIMEOUT or
+    EV_FAILURE. Accepted steps are appended to the recording buffers while there is room
+    (``rec_n[0]`` counts them; ``rec_t.size == 0`` disables recording).
+    """
+    y = y0.copy()
+    t = t0
+    h = h0
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    k5 = np.empty(6)
+    k6 = np.empty(6)
+    k7 = np.empty(6)
+    ytmp = np.empty(6)
+    ynew = np.empty(6)
+    g_old = np.empty(N_GUARDS)
+    g_new = np.empty(N_GUARDS)
+    gtmp = np.empty(N_GUARDS)
+    cont = np.empty((5, 6))
+    guards(y, par, p, offsets, active, g_old)
+    rhs(y, par, p, k1)
+    n_rhs = 1
+    while True:
+        if t >= t_end:
+            return EV_TIMEOUT, t, y, h, n_rhs
+        if t + h > t_end:
+            h = t_end - t
+        if h < 1e-13:
+            return EV_FAILURE, t, y, h, n_rhs
+        for i in range(6):
+            ytmp[i] = y[i] + h * A21 * k1[i]
+        rhs(ytmp, par, p, k2)
+        for i in range(6):
+            ytmp[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
+        rhs(ytmp, par, p, k3)
+        for i in range(6):
+            ytmp[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+        rhs(ytmp, par, p, k4)
+        for i in range(6):
+            ytmp[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+        rhs(ytmp, par, p, k5)
+        for i in range(6):
+            ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
+                                  + A65 * k5[i])
+        rhs(ytmp, par, p, k6)
+        for i in range(6):
+            ynew[i] = y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i]
+                                  + A76 * k6[i])
+        rhs(ynew, par, p, k7)
+        n_rhs += 6
+        err = 0.0
+        finite = True
+        for i in range(6):
+            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
+                     + E7 * k7[i])
+            sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+            err += (e / sc) ** 2
+            if not math.isfinite(ynew[i]):
+                finite = False
+        err = math.sqrt(err / 6.0)
+        if not finite or not math.isfinite(err):
+            h *= 0.2
+            continue
+        if err > 1.0:
+            h *= max(0.2, 0.9 * err ** -0.2)
+            continue
+        # Accepted: dense output coefficients.
+        for i in range(6):
+            dy = ynew[i] - y[i]
+            bspl = h * k1[i] - dy
+            cont[0, i] = y[i]
+            cont[1, i] = dy
+            cont[2, i] = bspl
+            cont[3, i] = dy - h * k7[i] - bspl
+            cont[4, i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i]
+                              + D7 * k7[i])
+        guards(ynew, par, p, offsets, active, g_new)
+        best_s = 2.0
+        best = -1
+        for j in range(N_GUARDS):
+            if g_old[j] > 0.0 and g_new[j] <= 0.0:
+                s = _locate(cont, g_old[j], g_new[j], par, p, offsets, active, j, ytmp, gtmp)
+                if j == G_HEEL:
+                    _interp(cont, s, ytmp)
+                    if not heel_strike_allowed(ytmp, par, p):
+                        continue  # scuffing: the swing foot is not ahead of the stance heel
+                if s < best_s:
+                    best_s = s
+                    best = j
+        if best >= 0:
+            _interp(cont, best_s, ytmp)
+            if rec_t.size > 0 and rec_n[0] < rec_t.size:
+                _record(rec_t, rec_y, rec_n, rec_pivot, rec_pw, t + best_s * h, ytmp, p,
+                        pivot_world)
+            return best, t + best_s * h, ytmp.copy(), h, n_rhs
+        t += h
+        y[:] = ynew
+        k1[:] = k7
+        g_old[:] = g_new
+        if rec_t.size > 0 and rec_n[0] < rec_t.size:
+            _record(rec_t, rec_y, rec_n, rec_pivot, rec_pw, t, y, p, pivot_world)
+        h = h * min(5.0, max(0.2, 0.9 * err ** -0.2)) if err > 0.0 else h * 5.0
+
+
+@_jit
+def _record(rec_t, rec_y, rec_n, rec_pivot, rec_pw, t, y, p, pivot_world):
+    n = rec_n[0]
+    rec_t[n] = t
+    rec_y[n] = y
+    rec_pivot[n] = p
+    rec_pw[n] = pivot_world
+    rec_n[0] = n + 1
+
+
+@_jit
+def rotate_foot_vector(y, v):
+    """Slope-frame image S(theta, alpha) v of a foot-frame vector v."""
+    th, al = y[0], y[2]
+    ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(al), math.sin(al)
+    x = ct * v[0] - st * v[2]
+    z0 = st * v[0] + ct * v[2]
+    return np.array([x, ca * v[1] + sa * z0, -sa * v[1] + ca * z0])
+
+
+@_jit
+def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_pw,
+              ev_code, ev_t, ev_y, ev_yplus):
+    """One walking step from a post-strike state ``y0`` (stance pivot at the heel).
+
+    ``offsets``: (3, 3) foot-frame offsets of heel, toe and arch of the stance foot.
+    Events are written to ``ev_*`` (code, time, state before, state after).
+
+    Returns ``(code, n_events, t, y_plus, energy_lost, heel_offset, n_nonlift, n_rhs)``:
+    code is G_HEEL on a heel strike (then ``y_plus`` is the mirrored post-strike state and
+    ``heel_offset`` the new stance heel relative to the old one in the old slope frame,
+    [m]), otherwise a fall code and ``y_plus`` the state at the fall. ``energy_lost`` is
+    per unit hip mass [J/kg], summed over the step's impacts.
+    """
+    p = np.zeros(3)
+    pivot_world = np.zeros(3)
+    active = np.ones(N_GUARDS, dtype=np.bool_)
+    y = y0.copy()
+    t = 0.0
+    h = 1e-3
+    lost = 0.0
+    n_ev = 0
+    n_nonlift = 0
+    n_rhs = 0
+    t_max = par[P_TMAX]
+    if rec_t.size > 0 and rec_n[0] < rec_t.size:
+        _record(rec_t, rec_y, rec_n, rec_pivot, rec_pw, 0.0, y, p, pivot_world)
+    while True:
+        code, t, y, h, nr = integrate_phase(y, t, t_max, par, p, offsets, active, rtol, atol,
+                                            h, rec_t, rec_y, rec_n, rec_pivot, rec_pw,
+                                            pivot_world)
+        n_rhs += nr
+        if n_ev < MAX_EVENTS:
+            ev_code[n_ev] = code
+            ev_t[n_ev] = t
+            ev_y[n_ev] = y
+        if code == G_TOE or code == G_ARCH:
+            idx = TOE if code == G_TOE else ARCH
+            p_new = offsets[idx].copy()
+            yp, dl, lift = pivot_impact(y, par, p, p_new)
+            lost += dl
+            if lift <= 0.0:
+                n_nonlift += 1
+            pivot_world = pivot_world + rotate_foot_vector(y, p_new - p)
+            p = p_new
+            active[code] = False
+            y = yp
+            if n_ev < MAX_EVENTS:
+                ev_yplus[n_ev] = yp
+            n_ev += 1
+            h = min(h, 1e-3)
+            continue
+        if code == G_HEEL:
+            yp, dl, r3 = heel_strike(y, par, p)
+            lost += dl
+            if n_ev < MAX_EVENTS:
+                ev_yplus[n_ev] = yp
+            n_ev += 1
+            heel_offset = pivot_world + r3
+            return code, n_ev, t, yp, lost, heel_offset, n_nonlift, n_rhs
+        if n_ev < MAX_EVENTS:
+            ev_yplus[n_ev] = y
+        n_ev += 1
+        return code, n_ev, t, y, lost, pivot_world, n_nonlift, n_rhs
+
+
+@_jit
+def walk_steps_fast(y0, par, offsets_seq, n_steps, rtol, atol, out_y, out_t, out_code):
+    """Many steps without recording: ``offsets_seq[i]`` is the stance foot of step i.
+
+    Fills ``out_y[i]`` (post-strike state after step i), ``out_t[i]`` (its duration),
+    ``out_code[i]``; returns the number of steps taken (stops at the first fall).
+    """
+    empty_t = np.empty(0)
+    empty_y = np.empty((0, 6))
+    empty_p = np.empty((0, 3))
+    rec_n = np.zeros(1, dtype=np.int64)
+    ev_code = np.empty(MAX_EVENTS, dtype=np.int64)
+    ev_t = np.empty(MAX_EVENTS)
+    ev_y = np.empty((MAX_EVENTS, 6))
+    ev_yp = np.empty((MAX_EVENTS, 6))
+    y = y0.copy()
+    for i in range(n_steps):
+        code, n_ev, t, yp, lost, off, nn, nr = walk_step(
+            y, par, offsets_seq[i], rtol, atol, empty_t, empty_y, rec_n, empty_p, empty_p,
+            ev_code, ev_t, ev_y, ev_yp)
+        out_y[i] = yp
+        out_t[i] = t
+        out_code[i] = code
+        if code != G_HEEL:
+            return i + 1
+        y = yp
+    return n_steps
+
+
+__all__ = ["walk_step", "walk_steps_fast", "integrate_phase", "EV_FAILURE", "MAX_EVENTS",
+           "HEEL", "P_PLANAR"]

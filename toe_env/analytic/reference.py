@@ -1,0 +1,123 @@
+"""The accurate reference path: scipy's DOP853 at tight tolerances.
+
+Independent of the fast path in everything but the impact maps and the guard geometry:
+the right-hand side is lambdified straight from the sympy derivation (not the generated
+code), integration and event location are scipy's (``solve_ivp`` with terminal events).
+Slow; the tests and the benchmark use it to check :class:`toe_env.analytic.Walker`.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import sympy as sp
+from scipy.integrate import solve_ivp
+
+from . import derive
+from . import dynamics as dyn
+from .integrator import rotate_foot_vector
+from .params import FootHeights, WalkerParams, contact_offsets, validate_state
+from .simulator import EVENT_KINDS, FALL_REASONS, Event, StepResult
+
+REF_RTOL = 1e-13
+REF_ATOL = 1e-13
+_START_EPS = 1e-10   # a guard this close to zero at a phase start is "at" zero
+_START_DT = 1e-7     # [s] stepped past such a guard before events are watched
+
+
+@functools.lru_cache(maxsize=2)
+def _lambdified(planar: bool):
+    thdd, phdd, aldd = derive.accelerations_symbolic(planar=planar)
+    return sp.lambdify(derive.ARGS, (thdd, phdd, aldd), modules="math", cse=True)
+
+
+class ReferenceWalker:
+    """Same interface as :class:`~toe_env.analytic.Walker` (``step``), on scipy."""
+
+    def __init__(self, params: WalkerParams | None = None, slope: float = 0.0,
+                 rtol: float = REF_RTOL, atol: float = REF_ATOL):
+        self.params = params if params is not None else WalkerParams()
+        self.slope = float(slope)
+        self.par = dyn.model_array(self.params, self.slope)
+        self.rtol, self.atol = rtol, atol
+        self._acc = _lambdified(bool(self.params.planar))
+
+    def _rhs(self, p):
+        par = self.par
+        acc = self._acc
+        consts = (par[dyn.P_L], par[dyn.P_K], par[dyn.P_G], par[dyn.P_GAM], p[0], p[1], p[2])
+
+        def f(t, y):
+            a = acc(*y, *consts)
+            return [y[3], y[4], y[5], a[0], a[1], a[2]]
+        return f
+
+    def _events(self, p, offsets, active):
+        par = self.par
+        gbuf = np.empty(dyn.N_GUARDS)
+        events = []
+        for j in range(dyn.N_GUARDS):
+            def ev(t, y, j=j):
+                dyn.guards(np.asarray(y), par, p, offsets, active, gbuf)
+                return gbuf[j]
+            ev.terminal = True
+            ev.direction = -1
+            events.append(ev)
+        return events
+
+    def step(self, state, heights: FootHeights) -> StepResult:
+        y = validate_state(state, self.params)
+        offsets = contact_offsets(self.params, heights)
+        p = np.zeros(3)
+        pivot_world = np.zeros(3)
+        active = np.ones(dyn.N_GUARDS, dtype=np.bool_)
+        t, lost, n_nonlift, n_rhs = 0.0, 0.0, 0, 0
+        t_max = self.par[dyn.P_TMAX]
+        events: list[Event] = []
+        gbuf = np.empty(dyn.N_GUARDS)
+        while True:
+            # A guard that starts at zero (the point that just touched, the swing foot
+            # just after a strike) would stop scipy at once: step a little past it first.
+            dyn.guards(y, self.par, p, offsets, active, gbuf)
+            if np.any(np.abs(gbuf) < _START_EPS):
+                y, t = _advance(self._rhs(p), t, y, _START_DT), t + _START_DT
+            sol = solve_ivp(self._rhs(p), (t, t_max), y, method="DOP853", rtol=self.rtol,
+                            atol=self.atol, events=self._events(p, offsets, active))
+            n_rhs += sol.nfev
+            hits = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events))
+                    if len(te) and te[0] > t]
+            if not hits:
+                code, t_ev, y_ev = dyn.EV_TIMEOUT, float(sol.t[-1]), sol.y[:, -1]
+            else:
+                t_ev, code, y_ev = min(hits, key=lambda h: h[0])
+            y_ev = np.asarray(y_ev, dtype=float)
+            if code == dyn.G_HEEL and not dyn.heel_strike_allowed(y_ev, self.par, p):
+                # Scuffing (foot not ahead of the stance heel): go on past it.
+                t, y = t_ev, y_ev
+                continue
+            if code in (dyn.G_TOE, dyn.G_ARCH):
+                idx = dyn.TOE if code == dyn.G_TOE else dyn.ARCH
+                p_new = offsets[idx].copy()
+                yp, dl, lift = dyn.pivot_impact(y_ev, self.par, p, p_new)
+                events.append(Event(EVENT_KINDS[code], t_ev, y_ev, yp))
+                lost += dl
+                n_nonlift += int(lift <= 0.0)
+                pivot_world = pivot_world + rotate_foot_vector(y_ev, p_new - p)
+                p, y, t = p_new, yp, t_ev
+                active[code] = False
+                continue
+            if code == dyn.G_HEEL:
+                yp, dl, r3 = dyn.heel_strike(y_ev, self.par, p)
+                events.append(Event(EVENT_KINDS[code], t_ev, y_ev, yp))
+                return StepResult(False, None, t_ev, yp, events, (lost + dl) * self.params.m_h,
+                                  pivot_world + r3, n_nonlift, n_rhs)
+            events.append(Event(EVENT_KINDS[code], t_ev, y_ev, y_ev))
+            return StepResult(True, FALL_REASONS[code], t_ev, y_ev, events,
+                              lost * self.params.m_h, pivot_world, n_nonlift, n_rhs)
+
+
+def _advance(f, t, y, dt):
+    sol = solve_ivp(f, (t, t + dt), y, method="DOP853", rtol=REF_RTOL, atol=REF_ATOL)
+    return sol.y[:, -1]
+

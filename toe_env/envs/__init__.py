@@ -1,0 +1,1 @@
+"""Thin Gymnasium environments over the physics layers."""
