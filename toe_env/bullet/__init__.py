@@ -1,0 +1,1 @@
+"""PyBullet treadmill walker (no Gymnasium here)."""

@@ -1,0 +1,307 @@
+"""The walker on the treadmill as a hybrid system: one call = one walking step.
+
+:class:`TreadmillWalk` joins :class:`~toe_env.bullet.sim.BulletSim`,
+:class:`~toe_env.bullet.walker.Walker` and :class:`~toe_env.bullet.treadmill.Treadmill`
+and runs the physics from one heel strike to the next. Events are read from contacts
+after every physics step:
+
+- *heel strike*: the swing foot (a runner or a pin) touches the belt after it has been in
+  the air, at least ``min_step_time`` after the previous strike, ahead of the stance foot.
+  Touching behind the stance foot is a *scuff* (counted, not a strike): the foot
+  scuffing at mid-swing is allowed, as in Garcia's simplest walker.
+- at a strike the legs swap: the old stance leg becomes the swing leg; its knee latch is
+  released when its foot leaves the belt (the start of its swing).
+- *fall*: a link other than a sole or a pin touches the belt; the hip drops below
+  ``hip_min`` of the leg length; the hip axle rolls more than ``max_roll`` or the legs'
+  mean pitch passes ``max_pitch``; the hip leaves the belt (front, back, side); or no heel
+  strike comes within ``max_step_time``.
+
+Positions "in the belt's frame" are world positions plus the belt's unwrapped travel.
+No Gymnasium here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from toe_env.bullet.params import SimParams, TreadmillParams, WalkerParams
+from toe_env.bullet.sim import BulletSim
+from toe_env.bullet.treadmill import Treadmill
+from toe_env.bullet.urdf_gen import treadmill_urdf
+from toe_env.bullet.walker import PINS, SIDE_NAMES, LaunchState, Walker
+
+OTHER = {"left": "right", "right": "left"}
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What happened during one walking step."""
+
+    event: str
+    """'heel_strike' or 'fall'."""
+    stance: str
+    """Stance side after the step (the side that struck)."""
+    step_time: float
+    """Time since the previous heel strike (or the launch) [s]."""
+    step_length: float
+    """Distance between this footprint and the previous one, along the belt [m]."""
+    speed: float
+    """step_length / step_time: speed relative to the belt [m/s]."""
+    contacts: tuple[str, ...]
+    """Pins that touched the belt during the step, e.g. ('left_toe_pin',)."""
+    fall_reason: str | None
+    time: float
+    """Simulated time since the launch [s]."""
+    scuffs: int
+    """Swing-foot touches behind the stance foot during the step."""
+
+
+class TreadmillWalk:
+    """The walker on the treadmill, stepped one heel strike at a time.
+
+    Parameters
+    ----------
+    walker, treadmill, sim: parameter dataclasses.
+    belt_mode: ``"fixed"`` (speed as set) or ``"match"`` (moved towards the walker's
+        speed at each strike).
+    gui: open the PyBullet GUI.
+    max_step_time: a fall is declared if no heel strike comes within this [s].
+    min_step_time: strikes closer than this after the previous one are ignored [s].
+    hip_min: fall when the hip is lower than this fraction of the leg length.
+    max_roll, max_pitch: fall limits on the hip axle's roll and the legs' mean pitch [rad].
+    """
+
+    def __init__(self, walker: WalkerParams | None = None, treadmill: TreadmillParams | None = None,
+                 sim: SimParams | None = None, belt_mode: str = "fixed", gui: bool = False,
+                 max_step_time: float = 1.5, min_step_time: float = 0.08, hip_min: float = 0.6,
+                 max_roll: float = 0.7, max_pitch: float = 1.2):
+        if belt_mode not in ("fixed", "match"):
+            raise ValueError(f"belt_mode must be 'fixed' or 'match', got {belt_mode!r}")
+        self.belt_mode = belt_mode
+        self.max_step_time = float(max_step_time)
+        self.min_step_time = float(min_step_time)
+        self.hip_min = float(hip_min)
+        self.max_roll = float(max_roll)
+        self.max_pitch = float(max_pitch)
+        self.sim = BulletSim(sim, gui=gui)
+        tp = treadmill or TreadmillParams()
+        text = None if tp == TreadmillParams() else treadmill_urdf(tp)
+        self.treadmill = Treadmill(self.sim, tp, text=text)
+        self.walker = Walker(self.sim, walker)
+        self.params = self.walker.params
+        self.dt = self.sim.params.time_step
+        self._link_kind = self.walker.link_kind
+        self._link_names = self.walker.body.link_names
+        self.stance = "left"
+        self.time = 0.0
+        self.steps = 0
+        self.fallen: str | None = None
+
+    # ---- set-up ----------------------------------------------------------------------
+    def reset(self, launch: LaunchState | None = None, belt_speed: float = 0.0,
+              stance_pins: tuple[float, float] | None = None,
+              swing_pins: tuple[float, float] | None = None,
+              slope_deg: float | None = None) -> None:
+        """Start a walk from ``launch`` with the belt at ``belt_speed`` [m/s]; pins
+        (toe, arch) heights [m] (``None``: retracted)."""
+        launch = launch or LaunchState()
+        if slope_deg is not None:
+            self.sim.set_slope(slope_deg)
+        w = self.walker
+        retracted = (w.params.toe_travel, w.params.arch_travel)
+        self.treadmill.reset(belt_speed)
+        st, sw = launch.stance, OTHER[launch.stance]
+        w.set_pins_now(st, *(stance_pins if stance_pins is not None else retracted))
+        w.set_pins_now(sw, *(swing_pins if swing_pins is not None else retracted))
+        w.launch(launch, belt_velocity=belt_speed)
+        self.stance = st
+        self.time = 0.0
+        self.sim.time = 0.0
+        self.steps = 0
+        self.fallen = None
+        self._touch = {s: False for s in SIDE_NAMES}
+        self._release_knee = {s: False for s in SIDE_NAMES}
+        w.hold_pins(st)
+        w.release_pins(sw)
+        self._touch[st] = True
+        self._t_strike = 0.0
+        self._air_time = {s: 0.0 for s in SIDE_NAMES}
+        self._prev_print = self.foot_x(st)
+        self._speeds: list[float] = []
+
+    def command_swing_pins(self, toe: float, arch: float) -> None:
+        """Set the heights [m] of the swing foot's pins (they move only in the air)."""
+        self.walker.command_pins(OTHER[self.stance], toe, arch)
+
+    # ---- measurements ----------------------------------------------------------------
+    def foot_x(self, side: str) -> float:
+        """x of ``side``'s ankle in the belt's frame [m]."""
+        pos = self.sim.get_link_state(self.walker.uid, self.walker.foot[side])[4]
+        return self.treadmill.belt_x(pos[0])
+
+    def hip_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Hip (base) position, quaternion, linear and angular velocity, world frame."""
+        pos, orn = self.sim.get_base_pose(self.walker.uid)
+        lin, ang = self.sim.get_base_velocity(self.walker.uid)
+        return np.array(pos), np.array(orn), np.array(lin), np.array(ang)
+
+    def body_angles(self) -> tuple[np.ndarray, np.ndarray]:
+        """(roll, pitch, yaw) [rad] and their rates [rad/s] of the body.
+
+        Roll and yaw are those of the hip axle (roll + when the walker leans to its right,
+        its left end up); pitch is the mean pitch of the two thighs (+ when the feet are
+        behind the hip): the axle itself spins freely on its bearings.
+        """
+        c = self.sim.client
+        w = self.walker
+        _, orn = self.sim.get_base_pose(w.uid)
+        _, ang = self.sim.get_base_velocity(w.uid)
+        r = np.array(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        yax = r[:, 1]
+        roll = math.asin(max(-1.0, min(1.0, yax[2])))
+        yaw = math.atan2(-yax[0], yax[1])
+        pitches, rates = [], []
+        for s in SIDE_NAMES:
+            st = self.sim.get_link_state(w.uid, w.thigh[s], computeLinkVelocity=1)
+            rt = np.array(c.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+            d = -rt[:, 2]
+            pitches.append(math.atan2(-d[0], -d[2]))
+            rates.append(float(np.dot(st[7], yax)))
+        return (np.array([roll, float(np.mean(pitches)), yaw]),
+                np.array([ang[0], float(np.mean(rates)), ang[2]]))
+
+    def joint_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """Angles [rad] and rates [rad/s] of (left hip, right hip, left knee, right knee)."""
+        st = self.sim.get_joint_states(self.walker.uid, self.walker.passive_joints)
+        return np.array([s[0] for s in st]), np.array([s[1] for s in st])
+
+    def pin_heights(self) -> np.ndarray:
+        """(stance toe, stance arch, swing toe, swing arch) heights [m]."""
+        w = self.walker
+        return np.array(w.pin_heights(self.stance) + w.pin_heights(OTHER[self.stance]))
+
+    # ---- the step ----------------------------------------------------------------------
+    def _contacts(self):
+        touch = {"left": False, "right": False}
+        pins: set[str] = set()
+        other = None
+        for cp in self.sim.get_contact_points(self.walker.uid, self.treadmill.uid):
+            if cp[8] > 5e-4:
+                continue
+            side, kind = self._link_kind[cp[3]]
+            if kind == "other":
+                other = self._link_names[cp[3]]
+            else:
+                touch[side] = True
+                if kind != "sole":
+                    pins.add(f"{side}_{kind}")
+        return touch, pins, other
+
+    def _check_fall(self) -> str | None:
+        w = self.walker
+        pos, _ = self.sim.get_base_pose(w.uid)
+        if not all(math.isfinite(v) for v in pos):
+            return "simulation diverged"
+        tp = self.treadmill.params
+        if pos[0] > tp.length / 2:
+            return "left the belt at the front"
+        if pos[0] < -tp.length / 2:
+            return "left the belt at the back"
+        if abs(pos[1]) > tp.width / 2:
+            return "left the belt at the side"
+        if pos[2] < self.hip_min * self.params.leg_length:
+            return "hip too low"
+        (roll, pitch, _), _ = self.body_angles()
+        if abs(roll) > self.max_roll:
+            return "body rolled too far"
+        if abs(pitch) > self.max_pitch:
+            return "body pitched too far"
+        return None
+
+    def step(self) -> StepResult:
+        """Run the physics until the next heel strike or a fall."""
+        if self.fallen is not None:
+            raise RuntimeError(f"the walker has fallen ({self.fallen}); call reset()")
+        w = self.walker
+        sim = self.sim
+        tm = self.treadmill
+        sw = OTHER[self.stance]
+        pins_touched: set[str] = set()
+        scuffs = 0
+        t0 = self._t_strike
+        n = 0
+        knees = [w.knee["left"], w.knee["right"]]
+        while True:
+            sim.step()
+            self.time += self.dt
+            n += 1
+            tm.update()
+            touch, pins, other = self._contacts()
+            pins_touched |= pins
+            if other is not None:
+                return self._fall(f"{other} touched the belt", t0, pins_touched, scuffs)
+            for s in SIDE_NAMES:
+                if touch[s] and not self._touch[s]:
+                    w.hold_pins(s)
+                elif self._touch[s] and not touch[s]:
+                    w.release_pins(s)
+                    self._air_time[s] = self.time
+                    if self._release_knee[s]:
+                        w.unlock_knee(s)
+                        self._release_knee[s] = False
+            was_air = not self._touch[sw]
+            self._touch = touch
+            if not (w.knee_locked["left"] and w.knee_locked["right"]):
+                ks = sim.get_joint_states(w.uid, knees)
+                w.update_knees({"left": ks[0][:2], "right": ks[1][:2]})
+            if touch[sw] and was_air and self.time - t0 >= self.min_step_time:
+                x_sw, x_st = self.foot_x(sw), self.foot_x(self.stance)
+                if x_sw > x_st:
+                    return self._strike(sw, t0, pins_touched, scuffs)
+                scuffs += 1
+            if n % 10 == 0:
+                reason = self._check_fall()
+                if reason is not None:
+                    return self._fall(reason, t0, pins_touched, scuffs)
+            if self.time - t0 > self.max_step_time:
+                return self._fall(f"no heel strike within {self.max_step_time:g} s", t0, pins_touched, scuffs)
+
+    def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> StepResult:
+        x = self.foot_x(side)
+        length = x - self._prev_print
+        dt = self.time - t0
+        speed = length / dt if dt > 0 else 0.0
+        self._prev_print = x
+        self._t_strike = self.time
+        old = self.stance
+        self.stance = side
+        self._release_knee[old] = True
+        self.steps += 1
+        self._speeds.append(speed)
+        if self.belt_mode == "match":
+            pos, _ = self.sim.get_base_pose(self.walker.uid)
+            mean = float(np.mean(self._speeds[-4:]))
+            self.treadmill.match(mean, pos[0], step_time=dt)
+        return StepResult("heel_strike", side, dt, length, speed, tuple(sorted(pins)), None,
+                          self.time, scuffs)
+
+    def _fall(self, reason: str, t0: float, pins: set[str], scuffs: int) -> StepResult:
+        self.fallen = reason
+        return StepResult("fall", self.stance, self.time - t0, 0.0, 0.0, tuple(sorted(pins)), reason,
+                          self.time, scuffs)
+
+    def walk(self, max_steps: int) -> list[StepResult]:
+        """Step until a fall or ``max_steps`` heel strikes."""
+        out = []
+        for _ in range(max_steps):
+            r = self.step()
+            out.append(r)
+            if r.event == "fall":
+                break
+        return out
+
+    def close(self) -> None:
+        self.sim.close()
