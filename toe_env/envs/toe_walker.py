@@ -1,0 +1,625 @@
+"""Gymnasium env over the analytic walker: one env step is one walking step.
+
+The physics (equations of motion, events, impacts, gait search) lives in
+:mod:`toe_env.analytic`; this module only maps actions to foot heights, draws the slope,
+the initial state and the pushes from the env's own ``np_random``, and builds the
+observation, reward and info. See :class:`ToeWalkerEnv` and ``docs/env.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE_HEIGHT, FootHeights,
+                              InvalidParameterError, Walker, WalkerParams, validate_state)
+from toe_env.analytic import dynamics as dyn
+from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
+
+MODELS = ("3d", "planar")
+REWARDS = ("steps", "gait_tracking", "speed")
+INITIAL_STATES = ("paper", "gait")
+
+#: Default slope ranges [rad]: 1.25 to 1.75 degrees around the paper's 1.5 degrees for the
+#: 3D walker; Garcia's stable range for the planar one.
+DEFAULT_SLOPE_RANGE_3D = (math.radians(1.25), math.radians(1.75))
+DEFAULT_SLOPE_RANGE_PLANAR = (0.004, 0.012)
+
+#: Slopes the physics accepts [rad] (open interval).
+SLOPE_LIMIT = 0.5
+
+_GAIT_CACHE_SIZE = 128
+
+
+class ToeWalkerEnv(gym.Env):
+    r"""The seed paper's 3D point-mass passive walker with an unactuated toe (and, as this
+    project's extension, a lateral arch pin) whose heights an agent sets step by step.
+
+    ## Description
+
+    A passive dynamic walker (hip point mass, massless feet, legs of length ``l``, hip
+    half-width ``k``) walks down a slope of angle :math:`\gamma` with no actuation at all
+    (``shared/MODEL.md``). Each foot carries a toe (tip at height ``h_t`` above the sole
+    plane, ``l_fx`` ahead of the heel) and, in the 3D model, a lateral arch pin (height
+    ``h_a``, offset ``w`` to the outer side). A pin whose tip touches the ground becomes
+    the stance foot's pivot, through a plastic impact; this pitches or rolls the walker
+    about a new point and is the only way the agent influences the gait.
+
+    **One env step is one walking step**, from heel strike to the next heel strike (about
+    0.5 to 1.3 s of simulated time). Like the servo toe of the KHR-3 robot, heights can
+    only change on the foot in the air: the action chosen at a heel strike sets the toe
+    (and arch) height of the new swing foot, which acts once that foot lands and carries
+    the walker through the following stance. The heights on the current stance foot are
+    part of the observation, so the state is Markov.
+
+    Three registered variants (``toe_env/__init__.py``):
+
+    | id                    | model    | action           | note                         |
+    |-----------------------|----------|------------------|------------------------------|
+    | `ToeWalker-v0`        | `"3d"`   | toe, arch        | the project's extension      |
+    | `ToeWalkerToeOnly-v0` | `"3d"`   | toe (arch off)   | the paper's configuration    |
+    | `ToeWalkerPlanar-v0`  | `"planar"` | toe            | sagittal limit (Garcia 1998) |
+
+    The 3D walker with ``k = 0.5`` m is laterally very unstable (Kuo's lateral
+    instability): from the paper's initial state it falls in its second step with any
+    fixed heights, so surviving steps is a real control problem. The planar walker starts
+    on Garcia's stable period-one gait by default.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)`` with the arch (``use_arch=True``), ``Box(-1, 1, (1,),
+    float32)`` otherwise. Each entry is rescaled linearly to its physical range,
+    ``h = low + (a + 1) / 2 * (high - low)``. Finite values outside [-1, 1] are clipped;
+    NaN, infinite or wrongly shaped actions raise ``ValueError``.
+
+    | Num | Action                                     | Min | Max | Physical range [m]          |
+    |-----|--------------------------------------------|-----|-----|-----------------------------|
+    | 0   | toe height of the swing foot (next stance) | -1  | 1   | ``[0, 0.5 l_fx]`` = [0, 0.1] |
+    | 1   | arch height of the swing foot (``use_arch``) | -1 | 1  | ``[0, 0.5 w]`` = [0, 0.05]  |
+
+    (The ranges are ``WalkerParams.toe_height_range()`` / ``arch_height_range()``; the
+    numbers are for the default parameters. Without ``use_arch`` the arch is retracted and
+    never touches; the planar model has no arch.) A toe of height ``h_t`` touches once the
+    foot has pitched forward by ``asin(h_t / l_fx)``: low toes engage early in the stance,
+    toes near the top of the range are out of reach of the usual gaits.
+
+    ## Observation Space
+
+    ``Box(float32)`` of shape ``(9,)`` for ``ToeWalker-v0``, ``(8,)`` for
+    ``ToeWalkerToeOnly-v0`` and ``(6,)`` for ``ToeWalkerPlanar-v0`` (one less each with
+    ``observe_slope=False``). The walker state is the post-heel-strike state in the new
+    stance leg's frame (coordinates are mirrored every step, so the stance foot is always
+    on the +y side of the hip). Entries are clipped into the bounds below; a non-finite
+    state from the physics is treated as a fall and never reaches the observation.
+
+    | Num | Observation                                   | Min        | Max       | Unit  |
+    |-----|-----------------------------------------------|------------|-----------|-------|
+    | 0   | ``theta``: stance-leg angle from slope normal (+ = hip uphill of the foot) | -pi/2 | pi/2 | rad |
+    | 1   | ``phi``: angle between stance and swing leg   | -pi        | pi        | rad   |
+    | 2   | ``alpha``: roll of the stance leg about x (3D only) | -pi/2 | pi/2   | rad   |
+    | 3   | ``theta_dot``                                 | -R         | R         | rad/s |
+    | 4   | ``phi_dot``                                   | -R         | R         | rad/s |
+    | 5   | ``alpha_dot`` (3D only)                       | -R         | R         | rad/s |
+    | 6   | toe height on the stance foot                 | 0          | 0.5 l_fx  | m     |
+    | 7   | arch height on the stance foot (``use_arch`` only) | 0     | 0.5 w     | m     |
+    | 8   | slope ``gamma`` (``observe_slope`` only)      | -0.5       | 0.5       | rad   |
+
+    In the planar model entries 2 and 5 are left out (the later ones move up). ``R`` is
+    ``rate_bound`` (default ``20 sqrt(g / l)`` = 62.6 rad/s).
+
+    ## Rewards
+
+    Chosen by ``reward`` and returned by parts in ``info`` (``info["reward_<part>"]``;
+    their sum is the reward):
+
+    - ``"steps"`` (default): ``reward_alive`` = 1 for each completed step.
+    - ``"gait_tracking"``: ``reward_alive`` = 1 per completed step plus ``reward_tracking``
+      = ``-tracking_weight * d**2``, where ``d`` is the distance between the new
+      post-strike state and the target gait's (angles in rad, rates in the time unit
+      ``sqrt(l/g)``, planar: the 4 planar components). The target is the period-one gait
+      for the episode's slope and initial heights, searched at reset (cached); when none
+      is found (usual for the 3D walker) ``reward_tracking`` is 0 and
+      ``info["target_gait"]`` is False.
+    - ``"speed"``: ``reward_alive`` = 1 per completed step plus ``reward_speed`` =
+      ``-speed_weight * |v - target_speed|``, ``v`` [m/s] the step's mean down-slope speed.
+
+    In every mode the falling step gives ``reward_fall`` = ``-fall_penalty`` (default 0,
+    so the default return is the number of completed steps) and no other part.
+
+    ## Starting State
+
+    The slope is drawn uniformly from ``slope_range``. The walker state is the paper's
+    initial state (theta, phi, alpha, theta_dot, phi_dot, alpha_dot) = (pi/6, pi/3, 0,
+    -1.79, -1.79, 1.1) (``initial_state="paper"``, the default for the 3D model) or the
+    period-one gait for the slope and the initial heights (``"gait"``, default for the
+    planar model; found with ``toe_env.analytic.gait.find_gait`` and cached per slope and
+    heights). When no gait is found, the paper's state is used instead and
+    ``info["initial_state_source"]`` says ``"paper_fallback"`` (planar: the rates of the
+    paper's state are not a planar gait either, but the start is well defined). Gaussian
+    noise of standard deviation ``init_noise`` (scalar, or one value per state component
+    in rad and rad/s) is added; angles are then clipped inside the physics' valid range.
+    Noise on the angles lifts or sinks the swing foot off the ground at the start.
+
+    The stance foot's heights at the start are ``init_heights`` (default: the paper's toe
+    ``h_t = 0.00894`` m for the 3D model, with the arch at mid-range 0.025 m for
+    ``use_arch``; the top of the toe range, 0.1 m, out of reach of Garcia's gait, for the
+    planar model).
+
+    ``reset(options=...)`` accepts ``"slope"`` [rad], ``"state"`` (6 values, or 4 for the
+    planar model) and ``"heights"`` (``{"toe": m, "arch": m}`` or a sequence); these
+    replace the drawn values exactly (no noise) and are validated (``ValueError``).
+
+    ## Disturbances
+
+    With probability ``push_prob`` per step, a push on the hip changes the hip's velocity
+    by a Gaussian amount of standard deviation ``push_std`` [m/s], forward (down-slope)
+    and laterally (3D only), just after the heel strike that starts the step. It is
+    applied to the post-strike rates through the hip Jacobian on (theta_dot, alpha_dot)
+    (least squares, since the hip cannot move along the stance leg); ``phi_dot`` is kept.
+    The push of the step is in ``info["push"]`` ((forward, lateral) m/s, zeros when none).
+    The agent does not observe it in advance.
+
+    ## Episode End
+
+    - Termination: a fall (``shared/MODEL.md``: the hip drops below half the leg length,
+      the stance angle or the roll leaves its limits, no heel strike within
+      ``max_step_time``, or an integration failure or non-finite state).
+      ``info["fall_reason"]`` names it.
+    - Truncation: only by the registered step limit (``max_episode_steps=100`` through
+      Gymnasium's ``TimeLimit``); the env itself never truncates.
+
+    ## Info
+
+    ``step_time`` [s], ``step_length`` [m] (down-slope heel-to-heel; 0 at a fall),
+    ``speed`` [m/s], ``energy_lost`` [J], ``contacts`` (tuple, subset of "toe", "arch",
+    in order), ``toe_height`` / ``arch_height`` [m] now on the stance foot (``None`` when
+    retracted), ``n_nonlift`` (pivot switches where the old pivot would not lift),
+    ``slope`` [rad], ``fall_reason`` (``None`` while walking), ``push`` [m/s], the
+    ``reward_<part>`` entries and ``target_gait``.
+
+    ## Arguments
+
+    ```python
+    gymnasium.make("toe_env:ToeWalker-v0", reward="speed", target_speed=0.8)
+    ```
+
+    | Argument        | Default                   | Description |
+    |-----------------|---------------------------|-------------|
+    | `model`         | `"3d"`                    | `"3d"` or `"planar"` (sagittal, k = 0, no roll) |
+    | `use_arch`      | `True`                    | arch height in the action (3D only) |
+    | `params`        | `None`                    | `WalkerParams` or a dict of its fields (planar: on top of `WalkerParams.planar_garcia()`) |
+    | `slope_range`   | 1.25-1.75 deg / (0.004, 0.012) rad | slope drawn at reset [rad] |
+    | `initial_state` | `"paper"` / `"gait"`      | start state, see above |
+    | `init_noise`    | `0.0`                     | std of the start state's noise (rad, rad/s) |
+    | `init_heights`  | see above                 | `{"toe": m, "arch": m}` on the first stance foot |
+    | `observe_slope` | `True`                    | slope as the last observation |
+    | `reward`        | `"steps"`                 | `"steps"`, `"gait_tracking"` or `"speed"` |
+    | `fall_penalty`  | `0.0`                     | subtracted at a fall |
+    | `tracking_weight` | `1.0`                   | weight of the squared gait distance |
+    | `target_speed`  | `0.4`                     | [m/s] for `reward="speed"` |
+    | `speed_weight`  | `1.0`                     | per m/s of speed error |
+    | `push_prob`     | `0.0`                     | probability of a push per step |
+    | `push_std`      | `0.1`                     | [m/s] std of a push's hip velocity change |
+    | `rate_bound`    | `None`                    | observation bound on rates, default 20 sqrt(g/l) [rad/s] |
+    | `render_mode`   | `None`                    | `"rgb_array"` or `"human"` |
+    | `width`, `height` | `640`, `360`            | frame size [px] |
+
+    ## Version History
+
+    - v0: first version (this project's issue 3).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
+    """One frame per walking step; a step takes about 1 s of simulated time."""
+
+    def __init__(
+        self,
+        model: str = "3d",
+        use_arch: bool = True,
+        params: WalkerParams | dict | None = None,
+        slope_range: tuple[float, float] | None = None,
+        initial_state: str | None = None,
+        init_noise: float | Any = 0.0,
+        init_heights: dict | None = None,
+        observe_slope: bool = True,
+        reward: str = "steps",
+        fall_penalty: float = 0.0,
+        tracking_weight: float = 1.0,
+        target_speed: float = 0.4,
+        speed_weight: float = 1.0,
+        push_prob: float = 0.0,
+        push_std: float = 0.1,
+        rate_bound: float | None = None,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 360,
+    ):
+        if model not in MODELS:
+            raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+        self.model = model
+        self.planar = model == "planar"
+        self.use_arch = bool(use_arch) and not self.planar
+        self.params = self._make_params(params)
+        self.observe_slope = bool(observe_slope)
+
+        lo, hi = slope_range if slope_range is not None else (
+            DEFAULT_SLOPE_RANGE_PLANAR if self.planar else DEFAULT_SLOPE_RANGE_3D)
+        lo, hi = float(lo), float(hi)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi
+                and -SLOPE_LIMIT < lo and hi < SLOPE_LIMIT):
+            raise ValueError(f"slope_range = {slope_range!r} rad must be finite, low <= high, "
+                             f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
+        self.slope_range = (lo, hi)
+
+        if initial_state is None:
+            initial_state = "gait" if self.planar else "paper"
+        if initial_state not in INITIAL_STATES:
+            raise ValueError(f"initial_state must be one of {INITIAL_STATES}, got {initial_state!r}")
+        self.initial_state = initial_state
+
+        self._idx = PLANAR_IDX if self.planar else np.arange(6)
+        noise = np.broadcast_to(np.asarray(init_noise, dtype=float), (6,)).copy() \
+            if np.ndim(init_noise) == 0 else np.asarray(init_noise, dtype=float)
+        if noise.shape == (len(self._idx),) and self.planar:
+            full = np.zeros(6)
+            full[self._idx] = noise
+            noise = full
+        if noise.shape != (6,) or not np.all(np.isfinite(noise)) or np.any(noise < 0):
+            raise ValueError(f"init_noise must be a non-negative scalar or {len(self._idx)} "
+                             f"values (one per state component), got {init_noise!r}")
+        if self.planar:
+            noise[[2, 5]] = 0.0
+        self.init_noise = noise
+
+        self._toe_range = self.params.toe_height_range()
+        self._arch_range = self.params.arch_height_range()
+        if init_heights is None:
+            if self.planar:
+                init_heights = {"toe": self._toe_range[1]}
+            elif self.use_arch:
+                init_heights = {"toe": PAPER_TOE_HEIGHT,
+                                "arch": 0.5 * (self._arch_range[0] + self._arch_range[1])}
+            else:
+                init_heights = {"toe": PAPER_TOE_HEIGHT}
+        self.init_heights = self._parse_heights(init_heights, "init_heights")
+
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
+        self.reward_mode = reward
+        for name, value in (("fall_penalty", fall_penalty), ("tracking_weight", tracking_weight),
+                            ("target_speed", target_speed), ("speed_weight", speed_weight),
+                            ("push_std", push_std)):
+            if not math.isfinite(float(value)):
+                raise ValueError(f"{name} must be finite, got {value!r}")
+        self.fall_penalty = float(fall_penalty)
+        self.tracking_weight = float(tracking_weight)
+        self.target_speed = float(target_speed)
+        self.speed_weight = float(speed_weight)
+        if not 0.0 <= float(push_prob) <= 1.0:
+            raise ValueError(f"push_prob must lie in [0, 1], got {push_prob!r}")
+        if float(push_std) < 0.0:
+            raise ValueError(f"push_std must be >= 0 m/s, got {push_std!r}")
+        self.push_prob = float(push_prob)
+        self.push_std = float(push_std)
+
+        self._time_unit = math.sqrt(self.params.l / self.params.g)
+        self.rate_bound = float(rate_bound) if rate_bound is not None else 20.0 / self._time_unit
+        if not (math.isfinite(self.rate_bound) and self.rate_bound > 0):
+            raise ValueError(f"rate_bound must be finite and > 0 rad/s, got {rate_bound!r}")
+
+        # Spaces.
+        n_act = 2 if self.use_arch else 1
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
+        state_lo = np.array([-0.5 * math.pi, -math.pi, -0.5 * math.pi,
+                             -self.rate_bound, -self.rate_bound, -self.rate_bound])
+        low = list(state_lo[self._idx])
+        high = list(-state_lo[self._idx])
+        low.append(self._toe_range[0])
+        high.append(self._toe_range[1])
+        if self.use_arch:
+            low.append(self._arch_range[0])
+            high.append(self._arch_range[1])
+        if self.observe_slope:
+            low.append(-SLOPE_LIMIT)
+            high.append(SLOPE_LIMIT)
+        self.observation_space = spaces.Box(np.array(low, dtype=np.float32),
+                                            np.array(high, dtype=np.float32), dtype=np.float32)
+        self._obs_low = self.observation_space.low.astype(np.float64)
+        self._obs_high = self.observation_space.high.astype(np.float64)
+
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of "
+                             f"{self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        self._renderer = None
+
+        # Episode state.
+        self._gait_cache: dict[tuple, Gait | None] = {}
+        self._walker: Walker | None = None
+        self._slope = 0.5 * (lo + hi)
+        self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
+        self._heights = self.init_heights
+        self._target: Gait | None = None
+        self._fallen = False
+        self._last_result = None
+        self._last_start = None
+        self._last_heights = None
+
+    # ------------------------------------------------------------------ helpers
+    def _make_params(self, params) -> WalkerParams:
+        if params is None:
+            return WalkerParams.planar_garcia() if self.planar else WalkerParams()
+        if isinstance(params, dict):
+            if self.planar:
+                return WalkerParams.planar_garcia(**params)
+            return WalkerParams(**params)
+        if not isinstance(params, WalkerParams):
+            raise TypeError(f"params must be a WalkerParams, a dict or None, got "
+                            f"{type(params).__name__}")
+        if bool(params.planar) != self.planar:
+            raise ValueError(f"params.planar = {params.planar} does not match model={self.model!r}")
+        return params
+
+    def _parse_heights(self, heights, where: str) -> FootHeights:
+        """Validate stance-foot heights [m] against the action's physical ranges."""
+        if isinstance(heights, FootHeights):
+            toe, arch = heights.toe, heights.arch
+        elif isinstance(heights, dict):
+            unknown = set(heights) - {"toe", "arch"}
+            if unknown:
+                raise ValueError(f"{where}: unknown keys {sorted(unknown)} (use 'toe', 'arch')")
+            toe, arch = heights.get("toe"), heights.get("arch")
+        else:
+            seq = list(np.atleast_1d(np.asarray(heights, dtype=float)))
+            if len(seq) not in (1, 2):
+                raise ValueError(f"{where}: give {{'toe': m, 'arch': m}} or 1-2 numbers, "
+                                 f"got {heights!r}")
+            toe = seq[0]
+            arch = seq[1] if len(seq) == 2 else None
+        if toe is None:
+            raise ValueError(f"{where}: the toe height is required (the action cannot retract it)")
+        checks = [("toe", toe, self._toe_range)]
+        if self.use_arch:
+            if arch is None:
+                raise ValueError(f"{where}: the arch height is required with use_arch=True")
+            checks.append(("arch", arch, self._arch_range))
+        elif arch is not None:
+            raise ValueError(f"{where}: this env has no arch (use_arch=False or planar), "
+                             f"got arch={arch!r}")
+        for name, value, (lo, hi) in checks:
+            v = float(value)
+            if not (math.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"{where}: {name} height {value!r} m must be finite and in "
+                                 f"[{lo}, {hi}] m")
+        return FootHeights(toe=float(toe), arch=float(arch) if self.use_arch else None)
+
+    def _heights_from_action(self, action) -> FootHeights:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape} "
+                             f"({'toe, arch' if self.use_arch else 'toe'}), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        frac = 0.5 * (a + 1.0)
+        lo, hi = self._toe_range
+        toe = lo + frac[0] * (hi - lo)
+        arch = None
+        if self.use_arch:
+            lo, hi = self._arch_range
+            arch = lo + frac[1] * (hi - lo)
+        return FootHeights(toe=float(toe), arch=None if arch is None else float(arch))
+
+    def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
+        key = (slope, heights.toe, heights.arch)
+        if key not in self._gait_cache:
+            if len(self._gait_cache) >= _GAIT_CACHE_SIZE:
+                self._gait_cache.pop(next(iter(self._gait_cache)))
+            try:
+                self._gait_cache[key] = find_gait(self._walker, heights)
+            except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+                self._gait_cache[key] = None
+        return self._gait_cache[key]
+
+    def _obs(self, state: np.ndarray) -> np.ndarray:
+        parts = [state[self._idx], [self._heights.toe]]
+        if self.use_arch:
+            parts.append([self._heights.arch])
+        if self.observe_slope:
+            parts.append([self._slope])
+        obs = np.concatenate([np.asarray(p, dtype=np.float64) for p in parts])
+        obs = np.clip(obs, self._obs_low, self._obs_high)
+        return obs.astype(np.float32)
+
+    def _push(self) -> np.ndarray:
+        """Maybe push the hip; returns the hip velocity change (forward, lateral) [m/s]."""
+        dv = np.zeros(2)
+        if self.push_prob <= 0.0 or self.np_random.random() >= self.push_prob:
+            return dv
+        dv = self.np_random.normal(0.0, self.push_std, size=2)
+        if self.planar:
+            dv[1] = 0.0
+        _, J = dyn.hip_state(self._state, self._walker.par, np.zeros(3))
+        v = np.array([dv[0], dv[1], 0.0])
+        if self.planar:
+            d_thd, d_ald = float(J[:, 0] @ v) / float(J[:, 0] @ J[:, 0]), 0.0
+        else:
+            sol, *_ = np.linalg.lstsq(J, v, rcond=None)
+            d_thd, d_ald = float(sol[0]), float(sol[1])
+        new = self._state.copy()
+        new[3] += d_thd
+        new[5] += d_ald
+        if np.all(np.isfinite(new)):
+            self._state = new
+        return dv
+
+    # ---------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"slope", "state", "heights"}
+        if unknown:
+            raise ValueError(f"reset options: unknown keys {sorted(unknown)} "
+                             "(use 'slope', 'state', 'heights')")
+        if "slope" in options:
+            slope = float(options["slope"])
+            if not (math.isfinite(slope) and abs(slope) < SLOPE_LIMIT):
+                raise ValueError(f"options['slope'] = {options['slope']!r} rad must be finite and "
+                                 f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
+        else:
+            slope = float(self.np_random.uniform(*self.slope_range))
+        self._slope = slope
+        self._walker = Walker(self.params, slope)
+        self._heights = (self._parse_heights(options["heights"], "options['heights']")
+                         if "heights" in options else self.init_heights)
+
+        self._target = self._gait(slope, self._heights) if self.reward_mode == "gait_tracking" \
+            else None
+        if "state" in options:
+            st = np.asarray(options["state"], dtype=float)
+            if self.planar and st.shape == (4,):
+                full = np.zeros(6)
+                full[self._idx] = st
+                st = full
+            try:
+                state = validate_state(st, self.params)
+            except InvalidParameterError as err:
+                raise ValueError(f"options['state']: {err}") from None
+            source = "options"
+        else:
+            source = self.initial_state
+            state = None
+            if self.initial_state == "gait":
+                gait = self._gait(slope, self._heights)
+                if gait is not None:
+                    state = gait.state.copy()
+                else:
+                    source = "paper_fallback"
+            if state is None:
+                state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
+                if self.planar:
+                    state[[2, 5]] = 0.0
+            if np.any(self.init_noise > 0):
+                state = state + self.np_random.normal(0.0, 1.0, size=6) * self.init_noise
+                lim = 0.5 * math.pi - 1e-3
+                state[0] = np.clip(state[0], -lim, lim)
+                state[2] = np.clip(state[2], -lim, lim)
+        self._state = np.asarray(state, dtype=float)
+        self._fallen = False
+        self._last_result = None
+        self._last_start = self._state.copy()
+        self._last_heights = self._heights
+        info = {"slope": slope, "toe_height": self._heights.toe,
+                "arch_height": self._heights.arch, "initial_state_source": source,
+                "target_gait": self._target is not None}
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(self._state), info
+
+    def step(self, action):
+        if self._walker is None:
+            raise RuntimeError("call reset() before step()")
+        if self._fallen:
+            raise RuntimeError("the walker has fallen (terminated=True): call reset()")
+        new_heights = self._heights_from_action(action)
+        push = self._push()
+        start = self._state
+        stance = self._heights
+        res = self._walker.step(start, stance, record=self.render_mode is not None)
+        fell, reason = res.fell, res.fall_reason
+        if not fell and not np.all(np.isfinite(res.state)):
+            fell, reason = True, "non_finite_state"
+        self._last_result, self._last_start, self._last_heights = res, start, stance
+
+        parts = {"reward_alive": 0.0, "reward_fall": 0.0}
+        if self.reward_mode == "gait_tracking":
+            parts["reward_tracking"] = 0.0
+        elif self.reward_mode == "speed":
+            parts["reward_speed"] = 0.0
+        duration = float(res.duration) if math.isfinite(res.duration) else 0.0
+        if fell:
+            self._fallen = True
+            parts["reward_fall"] = 0.0 - self.fall_penalty
+            step_length, speed = 0.0, 0.0
+            if np.all(np.isfinite(res.state)):
+                self._state = np.asarray(res.state, dtype=float)
+        else:
+            self._state = np.asarray(res.state, dtype=float)
+            self._heights = new_heights
+            step_length = float(res.step_length)
+            speed = step_length / duration if duration > 0 else 0.0
+            parts["reward_alive"] = 1.0
+            if self.reward_mode == "gait_tracking" and self._target is not None:
+                d = (self._state - self._target.state)[self._idx].copy()
+                d[len(self._idx) // 2:] *= self._time_unit
+                parts["reward_tracking"] = -self.tracking_weight * float(d @ d)
+            elif self.reward_mode == "speed":
+                parts["reward_speed"] = -self.speed_weight * abs(speed - self.target_speed)
+        reward = float(sum(parts.values()))
+        energy = float(res.energy_lost)
+        info = {
+            "step_time": duration,
+            "step_length": step_length,
+            "speed": speed,
+            "energy_lost": energy if math.isfinite(energy) else 0.0,
+            "contacts": res.contacts,
+            "toe_height": self._heights.toe,
+            "arch_height": self._heights.arch,
+            "n_nonlift": int(res.n_nonlift),
+            "slope": self._slope,
+            "fall_reason": reason if fell else None,
+            "push": (float(push[0]), float(push[1])),
+            "target_gait": self._target is not None,
+            **parts,
+        }
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(self._state), reward, bool(fell), False, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode="
+                            "'rgb_array' or 'human' to the constructor")
+            return None
+        from .rendering import WalkerRenderer, walker_points
+
+        if self._renderer is None:
+            self._renderer = WalkerRenderer(self.render_mode, self.width, self.height)
+        walker = self._walker if self._walker is not None else Walker(self.params, self._slope)
+        heights = self._last_heights if self._last_heights is not None else self._heights
+        offsets = walker.offsets(heights)
+        res = self._last_result
+        frames = []
+        if res is not None and res.trajectory is not None and len(res.trajectory.t) > 0:
+            tr = res.trajectory
+            picks = np.unique(np.linspace(0, len(tr.t) - 1, 5).astype(int))
+            for i in picks:
+                frames.append(walker_points(tr.y[i], walker.par, tr.pivot[i],
+                                            tr.pivot_world[i], offsets))
+            hip = np.array([walker_points(tr.y[i], walker.par, tr.pivot[i], tr.pivot_world[i],
+                                          offsets)["hip"]
+                            for i in range(0, len(tr.t), max(1, len(tr.t) // 60))])
+            title = (f"step: {res.duration:.2f} s, {'fell: ' + str(res.fall_reason) if res.fell else 'walking'}"
+                     f", contacts {','.join(res.contacts) or '-'}")
+        else:
+            start = self._last_start if self._last_start is not None else self._state
+            frames.append(walker_points(start, walker.par, np.zeros(3), np.zeros(3), offsets))
+            hip = frames[-1]["hip"][None, :]
+            title = "start"
+        title += f", slope {math.degrees(self._slope):.2f} deg"
+        return self._renderer.draw(frames, hip, self._slope, title)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # figures do not pickle; a new one is made on render()
+        return state
