@@ -273,8 +273,33 @@ def guards(y, par, p, offsets, active, out):
 
 
 @_jit
+def contact_already_down(y, p, offsets, active):
+    """Index of the guard (G_TOE / G_ARCH) of a contact point that is already at or below
+    the slope at the start of a phase, the lowest one first; -1 if none.
+
+    This happens when a foot lands pitched (or rolled) past its toe's (arch's) contact
+    angle: the point touches at once, at the strike, and becomes the pivot."""
+    best = -1
+    lowest = 0.0
+    for i in (TOE, ARCH):
+        gi = G_TOE if i == TOE else G_ARCH
+        if active[gi] and not math.isnan(offsets[i, 0]):
+            z = point_height(y, offsets[i] - p)
+            if z <= lowest:
+                lowest = z
+                best = gi
+    return best
+
+
+#: A touchdown counts as a heel strike only this far ahead of the stance heel [fraction of l].
+#: Below it the swing foot is beside the stance foot (legs together, phi ~ 0): that is the
+#: mid-stance scuffing Garcia ignores, or a walker falling back onto its legs.
+STRIKE_AHEAD_FRAC = 0.01
+
+
+@_jit
 def heel_strike_allowed(y, par, p):
     """A swing-foot touchdown counts as heel strike only ahead of the stance heel."""
     r3, _ = swing_state(y, par, p)
     heel_x = point_x(y, -p)
-    return r3[0] > heel_x
+    return r3[0] - heel_x > STRIKE_AHEAD_FRAC * par[P_L]

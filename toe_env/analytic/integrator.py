@@ -14,7 +14,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .dynamics import (ARCH, EV_TIMEOUT, G_ARCH, G_HEEL, G_TOE, HEEL, N_GUARDS, P_PLANAR,
+from .dynamics import (ARCH, EV_TIMEOUT, contact_already_down, G_ARCH, G_HEEL, G_TOE, HEEL, N_GUARDS, P_PLANAR,
                        P_TMAX, TOE, guards, heel_strike, heel_strike_allowed, pivot_impact,
                        rhs)
 
@@ -237,10 +237,12 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
     if rec_t.size > 0 and rec_n[0] < rec_t.size:
         _record(rec_t, rec_y, rec_n, rec_pivot, rec_pw, 0.0, y, p, pivot_world)
     while True:
-        code, t, y, h, nr = integrate_phase(y, t, t_max, par, p, offsets, active, rtol, atol,
-                                            h, rec_t, rec_y, rec_n, rec_pivot, rec_pw,
-                                            pivot_world)
-        n_rhs += nr
+        code = contact_already_down(y, p, offsets, active)
+        if code < 0:
+            code, t, y, h, nr = integrate_phase(y, t, t_max, par, p, offsets, active, rtol,
+                                                atol, h, rec_t, rec_y, rec_n, rec_pivot,
+                                                rec_pw, pivot_world)
+            n_rhs += nr
         if n_ev < MAX_EVENTS:
             ev_code[n_ev] = code
             ev_t[n_ev] = t

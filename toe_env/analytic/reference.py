@@ -66,6 +66,22 @@ class ReferenceWalker:
             events.append(ev)
         return events
 
+    def _integrate(self, y, t, t_max, p, offsets, active, gbuf):
+        """solve_ivp until the first guard fires; returns (code, t, y, nfev)."""
+        # A guard that starts at zero (the point that just touched, the swing foot just
+        # after a strike) would stop scipy at once: step a little past it first.
+        dyn.guards(y, self.par, p, offsets, active, gbuf)
+        if np.any(np.abs(gbuf) < _START_EPS):
+            y, t = _advance(self._rhs(p), t, y, _START_DT), t + _START_DT
+        sol = solve_ivp(self._rhs(p), (t, t_max), y, method="DOP853", rtol=self.rtol,
+                        atol=self.atol, events=self._events(p, offsets, active))
+        hits = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events))
+                if len(te)]
+        if not hits:
+            return dyn.EV_TIMEOUT, float(sol.t[-1]), np.asarray(sol.y[:, -1], float), sol.nfev
+        t_ev, code, y_ev = min(hits, key=lambda h: h[0])
+        return code, float(t_ev), np.asarray(y_ev, dtype=float), sol.nfev
+
     def step(self, state, heights: FootHeights) -> StepResult:
         y = validate_state(state, self.params)
         offsets = contact_offsets(self.params, heights)
@@ -77,25 +93,15 @@ class ReferenceWalker:
         events: list[Event] = []
         gbuf = np.empty(dyn.N_GUARDS)
         while True:
-            # A guard that starts at zero (the point that just touched, the swing foot
-            # just after a strike) would stop scipy at once: step a little past it first.
-            dyn.guards(y, self.par, p, offsets, active, gbuf)
-            if np.any(np.abs(gbuf) < _START_EPS):
-                y, t = _advance(self._rhs(p), t, y, _START_DT), t + _START_DT
-            sol = solve_ivp(self._rhs(p), (t, t_max), y, method="DOP853", rtol=self.rtol,
-                            atol=self.atol, events=self._events(p, offsets, active))
-            n_rhs += sol.nfev
-            hits = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events))
-                    if len(te) and te[0] > t]
-            if not hits:
-                code, t_ev, y_ev = dyn.EV_TIMEOUT, float(sol.t[-1]), sol.y[:, -1]
+            code = dyn.contact_already_down(y, p, offsets, active)
+            if code >= 0:  # the point is down at the phase start: it touches at once
+                t_ev, y_ev = t, y
             else:
-                t_ev, code, y_ev = min(hits, key=lambda h: h[0])
-            y_ev = np.asarray(y_ev, dtype=float)
-            if code == dyn.G_HEEL and not dyn.heel_strike_allowed(y_ev, self.par, p):
-                # Scuffing (foot not ahead of the stance heel): go on past it.
-                t, y = t_ev, y_ev
-                continue
+                code, t_ev, y_ev, nfev = self._integrate(y, t, t_max, p, offsets, active, gbuf)
+                n_rhs += nfev
+                if code == dyn.G_HEEL and not dyn.heel_strike_allowed(y_ev, self.par, p):
+                    t, y = t_ev, y_ev  # scuffing: the foot is not ahead of the stance heel
+                    continue
             if code in (dyn.G_TOE, dyn.G_ARCH):
                 idx = dyn.TOE if code == dyn.G_TOE else dyn.ARCH
                 p_new = offsets[idx].copy()

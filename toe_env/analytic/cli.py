@@ -1,0 +1,195 @@
+"""``toe-walker simulate`` and ``toe-walker gait`` (analytic model; ``--model bullet`` hands
+``simulate`` to :mod:`toe_env.bullet.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from .params import (PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE_HEIGHT, STATE_NAMES,
+                     FootHeights, InvalidParameterError, WalkerParams)
+
+
+def _height(text: str) -> float | None:
+    """A height in metres, or 'none' for retracted."""
+    if text.strip().lower() in ("none", "off", "retracted"):
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"height must be metres or 'none', got {text!r}")
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"height must be a finite, non-negative number of metres, got {text!r}")
+    return value
+
+
+def _param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    fields = {f for f in WalkerParams.__dataclass_fields__ if f != "planar"}
+    if not sep or name not in fields:
+        raise argparse.ArgumentTypeError(
+            f"--param takes NAME=VALUE with NAME one of {sorted(fields)}, got {text!r}")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--param {name}: {value!r} is not a number")
+
+
+def _add_common(p: argparse.ArgumentParser, default_slope_deg: float | None,
+                toe_default: float | None) -> None:
+    slope = p.add_mutually_exclusive_group()
+    slope.add_argument("--slope-deg", type=float, default=None,
+                       help=f"slope angle [deg] (default {default_slope_deg}"
+                            f"{'' if default_slope_deg is None else ' deg'})")
+    slope.add_argument("--slope-rad", type=float, default=None, help="slope angle [rad]")
+    toe_help = ("none" if toe_default is None else
+                f"the paper's {PAPER_TOE_HEIGHT:.5f} m, i.e. l_sx = 1.011 m")
+    p.add_argument("--toe-height", type=_height, default=toe_default, metavar="M|none",
+                   help=f"toe height [m] on both feet, or 'none' (default: {toe_help})")
+    p.add_argument("--arch-height", type=_height, default=None, metavar="M|none",
+                   help="lateral-arch pin height [m] on both feet, or 'none' (default none)")
+    p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
+                   help="override a WalkerParams field (SI units), e.g. --param k=0.3")
+    p.add_argument("--planar", action="store_true", help="sagittal limit (k = 0, no roll)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+
+def _params(args) -> WalkerParams:
+    changes = dict(args.param)
+    if args.planar:
+        return WalkerParams.planar_garcia(**changes)
+    return WalkerParams(**changes)
+
+
+def _slope(args, default_rad: float) -> float:
+    if args.slope_rad is not None:
+        return args.slope_rad
+    if args.slope_deg is not None:
+        return math.radians(args.slope_deg)
+    return default_rad
+
+
+def register(sub) -> None:
+    sim = sub.add_parser(
+        "simulate", help="simulate a passive walk and print its events",
+        description="Simulate the walker. Default: the paper's Fig. 8-9 experiment (its "
+                    "initial state, 1.5 deg slope, its toe, two steps).")
+    sim.add_argument("--model", choices=("analytic", "bullet"), default="analytic",
+                     help="analytic point-mass model (default) or the PyBullet treadmill walker")
+    _add_common(sim, default_slope_deg=1.5, toe_default=PAPER_TOE_HEIGHT)
+    sim.add_argument("--steps", type=int, default=2, help="number of steps (default 2)")
+    sim.add_argument("--state", type=float, nargs=6, default=None, metavar=STATE_NAMES,
+                     help="initial post-strike state [rad, rad/s] (default: the paper's)")
+    sim.add_argument("--plot", metavar="FILE.png", default=None,
+                     help="draw Fig. 9-style traces and a Fig. 8-style 3D stick diagram")
+    sim.add_argument("--seed", type=int, default=0, help="seed (PyBullet model)")
+    try:
+        from toe_env.bullet.cli import add_bullet_arguments
+    except ImportError:
+        pass
+    else:
+        add_bullet_arguments(sim)
+    sim.set_defaults(func=cmd_simulate)
+
+    gait = sub.add_parser(
+        "gait", help="find a periodic gait and its Floquet multipliers",
+        description="Newton's method on the step-to-step map. Rates are in rad/s; "
+                    "'state_scaled' gives them in Garcia's unit sqrt(l/g).")
+    _add_common(gait, default_slope_deg=None, toe_default=None)
+    gait.add_argument("--guess", type=float, nargs=6, default=None, metavar=STATE_NAMES,
+                      help="initial guess (default: Garcia's small-slope approximation)")
+    gait.set_defaults(func=cmd_gait)
+
+
+def _heights(args) -> FootHeights:
+    return FootHeights(toe=args.toe_height, arch=args.arch_height)
+
+
+def cmd_simulate(args) -> int:
+    if args.model == "bullet":
+        from toe_env.bullet.cli import run_simulate
+        return run_simulate(args)
+    from .simulator import Walker
+    if args.steps < 1:
+        print("error: --steps must be at least 1", file=sys.stderr)
+        return 2
+    try:
+        params = _params(args)
+        walker = Walker(params, _slope(args, PAPER_SLOPE))
+        heights = _heights(args)
+        state = np.array(args.state if args.state is not None else PAPER_INITIAL_STATE)
+        if params.planar:
+            state[2] = state[5] = 0.0
+        walk = walker.walk(state, heights, args.steps, record=args.plot is not None)
+    except (InvalidParameterError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    t0 = 0.0
+    rows = []
+    for i, step in enumerate(walk.steps):
+        for ev in step.events:
+            rows.append({"step": i, "kind": ev.kind, "time": t0 + ev.time,
+                         "state": ev.state.tolist(), "state_after": ev.state_after.tolist()})
+        t0 += step.duration
+    summary = {"model": "analytic", "slope_rad": walker.slope,
+               "heights": {"toe": heights.toe, "arch": heights.arch},
+               "initial_state": state.tolist(), "steps_completed": walk.n_steps,
+               "fell": walk.fell, "fall_reason": walk.fall_reason,
+               "energy_lost_J": [s.energy_lost for s in walk.steps],
+               "step_length_m": [s.step_length for s in walk.steps if not s.fell],
+               "events": rows}
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"slope {math.degrees(walker.slope):.3f} deg, toe {heights.toe}, arch {heights.arch} [m]")
+        print(f"{'step':>4} {'event':<14} {'t [s]':>9}  " + " ".join(f"{n:>10}" for n in STATE_NAMES))
+        for r in rows:
+            print(f"{r['step']:>4} {r['kind']:<14} {r['time']:9.5f}  "
+                  + " ".join(f"{v:10.5f}" for v in r["state"]))
+        end = f"fell ({walk.fall_reason})" if walk.fell else "still walking"
+        print(f"{walk.n_steps} step(s) completed; {end}")
+    if args.plot:
+        from .plotting import plot_walk
+        plot_walk(walker, walk, args.plot)
+        print(f"wrote {args.plot}", file=sys.stderr)
+    return 0
+
+
+def cmd_gait(args) -> int:
+    from .gait import GaitNotFound, find_gait
+    from .simulator import Walker
+    if args.slope_deg is None and args.slope_rad is None:
+        print("error: gait needs --slope-rad or --slope-deg", file=sys.stderr)
+        return 2
+    try:
+        params = _params(args)
+        walker = Walker(params, _slope(args, PAPER_SLOPE))
+        heights = _heights(args)
+        gait = find_gait(walker, heights, guess=args.guess)
+    except GaitNotFound as exc:
+        if args.json:
+            print(json.dumps({"found": False, "reason": str(exc)}))
+        else:
+            print(f"no periodic gait found: {exc}")
+        return 1
+    except (InvalidParameterError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    d = {"found": True, "heights": {"toe": heights.toe, "arch": heights.arch},
+         **gait.as_dict(params)}
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        print(f"periodic gait at slope {walker.slope:.6g} rad ({'planar' if params.planar else '3D'}),"
+              f" toe {heights.toe}, arch {heights.arch}")
+        for n, v, s in zip(STATE_NAMES, gait.state, gait.scaled_state(params)):
+            print(f"  {n:<10} {v: .6f}   (scaled by sqrt(l/g): {s: .6f})")
+        print(f"  period {gait.period:.5f} s, step length {gait.step_length:.5f} m, "
+              f"speed {gait.speed:.5f} m/s, energy lost {gait.energy_lost:.6g} J")
+        print("  multipliers: " + ", ".join(f"{m.real:.5f}{m.imag:+.5f}j" for m in gait.multipliers))
+        print(f"  largest |multiplier| {gait.max_multiplier:.5f}: {'stable' if gait.stable else 'unstable'}")
+    return 0

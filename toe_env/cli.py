@@ -1,0 +1,56 @@
+"""The ``toe-walker`` command line.
+
+Sub-commands are contributed by the layers that own them; each module exposes
+``register(subparsers)`` that adds its parsers with ``set_defaults(func=...)``, where
+``func(args) -> int`` is the exit code:
+
+- :mod:`toe_env.analytic.cli` -- ``simulate`` (also ``--model bullet``) and ``gait``;
+- :mod:`toe_env.analysis_cli` -- ``analyze`` (gait maps), when present;
+- :mod:`agents.cli` -- ``train``, ``tune-heights``, ``evaluate``, ``compare``.
+
+Modules are imported lazily by name so that a missing optional part gives a clear error
+for its own commands only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from . import __version__
+
+_COMMAND_MODULES = ("toe_env.analytic.cli", "toe_env.analysis_cli", "agents.cli")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="toe-walker",
+        description="Passive dynamic walkers stabilised by unactuated toes and lateral "
+                    "arches: simulate, find gaits, train and compare agents.")
+    parser.add_argument("--version", action="version", version=f"toe_env {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in _COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue  # that part is not installed / not written yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
