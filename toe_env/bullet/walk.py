@@ -87,20 +87,37 @@ class TreadmillWalk:
         self.max_roll = float(max_roll)
         self.max_pitch = float(max_pitch)
         self.sim = BulletSim(sim, gui=gui)
-        tp = treadmill or TreadmillParams()
-        text = None if tp == TreadmillParams() else treadmill_urdf(tp)
-        self.treadmill = Treadmill(self.sim, tp, text=text)
-        self.walker = Walker(self.sim, walker)
-        self.params = self.walker.params
-        self.dt = self.sim.params.time_step
-        self._link_kind = self.walker.link_kind
-        self._link_names = self.walker.body.link_names
+        self._treadmill_params = treadmill or TreadmillParams()
+        self._walker_params = walker or WalkerParams()
+        self._load()
         self.stance = "left"
         self.time = 0.0
         self.steps = 0
         self.fallen: str | None = None
 
     # ---- set-up ----------------------------------------------------------------------
+    def _load(self) -> None:
+        tp = self._treadmill_params
+        text = None if tp == TreadmillParams() else treadmill_urdf(tp)
+        self.treadmill = Treadmill(self.sim, tp, text=text)
+        self.walker = Walker(self.sim, self._walker_params)
+        self.params = self.walker.params
+        self.dt = self.sim.params.time_step
+        self._link_kind = self.walker.link_kind
+        self._link_names = self.walker.body.link_names
+
+    def rebuild(self) -> None:
+        """Empty the world and load both bodies again (same client).
+
+        Makes a reset exactly reproducible: no contact caches or warm-started solver
+        state survive from the previous walk.
+        """
+        slope = self.sim.slope_deg
+        self.sim.client.resetSimulation()
+        self.sim.apply_settings()
+        self.sim.set_slope(slope)
+        self._load()
+
     def reset(self, launch: LaunchState | None = None, belt_speed: float = 0.0,
               stance_pins: tuple[float, float] | None = None,
               swing_pins: tuple[float, float] | None = None,
@@ -221,8 +238,11 @@ class TreadmillWalk:
             return "body pitched too far"
         return None
 
-    def step(self) -> StepResult:
-        """Run the physics until the next heel strike or a fall."""
+    def step(self, observer=None, observe_every: int = 0) -> StepResult:
+        """Run the physics until the next heel strike or a fall.
+
+        ``observer()``, if given, is called every ``observe_every`` physics steps (e.g. to
+        grab video frames)."""
         if self.fallen is not None:
             raise RuntimeError(f"the walker has fallen ({self.fallen}); call reset()")
         w = self.walker
@@ -239,6 +259,8 @@ class TreadmillWalk:
             self.time += self.dt
             n += 1
             tm.update()
+            if observer is not None and observe_every > 0 and int(round(self.time / self.dt)) % observe_every == 0:
+                observer()
             touch, pins, other = self._contacts()
             pins_touched |= pins
             if other is not None:
@@ -293,11 +315,11 @@ class TreadmillWalk:
         return StepResult("fall", self.stance, self.time - t0, 0.0, 0.0, tuple(sorted(pins)), reason,
                           self.time, scuffs)
 
-    def walk(self, max_steps: int) -> list[StepResult]:
+    def walk(self, max_steps: int, observer=None, observe_every: int = 0) -> list[StepResult]:
         """Step until a fall or ``max_steps`` heel strikes."""
         out = []
         for _ in range(max_steps):
-            r = self.step()
+            r = self.step(observer, observe_every)
             out.append(r)
             if r.event == "fall":
                 break
