@@ -1,0 +1,333 @@
+"""The ToeWalker env's API: checkers, spaces, determinism, errors, rewards, reset, render."""
+
+from __future__ import annotations
+
+import math
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import toe_env
+from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, WalkerParams
+from toe_env.envs.toe_walker import ToeWalkerEnv
+
+INFO_KEYS = {"step_time", "step_length", "speed", "energy_lost", "contacts", "toe_height",
+             "arch_height", "n_nonlift", "slope", "fall_reason", "push", "reward_alive",
+             "reward_fall"}
+
+
+def run(env, actions, seed):
+    """Observations, rewards, flags and infos over len(actions) steps, resetting on end."""
+    out = []
+    obs, info = env.reset(seed=seed)
+    out.append(("reset", obs, info))
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        out.append((obs, r, term, trunc, info))
+        if term or trunc:
+            obs, info = env.reset()
+            out.append(("reset", obs, info))
+    return out
+
+
+def test_ids_registered():
+    assert toe_env.ANALYTIC_ENV_IDS == ["ToeWalker-v0", "ToeWalkerToeOnly-v0", "ToeWalkerPlanar-v0"]
+
+
+def test_checkers_pass_without_warnings(env_id):
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(env.unwrapped)
+        sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_spaces(env_id):
+    env = gym.make(env_id)
+    u = env.unwrapped
+    n_act = 2 if env_id == "ToeWalker-v0" else 1
+    assert env.action_space == gym.spaces.Box(-1, 1, (n_act,), np.float32)
+    n_obs = {"ToeWalker-v0": 9, "ToeWalkerToeOnly-v0": 8, "ToeWalkerPlanar-v0": 6}[env_id]
+    assert env.observation_space.shape == (n_obs,)
+    assert env.observation_space.dtype == np.float32
+    assert np.all(np.isfinite(env.observation_space.low))
+    assert np.all(np.isfinite(env.observation_space.high))
+    obs, _ = env.reset(seed=0)
+    assert obs.dtype == np.float32
+    assert obs[-1] == pytest.approx(u._slope, rel=1e-6)
+    assert env.spec.max_episode_steps == 100
+    env.close()
+
+
+def test_observe_slope_false():
+    env = ToeWalkerEnv(observe_slope=False)
+    assert env.observation_space.shape == (8,)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (8,)
+
+
+def test_same_seed_same_run_and_different_seeds_differ(env_id):
+    rng = np.random.default_rng(123)
+    n_act = gym.make(env_id).action_space.shape[0]
+    actions = [rng.uniform(-1, 1, n_act).astype(np.float32) for _ in range(100)]
+    kwargs = {"push_prob": 0.3, "init_noise": 0.01}
+    a = run(gym.make(env_id, **kwargs), actions, seed=7)
+    b = run(gym.make(env_id, **kwargs), actions, seed=7)
+    c = run(gym.make(env_id, **kwargs), actions, seed=8)
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert len(x) == len(y)
+        for u, v in zip(x, y):
+            if isinstance(u, np.ndarray):
+                np.testing.assert_array_equal(u, v)
+            else:
+                assert u == v
+    assert not np.array_equal(a[0][1], c[0][1])
+
+
+@pytest.mark.parametrize("bad", [np.array([np.nan], np.float32), np.array([np.inf], np.float32)])
+def test_non_finite_action_raises(bad):
+    env = gym.make("ToeWalkerToeOnly-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(bad)
+
+
+@pytest.mark.parametrize("bad", [np.zeros(2, np.float32), np.zeros((1, 1), np.float32), 0.0,
+                                 np.zeros(3, np.float32)])
+def test_wrong_shape_action_raises(bad):
+    env = gym.make("ToeWalkerPlanar-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(bad)
+
+
+def test_out_of_range_action_clipped():
+    env = gym.make("ToeWalker-v0")
+    env.reset(seed=0)
+    obs, _, term, _, info = env.step(np.array([5.0, -7.0], np.float32))
+    if not term:  # the heights now on the stance foot are the clipped action's
+        lo, hi = WalkerParams().toe_height_range()
+        assert info["toe_height"] == pytest.approx(hi)
+        assert info["arch_height"] == pytest.approx(WalkerParams().arch_height_range()[0])
+        assert obs[6] == pytest.approx(hi)
+
+
+def test_action_maps_to_swing_foot_and_observation():
+    env = gym.make("ToeWalkerPlanar-v0")
+    obs, info = env.reset(seed=0)
+    assert info["toe_height"] == pytest.approx(0.1)
+    obs, _, term, _, info = env.step(np.array([0.0], np.float32))
+    assert not term
+    assert info["toe_height"] == pytest.approx(0.05)  # mid-range, now on the stance foot
+    assert obs[4] == pytest.approx(0.05)
+
+
+def test_step_before_reset_and_after_fall():
+    env = ToeWalkerEnv()
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(2, np.float32))
+    env.reset(seed=0)
+    term = False
+    for _ in range(10):
+        _, _, term, _, info = env.step(np.zeros(2, np.float32))
+        if term:
+            break
+    assert term and isinstance(info["fall_reason"], str)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(2, np.float32))
+
+
+@pytest.mark.parametrize("reward", ["steps", "gait_tracking", "speed"])
+@pytest.mark.parametrize("env_id", ["ToeWalker-v0", "ToeWalkerPlanar-v0"])
+def test_reward_parts_add_up(env_id, reward):
+    env = gym.make(env_id, reward=reward, fall_penalty=2.5, push_prob=0.5, push_std=0.05)
+    rng = np.random.default_rng(0)
+    env.reset(seed=3)
+    for _ in range(30):
+        a = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        assert INFO_KEYS <= set(info)
+        parts = {k: v for k, v in info.items() if k.startswith("reward_")}
+        assert r == pytest.approx(sum(parts.values()), abs=1e-12)
+        if term:
+            assert info["reward_fall"] == -2.5 and info["reward_alive"] == 0.0
+            assert info["fall_reason"] is not None
+            env.reset()
+        else:
+            assert info["reward_alive"] == 1.0 and info["fall_reason"] is None
+            assert info["step_time"] > 0 and info["step_length"] > 0
+            assert info["speed"] == pytest.approx(info["step_length"] / info["step_time"])
+
+
+def test_gait_tracking_reward_on_the_gait_is_zero():
+    env = gym.make("ToeWalkerPlanar-v0", reward="gait_tracking")
+    _, info = env.reset(seed=0)
+    assert info["target_gait"] and info["initial_state_source"] == "gait"
+    _, r, term, _, info = env.step(np.array([1.0], np.float32))
+    assert not term
+    assert info["reward_tracking"] == pytest.approx(0.0, abs=1e-8)
+
+
+def test_planar_gait_walks_until_truncation():
+    """Garcia's stable gait, toe out of reach: the TimeLimit truncates, the env never does."""
+    env = gym.make("ToeWalkerPlanar-v0")
+    obs0, info = env.reset(seed=0, options={"slope": 0.009})
+    n = 0
+    while True:
+        obs, r, term, trunc, info = env.step(np.array([1.0], np.float32))
+        n += 1
+        assert not term
+        if trunc:
+            break
+    assert n == 100
+    np.testing.assert_allclose(obs, obs0, atol=1e-5)  # the gait is periodic
+    # Without TimeLimit the env keeps going.
+    raw = env.unwrapped
+    for _ in range(5):
+        _, _, term, trunc, _ = raw.step(np.array([1.0], np.float32))
+        assert not trunc
+
+
+def test_3d_gait_initial_state_falls_back_cleanly():
+    env = gym.make("ToeWalkerToeOnly-v0", initial_state="gait")
+    obs, info = env.reset(seed=0)
+    assert info["initial_state_source"] in ("gait", "paper_fallback")
+    if info["initial_state_source"] == "paper_fallback":
+        np.testing.assert_allclose(obs[:6], np.float32(PAPER_INITIAL_STATE))
+    env.reset(seed=0)  # second time from the cache
+    assert len(env.unwrapped._gait_cache) == 1
+
+
+def test_reset_options_set_exactly():
+    env = gym.make("ToeWalker-v0", init_noise=0.1)
+    state = np.array([0.3, 0.6, 0.01, -1.0, -0.5, 0.2])
+    obs, info = env.reset(seed=0, options={"slope": 0.02, "state": state,
+                                           "heights": {"toe": 0.05, "arch": 0.01}})
+    np.testing.assert_allclose(obs, np.float32([*state, 0.05, 0.01, 0.02]))
+    assert info["slope"] == 0.02 and info["initial_state_source"] == "options"
+    planar = gym.make("ToeWalkerPlanar-v0")
+    obs, _ = planar.reset(seed=0, options={"state": [0.2, 0.4, -0.6, -0.05], "heights": [0.02]})
+    np.testing.assert_allclose(obs[:5], np.float32([0.2, 0.4, -0.6, -0.05, 0.02]))
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"slope": float("nan")}, "slope"),
+    ({"slope": 0.7}, "slope"),
+    ({"state": [0.1, 0.2]}, "shape"),
+    ({"state": [np.nan, 0, 0, 0, 0, 0]}, "non-finite"),
+    ({"state": [2.0, 0, 0, 0, 0, 0]}, "theta"),
+    ({"heights": {"toe": 0.5, "arch": 0.01}}, "toe height"),
+    ({"heights": {"toe": 0.01}}, "arch height is required"),
+    ({"heights": {"toe": 0.01, "arch": 0.01, "heel": 1}}, "unknown"),
+    ({"speed": 1.0}, "unknown"),
+])
+def test_reset_options_validated(options, match):
+    env = gym.make("ToeWalker-v0")
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+
+
+def test_planar_state_option_rejects_roll():
+    env = gym.make("ToeWalkerPlanar-v0")
+    with pytest.raises(ValueError, match="planar"):
+        env.reset(options={"state": [0.2, 0.4, 0.1, -0.6, -0.05, 0.0]})
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"model": "2d"}, "model"),
+    ({"reward": "fun"}, "reward"),
+    ({"initial_state": "random"}, "initial_state"),
+    ({"slope_range": (0.1, 0.0)}, "slope_range"),
+    ({"slope_range": (0.0, 0.6)}, "slope_range"),
+    ({"push_prob": 1.5}, "push_prob"),
+    ({"init_noise": [0.1, 0.2]}, "init_noise"),
+    ({"render_mode": "ansi"}, "render_mode"),
+    ({"params": {"l": -1.0}}, "l"),
+    ({"init_heights": {"toe": 0.3, "arch": 0.0}}, "toe height"),
+])
+def test_constructor_validated(kwargs, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        ToeWalkerEnv(**kwargs)
+
+
+def test_default_start_is_the_papers():
+    env = gym.make("ToeWalkerToeOnly-v0")
+    obs, info = env.reset(seed=0)
+    np.testing.assert_allclose(obs[:6], np.float32(PAPER_INITIAL_STATE))
+    assert info["toe_height"] == pytest.approx(PAPER_TOE_HEIGHT)
+    assert info["arch_height"] is None
+    lo, hi = env.unwrapped.slope_range
+    assert lo <= info["slope"] <= hi
+    assert lo < math.radians(1.5) < hi
+
+
+def test_push_changes_rates_through_hip_jacobian():
+    a = ToeWalkerEnv(model="planar", use_arch=False, push_prob=1.0, push_std=0.1)
+    b = ToeWalkerEnv(model="planar", use_arch=False)
+    a.reset(seed=0, options={"slope": 0.009})
+    b.reset(seed=0, options={"slope": 0.009})
+    _, _, _, _, ia = a.step(np.array([1.0], np.float32))
+    _, _, _, _, ib = b.step(np.array([1.0], np.float32))
+    assert ia["push"][0] != 0.0 and ia["push"][1] == 0.0
+    assert ib["push"] == (0.0, 0.0)
+    assert ia["step_time"] != ib["step_time"]
+    # A 3D push changes theta_dot and alpha_dot only, and the hip velocity by the push's
+    # part that the hip can take (least squares: none along the stance leg).
+    from toe_env.analytic import dynamics as dyn
+    env = ToeWalkerEnv(push_prob=1.0, push_std=0.2)
+    env.reset(seed=1)
+    before = env._state.copy()
+    dv = env._push()
+    after = env._state
+    assert after[0:3].tolist() == before[0:3].tolist() and after[4] == before[4]
+    _, J = dyn.hip_state(before, env._walker.par, np.zeros(3))
+    change = J @ (after[[3, 5]] - before[[3, 5]])
+    push = np.array([dv[0], dv[1], 0.0])
+    np.testing.assert_allclose(J.T @ (push - change), 0.0, atol=1e-12)
+    assert np.linalg.norm(change) > 0.5 * np.linalg.norm(push)
+
+
+@pytest.mark.parametrize("env_id", ["ToeWalker-v0", "ToeWalkerPlanar-v0"])
+def test_render_rgb_array(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", width=320, height=200)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (200, 320, 3) and frame.dtype == np.uint8
+    env.step(env.action_space.sample())
+    frame = env.render()
+    assert frame.shape == (200, 320, 3) and frame.dtype == np.uint8 and frame.std() > 0
+    env.close()
+    env.close()
+
+
+def test_render_human_headless():
+    env = gym.make("ToeWalkerPlanar-v0", render_mode="human")
+    env.reset(seed=0)
+    env.step(np.array([1.0], np.float32))
+    assert env.render() is None
+    env.close()
+    env.close()
+
+
+def test_pickle_round_trip(env_id):
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.render()
+    clone = pickle.loads(pickle.dumps(env))
+    a = env.action_space.sample()
+    if not env.unwrapped._fallen:
+        r1 = env.step(a)
+        r2 = clone.step(a)
+        np.testing.assert_array_equal(r1[0], r2[0])
+        assert r1[1:4] == r2[1:4]
+    clone.reset(seed=1)
+    clone.step(a)
+    clone.close()

@@ -1,0 +1,68 @@
+"""The env under vector envs, SB3 and a fresh interpreter."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+import toe_env
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_make_vec(mode):
+    envs = gym.make_vec("ToeWalkerToeOnly-v0", num_envs=2, vectorization_mode=mode)
+    try:
+        obs, info = envs.reset(seed=0)
+        assert obs.shape == (2, 8) and obs.dtype == np.float32
+        for _ in range(6):  # the 3D walker falls within two steps: autoreset is exercised
+            obs, r, term, trunc, info = envs.step(envs.action_space.sample())
+            assert obs.shape == (2, 8) and np.all(np.isfinite(obs))
+            assert r.shape == (2,)
+    finally:
+        envs.close()
+
+
+@pytest.mark.parametrize("vec_cls", [DummyVecEnv, SubprocVecEnv])
+def test_sb3_vec_envs(vec_cls):
+    # "toe_env:" imports the package in each worker (forkserver/spawn start fresh).
+    venv = make_vec_env("toe_env:ToeWalker-v0", n_envs=2, seed=0, vec_env_cls=vec_cls)
+    try:
+        obs = venv.reset()
+        assert obs.shape == (2, 9)
+        for _ in range(6):
+            obs, r, done, infos = venv.step(np.stack([venv.action_space.sample() for _ in range(2)]))
+            assert np.all(np.isfinite(obs)) and len(infos) == 2
+    finally:
+        venv.close()
+
+
+def test_ppo_trains():
+    env = gym.make("ToeWalkerPlanar-v0")
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=64)
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action)
+
+
+def test_make_in_fresh_interpreter_without_import():
+    code = ("import gymnasium as gym, sys\n"
+            "env = gym.make('toe_env:ToeWalker-v0')\n"
+            "obs, info = env.reset(seed=0)\n"
+            "obs, r, term, trunc, info = env.step(env.action_space.sample())\n"
+            "assert obs.shape == (9,)\n"
+            "print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"
+
+
+def test_every_id_listed():
+    assert set(toe_env.ANALYTIC_ENV_IDS) <= set(toe_env.ENV_IDS)
