@@ -128,6 +128,14 @@ def point_height(y, b_minus_p):
 
 
 @_jit
+def _height_of(y, b, p):
+    """point_height(y, b - p) without the temporary array."""
+    th, al = y[0], y[2]
+    return (math.cos(al) * math.sin(th) * (b[0] - p[0]) - math.sin(al) * (b[1] - p[1])
+            + math.cos(al) * math.cos(th) * (b[2] - p[2]))
+
+
+@_jit
 def point_x(y, b_minus_p):
     """Down-slope coordinate of a foot-frame point at offset ``b - p`` from the pivot."""
     th = y[0]
@@ -258,16 +266,19 @@ def guards(y, par, p, offsets, active, out):
     - toe / arch contact: that point's height;
     - falls: hip height minus its minimum, the margin left on |theta| and on |alpha|.
     """
-    r3, _ = swing_state(y, par, p)
-    out[G_HEEL] = r3[2] if active[G_HEEL] else 1.0
+    # Heights straight from the generated tuples (no arrays: this runs at every step).
+    sw = swing_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_G],
+                          par[P_GAM], p[0], p[1], p[2])
+    out[G_HEEL] = sw[2] if active[G_HEEL] else 1.0
     for i in (TOE, ARCH):
         gi = G_TOE if i == TOE else G_ARCH
         if active[gi] and not math.isnan(offsets[i, 0]):
-            out[gi] = point_height(y, offsets[i] - p)
+            out[gi] = _height_of(y, offsets[i], p)
         else:
             out[gi] = 1.0
-    r2, _ = hip_state(y, par, p)
-    out[G_HIP] = r2[2] - par[P_HIPMIN] * par[P_L]
+    hp = hip_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_G],
+                        par[P_GAM], p[0], p[1], p[2])
+    out[G_HIP] = hp[2] - par[P_HIPMIN] * par[P_L]
     out[G_THETA] = (0.5 * math.pi - par[P_THMARGIN]) - abs(y[0])
     out[G_ALPHA] = par[P_ALMAX] - abs(y[2])
 

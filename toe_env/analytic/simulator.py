@@ -36,8 +36,8 @@ FALL_REASONS = {
 }
 
 #: Default tolerances of the fast path (relative and absolute, per state component).
-FAST_RTOL = 1e-11
-FAST_ATOL = 1e-11
+FAST_RTOL = 1e-10
+FAST_ATOL = 1e-10
 
 
 @dataclass
