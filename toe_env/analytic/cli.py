@@ -14,10 +14,14 @@ from .params import (PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE_HEIGHT, STATE_N
                      FootHeights, InvalidParameterError, WalkerParams)
 
 
-def _height(text: str) -> float | None:
-    """A height in metres, or 'none' for retracted."""
+RETRACTED = "none"
+
+
+def _height(text: str) -> float | str:
+    """A height in metres, or the string 'none' for retracted. An omitted flag stays None,
+    which means "the model's default" (the paper's toe here; the tuned pins in PyBullet)."""
     if text.strip().lower() in ("none", "off", "retracted"):
-        return None
+        return RETRACTED
     try:
         value = float(text)
     except ValueError:
@@ -47,11 +51,14 @@ def _add_common(p: argparse.ArgumentParser, default_slope_deg: float | None,
                             f"{'' if default_slope_deg is None else ' deg'})")
     slope.add_argument("--slope-rad", type=float, default=None, help="slope angle [rad]")
     toe_help = ("none" if toe_default is None else
-                f"the paper's {PAPER_TOE_HEIGHT:.5f} m, i.e. l_sx = 1.011 m")
-    p.add_argument("--toe-height", type=_height, default=toe_default, metavar="M|none",
+                f"analytic: the paper's {PAPER_TOE_HEIGHT:.5f} m, i.e. l_sx = 1.011 m; "
+                "bullet: the tuned pin")
+    p.add_argument("--toe-height", type=_height, default=None, metavar="M|none",
                    help=f"toe height [m] on both feet, or 'none' (default: {toe_help})")
     p.add_argument("--arch-height", type=_height, default=None, metavar="M|none",
-                   help="lateral-arch pin height [m] on both feet, or 'none' (default none)")
+                   help="lateral-arch pin height [m] on both feet, or 'none' (default: "
+                        "analytic: none; bullet: the tuned pin)")
+    p.set_defaults(toe_default=toe_default)
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
                    help="override a WalkerParams field (SI units), e.g. --param k=0.3")
     p.add_argument("--planar", action="store_true", help="sagittal limit (k = 0, no roll)")
@@ -106,7 +113,13 @@ def register(sub) -> None:
 
 
 def _heights(args) -> FootHeights:
-    return FootHeights(toe=args.toe_height, arch=args.arch_height)
+    """Analytic heights from the flags: omitted -> default, 'none' -> retracted."""
+    def pick(value, default):
+        if value is None:
+            return default
+        return None if value == RETRACTED else value
+    return FootHeights(toe=pick(args.toe_height, args.toe_default),
+                       arch=pick(args.arch_height, None))
 
 
 def cmd_simulate(args) -> int:
