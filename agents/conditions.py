@@ -1,0 +1,220 @@
+"""The fixed sets of conditions that tuning and evaluation run on, defined in one place.
+
+Every episode of the evaluation (and of the hand-tuning) is fully fixed by a
+:class:`Condition`: the slope, passed as ``reset(options={"slope": ...})``, and the reset
+seed, which seeds the env's own ``np_random`` and with it the initial perturbation
+(``init_noise``) and the pushes (``push_prob``, ``push_std``) the env draws during the
+episode. The env kwargs of each set (how large the perturbations and pushes are) are part
+of the set, so a set means the same thing wherever it is used.
+
+Seed bases (documented, disjoint):
+
+- :data:`EVAL_SEED_BASE` = 1_000_000: the held-out evaluation set. Nothing else uses
+  seeds in ``[EVAL_SEED_BASE, EVAL_SEED_BASE + 100_000)``.
+- :data:`TUNE_SEED_BASE` = 2_000_000: the hand-tuning set (``tune-heights``).
+- Training uses the ``--seed`` given to ``train`` (default 0) for the vector env, i.e.
+  seeds ``seed .. seed + n_envs - 1`` and then the envs' own continuing random streams;
+  :func:`check_training_seed` refuses training seeds inside the two ranges above.
+
+Slopes: the evaluation set sits at the centres of :data:`N_SLOPE_BINS` equal bins across
+the env's slope range; the tuning set sits at a quarter bin on either side of each centre,
+so no tuning slope is an evaluation slope. Training draws slopes continuously from the
+env's ``slope_range`` (a set of measure zero is shared with evaluation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+EVAL_SEED_BASE = 1_000_000
+TUNE_SEED_BASE = 2_000_000
+SEED_RANGE = 100_000
+
+N_SLOPE_BINS = 5
+"""Number of slope bins of the evaluation and tuning sets."""
+
+#: Disturbances of the held-out and tuning sets (env constructor kwargs) per env id; only
+#: the kwargs the env accepts are used (:func:`supported_kwargs`). Sizes were picked so that
+#: the best fixed heights walk a part, not all, of the 100-step limit (planar) -- see
+#: docs/agents.md. The 3D walker (k = 0.5 m) falls in its second step whatever the
+#: heights (its docstring says so), so its sizes matter little.
+DISTURBANCES: dict[str, dict] = {
+    "ToeWalker-v0": {"init_noise": 0.01, "push_prob": 0.05, "push_std": 0.05},
+    "ToeWalkerToeOnly-v0": {"init_noise": 0.01, "push_prob": 0.05, "push_std": 0.05},
+    "ToeWalkerPlanar-v0": {"init_noise": 0.005, "push_prob": 0.1, "push_std": 0.02},
+    "TreadmillWalker-v0": {"launch_noise": 0.05},
+}
+
+#: Slope ranges [rad] for envs whose own default range should not be used (none so far:
+#: the analytic env's ``slope_range`` default is read from the env).
+SLOPE_RANGES: dict[str, tuple[float, float]] = {}
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One episode's conditions: slope [rad] and reset seed; ``bin`` indexes the slope bin."""
+
+    slope: float
+    seed: int
+    bin: int
+
+    @property
+    def slope_deg(self) -> float:
+        return math.degrees(self.slope)
+
+    def reset_options(self) -> dict:
+        return {"slope": float(self.slope)}
+
+    def options_for(self, env_id: str) -> dict:
+        return self.reset_options() if slope_option_supported(env_id) else {}
+
+
+@dataclass(frozen=True)
+class ConditionSet:
+    """A named list of conditions plus the env kwargs every episode of it runs with."""
+
+    name: str
+    env_id: str
+    conditions: tuple[Condition, ...]
+    env_kwargs: dict = field(default_factory=dict)
+    bin_edges: tuple[float, ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.conditions)
+
+    @property
+    def bins(self) -> list[int]:
+        return sorted({c.bin for c in self.conditions})
+
+    def bin_label(self, b: int) -> str:
+        lo, hi = self.bin_edges[b], self.bin_edges[b + 1]
+        return f"{math.degrees(lo):.2f}-{math.degrees(hi):.2f} deg"
+
+    def bin_slope(self, slope: float) -> int:
+        """Index of the bin a slope falls in (clipped to the outer bins)."""
+        edges = np.asarray(self.bin_edges)
+        return int(np.clip(np.searchsorted(edges, slope, side="right") - 1, 0, len(edges) - 2))
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "env_id": self.env_id, "env_kwargs": dict(self.env_kwargs),
+                "bin_edges": list(self.bin_edges),
+                "conditions": [asdict(c) for c in self.conditions]}
+
+
+def slope_range(env_id: str) -> tuple[float, float]:
+    """The env's own default slope range [rad] (``env.unwrapped.slope_range``)."""
+    if env_id in SLOPE_RANGES:
+        return SLOPE_RANGES[env_id]
+    import gymnasium as gym
+
+    import toe_env  # noqa: F401
+
+    env = gym.make(env_id)
+    try:
+        rng = getattr(env.unwrapped, "slope_range", None)
+        if rng is None:  # an env without a slope option (PyBullet): its fixed slope
+            deg = float(getattr(env.unwrapped, "slope_deg", 5.5))
+            rng = (math.radians(deg), math.radians(deg))
+        return (float(rng[0]), float(rng[1]))
+    finally:
+        env.close()
+
+
+def slope_option_supported(env_id: str) -> bool:
+    import toe_env
+
+    return env_id in toe_env.ANALYTIC_ENV_IDS
+
+
+def bin_edges(env_id: str, n_bins: int = N_SLOPE_BINS) -> np.ndarray:
+    lo, hi = slope_range(env_id)
+    return np.linspace(lo, hi, n_bins + 1)
+
+
+def supported_kwargs(env_id: str, wanted: dict) -> dict:
+    """The subset of ``wanted`` that the env's constructor accepts (by signature)."""
+    import inspect
+
+    import gymnasium as gym
+
+    import toe_env  # noqa: F401  (registers the ids)
+
+    spec = gym.spec(env_id)
+    entry = spec.entry_point
+    if isinstance(entry, str):
+        mod, _, attr = entry.partition(":")
+        import importlib
+
+        entry = getattr(importlib.import_module(mod), attr)
+    try:
+        params = inspect.signature(entry).parameters
+    except (TypeError, ValueError):
+        return {}
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return dict(wanted)
+    return {k: v for k, v in wanted.items() if k in params}
+
+
+def _check_env_id(env_id: str) -> None:
+    import gymnasium as gym
+
+    import toe_env
+
+    if env_id not in toe_env.ENV_IDS:
+        known = ", ".join(toe_env.ENV_IDS)
+        raise ValueError(f"unknown env id {env_id!r}; known ids: {known}")
+    gym.spec(env_id)
+
+
+def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS) -> ConditionSet:
+    """The held-out set: ``n_per_bin`` seeds at each bin centre, seeds from EVAL_SEED_BASE.
+
+    Seeds are ``EVAL_SEED_BASE + bin * 1000 + i`` so that a larger ``n_per_bin`` extends
+    each bin without changing the episodes already in it.
+    """
+    _check_env_id(env_id)
+    if not (1 <= n_per_bin <= 1000):
+        raise ValueError(f"n_per_bin must lie in [1, 1000], got {n_per_bin}")
+    edges = bin_edges(env_id, n_bins)
+    conds = tuple(Condition(slope=float(0.5 * (edges[b] + edges[b + 1])),
+                            seed=EVAL_SEED_BASE + b * 1000 + i, bin=b)
+                  for b in range(n_bins) for i in range(n_per_bin))
+    return ConditionSet("heldout", env_id, conds,
+                        supported_kwargs(env_id, DISTURBANCES.get(env_id, {})), tuple(float(e) for e in edges))
+
+
+def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int = N_SLOPE_BINS) -> ConditionSet:
+    """The hand-tuning set: half the seeds a quarter bin below each centre, half above;
+    seeds from TUNE_SEED_BASE; same disturbance sizes as the held-out set."""
+    _check_env_id(env_id)
+    if not (1 <= n_per_bin <= 1000):
+        raise ValueError(f"n_per_bin must lie in [1, 1000], got {n_per_bin}")
+    edges = bin_edges(env_id, n_bins)
+    width = edges[1] - edges[0]
+    conds = []
+    for b in range(n_bins):
+        centre = 0.5 * (edges[b] + edges[b + 1])
+        for i in range(n_per_bin):
+            offset = (-0.25 if i % 2 == 0 else 0.25) * width
+            conds.append(Condition(slope=float(centre + offset),
+                                   seed=TUNE_SEED_BASE + b * 1000 + i, bin=b))
+    return ConditionSet("tuning", env_id, tuple(conds),
+                        supported_kwargs(env_id, DISTURBANCES.get(env_id, {})), tuple(float(e) for e in edges))
+
+
+def training_env_kwargs(env_id: str) -> dict:
+    """Env kwargs for training: the same disturbance sizes as the held-out set (the env
+    draws the slope from its default range)."""
+    wanted = dict(DISTURBANCES.get(env_id, {}))
+    return supported_kwargs(env_id, wanted)
+
+
+def check_training_seed(seed: int) -> None:
+    """Refuse training seeds that fall in the evaluation or tuning seed ranges."""
+    for name, base in (("evaluation", EVAL_SEED_BASE), ("tuning", TUNE_SEED_BASE)):
+        if base - 1000 <= seed < base + SEED_RANGE:
+            raise ValueError(f"training seed {seed} overlaps the {name} seed range "
+                             f"[{base}, {base + SEED_RANGE}); pick another seed")

@@ -1,0 +1,244 @@
+"""Evaluation rollouts on a fixed condition set, and their statistics.
+
+One episode per :class:`~agents.conditions.Condition`: ``env.reset(seed=c.seed,
+options=c.reset_options())``, then ``policy.reset(env)`` and ``policy.act`` until the
+episode ends (a fall: ``terminated``; the registered step limit: ``truncated``).
+
+Per episode: steps walked (completed heel strikes, i.e. env steps that did not end in a
+fall), whether the step limit was reached, mean speed [m/s], energy lost per step [J], how
+it ended (the env's ``fall_reason`` or ``"step_limit"``). Per policy and slope bin (and
+over all): mean and median steps with a bootstrap 95 % CI of the mean (seeded rng, so the
+same results give the same CI), share reaching the step limit, mean speed, energy per step,
+counts of each ending.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .conditions import Condition, ConditionSet
+
+BOOTSTRAP_SEED = 12345
+N_BOOTSTRAP = 2000
+
+
+@dataclass
+class Episode:
+    policy: str
+    slope: float
+    seed: int
+    bin: int
+    steps: int
+    reached_limit: bool
+    ending: str
+    speed: float
+    energy_per_step: float
+    mean_toe: float
+    mean_arch: float
+    toe_contacts: int = 0
+    arch_contacts: int = 0
+    trajectory: list[dict] | None = field(default=None, repr=False)
+
+    def row(self) -> dict:
+        d = asdict(self)
+        d.pop("trajectory")
+        d["slope_deg"] = math.degrees(self.slope)
+        return d
+
+
+def make_env(env_id: str, env_kwargs: dict | None = None):
+    import gymnasium as gym
+
+    import toe_env
+
+    if env_id not in toe_env.ENV_IDS:
+        raise ValueError(f"unknown env id {env_id!r}; known ids: {', '.join(toe_env.ENV_IDS)}")
+    return gym.make(env_id, **(env_kwargs or {}))
+
+
+def _num(x, default=float("nan")) -> float:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return default
+    return v
+
+
+def rollout(env, policy, condition: Condition, record: bool = False,
+            max_steps: int | None = None) -> Episode:
+    """One episode of ``policy`` under ``condition`` on an already made ``env``."""
+    env_id = env.spec.id if env.spec is not None else ""
+    # Every policy starts from the same state with the env's default first-stance heights
+    # (the start state of the planar walker is the gait for those heights): the policies
+    # differ only in what they choose from the first heel strike on.
+    options = condition.options_for(env_id)
+    obs, info = env.reset(seed=int(condition.seed), options=options)
+    policy.reset(env)
+    steps = 0
+    speeds, energies, toes, arches = [], [], [], []
+    traj: list[dict] | None = [] if record else None
+    ending = "step_limit"
+    reached = False
+    n = 0
+    n_toe = n_arch = 0
+    while True:
+        action = policy.act(obs, info)
+        obs, reward, terminated, truncated, info = env.step(action)
+        n += 1
+        if record:
+            traj.append({"step": n, "action": np.asarray(action).tolist(),
+                         "obs": np.asarray(obs).tolist(), "reward": float(reward),
+                         "terminated": bool(terminated),
+                         **{k: (v if isinstance(v, (str, type(None), bool)) else _num(v))
+                            for k, v in info.items()
+                            if k in ("step_time", "step_length", "speed", "energy_lost",
+                                     "toe_height", "arch_height", "fall_reason", "slope")}})
+        contacts = tuple(info.get("contacts") or ())
+        n_toe += contacts.count("toe")
+        n_arch += contacts.count("arch")
+        if terminated:
+            ending = str(info.get("fall_reason") or "fall")
+            break
+        steps += 1
+        speeds.append(_num(info.get("speed")))
+        energies.append(_num(info.get("energy_lost")))
+        toes.append(_num(info.get("toe_height")))
+        arches.append(_num(info.get("arch_height")))
+        if truncated or (max_steps is not None and n >= max_steps):
+            reached = bool(truncated)
+            ending = "step_limit" if truncated else "cut"
+            break
+
+    def mean(v):
+        v = [x for x in v if x is not None and math.isfinite(x)]
+        return float(np.mean(v)) if v else float("nan")
+
+    return Episode(policy=policy.name, slope=float(condition.slope), seed=int(condition.seed),
+                   bin=int(condition.bin), steps=steps, reached_limit=reached, ending=ending,
+                   speed=mean(speeds), energy_per_step=mean(energies), mean_toe=mean(toes),
+                   mean_arch=mean(arches), toe_contacts=n_toe, arch_contacts=n_arch,
+                   trajectory=traj)
+
+
+def run_policy(env_id: str, policy, cset: ConditionSet, progress: bool = False,
+               env=None, desc: str | None = None) -> list[Episode]:
+    """Every condition of ``cset`` once, in order (deterministic for a given policy)."""
+    own = env is None
+    if own:
+        env = make_env(env_id, cset.env_kwargs)
+    it: Iterable[Condition] = cset.conditions
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(it, desc=desc or f"evaluate {policy.name}", unit="ep", leave=False)
+    try:
+        return [rollout(env, policy, c) for c in it]
+    finally:
+        if own:
+            env.close()
+
+
+def bootstrap_ci(x: Sequence[float], n_boot: int = N_BOOTSTRAP, seed: int = BOOTSTRAP_SEED,
+                 level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap CI of the mean, with a seeded Generator."""
+    a = np.asarray(x, dtype=float)
+    if a.size == 0:
+        return (float("nan"), float("nan"))
+    rng = np.random.default_rng(seed)
+    means = a[rng.integers(0, a.size, size=(n_boot, a.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, 1 - (1 - level) / 2])
+    return float(lo), float(hi)
+
+
+def summarise_group(eps: Sequence[Episode]) -> dict:
+    steps = np.array([e.steps for e in eps], dtype=float)
+    lo, hi = bootstrap_ci(steps)
+    endings: dict[str, int] = {}
+    for e in eps:
+        endings[e.ending] = endings.get(e.ending, 0) + 1
+
+    def fmean(vals):
+        v = np.array([x for x in vals if math.isfinite(x)])
+        return float(v.mean()) if v.size else float("nan")
+
+    return {"n": len(eps), "mean_steps": float(steps.mean()) if len(eps) else float("nan"),
+            "median_steps": float(np.median(steps)) if len(eps) else float("nan"),
+            "ci_low": lo, "ci_high": hi,
+            "share_limit": float(np.mean([e.reached_limit for e in eps])) if eps else float("nan"),
+            "speed": fmean([e.speed for e in eps]),
+            "energy_per_step": fmean([e.energy_per_step for e in eps]),
+            "toe_contacts": int(sum(e.toe_contacts for e in eps)),
+            "arch_contacts": int(sum(e.arch_contacts for e in eps)),
+            "endings": dict(sorted(endings.items()))}
+
+
+def summarise(episodes: Sequence[Episode], cset: ConditionSet) -> list[dict]:
+    """Rows per (policy, slope bin) and (policy, 'all')."""
+    rows = []
+    policies = list(dict.fromkeys(e.policy for e in episodes))
+    for p in policies:
+        mine = [e for e in episodes if e.policy == p]
+        for b in cset.bins:
+            eb = [e for e in mine if e.bin == b]
+            if eb:
+                rows.append({"policy": p, "condition": cset.bin_label(b), "bin": b,
+                             "slope_deg": float(np.mean([math.degrees(e.slope) for e in eb])),
+                             **summarise_group(eb)})
+        rows.append({"policy": p, "condition": "all", "bin": -1, "slope_deg": float("nan"),
+                     **summarise_group(mine)})
+    return rows
+
+
+def write_results(out_dir: str | Path, episodes: Sequence[Episode], cset: ConditionSet,
+                  policies_meta: list[dict] | None = None, extra: dict | None = None) -> dict:
+    """Write ``episodes.csv``, ``summary.csv`` and ``summary.json`` in ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = summarise(episodes, cset)
+    ep_rows = [e.row() for e in episodes]
+    if ep_rows:
+        with open(out / "episodes.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(ep_rows[0]))
+            w.writeheader()
+            w.writerows(ep_rows)
+    flat = [{**{k: v for k, v in r.items() if k != "endings"},
+             "endings": ";".join(f"{k}={v}" for k, v in r["endings"].items())} for r in rows]
+    with open(out / "summary.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(flat[0]))
+        w.writeheader()
+        w.writerows(flat)
+    doc = {"env_id": cset.env_id, "condition_set": cset.as_dict(), "policies": policies_meta or [],
+           "bootstrap": {"n": N_BOOTSTRAP, "seed": BOOTSTRAP_SEED, "level": 0.95},
+           "summary": rows, **(extra or {})}
+    (out / "summary.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
+    return doc
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def format_table(rows: Sequence[dict], condition: str = "all") -> str:
+    """Markdown table of the rows for one condition."""
+    head = ("| policy | mean steps | 95 % CI | median | reach limit | speed [m/s] | "
+            "energy/step [J] | endings |\n|---|---:|---|---:|---:|---:|---:|---|\n")
+    body = ""
+    for r in rows:
+        if r["condition"] != condition:
+            continue
+        ends = ", ".join(f"{k} {v}" for k, v in r["endings"].items())
+        body += (f"| {r['policy']} | {r['mean_steps']:.1f} | [{r['ci_low']:.1f}, "
+                 f"{r['ci_high']:.1f}] | {r['median_steps']:.0f} | {100 * r['share_limit']:.0f} % "
+                 f"| {r['speed']:.3f} | {r['energy_per_step']:.4f} | {ends} |\n")
+    return head + body

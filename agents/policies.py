@@ -1,0 +1,355 @@
+"""Policies behind one small interface, for the evaluator and the comparison.
+
+A policy is anything with ``name``, ``reset(env)`` and ``act(obs, info) -> action``
+(:class:`Policy`). ``reset`` is called after every ``env.reset`` with the (wrapped) env, so
+a policy can read what a person tuning pins would know (the slope) or the env's
+height <-> action mapping; ``act`` returns an action in the env's Box [-1, 1].
+
+- :class:`FixedHeights` -- the same toe and arch heights on every step (no toe, the
+  paper's toe, the hand-tuned heights);
+- :class:`SlopeScheduledHeights` -- hand-tuned heights per slope bin;
+- :class:`SB3Policy` -- a trained Stable-Baselines3 agent from a run directory, with its
+  VecNormalize statistics applied to the observation;
+- a model-based controller (another issue) only has to follow :class:`Policy`.
+
+Heights are physical, in metres; ``None`` means retracted (never touches). The first
+stance foot carries the env's default heights for every policy (the evaluator starts all
+policies from the same state); a policy's choice acts from the first heel strike on.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+PAPER = "paper"
+NONE = "none"
+HAND_TUNED = "hand-tuned"
+
+
+class PolicyError(ValueError):
+    """A policy spec or file that cannot be used; the message names the problem."""
+
+
+@runtime_checkable
+class Policy(Protocol):
+    name: str
+
+    def reset(self, env) -> None:
+        """Called after each ``env.reset``."""
+
+    def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        """Action in [-1, 1] for this heel strike."""
+
+
+# --------------------------------------------------------------------------------------
+# Height <-> action mapping of the env.
+
+def height_ranges(env) -> tuple[tuple[float, float], tuple[float, float] | None]:
+    """(toe range, arch range or None) [m] of the env's action mapping."""
+    u = env.unwrapped
+    for attr in ("toe_range", "toe_height_range"):
+        r = getattr(u, attr, None)
+        if r is not None:
+            toe = tuple(float(x) for x in (r() if callable(r) else r))
+            break
+    else:
+        toe = u.params.toe_height_range()
+    arch = None
+    if action_dim(env) >= 2:
+        for attr in ("arch_range", "arch_height_range"):
+            r = getattr(u, attr, None)
+            if r is not None:
+                arch = tuple(float(x) for x in (r() if callable(r) else r))
+                break
+        else:
+            arch = u.params.arch_height_range()
+    return toe, arch
+
+
+def action_dim(env) -> int:
+    return int(np.prod(env.action_space.shape))
+
+
+def heights_to_action(env, toe: float | None, arch: float | None) -> np.ndarray:
+    """The action that sets (toe, arch) [m] on the next landing foot.
+
+    Uses the env's own ``heights_to_action`` when it has one; otherwise the documented
+    linear map of the contract (-1 -> low end of the range, +1 -> high end).
+    """
+    u = env.unwrapped
+    fn = getattr(u, "heights_to_action", None)
+    if fn is not None:
+        return np.asarray(fn(toe, arch) if action_dim(env) >= 2 else fn(toe, None),
+                          dtype=np.float32).reshape(env.action_space.shape)
+    toe_r, arch_r = height_ranges(env)
+    toe, arch = physical_heights(env, toe, arch)
+
+    def lin(h, r):
+        return 2.0 * (h - r[0]) / (r[1] - r[0]) - 1.0
+
+    vals = [lin(toe, toe_r)] + ([lin(arch, arch_r)] if arch_r is not None else [])
+    return np.clip(np.asarray(vals, dtype=np.float32), -1.0, 1.0)
+
+
+def physical_heights(env, toe: float | None, arch: float | None) -> tuple[float, float | None]:
+    """Heights the env can actually set: ``None`` (retracted) becomes the top of the range.
+
+    The analytic env's action has no retracted setting (its docstring: toes near the top
+    of the range are out of reach of the usual gaits), so "no toe" is the highest toe and
+    arch; the evaluator counts toe and arch contacts so that a report can show whether
+    they ever touched. Heights above the range are refused.
+    """
+    toe_r, arch_r = height_ranges(env)
+    t = toe_r[1] if toe is None else float(toe)
+    if not toe_r[0] <= t <= toe_r[1]:
+        raise PolicyError(f"toe height {t} m is outside the env's range {toe_r} m")
+    if arch_r is None:
+        return t, None
+    a = arch_r[1] if arch is None else float(arch)
+    if not arch_r[0] <= a <= arch_r[1]:
+        raise PolicyError(f"arch height {a} m is outside the env's range {arch_r} m")
+    return t, a
+
+
+# --------------------------------------------------------------------------------------
+
+class FixedHeights:
+    """The same toe and arch heights [m] (``None`` = retracted) on every step."""
+
+    def __init__(self, toe: float | None, arch: float | None = None, name: str | None = None):
+        for label, h in (("toe", toe), ("arch", arch)):
+            if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
+                raise PolicyError(f"{label} height must be None or a finite non-negative "
+                                  f"number of metres, got {h!r}")
+        self.toe = None if toe is None else float(toe)
+        self.arch = None if arch is None else float(arch)
+        self.name = name or f"fixed(toe={_fmt(self.toe)}, arch={_fmt(self.arch)})"
+        self._action: np.ndarray | None = None
+        self._env_key = None
+
+    def reset(self, env) -> None:
+        key = id(env.unwrapped)
+        if self._action is None or key != self._env_key:
+            self._action = heights_to_action(env, self.toe, self.arch)
+            self._env_key = key
+
+    def act(self, obs, info) -> np.ndarray:
+        if self._action is None:
+            raise RuntimeError("call reset(env) before act()")
+        return self._action.copy()
+
+    def initial_heights(self, env) -> dict | None:
+        """Heights of the first stance foot (reset option), the same as every other step."""
+        import toe_env
+
+        if env.spec is None or env.spec.id not in toe_env.ANALYTIC_ENV_IDS:
+            return None
+        t, a = physical_heights(env, self.toe, self.arch)
+        return {"toe": t} if a is None else {"toe": t, "arch": a}
+
+    def as_dict(self) -> dict:
+        return {"kind": "fixed", "name": self.name, "toe": self.toe, "arch": self.arch}
+
+
+class SlopeScheduledHeights:
+    """Hand-tuned heights per slope bin: ``bins`` is a list of (lo, hi, toe, arch) [rad, m].
+
+    Reads the slope from ``env.unwrapped.slope`` at reset, as a person who tunes the pins
+    for the slope in front of them would."""
+
+    def __init__(self, bins: list[tuple[float, float, float | None, float | None]],
+                 name: str = "hand-tuned per slope"):
+        if not bins:
+            raise PolicyError("a slope schedule needs at least one bin")
+        self.bins = sorted((float(lo), float(hi), toe, arch) for lo, hi, toe, arch in bins)
+        self.name = name
+        self._fixed = [FixedHeights(t, a) for _, _, t, a in self.bins]
+        self._current: FixedHeights | None = None
+
+    def _index(self, slope: float) -> int:
+        for i, (lo, hi, _, _) in enumerate(self.bins):
+            if lo <= slope < hi:
+                return i
+        return 0 if slope < self.bins[0][0] else len(self.bins) - 1
+
+    def pick(self, slope: float) -> FixedHeights:
+        return self._fixed[self._index(float(slope))]
+
+    def initial_heights_for(self, env, slope: float) -> dict | None:
+        return self.pick(slope).initial_heights(env)
+
+    def reset(self, env) -> None:
+        u = env.unwrapped
+        slope = float(getattr(u, "slope", getattr(u, "_slope", 0.0)))
+        self._current = self.pick(slope)
+        self._current.reset(env)
+
+    def act(self, obs, info) -> np.ndarray:
+        if self._current is None:
+            raise RuntimeError("call reset(env) before act()")
+        return self._current.act(obs, info)
+
+    def as_dict(self) -> dict:
+        return {"kind": "slope_schedule", "name": self.name,
+                "bins": [{"slope_lo": lo, "slope_hi": hi, "toe": t, "arch": a}
+                         for lo, hi, t, a in self.bins]}
+
+
+class SB3Policy:
+    """A trained SB3 agent from a run directory (``model.zip`` + ``vecnormalize.pkl``).
+
+    The observation is normalised with the saved VecNormalize statistics (frozen) before
+    ``model.predict(deterministic=True)``. ``checkpoint`` picks a checkpoint file instead of
+    the final model (the matching VecNormalize checkpoint is used)."""
+
+    def __init__(self, run_dir: str | Path, checkpoint: str | Path | None = None,
+                 name: str | None = None, deterministic: bool = True):
+        from .train import ALGOS, read_run_config
+
+        self.run_dir = Path(run_dir)
+        cfg = read_run_config(self.run_dir)
+        algo = cfg["algo"]
+        self.env_id = cfg["env_id"]
+        if checkpoint is None:
+            model_path = self.run_dir / "model.zip"
+            vn_path = self.run_dir / "vecnormalize.pkl"
+            if not model_path.exists():
+                from .train import latest_checkpoint
+
+                ck = latest_checkpoint(self.run_dir)
+                if ck is None:
+                    raise PolicyError(f"run dir {self.run_dir} has neither model.zip nor a "
+                                      "checkpoint")
+                model_path, vn_path = ck["model"], ck["vecnormalize"]
+        else:
+            model_path = Path(checkpoint)
+            steps = model_path.stem.split("_")[-2]
+            vn_path = model_path.with_name(f"vecnormalize_{steps}_steps.pkl")
+        if not Path(model_path).exists():
+            raise PolicyError(f"model file {model_path} does not exist")
+        self.model = ALGOS[algo].load(str(model_path), device="cpu")
+        self.obs_rms = None
+        self.clip_obs = 10.0
+        self.epsilon = 1e-8
+        if vn_path is not None and Path(vn_path).exists():
+            import pickle
+
+            with open(vn_path, "rb") as f:
+                vn = pickle.load(f)
+            if getattr(vn, "norm_obs", True):
+                self.obs_rms = vn.obs_rms
+                self.clip_obs = float(vn.clip_obs)
+                self.epsilon = float(vn.epsilon)
+        elif cfg.get("normalize"):
+            raise PolicyError(f"run dir {self.run_dir} was trained with normalisation but "
+                              f"{vn_path} is missing")
+        self.algo = algo
+        self.deterministic = deterministic
+        self.name = name or f"{algo.upper()} ({self.run_dir.name})"
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        if self.obs_rms is None:
+            return obs
+        return np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
+                       -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def reset(self, env) -> None:
+        pass
+
+    def act(self, obs, info) -> np.ndarray:
+        action, _ = self.model.predict(self.normalize(np.asarray(obs)),
+                                       deterministic=self.deterministic)
+        return np.asarray(action, dtype=np.float32)
+
+    def as_dict(self) -> dict:
+        return {"kind": "sb3", "name": self.name, "algo": self.algo,
+                "run_dir": str(self.run_dir)}
+
+
+# --------------------------------------------------------------------------------------
+# Loading from specs and files.
+
+def _fmt(h: float | None) -> str:
+    return "retracted" if h is None else f"{h * 1000:.2f} mm"
+
+
+def paper_policy() -> FixedHeights:
+    from toe_env.analytic import PAPER_TOE_HEIGHT
+
+    return FixedHeights(PAPER_TOE_HEIGHT, None, name="paper toe")
+
+
+def no_toe_policy() -> FixedHeights:
+    return FixedHeights(None, None, name="no toe")
+
+
+def save_heights_json(path: str | Path, data: dict) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+
+
+def load_heights_json(path: str | Path, per_slope: bool = False) -> Policy:
+    """Load a ``tune-heights`` JSON file: the global heights, or with ``per_slope`` the
+    per-bin schedule."""
+    path = Path(path)
+    if not path.exists():
+        raise PolicyError(f"policy file {path} does not exist")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise PolicyError(f"policy file {path} is not valid JSON: {exc}") from None
+    if not isinstance(data, dict) or data.get("kind") != "hand_tuned_heights":
+        raise PolicyError(f"policy file {path} is not a tune-heights file "
+                          "(expected a JSON object with kind = 'hand_tuned_heights')")
+    try:
+        if per_slope:
+            bins = [(b["slope_lo"], b["slope_hi"], b["toe"], b["arch"]) for b in data["per_slope"]]
+            return SlopeScheduledHeights(bins, name="hand-tuned per slope")
+        g = data["global"]
+        return FixedHeights(g["toe"], g["arch"], name="hand-tuned")
+    except (KeyError, TypeError) as exc:
+        raise PolicyError(f"policy file {path} lacks field {exc}") from None
+
+
+def default_hand_tuned_path(env_id: str, root: str | Path = "runs") -> Path:
+    return Path(root) / "tune" / env_id / "heights.json"
+
+
+def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:
+    """A policy from a spec: ``none``, ``paper``, ``hand-tuned`` (default tune file of
+    ``env_id``), ``hand-tuned-per-slope``, a tune-heights JSON file (``FILE`` or
+    ``FILE:per-slope``), or an SB3 run directory."""
+    s = str(spec)
+    if s == NONE:
+        return no_toe_policy()
+    if s == PAPER:
+        return paper_policy()
+    if s in (HAND_TUNED, HAND_TUNED + "-per-slope"):
+        p = default_hand_tuned_path(env_id, runs_root)
+        if not p.exists():
+            raise PolicyError(f"no hand-tuned heights for {env_id} at {p}; run "
+                              f"`toe-walker tune-heights --env {env_id}` first or pass the file")
+        return load_heights_json(p, per_slope=s.endswith("per-slope"))
+    per_slope = s.endswith(":per-slope")
+    path = Path(s[: -len(":per-slope")] if per_slope else s)
+    if path.is_dir():
+        pol = SB3Policy(path)
+        if pol.env_id != env_id:
+            raise PolicyError(f"run dir {path} was trained on {pol.env_id}, not {env_id}")
+        return pol
+    if path.suffix == ".json":
+        return load_heights_json(path, per_slope=per_slope)
+    if not path.exists():
+        raise PolicyError(f"policy {spec!r} is neither none/paper/hand-tuned nor an existing "
+                          "run directory or heights JSON file")
+    raise PolicyError(f"policy file {path} is not a run directory or a .json heights file")
+
+
+def describe(policy: Any) -> dict:
+    fn = getattr(policy, "as_dict", None)
+    return fn() if fn else {"kind": type(policy).__name__, "name": getattr(policy, "name", "?")}

@@ -1,0 +1,127 @@
+"""The hand-tuned baseline: fixed toe and arch heights searched on the tuning set.
+
+It stands for a person tuning the pins by hand: try a coarse grid of heights, then refine
+around the best on a finer grid, keeping whatever walks most steps on average. Done once
+over all tuning conditions (``global``) and once per slope bin (``per_slope``: a person
+who retunes for each slope). The tuning set (:func:`agents.conditions.tuning_set`) shares
+no seed and no slope with the held-out evaluation set.
+
+Ties (common: steps are integers and many heights never touch) go to the height found
+first in grid order, i.e. the lowest toe, then the lowest arch. Output: a JSON file with
+``kind = "hand_tuned_heights"`` that :func:`agents.policies.load_heights_json` reads.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .conditions import ConditionSet, tuning_set
+from .evaluate import make_env, rollout
+from .policies import FixedHeights, height_ranges, save_heights_json
+
+
+def _score(env, cset: ConditionSet, toe: float, arch: float | None) -> np.ndarray:
+    pol = FixedHeights(toe, arch)
+    return np.array([rollout(env, pol, c).steps for c in cset.conditions], dtype=float)
+
+
+def _grid(lo: float, hi: float, n: int) -> np.ndarray:
+    return np.linspace(lo, hi, n) if n > 1 else np.array([0.5 * (lo + hi)])
+
+
+def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int = 8,
+                 progress: bool = True, out: str | Path | None = None) -> dict:
+    """Search fixed heights; returns (and writes to ``out``) the tune-heights document."""
+    t0 = time.time()
+    cset = tuning_set(env_id, n_per_bin=n_per_bin)
+    env = make_env(env_id, cset.env_kwargs)
+    env.reset(seed=0)
+    toe_r, arch_r = height_ranges(env)
+    has_arch = arch_r is not None
+    scores: dict[tuple, np.ndarray] = {}
+
+    def evaluate(points, desc):
+        todo = [p for p in points if p not in scores]
+        it = todo
+        if progress and todo:
+            from tqdm.auto import tqdm
+
+            it = tqdm(todo, desc=desc, unit="heights", leave=False)
+        for p in it:
+            scores[p] = _score(env, cset, p[0], p[1])
+
+    def coarse_points():
+        toes = _grid(*toe_r, n_coarse)
+        arches = _grid(*arch_r, max(n_coarse - 3, 2)) if has_arch else [None]
+        return [(float(t), None if a is None else float(a)) for t in toes for a in arches]
+
+    coarse = coarse_points()
+    evaluate(coarse, f"tune {env_id}: coarse grid")
+    toe_step = (toe_r[1] - toe_r[0]) / max(n_coarse - 1, 1)
+    arch_step = ((arch_r[1] - arch_r[0]) / max(n_coarse - 4, 1)) if has_arch else 0.0
+    bins = cset.bins
+    masks = {"global": np.ones(len(cset), bool)}
+    for b in bins:
+        masks[b] = np.array([c.bin == b for c in cset.conditions])
+
+    def best_of(mask, points):
+        best, best_val = None, -np.inf
+        for p in points:
+            v = float(scores[p][mask].mean())
+            if v > best_val + 1e-12:
+                best, best_val = p, v
+        return best, best_val
+
+    results = {}
+    for key, mask in masks.items():
+        p0, _ = best_of(mask, coarse)
+        toes = np.clip(p0[0] + np.linspace(-0.5, 0.5, n_fine) * toe_step, *toe_r)
+        if has_arch:
+            arches = np.clip(p0[1] + np.linspace(-0.5, 0.5, n_fine) * arch_step, *arch_r)
+        else:
+            arches = [None]
+        fine = sorted({(float(t), None if a is None else float(a)) for t in toes for a in arches},
+                      key=lambda p: (p[0], -1 if p[1] is None else p[1]))
+        evaluate(fine, f"tune {env_id}: refine {'all slopes' if key == 'global' else f'bin {key}'}")
+        p, v = best_of(mask, coarse + [q for q in fine if q not in coarse])
+        results[key] = {"toe": p[0], "arch": p[1], "mean_steps": v,
+                        "median_steps": float(np.median(scores[p][mask]))}
+    env.close()
+    doc = {
+        "kind": "hand_tuned_heights",
+        "env_id": env_id,
+        "units": "m",
+        "method": f"coarse grid {n_coarse} toe x {max(n_coarse - 3, 2) if has_arch else 1} arch, "
+                  f"then a {n_fine}x{n_fine if has_arch else 1} grid around the best (half a "
+                  "coarse cell each way); objective: mean steps walked on the tuning set",
+        "global": results["global"],
+        "per_slope": [{"bin": b, "slope_lo": cset.bin_edges[b], "slope_hi": cset.bin_edges[b + 1],
+                       **results[b]} for b in bins],
+        "tuning_set": {"n_conditions": len(cset), "n_per_bin": n_per_bin,
+                       "seeds": [c.seed for c in cset.conditions],
+                       "slopes": [c.slope for c in cset.conditions],
+                       "env_kwargs": cset.env_kwargs},
+        "n_heights_tried": len(scores),
+        "seconds": time.time() - t0,
+        "all_scores": [{"toe": p[0], "arch": p[1], "mean_steps": float(s.mean())}
+                       for p, s in scores.items()],
+    }
+    if out is not None:
+        save_heights_json(out, doc)
+    return doc
+
+
+def summary_line(doc: dict) -> str:
+    g = doc["global"]
+    arch = "retracted" if g["arch"] is None else f"{1000 * g['arch']:.2f} mm"
+    return (f"hand-tuned {doc['env_id']}: toe {1000 * g['toe']:.2f} mm, arch {arch}: "
+            f"{g['mean_steps']:.1f} mean steps on the tuning set "
+            f"({doc['n_heights_tried']} heights, {doc['seconds']:.0f} s)")
+
+
+def load(path: str | Path) -> dict:
+    return json.loads(Path(path).read_text())
