@@ -1,0 +1,38 @@
+# PPO hyperparameters for the toe_env walkers, in rl-baselines3-zoo's format
+# (keyed by env id; `default` is the fallback). One env step = one walking step.
+# Used by `toe-walker train --algo ppo` and by
+#   python -m rl_zoo3.train --algo ppo --env ToeWalker-v0 --gym-packages toe_env \
+#       --conf-file agents/hyperparams/ppo.yml
+# env_kwargs: the disturbance sizes of agents/conditions.py (the held-out set's).
+default: &ppo_default
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  n_envs: 4
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5)"
+
+ToeWalker-v0:
+  <<: *ppo_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+ToeWalkerToeOnly-v0:
+  <<: *ppo_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+ToeWalkerPlanar-v0:
+  <<: *ppo_default
+  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
+
+TreadmillWalker-v0:
+  <<: *ppo_default
+  n_envs: 2
+  n_steps: 128
+  env_kwargs: {launch_noise: 0.05}
