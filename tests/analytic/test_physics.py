@@ -220,3 +220,18 @@ def test_falls_never_return_nan():
     """A violent start ends as a fall with a finite state, not an exception or NaN."""
     res = Walker().step([0.5, 1.0, 0.3, 5.0, -5.0, 4.0], FootHeights(toe=0.02, arch=0.02))
     assert res.fell and np.all(np.isfinite(res.state))
+
+
+def test_mid_stance_observation_matches_reference():
+    """The mid-stance observation (theta through zero) agrees with scipy's event location."""
+    from scipy.integrate import solve_ivp
+    slope = math.radians(1.5)
+    fast, ref = Walker(slope=slope), ReferenceWalker(slope=slope)
+    res = fast.step(PAPER_INITIAL_STATE, NO_TOE)
+    ev = lambda t, y: y[0]
+    ev.terminal, ev.direction = True, -1
+    sol = solve_ivp(ref._rhs(np.zeros(3)), (0, 2), PAPER_INITIAL_STATE, method="DOP853",
+                    rtol=1e-13, atol=1e-13, events=ev)
+    assert res.mid_state[0] == pytest.approx(0.0, abs=1e-12)
+    assert res.mid_time == pytest.approx(sol.t_events[0][0], abs=1e-7)
+    np.testing.assert_allclose(res.mid_state, sol.y_events[0][0], atol=1e-6)

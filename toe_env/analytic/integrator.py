@@ -80,13 +80,42 @@ def _locate(cont, g0, g1, par, p, offsets, active, which, ytmp, gtmp):
 
 
 @_jit
+def _locate_theta_zero(cont, th0, th1, ytmp):
+    """Illinois regula falsi for theta = 0 in s in [0, 1] (th0 > 0 >= th1)."""
+    a, b = 0.0, 1.0
+    fa, fb = th0, th1
+    side = 0
+    for _ in range(100):
+        s = (a * fb - b * fa) / (fb - fa)
+        _interp(cont, s, ytmp)
+        fs = ytmp[0]
+        if fs > 0.0:
+            a, fa = s, fs
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        else:
+            b, fb = s, fs
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        if b - a < 1e-15 or fs == 0.0:
+            break
+    return b
+
+
+@_jit
 def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,
-                    rec_t, rec_y, rec_n, rec_pivot, rec_pw, pivot_world):
+                    rec_t, rec_y, rec_n, rec_pivot, rec_pw, pivot_world, mid):
     """Integrate from (t0, y0) with pivot p until a guard fires or t_end.
 
     Returns ``(code, t, y, h_last, n_rhs)``; code is the guard index, EV_TIMEOUT or
     EV_FAILURE. Accepted steps are appended to the recording buffers while there is room
     (``rec_n[0]`` counts them; ``rec_t.size == 0`` disables recording).
+
+    ``mid`` observes mid-stance: while ``mid[0] == 0``, the first time theta falls through
+    zero (the hip passes over the stance foot) is located on the dense output and stored
+    as ``mid = (1, t, y...)``. It is an observation only; integration goes on.
     """
     y = y0.copy()
     t = t0
@@ -174,6 +203,13 @@ def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,
                 if s < best_s:
                     best_s = s
                     best = j
+        if mid[0] == 0.0 and y[0] > 0.0 and ynew[0] <= 0.0:
+            s_mid = _locate_theta_zero(cont, y[0], ynew[0], ytmp)
+            if s_mid <= best_s:
+                _interp(cont, s_mid, ytmp)
+                mid[0] = 1.0
+                mid[1] = t + s_mid * h
+                mid[2:] = ytmp
         if best >= 0:
             _interp(cont, best_s, ytmp)
             if rec_t.size > 0 and rec_n[0] < rec_t.size:
@@ -211,11 +247,12 @@ def rotate_foot_vector(y, v):
 
 @_jit
 def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_pw,
-              ev_code, ev_t, ev_y, ev_yplus):
+              ev_code, ev_t, ev_y, ev_yplus, mid):
     """One walking step from a post-strike state ``y0`` (stance pivot at the heel).
 
     ``offsets``: (3, 3) foot-frame offsets of heel, toe and arch of the stance foot.
-    Events are written to ``ev_*`` (code, time, state before, state after).
+    Events are written to ``ev_*`` (code, time, state before, state after); ``mid`` (8,)
+    receives the mid-stance observation (see :func:`integrate_phase`; reset here).
 
     Returns ``(code, n_events, t, y_plus, energy_lost, heel_offset, n_nonlift, n_rhs)``:
     code is G_HEEL on a heel strike (then ``y_plus`` is the mirrored post-strike state and
@@ -226,6 +263,7 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
     p = np.zeros(3)
     pivot_world = np.zeros(3)
     active = np.ones(N_GUARDS, dtype=np.bool_)
+    mid[0] = 0.0
     y = y0.copy()
     t = 0.0
     h = 1e-3
@@ -241,7 +279,7 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         if code < 0:
             code, t, y, h, nr = integrate_phase(y, t, t_max, par, p, offsets, active, rtol,
                                                 atol, h, rec_t, rec_y, rec_n, rec_pivot,
-                                                rec_pw, pivot_world)
+                                                rec_pw, pivot_world, mid)
             n_rhs += nr
         if n_ev < MAX_EVENTS:
             ev_code[n_ev] = code
@@ -277,34 +315,4 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         return code, n_ev, t, y, lost, pivot_world, n_nonlift, n_rhs
 
 
-@_jit
-def walk_steps_fast(y0, par, offsets_seq, n_steps, rtol, atol, out_y, out_t, out_code):
-    """Many steps without recording: ``offsets_seq[i]`` is the stance foot of step i.
-
-    Fills ``out_y[i]`` (post-strike state after step i), ``out_t[i]`` (its duration),
-    ``out_code[i]``; returns the number of steps taken (stops at the first fall).
-    """
-    empty_t = np.empty(0)
-    empty_y = np.empty((0, 6))
-    empty_p = np.empty((0, 3))
-    rec_n = np.zeros(1, dtype=np.int64)
-    ev_code = np.empty(MAX_EVENTS, dtype=np.int64)
-    ev_t = np.empty(MAX_EVENTS)
-    ev_y = np.empty((MAX_EVENTS, 6))
-    ev_yp = np.empty((MAX_EVENTS, 6))
-    y = y0.copy()
-    for i in range(n_steps):
-        code, n_ev, t, yp, lost, off, nn, nr = walk_step(
-            y, par, offsets_seq[i], rtol, atol, empty_t, empty_y, rec_n, empty_p, empty_p,
-            ev_code, ev_t, ev_y, ev_yp)
-        out_y[i] = yp
-        out_t[i] = t
-        out_code[i] = code
-        if code != G_HEEL:
-            return i + 1
-        y = yp
-    return n_steps
-
-
-__all__ = ["walk_step", "walk_steps_fast", "integrate_phase", "EV_FAILURE", "MAX_EVENTS",
-           "HEEL", "P_PLANAR"]
+__all__ = ["walk_step", "integrate_phase", "EV_FAILURE", "MAX_EVENTS", "HEEL", "P_PLANAR"]

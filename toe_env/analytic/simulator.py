@@ -85,6 +85,10 @@ class StepResult:
     """Pivot switches where the old pivot would not lift (MODEL.md asks to count them)."""
     n_rhs: int
     trajectory: Trajectory | None = None
+    mid_time: float | None = None
+    """Time of mid-stance, theta falling through zero [s]; None if it never came."""
+    mid_state: np.ndarray | None = None
+    """State at mid-stance (the swing foot is in the air); None if it never came."""
 
     @property
     def step_length(self) -> float:
@@ -144,6 +148,7 @@ class Walker:
         self._ev_t = np.empty(MAX_EVENTS)
         self._ev_y = np.empty((MAX_EVENTS, 6))
         self._ev_yp = np.empty((MAX_EVENTS, 6))
+        self._mid = np.zeros(8)
         self._empty = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64),
                        np.empty((0, 3)), np.empty((0, 3)))
 
@@ -166,7 +171,7 @@ class Walker:
             rec = self._empty
         code, n_ev, t, yp, lost, heel_off, n_nonlift, n_rhs = walk_step(
             y0, self.par, off, self.rtol, self.atol, *rec,
-            self._ev_code, self._ev_t, self._ev_y, self._ev_yp)
+            self._ev_code, self._ev_t, self._ev_y, self._ev_yp, self._mid)
         events = [Event(EVENT_KINDS[int(self._ev_code[i])], float(self._ev_t[i]),
                         self._ev_y[i].copy(), self._ev_yp[i].copy())
                   for i in range(min(n_ev, MAX_EVENTS))]
@@ -180,7 +185,9 @@ class Walker:
             fell=fell, fall_reason=FALL_REASONS.get(int(code)) if fell else None,
             duration=float(t), state=np.asarray(yp).copy(), events=events,
             energy_lost=float(lost) * self.params.m_h, heel_offset=np.asarray(heel_off).copy(),
-            n_nonlift=int(n_nonlift), n_rhs=int(n_rhs), trajectory=traj)
+            n_nonlift=int(n_nonlift), n_rhs=int(n_rhs), trajectory=traj,
+            mid_time=float(self._mid[1]) if self._mid[0] else None,
+            mid_state=self._mid[2:].copy() if self._mid[0] else None)
 
     def walk(self, state, heights: FootHeights | Sequence[FootHeights], n_steps: int,
              record: bool = False) -> Walk:
