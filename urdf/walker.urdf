@@ -9,22 +9,24 @@
   <material name="belt"><color rgba="0.12 0.13 0.15 1"/></material>
   <link name="hip">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.05119245" rpy="0 0 0"/>
       <mass value="1"/>
-      <inertia ixx="0.0053301" ixy="0" ixz="0" iyy="0.0001512" iyz="0" izz="0.0053301"/>
+      <inertia ixx="0.011226236" ixy="0" ixz="0" iyy="0.00044238521" iyz="0" izz="0.010935051"/>
     </inertial>
-    <visual><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.14"/></geometry><material name="frame"/></visual>
-    <collision><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.14"/></geometry></collision>
-    <visual><origin xyz="0 0.075 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
-    <collision><origin xyz="0 0.075 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
-    <visual><origin xyz="0 -0.075 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
-    <collision><origin xyz="0 -0.075 0" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
+    <visual><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.1491658"/></geometry><material name="frame"/></visual>
+    <collision><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.1491658"/></geometry></collision>
+    <visual><origin xyz="0 0.10877305 -0.0568805" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
+    <collision><origin xyz="0 0.10877305 -0.0568805" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
+    <visual><origin xyz="0 0.10877305 -0.02844025" rpy="0 0 0"/><geometry><cylinder radius="0.003" length="0.0568805"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 -0.10877305 -0.0568805" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
+    <collision><origin xyz="0 -0.10877305 -0.0568805" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
+    <visual><origin xyz="0 -0.10877305 -0.02844025" rpy="0 0 0"/><geometry><cylinder radius="0.003" length="0.0568805"/></geometry><material name="frame"/></visual>
   </link>
   <link name="left_thigh">
     <inertial>
       <origin xyz="0 0 -0.065" rpy="0 0 0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.00014333333" ixy="0" ixz="0" iyy="0.00014333333" iyz="0" izz="5e-06"/>
+      <mass value="0.048422785"/>
+      <inertia ixx="6.9405992e-05" ixy="0" ixz="0" iyy="6.9405992e-05" iyz="0" izz="2.4211393e-06"/>
     </inertial>
     <visual><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry></collision>
@@ -32,7 +34,7 @@
   <joint name="left_hip" type="revolute">
     <parent link="hip"/>
     <child link="left_thigh"/>
-    <origin xyz="0 0.06 0" rpy="0 0 0"/>
+    <origin xyz="0 0.064582899 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -40,8 +42,8 @@
   <link name="left_shank">
     <inertial>
       <origin xyz="0 0 -0.06" rpy="0 0 0"/>
-      <mass value="0.06"/>
-      <inertia ixx="7.35e-05" ixy="0" ixz="0" iyy="7.35e-05" iyz="0" izz="3e-06"/>
+      <mass value="0.049305271"/>
+      <inertia ixx="6.0398957e-05" ixy="0" ixz="0" iyy="6.0398957e-05" iyz="0" izz="2.4652636e-06"/>
     </inertial>
     <visual><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry></collision>
@@ -59,13 +61,13 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="1.5416667e-05" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="2.1666667e-05"/>
+      <inertia ixx="1.4602442e-05" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="2.0852442e-05"/>
     </inertial>
-    <collision><origin xyz="0 0.025 0.1" rpy="0 0 0"/><geometry><sphere radius="0.12"/></geometry></collision>
-    <visual><origin xyz="0 0.025 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <collision><origin xyz="0 -0.025 0.1" rpy="0 0 0"/><geometry><sphere radius="0.12"/></geometry></collision>
-    <visual><origin xyz="0 -0.025 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <visual><origin xyz="0.01 0 -0.01" rpy="0 0 0"/><geometry><box size="0.08 0.058 0.004"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.019301051 0.019762474 0.23383973" rpy="0 0 0"/><geometry><sphere radius="0.25383973"/></geometry></collision>
+    <visual><origin xyz="0.019301051 0.019762474 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.019301051 -0.028586357 0.23383973" rpy="0 0 0"/><geometry><sphere radius="0.25383973"/></geometry></collision>
+    <visual><origin xyz="0.019301051 -0.028586357 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <visual><origin xyz="0.029301051 -0.0044119413 -0.01" rpy="0 0 0"/><geometry><box size="0.08 0.056348831 0.004"/></geometry><material name="sole"/></visual>
     <visual><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><cylinder radius="0.006" length="0.02"/></geometry><material name="leg"/></visual>
   </link>
   <joint name="left_ankle" type="fixed">
@@ -86,7 +88,7 @@
   <joint name="left_toe_pin" type="prismatic">
     <parent link="left_foot"/>
     <child link="left_toe_pin"/>
-    <origin xyz="0.05 0 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.069301051 -0.0044119413 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -104,7 +106,7 @@
   <joint name="left_arch_pin" type="prismatic">
     <parent link="left_foot"/>
     <child link="left_arch_pin"/>
-    <origin xyz="0 0.045 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.019301051 0.039762474 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -112,8 +114,8 @@
   <link name="right_thigh">
     <inertial>
       <origin xyz="0 0 -0.065" rpy="0 0 0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.00014333333" ixy="0" ixz="0" iyy="0.00014333333" iyz="0" izz="5e-06"/>
+      <mass value="0.048422785"/>
+      <inertia ixx="6.9405992e-05" ixy="0" ixz="0" iyy="6.9405992e-05" iyz="0" izz="2.4211393e-06"/>
     </inertial>
     <visual><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry></collision>
@@ -121,7 +123,7 @@
   <joint name="right_hip" type="revolute">
     <parent link="hip"/>
     <child link="right_thigh"/>
-    <origin xyz="0 -0.06 0" rpy="0 0 0"/>
+    <origin xyz="0 -0.064582899 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -129,8 +131,8 @@
   <link name="right_shank">
     <inertial>
       <origin xyz="0 0 -0.06" rpy="0 0 0"/>
-      <mass value="0.06"/>
-      <inertia ixx="7.35e-05" ixy="0" ixz="0" iyy="7.35e-05" iyz="0" izz="3e-06"/>
+      <mass value="0.049305271"/>
+      <inertia ixx="6.0398957e-05" ixy="0" ixz="0" iyy="6.0398957e-05" iyz="0" izz="2.4652636e-06"/>
     </inertial>
     <visual><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry></collision>
@@ -148,13 +150,13 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="1.5416667e-05" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="2.1666667e-05"/>
+      <inertia ixx="1.4602442e-05" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="2.0852442e-05"/>
     </inertial>
-    <collision><origin xyz="0 -0.025 0.1" rpy="0 0 0"/><geometry><sphere radius="0.12"/></geometry></collision>
-    <visual><origin xyz="0 -0.025 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <collision><origin xyz="0 0.025 0.1" rpy="0 0 0"/><geometry><sphere radius="0.12"/></geometry></collision>
-    <visual><origin xyz="0 0.025 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <visual><origin xyz="0.01 0 -0.01" rpy="0 0 0"/><geometry><box size="0.08 0.058 0.004"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.019301051 -0.019762474 0.23383973" rpy="0 0 0"/><geometry><sphere radius="0.25383973"/></geometry></collision>
+    <visual><origin xyz="0.019301051 -0.019762474 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.019301051 0.028586357 0.23383973" rpy="0 0 0"/><geometry><sphere radius="0.25383973"/></geometry></collision>
+    <visual><origin xyz="0.019301051 0.028586357 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <visual><origin xyz="0.029301051 0.0044119413 -0.01" rpy="0 0 0"/><geometry><box size="0.08 0.056348831 0.004"/></geometry><material name="sole"/></visual>
     <visual><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><cylinder radius="0.006" length="0.02"/></geometry><material name="leg"/></visual>
   </link>
   <joint name="right_ankle" type="fixed">
@@ -175,7 +177,7 @@
   <joint name="right_toe_pin" type="prismatic">
     <parent link="right_foot"/>
     <child link="right_toe_pin"/>
-    <origin xyz="0.05 0 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.069301051 0.0044119413 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -193,7 +195,7 @@
   <joint name="right_arch_pin" type="prismatic">
     <parent link="right_foot"/>
     <child link="right_arch_pin"/>
-    <origin xyz="0 -0.045 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.019301051 -0.039762474 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>

@@ -96,7 +96,7 @@ class WalkerParams(_Validated):
 
     # --- legs -----------------------------------------------------------------------
     hip_half_width: float = _p(
-        0.06, "m", 0.02, 0.095,
+        0.06458289889835347, "m", 0.02, 0.095,
         "lateral distance from the walker's midline to each leg's axis (the paper gives"
         " 200 mm overall width; the feet and pins take the rest)")
     thigh_length: float = _p(0.13, "m", 0.05, 0.25, "hip axis to knee axis")
@@ -105,8 +105,8 @@ class WalkerParams(_Validated):
         0.02, "m", 0.005, 0.06, "ankle to the lowest point of the sole runners, leg upright")
     hip_radius: float = _p(0.012, "m", 0.005, 0.03, "radius of the hip axle")
     leg_radius: float = _p(0.01, "m", 0.004, 0.025, "radius of thigh and shank (collision)")
-    thigh_mass: float = _p(0.10, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
-    shank_mass: float = _p(0.06, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
+    thigh_mass: float = _p(0.048422785178309516, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
+    shank_mass: float = _p(0.049305271120832064, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
     foot_mass: float = _p(0.05, "kg", 0.005, 0.5, "foot mass, centre at the ankle")
     hip_mass: float = _p(0.10, "kg", 0.01, 2.0, "mass of the hip axle without added weights")
     # --- the paper's added weights (0.45 kg each) ------------------------------------
@@ -120,11 +120,11 @@ class WalkerParams(_Validated):
         metadata={"doc": "where the weights sit: 'hip' (on the axle) or 'thigh' (one per"
                   " thigh, weight_count must be 2)"})
     weight_lateral: float = _p(
-        0.075, "m", 0.0, 0.15,
+        0.10877305070939738, "m", 0.0, 0.15,
         "lateral distance of each weight from the midline (on the hip axle; the paper"
         " does not say where the pink parts sit)")
     weight_drop: float = _p(
-        0.0, "m", -0.05, 0.15,
+        0.05688049984823416, "m", -0.05, 0.15,
         "how far below the hip axis each weight hangs (positive down); it hangs on a"
         " rod fixed to the axle, so it raises roll inertia without a pendulum of its own")
     weight_forward: float = _p(
@@ -132,15 +132,15 @@ class WalkerParams(_Validated):
     weight_radius: float = _p(0.02, "m", 0.005, 0.05, "radius of each weight (a sphere)")
     # --- feet ---------------------------------------------------------------------------
     sole_radius: float = _p(
-        0.12, "m", 0.02, 1.0,
+        0.2538397302392176, "m", 0.02, 1.0,
         "radius of the rounded arch soles (sphere caps); 'slightly rounded' in the paper")
     foot_width: float = _p(
-        0.05, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
+        0.048348830538196705, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
     foot_inset: float = _p(
-        0.0, "m", -0.05, 0.08,
+        0.004411941263907156, "m", -0.05, 0.08,
         "lateral offset of the foot's centre from the leg axis towards the midline")
     foot_forward: float = _p(
-        0.0, "m", -0.05, 0.08,
+        0.01930105096535993, "m", -0.05, 0.08,
         "forward offset of the runners' lowest point from the leg axis (McGeer's foot"
         " offset)")
     # --- pins ---------------------------------------------------------------------------
@@ -160,7 +160,7 @@ class WalkerParams(_Validated):
     # --- contact ------------------------------------------------------------------------
     sole_friction: float = _p(1.0, "-", 0.0, 3.0, "friction coefficient of soles and pins")
     spinning_friction: float = _p(
-        0.002, "m", 0.0, 0.1,
+        0.021952497450429626, "m", 0.0, 0.1,
         "torsional friction of soles (a real runner has a small contact patch)")
 
     def _check_relations(self) -> None:

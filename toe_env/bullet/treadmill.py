@@ -79,8 +79,8 @@ class Treadmill:
         """x of a world point in the belt's frame (the frame moving with the surface) [m]."""
         return world_x + self.travel
 
-    def match(self, walker_speed: float, walker_x: float, gain: float = 0.3,
-              centre_gain: float = 0.5, step_time: float = 0.3) -> None:
+    def match(self, walker_speed: float, walker_x: float, gain: float = 0.1,
+              centre_gain: float = 0.05, step_time: float = 0.3) -> None:
         """Move the belt speed towards the walker's speed relative to the belt, with a small
         correction that brings the walker back to x = 0 (called once per heel strike)."""
         if not math.isfinite(walker_speed) or not math.isfinite(walker_x):
