@@ -33,6 +33,7 @@ DEFAULT_SLOPE_RANGE_PLANAR = (0.004, 0.012)
 SLOPE_LIMIT = 0.5
 
 _GAIT_CACHE_SIZE = 128
+_NO_PUSH = (0.0, 0.0)
 
 
 class ToeWalkerEnv(gym.Env):
@@ -274,6 +275,10 @@ class ToeWalkerEnv(gym.Env):
         if self.planar:
             noise[[2, 5]] = 0.0
         self.init_noise = noise
+        self._has_noise = bool(np.any(noise > 0))
+        self._paper_state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
+        if self.planar:
+            self._paper_state[[2, 5]] = 0.0
 
         self._toe_range = self.params.toe_height_range()
         self._arch_range = self.params.arch_height_range()
@@ -330,6 +335,7 @@ class ToeWalkerEnv(gym.Env):
                                             np.array(high, dtype=np.float32), dtype=np.float32)
         self._obs_low = self.observation_space.low.astype(np.float64)
         self._obs_high = self.observation_space.high.astype(np.float64)
+        self._obs_buf = np.empty(self.observation_space.shape, dtype=np.float64)
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
@@ -399,21 +405,23 @@ class ToeWalkerEnv(gym.Env):
         return FootHeights(toe=float(toe), arch=float(arch) if self.use_arch else None)
 
     def _heights_from_action(self, action) -> FootHeights:
-        a = np.asarray(action, dtype=np.float64)
+        # Plain float arithmetic: this runs every step and numpy's clip costs more than
+        # the rest of the env's bookkeeping.
+        a = np.asarray(action)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape} "
                              f"({'toe, arch' if self.use_arch else 'toe'}), got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
-        frac = 0.5 * (a + 1.0)
+        vals = a.tolist()
+        for v in vals:
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"action must be finite real numbers, got {vals}")
         lo, hi = self._toe_range
-        toe = lo + frac[0] * (hi - lo)
+        toe = lo + 0.5 * (min(1.0, max(-1.0, vals[0])) + 1.0) * (hi - lo)
         arch = None
         if self.use_arch:
             lo, hi = self._arch_range
-            arch = lo + frac[1] * (hi - lo)
-        return FootHeights(toe=float(toe), arch=None if arch is None else float(arch))
+            arch = lo + 0.5 * (min(1.0, max(-1.0, vals[1])) + 1.0) * (hi - lo)
+        return FootHeights(toe=toe, arch=arch)
 
     def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
         key = (slope, heights.toe, heights.arch)
@@ -427,20 +435,25 @@ class ToeWalkerEnv(gym.Env):
         return self._gait_cache[key]
 
     def _obs(self, state: np.ndarray) -> np.ndarray:
-        parts = [state[self._idx], [self._heights.toe]]
+        buf = self._obs_buf
+        n = len(self._idx)
+        if self.planar:
+            buf[:n] = state[self._idx]
+        else:
+            buf[:6] = state
+        buf[n] = self._heights.toe
         if self.use_arch:
-            parts.append([self._heights.arch])
+            buf[n + 1] = self._heights.arch
         if self.observe_slope:
-            parts.append([self._slope])
-        obs = np.concatenate([np.asarray(p, dtype=np.float64) for p in parts])
-        obs = np.clip(obs, self._obs_low, self._obs_high)
-        return obs.astype(np.float32)
+            buf[-1] = self._slope
+        np.maximum(buf, self._obs_low, out=buf)
+        np.minimum(buf, self._obs_high, out=buf)
+        return buf.astype(np.float32)  # a new array every time
 
-    def _push(self) -> np.ndarray:
+    def _push(self) -> tuple[float, float]:
         """Maybe push the hip; returns the hip velocity change (forward, lateral) [m/s]."""
-        dv = np.zeros(2)
         if self.push_prob <= 0.0 or self.np_random.random() >= self.push_prob:
-            return dv
+            return _NO_PUSH
         dv = self.np_random.normal(0.0, self.push_std, size=2)
         if self.planar:
             dv[1] = 0.0
@@ -454,15 +467,15 @@ class ToeWalkerEnv(gym.Env):
         new = self._state.copy()
         new[3] += d_thd
         new[5] += d_ald
-        if np.all(np.isfinite(new)):
+        if np.isfinite(new).all():
             self._state = new
-        return dv
+        return (float(dv[0]), float(dv[1]))
 
     # ---------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"slope", "state", "heights"}
+        options = options or {}
+        unknown = [k for k in options if k not in ("slope", "state", "heights")]
         if unknown:
             raise ValueError(f"reset options: unknown keys {sorted(unknown)} "
                              "(use 'slope', 'state', 'heights')")
@@ -474,7 +487,8 @@ class ToeWalkerEnv(gym.Env):
         else:
             slope = float(self.np_random.uniform(*self.slope_range))
         self._slope = slope
-        self._walker = Walker(self.params, slope)
+        if self._walker is None or self._walker.slope != slope:  # one Walker per slope
+            self._walker = Walker(self.params, slope)
         self._heights = (self._parse_heights(options["heights"], "options['heights']")
                          if "heights" in options else self.init_heights)
 
@@ -487,7 +501,7 @@ class ToeWalkerEnv(gym.Env):
                 full[self._idx] = st
                 st = full
             try:
-                state = validate_state(st, self.params)
+                state = validate_state(st, self.params).copy()
             except InvalidParameterError as err:
                 raise ValueError(f"options['state']: {err}") from None
             source = "options"
@@ -501,18 +515,16 @@ class ToeWalkerEnv(gym.Env):
                 else:
                     source = "paper_fallback"
             if state is None:
-                state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
-                if self.planar:
-                    state[[2, 5]] = 0.0
-            if np.any(self.init_noise > 0):
+                state = self._paper_state.copy()
+            if self._has_noise:
                 state = state + self.np_random.normal(0.0, 1.0, size=6) * self.init_noise
                 lim = 0.5 * math.pi - 1e-3
                 state[0] = np.clip(state[0], -lim, lim)
                 state[2] = np.clip(state[2], -lim, lim)
-        self._state = np.asarray(state, dtype=float)
+        self._state = state
         self._fallen = False
         self._last_result = None
-        self._last_start = self._state.copy()
+        self._last_start = state
         self._last_heights = self._heights
         info = {"slope": slope, "toe_height": self._heights.toe,
                 "arch_height": self._heights.arch, "initial_state_source": source,
@@ -532,7 +544,7 @@ class ToeWalkerEnv(gym.Env):
         stance = self._heights
         res = self._walker.step(start, stance, record=self.render_mode is not None)
         fell, reason = res.fell, res.fall_reason
-        if not fell and not np.all(np.isfinite(res.state)):
+        if not fell and not np.isfinite(res.state).all():
             fell, reason = True, "non_finite_state"
         self._last_result, self._last_start, self._last_heights = res, start, stance
 
@@ -546,7 +558,7 @@ class ToeWalkerEnv(gym.Env):
             self._fallen = True
             parts["reward_fall"] = 0.0 - self.fall_penalty
             step_length, speed = 0.0, 0.0
-            if np.all(np.isfinite(res.state)):
+            if np.isfinite(res.state).all():
                 self._state = np.asarray(res.state, dtype=float)
         else:
             self._state = np.asarray(res.state, dtype=float)
@@ -573,7 +585,7 @@ class ToeWalkerEnv(gym.Env):
             "n_nonlift": int(res.n_nonlift),
             "slope": self._slope,
             "fall_reason": reason if fell else None,
-            "push": (float(push[0]), float(push[1])),
+            "push": push,
             "target_gait": self._target is not None,
             **parts,
         }
