@@ -1,0 +1,79 @@
+"""The ``toe-walker simulate`` and ``gait`` commands."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE, Walker
+from toe_env.cli import main
+
+
+def test_simulate_default_is_the_papers_experiment(capsys):
+    assert main(["simulate", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["initial_state"] == pytest.approx(list(PAPER_INITIAL_STATE))
+    assert out["slope_rad"] == pytest.approx(np.radians(1.5))
+    assert out["heights"]["toe"] == pytest.approx(PAPER_TOE.toe)
+    # the events are the simulator's, with times accumulated over the steps
+    walk = Walker().walk(PAPER_INITIAL_STATE, PAPER_TOE, 2)
+    kinds = [e.kind for s in walk.steps for e in s.events]
+    assert [e["kind"] for e in out["events"]] == kinds
+    assert out["events"][0]["time"] == pytest.approx(walk.steps[0].events[0].time)
+    assert out["steps_completed"] == walk.n_steps
+
+
+def test_simulate_text_flags_and_plot(tmp_path, capsys):
+    png = tmp_path / "walk.png"
+    assert main(["simulate", "--toe-height", "none", "--arch-height", "0.01", "--slope-deg", "2",
+                 "--steps", "3", "--param", "k=0.45", "--plot", str(png)]) == 0
+    text = capsys.readouterr().out
+    assert "heel_strike" in text and "toe_contact" not in text
+    assert png.stat().st_size > 10_000
+
+
+def test_simulate_planar_with_state(capsys):
+    assert main(["simulate", "--planar", "--slope-rad", "0.009", "--toe-height", "none",
+                 "--state", "0.2003", "0.4006", "0", "-0.6255", "-0.0495", "0", "--steps", "5",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["steps_completed"] == 5 and not out["fell"]
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["simulate", "--toe-height", "-0.1"], "non-negative"),
+    (["simulate", "--param", "k=abc"], "not a number"),
+    (["simulate", "--param", "zz=1"], "NAME=VALUE"),
+])
+def test_simulate_rejects_bad_flags(argv, msg, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert msg in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["simulate", "--param", "l=-1"], "l = -1.0 m is outside"),
+    (["simulate", "--toe-height", "0.5"], "toe height"),
+    (["simulate", "--state", "nan", "0", "0", "0", "0", "0"], "non-finite"),
+    (["gait", "--planar"], "--slope-rad"),
+])
+def test_invalid_values_give_clear_errors(argv, msg, capsys):
+    assert main(argv) == 2
+    assert msg in capsys.readouterr().err
+
+
+def test_gait_reports_failure_cleanly(capsys):
+    """The 3D walker with the paper's k from its initial state has no gait in reach."""
+    code = main(["gait", "--slope-deg", "1.5", "--guess", *map(str, PAPER_INITIAL_STATE), "--json"])
+    assert code == 1
+    assert json.loads(capsys.readouterr().out)["found"] is False
+
+
+def test_console_script_runs():
+    out = subprocess.run([sys.executable, "-m", "toe_env.cli", "simulate", "--steps", "1"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "heel_strike" in out.stdout
