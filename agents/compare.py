@@ -184,8 +184,9 @@ def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, tim
     if nt is not None:
         lines += ["Note: the env's action cannot retract the toe, so 'no toe' is the highest "
                   f"toe and arch of the action range; toe contacts in its episodes: "
-                  f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']} (0 means it "
-                  "behaved as retracted). All policies start from the same state with the "
+                  f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']} (counted over "
+                  "every stance, the first included, which carries the env's default paper toe "
+                  "for all policies). All policies start from the same state with the "
                   "env's default first-stance heights.", ""]
     lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items()), "",
               "Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "

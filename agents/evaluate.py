@@ -191,7 +191,7 @@ def summarise(episodes: Sequence[Episode], cset: ConditionSet) -> list[dict]:
                 rows.append({"policy": p, "condition": cset.bin_label(b), "bin": b,
                              "slope_deg": float(np.mean([math.degrees(e.slope) for e in eb])),
                              **summarise_group(eb)})
-        rows.append({"policy": p, "condition": "all", "bin": -1, "slope_deg": float("nan"),
+        rows.append({"policy": p, "condition": "all", "bin": -1, "slope_deg": None,
                      **summarise_group(mine)})
     return rows
 

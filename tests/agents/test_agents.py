@@ -1,0 +1,195 @@
+"""Tests of the agents package on tiny budgets (planar env: fast episodes)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import toe_env
+from agents import conditions as C
+from agents import evaluate as E
+from agents import policies as P
+from agents.train import RunDirError, latest_checkpoint, load_hyperparams, resume, train
+from toe_env.cli import main
+
+ENV = "ToeWalkerPlanar-v0"
+
+
+def test_condition_sets_are_disjoint():
+    ev = C.evaluation_set(ENV, n_per_bin=5)
+    tu = C.tuning_set(ENV, n_per_bin=4)
+    assert {c.seed for c in ev.conditions}.isdisjoint({c.seed for c in tu.conditions})
+    assert {c.slope for c in ev.conditions}.isdisjoint({c.slope for c in tu.conditions})
+    lo, hi = C.slope_range(ENV)
+    assert all(lo <= c.slope <= hi for c in ev.conditions + tu.conditions)
+    # Extending the set keeps the episodes already in it.
+    assert set(ev.conditions) <= set(C.evaluation_set(ENV, n_per_bin=8).conditions)
+    with pytest.raises(ValueError, match="overlaps the evaluation seed range"):
+        C.check_training_seed(C.EVAL_SEED_BASE + 3)
+
+
+def test_unknown_env_id_is_named():
+    with pytest.raises(ValueError, match="unknown env id 'Nope-v0'"):
+        C.evaluation_set("Nope-v0")
+    assert main(["evaluate", "--env", "Nope-v0", "--policy", "none"]) == 2
+
+
+def test_bootstrap_is_seeded():
+    x = np.arange(30.0)
+    assert E.bootstrap_ci(x) == E.bootstrap_ci(x)
+    lo, hi = E.bootstrap_ci(x)
+    assert lo < x.mean() < hi
+
+
+def test_evaluator_is_deterministic():
+    cset = C.evaluation_set(ENV, n_per_bin=2)
+    pol = P.FixedHeights(0.025)
+    a = E.summarise(E.run_policy(ENV, pol, cset), cset)
+    b = E.summarise(E.run_policy(ENV, P.FixedHeights(0.025), cset), cset)
+    assert a == b
+
+
+def test_fixed_heights_equals_manual_rollout():
+    cset = C.evaluation_set(ENV, n_per_bin=2)
+    toe = 0.03
+    eps = E.run_policy(ENV, P.FixedHeights(toe), cset)
+    env = gym.make(ENV, **cset.env_kwargs)
+    lo, hi = env.unwrapped.params.toe_height_range()
+    action = np.array([2 * (toe - lo) / (hi - lo) - 1], dtype=np.float32)
+    for c, ep in zip(cset.conditions, eps):
+        obs, info = env.reset(seed=c.seed, options={"slope": c.slope})
+        steps, lengths = 0, []
+        while True:
+            obs, r, term, trunc, info = env.step(action)
+            if term:
+                ending = info["fall_reason"]
+                break
+            steps += 1
+            lengths.append(info["speed"])
+            if trunc:
+                ending = "step_limit"
+                break
+        assert (steps, ending) == (ep.steps, ep.ending)
+        if lengths:
+            assert ep.speed == pytest.approx(np.mean(lengths))
+        assert ep.mean_toe == pytest.approx(toe, abs=1e-9) or steps == 0
+
+
+def test_tune_and_evaluate_commands(tmp_path):
+    out = tmp_path / "heights.json"
+    assert main(["tune-heights", "--env", ENV, "--out", str(out), "--n-coarse", "3",
+                 "--n-fine", "2", "--n-per-bin", "1", "--no-progress"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["kind"] == "hand_tuned_heights" and len(doc["per_slope"]) == C.N_SLOPE_BINS
+    ev = tmp_path / "eval"
+    assert main(["evaluate", "--env", ENV, "--policy", "none", "--policy", "paper",
+                 "--policy", str(out), "--policy", f"{out}:per-slope", "--n-per-bin", "1",
+                 "--out", str(ev), "--no-progress"]) == 0
+    summary = json.loads((ev / "summary.json").read_text())["summary"]
+    assert {r["policy"] for r in summary} == {"no toe", "paper toe", "hand-tuned",
+                                              "hand-tuned per slope"}
+    assert (ev / "summary.csv").exists() and (ev / "episodes.csv").exists()
+
+
+def test_bad_policy_file(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(P.PolicyError, match="not valid JSON"):
+        P.load_policy(str(bad), ENV)
+    bad.write_text(json.dumps({"kind": "other"}))
+    with pytest.raises(P.PolicyError, match="not a tune-heights file"):
+        P.load_policy(str(bad), ENV)
+    with pytest.raises(P.PolicyError, match="does not exist"):
+        P.load_policy(str(tmp_path / "missing.json"), ENV)
+    with pytest.raises(P.PolicyError, match="no hand-tuned heights"):
+        P.load_policy("hand-tuned", ENV, runs_root=tmp_path)
+
+
+def test_unknown_algo_and_missing_run_dir(tmp_path):
+    with pytest.raises(ValueError, match="unknown algo 'dqn'"):
+        train(ENV, "dqn", run_dir=tmp_path / "x")
+    assert main(["train", "--env", ENV, "--algo", "dqn"]) == 2
+    with pytest.raises(RunDirError, match="does not exist"):
+        resume(tmp_path / "nowhere")
+    assert main(["train", "--resume", str(tmp_path / "nowhere")]) == 2
+    with pytest.raises(KeyError, match="no hyperparameters"):
+        load_hyperparams("ppo", ENV, conf_file=_write(tmp_path / "c.yml", "Other-v0: {}\n"))
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def test_train_resume_same_timesteps_and_checkpoints_load(tmp_path):
+    kw = dict(n_timesteps=2048, n_envs=2, checkpoint_freq=512, progress=False)
+    full = train(ENV, "ppo", run_dir=tmp_path / "full", **kw)
+    cut = train(ENV, "ppo", run_dir=tmp_path / "cut", **kw)
+    # Simulate a run cut off after its 1024-step checkpoint.
+    ck = tmp_path / "cut" / "checkpoints"
+    for f in list(ck.iterdir()):
+        n = int(f.stem.split("_")[-2])
+        if n > 1024:
+            f.unlink()
+    for name in ("model.zip", "vecnormalize.pkl", "state.json"):
+        (tmp_path / "cut" / name).unlink()
+    assert latest_checkpoint(tmp_path / "cut")["num_timesteps"] == 1024
+    assert main(["train", "--resume", str(tmp_path / "cut"), "--no-progress"]) == 0
+    state = json.loads((tmp_path / "cut" / "state.json").read_text())
+    assert state == {"num_timesteps": full.num_timesteps, "complete": True}
+    assert cut.num_timesteps == full.num_timesteps == 2048
+    run = tmp_path / "cut"
+    for name in ("config.yml", "command.txt", "versions.json", "model.zip", "vecnormalize.pkl"):
+        assert (run / name).exists(), name
+    assert len((run / "command.txt").read_text().splitlines()) == 2
+    # Every checkpoint loads, with its VecNormalize stats, and acts.
+    cset = C.evaluation_set(ENV, n_per_bin=1)
+    for f in sorted(ck.glob("model_*_steps.zip")):
+        pol = P.SB3Policy(run, checkpoint=f)
+        assert pol.obs_rms is not None
+        E.run_policy(ENV, pol, cset)
+    # The final policy through the CLI.
+    assert main(["evaluate", "--env", ENV, "--policy", str(run), "--n-per-bin", "1",
+                 "--out", str(tmp_path / "ev"), "--no-progress"]) == 0
+    with pytest.raises(P.PolicyError, match="trained on"):
+        P.load_policy(str(run), "ToeWalker-v0")
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_off_policy_train(tmp_path, algo):
+    res = train(ENV, algo, run_dir=tmp_path / algo, n_timesteps=300, checkpoint_freq=100,
+                progress=False, extra_env_kwargs=None)
+    assert res.num_timesteps >= 300
+    assert list((tmp_path / algo / "checkpoints").glob("replay_buffer_*_steps.pkl"))
+
+
+def test_compare_tiny(tmp_path):
+    out = tmp_path / "report"
+    assert main(["compare", "--env", ENV, "--budget", "tiny", "--out", str(out),
+                 "--runs-root", str(tmp_path / "runs"), "--no-progress"]) == 0
+    for name in ("README.md", "summary.csv", "summary.json", "steps_vs_slope.png",
+                 "example_trajectories.png", "hand_tuned_heights.json"):
+        assert (out / name).exists(), name
+    text = (out / "README.md").read_text()
+    assert "| PPO" in text and "hand-tuned" in text
+
+
+def test_rl_zoo3_trains_with_shipped_conf(tmp_path):
+    from agents.train import hyperparams_path
+
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", ENV,
+           "--gym-packages", "toe_env", "--conf-file", str(hyperparams_path("ppo")),
+           "--n-timesteps", "1024", "--log-folder", str(tmp_path), "--eval-freq", "-1",
+           "--seed", "1"]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=170,
+                         env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert list(tmp_path.rglob(f"{ENV}.zip"))
