@@ -48,47 +48,29 @@ def _interp(cont, s, out):
             cont[2, i] + s * (cont[3, i] + (1.0 - s) * cont[4, i])))
 
 
+#: ``which`` value of :func:`_locate` for theta itself (the mid-stance observation).
+THETA = -1
+
+
 @_jit
 def _guard_at(cont, s, par, p, offsets, active, which, ytmp, gtmp):
     _interp(cont, s, ytmp)
+    if which == THETA:
+        return ytmp[0]
     guards(ytmp, par, p, offsets, active, gtmp)
     return gtmp[which]
 
 
 @_jit
 def _locate(cont, g0, g1, par, p, offsets, active, which, ytmp, gtmp):
-    """Illinois regula falsi for the guard's zero in s in [0, 1] (g0 > 0 >= g1)."""
+    """Illinois regula falsi for the guard's zero in s in [0, 1] (g0 > 0 >= g1); the guard
+    is ``guards()[which]``, or theta for ``which == THETA``."""
     a, b = 0.0, 1.0
     fa, fb = g0, g1
     side = 0
     for _ in range(100):
         s = (a * fb - b * fa) / (fb - fa)
         fs = _guard_at(cont, s, par, p, offsets, active, which, ytmp, gtmp)
-        if fs > 0.0:
-            a, fa = s, fs
-            if side == 1:
-                fb *= 0.5
-            side = 1
-        else:
-            b, fb = s, fs
-            if side == -1:
-                fa *= 0.5
-            side = -1
-        if b - a < 1e-15 or fs == 0.0:
-            break
-    return b
-
-
-@_jit
-def _locate_theta_zero(cont, th0, th1, ytmp):
-    """Illinois regula falsi for theta = 0 in s in [0, 1] (th0 > 0 >= th1)."""
-    a, b = 0.0, 1.0
-    fa, fb = th0, th1
-    side = 0
-    for _ in range(100):
-        s = (a * fb - b * fa) / (fb - fa)
-        _interp(cont, s, ytmp)
-        fs = ytmp[0]
         if fs > 0.0:
             a, fa = s, fs
             if side == 1:
@@ -204,7 +186,7 @@ def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,
                     best_s = s
                     best = j
         if mid[0] == 0.0 and y[0] > 0.0 and ynew[0] <= 0.0:
-            s_mid = _locate_theta_zero(cont, y[0], ynew[0], ytmp)
+            s_mid = _locate(cont, y[0], ynew[0], par, p, offsets, active, THETA, ytmp, gtmp)
             if s_mid <= best_s:
                 _interp(cont, s_mid, ytmp)
                 mid[0] = 1.0
