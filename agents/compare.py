@@ -173,13 +173,13 @@ def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, tim
     if best_agent:
         a, f = overall[best_agent], overall[best_fixed]
         ratio = a["mean_steps"] / f["mean_steps"] if f["mean_steps"] > 0 else float("inf")
-        sep = a["ci_low"] > f["ci_high"]
+        sep = a["ci_low"] > f["ci_high"] or a["ci_high"] < f["ci_low"]
         lines += ["## Goal: agents at least twice the best fixed heights", "",
                   f"Best agent {best_agent}: {a['mean_steps']:.1f} steps "
                   f"[{a['ci_low']:.1f}, {a['ci_high']:.1f}]; best fixed {best_fixed}: "
                   f"{f['mean_steps']:.1f} [{f['ci_low']:.1f}, {f['ci_high']:.1f}]. "
                   f"Ratio {ratio:.2f}; CIs {'do not overlap' if sep else 'overlap'}. "
-                  f"Goal {'met' if ratio >= 2 and sep else 'NOT met'}.", ""]
+                  f"Goal {'met' if ratio >= 2 and sep and a['ci_low'] > f['ci_high'] else 'NOT met'}.", ""]
     nt = overall.get("no toe")
     if nt is not None:
         lines += ["Note: the env's action cannot retract the toe, so 'no toe' is the highest "
