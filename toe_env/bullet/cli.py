@@ -15,8 +15,10 @@ import math
 import sys
 
 from toe_env.bullet.params import SimParams, WalkerParams
-from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
-from toe_env.bullet.walk import TreadmillWalk
+
+# pybullet (behind toe_env.bullet.walk and .tuned) is imported only when a bullet walk
+# runs: importing it prints a banner on stdout, which would spoil the analytic commands'
+# --json output when the parser is built.
 
 
 def _belt_speed(text: str) -> float | str:
@@ -66,6 +68,9 @@ def run_simulate(args: argparse.Namespace, out=None) -> int:
     """Run a passive walk as ``args`` says; print every heel strike. Returns 0 (or 2 on
     bad input)."""
     out = out or sys.stdout
+    from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
+    from toe_env.bullet.walk import TreadmillWalk
+
     wp = WalkerParams()
     try:
         toe = _height(getattr(args, "toe_height", None), TUNED_PINS[0], wp.toe_travel, "toe-height")
