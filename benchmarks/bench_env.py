@@ -19,12 +19,13 @@ Scenarios:
 
 Usage::
 
-    python benchmarks/bench_env.py [--steps 3000] [--repeats 5]
+    python benchmarks/bench_env.py [--steps 3000] [--repeats 5] [--cpu 0]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import gymnasium as gym
@@ -81,7 +82,10 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--cpu", type=int, default=None, help="pin the process to this core")
     args = ap.parse_args(argv)
+    if args.cpu is not None:
+        os.sched_setaffinity(0, {args.cpu})
     print(f"{'scenario':<12} {'env steps/s':>12} {'raw steps/s':>12} {'overhead':>9} "
           f"{'env cost/step':>14}")
     for name in ("planar-gait", "3d-paper"):

@@ -295,6 +295,8 @@ class ToeWalkerEnv(gym.Env):
         if reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
         self.reward_mode = reward
+        self._extra_key = {"steps": None, "gait_tracking": "reward_tracking",
+                           "speed": "reward_speed"}[reward]
         for name, value in (("fall_penalty", fall_penalty), ("tracking_weight", tracking_weight),
                             ("target_speed", target_speed), ("speed_weight", speed_weight),
                             ("push_std", push_std)):
@@ -548,31 +550,27 @@ class ToeWalkerEnv(gym.Env):
             fell, reason = True, "non_finite_state"
         self._last_result, self._last_start, self._last_heights = res, start, stance
 
-        parts = {"reward_alive": 0.0, "reward_fall": 0.0}
-        if self.reward_mode == "gait_tracking":
-            parts["reward_tracking"] = 0.0
-        elif self.reward_mode == "speed":
-            parts["reward_speed"] = 0.0
+        alive = fall = extra = 0.0
         duration = float(res.duration) if math.isfinite(res.duration) else 0.0
         if fell:
             self._fallen = True
-            parts["reward_fall"] = 0.0 - self.fall_penalty
-            step_length, speed = 0.0, 0.0
+            fall = 0.0 - self.fall_penalty
+            step_length = speed = 0.0
             if np.isfinite(res.state).all():
-                self._state = np.asarray(res.state, dtype=float)
+                self._state = res.state
         else:
-            self._state = np.asarray(res.state, dtype=float)
+            self._state = res.state
             self._heights = new_heights
             step_length = float(res.step_length)
             speed = step_length / duration if duration > 0 else 0.0
-            parts["reward_alive"] = 1.0
-            if self.reward_mode == "gait_tracking" and self._target is not None:
-                d = (self._state - self._target.state)[self._idx].copy()
+            alive = 1.0
+            if self._extra_key == "reward_tracking" and self._target is not None:
+                d = (self._state - self._target.state)[self._idx]
                 d[len(self._idx) // 2:] *= self._time_unit
-                parts["reward_tracking"] = -self.tracking_weight * float(d @ d)
-            elif self.reward_mode == "speed":
-                parts["reward_speed"] = -self.speed_weight * abs(speed - self.target_speed)
-        reward = float(sum(parts.values()))
+                extra = -self.tracking_weight * float(d @ d)
+            elif self._extra_key == "reward_speed":
+                extra = -self.speed_weight * abs(speed - self.target_speed)
+        reward = alive + fall + extra
         energy = float(res.energy_lost)
         info = {
             "step_time": duration,
@@ -582,13 +580,16 @@ class ToeWalkerEnv(gym.Env):
             "contacts": res.contacts,
             "toe_height": self._heights.toe,
             "arch_height": self._heights.arch,
-            "n_nonlift": int(res.n_nonlift),
+            "n_nonlift": res.n_nonlift,
             "slope": self._slope,
             "fall_reason": reason if fell else None,
             "push": push,
             "target_gait": self._target is not None,
-            **parts,
+            "reward_alive": alive,
+            "reward_fall": fall,
         }
+        if self._extra_key is not None:
+            info[self._extra_key] = extra
         if self.render_mode == "human":
             self.render()
         return self._obs(self._state), reward, bool(fell), False, info
