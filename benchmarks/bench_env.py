@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.analytic import FootHeights, Walker
+from toe_env.analytic import Walker
 
 
 def scenario(name: str):

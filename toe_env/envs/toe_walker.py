@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE_HEIGHT, FootHeights,
+from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, FootHeights,
                               InvalidParameterError, Walker, WalkerParams, validate_state)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
