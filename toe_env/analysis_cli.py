@@ -1,0 +1,167 @@
+"""``toe-walker analyze``: gait maps over slope and fixed heights, and the LQR experiment.
+
+Examples::
+
+    toe-walker analyze --model planar --slopes 0.002:0.02:37 --toe-heights none,0.04,0.03
+    toe-walker analyze --model 3d --k 0.1 --slopes 0.006:0.012:7 \\
+        --toe-heights none,0.03 --arch-heights none,0.005,0.003,0.0021
+    toe-walker analyze --model none --lqr         # only the controller experiment
+
+Writes ``<out>/gaits_<model>.csv`` / ``.json`` and ``<out>/analysis_<model>_*.png``; with
+``--lqr`` also ``<out>/lqr.json`` and ``<out>/analysis_lqr.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def _slopes(text: str) -> list[float]:
+    """'a:b:n' (n evenly spaced slopes from a to b) or 'a,b,c' [rad]."""
+    try:
+        if ":" in text:
+            a, b, n = text.split(":")
+            n = int(n)
+            if n < 1:
+                raise ValueError
+            vals = list(np.linspace(float(a), float(b), n))
+        else:
+            vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"slopes must be START:STOP:N or a comma list of radians, got {text!r}") from None
+    if not vals or any(not (math.isfinite(v) and 0 < v < 0.5) for v in vals):
+        raise argparse.ArgumentTypeError(f"slopes must lie in (0, 0.5) rad, got {text!r}")
+    return vals
+
+
+def _heights(text: str):
+    from toe_env.analytic.analysis import parse_heights
+
+    try:
+        return parse_heights(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _sizes(text: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"sizes must be a comma list of numbers, got {text!r}")
+    if not vals or vals != sorted(vals) or any(not (math.isfinite(v) and v > 0) for v in vals):
+        raise argparse.ArgumentTypeError(f"sizes must be positive and increasing, got {text!r}")
+    return vals
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "analyze", help="gait maps over slope and fixed toe/arch heights; LQR experiment",
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--model", choices=("planar", "3d", "both", "none"), default="planar",
+                   help="which grid to run (default planar; 'none' with --lqr only)")
+    p.add_argument("--slopes", type=_slopes, default=None,
+                   help="slopes [rad]: START:STOP:N or a comma list (default planar "
+                        "0.002:0.02:37, 3d 0.006:0.012:7)")
+    p.add_argument("--toe-heights", type=_heights, default=None, metavar="LIST",
+                   help="toe heights [m] or 'none', comma separated (default planar "
+                        "none,0.1,0.05,0.04,0.035,0.03; 3d none,0.03)")
+    p.add_argument("--arch-heights", type=_heights, default=None, metavar="LIST",
+                   help="arch heights [m] or 'none' (3d only; default none,0.005,0.004,"
+                        "0.003,0.0021)")
+    p.add_argument("--k", type=float, default=0.1,
+                   help="hip half-width of the 3D model [m] (default 0.1; the paper's 0.5 "
+                        "has no gait reachable by continuation)")
+    p.add_argument("--basin-sizes", type=_sizes, default=None, metavar="LIST",
+                   help="perturbation sizes of the basin estimate (rad, rad per sqrt(l/g))")
+    p.add_argument("--basin-trials", type=int, default=4,
+                   help="seeded trials per size (0 skips the basin estimate)")
+    p.add_argument("--basin-steps", type=int, default=50,
+                   help="steps a trial must walk to count as inside the basin")
+    p.add_argument("--seed", type=int, default=0, help="seed of the perturbations")
+    p.add_argument("--lqr", action="store_true",
+                   help="also run the LQR controller experiment (lqr.json, analysis_lqr.png)")
+    p.add_argument("--lqr-trials", type=int, default=5, help="trials per size for --lqr")
+    p.add_argument("--out", type=Path, default=Path("runs/analysis"),
+                   help="output directory (default runs/analysis)")
+    p.add_argument("--no-plots", action="store_true", help="tables only")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=run)
+
+
+DEFAULTS = {
+    "planar": {"slopes": list(np.linspace(0.002, 0.02, 37)),
+               "toes": [None, 0.1, 0.05, 0.04, 0.035, 0.03], "arches": [None]},
+    "3d": {"slopes": list(np.linspace(0.006, 0.012, 7)), "toes": [None, 0.03],
+           "arches": [None, 0.005, 0.004, 0.003, 0.0021]},
+}
+
+
+def run(args) -> int:
+    from toe_env.analytic.analysis import (DEFAULT_BASIN_SIZES, ControllerSetup,
+                                           analyze_grid, controller_experiment,
+                                           plot_controller, plot_maps, summary, write_tables)
+    from toe_env.analytic.params import InvalidParameterError
+
+    if args.basin_trials < 0 or args.basin_steps < 1:
+        print("error: --basin-trials must be >= 0 and --basin-steps >= 1", file=sys.stderr)
+        return 2
+    if not (math.isfinite(args.k) and 0.0 <= args.k <= 5.0):
+        print(f"error: --k {args.k} m must lie in [0, 5]", file=sys.stderr)
+        return 2
+    if args.model == "none" and not args.lqr:
+        print("error: --model none does nothing without --lqr", file=sys.stderr)
+        return 2
+    models = {"both": ["planar", "3d"], "none": []}.get(args.model, [args.model])
+    out: Path = args.out
+    sizes = args.basin_sizes or list(DEFAULT_BASIN_SIZES)
+    for model in models:
+        d = DEFAULTS[model]
+        try:
+            rows = analyze_grid(model, args.slopes or d["slopes"], args.toe_heights or d["toes"],
+                                args.arch_heights or d["arches"], k=args.k,
+                                basin_sizes=sizes, basin_trials=args.basin_trials,
+                                basin_steps=args.basin_steps, seed=args.seed,
+                                progress=not args.no_progress)
+        except (ValueError, InvalidParameterError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        stem = f"gaits_{model}"
+        csv_p, json_p = write_tables(rows, out, stem, extra={"settings": {
+            "model": model, "k": 0.0 if model == "planar" else args.k,
+            "basin_sizes": sizes, "basin_trials": args.basin_trials,
+            "basin_steps": args.basin_steps, "seed": args.seed}})
+        print(f"{model}: {sum(r.found for r in rows)}/{len(rows)} gaits found; "
+              f"wrote {csv_p} and {json_p}")
+        for b in summary(rows)["stability_boundary"]:
+            lab = f"toe {b['toe']}" + ("" if model == "planar" else f", arch {b['arch']}")
+            s = b["slope"]
+            print(f"  {lab}: multiplier crosses 1 at slope "
+                  f"{'(none in the grid)' if s is None else f'{s:.5f} rad'}")
+        if not args.no_plots:
+            for p in plot_maps(rows, out, f"analysis_{model}"):
+                print(f"  wrote {p}")
+    if args.lqr:
+        setup = ControllerSetup(n_trials=args.lqr_trials, seed=args.seed)
+        try:
+            res = controller_experiment(setup, progress=not args.no_progress)
+        except Exception as exc:  # a clear message rather than a traceback
+            print(f"error: LQR experiment failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            return 1
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "lqr.json").write_text(json.dumps(res, indent=1) + "\n")
+        c = res["controller"]
+        print(f"lqr: gait max multiplier {res['gait']['max_multiplier']:.3f}, closed loop "
+              f"{c['closed_loop_max']:.3f}, transient growth {c['transient_growth_30']:.3g}; "
+              f"tolerated perturbation {res['lqr']['tolerated']:.3g} (fixed nominal "
+              f"{res['fixed_nominal']['tolerated']:.3g}; best fixed heights on the grid "
+              f"walk {res['fixed_grid_best']['steps_max']} steps)")
+        if not args.no_plots:
+            print(f"  wrote {plot_controller(res, out, 'analysis_lqr')}")
+    return 0

@@ -1,0 +1,651 @@
+"""Gait analysis over a grid of slopes and fixed toe and arch heights (issue 6).
+
+For every grid point (slope gamma [rad], toe height [m] or retracted, arch height [m] or
+retracted) :func:`analyze_grid` looks for the period-one gait of the analytic model
+(planar: Garcia's limit with the toe; 3D: hip half-width ``k``), and records whether it
+exists, its Floquet multipliers, speed [m/s], step length [m], step time [s], energy lost
+per step [J], the contacts, and a basin estimate: the steps walked from seeded random
+perturbations of growing size (angles [rad], rates in the time unit sqrt(l/g); see
+:func:`toe_env.analytic.control.perturbation`).
+
+Gaits are found by continuation: along the slopes (each slope starts Newton from the
+previous slope's fixed point), and in 3D from Garcia's gait at ``k = 0`` stepped up to the
+requested ``k`` (the 3D gaits at the paper's k = 0.5 m are not reached this way; see
+docs/analysis.md). An arch column starts from the same slope's gait with the arch one
+column higher (or retracted).
+
+:func:`controller_experiment` builds the LQR step-to-step controller of
+:mod:`toe_env.analytic.control` on a laterally unstable 3D gait and measures the
+perturbation size it tolerates against fixed heights.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .control import (ControlError, StepToStepLQR, lqr_policy_factory, perturbation,
+                      tolerated_perturbation, walk_policy)
+from .gait import Gait, GaitNotFound, find_gait, garcia_guess
+from .params import FootHeights, InvalidParameterError, WalkerParams
+from .simulator import Walker
+
+DEFAULT_BASIN_SIZES = (1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
+MODELS = ("planar", "3d")
+
+
+@dataclass
+class GridRow:
+    """One grid point of :func:`analyze_grid` (NaN where no gait was found)."""
+
+    model: str
+    k: float
+    """Half hip width [m]."""
+    slope: float
+    """[rad]"""
+    toe: float | None
+    """Toe height [m]; None = retracted."""
+    arch: float | None
+    """Arch height [m]; None = retracted."""
+    found: bool
+    max_multiplier: float = math.nan
+    """Largest |Floquet multiplier| (< 1: stable)."""
+    leading_multiplier_re: float = math.nan
+    leading_multiplier_im: float = math.nan
+    sagittal_max_multiplier: float = math.nan
+    """Largest |multiplier| whose eigenvector is mostly sagittal (3D) or all (planar)."""
+    speed: float = math.nan
+    """[m/s]"""
+    step_length: float = math.nan
+    """[m]"""
+    step_time: float = math.nan
+    """[s]"""
+    energy_lost: float = math.nan
+    """[J] per step"""
+    contacts: str = ""
+    theta: float = math.nan
+    """Fixed point's stance angle [rad]."""
+    basin: float = math.nan
+    """Largest perturbation size with every trial walking basin_steps steps."""
+    basin_steps_smallest: float = math.nan
+    """Mean steps walked from the smallest perturbation size."""
+    multipliers: list = field(default_factory=list)
+    """[[re, im], ...] largest first."""
+    state: list = field(default_factory=list)
+    basin_mean_steps: list = field(default_factory=list)
+
+    def csv_row(self) -> dict:
+        d = asdict(self)
+        d["toe"] = "none" if self.toe is None else self.toe
+        d["arch"] = "none" if self.arch is None else self.arch
+        d["multipliers"] = ";".join(f"{re:.6g}{im:+.6g}j" for re, im in self.multipliers)
+        d["state"] = ";".join(f"{v:.9g}" for v in self.state)
+        d["basin_mean_steps"] = ";".join(f"{v:.3g}" for v in self.basin_mean_steps)
+        return d
+
+
+def _sagittal_max(g: Gait) -> float:
+    if g.planar:
+        return g.max_multiplier
+    ev, V = np.linalg.eig(g.jacobian)
+    best = 0.0
+    for lam, v in zip(ev, V.T):
+        a = np.abs(v)
+        if a[[0, 1, 3, 4]].sum() > a[[2, 5]].sum():
+            best = max(best, abs(lam))
+    return float(best)
+
+
+def k_continuation(params: WalkerParams, slope: float, heights: FootHeights,
+                   dk: float = 0.01, guess=None) -> Gait:
+    """The 3D gait at ``params.k`` by continuation in k from k = 0 (Garcia's gait with
+    alpha = 0), Newton from the previous k's fixed point at each step of ``dk`` [m]."""
+    if params.planar:
+        raise InvalidParameterError("k continuation is for the 3D model (planar=False)")
+    if not (0 < dk <= 0.1):
+        raise InvalidParameterError(f"dk = {dk!r} m must lie in (0, 0.1]")
+    x = guess
+    if x is None:
+        planar = Walker(WalkerParams.planar_garcia(l=params.l, l_fx=params.l_fx, g=params.g,
+                                                   m_h=params.m_h), slope)
+        x = find_gait(planar, FootHeights(toe=None, arch=None)).state
+    ks = list(np.arange(0.0, params.k, dk)) + [params.k]
+    g = None
+    for kk in ks:
+        g = find_gait(Walker(params.replace(k=float(kk)), slope), heights, guess=x)
+        x = g.state
+    return g
+
+
+def arch_continuation(walker: Walker, toe: float | None, arch: float, base: Gait,
+                      frac: float = 0.83, step: float = 0.0002) -> Gait | None:
+    """Gait with the arch at ``arch`` [m] by continuation from the arch-retracted gait
+    ``base``: Newton from ``base`` at ``frac`` of the arch's reach (``w tan`` of the largest
+    roll in the stance: there the arch touches late), then down in steps of ``step`` [m].
+    None if it fails."""
+    res = walker.step(base.state, FootHeights(toe=toe, arch=None), record=True)
+    if res.fell or res.trajectory is None:
+        return None
+    reach = walker.params.w * math.tan(max(0.0, float(np.max(res.trajectory.y[:, 2]))))
+    start = frac * reach
+    if arch >= start:
+        return _try(walker, FootHeights(toe=toe, arch=arch), [base.state])
+    x = base.state
+    g = None
+    for a in list(np.arange(start, arch, -step)) + [arch]:
+        gg = _try(walker, FootHeights(toe=toe, arch=float(a)), [x])
+        if gg is not None:
+            x, g = gg.state, gg
+        else:
+            g = None
+    return g
+
+
+def _heights(toe, arch, planar) -> FootHeights:
+    return FootHeights(toe=toe, arch=None if planar else arch)
+
+
+def _try(walker: Walker, heights: FootHeights, guesses: Iterable) -> Gait | None:
+    for guess in guesses:
+        if guess is None:
+            continue
+        try:
+            return find_gait(walker, heights, guess=guess)
+        except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+            continue
+    return None
+
+
+def parse_heights(text: str) -> list[float | None]:
+    """'none,0.03,0.05' -> [None, 0.03, 0.05] (metres)."""
+    out: list[float | None] = []
+    for part in str(text).split(","):
+        part = part.strip()
+        if not part:
+            continue
+        if part.lower() in ("none", "off", "retracted"):
+            out.append(None)
+            continue
+        try:
+            v = float(part)
+        except ValueError:
+            raise ValueError(f"height {part!r} is neither metres nor 'none'") from None
+        if not math.isfinite(v) or v < 0:
+            raise ValueError(f"height {part!r} must be finite and >= 0 m")
+        out.append(v)
+    if not out:
+        raise ValueError(f"no heights in {text!r}")
+    return out
+
+
+def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | None],
+                 arches: Sequence[float | None] = (None,), k: float = 0.1,
+                 params: WalkerParams | None = None,
+                 basin_sizes: Sequence[float] = DEFAULT_BASIN_SIZES, basin_trials: int = 4,
+                 basin_steps: int = 50, seed: int = 0, progress: bool = True) -> list[GridRow]:
+    """Gaits and their stability over slopes x toe heights x arch heights.
+
+    Args:
+        model: "planar" (Garcia's limit, k = 0, no arch) or "3d".
+        slopes: slopes [rad], each in (0, 0.5).
+        toes, arches: heights [m] or None (retracted); arches ignored in the planar model.
+        k: hip half-width of the 3D model [m].
+        params: base parameters (default: the paper's; planar: ``planar_garcia()``).
+        basin_sizes, basin_trials, basin_steps: the basin estimate (sizes increasing;
+            ``basin_trials`` seeded draws per size; a trial succeeds if it walks
+            ``basin_steps`` steps). ``basin_trials = 0`` skips it.
+        seed: seed of the perturbations' Generator (the same draws at every grid point).
+        progress: tqdm bar over the grid points.
+    """
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+    slopes = sorted(float(s) for s in slopes)
+    if not slopes or any(not (0.0 < s < 0.5) for s in slopes):
+        raise ValueError(f"slopes must be non-empty and in (0, 0.5) rad, got {slopes}")
+    planar = model == "planar"
+    if params is None:
+        params = WalkerParams.planar_garcia() if planar else WalkerParams(k=float(k))
+    elif planar:
+        params = params.replace(k=0.0, planar=True)
+    else:
+        params = params.replace(k=float(k), planar=False)
+    toes = list(toes)
+    arches = [None] if planar else list(arches)
+    # arch columns from the highest (or retracted) down, so each continues from the last
+    arches = sorted(arches, key=lambda a: math.inf if a is None else -a)
+    arches = [a for a in arches if a is None] + [a for a in arches if a is not None]
+    for h in toes:
+        if h is not None:
+            FootHeights(toe=h).validate(params)
+    for h in arches:
+        if h is not None:
+            FootHeights(toe=None, arch=h).validate(params)
+    def basin(walker, g, heights):
+        if basin_trials <= 0:
+            return None
+        return tolerated_perturbation(walker, g.state, heights, None, basin_sizes,
+                                      n_trials=basin_trials, n_steps=basin_steps, seed=seed)
+
+    total = len(slopes) * len(toes) * len(arches)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, desc=f"analyze {model}", unit="gait")
+    rows: list[GridRow] = []
+    prev_slope: dict[tuple, np.ndarray] = {}
+    for slope in slopes:
+        walker = Walker(params, slope)
+        fresh = None  # fresh start at this slope (no heights), computed on demand
+        for toe in toes:
+            prev_arch = None
+            arch_base = None
+            for arch in arches:
+                heights = _heights(toe, arch, planar)
+                key = (toe, arch)
+                guesses = [prev_slope.get(key), prev_arch]
+                g = _try(walker, heights, guesses)
+                if g is None:
+                    if fresh is None:
+                        fresh = _fresh_start(params, slope, planar)
+                    g = _try(walker, heights, [fresh])
+                if g is None and not planar and arch is not None and arch_base is not None:
+                    g = arch_continuation(walker, toe, arch, arch_base)
+                if g is None and not planar and arch is None:
+                    try:
+                        g = k_continuation(params, slope, heights)
+                    except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+                        g = None
+                row = GridRow(model=model, k=params.k, slope=slope, toe=toe,
+                              arch=None if planar else arch, found=g is not None)
+                if g is not None:
+                    prev_slope[key] = g.state
+                    prev_arch = g.state
+                    if arch is None:
+                        arch_base = g
+                    _fill(row, g, walker, heights, basin)
+                else:
+                    prev_slope.pop(key, None)
+                rows.append(row)
+                if bar is not None:
+                    bar.update(1)
+    if bar is not None:
+        bar.close()
+    # Back-fill: continue each column down the slopes from gaits found at higher slopes.
+    by_key: dict[tuple, list[GridRow]] = {}
+    for r in rows:
+        by_key.setdefault((r.toe, r.arch), []).append(r)
+    for (toe, arch), col in by_key.items():
+        col.sort(key=lambda r: r.slope)
+        heights = _heights(toe, arch, planar)
+        for i in range(len(col) - 2, -1, -1):
+            if not col[i].found and col[i + 1].found:
+                walker = Walker(params, col[i].slope)
+                g = _try(walker, heights, [np.asarray(col[i + 1].state)])
+                if g is not None:
+                    col[i].found = True
+                    _fill(col[i], g, walker, heights, basin)
+    return rows
+
+
+def _fresh_start(params: WalkerParams, slope: float, planar: bool) -> np.ndarray | None:
+    try:
+        if planar:
+            return find_gait(Walker(params, slope), FootHeights(toe=None, arch=None)).state
+        return k_continuation(params, slope, FootHeights(toe=None, arch=None)).state
+    except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+        return garcia_guess(params, slope)
+
+
+def _fill(row: GridRow, g: Gait, walker: Walker, heights: FootHeights, basin) -> None:
+    tol = basin(walker, g, heights)
+    if tol is not None:
+        row.basin = tol.tolerated
+        row.basin_mean_steps = tol.mean_steps()
+        row.basin_steps_smallest = tol.mean_steps()[0]
+    m = g.multipliers
+    row.max_multiplier = g.max_multiplier
+    row.leading_multiplier_re = float(m[0].real)
+    row.leading_multiplier_im = float(m[0].imag)
+    row.sagittal_max_multiplier = _sagittal_max(g)
+    row.speed = g.speed
+    row.step_length = g.step_length
+    row.step_time = g.period
+    row.energy_lost = g.energy_lost
+    row.contacts = "+".join(g.contacts)
+    row.theta = float(g.state[0])
+    row.multipliers = [[float(z.real), float(z.imag)] for z in m]
+    row.state = g.state.tolist()
+
+
+# --------------------------------------------------------------------------------------
+# Summaries.
+
+def stability_boundary(rows: Sequence[GridRow], toe, arch=None) -> float | None:
+    """First slope [rad] (increasing) where the largest multiplier crosses 1 from below
+    for the given heights, linearly interpolated between grid slopes; None if none."""
+    pts = [(r.slope, r.max_multiplier) for r in rows
+           if r.toe == toe and r.arch == arch and r.found]
+    pts.sort()
+    for (s0, m0), (s1, m1) in zip(pts, pts[1:]):
+        if m0 < 1.0 <= m1:
+            return s0 + (1.0 - m0) * (s1 - s0) / (m1 - m0)
+    return None
+
+
+def most_stable(rows: Sequence[GridRow]) -> list[dict]:
+    """Per slope, the heights with the smallest largest multiplier among found gaits."""
+    out = []
+    for s in sorted({r.slope for r in rows}):
+        cand = [r for r in rows if r.slope == s and r.found]
+        if not cand:
+            out.append({"slope": s, "toe": None, "arch": None, "max_multiplier": None})
+            continue
+        b = min(cand, key=lambda r: r.max_multiplier)
+        out.append({"slope": s, "toe": b.toe, "arch": b.arch,
+                    "max_multiplier": b.max_multiplier, "contacts": b.contacts})
+    return out
+
+
+def summary(rows: Sequence[GridRow]) -> dict:
+    combos = sorted({(r.toe, r.arch) for r in rows},
+                    key=lambda c: tuple(math.inf if v is None else v for v in c))
+    return {
+        "n_points": len(rows), "n_found": sum(r.found for r in rows),
+        "n_stable": sum(r.found and r.max_multiplier < 1 for r in rows),
+        "stability_boundary": [{"toe": t, "arch": a, "slope": stability_boundary(rows, t, a)}
+                               for t, a in combos],
+        "most_stable": most_stable(rows),
+    }
+
+
+def write_tables(rows: Sequence[GridRow], out_dir: str | Path, stem: str,
+                 extra: dict | None = None) -> tuple[Path, Path]:
+    """``<stem>.csv`` and ``<stem>.json`` (rows, summary, settings) in ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path, json_path = out / f"{stem}.csv", out / f"{stem}.json"
+    dicts = [r.csv_row() for r in rows]
+    with open(csv_path, "w", newline="") as f:
+        fields = list(dicts[0].keys()) if dicts else list(GridRow.__dataclass_fields__)
+        w = csv.DictWriter(f, fieldnames=fields)
+        w.writeheader()
+        w.writerows(dicts)
+    data = {"summary": summary(rows), "rows": [asdict(r) for r in rows], **(extra or {})}
+    json_path.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
+    return csv_path, json_path
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+def _label(h) -> str:
+    return "none" if h is None else f"{h * 1000:.1f} mm"
+
+
+def plot_maps(rows: Sequence[GridRow], out_dir: str | Path, stem: str) -> list[Path]:
+    """Maps of the largest multiplier over slope and heights, the multiplier against
+    slope per height, and the most stable heights against slope."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    slopes = sorted({r.slope for r in rows})
+    combos = []
+    for r in rows:
+        if (r.toe, r.arch) not in combos:
+            combos.append((r.toe, r.arch))
+    grid = np.full((len(combos), len(slopes)), np.nan)
+    for r in rows:
+        if r.found:
+            grid[combos.index((r.toe, r.arch)), slopes.index(r.slope)] = r.max_multiplier
+    labels = [f"toe {_label(t)}" + ("" if rows[0].model == "planar" else f", arch {_label(a)}")
+              for t, a in combos]
+
+    fig, ax = plt.subplots(figsize=(8, 0.9 + 0.32 * len(combos) + 1.5))
+    finite = grid[np.isfinite(grid)]
+    vmin = max(1e-2, float(finite.min())) if finite.size else 0.1
+    vmax = max(vmin * 10, float(finite.max())) if finite.size else 10
+    ds = (slopes[1] - slopes[0]) if len(slopes) > 1 else 1e-3
+    im = ax.imshow(np.ma.masked_invalid(grid), aspect="auto", origin="lower", cmap="coolwarm",
+                   norm=LogNorm(vmin=min(vmin, 0.99), vmax=max(vmax, 1.01)),
+                   extent=(slopes[0] - ds / 2, slopes[-1] + ds / 2, -0.5, len(combos) - 0.5))
+    if finite.size and np.nanmin(grid) < 1 < np.nanmax(grid):
+        ax.contour(slopes, np.arange(len(combos)), np.nan_to_num(grid, nan=np.inf),
+                   levels=[1.0], colors="k", linewidths=1.5)
+    ax.set_yticks(range(len(combos)))
+    ax.set_yticklabels(labels, fontsize=7)
+    ax.set_xlabel("slope [rad]")
+    fig.colorbar(im, ax=ax, label="largest |Floquet multiplier| (white: no gait)")
+    ax.set_title(f"{rows[0].model}: largest multiplier (black: = 1)"
+                 + ("" if rows[0].model == "planar" else f", k = {rows[0].k} m"))
+    fig.tight_layout()
+    p = out / f"{stem}_map.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for (t, a), lab in zip(combos, labels):
+        sel = sorted((r.slope, r.max_multiplier, r.leading_multiplier_re) for r in rows
+                     if r.toe == t and r.arch == a and r.found)
+        if sel:
+            s, m, _ = zip(*sel)
+            axes[0].semilogy(s, m, ".-", label=lab, ms=3)
+    axes[0].axhline(1.0, color="k", lw=0.8)
+    axes[0].set_xlabel("slope [rad]")
+    axes[0].set_ylabel("largest |multiplier|")
+    axes[0].legend(fontsize=6)
+    ms = most_stable(rows)
+    s = [d["slope"] for d in ms if d["max_multiplier"] is not None]
+    toe_v = [np.nan if d["toe"] is None else d["toe"] * 1000 for d in ms
+             if d["max_multiplier"] is not None]
+    arch_v = [np.nan if d["arch"] is None else d["arch"] * 1000 for d in ms
+              if d["max_multiplier"] is not None]
+    mm = [d["max_multiplier"] for d in ms if d["max_multiplier"] is not None]
+    axes[1].plot(s, toe_v, "o-", label="toe height [mm] (gap: retracted)")
+    if rows[0].model != "planar":
+        axes[1].plot(s, arch_v, "s-", label="arch height [mm] (gap: retracted)")
+    axes[1].set_xlabel("slope [rad]")
+    axes[1].set_ylabel("most stable height [mm]")
+    ax2 = axes[1].twinx()
+    ax2.semilogy(s, mm, "k:", label="its largest multiplier")
+    ax2.set_ylabel("largest |multiplier| there")
+    axes[1].legend(fontsize=7, loc="upper left")
+    axes[1].set_title("heights that make the gait most stable")
+    fig.tight_layout()
+    p = out / f"{stem}_vs_slope.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+    return paths
+
+
+# --------------------------------------------------------------------------------------
+# The LQR experiment.
+
+@dataclass
+class ControllerSetup:
+    """Where the controller experiment runs (defaults: a laterally unstable 3D gait on
+    which toe and arch both touch every step)."""
+
+    k: float = 0.1
+    """Half hip width [m]."""
+    slope: float = 0.009
+    """[rad]"""
+    toe: float = 0.03
+    """Nominal toe height [m]."""
+    arch: float = 0.0021
+    """Nominal arch height [m]."""
+    arch_start: float = 0.0063
+    """Continuation in the arch height starts here [m] (Newton from the arch-retracted
+    gait; the arch then touches late in the stance)..."""
+    arch_step: float = 0.0002
+    """...and steps down to ``arch`` by this much [m]."""
+    inputs: tuple = ("toe", "arch")
+    n_steps: int = 100
+    sizes: tuple = (1e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3)
+    n_trials: int = 5
+    seed: int = 0
+
+
+def setup_gait(setup: ControllerSetup) -> tuple[Walker, Gait, FootHeights]:
+    """The nominal gait: k continuation with the toe, then Newton with the arch from the
+    arch-retracted gait."""
+    params = WalkerParams(k=setup.k)
+    walker = Walker(params, setup.slope)
+    g0 = k_continuation(params, setup.slope, FootHeights(toe=setup.toe, arch=None))
+    heights = FootHeights(toe=setup.toe, arch=setup.arch)
+    g = _try(walker, heights, [g0.state])
+    if g is None:
+        # continuation in the arch height from just below the arch's reach
+        x = g0.state
+        for a in np.arange(setup.arch_start, setup.arch, -setup.arch_step):
+            gg = _try(walker, FootHeights(toe=setup.toe, arch=float(a)), [x])
+            if gg is not None:
+                x = gg.state
+        g = _try(walker, heights, [x])
+    if g is None:
+        raise GaitNotFound(f"no gait for {setup}")
+    return walker, g, heights
+
+
+def controller_experiment(setup: ControllerSetup | None = None, Q=None, R=None,
+                          fixed_toes: Sequence[float | None] = (None, 0.0, 0.01, 0.02, 0.03,
+                                                                0.04, 0.06, 0.1),
+                          fixed_arches: Sequence[float | None] = (None, 0.0, 0.001, 0.0021,
+                                                                  0.003, 0.005, 0.01, 0.05),
+                          progress: bool = True) -> dict:
+    """LQR vs fixed heights from the same seeded perturbations of the nominal gait.
+
+    Returns a dict: the gait (multipliers), the controller (gain, open and closed-loop
+    multipliers, the linear closed loop's worst transient growth over 30 steps), the LQR's
+    steps per perturbation size and tolerated size, the nominal fixed heights' steps, and
+    the best steps walked by any fixed heights on the ``fixed_toes x fixed_arches`` grid at
+    the smallest size."""
+    setup = setup or ControllerSetup()
+    walker, g, heights = setup_gait(setup)
+    ctrl = StepToStepLQR(walker, g.state, heights, setup.inputs, Q=Q, R=R)
+    Acl = ctrl.closed_loop_matrix()
+    transient = max(np.linalg.norm(np.linalg.matrix_power(Acl, i), 2) for i in range(1, 31))
+    lqr = tolerated_perturbation(walker, g.state, heights, lqr_policy_factory(ctrl),
+                                 setup.sizes, setup.n_trials, setup.n_steps, setup.seed)
+    fixed = tolerated_perturbation(walker, g.state, heights, None, setup.sizes,
+                                   setup.n_trials, setup.n_steps, setup.seed,
+                                   stop_after_fail=False)
+    # every fixed height on a grid, from the smallest perturbations
+    rng_sizes = [setup.sizes[0]]
+    best = {"steps_max": -1}
+    combos = [(t, a) for t in fixed_toes for a in fixed_arches]
+    it = combos
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(combos, desc="fixed heights", unit="pair")
+    fixed_grid = []
+    for t, a in it:
+        h = FootHeights(toe=t, arch=a)
+        res = tolerated_perturbation(walker, g.state, h, None, rng_sizes, setup.n_trials,
+                                     setup.n_steps, setup.seed)
+        st = res.steps[0]
+        fixed_grid.append({"toe": t, "arch": a, "steps": st})
+        if max(st) > best["steps_max"]:
+            best = {"toe": t, "arch": a, "steps_max": max(st), "steps": st}
+    # one closed-loop trajectory for the plot
+    rng = np.random.default_rng([setup.seed, 99])
+    y0 = g.state + perturbation(walker, setup.sizes[2], rng)
+    traj = closed_loop_trace(walker, ctrl, g, heights, y0, setup.n_steps)
+    traj_fixed = closed_loop_trace(walker, None, g, heights, y0, setup.n_steps)
+    return {
+        "setup": asdict(setup),
+        "gait": {"state": g.state.tolist(), "max_multiplier": g.max_multiplier,
+                 "multipliers_abs": np.abs(g.multipliers).tolist(),
+                 "contacts": list(g.contacts), "speed_m_per_s": g.speed,
+                 "step_time_s": g.period},
+        "controller": ctrl.as_dict() | {
+            "closed_loop_multipliers_abs": np.abs(ctrl.closed_loop_multipliers()).tolist(),
+            "transient_growth_30": float(transient)},
+        "lqr": lqr.as_dict(),
+        "fixed_nominal": fixed.as_dict(),
+        "fixed_grid_best": best,
+        "fixed_grid": fixed_grid,
+        "trace_lqr": traj,
+        "trace_fixed": traj_fixed,
+    }
+
+
+def closed_loop_trace(walker: Walker, ctrl: StepToStepLQR | None, g: Gait,
+                      heights: FootHeights, y0, n_steps: int) -> dict:
+    """Deviation norm from the gait and the heights chosen at each heel strike."""
+    y = np.asarray(y0, float)
+    h = heights
+    dev, toes, arches = [float(np.linalg.norm(y - g.state))], [], []
+    if ctrl is not None:
+        ctrl.reset()
+    for _ in range(n_steps):
+        nxt = ctrl.act(y, h) if ctrl is not None else h
+        res = walker.step(y, h)
+        if res.fell:
+            break
+        toes.append(h.toe)
+        arches.append(h.arch)
+        y, h = res.state, nxt
+        dev.append(float(np.linalg.norm(y - g.state)))
+    return {"deviation": dev, "toe": toes, "arch": arches}
+
+
+def plot_controller(result: dict, out_dir: str | Path, stem: str) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    sizes = result["lqr"]["sizes"]
+    axes[0].semilogx(sizes, result["lqr"]["mean_steps"], "o-", label="LQR (toe + arch)")
+    axes[0].semilogx(sizes, result["fixed_nominal"]["mean_steps"], "s-",
+                     label="fixed nominal heights")
+    b = result["fixed_grid_best"]
+    axes[0].axhline(b["steps_max"], color="gray", ls=":",
+                    label=f"best fixed heights on the grid at {sizes[0]:.0e} "
+                          f"(max {b['steps_max']} steps)")
+    axes[0].set_xlabel("perturbation size (rad, rad per sqrt(l/g))")
+    axes[0].set_ylabel(f"mean steps walked (of {result['setup']['n_steps']})")
+    axes[0].legend(fontsize=7)
+    axes[0].set_title("steps from seeded perturbations")
+    for key, lab in (("trace_lqr", "LQR"), ("trace_fixed", "fixed")):
+        axes[1].semilogy(result[key]["deviation"], ".-", label=lab)
+    axes[1].set_xlabel("step")
+    axes[1].set_ylabel("|x_k - x*|")
+    axes[1].legend()
+    s = result["setup"]
+    axes[1].set_title(f"one trial at {sizes[2]:.0e}: k = {s['k']} m, slope {s['slope']} rad, "
+                      f"toe {s['toe'] * 1e3:.1f} mm, arch {s['arch'] * 1e3:.1f} mm", fontsize=8)
+    fig.tight_layout()
+    p = Path(out_dir) / f"{stem}.png"
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
+
+
+__all__ = ["GridRow", "analyze_grid", "k_continuation", "stability_boundary", "most_stable",
+           "summary", "write_tables", "plot_maps", "ControllerSetup", "setup_gait",
+           "controller_experiment", "plot_controller", "parse_heights", "ControlError",
+           "walk_policy"]
