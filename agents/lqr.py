@@ -1,0 +1,112 @@
+"""The model-based LQR step-to-step controller (:mod:`toe_env.analytic.control`) as a
+policy for the evaluator and the comparison (:class:`agents.policies.Policy`).
+
+At ``reset(env)`` it reads the env's walker parameters, model and slope, finds the
+period-one gait for its nominal heights (continuation in k from Garcia's gait, then in the
+arch height; cached per slope), and builds the LQR on the delayed-action step map. At each
+heel strike ``act(obs, info)`` reads the post-strike state and the stance foot's heights
+from the observation and returns the env action for the swing foot's heights.
+
+It needs a gait to linearise about: with the paper's k = 0.5 m (the registered 3D envs'
+default) none is known, and ``reset`` raises :class:`agents.policies.PolicyError`; make
+the env with e.g. ``params={"k": 0.1}`` and ``slope_range=(0.009, 0.009)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .policies import PolicyError, heights_to_action
+
+
+class LQRPolicy:
+    """Policy adapter of :class:`toe_env.analytic.control.StepToStepLQR`.
+
+    Args:
+        toe, arch: nominal heights [m] of the gait to stabilise (``arch`` ignored, i.e.
+            retracted, when the env has no arch action).
+        inputs: controlled heights; default ("toe", "arch") when the env has the arch,
+            ("toe",) otherwise.
+        Q, R: LQR weights (default :func:`toe_env.analytic.control.default_weights`).
+        name: shown in the reports.
+    """
+
+    def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
+                 inputs: tuple[str, ...] | None = None, Q=None, R=None,
+                 name: str = "LQR step-to-step"):
+        for label, h in (("toe", toe), ("arch", arch)):
+            if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
+                raise PolicyError(f"nominal {label} height must be a finite non-negative "
+                                  f"number of metres or None, got {h!r}")
+        self.toe, self.arch = toe, arch
+        self.inputs = inputs
+        self.Q, self.R = Q, R
+        self.name = name
+        self._cache: dict = {}
+        self.controller = None
+        self._env = None
+        self._n = 6
+        self._arch_obs = False
+
+    def _build(self, env):
+        from toe_env.analytic import FootHeights, Walker
+        from toe_env.analytic.analysis import arch_continuation, k_continuation
+        from toe_env.analytic.control import ControlError, StepToStepLQR
+        from toe_env.analytic.gait import GaitNotFound, find_gait
+
+        u = env.unwrapped
+        params = u.params
+        slope = float(getattr(u, "slope", getattr(u, "_slope", math.nan)))
+        planar = bool(getattr(u, "planar", params.planar))
+        use_arch = bool(getattr(u, "use_arch", False)) and not planar
+        arch = self.arch if use_arch else None
+        inputs = self.inputs or (("toe", "arch") if use_arch and arch is not None else ("toe",))
+        key = (id(u), slope, self.toe, arch, inputs)
+        if key in self._cache:
+            return self._cache[key], planar, use_arch
+        heights = FootHeights(toe=self.toe, arch=arch)
+        walker = Walker(params, slope)
+        try:
+            if planar:
+                g0 = find_gait(walker, FootHeights(toe=None, arch=None))
+                g = find_gait(walker, heights, guess=g0.state)
+            else:
+                g = k_continuation(params, slope, FootHeights(toe=self.toe, arch=None))
+                if arch is not None:
+                    g = arch_continuation(walker, self.toe, arch, g)
+                    if g is None:
+                        raise GaitNotFound("no gait with the arch by continuation")
+            ctrl = StepToStepLQR(walker, g.state, heights, inputs, Q=self.Q, R=self.R,
+                                 name=self.name)
+        except (GaitNotFound, ControlError, ValueError) as exc:
+            raise PolicyError(f"LQR policy: no controller for k = {params.k} m, slope "
+                              f"{slope:.5g} rad, heights {heights}: {exc}") from None
+        self._cache[key] = ctrl
+        return ctrl, planar, use_arch
+
+    def reset(self, env) -> None:
+        self.controller, planar, use_arch = self._build(env)
+        self.controller.reset()
+        self._env = env
+        self._n = 4 if planar else 6
+        self._arch_obs = use_arch
+
+    def act(self, obs, info) -> np.ndarray:
+        if self.controller is None:
+            raise RuntimeError("call reset(env) before act()")
+        o = np.asarray(obs, dtype=float).reshape(-1)
+        state = o[: self._n]
+        stance = {"toe": float(o[self._n]),
+                  "arch": float(o[self._n + 1]) if self._arch_obs else None}
+        u = [stance[n] for n in self.controller.inputs]
+        h = self.controller.act(state, u)
+        return heights_to_action(self._env, h.toe, h.arch if self._arch_obs else None)
+
+    def as_dict(self) -> dict:
+        d = {"kind": "lqr", "name": self.name, "toe": self.toe, "arch": self.arch,
+             "inputs": list(self.inputs) if self.inputs else None}
+        if self.controller is not None:
+            d["controller"] = self.controller.as_dict()
+        return d

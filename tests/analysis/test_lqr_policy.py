@@ -1,0 +1,46 @@
+"""The LQR controller as a policy on the Gymnasium env (agents/lqr.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+import toe_env  # noqa: F401  (registers the envs)
+from agents.lqr import LQRPolicy
+from agents.policies import PolicyError
+from toe_env.analytic.analysis import ControllerSetup, setup_gait
+from toe_env.analytic.control import perturbation
+
+
+def _episode(env, policy, state, heights, n=100):
+    obs, info = env.reset(seed=0, options={"state": state.tolist(), "heights": heights})
+    policy.reset(env)
+    for i in range(n):
+        obs, r, term, trunc, info = env.step(policy.act(obs, info))
+        if term:
+            return i
+        if trunc:
+            return i + 1
+    return n
+
+
+def test_lqr_policy_walks_the_env():
+    walker, g, h = setup_gait(ControllerSetup())
+    env = gym.make("ToeWalker-v0", params={"k": 0.1}, slope_range=(0.009, 0.009))
+    y0 = g.state + perturbation(walker, 1e-6, np.random.default_rng(0))
+    heights = {"toe": h.toe, "arch": h.arch}
+    pol = LQRPolicy()
+    steps = _episode(env, pol, y0, heights)
+    assert steps == 100
+    assert pol.as_dict()["controller"]["closed_loop_max"] < 1
+
+
+def test_lqr_policy_clear_error_without_gait():
+    env = gym.make("ToeWalker-v0")  # k = 0.5 m: no gait by continuation
+    env.reset(seed=0)
+    with pytest.raises(PolicyError, match="no controller"):
+        LQRPolicy().reset(env)
+    with pytest.raises(PolicyError):
+        LQRPolicy(toe=float("nan"))
