@@ -220,6 +220,7 @@ def test_falls_never_return_nan():
     """A violent start ends as a fall with a finite state, not an exception or NaN."""
     res = Walker().step([0.5, 1.0, 0.3, 5.0, -5.0, 4.0], FootHeights(toe=0.02, arch=0.02))
     assert res.fell and np.all(np.isfinite(res.state))
+    assert res.step_length == 0.0  # no new heel contact at a fall
 
 
 def test_mid_stance_observation_matches_reference():

@@ -122,11 +122,13 @@ def test_out_of_range_action_clipped():
 def test_action_maps_to_swing_foot_and_observation():
     env = gym.make("ToeWalkerPlanar-v0")
     obs, info = env.reset(seed=0)
-    assert info["toe_height"] == pytest.approx(0.1)
+    lo, hi = WalkerParams.planar_garcia().toe_height_range()
+    assert (lo, hi) == (0.0, pytest.approx(0.06))
+    assert info["toe_height"] == pytest.approx(hi)   # planar default: top of the range
     obs, _, term, _, info = env.step(np.array([0.0], np.float32))
     assert not term
-    assert info["toe_height"] == pytest.approx(0.05)  # mid-range, now on the stance foot
-    assert obs[4] == pytest.approx(0.05)
+    assert info["toe_height"] == pytest.approx(0.5 * (lo + hi))  # mid-range, now on the stance foot
+    assert obs[4] == pytest.approx(0.5 * (lo + hi))
 
 
 def test_step_before_reset_and_after_fall():
@@ -331,3 +333,74 @@ def test_pickle_round_trip(env_id):
     clone.reset(seed=1)
     clone.step(a)
     clone.close()
+
+
+def test_retracted_pins_never_touch():
+    """retracted=("toe", "arch") is the no-toe baseline: no contact whatever the action."""
+    env = gym.make("ToeWalkerPlanar-v0", retracted=("toe",))
+    obs, info = env.reset(seed=1, options={"heights": {"toe": None}})
+    assert info["toe_height"] is None
+    hi = WalkerParams.planar_garcia().toe_height_range()[1]
+    for _ in range(5):
+        obs, _, term, trunc, info = env.step(np.array([-1.0], np.float32))  # lowest toe asked
+        assert info["contacts"] == () and info["toe_height"] is None
+        assert obs[4] == pytest.approx(hi)  # a retracted pin shows as the top of its range
+        if term or trunc:
+            break
+    with pytest.raises(ValueError, match="retracted"):
+        gym.make("ToeWalker-v0", retracted=("heel",))
+
+
+def test_none_heights_retract_for_one_stance():
+    env = gym.make("ToeWalker-v0")
+    _, info = env.reset(seed=0, options={"heights": {"toe": None, "arch": None}})
+    assert info["toe_height"] is None and info["arch_height"] is None
+    _, _, _, _, info = env.step(np.array([0.0, 0.0], np.float32))
+    assert info["contacts"] == ()  # the first stance had both pins retracted
+
+
+def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
+    from toe_env.analytic import Walker
+    env = gym.make("ToeWalkerPlanar-v0", decision="mid_stance")
+    obs, info = env.reset(seed=3)
+    assert obs[0] == pytest.approx(0.0, abs=1e-6)  # theta = 0 at mid-stance
+    # the same rollout by hand: the action taken at mid-stance sets the landing foot
+    u = env.unwrapped
+    walker = Walker(u.params, info["slope"])
+    state = u._last_start
+    from toe_env.analytic import FootHeights
+    heights = FootHeights(toe=info["toe_height"])
+    lo, hi = u.params.toe_height_range()
+    total = 0
+    for a in (-0.3, -0.2, 0.1, 1.0, -0.25, 0.0):
+        res = walker.step(state, heights)
+        assert obs[0] == pytest.approx(0.0, abs=1e-6)
+        np.testing.assert_allclose(obs[:4], res.mid_state[[0, 1, 3, 4]], rtol=1e-6, atol=1e-6)
+        obs, r, term, trunc, info = env.step(np.array([a], np.float32))
+        total += r
+        assert info["step_time"] == pytest.approx(res.duration)
+        if term:
+            break
+        state = res.state
+        heights = FootHeights(toe=lo + 0.5 * (a + 1) * (hi - lo))
+    assert total >= 1
+
+
+def test_mid_stance_decision_is_deterministic_and_checks():
+    from gymnasium.utils.env_checker import check_env
+    for env_id in ("ToeWalkerPlanar-v0", "ToeWalker-v0"):
+        check_env(gym.make(env_id, decision="mid_stance").unwrapped, skip_render_check=True)
+    runs = []
+    for _ in range(2):
+        env = gym.make("ToeWalkerPlanar-v0", decision="mid_stance", init_noise=0.01, push_prob=0.3)
+        obs, _ = env.reset(seed=7)
+        seq = [obs]
+        for i in range(30):
+            obs, r, term, trunc, _ = env.step(np.array([np.sin(i)], np.float32))
+            seq.append(obs)
+            if term or trunc:
+                obs, _ = env.reset()
+        runs.append(np.array(seq))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    with pytest.raises(ValueError, match="decision"):
+        gym.make("ToeWalker-v0", decision="later")

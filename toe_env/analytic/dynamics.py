@@ -26,7 +26,7 @@ import numba as nb
 import numpy as np
 
 from . import _generated
-from .params import WalkerParams
+from .params import InvalidParameterError, WalkerParams
 
 # Packed parameter layout.
 P_L, P_K, P_G, P_GAM, P_PLANAR, P_HIPMIN, P_THMARGIN, P_ALMAX, P_TMAX, P_MH = range(10)
@@ -45,7 +45,8 @@ swing_kinematics = _jit(_generated.swing_kinematics)
 def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
     """Pack parameters and slope [rad] into the array the compiled code reads."""
     if not math.isfinite(gamma) or abs(gamma) >= 0.5:
-        raise ValueError(f"slope gamma = {gamma!r} rad must be finite and within (-0.5, 0.5) rad")
+        raise InvalidParameterError(
+            f"slope gamma = {gamma!r} rad must be finite and within (-0.5, 0.5) rad")
     par = np.empty(N_PAR)
     par[P_L] = params.l
     par[P_K] = 0.0 if params.planar else params.k

@@ -239,7 +239,8 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
     Returns ``(code, n_events, t, y_plus, energy_lost, heel_offset, n_nonlift, n_rhs)``:
     code is G_HEEL on a heel strike (then ``y_plus`` is the mirrored post-strike state and
     ``heel_offset`` the new stance heel relative to the old one in the old slope frame,
-    [m]), otherwise a fall code and ``y_plus`` the state at the fall. ``energy_lost`` is
+    [m]), otherwise a fall code, ``y_plus`` the state at the fall and ``heel_offset``
+    zero (no new contact was made). ``energy_lost`` is
     per unit hip mass [J/kg], summed over the step's impacts.
     """
     p = np.zeros(3)
@@ -294,7 +295,7 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         if n_ev < MAX_EVENTS:
             ev_yplus[n_ev] = y
         n_ev += 1
-        return code, n_ev, t, y, lost, pivot_world, n_nonlift, n_rhs
+        return code, n_ev, t, y, lost, np.zeros(3), n_nonlift, n_rhs
 
 
 __all__ = ["walk_step", "integrate_phase", "EV_FAILURE", "MAX_EVENTS", "HEEL", "P_PLANAR"]

@@ -132,8 +132,10 @@ class WalkerParams:
         return cls(**{"k": 0.0, "planar": True, **changes})
 
     def toe_height_range(self) -> tuple[float, float]:
-        """Physical range of the toe height the action maps to [m]."""
-        return (0.0, 0.5 * self.l_fx)
+        """Physical range of the toe height the action maps to [m]: 0 to 0.3 l_fx, so the
+        toe touches from mid-stance up to a forward pitch of asin(0.3) = 17.5 deg, beyond
+        the stance angles of the usual gaits (higher toes act as retracted)."""
+        return (0.0, 0.3 * self.l_fx)
 
     def arch_height_range(self) -> tuple[float, float]:
         """Physical range of the arch height the action maps to [m]."""

@@ -120,7 +120,7 @@ class ReferenceWalker:
                                   pivot_world + r3, n_nonlift, n_rhs)
             events.append(Event(EVENT_KINDS[code], t_ev, y_ev, y_ev))
             return StepResult(True, FALL_REASONS[code], t_ev, y_ev, events,
-                              lost * self.params.m_h, pivot_world, n_nonlift, n_rhs)
+                              lost * self.params.m_h, np.zeros(3), n_nonlift, n_rhs)
 
 
 def _advance(f, t, y, dt):

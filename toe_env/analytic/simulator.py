@@ -80,7 +80,7 @@ class StepResult:
     energy_lost: float
     """Kinetic energy lost at this step's impacts, heel strike included [J]."""
     heel_offset: np.ndarray
-    """New stance heel relative to the old one, in the old slope frame [m]."""
+    """New stance heel relative to the old one, in the old slope frame [m]; zero at a fall."""
     n_nonlift: int
     """Pivot switches where the old pivot would not lift (MODEL.md asks to count them)."""
     n_rhs: int
@@ -92,7 +92,7 @@ class StepResult:
 
     @property
     def step_length(self) -> float:
-        """Down-slope distance between successive heel contacts [m]."""
+        """Down-slope distance between successive heel contacts [m]; 0 at a fall."""
         return float(self.heel_offset[0])
 
     @property

@@ -21,6 +21,7 @@ from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
 
 MODELS = ("3d", "planar")
+DECISIONS = ("strike", "mid_stance")
 REWARDS = ("steps", "gait_tracking", "speed")
 INITIAL_STATES = ("paper", "gait")
 
@@ -79,7 +80,7 @@ class ToeWalkerEnv(gym.Env):
 
     | Num | Action                                     | Min | Max | Physical range [m]          |
     |-----|--------------------------------------------|-----|-----|-----------------------------|
-    | 0   | toe height of the swing foot (next stance) | -1  | 1   | ``[0, 0.5 l_fx]`` = [0, 0.1] |
+    | 0   | toe height of the swing foot (next stance) | -1  | 1   | ``[0, 0.3 l_fx]`` = [0, 0.06] |
     | 1   | arch height of the swing foot (``use_arch``) | -1 | 1  | ``[0, 0.5 w]`` = [0, 0.05]  |
 
     (The ranges are ``WalkerParams.toe_height_range()`` / ``arch_height_range()``; the
@@ -105,7 +106,7 @@ class ToeWalkerEnv(gym.Env):
     | 3   | ``theta_dot``                                 | -R         | R         | rad/s |
     | 4   | ``phi_dot``                                   | -R         | R         | rad/s |
     | 5   | ``alpha_dot`` (3D only)                       | -R         | R         | rad/s |
-    | 6   | toe height on the stance foot                 | 0          | 0.5 l_fx  | m     |
+    | 6   | toe height on the stance foot                 | 0          | 0.3 l_fx  | m     |
     | 7   | arch height on the stance foot (``use_arch`` only) | 0     | 0.5 w     | m     |
     | 8   | slope ``gamma`` (``observe_slope`` only)      | -0.5       | 0.5       | rad   |
 
@@ -147,12 +148,30 @@ class ToeWalkerEnv(gym.Env):
 
     The stance foot's heights at the start are ``init_heights`` (default: the paper's toe
     ``h_t = 0.00894`` m for the 3D model, with the arch at mid-range 0.025 m for
-    ``use_arch``; the top of the toe range, 0.1 m, out of reach of Garcia's gait, for the
+    ``use_arch``; the top of the toe range, 0.06 m, out of reach of Garcia's gait, for the
     planar model).
 
     ``reset(options=...)`` accepts ``"slope"`` [rad], ``"state"`` (6 values, or 4 for the
     planar model) and ``"heights"`` (``{"toe": m, "arch": m}`` or a sequence); these
     replace the drawn values exactly (no noise) and are validated (``ValueError``).
+
+    ## Retracted pins
+
+    ``retracted=("toe",)`` (and/or ``"arch"``) retracts that pin on every foot whatever
+    the action: the baseline "no toe at all". ``init_heights`` and ``options["heights"]``
+    also take ``None`` for a retracted pin. A retracted pin shows in the observation as
+    the top of its range and as ``None`` in ``info``.
+
+    ## Decision point
+
+    ``decision="strike"`` (default): the observation is the post-strike state and the
+    action is taken at the heel strike; it acts one whole stance later, when the foot now
+    in the air lands. ``decision="mid_stance"``: the observation is the state at
+    mid-stance of the current stance (theta falling through zero; the swing foot is in
+    the air there too) and the action sets the heights of the foot that lands at the end
+    of this stance: half a step less delay. One env step still completes one heel strike
+    and ``info`` describes the step that ended at it. A fall after mid-stance ends the
+    next env step whatever its action; a fall before mid-stance ends the current one.
 
     ## Disturbances
 
@@ -206,6 +225,8 @@ class ToeWalkerEnv(gym.Env):
     | `push_prob`     | `0.0`                     | probability of a push per step |
     | `push_std`      | `0.1`                     | [m/s] std of a push's hip velocity change |
     | `rate_bound`    | `None`                    | observation bound on rates, default 20 sqrt(g/l) [rad/s] |
+    | `retracted`     | `()`                      | pins retracted whatever the action: `"toe"`, `"arch"` |
+    | `decision`      | `"strike"`                | where the action is taken: `"strike"` or `"mid_stance"` |
     | `render_mode`   | `None`                    | `"rgb_array"` or `"human"` |
     | `width`, `height` | `640`, `360`            | frame size [px] |
 
@@ -235,6 +256,8 @@ class ToeWalkerEnv(gym.Env):
         push_prob: float = 0.0,
         push_std: float = 0.1,
         rate_bound: float | None = None,
+        retracted: tuple[str, ...] = (),
+        decision: str = "strike",
         render_mode: str | None = None,
         width: int = 640,
         height: int = 360,
@@ -282,6 +305,14 @@ class ToeWalkerEnv(gym.Env):
 
         self._toe_range = self.params.toe_height_range()
         self._arch_range = self.params.arch_height_range()
+        retracted = tuple(retracted)
+        bad = [r for r in retracted if r not in ("toe", "arch")]
+        if bad:
+            raise ValueError(f"retracted must name 'toe' and/or 'arch', got {bad}")
+        self.retracted = frozenset(retracted)
+        if decision not in DECISIONS:
+            raise ValueError(f"decision must be one of {DECISIONS}, got {decision!r}")
+        self.decision = decision
         if init_heights is None:
             if self.planar:
                 init_heights = {"toe": self._toe_range[1]}
@@ -357,6 +388,7 @@ class ToeWalkerEnv(gym.Env):
         self._last_result = None
         self._last_start = None
         self._last_heights = None
+        self._pending = None
 
     # ------------------------------------------------------------------ helpers
     def _make_params(self, params) -> WalkerParams:
@@ -381,6 +413,11 @@ class ToeWalkerEnv(gym.Env):
             unknown = set(heights) - {"toe", "arch"}
             if unknown:
                 raise ValueError(f"{where}: unknown keys {sorted(unknown)} (use 'toe', 'arch')")
+            needed = ("toe", "arch") if self.use_arch else ("toe",)
+            missing = [k for k in needed if k not in heights]
+            if missing:
+                raise ValueError(f"{where}: the {' and '.join(missing)} height is required "
+                                 "(metres, or None for retracted)")
             toe, arch = heights.get("toe"), heights.get("arch")
         else:
             seq = list(np.atleast_1d(np.asarray(heights, dtype=float)))
@@ -389,22 +426,26 @@ class ToeWalkerEnv(gym.Env):
                                  f"got {heights!r}")
             toe = seq[0]
             arch = seq[1] if len(seq) == 2 else None
-        if toe is None:
-            raise ValueError(f"{where}: the toe height is required (the action cannot retract it)")
-        checks = [("toe", toe, self._toe_range)]
-        if self.use_arch:
-            if arch is None:
-                raise ValueError(f"{where}: the arch height is required with use_arch=True")
-            checks.append(("arch", arch, self._arch_range))
-        elif arch is not None:
+        if not self.use_arch and arch is not None:
             raise ValueError(f"{where}: this env has no arch (use_arch=False or planar), "
                              f"got arch={arch!r}")
-        for name, value, (lo, hi) in checks:
+        # None means retracted (never touches).
+        for name, value, (lo, hi) in (("toe", toe, self._toe_range), ("arch", arch, self._arch_range)):
+            if value is None:
+                continue
             v = float(value)
             if not (math.isfinite(v) and lo <= v <= hi):
                 raise ValueError(f"{where}: {name} height {value!r} m must be finite and in "
-                                 f"[{lo}, {hi}] m")
-        return FootHeights(toe=float(toe), arch=float(arch) if self.use_arch else None)
+                                 f"[{lo}, {hi}] m, or None (retracted)")
+        return self._apply_retracted(FootHeights(
+            toe=None if toe is None else float(toe),
+            arch=None if arch is None or not self.use_arch else float(arch)))
+
+    def _apply_retracted(self, heights: FootHeights) -> FootHeights:
+        if not self.retracted:
+            return heights
+        return FootHeights(toe=None if "toe" in self.retracted else heights.toe,
+                           arch=None if "arch" in self.retracted else heights.arch)
 
     def _heights_from_action(self, action) -> FootHeights:
         # Plain float arithmetic: this runs every step and numpy's clip costs more than
@@ -423,6 +464,8 @@ class ToeWalkerEnv(gym.Env):
         if self.use_arch:
             lo, hi = self._arch_range
             arch = lo + 0.5 * (min(1.0, max(-1.0, vals[1])) + 1.0) * (hi - lo)
+        if self.retracted:
+            return self._apply_retracted(FootHeights(toe=toe, arch=arch))
         return FootHeights(toe=toe, arch=arch)
 
     def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
@@ -443,9 +486,10 @@ class ToeWalkerEnv(gym.Env):
             buf[:n] = state[self._idx]
         else:
             buf[:6] = state
-        buf[n] = self._heights.toe
+        h = self._heights
+        buf[n] = self._toe_range[1] if h.toe is None else h.toe
         if self.use_arch:
-            buf[n + 1] = self._heights.arch
+            buf[n + 1] = self._arch_range[1] if h.arch is None else h.arch
         if self.observe_slope:
             buf[-1] = self._slope
         np.maximum(buf, self._obs_low, out=buf)
@@ -531,9 +575,23 @@ class ToeWalkerEnv(gym.Env):
         info = {"slope": slope, "toe_height": self._heights.toe,
                 "arch_height": self._heights.arch, "initial_state_source": source,
                 "target_gait": self._target is not None}
+        obs_state = self._state
+        if self.decision == "mid_stance":
+            obs_state = self._simulate_to_decision()
         if self.render_mode == "human":
             self.render()
-        return self._obs(self._state), info
+        return self._obs(obs_state), info
+
+    def _simulate_to_decision(self) -> np.ndarray:
+        """Mid-stance decisions: simulate the stance that starts now (its heights are set),
+        keep it pending, and return the state at its mid-stance (theta through zero, the
+        swing foot in the air). A stance that falls before mid-stance returns its start
+        state; the next ``step`` then reports the fall whatever the action."""
+        res = self._walker.step(self._state, self._heights, record=self.render_mode is not None)
+        self._pending = res
+        if res.mid_state is not None and np.isfinite(res.mid_state).all():
+            return res.mid_state
+        return self._state
 
     def step(self, action):
         if self._walker is None:
@@ -541,10 +599,17 @@ class ToeWalkerEnv(gym.Env):
         if self._fallen:
             raise RuntimeError("the walker has fallen (terminated=True): call reset()")
         new_heights = self._heights_from_action(action)
-        push = self._push()
         start = self._state
         stance = self._heights
-        res = self._walker.step(start, stance, record=self.render_mode is not None)
+        if self.decision == "mid_stance":
+            # The stance was simulated up to and past this decision point already; the
+            # action only sets the heights of the foot that lands at its end.
+            res = self._pending
+            push = _NO_PUSH
+        else:
+            push = self._push()
+            start = self._state
+            res = self._walker.step(start, stance, record=self.render_mode is not None)
         fell, reason = res.fell, res.fall_reason
         if not fell and not np.isfinite(res.state).all():
             fell, reason = True, "non_finite_state"
@@ -561,6 +626,14 @@ class ToeWalkerEnv(gym.Env):
         else:
             self._state = res.state
             self._heights = new_heights
+            if self.decision == "mid_stance":
+                push = self._push()
+                obs_state = self._simulate_to_decision()
+                if self._pending.fell and self._pending.mid_state is None:
+                    # falls before the next decision point: this env step ends the episode
+                    fell, reason = True, self._pending.fall_reason
+                    self._fallen = True
+                    fall = 0.0 - self.fall_penalty
             step_length = float(res.step_length)
             speed = step_length / duration if duration > 0 else 0.0
             alive = 1.0
@@ -592,6 +665,8 @@ class ToeWalkerEnv(gym.Env):
             info[self._extra_key] = extra
         if self.render_mode == "human":
             self.render()
+        if self.decision == "mid_stance" and not res.fell:
+            return self._obs(obs_state), reward, bool(fell), False, info
         return self._obs(self._state), reward, bool(fell), False, info
 
     def render(self):
