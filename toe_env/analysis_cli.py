@@ -162,6 +162,12 @@ def run(args) -> int:
               f"tolerated perturbation {res['lqr']['tolerated']:.3g} (fixed nominal "
               f"{res['fixed_nominal']['tolerated']:.3g}; best fixed heights on the grid "
               f"walk {res['fixed_grid_best']['steps_max']} steps)")
+        d = res["decision_delay"]
+        print("decision delay (a push at every heel strike): pushes "
+              + ", ".join(f"{p:.0e}" for p in d["lqr_strike"]["pushes"]))
+        for key in ("lqr_strike", "lqr_mid_stance", "fixed"):
+            print(f"  {key:<15} mean steps " + ", ".join(f"{m:5.1f}" for m in d[key]["mean_steps"])
+                  + f"; tolerated {d[key]['tolerated']:.3g}")
         if not args.no_plots:
             print(f"  wrote {plot_controller(res, out, 'analysis_lqr')}")
     return 0

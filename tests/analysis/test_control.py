@@ -191,3 +191,44 @@ def test_analyze_command_bad_input(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["analyze", "--toe-heights", "-1", "--out", str(tmp_path)])
     assert main(["analyze", "--model", "none", "--out", str(tmp_path)]) == 2
+
+
+def test_resuming_a_stance_at_mid_stance_gives_the_same_strike():
+    """Walker.step(mid_state, pivot=..., visited=...) continues the stance exactly."""
+    from toe_env.analytic.analysis import ControllerSetup, setup_gait
+    walker, g, heights = setup_gait(ControllerSetup())
+    full = walker.step(g.state, heights)
+    assert full.contacts_before_mid() == ("arch",)  # the arch touches just after the strike
+    rest = walker.step(full.mid_state, heights, **full.resume_at_mid())
+    assert rest.contacts == ("toe",)
+    assert rest.duration == pytest.approx(full.duration - full.mid_time, abs=1e-8)
+    np.testing.assert_allclose(rest.state, full.state, atol=1e-8)
+
+
+def test_mid_stance_lqr_is_stable_and_sees_pushes_earlier():
+    from toe_env.analytic.analysis import ControllerSetup, setup_gait
+    from toe_env.analytic.control import MidStanceLQR, StepToStepLQR, push_tolerance
+    setup = ControllerSetup()
+    walker, g, heights = setup_gait(setup)
+    strike = StepToStepLQR(walker, g.state, heights, setup.inputs)
+    mid = MidStanceLQR(walker, g.state, heights, setup.inputs)
+    assert np.max(np.abs(mid.closed_loop_multipliers())) < 1.0
+    res = push_tolerance(walker, g.state, heights,
+                         {"strike": (strike, "strike"), "mid": (mid, "mid_stance")},
+                         pushes=setup.pushes, n_trials=setup.n_trials, n_steps=100,
+                         seed=setup.seed)
+    assert setup.pushes[:3] == (1e-7, 1e-6, 3e-6)
+    # small pushes: both walk the whole episode; at 3e-6 per strike only the mid-stance
+    # decision (which sees the push before choosing) still does, in every trial
+    assert res["strike"]["mean_steps"][:2] == [100, 100] and res["mid"]["mean_steps"][:2] == [100, 100]
+    assert res["mid"]["tolerated"] > res["strike"]["tolerated"]
+    assert res["mid"]["mean_steps"][2] == 100 and res["strike"]["mean_steps"][2] < 100
+
+
+def test_step_restart_rejects_bad_pivots():
+    from toe_env.analytic import FootHeights, InvalidParameterError, Walker, PAPER_INITIAL_STATE
+    w = Walker()
+    with pytest.raises(InvalidParameterError, match="pivot"):
+        w.step(PAPER_INITIAL_STATE, FootHeights(0.01), pivot="knee")
+    with pytest.raises(InvalidParameterError, match="retracted"):
+        w.step(PAPER_INITIAL_STATE, FootHeights(0.01, None), pivot="arch")

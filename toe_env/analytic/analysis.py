@@ -30,7 +30,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .control import (ControlError, StepToStepLQR, lqr_policy_factory, perturbation,
+from .control import (ControlError, MidStanceLQR, StepToStepLQR, lqr_policy_factory,
+                      perturbation, push_tolerance,
                       tolerated_perturbation, walk_policy)
 from .gait import Gait, GaitNotFound, find_gait, garcia_guess
 from .params import FootHeights, InvalidParameterError, WalkerParams
@@ -501,6 +502,8 @@ class ControllerSetup:
     inputs: tuple = ("toe", "arch")
     n_steps: int = 100
     sizes: tuple = (1e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3)
+    pushes: tuple = (1e-7, 1e-6, 3e-6, 1e-5, 3e-5)
+    """Push sizes of the decision-delay experiment (a push at every heel strike)."""
     n_trials: int = 5
     seed: int = 0
 
@@ -567,6 +570,14 @@ def controller_experiment(setup: ControllerSetup | None = None, Q=None, R=None,
         fixed_grid.append({"toe": t, "arch": a, "steps": st})
         if max(st) > best["steps_max"]:
             best = {"toe": t, "arch": a, "steps_max": max(st), "steps": st}
+    # the cost of the decision delay: a push at every heel strike, seen by the mid-stance
+    # controller before it decides and by the strike controller only one step later
+    mid = MidStanceLQR(walker, g.state, heights, setup.inputs, Q=Q, R=R)
+    delay = push_tolerance(walker, g.state, heights,
+                           {"lqr_strike": (ctrl, "strike"), "lqr_mid_stance": (mid, "mid_stance"),
+                            "fixed": (None, "strike")},
+                           setup.pushes, setup.n_trials, setup.n_steps, setup.seed)
+    delay["mid_stance_closed_loop_max"] = float(np.max(np.abs(mid.closed_loop_multipliers())))
     # one closed-loop trajectory for the plot
     rng = np.random.default_rng([setup.seed, 99])
     y0 = g.state + perturbation(walker, setup.sizes[2], rng)
@@ -585,6 +596,7 @@ def controller_experiment(setup: ControllerSetup | None = None, Q=None, R=None,
         "fixed_nominal": fixed.as_dict(),
         "fixed_grid_best": best,
         "fixed_grid": fixed_grid,
+        "decision_delay": delay,
         "trace_lqr": traj,
         "trace_fixed": traj_fixed,
     }

@@ -387,6 +387,136 @@ class StepToStepLQR:
 
 
 # --------------------------------------------------------------------------------------
+# Decisions at mid-stance.
+
+def mid_stance_map(walker: Walker, m: np.ndarray, stance: FootHeights,
+                   landing: FootHeights, resume: dict | None = None
+                   ) -> tuple[np.ndarray | None, dict, tuple, bool]:
+    """Mid-stance to mid-stance: from the mid-stance state ``m`` (full 6-state) with
+    ``stance`` heights on the stance foot (``resume``: its pivot and the points that
+    touched before mid-stance, :meth:`StepResult.resume_at_mid`), finish the stance, land
+    the swing foot with ``landing`` heights and run to the next mid-stance. Returns (next
+    mid-stance state or None, its ``resume``, the contacts of both halves, fell)."""
+    first = walker.step(m, stance, **(resume or {}))
+    if first.fell:
+        return None, {}, first.contacts, True
+    second = walker.step(first.state, landing)
+    contacts = first.contacts + ("|",) + second.contacts_before_mid()
+    if second.mid_state is None:
+        return None, {}, contacts, True
+    return second.mid_state, second.resume_at_mid(), contacts, False
+
+
+class MidStanceLQR:
+    """The LQR step-to-step controller with the decision at mid-stance.
+
+    The observation is the state ``m`` at mid-stance (theta through zero, the swing foot
+    in the air) and the action sets the heights of the foot that lands at the end of this
+    stance: half a step less delay than :class:`StepToStepLQR`. The map is
+    ``m+ = G(m, u, a)`` with ``u`` the stance foot's heights (they act after mid-stance:
+    a toe touches at theta <= 0) and ``a`` the landing foot's, so on ``z = (m, u)``:
+    ``z+ = [[A, B_u], [0, 0]] z + [[B_a], [I]] a``. Same arguments and weights as
+    :class:`StepToStepLQR`; ``gait_state`` is the gait's post-strike fixed point.
+    """
+
+    def __init__(self, walker: Walker, gait_state, nominal: FootHeights,
+                 inputs: Sequence[str] = ("toe",), Q=None, R=None, eps: float = 1e-6,
+                 name: str = "LQR (mid-stance)"):
+        self.walker = walker
+        self.inputs = _check_inputs(inputs, walker)
+        self.nominal = nominal
+        self.name = name
+        idx = reduced_index(walker)
+        self._idx = idx
+        y = np.zeros(6)
+        g = np.asarray(gait_state, float)
+        y[idx] = g[idx] if g.shape == (6,) else g
+        res = walker.step(y, nominal)
+        if res.fell or res.mid_state is None:
+            raise ControlError("the walker does not reach mid-stance on the nominal gait")
+        m_star = res.mid_state
+        self.resume = res.resume_at_mid()
+        m_next, _, contacts0, fell = mid_stance_map(walker, m_star, nominal, nominal,
+                                                    self.resume)
+        if fell or float(np.max(np.abs(m_next - m_star))) > 1e-6:
+            raise ControlError("gait_state is not a fixed point of the mid-stance map for "
+                               "these heights")
+        self.m_star = m_star[idx]
+        self.u_star = heights_vector(nominal, self.inputs)
+        rng = height_ranges(walker, self.inputs)
+        self.range = rng
+
+        def G(mm, uu, aa):
+            full = np.zeros(6)
+            full[idx] = mm
+            out, _, contacts, fell = mid_stance_map(
+                walker, full, heights_from_vector(uu, self.inputs, nominal),
+                heights_from_vector(aa, self.inputs, nominal), self.resume)
+            if fell:
+                raise ControlError("the walker falls within the finite-difference stencil")
+            if contacts != contacts0:
+                raise ControlError(f"the contacts change within the stencil ({contacts0} -> "
+                                   f"{contacts}): the map is not differentiable here")
+            return out[idx]
+
+        u0 = self.u_star
+        xs = eps * np.maximum(1.0, np.abs(self.m_star))
+        us = eps * (rng[:, 1] - rng[:, 0])
+        self.A = _difference(lambda v: G(v, u0, u0), self.m_star, xs, "central")
+        self.B_u = _difference(lambda v: G(self.m_star, v, u0), u0, us, "central")
+        self.B_a = _difference(lambda v: G(self.m_star, u0, v), u0, us, "central")
+        n, mdim = self.A.shape[0], len(self.inputs)
+        self.Az = np.zeros((n + mdim, n + mdim))
+        self.Az[:n, :n] = self.A
+        self.Az[:n, n:] = self.B_u
+        self.Bz = np.vstack([self.B_a, np.eye(mdim)])
+        Qd, Rd = default_weights(walker, self.inputs)
+        self.Q = Qd if Q is None else np.atleast_2d(np.asarray(Q, float))
+        self.R = Rd if R is None else np.atleast_2d(np.asarray(R, float))
+        self.K, self.S = dlqr(self.Az, self.Bz, self.Q, self.R)
+        self.n_clipped = 0
+
+    def closed_loop_multipliers(self) -> np.ndarray:
+        ev = np.linalg.eigvals(self.Az - self.Bz @ self.K)
+        return ev[np.argsort(-np.abs(ev))]
+
+    def reset(self) -> None:
+        self.n_clipped = 0
+
+    def act(self, mid_state, stance_heights: FootHeights) -> FootHeights:
+        """Heights for the foot landing at the end of this stance."""
+        s = np.asarray(mid_state, dtype=float)
+        s = s[self._idx] if s.shape == (6,) else s
+        if s.shape != self.m_star.shape or not np.all(np.isfinite(s)):
+            raise ControlError(f"mid_state must be finite with shape {self.m_star.shape} or (6,)")
+        u = heights_vector(stance_heights, self.inputs)
+        dz = np.concatenate([s - self.m_star, u - self.u_star])
+        a = self.u_star - self.K @ dz
+        clipped = np.clip(a, self.range[:, 0], self.range[:, 1])
+        if np.any(clipped != a):
+            self.n_clipped += 1
+        return heights_from_vector(clipped, self.inputs, self.nominal)
+
+
+def walk_policy_mid_stance(walker: Walker, state, first_heights: FootHeights,
+                           policy: Callable[[np.ndarray, FootHeights], FootHeights] | None,
+                           n_steps: int) -> tuple[int, str | None]:
+    """As :func:`walk_policy`, with ``policy(mid_stance_state, stance_heights)`` choosing
+    the landing foot's heights at each mid-stance. Returns (steps walked, fall reason)."""
+    y = np.asarray(state, dtype=float)
+    h = first_heights
+    res = walker.step(y, h)
+    for i in range(n_steps):
+        if res.fell or res.mid_state is None or not np.all(np.isfinite(res.state)):
+            return i, res.fall_reason or "non_finite"
+        nxt = h if policy is None else policy(res.mid_state, h)
+        y, h = res.state, nxt
+        if i + 1 < n_steps:
+            res = walker.step(y, h)
+    return n_steps, None
+
+
+# --------------------------------------------------------------------------------------
 # Closed-loop walking and tolerated perturbations.
 
 def walk_policy(walker: Walker, state, first_heights: FootHeights,
@@ -451,15 +581,21 @@ class ToleranceResult:
 def tolerated_perturbation(walker: Walker, gait_state, first_heights: FootHeights,
                            policy_factory: Callable[[], Callable | None] | None,
                            sizes: Sequence[float], n_trials: int = 5, n_steps: int = 100,
-                           seed: int = 0, stop_after_fail: bool = True) -> ToleranceResult:
+                           seed: int = 0, stop_after_fail: bool = True,
+                           decision: str = "strike") -> ToleranceResult:
     """Walk from ``gait_state`` + :func:`perturbation` of each size (``n_trials`` seeded
     draws per size, the same directions for every policy with the same ``seed``).
 
     ``policy_factory()`` returns a fresh policy callable for each trial (or None for fixed
-    heights). Stops at the first size where a trial fails if ``stop_after_fail`` (every
+    heights); ``decision`` says where it decides ("strike": it gets the post-strike state;
+    "mid_stance": the mid-stance state, see :func:`walk_policy_mid_stance`). Stops at the first size where a trial fails if ``stop_after_fail`` (every
     remaining size is then recorded as failing with 0 steps)."""
     if n_trials < 1 or n_steps < 1:
         raise ControlError("n_trials and n_steps must be >= 1")
+    walks = {"strike": walk_policy, "mid_stance": walk_policy_mid_stance}
+    if decision not in walks:
+        raise ControlError(f"decision must be 'strike' or 'mid_stance', got {decision!r}")
+    walk = walks[decision]
     sizes = [float(s) for s in sizes]
     if any(not (math.isfinite(s) and s >= 0) for s in sizes) or sizes != sorted(sizes):
         raise ControlError(f"sizes must be finite, non-negative and increasing, got {sizes}")
@@ -481,10 +617,66 @@ def tolerated_perturbation(walker: Walker, gait_state, first_heights: FootHeight
                 row.append(0)
                 continue
             pol = policy_factory() if policy_factory is not None else None
-            n, _ = walk_policy(walker, y, first_heights, pol, n_steps)
+            n, _ = walk(walker, y, first_heights, pol, n_steps)
             row.append(n)
         out.steps.append(row)
         failed = failed or min(row) < n_steps
+    return out
+
+
+def walk_with_pushes(walker: Walker, gait_state, nominal: FootHeights, controller,
+                     decision: str, push: float, rng: np.random.Generator,
+                     n_steps: int = 100) -> int:
+    """Steps walked from the gait with a push at every heel strike: the post-strike state
+    gets a :func:`perturbation` of size ``push``. With ``decision="strike"`` the
+    controller (:class:`StepToStepLQR`) chooses from the state before the push (the push
+    comes after the decision, as in the env); with ``"mid_stance"`` (a
+    :class:`MidStanceLQR`) it sees the pushed stance at mid-stance. ``controller=None``
+    keeps the nominal heights. The difference is the cost of the decision delay."""
+    if decision not in ("strike", "mid_stance"):
+        raise ControlError(f"decision must be 'strike' or 'mid_stance', got {decision!r}")
+    y = np.asarray(gait_state, float).copy()
+    h = nominal
+    if controller is not None:
+        controller.reset()
+    for i in range(n_steps):
+        a = h
+        if decision == "strike" and controller is not None:
+            a = controller.act(y, h)
+        y = y + perturbation(walker, push, rng)
+        if abs(y[0]) >= math.pi / 2 or abs(y[2]) >= math.pi / 2:
+            return i
+        res = walker.step(y, h)
+        if res.fell or not np.all(np.isfinite(res.state)):
+            return i
+        if decision == "mid_stance" and controller is not None:
+            if res.mid_state is None:
+                return i
+            a = controller.act(res.mid_state, h)
+        y, h = res.state, a
+    return n_steps
+
+
+def push_tolerance(walker: Walker, gait_state, nominal: FootHeights, controllers: dict,
+                   pushes: Sequence[float], n_trials: int = 5, n_steps: int = 100,
+                   seed: int = 0) -> dict:
+    """Mean steps walked per push size for each ``{label: (controller, decision)}``, the
+    same seeded pushes for every controller. Returns ``{label: {"mean_steps": [...],
+    "tolerated": largest size where every trial walked n_steps}}``."""
+    out = {}
+    for label, (ctrl, decision) in controllers.items():
+        means, tolerated, failed = [], 0.0, False
+        for i, p in enumerate(pushes):
+            steps = [walk_with_pushes(walker, gait_state, nominal, ctrl, decision, float(p),
+                                      np.random.default_rng([seed, i, t]), n_steps)
+                     for t in range(n_trials)]
+            means.append(float(np.mean(steps)))
+            if not failed and min(steps) >= n_steps:
+                tolerated = float(p)
+            else:
+                failed = True
+        out[label] = {"pushes": [float(p) for p in pushes], "mean_steps": means,
+                      "tolerated": tolerated, "decision": decision}
     return out
 
 
@@ -497,7 +689,9 @@ def lqr_policy_factory(controller: StepToStepLQR) -> Callable[[], Callable]:
     return factory
 
 
-__all__ = ["INPUT_NAMES", "ControlError", "Linearization", "StepToStepLQR", "ToleranceResult",
+__all__ = ["INPUT_NAMES", "ControlError", "Linearization", "MidStanceLQR", "StepToStepLQR",
+           "ToleranceResult", "mid_stance_map", "push_tolerance", "walk_policy_mid_stance",
+           "walk_with_pushes",
            "augment", "default_weights", "dlqr", "heights_from_vector", "heights_vector",
            "linearize", "lqr_policy_factory", "perturbation", "step_map",
            "tolerated_perturbation", "walk_policy", "InvalidParameterError"]

@@ -229,8 +229,11 @@ def rotate_foot_vector(y, v):
 
 @_jit
 def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_pw,
-              ev_code, ev_t, ev_y, ev_yplus, mid):
-    """One walking step from a post-strike state ``y0`` (stance pivot at the heel).
+              ev_code, ev_t, ev_y, ev_yplus, mid, start):
+    """One walking step from a post-strike state ``y0`` (stance pivot at the heel), or,
+    with ``start = (pivot index, toe visited, arch visited)`` other than (0, 0, 0), the rest
+    of a stance from a state in mid-stance whose pivot is the toe or arch (the positions
+    are then relative to that pivot).
 
     ``offsets``: (3, 3) foot-frame offsets of heel, toe and arch of the stance foot.
     Events are written to ``ev_*`` (code, time, state before, state after); ``mid`` (8,)
@@ -243,9 +246,11 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
     zero (no new contact was made). ``energy_lost`` is
     per unit hip mass [J/kg], summed over the step's impacts.
     """
-    p = np.zeros(3)
+    p = np.zeros(3) if start[0] == HEEL else offsets[int(start[0])].copy()
     pivot_world = np.zeros(3)
     active = np.ones(N_GUARDS, dtype=np.bool_)
+    active[G_TOE] = start[1] == 0 and start[0] != TOE
+    active[G_ARCH] = start[2] == 0 and start[0] != ARCH
     mid[0] = 0.0
     y = y0.copy()
     t = 0.0

@@ -95,6 +95,19 @@ class StepResult:
         """Down-slope distance between successive heel contacts [m]; 0 at a fall."""
         return float(self.heel_offset[0])
 
+    def contacts_before_mid(self) -> tuple[str, ...]:
+        """The extra contacts that came before mid-stance (all of them if none came); the
+        last one is the pivot at mid-stance (the heel if none)."""
+        t_mid = self.mid_time if self.mid_time is not None else math.inf
+        return tuple(e.kind.split("_")[0] for e in self.events
+                     if e.kind in ("toe_contact", "arch_contact") and e.time <= t_mid)
+
+    def resume_at_mid(self) -> dict:
+        """Keyword arguments of :meth:`Walker.step` that resume this stance from its
+        mid-stance state (``pivot``, ``visited``)."""
+        before = self.contacts_before_mid()
+        return {"pivot": before[-1] if before else "heel", "visited": before}
+
     @property
     def contacts(self) -> tuple[str, ...]:
         """Which extra contacts happened: a subset of ("toe", "arch"), in order."""
@@ -149,6 +162,7 @@ class Walker:
         self._ev_y = np.empty((MAX_EVENTS, 6))
         self._ev_yp = np.empty((MAX_EVENTS, 6))
         self._mid = np.zeros(8)
+        self._start = np.zeros(3)
         self._empty = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64),
                        np.empty((0, 3)), np.empty((0, 3)))
 
@@ -159,10 +173,28 @@ class Walker:
         return contact_offsets(self.params, heights)
 
     def step(self, state, heights: FootHeights, record: bool = False,
-             max_samples: int = 20000, offsets: np.ndarray | None = None) -> StepResult:
-        """One step from a post-strike ``state`` with ``heights`` on the stance foot."""
+             max_samples: int = 20000, offsets: np.ndarray | None = None,
+             pivot: str = "heel", visited: tuple[str, ...] = ()) -> StepResult:
+        """One step from a post-strike ``state`` with ``heights`` on the stance foot.
+
+        ``pivot`` and ``visited`` restart a stance part-way (e.g. from its mid-stance
+        state): the point now carrying the walker ("heel", "toe" or "arch") and the points
+        that touched already (they are not revisited)."""
         y0 = validate_state(state, self.params)
         off = self.offsets(heights) if offsets is None else offsets
+        start = self._start
+        start[:] = 0
+        if pivot != "heel" or visited:
+            names = ("heel", "toe", "arch")
+            if pivot not in names or any(v not in names[1:] for v in visited):
+                raise InvalidParameterError(
+                    f"pivot must be one of {names} and visited a subset of {names[1:]}, "
+                    f"got {pivot!r}, {visited!r}")
+            start[0] = names.index(pivot)
+            if pivot != "heel" and math.isnan(off[int(start[0]), 0]):
+                raise InvalidParameterError(f"the {pivot} is retracted: it cannot be the pivot")
+            start[1] = 1 if "toe" in visited else 0
+            start[2] = 1 if "arch" in visited else 0
         if record:
             rec = (np.empty(max_samples), np.empty((max_samples, 6)),
                    np.zeros(1, dtype=np.int64), np.empty((max_samples, 3)),
@@ -171,7 +203,7 @@ class Walker:
             rec = self._empty
         code, n_ev, t, yp, lost, heel_off, n_nonlift, n_rhs = walk_step(
             y0, self.par, off, self.rtol, self.atol, *rec,
-            self._ev_code, self._ev_t, self._ev_y, self._ev_yp, self._mid)
+            self._ev_code, self._ev_t, self._ev_y, self._ev_yp, self._mid, start)
         events = [Event(EVENT_KINDS[int(self._ev_code[i])], float(self._ev_t[i]),
                         self._ev_y[i].copy(), self._ev_yp[i].copy())
                   for i in range(min(n_ev, MAX_EVENTS))]
