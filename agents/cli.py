@@ -138,7 +138,8 @@ def register(subparsers) -> None:
     p.set_defaults(func=_guard(_evaluate))
 
     p = subparsers.add_parser("compare", help="tune, train, evaluate every policy, report")
-    _env_arg(p)
+    from .conditions import DEFAULT_ENV
+    _env_arg(p, default=DEFAULT_ENV)
     p.add_argument("--budget", default="quick", help="tiny, quick (default) or long")
     p.add_argument("--algos", default="ppo", help="comma-separated, e.g. ppo,sac,td3")
     p.add_argument("--out", default=None, help="report dir (default docs/compare/ENV-BUDGET)")

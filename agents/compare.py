@@ -14,9 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .conditions import evaluation_set
+from .conditions import DEFAULT_ENV, evaluation_set
 from .evaluate import make_env, rollout, run_policy, summarise, write_results, format_table
-from .policies import FixedHeights, SB3Policy, load_heights_json, no_toe_policy, paper_policy
+from .policies import (FixedHeights, SB3Policy, SlopeScheduledHeights, env_kwargs_for,
+                       load_heights_json, no_toe_policy, paper_policy)
 from .train import command_line, train, versions
 from .tune import summary_line, tune_heights
 
@@ -30,8 +31,8 @@ BUDGETS = {
 }
 
 
-def compare(env_id: str = "ToeWalker-v0", budget: str = "quick", algos=("ppo",),
-            out: str | Path = "docs/compare/ToeWalker-v0", seed: int = 0,
+def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
+            out: str | Path = f"docs/compare/{DEFAULT_ENV}-quick", seed: int = 0,
             progress: bool = True, runs_root: str | Path | None = None) -> dict:
     if budget not in BUDGETS:
         raise ValueError(f"unknown budget {budget!r}; known: {', '.join(BUDGETS)}")
@@ -68,6 +69,9 @@ def compare(env_id: str = "ToeWalker-v0", budget: str = "quick", algos=("ppo",),
         policies.append(SB3Policy(rd, name=f"{algo.upper()} ({res.num_timesteps} steps)"))
 
     cset = evaluation_set(env_id, n_per_bin=b["eval_per_bin"])
+    lqr = _lqr_policy(env_id, cset)
+    if lqr is not None:
+        policies.insert(4, lqr)
     print(f"[compare] evaluating {len(policies)} policies on {len(cset)} held-out episodes",
           flush=True)
     t = time.time()
@@ -84,7 +88,7 @@ def compare(env_id: str = "ToeWalker-v0", budget: str = "quick", algos=("ppo",),
 
     # Example trajectories: best agent and best fixed heights, on the same condition.
     overall = {r["policy"]: r for r in rows if r["condition"] == "all"}
-    fixed_names = [p.name for p in policies if not isinstance(p, SB3Policy)]
+    fixed_names = [p.name for p in policies if isinstance(p, (FixedHeights, SlopeScheduledHeights))]
     agent_names = [p.name for p in policies if isinstance(p, SB3Policy)]
     best_fixed = max(fixed_names, key=lambda n: overall[n]["mean_steps"])
     best_agent = max(agent_names, key=lambda n: overall[n]["mean_steps"]) if agent_names else None
@@ -92,10 +96,12 @@ def compare(env_id: str = "ToeWalker-v0", budget: str = "quick", algos=("ppo",),
     mid = [c for c in cset.conditions if c.bin == len(cset.bins) // 2]
     example = mid[0]
     trajs = {}
-    for name in [best_fixed] + ([best_agent] if best_agent else []):
-        ep = rollout(env, by_name[name], example, record=True)
-        trajs[name] = ep.trajectory
     env.close()
+    for name in [best_fixed] + ([best_agent] if best_agent else []):
+        pol = by_name[name]
+        ex_env = make_env(env_id, {**cset.env_kwargs, **env_kwargs_for(pol, env_id)})
+        trajs[name] = rollout(ex_env, pol, example, record=True).trajectory
+        ex_env.close()
     (out / "example_trajectories.json").write_text(json.dumps(
         {"condition": {"slope": example.slope, "seed": example.seed}, "trajectories": trajs},
         indent=1, default=str) + "\n")
@@ -104,6 +110,30 @@ def compare(env_id: str = "ToeWalker-v0", budget: str = "quick", algos=("ppo",),
     _report(out, env_id, budget, algos, rows, doc, best_fixed, best_agent, timings, cset)
     print(f"[compare] report in {out} ({timings['total']:.0f} s)", flush=True)
     return {"rows": rows, "timings": timings, "best_fixed": best_fixed, "best_agent": best_agent}
+
+
+def _lqr_policy(env_id: str, cset):
+    """The model-based LQR controller when it can be built on this env (it needs a
+    periodic gait to linearise about: the planar env has them; the registered 3D envs,
+    with k = 0.5 m, do not), else None with the reason printed."""
+    import toe_env
+
+    if env_id not in toe_env.ANALYTIC_ENV_IDS:
+        return None
+    from .lqr import LQRPolicy
+    from .policies import PolicyError
+
+    pol = LQRPolicy()
+    env = make_env(env_id, cset.env_kwargs)
+    try:
+        env.reset(seed=0, options=cset.conditions[0].options_for(env_id))
+        pol.reset(env)
+    except PolicyError as exc:
+        print(f"[compare] no LQR controller on {env_id}: {exc}", flush=True)
+        return None
+    finally:
+        env.close()
+    return pol
 
 
 def _plots(out: Path, rows, cset, trajs, example) -> None:

@@ -29,6 +29,12 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+#: The embedded default of the main job (``toe-walker compare``): the planar analytic
+#: walker. On the registered 3D envs (k = 0.5 m) every policy falls in its second step
+#: (docs/compare/ToeWalker-v0-quick), so a comparison there cannot tell policies apart;
+#: ``--env`` picks any other id.
+DEFAULT_ENV = "ToeWalkerPlanar-v0"
+
 EVAL_SEED_BASE = 1_000_000
 TUNE_SEED_BASE = 2_000_000
 SEED_RANGE = 100_000

@@ -24,6 +24,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .conditions import Condition, ConditionSet
+from .policies import env_kwargs_for
 
 BOOTSTRAP_SEED = 12345
 N_BOOTSTRAP = 2000
@@ -130,9 +131,10 @@ def rollout(env, policy, condition: Condition, record: bool = False,
 def run_policy(env_id: str, policy, cset: ConditionSet, progress: bool = False,
                env=None, desc: str | None = None) -> list[Episode]:
     """Every condition of ``cset`` once, in order (deterministic for a given policy)."""
-    own = env is None
+    extra = env_kwargs_for(policy, env_id)
+    own = env is None or bool(extra)
     if own:
-        env = make_env(env_id, cset.env_kwargs)
+        env = make_env(env_id, {**cset.env_kwargs, **extra})
     it: Iterable[Condition] = cset.conditions
     if progress:
         from tqdm.auto import tqdm

@@ -21,6 +21,33 @@ import numpy as np
 from .policies import PolicyError, heights_to_action
 
 
+#: Nominal toe heights [m] tried for the planar walker at each slope: the gait whose toe
+#: touches every step with the smallest largest multiplier is the one linearised about
+#: (docs/analysis.md: the most stable toe is "just within reach" and rises with slope).
+PLANAR_TOE_CANDIDATES = (0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05)
+
+
+def _planar_nominal(walker, toe, candidates):
+    """(heights, gait) of the planar gait to stabilise at this slope: ``toe`` if given
+    (``candidates`` empty), else the most stable toe-touching gait among ``candidates``."""
+    from toe_env.analytic import FootHeights
+    from toe_env.analytic.gait import GaitNotFound, find_gait
+
+    g0 = find_gait(walker, FootHeights(toe=None, arch=None))
+    best = None
+    for t in (candidates or (toe,)):
+        h = FootHeights(toe=t, arch=None)
+        try:
+            g = find_gait(walker, h, guess=g0.state)
+        except GaitNotFound:
+            continue
+        if "toe" in g.contacts and (best is None or g.max_multiplier < best[1].max_multiplier):
+            best = (h, g)
+    if best is None:
+        raise GaitNotFound(f"no planar gait whose toe touches, for toes {candidates or (toe,)} m")
+    return best
+
+
 class LQRPolicy:
     """Policy adapter of :class:`toe_env.analytic.control.StepToStepLQR`.
 
@@ -35,13 +62,15 @@ class LQRPolicy:
 
     def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
                  inputs: tuple[str, ...] | None = None, Q=None, R=None,
-                 name: str = "LQR step-to-step"):
+                 name: str = "LQR step-to-step",
+                 toe_candidates: tuple[float, ...] = PLANAR_TOE_CANDIDATES):
         for label, h in (("toe", toe), ("arch", arch)):
             if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
                 raise PolicyError(f"nominal {label} height must be a finite non-negative "
                                   f"number of metres or None, got {h!r}")
         self.toe, self.arch = toe, arch
         self.inputs = inputs
+        self.toe_candidates = tuple(toe_candidates)
         self.Q, self.R = Q, R
         self.name = name
         self._cache: dict = {}
@@ -70,8 +99,7 @@ class LQRPolicy:
         walker = Walker(params, slope)
         try:
             if planar:
-                g0 = find_gait(walker, FootHeights(toe=None, arch=None))
-                g = find_gait(walker, heights, guess=g0.state)
+                heights, g = _planar_nominal(walker, self.toe, self.toe_candidates)
             else:
                 g = k_continuation(params, slope, FootHeights(toe=self.toe, arch=None))
                 if arch is not None:

@@ -29,6 +29,7 @@ import numpy as np
 PAPER = "paper"
 NONE = "none"
 HAND_TUNED = "hand-tuned"
+LQR = "lqr"
 
 
 class PolicyError(ValueError):
@@ -97,12 +98,12 @@ def heights_to_action(env, toe: float | None, arch: float | None) -> np.ndarray:
 
 
 def physical_heights(env, toe: float | None, arch: float | None) -> tuple[float, float | None]:
-    """Heights the env can actually set: ``None`` (retracted) becomes the top of the range.
+    """Heights the action can set: ``None`` (retracted) becomes the top of the range.
 
-    The analytic env's action has no retracted setting (its docstring: toes near the top
-    of the range are out of reach of the usual gaits), so "no toe" is the highest toe and
-    arch; the evaluator counts toe and arch contacts so that a report can show whether
-    they ever touched. Heights above the range are refused.
+    No action value retracts a pin; for the analytic envs the evaluator retracts it in the
+    env instead (:meth:`FixedHeights.env_kwargs`), and the action is then ignored for that
+    pin. The PyBullet env's "retracted" is the top of the pin's travel (flush with the
+    sole). Heights above the range are refused.
     """
     toe_r, arch_r = height_ranges(env)
     t = toe_r[1] if toe is None else float(toe)
@@ -142,6 +143,16 @@ class FixedHeights:
         if self._action is None:
             raise RuntimeError("call reset(env) before act()")
         return self._action.copy()
+
+    def env_kwargs(self, env_id: str) -> dict:
+        """Env arguments this policy needs: a retracted (``None``) pin is retracted by the
+        analytic env itself (``retracted=...``), since no action value retracts it."""
+        import toe_env
+
+        if env_id not in toe_env.ANALYTIC_ENV_IDS:
+            return {}
+        retracted = tuple(n for n, h in (("toe", self.toe), ("arch", self.arch)) if h is None)
+        return {"retracted": retracted} if retracted else {}
 
     def initial_heights(self, env) -> dict | None:
         """Heights of the first stance foot (reset option), the same as every other step."""
@@ -320,13 +331,24 @@ def default_hand_tuned_path(env_id: str, root: str | Path = "runs") -> Path:
     return Path(root) / "tune" / env_id / "heights.json"
 
 
+def env_kwargs_for(policy, env_id: str) -> dict:
+    """The env arguments a policy needs (see :meth:`FixedHeights.env_kwargs`), or {}."""
+    fn = getattr(policy, "env_kwargs", None)
+    return dict(fn(env_id)) if fn is not None else {}
+
+
 def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:
     """A policy from a spec: ``none``, ``paper``, ``hand-tuned`` (default tune file of
-    ``env_id``), ``hand-tuned-per-slope``, a tune-heights JSON file (``FILE`` or
+    ``env_id``), ``hand-tuned-per-slope``, ``lqr`` (the model-based step-to-step
+    controller, :mod:`agents.lqr`), a tune-heights JSON file (``FILE`` or
     ``FILE:per-slope``), or an SB3 run directory."""
     s = str(spec)
     if s == NONE:
         return no_toe_policy()
+    if s == LQR:
+        from .lqr import LQRPolicy
+
+        return LQRPolicy()
     if s == PAPER:
         return paper_policy()
     if s in (HAND_TUNED, HAND_TUNED + "-per-slope"):
@@ -345,7 +367,7 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
     if path.suffix == ".json":
         return load_heights_json(path, per_slope=per_slope)
     if not path.exists():
-        raise PolicyError(f"policy {spec!r} is neither none/paper/hand-tuned nor an existing "
+        raise PolicyError(f"policy {spec!r} is neither none/paper/hand-tuned/lqr nor an existing "
                           "run directory or heights JSON file")
     raise PolicyError(f"policy file {path} is not a run directory or a .json heights file")
 
