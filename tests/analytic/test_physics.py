@@ -236,3 +236,22 @@ def test_mid_stance_observation_matches_reference():
     assert res.mid_state[0] == pytest.approx(0.0, abs=1e-12)
     assert res.mid_time == pytest.approx(sol.t_events[0][0], abs=1e-7)
     np.testing.assert_allclose(res.mid_state, sol.y_events[0][0], atol=1e-6)
+
+
+def test_hand_written_guards_match_the_generated_kinematics():
+    walker = Walker(WalkerParams(), 0.02)
+    offsets = walker.offsets(FootHeights(toe=0.02, arch=0.01))
+    rng = np.random.default_rng(5)
+    out = np.empty(dyn.N_GUARDS)
+    active = np.ones(dyn.N_GUARDS, dtype=np.bool_)
+    for _ in range(50):
+        y = np.concatenate([rng.uniform(-0.6, 0.6, 3), rng.uniform(-2, 2, 3)])
+        p = offsets[rng.integers(0, 3)]
+        dyn.guards(y, walker.par, p, offsets, active, out)
+        r2, _ = dyn.hip_state(y, walker.par, p)
+        r3, _ = dyn.swing_state(y, walker.par, p)
+        assert out[dyn.G_HEEL] == pytest.approx(r3[2], abs=1e-12)
+        assert out[dyn.G_HIP] == pytest.approx(r2[2] - 0.5 * walker.params.l, abs=1e-12)
+        for i, gi in ((dyn.TOE, dyn.G_TOE), (dyn.ARCH, dyn.G_ARCH)):
+            r, _ = dyn.body_point(y, walker.par, p, offsets[i])
+            assert out[gi] == pytest.approx(r[2], abs=1e-12)

@@ -2,7 +2,8 @@
 
 Equations of motion and kinematics of the analytic walker, from the sympy
 derivation in ``derive.py`` (sympy 1.14.0). Arguments:
-(th, ph, al, thd, phd, ald, l, k, g, gam, px, py, pz).
+(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz) with gx = g sin(gamma),
+gz = g cos(gamma).
 """
 
 from math import cos, sin
@@ -10,7 +11,7 @@ from math import cos, sin
 SYMPY_VERSION = "1.14.0"
 
 
-def eom_terms(th, ph, al, thd, phd, ald, l, k, g, gam, px, py, pz):
+def eom_terms(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):
     """(M00, M01, M11, f0, f1, c_theta, c_phi, c_alpha, d) per unit hip mass."""
     x0 = sin(th)
     x1 = px*x0
@@ -29,42 +30,40 @@ def eom_terms(th, ph, al, thd, phd, ald, l, k, g, gam, px, py, pz):
     x14 = -x13
     x15 = -px*x0*x10 + x10*x4 + x12*x6
     x16 = -x15
-    x17 = g*sin(gam)
-    x18 = x10*x8
-    x19 = -ald*(ald*x14 + thd*x18) + thd*(-ald*x18 + thd*x5*x6)
-    x20 = x6*x8
-    x21 = g*cos(gam)
-    x22 = thd*x10
-    x23 = thd*x6
-    x24 = ald*(ald*x16 + x23*x8) + thd*(ald*x20 + x22*x5) + x21
-    x25 = ph - th
-    x26 = cos(x25)
-    x27 = l*x26
-    x28 = x27 + x5
-    x29 = sin(x25)
-    x30 = l*x29
-    x31 = x30 + x8
-    x32 = x29*x31
-    x33 = x29**2
-    x34 = x27*x6
-    x35 = k*x10 + x13 + x34
-    x36 = -k*x6 + l*x10*x26 - x15
-    x37 = phd*x30
-    x38 = ald*x10
-    x39 = l*phd
-    x40 = thd*x31
-    x41 = x29*x6
-    return (x11*x9 + x5**2 + x7*x9, x8*(x10*x14 + x16*x6), x14**2 + x16**2, x18*x24 + x19*x20 + x5*(-thd**2*x8 + x17), x14*x24 + x16*x19, -l*(x11*x32 + x26*x28 + x32*x7), l**2*(x11*x33 + x26**2 + x33*x7), x30*(x10*x35 - x36*x6), l*(-x10*x29*(ald*(ald*x36 - x37*x6 + x40*x6) + thd*(ald*x31*x6 - phd*x10*x27 + x22*x28) + x21 + x39*(-ald*x41 + phd*x10*x26 - x22*x26)) + x26*(thd*(thd*x31 - x37) - x17 + x37*(phd - thd)) - x41*(ald*(ald*x35 + x10*x37 - x10*x40) + thd*(-phd*x34 + thd*x28*x6 - x31*x38) + x39*(phd*x26*x6 - x23*x26 + x29*x38))),)
+    x17 = x6*x8
+    x18 = thd*x10
+    x19 = thd*x6
+    x20 = ald*(ald*x16 + x19*x8) + gz + thd*(ald*x17 + x18*x5)
+    x21 = x10*x8
+    x22 = -ald*(ald*x14 + thd*x21) + thd*(-ald*x21 + thd*x5*x6)
+    x23 = ph - th
+    x24 = cos(x23)
+    x25 = l*x24
+    x26 = x25 + x5
+    x27 = sin(x23)
+    x28 = l*x27
+    x29 = x28 + x8
+    x30 = x27*x29
+    x31 = x27**2
+    x32 = x25*x6
+    x33 = k*x10 + x13 + x32
+    x34 = -k*x6 + l*x10*x24 - x15
+    x35 = phd*x28
+    x36 = ald*x10
+    x37 = l*phd
+    x38 = thd*x29
+    x39 = x27*x6
+    return (x11*x9 + x5**2 + x7*x9, x8*(x10*x14 + x16*x6), x14**2 + x16**2, x17*x22 + x20*x21 + x5*(gx - thd**2*x8), x14*x20 + x16*x22, -l*(x11*x30 + x24*x26 + x30*x7), l**2*(x11*x31 + x24**2 + x31*x7), x28*(x10*x33 - x34*x6), l*(-x10*x27*(ald*(ald*x34 - x35*x6 + x38*x6) + gz + thd*(ald*x29*x6 - phd*x10*x25 + x18*x26) + x37*(-ald*x39 + phd*x10*x24 - x18*x24)) + x24*(-gx + thd*(thd*x29 - x35) + x35*(phd - thd)) - x39*(ald*(ald*x33 + x10*x35 - x10*x38) + thd*(-phd*x32 + thd*x26*x6 - x29*x36) + x37*(phd*x24*x6 - x19*x24 + x27*x36))),)
 
 
-def hip_kinematics(th, ph, al, thd, phd, ald, l, k, g, gam, px, py, pz):
+def hip_kinematics(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):
     """(r2[0..2], J2 row-major 3x2) of the hip relative to the pivot."""
     _ = ph  # unused
     _ = thd  # unused
     _ = phd  # unused
     _ = ald  # unused
-    _ = g  # unused
-    _ = gam  # unused
+    _ = gx  # unused
+    _ = gz  # unused
     x0 = cos(th)
     x1 = sin(th)
     x2 = l - pz
@@ -79,13 +78,13 @@ def hip_kinematics(th, ph, al, thd, phd, ald, l, k, g, gam, px, py, pz):
     return (-x3, -x8, x10, x7 - x9, 0.0, -x3*x6, x10, -x3*x4, x8,)
 
 
-def swing_kinematics(th, ph, al, thd, phd, ald, l, k, g, gam, px, py, pz):
+def swing_kinematics(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):
     """(r3[0..2], J3 row-major 3x3) of the swing foot relative to the pivot."""
     _ = thd  # unused
     _ = phd  # unused
     _ = ald  # unused
-    _ = g  # unused
-    _ = gam  # unused
+    _ = gx  # unused
+    _ = gz  # unused
     x0 = cos(th)
     x1 = ph - th
     x2 = l*sin(x1)

@@ -37,16 +37,23 @@ import sympy as sp
 GENERATED_PATH = pathlib.Path(__file__).with_name("_generated.py")
 
 # Symbols. State: th, ph, al and their rates; parameters: l, k, g, gam (slope),
-# px, py, pz (pivot offset in the foot frame).
+# px, py, pz (pivot offset in the foot frame). The generated code takes gravity as its
+# slope-frame components gx = g sin(gam), gz = g cos(gam) (two trigonometric calls fewer
+# in every right-hand side); the symbolic results are given in g and gam.
 th, ph, al = sp.symbols("th ph al", real=True)
 thd, phd, ald = sp.symbols("thd phd ald", real=True)
 l, k, g, gam = sp.symbols("l k g gam", positive=True)
+gx, gz = sp.symbols("gx gz", real=True)
 px, py, pz = sp.symbols("px py pz", real=True)
 
 Q = (th, ph, al)
 QD = (thd, phd, ald)
 PARAMS = (l, k, g, gam, px, py, pz)
 ARGS = Q + QD + PARAMS
+"""Arguments of the symbolic results (``accelerations_symbolic``)."""
+CODE_ARGS = Q + QD + (l, k, gx, gz, px, py, pz)
+"""Arguments of the generated functions."""
+_GRAVITY = {gx: g * sp.sin(gam), gz: g * sp.cos(gam)}
 
 
 def roll(a):
@@ -83,11 +90,12 @@ def equations_of_motion():
 
     Returns a dict with ``M`` (2x2, J2^T J2), ``f`` (2x1), ``c`` (1x3 swing coefficients
     on (theta'', phi'', alpha'')) and ``d`` (swing right-hand side). Multiply M and f by
-    m_h for physical units; the accelerations do not depend on m_h.
+    m_h for physical units; the accelerations do not depend on m_h. Gravity enters as
+    (gx, 0, -gz) = g (sin gam, 0, -cos gam).
     """
     kin = kinematics()
     J2, J3, r3 = kin["J2"], kin["J3"], kin["r3"]
-    gvec = sp.Matrix([g * sp.sin(gam), 0, -g * sp.cos(gam)])
+    gvec = sp.Matrix([gx, 0, -gz])
     qs_d = sp.Matrix([thd, ald])
     J2dot = J2.applyfunc(lambda e: _time_derivative(e, Q, QD))
     M = J2.T * J2
@@ -112,7 +120,7 @@ def accelerations_symbolic(planar: bool = False):
         thdd = (M[1, 1] * f[0] - M[0, 1] * f[1]) / det
         aldd = (M[0, 0] * f[1] - M[1, 0] * f[0]) / det
     phdd = (d - c[0] * thdd - c[2] * aldd) / c[1]
-    return thdd, phdd, aldd
+    return tuple(sp.sympify(e).subs(_GRAVITY) for e in (thdd, phdd, aldd))
 
 
 def _flatten():
@@ -148,7 +156,8 @@ def generate_source() -> str:
         "",
         "Equations of motion and kinematics of the analytic walker, from the sympy",
         f"derivation in ``derive.py`` (sympy {sp.__version__}). Arguments:",
-        "(th, ph, al, thd, phd, ald, l, k, g, gam, px, py, pz).",
+        "(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz) with gx = g sin(gamma),",
+        "gz = g cos(gamma).",
         '"""',
         "",
         "from math import cos, sin",
@@ -156,7 +165,7 @@ def generate_source() -> str:
         f'SYMPY_VERSION = "{sp.__version__}"',
         "",
     ]
-    argnames = ", ".join(str(a) for a in ARGS)
+    argnames = ", ".join(str(a) for a in CODE_ARGS)
     for name, exprs in _flatten().items():
         replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
         lines.append("")
@@ -165,7 +174,7 @@ def generate_source() -> str:
         used = set().union(*(e.free_symbols for e in reduced)) | set().union(
             *(e.free_symbols for _, e in replacements)) if replacements else set().union(
             *(e.free_symbols for e in reduced))
-        for a in ARGS:
+        for a in CODE_ARGS:
             if a not in used:
                 lines.append(f"    _ = {a}  # unused")
         for sym, expr in replacements:

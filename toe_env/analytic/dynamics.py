@@ -29,13 +29,14 @@ from . import _generated
 from .params import InvalidParameterError, WalkerParams
 
 # Packed parameter layout.
-P_L, P_K, P_G, P_GAM, P_PLANAR, P_HIPMIN, P_THMARGIN, P_ALMAX, P_TMAX, P_MH = range(10)
-N_PAR = 10
+(P_L, P_K, P_G, P_GAM, P_PLANAR, P_HIPMIN, P_THMARGIN, P_ALMAX, P_TMAX, P_MH, P_GX,
+ P_GZ) = range(12)
+N_PAR = 12
 
 # Contact-point indices.
 HEEL, TOE, ARCH = 0, 1, 2
 
-_jit = nb.njit(cache=True, fastmath=False, nogil=True)
+_jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 
 eom_terms = _jit(_generated.eom_terms)
 hip_kinematics = _jit(_generated.hip_kinematics)
@@ -58,6 +59,8 @@ def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
     par[P_ALMAX] = params.alpha_max
     par[P_TMAX] = params.max_step_time
     par[P_MH] = params.m_h
+    par[P_GX] = params.g * math.sin(gamma)   # gravity's slope-frame components [m/s^2]
+    par[P_GZ] = params.g * math.cos(gamma)
     return par
 
 
@@ -66,7 +69,7 @@ def rhs(y, par, p, out):
     """Write dy/dt into ``out`` (stance pivot ``p``)."""
     (M00, M01, M11, f0, f1, cth, cph, cal, d) = eom_terms(
         y[0], y[1], y[2], y[3], y[4], y[5],
-        par[P_L], par[P_K], par[P_G], par[P_GAM], p[0], p[1], p[2])
+        par[P_L], par[P_K], par[P_GX], par[P_GZ], p[0], p[1], p[2])
     if par[P_PLANAR] != 0.0:
         thdd = f0 / M00
         aldd = 0.0
@@ -90,7 +93,7 @@ def body_point(y, par, p, b):
     foot-frame point (0, -k, l), so a pivot shifted by h - b puts b where the hip was."""
     k = par[P_K]
     l = par[P_L]
-    out = hip_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], l, k, par[P_G], par[P_GAM],
+    out = hip_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], l, k, par[P_GX], par[P_GZ],
                          p[0] - b[0], p[1] - k - b[1], p[2] + l - b[2])
     r = np.array([out[0], out[1], out[2]])
     J = np.array([[out[3], out[4]], [out[5], out[6]], [out[7], out[8]]])
@@ -100,8 +103,8 @@ def body_point(y, par, p, b):
 @_jit
 def hip_state(y, par, p):
     """Hip position relative to the pivot (3,), Jacobian (3, 2)."""
-    out = hip_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_G],
-                         par[P_GAM], p[0], p[1], p[2])
+    out = hip_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_GX],
+                         par[P_GZ], p[0], p[1], p[2])
     r = np.array([out[0], out[1], out[2]])
     J = np.array([[out[3], out[4]], [out[5], out[6]], [out[7], out[8]]])
     return r, J
@@ -110,8 +113,8 @@ def hip_state(y, par, p):
 @_jit
 def swing_state(y, par, p):
     """Swing-foot position relative to the pivot (3,), Jacobian on (theta, phi, alpha) (3, 3)."""
-    out = swing_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_G],
-                           par[P_GAM], p[0], p[1], p[2])
+    out = swing_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_GX],
+                           par[P_GZ], p[0], p[1], p[2])
     r = np.array([out[0], out[1], out[2]])
     J = np.empty((3, 3))
     for i in range(3):
@@ -129,14 +132,6 @@ def point_height(y, b_minus_p):
 
 
 @_jit
-def _height_of(y, b, p):
-    """point_height(y, b - p) without the temporary array."""
-    th, al = y[0], y[2]
-    return (math.cos(al) * math.sin(th) * (b[0] - p[0]) - math.sin(al) * (b[1] - p[1])
-            + math.cos(al) * math.cos(th) * (b[2] - p[2]))
-
-
-@_jit
 def point_x(y, b_minus_p):
     """Down-slope coordinate of a foot-frame point at offset ``b - p`` from the pivot."""
     th = y[0]
@@ -149,9 +144,8 @@ def energy(y, par, p, pivot_world):
     pivot's slope-frame position [m]."""
     r, J = hip_state(y, par, p)
     v = J[:, 0] * y[3] + J[:, 1] * y[5]
-    g, gam = par[P_G], par[P_GAM]
     pos = r + pivot_world
-    potential = -g * (math.sin(gam) * pos[0] - math.cos(gam) * pos[2])
+    potential = -(par[P_GX] * pos[0] - par[P_GZ] * pos[2])
     return par[P_MH] * (0.5 * (v[0] ** 2 + v[1] ** 2 + v[2] ** 2) + potential)
 
 
@@ -266,20 +260,29 @@ def guards(y, par, p, offsets, active, out):
       ``heel_strike_allowed``);
     - toe / arch contact: that point's height;
     - falls: hip height minus its minimum, the margin left on |theta| and on |alpha|.
+
+    The heights are written out by hand (this runs at every integration step): a
+    foot-frame offset ``v`` from the pivot is at height ``z(v) = cos(alpha) sin(theta) v_x
+    - sin(alpha) v_y + cos(alpha) cos(theta) v_z``; the hip is ``v = (0, -k, l) - p`` and
+    the swing foot is the hip plus ``R(alpha) (-l sin(phi - theta), -k, -l cos(phi - theta))``
+    (the generated kinematics give the same, a test checks it).
     """
-    # Heights straight from the generated tuples (no arrays: this runs at every step).
-    sw = swing_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_G],
-                          par[P_GAM], p[0], p[1], p[2])
-    out[G_HEEL] = sw[2] if active[G_HEEL] else 1.0
+    st, ct = math.sin(y[0]), math.cos(y[0])
+    sa, ca = math.sin(y[2]), math.cos(y[2])
+    l, k = par[P_L], par[P_K]
+    hip_z = ca * st * (-p[0]) - sa * (-k - p[1]) + ca * ct * (l - p[2])
+    if active[G_HEEL]:
+        out[G_HEEL] = hip_z + sa * k - ca * l * math.cos(y[1] - y[0])
+    else:
+        out[G_HEEL] = 1.0
     for i in (TOE, ARCH):
         gi = G_TOE if i == TOE else G_ARCH
         if active[gi] and not math.isnan(offsets[i, 0]):
-            out[gi] = _height_of(y, offsets[i], p)
+            b = offsets[i]
+            out[gi] = ca * st * (b[0] - p[0]) - sa * (b[1] - p[1]) + ca * ct * (b[2] - p[2])
         else:
             out[gi] = 1.0
-    hp = hip_kinematics(y[0], y[1], y[2], y[3], y[4], y[5], par[P_L], par[P_K], par[P_G],
-                        par[P_GAM], p[0], p[1], p[2])
-    out[G_HIP] = hp[2] - par[P_HIPMIN] * par[P_L]
+    out[G_HIP] = hip_z - par[P_HIPMIN] * l
     out[G_THETA] = (0.5 * math.pi - par[P_THMARGIN]) - abs(y[0])
     out[G_ALPHA] = par[P_ALMAX] - abs(y[2])
 

@@ -18,7 +18,7 @@ from .dynamics import (ARCH, EV_TIMEOUT, contact_already_down, G_ARCH, G_HEEL, G
                        P_TMAX, TOE, guards, heel_strike, heel_strike_allowed, pivot_impact,
                        rhs)
 
-_jit = nb.njit(cache=True, nogil=True)
+_jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 
 EV_FAILURE = 7  # the integrator could not proceed (step size underflow / non-finite state)
 MAX_EVENTS = 8
