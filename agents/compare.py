@@ -1,8 +1,8 @@
 """``toe-walker compare``: tune fixed heights, train agents, evaluate all on the held-out set,
 write a report folder (Markdown table, plots, JSON/CSV).
 
-Budgets (``--budget``): ``quick`` (default; PPO 40k steps, 20 held-out episodes per slope
-bin; a few minutes on 2 cores) and ``long`` (PPO 300k, SAC/TD3 100k when asked, 40 per bin).
+Budgets (``--budget``): ``quick`` (default; PPO 150k steps, 20 held-out episodes per slope
+bin; about 3 minutes on 2 cores) and ``long`` (PPO 600k, SAC/TD3 100k when asked, 40 per bin).
 """
 
 from __future__ import annotations
@@ -24,9 +24,10 @@ from .tune import summary_line, tune_heights
 BUDGETS = {
     "tiny": {"timesteps": {"ppo": 2048, "sac": 600, "td3": 600}, "eval_per_bin": 2,
              "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2},
-    "quick": {"timesteps": {"ppo": 40_000, "sac": 10_000, "td3": 10_000}, "eval_per_bin": 20,
+    # quick: the README's main job, about 3 minutes on 2 cores (PPO ~1,000 env steps/s)
+    "quick": {"timesteps": {"ppo": 150_000, "sac": 10_000, "td3": 10_000}, "eval_per_bin": 20,
               "tune_per_bin": 8, "n_coarse": 9, "n_fine": 5},
-    "long": {"timesteps": {"ppo": 300_000, "sac": 100_000, "td3": 100_000}, "eval_per_bin": 40,
+    "long": {"timesteps": {"ppo": 600_000, "sac": 100_000, "td3": 100_000}, "eval_per_bin": 40,
              "tune_per_bin": 16, "n_coarse": 13, "n_fine": 7},
 }
 

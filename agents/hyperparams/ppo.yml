@@ -27,8 +27,12 @@ ToeWalkerToeOnly-v0:
   <<: *ppo_default
   env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
 
+# Planar walker: the toe heights that help form a narrow band (about 20-28 mm; below it the
+# walker falls in two steps), so exploration must be narrow: with log_std_init = -0.5 PPO
+# settles on a toe out of reach ("no toe"); with -2.0 it finds the band (docs/agents.md).
 ToeWalkerPlanar-v0:
   <<: *ppo_default
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
 
 TreadmillWalker-v0:
