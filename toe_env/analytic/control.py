@@ -35,7 +35,7 @@ from typing import Callable, Sequence
 import numpy as np
 import scipy.linalg
 
-from .gait import FULL_IDX, PLANAR_IDX, Gait
+from .gait import Gait, reduced_index, step_map  # noqa: F401  (step_map re-exported)
 from .params import FootHeights, InvalidParameterError
 from .simulator import Walker
 
@@ -45,11 +45,6 @@ SCHEMES = ("central", "forward", "central4")
 
 class ControlError(ValueError):
     """Bad input to the linearisation or the controller; the message names the problem."""
-
-
-def reduced_index(walker: Walker) -> np.ndarray:
-    """Indices of the reduced state in the full 6-vector (4 planar, 6 in 3D)."""
-    return PLANAR_IDX if walker.params.planar else FULL_IDX
 
 
 def _check_inputs(inputs: Sequence[str], walker: Walker) -> tuple[str, ...]:
@@ -91,15 +86,6 @@ def heights_from_vector(u: np.ndarray, inputs: Sequence[str], base: FootHeights)
     for n, v in zip(inputs, np.asarray(u, dtype=float)):
         vals[n] = float(v)
     return FootHeights(toe=vals["toe"], arch=vals["arch"])
-
-
-def step_map(walker: Walker, x: np.ndarray, heights: FootHeights) -> tuple[np.ndarray, bool]:
-    """Reduced step map ``P(x, u)``: (next reduced post-strike state, fell)."""
-    idx = reduced_index(walker)
-    y = np.zeros(6)
-    y[idx] = x
-    res = walker.step(y, heights)
-    return res.state[idx], res.fell
 
 
 @dataclass

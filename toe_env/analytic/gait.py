@@ -85,13 +85,14 @@ class Gait:
         return d
 
 
-def _index(walker: Walker) -> np.ndarray:
+def reduced_index(walker: Walker) -> np.ndarray:
+    """Indices of the reduced state in the full 6-vector (4 planar, 6 in 3D)."""
     return PLANAR_IDX if walker.params.planar else FULL_IDX
 
 
 def step_map(walker: Walker, x: np.ndarray, heights: FootHeights) -> tuple[np.ndarray, bool]:
     """Reduced step map: returns (next reduced state, fell)."""
-    idx = _index(walker)
+    idx = reduced_index(walker)
     y = np.zeros(6)
     y[idx] = x
     res = walker.step(y, heights)
@@ -125,7 +126,7 @@ def garcia_guess(params: WalkerParams, slope: float) -> np.ndarray:
 def find_gait(walker: Walker, heights: FootHeights = NO_TOE, guess=None, tol: float = 1e-10,
               max_iter: int = 40) -> Gait:
     """Newton's method on ``P(x) - x = 0``; raises :class:`GaitNotFound`."""
-    idx = _index(walker)
+    idx = reduced_index(walker)
     y0 = np.asarray(guess if guess is not None else garcia_guess(walker.params, walker.slope),
                     dtype=float)
     if y0.shape != (6,):
