@@ -302,8 +302,15 @@ def generate(walker: WalkerParams | None = None,
 
 
 def default_urdf_dir() -> Path:
-    """The ``urdf/`` directory of a source checkout (where the files are written)."""
-    return Path(__file__).resolve().parents[2] / "urdf"
+    """Where the URDF files live: the ``urdf/`` directory of the source checkout when this
+    module runs from one (editable install, or the repository on ``sys.path``; that is
+    where regenerated files go), else the installed data package ``toe_env.urdf``."""
+    src = Path(__file__).resolve().parents[2] / "urdf"
+    if (src / "__init__.py").exists():
+        return src
+    import importlib.resources
+
+    return Path(str(importlib.resources.files("toe_env.urdf")))
 
 
 def write(directory: Path | str, walker: WalkerParams | None = None,
