@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.analytic import Walker
+from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
 
 
 def scenario(name: str):
@@ -43,7 +43,8 @@ def scenario(name: str):
     else:
         env = gym.make("ToeWalkerToeOnly-v0")
         options = {"slope": env.unwrapped.slope_range[0]}
-        action = np.array([2 * 0.0089395 / 0.1 - 1.0], np.float32)  # the paper's toe
+        lo, hi = env.unwrapped.params.toe_height_range()
+        action = np.array([2 * (PAPER_TOE_HEIGHT - lo) / (hi - lo) - 1.0], np.float32)
     return env, options, action
 
 

@@ -56,6 +56,26 @@ def eom_terms(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):
     return (x11*x9 + x5**2 + x7*x9, x8*(x10*x14 + x16*x6), x14**2 + x16**2, x17*x22 + x20*x21 + x5*(gx - thd**2*x8), x14*x20 + x16*x22, -l*(x11*x30 + x24*x26 + x30*x7), l**2*(x11*x31 + x24**2 + x31*x7), x28*(x10*x33 - x34*x6), l*(-x10*x27*(ald*(ald*x34 - x35*x6 + x38*x6) + gz + thd*(ald*x29*x6 - phd*x10*x25 + x18*x26) + x37*(-ald*x39 + phd*x10*x24 - x18*x24)) + x24*(-gx + thd*(thd*x29 - x35) + x35*(phd - thd)) - x39*(ald*(ald*x33 + x10*x35 - x10*x38) + thd*(-phd*x32 + thd*x26*x6 - x29*x36) + x37*(phd*x24*x6 - x19*x24 + x27*x36))),)
 
 
+def eom_terms_planar(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):
+    """(M00, f0, c_theta, c_phi, d) with k = 0, alpha = alpha_dot = 0."""
+    _ = al  # unused
+    _ = phd  # unused
+    _ = ald  # unused
+    _ = k  # unused
+    _ = py  # unused
+    x0 = l**2
+    x1 = sin(th)
+    x2 = cos(th)
+    x3 = gx*x2
+    x4 = gz*x1
+    x5 = sin(ph)
+    x6 = cos(ph)
+    x7 = thd**2
+    x8 = x5*x7
+    x9 = ph - th
+    return (-2*l*pz + px**2 + pz**2 + x0, gx*px*x1 + gz*px*x2 - l*x3 + l*x4 + pz*x3 - pz*x4, -l*(-l*x6 + l + px*x5 + pz*x6), x0, -l*(gx*cos(x9) + gz*sin(x9) - l*x8 - px*x6*x7 + pz*x8),)
+
+
 def hip_kinematics(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):
     """(r2[0..2], J2 row-major 3x2) of the hip relative to the pivot."""
     _ = ph  # unused

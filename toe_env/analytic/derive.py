@@ -127,8 +127,12 @@ def _flatten():
     kin = kinematics()
     eom = equations_of_motion()
     M, f, c = eom["M"], eom["f"], eom["c"]
+    planar = {k: 0, al: 0, ald: 0}
     outputs = {
         "eom_terms": [M[0, 0], M[0, 1], M[1, 1], f[0], f[1], c[0], c[1], c[2], eom["d"]],
+        # the sagittal limit (k = 0, alpha = alpha_dot = 0): far shorter expressions
+        "eom_terms_planar": [sp.simplify(e.subs(planar))
+                             for e in (M[0, 0], f[0], c[0], c[1], eom["d"])],
         "hip_kinematics": list(kin["r2"]) + list(kin["J2"]),
         "swing_kinematics": list(kin["r3"]) + list(kin["J3"]),
     }
@@ -137,6 +141,7 @@ def _flatten():
 
 _DOCS = {
     "eom_terms": "(M00, M01, M11, f0, f1, c_theta, c_phi, c_alpha, d) per unit hip mass.",
+    "eom_terms_planar": "(M00, f0, c_theta, c_phi, d) with k = 0, alpha = alpha_dot = 0.",
     "hip_kinematics": "(r2[0..2], J2 row-major 3x2) of the hip relative to the pivot.",
     "swing_kinematics": "(r3[0..2], J3 row-major 3x3) of the swing foot relative to the pivot.",
 }

@@ -39,6 +39,7 @@ HEEL, TOE, ARCH = 0, 1, 2
 _jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 
 eom_terms = _jit(_generated.eom_terms)
+eom_terms_planar = _jit(_generated.eom_terms_planar)
 hip_kinematics = _jit(_generated.hip_kinematics)
 swing_kinematics = _jit(_generated.swing_kinematics)
 
@@ -67,16 +68,24 @@ def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
 @_jit
 def rhs(y, par, p, out):
     """Write dy/dt into ``out`` (stance pivot ``p``)."""
+    if par[P_PLANAR] != 0.0:
+        M00, f0, cth, cph, d = eom_terms_planar(
+            y[0], y[1], 0.0, y[3], y[4], 0.0,
+            par[P_L], 0.0, par[P_GX], par[P_GZ], p[0], p[1], p[2])
+        thdd = f0 / M00
+        out[0] = y[3]
+        out[1] = y[4]
+        out[2] = 0.0
+        out[3] = thdd
+        out[4] = (d - cth * thdd) / cph
+        out[5] = 0.0
+        return
     (M00, M01, M11, f0, f1, cth, cph, cal, d) = eom_terms(
         y[0], y[1], y[2], y[3], y[4], y[5],
         par[P_L], par[P_K], par[P_GX], par[P_GZ], p[0], p[1], p[2])
-    if par[P_PLANAR] != 0.0:
-        thdd = f0 / M00
-        aldd = 0.0
-    else:
-        det = M00 * M11 - M01 * M01
-        thdd = (M11 * f0 - M01 * f1) / det
-        aldd = (M00 * f1 - M01 * f0) / det
+    det = M00 * M11 - M01 * M01
+    thdd = (M11 * f0 - M01 * f1) / det
+    aldd = (M00 * f1 - M01 * f0) / det
     phdd = (d - cth * thdd - cal * aldd) / cph
     out[0] = y[3]
     out[1] = y[4]

@@ -51,6 +51,9 @@ def toe_height_from_lsx(l: float, l_fx: float, l_sx: float) -> float:
 PAPER_TOE_HEIGHT = toe_height_from_lsx(1.0, 0.2, 1.011)
 
 
+_HALF_PI = 0.5 * math.pi
+
+
 class InvalidParameterError(ValueError):
     """A parameter or a state is NaN, infinite or out of its documented range."""
 
@@ -168,6 +171,11 @@ PAPER_TOE = FootHeights(toe=PAPER_TOE_HEIGHT, arch=None)
 def validate_state(state, params: WalkerParams | None = None) -> np.ndarray:
     """Return ``state`` as a float64 array of shape (6,), or raise naming the problem."""
     arr = np.asarray(state, dtype=float)
+    # Fast path for the usual valid state (this runs at every step).
+    if (arr.shape == (6,) and abs(arr[0]) < _HALF_PI and abs(arr[2]) < _HALF_PI
+            and math.isfinite(arr.sum()) and (params is None or not params.planar
+                                              or (arr[2] == 0.0 and arr[5] == 0.0))):
+        return arr
     if arr.shape != (6,):
         raise InvalidParameterError(
             f"state must have shape (6,) = {STATE_NAMES}, got shape {arr.shape}"

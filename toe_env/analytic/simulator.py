@@ -163,6 +163,7 @@ class Walker:
         self._ev_yp = np.empty((MAX_EVENTS, 6))
         self._mid = np.zeros(8)
         self._start = np.zeros(3)
+        self._start_heel = np.zeros(3)  # (heel, nothing visited): never written
         self._empty = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64),
                        np.empty((0, 3)), np.empty((0, 3)))
 
@@ -182,9 +183,9 @@ class Walker:
         that touched already (they are not revisited)."""
         y0 = validate_state(state, self.params)
         off = self.offsets(heights) if offsets is None else offsets
-        start = self._start
-        start[:] = 0
+        start = self._start_heel
         if pivot != "heel" or visited:
+            start = self._start
             names = ("heel", "toe", "arch")
             if pivot not in names or any(v not in names[1:] for v in visited):
                 raise InvalidParameterError(
@@ -215,8 +216,8 @@ class Walker:
                               rec[4][:n].copy())
         return StepResult(
             fell=fell, fall_reason=FALL_REASONS.get(int(code)) if fell else None,
-            duration=float(t), state=np.asarray(yp).copy(), events=events,
-            energy_lost=float(lost) * self.params.m_h, heel_offset=np.asarray(heel_off).copy(),
+            duration=float(t), state=yp, events=events,
+            energy_lost=float(lost) * self.params.m_h, heel_offset=heel_off,
             n_nonlift=int(n_nonlift), n_rhs=int(n_rhs), trajectory=traj,
             mid_time=float(self._mid[1]) if self._mid[0] else None,
             mid_state=self._mid[2:].copy() if self._mid[0] else None)
