@@ -9,8 +9,10 @@ No Gymnasium here.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.resources
 import os
+import sys
 import tempfile
 from dataclasses import dataclass
 
@@ -39,6 +41,26 @@ def urdf_path(name: str) -> str:
             " `python -m toe_env.bullet.urdf_gen`"
         )
     return str(res)
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Send file descriptor 1 to /dev/null for the duration (C-level prints included),
+    so that a command's --json output on stdout stays parseable."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):  # no real stdout (e.g. captured): nothing to guard
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
 
 
 @dataclass
@@ -94,7 +116,8 @@ class BulletSim:
         self.params = params or SimParams()
         self.params.validate()
         self.gui = gui
-        self.client: BulletClient | None = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
+        with _quiet_stdout():  # pybullet's C code prints "argv[0]=" on connect
+            self.client: BulletClient | None = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
         self.client_id = self.client._client
         c = self.client
         if gui:
