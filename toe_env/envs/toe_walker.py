@@ -589,7 +589,7 @@ class ToeWalkerEnv(gym.Env):
         state; the next ``step`` then reports the fall whatever the action."""
         res = self._walker.step(self._state, self._heights, record=self.render_mode is not None)
         self._pending = res
-        if res.mid_state is not None and np.isfinite(res.mid_state).all():
+        if res.mid_state is not None and math.isfinite(float(res.mid_state.sum())):
             return res.mid_state
         return self._state
 
@@ -611,7 +611,8 @@ class ToeWalkerEnv(gym.Env):
             start = self._state
             res = self._walker.step(start, stance, record=self.render_mode is not None)
         fell, reason = res.fell, res.fall_reason
-        if not fell and not np.isfinite(res.state).all():
+        state_finite = math.isfinite(float(res.state.sum()))  # one NaN/inf makes the sum so
+        if not fell and not state_finite:
             fell, reason = True, "non_finite_state"
         self._last_result, self._last_start, self._last_heights = res, start, stance
 
@@ -621,7 +622,7 @@ class ToeWalkerEnv(gym.Env):
             self._fallen = True
             fall = 0.0 - self.fall_penalty
             step_length = speed = 0.0
-            if np.isfinite(res.state).all():
+            if state_finite:
                 self._state = res.state
         else:
             self._state = res.state
