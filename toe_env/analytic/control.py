@@ -175,30 +175,24 @@ def linearize(walker: Walker, x, heights: FootHeights, inputs: Sequence[str] = (
         raise ControlError(f"the walker falls ({nominal.fall_reason}) from the nominal state")
     contacts0 = nominal.contacts
 
-    def fx(xx):
+    def checked_step(xx, hh, what):
         yy = np.zeros(6)
         yy[idx] = xx
-        res = walker.step(yy, heights)
-        if res.fell:
-            raise ControlError("the walker falls within the finite-difference stencil")
-        if res.contacts != contacts0:
-            raise ControlError(f"the contacts change within the stencil ({contacts0} -> "
-                               f"{res.contacts}): the step map is not differentiable here")
-        return res.state[idx]
-
-    def fu(uu):
-        hh = heights_from_vector(uu, inputs, heights)
-        yy = np.zeros(6)
-        yy[idx] = x
         res = walker.step(yy, hh)
         if res.fell:
             raise ControlError("the walker falls within the finite-difference stencil")
         if res.contacts != contacts0:
             raise ControlError(f"the contacts change within the stencil ({contacts0} -> "
-                               f"{res.contacts}): the step map is not differentiable in "
-                               "the heights here (choose a nominal height whose contact "
-                               "happens during the stance)")
+                               f"{res.contacts}): the step map is not differentiable {what}")
         return res.state[idx]
+
+    def fx(xx):
+        return checked_step(xx, heights, "here")
+
+    def fu(uu):
+        return checked_step(x, heights_from_vector(uu, inputs, heights),
+                            "in the heights here (choose a nominal height whose contact "
+                            "happens during the stance)")
 
     A = _difference(fx, x, eps * np.maximum(1.0, np.abs(x)), scheme)
     B = _difference(fu, u, eps * (rng[:, 1] - rng[:, 0]), scheme)
