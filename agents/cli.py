@@ -92,7 +92,7 @@ def _compare(args) -> int:
             raise ValueError(f"unknown algo {a!r}; known: {', '.join(ALGO_NAMES)}")
     out = args.out or f"docs/compare/{args.env}-{args.budget}"
     compare(args.env, args.budget, algos, out=out, seed=args.seed,
-            progress=not args.no_progress, runs_root=args.runs_root)
+            progress=not args.no_progress, runs_root=args.runs_root, fresh=args.fresh)
     return 0
 
 
@@ -144,6 +144,9 @@ def register(subparsers) -> None:
     p.add_argument("--algos", default="ppo", help="comma-separated, e.g. ppo,sac,td3")
     p.add_argument("--out", default=None, help="report dir (default docs/compare/ENV-BUDGET)")
     p.add_argument("--runs-root", default=None, help="run dirs (default runs/compare/<OUT name>)")
+    p.add_argument("--fresh", action="store_true",
+                   help="retrain even when a complete run of the same budget is in the run dir "
+                        "(default: reuse it, and resume a cut-off one)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_guard(_compare))

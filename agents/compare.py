@@ -34,7 +34,8 @@ BUDGETS = {
 
 def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
             out: str | Path = f"docs/compare/{DEFAULT_ENV}-quick", seed: int = 0,
-            progress: bool = True, runs_root: str | Path | None = None) -> dict:
+            progress: bool = True, runs_root: str | Path | None = None,
+            fresh: bool = False) -> dict:
     if budget not in BUDGETS:
         raise ValueError(f"unknown budget {budget!r}; known: {', '.join(BUDGETS)}")
     b = BUDGETS[budget]
@@ -58,13 +59,8 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     for algo in algos:
         t = time.time()
         n = b["timesteps"][algo]
-        print(f"[compare] training {algo.upper()} for {n} timesteps", flush=True)
         rd = runs_root / f"{algo}_seed{seed}"
-        if (rd / "config.yml").exists():
-            import shutil
-
-            shutil.rmtree(rd)
-        res = train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress)
+        res = _train_or_reuse(env_id, algo, rd, n, seed, progress, fresh)
         timings[f"train_{algo}"] = time.time() - t
         run_dirs[algo] = str(rd)
         policies.append(SB3Policy(rd, name=f"{algo.upper()} ({res.num_timesteps} steps)"))
@@ -111,6 +107,41 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     _report(out, env_id, budget, algos, rows, doc, best_fixed, best_agent, timings, cset)
     print(f"[compare] report in {out} ({timings['total']:.0f} s)", flush=True)
     return {"rows": rows, "timings": timings, "best_fixed": best_fixed, "best_agent": best_agent}
+
+
+def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool):
+    """Train ``algo`` into ``rd``; unless ``fresh``, a complete run of the same env, algo,
+    seed, budget and package version there is reused, and a cut-off one is resumed, so a
+    comparison that was interrupted loses no training."""
+    from toe_env import __version__
+
+    from .train import RunDirError, TrainResult, load_hyperparams, read_run_config, resume
+
+    if not fresh and (rd / "config.yml").exists():
+        try:
+            cfg = read_run_config(rd)
+            made_by = json.loads((rd / "versions.json").read_text()).get("toe_env")
+        except (RunDirError, OSError, ValueError):
+            cfg, made_by = {}, None
+        wanted = {**load_hyperparams(algo, env_id), "n_timesteps": n}
+        same = (cfg.get("env_id") == env_id and cfg.get("algo") == algo
+                and int(cfg.get("seed", -1)) == seed and int(cfg.get("n_timesteps", -1)) == n
+                and cfg.get("hyperparams") == wanted and made_by == __version__)
+        state = rd / "state.json"
+        done = json.loads(state.read_text()) if state.exists() else {}
+        if same and done.get("complete") and (rd / "model.zip").exists():
+            print(f"[compare] reusing the complete {algo.upper()} run in {rd} "
+                  f"({done.get('num_timesteps')} steps; --fresh retrains)", flush=True)
+            return TrainResult(rd, int(done.get("num_timesteps", n)), 0.0)
+        if same:
+            print(f"[compare] resuming the cut-off {algo.upper()} run in {rd}", flush=True)
+            return resume(rd, progress=progress)
+    if (rd / "config.yml").exists():
+        import shutil
+
+        shutil.rmtree(rd)
+    print(f"[compare] training {algo.upper()} for {n} timesteps", flush=True)
+    return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress)
 
 
 def _lqr_policy(env_id: str, cset):
