@@ -1,7 +1,7 @@
 """Walking steps per second of the compiled step map, against the scipy reference path
 measured in the same run.
 
-    python benchmarks/bench_step_map.py [--seconds 3]
+    python benchmarks/bench_step_map.py [--seconds 1] [--rounds 5]
 
 Two workloads: the planar walker on Garcia's gait (gamma = 0.009 rad, toe out of reach)
 and the 3D walker's first step from the paper's initial state with the paper's toe
@@ -36,7 +36,9 @@ def _rate(fn, seconds: float) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seconds", type=float, default=3.0, help="time per measurement [s]")
+    ap.add_argument("--seconds", type=float, default=1.0, help="time per measurement [s]")
+    ap.add_argument("--rounds", type=int, default=5,
+                    help="alternating rounds; figures are medians over the rounds")
     args = ap.parse_args()
 
     p = WalkerParams.planar_garcia()
@@ -46,17 +48,25 @@ def main() -> None:
         ("3D paper state, paper toe", WalkerParams(), math.radians(1.5),
          np.array(PAPER_INITIAL_STATE), PAPER_TOE),
     ]
-    print(f"{'workload':<30} {'kernel [steps/s]':>16} {'Walker.step':>12} {'scipy':>8} "
-          f"{'ratio kernel':>13} {'ratio step':>11}")
+    print(f"medians over {args.rounds} rounds (kernel, Walker.step and scipy measured in turn "
+          f"in each round, {args.seconds} s each); ratio range in brackets")
+    print(f"{'workload':<28} {'kernel [steps/s]':>16} {'Walker.step':>12} {'scipy':>8} "
+          f"{'ratio kernel':>19} {'ratio step':>19}")
     for name, params, slope, y0, heights in cases:
         fast, ref = Walker(params, slope), ReferenceWalker(params, slope)
         off = fast.offsets(heights)
         kernel = _kernel(fast, np.asarray(y0, float), off)
-        k_rate = _rate(kernel, args.seconds)
-        f_rate = _rate(lambda: fast.step(y0, heights, offsets=off), args.seconds)
-        r_rate = _rate(lambda: ref.step(y0, heights), args.seconds)
-        print(f"{name:<30} {k_rate:16.0f} {f_rate:12.0f} {r_rate:8.1f} "
-              f"{k_rate / r_rate:13.1f} {f_rate / r_rate:11.1f}")
+        rows = []
+        for _ in range(args.rounds):
+            k_rate = _rate(kernel, args.seconds)
+            f_rate = _rate(lambda: fast.step(y0, heights, offsets=off), args.seconds)
+            r_rate = _rate(lambda: ref.step(y0, heights), args.seconds)
+            rows.append((k_rate, f_rate, r_rate, k_rate / r_rate, f_rate / r_rate))
+        a = np.array(rows)
+        med = np.median(a, axis=0)
+        print(f"{name:<28} {med[0]:16.0f} {med[1]:12.0f} {med[2]:8.1f} "
+              f"{med[3]:6.1f} [{a[:, 3].min():4.0f}-{a[:, 3].max():4.0f}] "
+              f"{med[4]:6.1f} [{a[:, 4].min():4.0f}-{a[:, 4].max():4.0f}]")
 
 
 def _kernel(walker: Walker, y0: np.ndarray, offsets: np.ndarray):

@@ -72,8 +72,7 @@ def eom_terms_planar(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):
     x6 = cos(ph)
     x7 = thd**2
     x8 = x5*x7
-    x9 = ph - th
-    return (-2*l*pz + px**2 + pz**2 + x0, gx*px*x1 + gz*px*x2 - l*x3 + l*x4 + pz*x3 - pz*x4, -l*(-l*x6 + l + px*x5 + pz*x6), x0, -l*(gx*cos(x9) + gz*sin(x9) - l*x8 - px*x6*x7 + pz*x8),)
+    return (-2*l*pz + px**2 + pz**2 + x0, gx*px*x1 + gz*px*x2 - l*x3 + l*x4 + pz*x3 - pz*x4, -l*(-l*x6 + l + px*x5 + pz*x6), x0, -l*(gx*(x1*x5 + x2*x6) + gz*(-x1*x6 + x2*x5) - l*x8 - px*x6*x7 + pz*x8),)
 
 
 def hip_kinematics(th, ph, al, thd, phd, ald, l, k, gx, gz, px, py, pz):

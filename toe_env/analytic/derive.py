@@ -131,7 +131,8 @@ def _flatten():
     outputs = {
         "eom_terms": [M[0, 0], M[0, 1], M[1, 1], f[0], f[1], c[0], c[1], c[2], eom["d"]],
         # the sagittal limit (k = 0, alpha = alpha_dot = 0): far shorter expressions
-        "eom_terms_planar": [sp.simplify(e.subs(planar))
+        # (sin and cos of phi - theta expanded: four trigonometric calls instead of six)
+        "eom_terms_planar": [sp.expand_trig(sp.simplify(e.subs(planar)))
                              for e in (M[0, 0], f[0], c[0], c[1], eom["d"])],
         "hip_kinematics": list(kin["r2"]) + list(kin["J2"]),
         "swing_kinematics": list(kin["r3"]) + list(kin["J3"]),

@@ -277,7 +277,10 @@ def guards(y, par, p, offsets, active, out):
     (the generated kinematics give the same, a test checks it).
     """
     st, ct = math.sin(y[0]), math.cos(y[0])
-    sa, ca = math.sin(y[2]), math.cos(y[2])
+    if par[P_PLANAR] != 0.0:
+        sa, ca = 0.0, 1.0
+    else:
+        sa, ca = math.sin(y[2]), math.cos(y[2])
     l, k = par[P_L], par[P_K]
     hip_z = ca * st * (-p[0]) - sa * (-k - p[1]) + ca * ct * (l - p[2])
     if active[G_HEEL]:

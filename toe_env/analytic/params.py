@@ -171,11 +171,13 @@ PAPER_TOE = FootHeights(toe=PAPER_TOE_HEIGHT, arch=None)
 def validate_state(state, params: WalkerParams | None = None) -> np.ndarray:
     """Return ``state`` as a float64 array of shape (6,), or raise naming the problem."""
     arr = np.asarray(state, dtype=float)
-    # Fast path for the usual valid state (this runs at every step).
-    if (arr.shape == (6,) and abs(arr[0]) < _HALF_PI and abs(arr[2]) < _HALF_PI
-            and math.isfinite(arr.sum()) and (params is None or not params.planar
-                                              or (arr[2] == 0.0 and arr[5] == 0.0))):
-        return arr
+    # Fast path for the usual valid state (this runs at every step; plain floats are
+    # cheaper here than numpy reductions).
+    if arr.shape == (6,):
+        th, _, al, _, _, ald = v = arr.tolist()
+        if (abs(th) < _HALF_PI and abs(al) < _HALF_PI and all(map(math.isfinite, v))
+                and (params is None or not params.planar or (al == 0.0 and ald == 0.0))):
+            return arr
     if arr.shape != (6,):
         raise InvalidParameterError(
             f"state must have shape (6,) = {STATE_NAMES}, got shape {arr.shape}"

@@ -205,9 +205,10 @@ class Walker:
         code, n_ev, t, yp, lost, heel_off, n_nonlift, n_rhs = walk_step(
             y0, self.par, off, self.rtol, self.atol, *rec,
             self._ev_code, self._ev_t, self._ev_y, self._ev_yp, self._mid, start)
-        events = [Event(EVENT_KINDS[int(self._ev_code[i])], float(self._ev_t[i]),
-                        self._ev_y[i].copy(), self._ev_yp[i].copy())
-                  for i in range(min(n_ev, MAX_EVENTS))]
+        n = min(n_ev, MAX_EVENTS)
+        codes, times = self._ev_code[:n].tolist(), self._ev_t[:n].tolist()
+        ys, yps = self._ev_y[:n].copy(), self._ev_yp[:n].copy()
+        events = [Event(EVENT_KINDS[codes[i]], times[i], ys[i], yps[i]) for i in range(n)]
         fell = code != dyn.G_HEEL
         traj = None
         if record:
