@@ -122,18 +122,22 @@ def _heights(args) -> FootHeights:
                        arch=pick(args.arch_height, None))
 
 
+def _setup(args):
+    """(params, walker, heights) from the shared flags; raises on bad values."""
+    from .simulator import Walker
+    params = _params(args)
+    return params, Walker(params, _slope(args, PAPER_SLOPE)), _heights(args)
+
+
 def cmd_simulate(args) -> int:
     if args.model == "bullet":
         from toe_env.bullet.cli import run_simulate
         return run_simulate(args)
-    from .simulator import Walker
     if args.steps < 1:
         print("error: --steps must be at least 1", file=sys.stderr)
         return 2
     try:
-        params = _params(args)
-        walker = Walker(params, _slope(args, PAPER_SLOPE))
-        heights = _heights(args)
+        params, walker, heights = _setup(args)
         state = np.array(args.state if args.state is not None else PAPER_INITIAL_STATE)
         if params.planar:
             state[2] = state[5] = 0.0
@@ -174,14 +178,11 @@ def cmd_simulate(args) -> int:
 
 def cmd_gait(args) -> int:
     from .gait import GaitNotFound, find_gait
-    from .simulator import Walker
     if args.slope_deg is None and args.slope_rad is None:
         print("error: gait needs --slope-rad or --slope-deg", file=sys.stderr)
         return 2
     try:
-        params = _params(args)
-        walker = Walker(params, _slope(args, PAPER_SLOPE))
-        heights = _heights(args)
+        params, walker, heights = _setup(args)
         gait = find_gait(walker, heights, guess=args.guess)
     except GaitNotFound as exc:
         if args.json:
