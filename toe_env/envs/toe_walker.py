@@ -450,14 +450,15 @@ class ToeWalkerEnv(gym.Env):
     def _heights_from_action(self, action) -> FootHeights:
         # Plain float arithmetic: this runs every step and numpy's clip costs more than
         # the rest of the env's bookkeeping.
-        a = np.asarray(action)
+        a = action if type(action) is np.ndarray else np.asarray(action)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape} "
                              f"({'toe, arch' if self.use_arch else 'toe'}), got shape {a.shape}")
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"action must be finite real numbers, got {a.tolist()}")
         vals = a.tolist()
-        for v in vals:
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"action must be finite real numbers, got {vals}")
+        if not math.isfinite(sum(vals)):  # one NaN or infinity makes the sum so
+            raise ValueError(f"action must be finite real numbers, got {vals}")
         lo, hi = self._toe_range
         toe = lo + 0.5 * (min(1.0, max(-1.0, vals[0])) + 1.0) * (hi - lo)
         arch = None
@@ -607,11 +608,11 @@ class ToeWalkerEnv(gym.Env):
             res = self._pending
             push = _NO_PUSH
         else:
-            push = self._push()
-            start = self._state
+            push = self._push() if self.push_prob > 0.0 else _NO_PUSH
+            start = self._state  # after the push
             res = self._walker.step(start, stance, record=self.render_mode is not None)
         fell, reason = res.fell, res.fall_reason
-        state_finite = math.isfinite(float(res.state.sum()))  # one NaN/inf makes the sum so
+        state_finite = math.isfinite(sum(res.state.tolist()))  # one NaN/inf makes the sum so
         if not fell and not state_finite:
             fell, reason = True, "non_finite_state"
         self._last_result, self._last_start, self._last_heights = res, start, stance
