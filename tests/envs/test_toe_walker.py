@@ -112,11 +112,12 @@ def test_out_of_range_action_clipped():
     env = gym.make("ToeWalker-v0")
     env.reset(seed=0)
     obs, _, term, _, info = env.step(np.array([5.0, -7.0], np.float32))
-    if not term:  # the heights now on the stance foot are the clipped action's
-        lo, hi = WalkerParams().toe_height_range()
-        assert info["toe_height"] == pytest.approx(hi)
-        assert info["arch_height"] == pytest.approx(WalkerParams().arch_height_range()[0])
-        assert obs[6] == pytest.approx(hi)
+    assert not term  # the first step from the paper's state always completes
+    # the heights now on the stance foot are the clipped action's
+    lo, hi = WalkerParams().toe_height_range()
+    assert info["toe_height"] == pytest.approx(hi)
+    assert info["arch_height"] == pytest.approx(WalkerParams().arch_height_range()[0])
+    assert obs[6] == pytest.approx(hi)
 
 
 def test_action_maps_to_swing_foot_and_observation():
