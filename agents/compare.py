@@ -244,12 +244,11 @@ def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, tim
                   f"Goal {'met' if ratio >= 2 and sep and a['ci_low'] > f['ci_high'] else 'NOT met'}.", ""]
     nt = overall.get("no toe")
     if nt is not None:
-        lines += ["Note: the env's action cannot retract the toe, so 'no toe' is the highest "
-                  f"toe and arch of the action range; toe contacts in its episodes: "
-                  f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']} (counted over "
-                  "every stance, the first included, which carries the env's default paper toe "
-                  "for all policies). All policies start from the same state with the "
-                  "env's default first-stance heights.", ""]
+        lines += ["Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "
+                  "'arch')`), the first stance included; toe contacts in its episodes: "
+                  f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']}. Every other "
+                  "policy starts from the same state with the env's default first-stance "
+                  "heights; the policies differ from the first heel strike on.", ""]
     lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items()), "",
               "Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
               "hand_tuned_heights.json, steps_vs_slope.png, example_trajectories.png/json.", ""]
