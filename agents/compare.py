@@ -44,6 +44,7 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     runs_root = Path(runs_root) if runs_root else Path("runs") / "compare" / out.name
     t0 = time.time()
     timings = {}
+    reused: list[str] = []
 
     print(f"[compare] {env_id}, budget {budget}: tuning fixed heights", flush=True)
     t = time.time()
@@ -62,6 +63,8 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
         rd = runs_root / f"{algo}_seed{seed}"
         res = _train_or_reuse(env_id, algo, rd, n, seed, progress, fresh)
         timings[f"train_{algo}"] = time.time() - t
+        if res.seconds == REUSED:
+            reused.append(algo)
         run_dirs[algo] = str(rd)
         policies.append(SB3Policy(rd, name=f"{algo.upper()} ({res.num_timesteps} steps)"))
 
@@ -104,9 +107,14 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
         indent=1, default=str) + "\n")
     _plots(out, rows, cset, trajs, example)
     timings["total"] = time.time() - t0
-    _report(out, env_id, budget, algos, rows, doc, best_fixed, best_agent, timings, cset)
+    _report(out, env_id, budget, algos, rows, doc, best_fixed, best_agent, timings, cset,
+            reused)
     print(f"[compare] report in {out} ({timings['total']:.0f} s)", flush=True)
     return {"rows": rows, "timings": timings, "best_fixed": best_fixed, "best_agent": best_agent}
+
+
+REUSED = -1.0
+"""``TrainResult.seconds`` of a run that was reused, not trained now."""
 
 
 def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool):
@@ -132,7 +140,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         if same and done.get("complete") and (rd / "model.zip").exists():
             print(f"[compare] reusing the complete {algo.upper()} run in {rd} "
                   f"({done.get('num_timesteps')} steps; --fresh retrains)", flush=True)
-            return TrainResult(rd, int(done.get("num_timesteps", n)), 0.0)
+            return TrainResult(rd, int(done.get("num_timesteps", n)), REUSED)
         if same:
             print(f"[compare] resuming the cut-off {algo.upper()} run in {rd}", flush=True)
             return resume(rd, progress=progress)
@@ -216,7 +224,8 @@ def _plots(out: Path, rows, cset, trajs, example) -> None:
     plt.close(fig)
 
 
-def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, timings, cset):
+def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, timings, cset,
+            reused=()):
     overall = {r["policy"]: r for r in rows if r["condition"] == "all"}
     lines = [f"# Agents against hand-tuned heights: {env_id} ({budget} budget)", "",
              "Made by:", "", "```", command_line(), "```", "",
@@ -249,7 +258,9 @@ def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, tim
                   f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']}. Every other "
                   "policy starts from the same state with the env's default first-stance "
                   "heights; the policies differ from the first heel strike on.", ""]
-    lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items()), "",
+    lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
+              + "".join(f" ({a.upper()}: a complete run of this budget in the run dir was "
+                        "reused, its training time is not included)" for a in reused), "",
               "Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
               "hand_tuned_heights.json, steps_vs_slope.png, example_trajectories.png/json.", ""]
     (out / "README.md").write_text("\n".join(lines))
