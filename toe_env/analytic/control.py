@@ -256,6 +256,13 @@ def default_weights(walker: Walker, inputs: Sequence[str], roll_weight: float = 
     return Q, R
 
 
+def _lqr_heights(K, dx, u, u_star, ranges) -> tuple[np.ndarray, bool]:
+    """``u* - K (dx, u - u*)`` clipped to the heights' ranges; and whether it was clipped."""
+    a = u_star - K @ np.concatenate([dx, u - u_star])
+    clipped = np.clip(a, ranges[:, 0], ranges[:, 1])
+    return clipped, bool(np.any(clipped != a))
+
+
 class StepToStepLQR:
     """Discrete LQR step-to-step controller of the foot heights about a period-one gait.
 
@@ -341,11 +348,8 @@ class StepToStepLQR:
             if u.shape != (len(self.inputs),) or not np.all(np.isfinite(u)):
                 raise ControlError(f"stance heights must be {len(self.inputs)} finite "
                                    f"values {self.inputs}, got {stance_u!r}")
-        dz = np.concatenate([s - self.x_star, u - self.u_star])
-        a = self.u_star - self.K @ dz
-        clipped = np.clip(a, self.range[:, 0], self.range[:, 1])
-        if np.any(clipped != a):
-            self.n_clipped += 1
+        clipped, hit = _lqr_heights(self.K, s - self.x_star, u, self.u_star, self.range)
+        self.n_clipped += hit
         self._last = clipped
         return clipped
 
@@ -470,11 +474,8 @@ class MidStanceLQR:
         if s.shape != self.m_star.shape or not np.all(np.isfinite(s)):
             raise ControlError(f"mid_state must be finite with shape {self.m_star.shape} or (6,)")
         u = heights_vector(stance_heights, self.inputs)
-        dz = np.concatenate([s - self.m_star, u - self.u_star])
-        a = self.u_star - self.K @ dz
-        clipped = np.clip(a, self.range[:, 0], self.range[:, 1])
-        if np.any(clipped != a):
-            self.n_clipped += 1
+        clipped, hit = _lqr_heights(self.K, s - self.m_star, u, self.u_star, self.range)
+        self.n_clipped += hit
         return heights_from_vector(clipped, self.inputs, self.nominal)
 
 

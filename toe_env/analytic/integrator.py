@@ -14,9 +14,9 @@ import math
 import numba as nb
 import numpy as np
 
-from .dynamics import (ARCH, EV_TIMEOUT, contact_already_down, G_ARCH, G_HEEL, G_TOE, HEEL, N_GUARDS, P_PLANAR,
-                       P_TMAX, TOE, guards, heel_strike, heel_strike_allowed, pivot_impact,
-                       rhs)
+from .dynamics import (ARCH, EV_TIMEOUT, G_ARCH, G_HEEL, G_TOE, HEEL, N_GUARDS, P_PLANAR,
+                       P_TMAX, TOE, contact_already_down, guards, heel_strike,
+                       heel_strike_allowed, pivot_impact, rhs)
 
 _jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 

@@ -98,9 +98,7 @@ class StepResult:
     def contacts_before_mid(self) -> tuple[str, ...]:
         """The extra contacts that came before mid-stance (all of them if none came); the
         last one is the pivot at mid-stance (the heel if none)."""
-        t_mid = self.mid_time if self.mid_time is not None else math.inf
-        return tuple(e.kind.split("_")[0] for e in self.events
-                     if e.kind in ("toe_contact", "arch_contact") and e.time <= t_mid)
+        return self._contacts_until(self.mid_time if self.mid_time is not None else math.inf)
 
     def resume_at_mid(self) -> dict:
         """Keyword arguments of :meth:`Walker.step` that resume this stance from its
@@ -111,8 +109,11 @@ class StepResult:
     @property
     def contacts(self) -> tuple[str, ...]:
         """Which extra contacts happened: a subset of ("toe", "arch"), in order."""
+        return self._contacts_until(math.inf)
+
+    def _contacts_until(self, t_max: float) -> tuple[str, ...]:
         return tuple(e.kind.split("_")[0] for e in self.events
-                     if e.kind in ("toe_contact", "arch_contact"))
+                     if e.kind in ("toe_contact", "arch_contact") and e.time <= t_max)
 
 
 @dataclass
