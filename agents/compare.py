@@ -61,9 +61,9 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
         t = time.time()
         n = b["timesteps"][algo]
         rd = runs_root / f"{algo}_seed{seed}"
-        res = _train_or_reuse(env_id, algo, rd, n, seed, progress, fresh)
+        res, was_reused = _train_or_reuse(env_id, algo, rd, n, seed, progress, fresh)
         timings[f"train_{algo}"] = time.time() - t
-        if res.seconds == REUSED:
+        if was_reused:
             reused.append(algo)
         run_dirs[algo] = str(rd)
         policies.append(SB3Policy(rd, name=f"{algo.upper()} ({res.num_timesteps} steps)"))
@@ -113,14 +113,10 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     return {"rows": rows, "timings": timings, "best_fixed": best_fixed, "best_agent": best_agent}
 
 
-REUSED = -1.0
-"""``TrainResult.seconds`` of a run that was reused, not trained now."""
-
-
 def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool):
     """Train ``algo`` into ``rd``; unless ``fresh``, a complete run of the same env, algo,
     seed, budget and package version there is reused, and a cut-off one is resumed, so a
-    comparison that was interrupted loses no training."""
+    comparison that was interrupted loses no training. Returns (result, reused)."""
     from toe_env import __version__
 
     from .train import RunDirError, TrainResult, load_hyperparams, read_run_config, resume
@@ -140,16 +136,16 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         if same and done.get("complete") and (rd / "model.zip").exists():
             print(f"[compare] reusing the complete {algo.upper()} run in {rd} "
                   f"({done.get('num_timesteps')} steps; --fresh retrains)", flush=True)
-            return TrainResult(rd, int(done.get("num_timesteps", n)), REUSED)
+            return TrainResult(rd, int(done.get("num_timesteps", n)), 0.0), True
         if same:
             print(f"[compare] resuming the cut-off {algo.upper()} run in {rd}", flush=True)
-            return resume(rd, progress=progress)
+            return resume(rd, progress=progress), False
     if (rd / "config.yml").exists():
         import shutil
 
         shutil.rmtree(rd)
     print(f"[compare] training {algo.upper()} for {n} timesteps", flush=True)
-    return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress)
+    return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress), False
 
 
 def _lqr_policy(env_id: str, cset):

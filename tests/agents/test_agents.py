@@ -191,21 +191,25 @@ def test_compare_reuses_a_complete_run_and_resumes_a_cut_one(tmp_path, capsys):
 
     rd = tmp_path / "ppo_seed0"
     n = BUDGETS["tiny"]["timesteps"]["ppo"]
-    first = _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    first, reused = _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    assert not reused
     assert first.num_timesteps >= n
     model_time = (rd / "model.zip").stat().st_mtime_ns
-    again = _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    again, reused = _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    assert reused
     assert "reusing" in capsys.readouterr().out
     assert again.num_timesteps == first.num_timesteps
     assert (rd / "model.zip").stat().st_mtime_ns == model_time   # not retrained
     # cut the run off: no final model, state not complete -> resumed to the same total
     (rd / "model.zip").unlink()
     (rd / "state.json").write_text(json.dumps({"num_timesteps": 0, "complete": False}))
-    resumed = _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    resumed, reused = _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    assert not reused
     assert "resuming" in capsys.readouterr().out
     assert resumed.num_timesteps == first.num_timesteps and (rd / "model.zip").exists()
     # a different budget is trained afresh
-    other = _train_or_reuse(ENV, "ppo", rd, 2 * n, 0, False, fresh=False)
+    other, reused = _train_or_reuse(ENV, "ppo", rd, 2 * n, 0, False, fresh=False)
+    assert not reused
     assert "training PPO" in capsys.readouterr().out and other.num_timesteps >= 2 * n
 
 
