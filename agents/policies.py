@@ -52,41 +52,14 @@ class Policy(Protocol):
 
 def height_ranges(env) -> tuple[tuple[float, float], tuple[float, float] | None]:
     """(toe range, arch range or None) [m] of the env's action mapping."""
-    u = env.unwrapped
-    for attr in ("toe_range", "toe_height_range"):
-        r = getattr(u, attr, None)
-        if r is not None:
-            toe = tuple(float(x) for x in (r() if callable(r) else r))
-            break
-    else:
-        toe = u.params.toe_height_range()
-    arch = None
-    if action_dim(env) >= 2:
-        for attr in ("arch_range", "arch_height_range"):
-            r = getattr(u, attr, None)
-            if r is not None:
-                arch = tuple(float(x) for x in (r() if callable(r) else r))
-                break
-        else:
-            arch = u.params.arch_height_range()
-    return toe, arch
-
-
-def action_dim(env) -> int:
-    return int(np.prod(env.action_space.shape))
+    return env.unwrapped.height_ranges()
 
 
 def heights_to_action(env, toe: float | None, arch: float | None) -> np.ndarray:
     """The action that sets (toe, arch) [m] on the next landing foot.
 
-    Uses the env's own ``heights_to_action`` when it has one; otherwise the documented
-    linear map of the contract (-1 -> low end of the range, +1 -> high end).
+    The envs' documented linear map (-1 -> low end of the range, +1 -> high end).
     """
-    u = env.unwrapped
-    fn = getattr(u, "heights_to_action", None)
-    if fn is not None:
-        return np.asarray(fn(toe, arch) if action_dim(env) >= 2 else fn(toe, None),
-                          dtype=np.float32).reshape(env.action_space.shape)
     toe_r, arch_r = height_ranges(env)
     toe, arch = physical_heights(env, toe, arch)
 

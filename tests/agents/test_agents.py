@@ -224,3 +224,27 @@ def test_rl_zoo3_trains_with_shipped_conf(tmp_path):
                          env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert res.returncode == 0, res.stderr[-2000:]
     assert list(tmp_path.rglob(f"{ENV}.zip"))
+
+
+@pytest.mark.parametrize("env_id", ["ToeWalker-v0", "ToeWalkerPlanar-v0", "TreadmillWalker-v0"])
+def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
+    """A fixed-height policy's action lands on the heights it asked for, on every env."""
+    import gymnasium as gym
+
+    from agents.policies import FixedHeights
+
+    env = gym.make(env_id)
+    try:
+        env.reset(seed=0)
+        (tlo, thi), arch_r = env.unwrapped.height_ranges()
+        toe = tlo + 0.3 * (thi - tlo)
+        arch = None if arch_r is None else arch_r[0] + 0.6 * (arch_r[1] - arch_r[0])
+        pol = FixedHeights(toe, arch)
+        pol.reset(env)
+        a = pol.act(None, {})
+        assert a.shape == env.action_space.shape
+        assert a[0] == pytest.approx(2 * 0.3 - 1, abs=1e-6)
+        if arch_r is not None:
+            assert a[1] == pytest.approx(2 * 0.6 - 1, abs=1e-6)
+    finally:
+        env.close()

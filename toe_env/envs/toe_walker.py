@@ -704,6 +704,10 @@ class ToeWalkerEnv(gym.Env):
         title += f", slope {math.degrees(self._slope):.2f} deg"
         return self._renderer.draw(frames, hip, self._slope, title)
 
+    def height_ranges(self) -> tuple[tuple[float, float], tuple[float, float] | None]:
+        """Physical ranges [m] the action maps to: (toe, arch), arch None without it."""
+        return self._toe_range, (self._arch_range if self.use_arch else None)
+
     def close(self):
         if self._renderer is not None:
             self._renderer.close()

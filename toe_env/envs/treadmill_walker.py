@@ -323,6 +323,10 @@ class TreadmillWalkerEnv(gym.Env):
             return None
         return w.sim.render(target, self.width, self.height)
 
+    def height_ranges(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Physical ranges [m] the action maps to: the toe and arch pins' travel."""
+        return (0.0, float(self._travel[0])), (0.0, float(self._travel[1]))
+
     def close(self):
         if not self._closed:
             self._walk.close()
