@@ -227,31 +227,45 @@ def rotate_foot_vector(y, v):
     return np.array([x, ca * v[1] + sa * z0, -sa * v[1] + ca * z0])
 
 
+# Layout of walk_step's output buffer ``out`` (float64, OUT_SIZE entries). One flat buffer
+# keeps the compiled call cheap (few arguments, nothing boxed on return) and lets the
+# Python layer keep views of it instead of copies.
+O_CODE, O_NEV, O_T, O_LOST, O_NONLIFT, O_NRHS = 0, 1, 2, 3, 4, 5
+O_Y = 6            # (6,) post-strike state, or the state at the fall
+O_HEEL = 12        # (3,) new stance heel relative to the old one [m]
+O_MID = 15         # (8,) mid-stance observation (flag, t, state)
+O_EV = 23          # MAX_EVENTS rows of EV_ROW: (code, t, state before (6), state after (6))
+EV_ROW = 14
+OUT_SIZE = O_EV + MAX_EVENTS * EV_ROW
+
+
 @_jit
-def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_pw,
-              ev_code, ev_t, ev_y, ev_yplus, mid, start):
+def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_pw, start,
+              out):
     """One walking step from a post-strike state ``y0`` (stance pivot at the heel), or,
     with ``start = (pivot index, toe visited, arch visited)`` other than (0, 0, 0), the rest
     of a stance from a state in mid-stance whose pivot is the toe or arch (the positions
     are then relative to that pivot).
 
     ``offsets``: (3, 3) foot-frame offsets of heel, toe and arch of the stance foot.
-    Events are written to ``ev_*`` (code, time, state before, state after); ``mid`` (8,)
-    receives the mid-stance observation (see :func:`integrate_phase`; reset here).
+    Everything the step produced goes to ``out`` (OUT_SIZE floats, layout ``O_*`` above):
+    the end code, the number of events, the duration t, the energy lost at the impacts per
+    unit hip mass [J/kg], the number of pivot switches that would not lift, the number of
+    right-hand-side evaluations, the end state (the mirrored post-strike state on a heel
+    strike, else the state at the fall), the new stance heel relative to the old one in the
+    old slope frame [m] (zero at a fall: no new contact was made), the mid-stance
+    observation (see :func:`integrate_phase`) and the first MAX_EVENTS events.
 
-    Returns ``(code, n_events, t, y_plus, energy_lost, heel_offset, n_nonlift, n_rhs)``:
-    code is G_HEEL on a heel strike (then ``y_plus`` is the mirrored post-strike state and
-    ``heel_offset`` the new stance heel relative to the old one in the old slope frame,
-    [m]), otherwise a fall code, ``y_plus`` the state at the fall and ``heel_offset``
-    zero (no new contact was made). ``energy_lost`` is
-    per unit hip mass [J/kg], summed over the step's impacts.
+    Returns the end code: G_HEEL on a heel strike, otherwise a fall code.
     """
     p = np.zeros(3) if start[0] == HEEL else offsets[int(start[0])].copy()
     pivot_world = np.zeros(3)
     active = np.ones(N_GUARDS, dtype=np.bool_)
     active[G_TOE] = start[1] == 0 and start[0] != TOE
     active[G_ARCH] = start[2] == 0 and start[0] != ARCH
+    mid = out[O_MID:O_MID + 8]
     mid[0] = 0.0
+    ev = out[O_EV:].reshape((MAX_EVENTS, EV_ROW))
     y = y0.copy()
     t = 0.0
     h = 1e-3
@@ -260,6 +274,7 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
     n_nonlift = 0
     n_rhs = 0
     t_max = par[P_TMAX]
+    heel_offset = np.zeros(3)
     if rec_t.size > 0 and rec_n[0] < rec_t.size:
         _record(rec_t, rec_y, rec_n, rec_pivot, rec_pw, 0.0, y, p, pivot_world)
     while True:
@@ -270,9 +285,9 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
                                                 rec_pw, pivot_world, mid)
             n_rhs += nr
         if n_ev < MAX_EVENTS:
-            ev_code[n_ev] = code
-            ev_t[n_ev] = t
-            ev_y[n_ev] = y
+            ev[n_ev, 0] = code
+            ev[n_ev, 1] = t
+            ev[n_ev, 2:8] = y
         if code == G_TOE or code == G_ARCH:
             idx = TOE if code == G_TOE else ARCH
             p_new = offsets[idx].copy()
@@ -285,22 +300,27 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
             active[code] = False
             y = yp
             if n_ev < MAX_EVENTS:
-                ev_yplus[n_ev] = yp
+                ev[n_ev, 8:14] = yp
             n_ev += 1
             h = min(h, 1e-3)
             continue
         if code == G_HEEL:
-            yp, dl, r3 = heel_strike(y, par, p)
+            y, dl, r3 = heel_strike(y, par, p)
             lost += dl
-            if n_ev < MAX_EVENTS:
-                ev_yplus[n_ev] = yp
-            n_ev += 1
             heel_offset = pivot_world + r3
-            return code, n_ev, t, yp, lost, heel_offset, n_nonlift, n_rhs
         if n_ev < MAX_EVENTS:
-            ev_yplus[n_ev] = y
+            ev[n_ev, 8:14] = y
         n_ev += 1
-        return code, n_ev, t, y, lost, np.zeros(3), n_nonlift, n_rhs
+        out[O_CODE] = code
+        out[O_NEV] = n_ev
+        out[O_T] = t
+        out[O_LOST] = lost
+        out[O_NONLIFT] = n_nonlift
+        out[O_NRHS] = n_rhs
+        out[O_Y:O_Y + 6] = y
+        out[O_HEEL:O_HEEL + 3] = heel_offset
+        return code
 
 
-__all__ = ["walk_step", "integrate_phase", "EV_FAILURE", "MAX_EVENTS", "HEEL", "P_PLANAR"]
+__all__ = ["walk_step", "integrate_phase", "EV_FAILURE", "MAX_EVENTS", "OUT_SIZE", "HEEL",
+           "P_PLANAR"]

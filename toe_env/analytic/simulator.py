@@ -22,7 +22,8 @@ from typing import Sequence
 import numpy as np
 
 from . import dynamics as dyn
-from .integrator import EV_FAILURE, MAX_EVENTS, walk_step
+from .integrator import (EV_FAILURE, EV_ROW, MAX_EVENTS, O_EV, O_HEEL, O_MID, O_Y,
+                         OUT_SIZE, walk_step)
 from .params import (PAPER_SLOPE, FootHeights, InvalidParameterError, WalkerParams,
                      contact_offsets, validate_state)
 
@@ -66,29 +67,100 @@ class Trajectory:
     pivot_world: np.ndarray
 
 
-@dataclass
 class StepResult:
-    """What one step did."""
+    """What one step did.
 
-    fell: bool
-    fall_reason: str | None
-    duration: float
-    """Time from heel strike to the next heel strike (or to the fall) [s]."""
-    state: np.ndarray
-    """Post-strike state (mirrored, new stance leg) or the state at the fall."""
-    events: list[Event]
-    energy_lost: float
-    """Kinetic energy lost at this step's impacts, heel strike included [J]."""
-    heel_offset: np.ndarray
-    """New stance heel relative to the old one, in the old slope frame [m]; zero at a fall."""
-    n_nonlift: int
-    """Pivot switches where the old pivot would not lift (MODEL.md asks to count them)."""
-    n_rhs: int
-    trajectory: Trajectory | None = None
-    mid_time: float | None = None
-    """Time of mid-stance, theta falling through zero [s]; None if it never came."""
-    mid_state: np.ndarray | None = None
-    """State at mid-stance (the swing foot is in the air); None if it never came."""
+    Attributes:
+        fell: whether the step ended in a fall instead of a heel strike.
+        fall_reason: why (a value of ``FALL_REASONS``), None after a heel strike.
+        duration: time from heel strike to the next heel strike (or to the fall) [s].
+        state: post-strike state (mirrored, new stance leg) or the state at the fall.
+        events: the step's events in order (:class:`Event`).
+        energy_lost: kinetic energy lost at this step's impacts, heel strike included [J].
+        heel_offset: new stance heel relative to the old one, in the old slope frame [m];
+            zero at a fall.
+        n_nonlift: pivot switches where the old pivot would not lift (MODEL.md asks to
+            count them).
+        n_rhs: right-hand-side evaluations the integration took.
+        trajectory: the dense record (:class:`Trajectory`) if it was asked for, else None.
+        mid_time: time of mid-stance, theta falling through zero [s]; None if it never came.
+        mid_state: state at mid-stance (the swing foot is in the air); None if it never
+            came.
+
+    The fast path (:meth:`Walker.step`) fills it from the compiled step's output buffer
+    and decodes ``events`` and the mid-stance data only when they are read (a plain class
+    with slots rather than a dataclass: this runs at every step of every env).
+    """
+
+    __slots__ = ("fell", "fall_reason", "duration", "state", "energy_lost", "heel_offset",
+                 "n_nonlift", "n_rhs", "trajectory", "_events", "_mid_time", "_mid_state",
+                 "_out", "_n_ev")
+
+    def __init__(self, fell: bool, fall_reason: str | None, duration: float,
+                 state: np.ndarray, events: list[Event], energy_lost: float,
+                 heel_offset: np.ndarray, n_nonlift: int, n_rhs: int,
+                 trajectory: Trajectory | None = None, mid_time: float | None = None,
+                 mid_state: np.ndarray | None = None):
+        self.fell = fell
+        self.fall_reason = fall_reason
+        self.duration = duration
+        self.state = state
+        self._events = events
+        self.energy_lost = energy_lost
+        self.heel_offset = heel_offset
+        self.n_nonlift = n_nonlift
+        self.n_rhs = n_rhs
+        self.trajectory = trajectory
+        self._mid_time = mid_time
+        self._mid_state = mid_state
+        self._out = None
+        self._n_ev = len(events)
+
+    @classmethod
+    def _from_kernel(cls, out: np.ndarray, m_h: float,
+                     trajectory: Trajectory | None) -> "StepResult":
+        """Wrap ``walk_step``'s output buffer (kept, not copied: give each step its own)."""
+        self = object.__new__(cls)
+        code, n_ev, t, lost, n_nonlift, n_rhs = out[:O_Y].tolist()
+        code = int(code)
+        self.fell = fell = code != dyn.G_HEEL
+        self.fall_reason = FALL_REASONS.get(code) if fell else None
+        self.duration = t
+        self.state = out[O_Y:O_Y + 6]
+        self.energy_lost = lost * m_h
+        self.heel_offset = out[O_HEEL:O_HEEL + 3]
+        self.n_nonlift = int(n_nonlift)
+        self.n_rhs = int(n_rhs)
+        self.trajectory = trajectory
+        self._events = None
+        self._out = out
+        self._n_ev = min(int(n_ev), MAX_EVENTS)
+        return self
+
+    def __repr__(self) -> str:
+        end = f"fell ({self.fall_reason})" if self.fell else "heel strike"
+        return (f"StepResult({end} after {self.duration:.4f} s, "
+                f"events={[e.kind for e in self.events]}, energy_lost={self.energy_lost:.4g} J)")
+
+    @property
+    def events(self) -> list[Event]:
+        if self._events is None:
+            rows = self._out[O_EV:O_EV + self._n_ev * EV_ROW].reshape(self._n_ev, EV_ROW)
+            self._events = [Event(EVENT_KINDS[int(r[0])], float(r[1]), r[2:8].copy(),
+                                  r[8:14].copy()) for r in rows]
+        return self._events
+
+    @property
+    def mid_time(self) -> float | None:
+        if self._out is None:
+            return self._mid_time
+        return float(self._out[O_MID + 1]) if self._out[O_MID] else None
+
+    @property
+    def mid_state(self) -> np.ndarray | None:
+        if self._out is None:
+            return self._mid_state
+        return self._out[O_MID + 2:O_MID + 8] if self._out[O_MID] else None
 
     @property
     def step_length(self) -> float:
@@ -109,6 +181,8 @@ class StepResult:
     @property
     def contacts(self) -> tuple[str, ...]:
         """Which extra contacts happened: a subset of ("toe", "arch"), in order."""
+        if self._n_ev <= 1:  # the one event is the heel strike or the fall
+            return ()
         return self._contacts_until(math.inf)
 
     def _contacts_until(self, t_max: float) -> tuple[str, ...]:
@@ -158,13 +232,10 @@ class Walker:
         self.par = dyn.model_array(self.params, self.slope)
         self.rtol = rtol
         self.atol = atol
-        self._ev_code = np.empty(MAX_EVENTS, dtype=np.int64)
-        self._ev_t = np.empty(MAX_EVENTS)
-        self._ev_y = np.empty((MAX_EVENTS, 6))
-        self._ev_yp = np.empty((MAX_EVENTS, 6))
-        self._mid = np.zeros(8)
         self._start = np.zeros(3)
         self._start_heel = np.zeros(3)  # (heel, nothing visited): never written
+        self._off_key: tuple | None = None  # heights of the last step's offsets
+        self._off = np.empty((3, 3))
         self._empty = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64),
                        np.empty((0, 3)), np.empty((0, 3)))
 
@@ -183,7 +254,13 @@ class Walker:
         state): the point now carrying the walker ("heel", "toe" or "arch") and the points
         that touched already (they are not revisited)."""
         y0 = validate_state(state, self.params)
-        off = self.offsets(heights) if offsets is None else offsets
+        if offsets is not None:
+            off = offsets
+        elif (heights.toe, heights.arch) == self._off_key:  # same heights as last step
+            off = self._off
+        else:
+            off = self._off = self.offsets(heights)
+            self._off_key = (heights.toe, heights.arch)
         start = self._start_heel
         if pivot != "heel" or visited:
             start = self._start
@@ -203,26 +280,14 @@ class Walker:
                    np.empty((max_samples, 3)))
         else:
             rec = self._empty
-        code, n_ev, t, yp, lost, heel_off, n_nonlift, n_rhs = walk_step(
-            y0, self.par, off, self.rtol, self.atol, *rec,
-            self._ev_code, self._ev_t, self._ev_y, self._ev_yp, self._mid, start)
-        n = min(n_ev, MAX_EVENTS)
-        codes, times = self._ev_code[:n].tolist(), self._ev_t[:n].tolist()
-        ys, yps = self._ev_y[:n].copy(), self._ev_yp[:n].copy()
-        events = [Event(EVENT_KINDS[codes[i]], times[i], ys[i], yps[i]) for i in range(n)]
-        fell = code != dyn.G_HEEL
+        out = np.empty(OUT_SIZE)  # a new one per step: the result keeps views of it
+        walk_step(y0, self.par, off, self.rtol, self.atol, *rec, start, out)
         traj = None
         if record:
             n = int(rec[2][0])
             traj = Trajectory(rec[0][:n].copy(), rec[1][:n].copy(), rec[3][:n].copy(),
                               rec[4][:n].copy())
-        return StepResult(
-            fell=fell, fall_reason=FALL_REASONS.get(int(code)) if fell else None,
-            duration=float(t), state=yp, events=events,
-            energy_lost=float(lost) * self.params.m_h, heel_offset=heel_off,
-            n_nonlift=int(n_nonlift), n_rhs=int(n_rhs), trajectory=traj,
-            mid_time=float(self._mid[1]) if self._mid[0] else None,
-            mid_state=self._mid[2:].copy() if self._mid[0] else None)
+        return StepResult._from_kernel(out, self.params.m_h, traj)
 
     def walk(self, state, heights: FootHeights | Sequence[FootHeights], n_steps: int,
              record: bool = False) -> Walk:
