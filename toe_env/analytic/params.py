@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -145,13 +146,14 @@ class WalkerParams:
         return (0.0, 0.5 * self.w)
 
 
-@dataclass(frozen=True)
-class FootHeights:
+class FootHeights(NamedTuple):
     """Toe and arch heights of one foot [m]; ``None`` means retracted (never touches).
 
     ``toe``: height of the toe tip above the sole's contact plane with the leg upright;
     valid [0, l_fx). ``arch``: height of the arch pin tip above the contact plane with
-    the foot upright; valid [0, 1] m.
+    the foot upright; valid [0, 1] m. Immutable; an env makes one per step, hence a named
+    tuple (about half the construction cost of a frozen dataclass). Validated against
+    the walker's parameters by :meth:`validate` when a step uses it.
     """
 
     toe: float | None = PAPER_TOE_HEIGHT

@@ -15,6 +15,7 @@ Example::
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -67,6 +68,12 @@ class Trajectory:
     pivot_world: np.ndarray
 
 
+@functools.lru_cache(maxsize=64)
+def _contact_names(codes: tuple[float, ...]) -> tuple[str, ...]:
+    """("toe", "arch", ...) of a sequence of contact event codes."""
+    return tuple(EVENT_KINDS[int(c)].split("_")[0] for c in codes)
+
+
 class StepResult:
     """What one step did.
 
@@ -79,6 +86,8 @@ class StepResult:
         energy_lost: kinetic energy lost at this step's impacts, heel strike included [J].
         heel_offset: new stance heel relative to the old one, in the old slope frame [m];
             zero at a fall.
+        step_length: down-slope distance between successive heel contacts,
+            ``heel_offset[0]`` [m]; 0 at a fall.
         n_nonlift: pivot switches where the old pivot would not lift (MODEL.md asks to
             count them).
         n_rhs: right-hand-side evaluations the integration took.
@@ -93,8 +102,8 @@ class StepResult:
     """
 
     __slots__ = ("fell", "fall_reason", "duration", "state", "energy_lost", "heel_offset",
-                 "n_nonlift", "n_rhs", "trajectory", "_events", "_mid_time", "_mid_state",
-                 "_out", "_n_ev")
+                 "step_length", "n_nonlift", "n_rhs", "trajectory", "_events", "_mid_time",
+                 "_mid_state", "_out", "_n_ev")
 
     def __init__(self, fell: bool, fall_reason: str | None, duration: float,
                  state: np.ndarray, events: list[Event], energy_lost: float,
@@ -108,6 +117,7 @@ class StepResult:
         self._events = events
         self.energy_lost = energy_lost
         self.heel_offset = heel_offset
+        self.step_length = float(heel_offset[0])
         self.n_nonlift = n_nonlift
         self.n_rhs = n_rhs
         self.trajectory = trajectory
@@ -122,6 +132,7 @@ class StepResult:
         """Wrap ``walk_step``'s output buffer (kept, not copied: give each step its own)."""
         self = object.__new__(cls)
         code, n_ev, t, lost, n_nonlift, n_rhs = out[:O_Y].tolist()
+        self.step_length = float(out[O_HEEL])
         code = int(code)
         self.fell = fell = code != dyn.G_HEEL
         self.fall_reason = FALL_REASONS.get(code) if fell else None
@@ -162,11 +173,6 @@ class StepResult:
             return self._mid_state
         return self._out[O_MID + 2:O_MID + 8] if self._out[O_MID] else None
 
-    @property
-    def step_length(self) -> float:
-        """Down-slope distance between successive heel contacts [m]; 0 at a fall."""
-        return float(self.heel_offset[0])
-
     def contacts_before_mid(self) -> tuple[str, ...]:
         """The extra contacts that came before mid-stance (all of them if none came); the
         last one is the pivot at mid-stance (the heel if none)."""
@@ -183,7 +189,11 @@ class StepResult:
         """Which extra contacts happened: a subset of ("toe", "arch"), in order."""
         if self._n_ev <= 1:  # the one event is the heel strike or the fall
             return ()
-        return self._contacts_until(math.inf)
+        if self._out is None:
+            return self._contacts_until(math.inf)
+        # All events before the last (the heel strike or the fall) are contacts.
+        return _contact_names(tuple(self._out[O_EV:O_EV + (self._n_ev - 1) * EV_ROW:EV_ROW]
+                                    .tolist()))
 
     def _contacts_until(self, t_max: float) -> tuple[str, ...]:
         return tuple(e.kind.split("_")[0] for e in self.events

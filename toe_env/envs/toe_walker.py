@@ -9,6 +9,7 @@ observation, reward and info. See :class:`ToeWalkerEnv` and ``docs/env.md``.
 from __future__ import annotations
 
 import math
+import operator
 from typing import Any
 
 import gymnasium as gym
@@ -35,6 +36,7 @@ SLOPE_LIMIT = 0.5
 
 _GAIT_CACHE_SIZE = 128
 _NO_PUSH = (0.0, 0.0)
+_RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 
 
 class ToeWalkerEnv(gym.Env):
@@ -366,9 +368,20 @@ class ToeWalkerEnv(gym.Env):
             high.append(SLOPE_LIMIT)
         self.observation_space = spaces.Box(np.array(low, dtype=np.float32),
                                             np.array(high, dtype=np.float32), dtype=np.float32)
-        self._obs_low = self.observation_space.low.astype(np.float64)
-        self._obs_high = self.observation_space.high.astype(np.float64)
-        self._obs_buf = np.empty(self.observation_space.shape, dtype=np.float64)
+        # Per-step constants (the step is plain float arithmetic: at one walking step per
+        # env step every microsecond here is ~2% of the step's time; benchmarks/bench_env.py).
+        n_state = len(self._idx)
+        self._obs_pick = operator.itemgetter(*[int(i) for i in self._idx])
+        self._obs_state_bounds = list(zip(
+            self.observation_space.low[:n_state].astype(np.float64).tolist(),
+            self.observation_space.high[:n_state].astype(np.float64).tolist()))
+        self._act_shape = self.action_space.shape
+        self._toe_lo = self._toe_range[0]
+        self._toe_half = 0.5 * (self._toe_range[1] - self._toe_range[0])
+        self._arch_lo = self._arch_range[0]
+        self._arch_half = 0.5 * (self._arch_range[1] - self._arch_range[0])
+        self._toe_out = "toe" in self.retracted
+        self._arch_out = "arch" in self.retracted or not self.use_arch
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
@@ -384,7 +397,7 @@ class ToeWalkerEnv(gym.Env):
         self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
         self._heights = self.init_heights
         self._target: Gait | None = None
-        self._fallen = False
+        self._fallen = True  # no episode yet: step() needs a reset() first
         self._last_result = None
         self._last_start = None
         self._last_heights = None
@@ -448,26 +461,25 @@ class ToeWalkerEnv(gym.Env):
                            arch=None if "arch" in self.retracted else heights.arch)
 
     def _heights_from_action(self, action) -> FootHeights:
-        # Plain float arithmetic: this runs every step and numpy's clip costs more than
-        # the rest of the env's bookkeeping.
         a = action if type(action) is np.ndarray else np.asarray(action)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape} "
+        if a.shape != self._act_shape:
+            raise ValueError(f"action must have shape {self._act_shape} "
                              f"({'toe, arch' if self.use_arch else 'toe'}), got shape {a.shape}")
         if a.dtype.kind not in "fiu":
             raise ValueError(f"action must be finite real numbers, got {a.tolist()}")
         vals = a.tolist()
-        if not math.isfinite(sum(vals)):  # one NaN or infinity makes the sum so
+        u = vals[0]
+        if not math.isfinite(u) or (self.use_arch and not math.isfinite(vals[1])):
             raise ValueError(f"action must be finite real numbers, got {vals}")
-        lo, hi = self._toe_range
-        toe = lo + 0.5 * (min(1.0, max(-1.0, vals[0])) + 1.0) * (hi - lo)
+        # Clip to [-1, 1] and rescale to the physical range [m].
+        toe = None if self._toe_out else self._toe_lo + self._toe_half * (
+            2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
         arch = None
-        if self.use_arch:
-            lo, hi = self._arch_range
-            arch = lo + 0.5 * (min(1.0, max(-1.0, vals[1])) + 1.0) * (hi - lo)
-        if self.retracted:
-            return self._apply_retracted(FootHeights(toe=toe, arch=arch))
-        return FootHeights(toe=toe, arch=arch)
+        if not self._arch_out:
+            u = vals[1]
+            arch = self._arch_lo + self._arch_half * (
+                2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
+        return FootHeights(toe, arch)
 
     def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
         key = (slope, heights.toe, heights.arch)
@@ -480,22 +492,19 @@ class ToeWalkerEnv(gym.Env):
                 self._gait_cache[key] = None
         return self._gait_cache[key]
 
-    def _obs(self, state: np.ndarray) -> np.ndarray:
-        buf = self._obs_buf
-        n = len(self._idx)
-        if self.planar:
-            buf[:n] = state[self._idx]
-        else:
-            buf[:6] = state
+    def _obs(self, state: list[float]) -> np.ndarray:
+        """Observation from a (finite) state given as a list of 6 floats."""
+        # The state part is clipped to its bounds (the rates can exceed them after a push);
+        # heights and slope lie inside theirs by construction (validated or clipped).
+        obs = [lo if x < lo else (hi if x > hi else x)
+               for x, (lo, hi) in zip(self._obs_pick(state), self._obs_state_bounds)]
         h = self._heights
-        buf[n] = self._toe_range[1] if h.toe is None else h.toe
+        obs.append(self._toe_range[1] if h.toe is None else h.toe)
         if self.use_arch:
-            buf[n + 1] = self._arch_range[1] if h.arch is None else h.arch
+            obs.append(self._arch_range[1] if h.arch is None else h.arch)
         if self.observe_slope:
-            buf[-1] = self._slope
-        np.maximum(buf, self._obs_low, out=buf)
-        np.minimum(buf, self._obs_high, out=buf)
-        return buf.astype(np.float32)  # a new array every time
+            obs.append(self._slope)
+        return np.array(obs, dtype=np.float32)
 
     def _push(self) -> tuple[float, float]:
         """Maybe push the hip; returns the hip velocity change (forward, lateral) [m/s]."""
@@ -522,8 +531,8 @@ class ToeWalkerEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         options = options or {}
-        unknown = [k for k in options if k not in ("slope", "state", "heights")]
-        if unknown:
+        if not _RESET_OPTIONS.issuperset(options):
+            unknown = [k for k in options if k not in _RESET_OPTIONS]
             raise ValueError(f"reset options: unknown keys {sorted(unknown)} "
                              "(use 'slope', 'state', 'heights')")
         if "slope" in options:
@@ -581,7 +590,7 @@ class ToeWalkerEnv(gym.Env):
             obs_state = self._simulate_to_decision()
         if self.render_mode == "human":
             self.render()
-        return self._obs(obs_state), info
+        return self._obs(obs_state.tolist()), info
 
     def _simulate_to_decision(self) -> np.ndarray:
         """Mid-stance decisions: simulate the stance that starts now (its heights are set),
@@ -595,58 +604,50 @@ class ToeWalkerEnv(gym.Env):
         return self._state
 
     def step(self, action):
-        if self._walker is None:
-            raise RuntimeError("call reset() before step()")
-        if self._fallen:
-            raise RuntimeError("the walker has fallen (terminated=True): call reset()")
+        if self._fallen:  # also before the first reset
+            raise RuntimeError("call reset() before step()" if self._walker is None else
+                               "the walker has fallen (terminated=True): call reset()")
         new_heights = self._heights_from_action(action)
-        start = self._state
         stance = self._heights
         if self.decision == "mid_stance":
             # The stance was simulated up to and past this decision point already; the
             # action only sets the heights of the foot that lands at its end.
-            res = self._pending
-            push = _NO_PUSH
+            start, res, push = self._state, self._pending, _NO_PUSH
         else:
             push = self._push() if self.push_prob > 0.0 else _NO_PUSH
             start = self._state  # after the push
             res = self._walker.step(start, stance, record=self.render_mode is not None)
-        fell, reason = res.fell, res.fall_reason
-        state_finite = math.isfinite(sum(res.state.tolist()))  # one NaN/inf makes the sum so
-        if not fell and not state_finite:
-            fell, reason = True, "non_finite_state"
         self._last_result, self._last_start, self._last_heights = res, start, stance
-
-        alive = fall = extra = 0.0
-        duration = float(res.duration) if math.isfinite(res.duration) else 0.0
-        if fell:
-            self._fallen = True
-            fall = 0.0 - self.fall_penalty
-            step_length = speed = 0.0
-            if state_finite:
-                self._state = res.state
+        fell, reason, duration = res.fell, res.fall_reason, res.duration
+        state = res.state.tolist()
+        if not math.isfinite(sum(state)):  # one NaN/inf makes the sum so
+            if not fell:
+                fell, reason = True, "non_finite_state"
+            state = self._state.tolist()
         else:
             self._state = res.state
+        if not math.isfinite(duration):
+            duration = 0.0
+        step_length = speed = extra = alive = 0.0
+        if fell:
+            self._fallen = True
+        else:
+            alive = 1.0  # the step ended in a heel strike
             self._heights = new_heights
             if self.decision == "mid_stance":
                 push = self._push()
-                obs_state = self._simulate_to_decision()
+                state = self._simulate_to_decision().tolist()
                 if self._pending.fell and self._pending.mid_state is None:
                     # falls before the next decision point: this env step ends the episode
                     fell, reason = True, self._pending.fall_reason
                     self._fallen = True
-                    fall = 0.0 - self.fall_penalty
-            step_length = float(res.step_length)
-            speed = step_length / duration if duration > 0 else 0.0
-            alive = 1.0
-            if self._extra_key == "reward_tracking" and self._target is not None:
-                d = (self._state - self._target.state)[self._idx]
-                d[len(self._idx) // 2:] *= self._time_unit
-                extra = -self.tracking_weight * float(d @ d)
-            elif self._extra_key == "reward_speed":
-                extra = -self.speed_weight * abs(speed - self.target_speed)
-        reward = alive + fall + extra
-        energy = float(res.energy_lost)
+            step_length = res.step_length
+            if duration > 0.0:
+                speed = step_length / duration
+            if self._extra_key is not None:
+                extra = self._extra_reward(speed)
+        fall = -self.fall_penalty if fell else 0.0
+        energy = res.energy_lost
         info = {
             "step_time": duration,
             "step_length": step_length,
@@ -667,9 +668,17 @@ class ToeWalkerEnv(gym.Env):
             info[self._extra_key] = extra
         if self.render_mode == "human":
             self.render()
-        if self.decision == "mid_stance" and not res.fell:
-            return self._obs(obs_state), reward, bool(fell), False, info
-        return self._obs(self._state), reward, bool(fell), False, info
+        return self._obs(state), alive + fall + extra, fell, False, info
+
+    def _extra_reward(self, speed: float) -> float:
+        """The reward part besides alive and fall, for a step that ended in a heel strike."""
+        if self._extra_key == "reward_tracking":
+            if self._target is None:
+                return 0.0
+            d = (self._state - self._target.state)[self._idx]
+            d[len(self._idx) // 2:] *= self._time_unit
+            return -self.tracking_weight * float(d @ d)
+        return -self.speed_weight * abs(speed - self.target_speed)
 
     def render(self):
         if self.render_mode is None:
