@@ -10,14 +10,21 @@ state; rates are the best of the repeats, the overhead is the median over the pa
 best rates), and the env's own cost per step is the median of ``(t_env - t_raw) / n``.
 "in-run" is the share of the env loop's time spent outside ``Walker.step``, timed inside
 the same run (free of run-to-run timing noise; it counts the resets as env time).
+"vs kernel" compares the env with the compiled step map alone
+(``toe_env.analytic.integrator.walk_step`` on the same inputs, offsets precomputed): the
+env's cost and ``Walker.step``'s Python layer together.
 The process is single-threaded (the compiled step takes one core).
 
 Scenarios:
 
 - ``planar-gait``: ``ToeWalkerPlanar-v0`` on Garcia's gait at slope 0.009 rad, toe out of
   reach (action +1): every step is a full walking step, truncation every 100 steps.
+- ``planar-random``: ``ToeWalkerPlanar-v0`` on the same gait with seeded uniform random
+  actions in [-1, 1], as in training: the toe height changes every step, the toe touches
+  on some steps, and an episode ends at a fall or the step limit.
 - ``3d-paper``: ``ToeWalkerToeOnly-v0`` from the paper's initial state with the paper's
-  toe; the walker falls in its second step, so a reset comes every two steps.
+  toe; the walker falls in its second step, so a reset comes every two steps (a worst
+  case for the env's share: half the env calls are resets).
 
 Usage::
 
@@ -35,24 +42,34 @@ import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
+from toe_env.analytic.integrator import OUT_SIZE, walk_step
+from toe_env.analytic.params import contact_offsets
 
 
-def scenario(name: str):
-    if name == "planar-gait":
+SCENARIOS = ("planar-gait", "planar-random", "3d-paper")
+
+
+def scenario(name: str, n: int):
+    """The env, its reset options and the ``n`` actions of the scenario."""
+    if name in ("planar-gait", "planar-random"):
         env = gym.make("ToeWalkerPlanar-v0")
         options = {"slope": 0.009}
-        action = np.array([1.0], np.float32)
+        if name == "planar-gait":
+            actions = np.ones((n, 1), np.float32)
+        else:
+            actions = np.random.default_rng(0).uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
     else:
         env = gym.make("ToeWalkerToeOnly-v0")
         options = {"slope": env.unwrapped.slope_range[0]}
         lo, hi = env.unwrapped.params.toe_height_range()
-        action = np.array([2 * (PAPER_TOE_HEIGHT - lo) / (hi - lo) - 1.0], np.float32)
-    return env, options, action
+        actions = np.full((n, 1), 2 * (PAPER_TOE_HEIGHT - lo) / (hi - lo) - 1.0, np.float32)
+    return env, options, list(actions)
 
 
-def env_loop(env, options, action, n: int, split: list | None = None) -> float:
-    """Wall time of ``n`` env steps (resets included). With ``split``, also appends the
-    share of that time spent outside ``Walker.step`` (timed inside the same run)."""
+def env_loop(env, options, actions, split: list | None = None) -> float:
+    """Wall time of ``len(actions)`` env steps (resets included). With ``split``, also
+    appends the share of that time spent outside ``Walker.step`` (timed inside the same
+    run)."""
     env.reset(seed=0, options=options)
     u = env.unwrapped
     inner = [0.0]
@@ -69,7 +86,7 @@ def env_loop(env, options, action, n: int, split: list | None = None) -> float:
         type(u._walker).step = timed
     try:
         t0 = time.perf_counter()
-        for _ in range(n):
+        for action in actions:
             _, _, term, trunc, _ = env.step(action)
             if term or trunc:
                 env.reset(options=options)
@@ -81,12 +98,12 @@ def env_loop(env, options, action, n: int, split: list | None = None) -> float:
     return wall
 
 
-def raw_inputs(env, options, action, n: int):
-    """The (state, heights) sequence the env's physics sees, and the reset points."""
+def raw_inputs(env, options, actions):
+    """The (state, heights) sequence the env's physics sees."""
     u = env.unwrapped
     env.reset(seed=0, options=options)
     seq = []
-    for _ in range(n):
+    for action in actions:
         seq.append((u._state.copy(), u._heights))
         _, _, term, trunc, _ = env.step(action)
         if term or trunc:
@@ -102,6 +119,22 @@ def raw_loop(params, slope, seq) -> float:
     return time.perf_counter() - t0
 
 
+def kernel_inputs(params, slope, seq):
+    """The compiled step map's arguments for each (state, heights) of ``seq``."""
+    walker = Walker(params, slope)
+    rec = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64), np.empty((0, 3)),
+           np.empty((0, 3)), np.zeros(3))
+    return [(state, walker.par, contact_offsets(params, heights), walker.rtol, walker.atol,
+             *rec, np.empty(OUT_SIZE)) for state, heights in seq]
+
+
+def kernel_loop(calls) -> float:
+    t0 = time.perf_counter()
+    for args in calls:
+        walk_step(*args)
+    return time.perf_counter() - t0
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000)
@@ -110,25 +143,30 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
-    print(f"{'scenario':<12} {'env steps/s':>12} {'raw steps/s':>12} {'overhead':>9} "
-          f"{'env cost/step':>14} {'in-run':>9}")
-    for name in ("planar-gait", "3d-paper"):
-        env, options, action = scenario(name)
-        params, slope, seq = raw_inputs(env, options, action, args.steps)
-        env_loop(env, options, action, 50)  # warm up (numba compile is cached on disk)
+    print(f"{'scenario':<14} {'env steps/s':>12} {'raw steps/s':>12} {'overhead':>9} "
+          f"{'env cost/step':>14} {'in-run':>9} {'kernel steps/s':>15} {'vs kernel':>10}")
+    for name in SCENARIOS:
+        env, options, actions = scenario(name, args.steps)
+        params, slope, seq = raw_inputs(env, options, actions)
+        calls = kernel_inputs(params, slope, seq)
+        env_loop(env, options, actions[:50])  # warm up (numba compile is cached on disk)
         raw_loop(params, slope, seq[:50])
-        t_env, t_raw, split = [], [], []
+        kernel_loop(calls[:50])
+        t_env, t_raw, t_kernel, split = [], [], [], []
         for _ in range(args.repeats):
-            t_env.append(env_loop(env, options, action, args.steps))
+            t_env.append(env_loop(env, options, actions))
             t_raw.append(raw_loop(params, slope, seq))
-            env_loop(env, options, action, args.steps, split)
+            t_kernel.append(kernel_loop(calls))
+            env_loop(env, options, actions, split)
         env_rate = args.steps / min(t_env)
         raw_rate = len(seq) / min(t_raw)
         te, tr = np.array(t_env), np.array(t_raw)
         overhead = float(np.median(te / tr - 1.0))
         cost_us = float(np.median(te - tr)) / args.steps * 1e6
-        print(f"{name:<12} {env_rate:12.0f} {raw_rate:12.0f} {100 * overhead:8.1f}% "
-              f"{cost_us:11.1f} us {100 * float(np.median(split)):9.1f}%")
+        vs_kernel = float(np.median(te / np.array(t_kernel) - 1.0))
+        print(f"{name:<14} {env_rate:12.0f} {raw_rate:12.0f} {100 * overhead:8.1f}% "
+              f"{cost_us:11.1f} us {100 * float(np.median(split)):8.1f}% "
+              f"{len(calls) / min(t_kernel):15.0f} {100 * vs_kernel:9.1f}%")
         env.close()
 
 

@@ -192,6 +192,8 @@ class StepResult:
         if self._out is None:
             return self._contacts_until(math.inf)
         # All events before the last (the heel strike or the fall) are contacts.
+        if self._n_ev == 2:
+            return _contact_names((self._out.item(O_EV),))
         return _contact_names(tuple(self._out[O_EV:O_EV + (self._n_ev - 1) * EV_ROW:EV_ROW]
                                     .tolist()))
 

@@ -387,6 +387,7 @@ class ToeWalkerEnv(gym.Env):
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
+        self._record = render_mode is not None  # keep each step's trajectory for render()
         self.width, self.height = int(width), int(height)
         self._renderer = None
 
@@ -597,7 +598,7 @@ class ToeWalkerEnv(gym.Env):
         keep it pending, and return the state at its mid-stance (theta through zero, the
         swing foot in the air). A stance that falls before mid-stance returns its start
         state; the next ``step`` then reports the fall whatever the action."""
-        res = self._walker.step(self._state, self._heights, record=self.render_mode is not None)
+        res = self._walker.step(self._state, self._heights, record=self._record)
         self._pending = res
         if res.mid_state is not None and math.isfinite(float(res.mid_state.sum())):
             return res.mid_state
@@ -616,8 +617,9 @@ class ToeWalkerEnv(gym.Env):
         else:
             push = self._push() if self.push_prob > 0.0 else _NO_PUSH
             start = self._state  # after the push
-            res = self._walker.step(start, stance, record=self.render_mode is not None)
-        self._last_result, self._last_start, self._last_heights = res, start, stance
+            res = self._walker.step(start, stance, record=self._record)
+        if self._record:  # what render() draws
+            self._last_result, self._last_start, self._last_heights = res, start, stance
         fell, reason, duration = res.fell, res.fall_reason, res.duration
         state = res.state.tolist()
         if not math.isfinite(sum(state)):  # one NaN/inf makes the sum so
