@@ -1,0 +1,47 @@
+"""StepResult of the fast path: the lazily decoded parts agree with the eager ones, and
+every step owns its output (no step overwrites an earlier result)."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+from toe_env.analytic import PAPER_INITIAL_STATE, FootHeights, Walker, WalkerParams
+from toe_env.analytic.reference import ReferenceWalker
+
+# (heights, contacts of the first step from the paper's state, 3D walker): none, one, two
+CASES = [
+    (FootHeights(toe=None, arch=None), ()),
+    (FootHeights(toe=0.0089395, arch=None), ("toe",)),
+    (FootHeights(toe=0.02, arch=0.01), ("arch", "toe")),
+]
+
+
+@pytest.mark.parametrize("heights, expected", CASES)
+def test_contacts_agree_with_events_and_reference(heights, expected):
+    walker = Walker(WalkerParams())
+    res = walker.step(PAPER_INITIAL_STATE, heights)
+    ref = ReferenceWalker(WalkerParams()).step(PAPER_INITIAL_STATE, heights)
+    from_events = tuple(e.kind.split("_")[0] for e in res.events[:-1])
+    assert res.contacts == from_events == ref.contacts
+    assert res.contacts == expected
+    assert res.events[-1].kind in ("heel_strike", "hip_low", "theta_limit", "alpha_limit")
+    np.testing.assert_array_equal(res.events[-1].state_after, res.state)
+    assert res.step_length == res.heel_offset[0]
+
+
+def test_each_step_owns_its_result():
+    walker = Walker(WalkerParams())
+    toe = FootHeights(toe=0.0089395, arch=None)
+    first = walker.step(PAPER_INITIAL_STATE, toe)
+    kept = (first.state.copy(), first.duration, first.contacts, first.mid_time,
+            first.mid_state.copy())
+    second = walker.step(first.state, FootHeights(toe=None, arch=None))
+    assert second.duration != kept[1]
+    np.testing.assert_array_equal(first.state, kept[0])
+    assert (first.duration, first.contacts, first.mid_time) == kept[1:4]
+    np.testing.assert_array_equal(first.mid_state, kept[4])
+    # and a pickled result keeps everything
+    again = pickle.loads(pickle.dumps(first))
+    assert again.contacts == first.contacts and again.mid_time == first.mid_time
+    assert [e.kind for e in again.events] == [e.kind for e in first.events]
