@@ -106,10 +106,11 @@ class StepResult:
                  "_mid_state", "_out", "_n_ev")
 
     def __init__(self, fell: bool, fall_reason: str | None, duration: float,
-                 state: np.ndarray, events: list[Event], energy_lost: float,
+                 state: np.ndarray, events: list[Event] | None, energy_lost: float,
                  heel_offset: np.ndarray, n_nonlift: int, n_rhs: int,
                  trajectory: Trajectory | None = None, mid_time: float | None = None,
-                 mid_state: np.ndarray | None = None):
+                 mid_state: np.ndarray | None = None, step_length: float | None = None,
+                 _out: np.ndarray | None = None, _n_ev: int | None = None):
         self.fell = fell
         self.fall_reason = fall_reason
         self.duration = duration
@@ -117,36 +118,27 @@ class StepResult:
         self._events = events
         self.energy_lost = energy_lost
         self.heel_offset = heel_offset
-        self.step_length = float(heel_offset[0])
+        self.step_length = float(heel_offset[0]) if step_length is None else step_length
         self.n_nonlift = n_nonlift
         self.n_rhs = n_rhs
         self.trajectory = trajectory
         self._mid_time = mid_time
         self._mid_state = mid_state
-        self._out = None
-        self._n_ev = len(events)
+        self._out = _out  # the compiled step's output buffer, decoded on demand
+        self._n_ev = len(events) if _n_ev is None else _n_ev
 
     @classmethod
     def _from_kernel(cls, out: np.ndarray, m_h: float,
                      trajectory: Trajectory | None) -> "StepResult":
         """Wrap ``walk_step``'s output buffer (kept, not copied: give each step its own)."""
-        self = object.__new__(cls)
         code, n_ev, t, lost, n_nonlift, n_rhs = out[:O_Y].tolist()
-        self.step_length = float(out[O_HEEL])
         code = int(code)
-        self.fell = fell = code != dyn.G_HEEL
-        self.fall_reason = FALL_REASONS.get(code) if fell else None
-        self.duration = t
-        self.state = out[O_Y:O_Y + 6]
-        self.energy_lost = lost * m_h
-        self.heel_offset = out[O_HEEL:O_HEEL + 3]
-        self.n_nonlift = int(n_nonlift)
-        self.n_rhs = int(n_rhs)
-        self.trajectory = trajectory
-        self._events = None
-        self._out = out
-        self._n_ev = min(int(n_ev), MAX_EVENTS)
-        return self
+        fell = code != dyn.G_HEEL
+        # All positional (cheaper than keywords at every step); mid-stance data and events
+        # are read from ``out`` when asked for.
+        return cls(fell, FALL_REASONS.get(code) if fell else None, t, out[O_Y:O_Y + 6], None,
+                   lost * m_h, out[O_HEEL:O_HEEL + 3], int(n_nonlift), int(n_rhs), trajectory,
+                   None, None, out.item(O_HEEL), out, min(int(n_ev), MAX_EVENTS))
 
     def __repr__(self) -> str:
         end = f"fell ({self.fall_reason})" if self.fell else "heel strike"
