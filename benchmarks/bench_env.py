@@ -25,6 +25,11 @@ Scenarios:
 - ``3d-paper``: ``ToeWalkerToeOnly-v0`` from the paper's initial state with the paper's
   toe; the walker falls in its second step, so a reset comes every two steps (a worst
   case for the env's share: half the env calls are resets).
+- ``planar-floor``: the ``planar-gait`` run through a stripped-down env defined here for
+  the measurement only (:class:`FloorEnv`: the same physics calls, action check and
+  observation, but toe only, no pushes, no mid-stance decision, no reward options and
+  constant info entries), made by ``gym.make`` with the same wrappers: roughly the least
+  a Python env step over ``Walker.step`` costs, for comparison with ``planar-gait``.
 
 Usage::
 
@@ -34,6 +39,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 
@@ -41,20 +47,59 @@ import gymnasium as gym
 import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
+from toe_env.analytic import PAPER_TOE_HEIGHT, FootHeights, Walker
 from toe_env.analytic.integrator import OUT_SIZE, walk_step
 from toe_env.analytic.params import contact_offsets
+from toe_env.envs.toe_walker import ToeWalkerEnv
 
 
-SCENARIOS = ("planar-gait", "planar-random", "3d-paper")
+SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "planar-floor")
+
+
+class FloorEnv(ToeWalkerEnv):
+    """ToeWalkerPlanar-v0 with everything optional stripped from ``step`` (benchmark only:
+    no pushes, no mid-stance decision, no reward options, no retracted pins, no render,
+    constant info entries). Same physics calls, action check and observation."""
+
+    def step(self, action):
+        if self._fallen:
+            raise RuntimeError("call reset() first")
+        a = action if type(action) is np.ndarray else np.asarray(action)
+        if a.shape != self._act_shape or a.dtype.kind not in "fiu":
+            raise ValueError(f"bad action {action!r}")
+        u = a.tolist()[0]
+        if not math.isfinite(u):
+            raise ValueError(f"bad action {action!r}")
+        toe = self._toe_lo + self._toe_half * (2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
+        res = self._walker.step(self._state, self._heights)
+        state = res.state.tolist()
+        fell = res.fell
+        if not fell and math.isfinite(sum(state)):
+            self._state = res.state
+            self._heights = FootHeights(toe, None)
+        else:
+            self._fallen = fell = True
+        speed = res.step_length / res.duration if res.duration > 0.0 else 0.0
+        info = {"step_time": res.duration, "step_length": res.step_length, "speed": speed,
+                "energy_lost": res.energy_lost, "contacts": res.contacts,
+                "toe_height": self._heights.toe, "arch_height": None,
+                "n_nonlift": res.n_nonlift, "slope": self._slope,
+                "fall_reason": res.fall_reason, "push": (0.0, 0.0), "target_gait": False,
+                "reward_alive": 0.0 if fell else 1.0, "reward_fall": 0.0}
+        return self._obs(state), info["reward_alive"], fell, False, info
+
+
+gym.register("bench/ToeWalkerFloor-v0", entry_point=FloorEnv, max_episode_steps=100,
+             kwargs={"model": "planar", "use_arch": False})
 
 
 def scenario(name: str, n: int):
     """The env, its reset options and the ``n`` actions of the scenario."""
-    if name in ("planar-gait", "planar-random"):
-        env = gym.make("ToeWalkerPlanar-v0")
+    if name in ("planar-gait", "planar-random", "planar-floor"):
+        env = gym.make("bench/ToeWalkerFloor-v0" if name == "planar-floor"
+                       else "ToeWalkerPlanar-v0")
         options = {"slope": 0.009}
-        if name == "planar-gait":
+        if name != "planar-random":
             actions = np.ones((n, 1), np.float32)
         else:
             actions = np.random.default_rng(0).uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
