@@ -97,8 +97,9 @@ class ToeWalkerEnv(gym.Env):
     ``ToeWalkerToeOnly-v0`` and ``(6,)`` for ``ToeWalkerPlanar-v0`` (one less each with
     ``observe_slope=False``). The walker state is the post-heel-strike state in the new
     stance leg's frame (coordinates are mirrored every step, so the stance foot is always
-    on the +y side of the hip). Entries are clipped into the bounds below; a non-finite
-    state from the physics is treated as a fall and never reaches the observation.
+    on the +y side of the hip). State entries are clipped into the bounds below (heights
+    and slope lie inside theirs by construction); a non-finite state from the physics is
+    treated as a fall and never reaches the observation.
 
     | Num | Observation                                   | Min        | Max       | Unit  |
     |-----|-----------------------------------------------|------------|-----------|-------|
