@@ -33,7 +33,7 @@ Scenarios:
 
 Usage::
 
-    python benchmarks/bench_env.py [--steps 3000] [--repeats 5] [--cpu 0]
+    python benchmarks/bench_env.py [--steps 3000] [--repeats 5] [--cpu 0] [--breakdown]
 """
 
 from __future__ import annotations
@@ -48,6 +48,7 @@ import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.analytic import PAPER_TOE_HEIGHT, FootHeights, Walker
+from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, walk_step
 from toe_env.analytic.params import contact_offsets
 from toe_env.envs.toe_walker import ToeWalkerEnv
@@ -180,14 +181,84 @@ def kernel_loop(calls) -> float:
     return time.perf_counter() - t0
 
 
+def breakdown(n: int, repeats: int) -> None:
+    """Where a planar-gait env step's time goes, in µs per step (medians of ``repeats``):
+
+    - the compiled kernel, timed inside the env loop and inside the raw loop;
+    - ``Walker.step``'s Python layer, with the kernel replaced by a copy of a stored output;
+    - the env's own Python through ``gym.make``, with ``Walker.step`` replaced by a stored
+      result (warm caches: the same Python runs slower between real compiled steps).
+    """
+    env, options, actions = scenario("planar-gait", n)
+    params, slope, seq = raw_inputs(env, options, actions)
+    inner = [0.0]
+    kernel = sim.walk_step
+
+    def timed_kernel(*a):
+        t = time.perf_counter()
+        code = kernel(*a)
+        inner[0] += time.perf_counter() - t
+        return code
+
+    rows = {"kernel in the env loop": [], "kernel in the raw loop": []}
+    sim.walk_step = timed_kernel
+    try:
+        for _ in range(repeats):
+            for key, run in (("kernel in the env loop", lambda: env_loop(env, options, actions)),
+                             ("kernel in the raw loop", lambda: raw_loop(params, slope, seq))):
+                inner[0] = 0.0
+                run()
+                rows[key].append(inner[0] / n)
+    finally:
+        sim.walk_step = kernel
+
+    walker = Walker(params, slope)
+    stored = np.empty(OUT_SIZE)
+    state, heights = seq[0]
+    kernel(state, walker.par, contact_offsets(params, heights), walker.rtol, walker.atol,
+           *walker._empty, walker._start_heel, stored)
+    sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored)
+    try:
+        rows["Walker.step Python layer"] = [
+            _per_call(lambda: walker.step(state, heights), n) for _ in range(repeats)]
+    finally:
+        sim.walk_step = kernel
+
+    result = walker.step(state, heights)
+    real_step = sim.Walker.step
+    sim.Walker.step = lambda self, *a, **k: result
+    try:
+        env.reset(seed=0, options=options)
+        rows["env's own Python (gym.make)"] = [
+            env_loop(env, options, actions) / n for _ in range(repeats)]
+    finally:
+        sim.Walker.step = real_step
+    env.close()
+    print("planar-gait, per step:")
+    for key, vals in rows.items():
+        print(f"  {key:<30} {1e6 * float(np.median(vals)):7.2f} us")
+
+
+def _per_call(fn, n: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t0) / n
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--cpu", type=int, default=None, help="pin the process to this core")
+    ap.add_argument("--breakdown", action="store_true",
+                    help="only print where a planar-gait step's time goes")
     args = ap.parse_args(argv)
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
+    if args.breakdown:
+        breakdown(args.steps, args.repeats)
+        return
     print(f"{'scenario':<14} {'env steps/s':>12} {'raw steps/s':>12} {'overhead':>9} "
           f"{'env cost/step':>14} {'in-run':>9} {'kernel steps/s':>15} {'vs kernel':>10}")
     for name in SCENARIOS:
