@@ -649,7 +649,7 @@ class ToeWalkerEnv(gym.Env):
                 speed = step_length / duration
             if self._extra_key is not None:
                 extra = self._extra_reward(speed)
-        fall = -self.fall_penalty if fell else 0.0
+        fall = 0.0 - self.fall_penalty if fell else 0.0  # (0.0 - 0.0 is +0.0, not -0.0)
         energy = res.energy_lost
         info = {
             "step_time": duration,
