@@ -25,11 +25,16 @@ Scenarios:
 - ``3d-paper``: ``ToeWalkerToeOnly-v0`` from the paper's initial state with the paper's
   toe; the walker falls in its second step, so a reset comes every two steps (a worst
   case for the env's share: half the env calls are resets).
-- ``planar-floor``: the ``planar-gait`` run through a stripped-down env defined here for
-  the measurement only (:class:`FloorEnv`: the same physics calls, action check and
+- ``planar-floor``: the ``planar-gait`` run through a stripped-down env made for the
+  measurement only (``floor_envs.FloorEnv``: the same physics calls, action check and
   observation, but toe only, no pushes, no mid-stance decision, no reward options and
   constant info entries), made by ``gym.make`` with the same wrappers: roughly the least
   a Python env step over ``Walker.step`` costs, for comparison with ``planar-gait``.
+- ``planar-core``: the same with ``floor_envs.CoreEnv``, which also moves the contact
+  offsets, the kernel call and the observation into one compiled call and skips
+  ``Walker.step`` altogether: roughly the least any Gymnasium env step costs over the
+  compiled kernel. Only its "vs kernel" column is printed (against ``Walker.step`` it
+  would only show what it skips).
 
 Usage::
 
@@ -39,66 +44,32 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import time
 
 import gymnasium as gym
 import numpy as np
-
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.analytic import PAPER_TOE_HEIGHT, FootHeights, Walker
+from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
 from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, walk_step
 from toe_env.analytic.params import contact_offsets
-from toe_env.envs.toe_walker import ToeWalkerEnv
 
+import floor_envs  # the benchmark's own stripped-down envs (this folder)
 
-SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "planar-floor")
-
-
-class FloorEnv(ToeWalkerEnv):
-    """ToeWalkerPlanar-v0 with everything optional stripped from ``step`` (benchmark only:
-    no pushes, no mid-stance decision, no reward options, no retracted pins, no render,
-    constant info entries). Same physics calls, action check and observation."""
-
-    def step(self, action):
-        if self._fallen:
-            raise RuntimeError("call reset() first")
-        a = action if type(action) is np.ndarray else np.asarray(action)
-        if a.shape != self._act_shape or a.dtype.kind not in "fiu":
-            raise ValueError(f"bad action {action!r}")
-        u = a.tolist()[0]
-        if not math.isfinite(u):
-            raise ValueError(f"bad action {action!r}")
-        toe = self._toe_lo + self._toe_half * (2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
-        res = self._walker.step(self._state, self._heights)
-        state = res.state.tolist()
-        fell = res.fell
-        if not fell and math.isfinite(sum(state)):
-            self._state = res.state
-            self._heights = FootHeights(toe, None)
-        else:
-            self._fallen = fell = True
-        speed = res.step_length / res.duration if res.duration > 0.0 else 0.0
-        info = {"step_time": res.duration, "step_length": res.step_length, "speed": speed,
-                "energy_lost": res.energy_lost, "contacts": res.contacts,
-                "toe_height": self._heights.toe, "arch_height": None,
-                "n_nonlift": res.n_nonlift, "slope": self._slope,
-                "fall_reason": res.fall_reason, "push": (0.0, 0.0), "target_gait": False,
-                "reward_alive": 0.0 if fell else 1.0, "reward_fall": 0.0}
-        return self._obs(state), info["reward_alive"], fell, False, info
-
-
-gym.register("bench/ToeWalkerFloor-v0", entry_point=FloorEnv, max_episode_steps=100,
-             kwargs={"model": "planar", "use_arch": False})
+SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "planar-floor", "planar-core")
+#: Scenarios whose env does not go through ``Walker.step``: only "vs kernel" applies.
+NO_WALKER_STEP = ("planar-core",)
 
 
 def scenario(name: str, n: int):
     """The env, its reset options and the ``n`` actions of the scenario."""
-    if name in ("planar-gait", "planar-random", "planar-floor"):
-        env = gym.make("bench/ToeWalkerFloor-v0" if name == "planar-floor"
-                       else "ToeWalkerPlanar-v0")
+    if name in ("planar-gait", "planar-random", "planar-floor", "planar-core"):
+        env_id = {"planar-floor": floor_envs.FLOOR_ID,
+                  "planar-core": floor_envs.CORE_ID}.get(name, "ToeWalkerPlanar-v0")
+        if env_id != "ToeWalkerPlanar-v0":
+            floor_envs.check_against(env_id)  # same observations as the real env
+        env = gym.make(env_id)
         options = {"slope": 0.009}
         if name != "planar-random":
             actions = np.ones((n, 1), np.float32)
@@ -140,7 +111,7 @@ def env_loop(env, options, actions, split: list | None = None) -> float:
     finally:
         type(u._walker).step = walker_cls_step
     if split is not None:
-        split.append((wall - inner[0]) / inner[0])
+        split.append((wall - inner[0]) / inner[0] if inner[0] > 0 else float("nan"))
     return wall
 
 
@@ -280,8 +251,12 @@ def main(argv=None) -> None:
         overhead = float(np.median(te / tr - 1.0))
         cost_us = float(np.median(te - tr)) / args.steps * 1e6
         vs_kernel = float(np.median(te / np.array(t_kernel) - 1.0))
-        print(f"{name:<14} {env_rate:12.0f} {raw_rate:12.0f} {100 * overhead:8.1f}% "
-              f"{cost_us:11.1f} us {100 * float(np.median(split)):8.1f}% "
+        if name in NO_WALKER_STEP:
+            walker_cols = f"{'-':>9} {'-':>14} {'-':>9}"
+        else:
+            walker_cols = (f"{100 * overhead:8.1f}% {cost_us:11.1f} us "
+                           f"{100 * float(np.median(split)):8.1f}%")
+        print(f"{name:<14} {env_rate:12.0f} {raw_rate:12.0f} {walker_cols} "
               f"{len(calls) / min(t_kernel):15.0f} {100 * vs_kernel:9.1f}%")
         env.close()
 
