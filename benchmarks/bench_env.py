@@ -49,6 +49,7 @@ import time
 
 import gymnasium as gym
 import numpy as np
+
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
 from toe_env.analytic import simulator as sim
