@@ -7,7 +7,7 @@ real env computes. Both run the planar gait of ``bench_env.py``'s ``planar-gait`
 (the benchmark checks that their observations match the real env's first).
 
 - :class:`FloorEnv`: the real env's physics call (``Walker.step``), action check and
-  observation, in the fewest Python lines.
+  observation, and the fewest Python lines around them.
 - :class:`CoreEnv`: the contact offsets, the compiled step map and the observation in one
   numba call (no ``Walker.step``); the Python left is the action check, the info dict and
   Gymnasium's wrappers.
@@ -21,7 +21,6 @@ import gymnasium as gym
 import numba as nb
 import numpy as np
 
-from toe_env.analytic import FootHeights
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.integrator import EV_ROW, O_EV, O_Y, OUT_SIZE, walk_step
 from toe_env.analytic.simulator import FALL_REASONS, _contact_names
@@ -39,19 +38,13 @@ class FloorEnv(ToeWalkerEnv):
     def step(self, action):
         if self._fallen:
             raise RuntimeError("call reset() first")
-        a = action if type(action) is np.ndarray else np.asarray(action)
-        if a.shape != self._act_shape or a.dtype.kind not in "fiu":
-            raise ValueError(f"bad action {action!r}")
-        u = a.tolist()[0]
-        if not math.isfinite(u):
-            raise ValueError(f"bad action {action!r}")
-        toe = self._toe_lo + self._toe_half * (2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
+        new_heights = self._heights_from_action(action)  # the real env's action check
         res = self._walker.step(self._state, self._heights)
         state = res.state.tolist()
         fell = res.fell
         if not fell and math.isfinite(sum(state)):
             self._state = res.state
-            self._heights = FootHeights(toe, None)
+            self._heights = new_heights
         else:
             self._fallen = fell = True
         speed = res.step_length / res.duration if res.duration > 0.0 else 0.0
@@ -112,18 +105,12 @@ class CoreEnv(ToeWalkerEnv):
     def step(self, action):
         if self._fallen:
             raise RuntimeError("call reset() first")
-        a = action if type(action) is np.ndarray else np.asarray(action)
-        if a.shape != self._act_shape or a.dtype.kind not in "fiu":
-            raise ValueError(f"bad action {action!r}")
-        u = a.tolist()[0]
-        if not math.isfinite(u):
-            raise ValueError(f"bad action {action!r}")
-        toe = self._toe_lo + self._toe_half * (2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
+        new_heights = self._heights_from_action(action)  # the real env's action check
         stance = self._heights.toe
         out = np.empty(OUT_SIZE)
         obs = np.empty(self.observation_space.shape, np.float32)
         code = _core_step(self._state, self._cfg, self._walker.par, out, obs,
-                          math.nan if stance is None else stance, toe)
+                          math.nan if stance is None else stance, new_heights.toe)
         _, n_ev, duration, lost, n_nonlift, _, *state, step_length = out[:O_Y + 7].tolist()
         fell = code != dyn.G_HEEL
         if fell or not math.isfinite(sum(state)):
@@ -131,7 +118,7 @@ class CoreEnv(ToeWalkerEnv):
             obs = self._obs(self._state.tolist())  # the heights stay those of the stance
         else:
             self._state = out[O_Y:O_Y + 6]
-            self._heights = FootHeights(toe, None)
+            self._heights = new_heights
         n_ev = int(n_ev)
         contacts = () if n_ev <= 1 else _contact_names(
             tuple(out[O_EV:O_EV + (n_ev - 1) * EV_ROW:EV_ROW].tolist()))
