@@ -109,8 +109,8 @@ class StepResult:
                  state: np.ndarray, events: list[Event] | None, energy_lost: float,
                  heel_offset: np.ndarray, n_nonlift: int, n_rhs: int,
                  trajectory: Trajectory | None = None, mid_time: float | None = None,
-                 mid_state: np.ndarray | None = None, step_length: float | None = None,
-                 _out: np.ndarray | None = None, _n_ev: int | None = None):
+                 mid_state: np.ndarray | None = None, _out: np.ndarray | None = None,
+                 _n_ev: int | None = None):
         self.fell = fell
         self.fall_reason = fall_reason
         self.duration = duration
@@ -118,7 +118,7 @@ class StepResult:
         self._events = events
         self.energy_lost = energy_lost
         self.heel_offset = heel_offset
-        self.step_length = float(heel_offset[0]) if step_length is None else step_length
+        self.step_length = float(heel_offset[0])
         self.n_nonlift = n_nonlift
         self.n_rhs = n_rhs
         self.trajectory = trajectory
@@ -138,7 +138,7 @@ class StepResult:
         # are read from ``out`` when asked for.
         return cls(fell, FALL_REASONS.get(code) if fell else None, t, out[O_Y:O_Y + 6], None,
                    lost * m_h, out[O_HEEL:O_HEEL + 3], int(n_nonlift), int(n_rhs), trajectory,
-                   None, None, out.item(O_HEEL), out, min(int(n_ev), MAX_EVENTS))
+                   None, None, out, min(int(n_ev), MAX_EVENTS))
 
     def __repr__(self) -> str:
         end = f"fell ({self.fall_reason})" if self.fell else "heel strike"
@@ -184,8 +184,6 @@ class StepResult:
         if self._out is None:
             return self._contacts_until(math.inf)
         # All events before the last (the heel strike or the fall) are contacts.
-        if self._n_ev == 2:
-            return _contact_names((self._out.item(O_EV),))
         return _contact_names(tuple(self._out[O_EV:O_EV + (self._n_ev - 1) * EV_ROW:EV_ROW]
                                     .tolist()))
 
