@@ -313,6 +313,8 @@ class ToeWalkerEnv(gym.Env):
         if bad:
             raise ValueError(f"retracted must name 'toe' and/or 'arch', got {bad}")
         self.retracted = frozenset(retracted)
+        self._toe_out = "toe" in self.retracted  # the toe never touches
+        self._arch_out = "arch" in self.retracted or not self.use_arch  # nor the arch
         if decision not in DECISIONS:
             raise ValueError(f"decision must be one of {DECISIONS}, got {decision!r}")
         self.decision = decision
@@ -381,8 +383,6 @@ class ToeWalkerEnv(gym.Env):
         self._toe_half = 0.5 * (self._toe_range[1] - self._toe_range[0])
         self._arch_lo = self._arch_range[0]
         self._arch_half = 0.5 * (self._arch_range[1] - self._arch_range[0])
-        self._toe_out = "toe" in self.retracted
-        self._arch_out = "arch" in self.retracted or not self.use_arch
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
@@ -452,15 +452,8 @@ class ToeWalkerEnv(gym.Env):
             if not (math.isfinite(v) and lo <= v <= hi):
                 raise ValueError(f"{where}: {name} height {value!r} m must be finite and in "
                                  f"[{lo}, {hi}] m, or None (retracted)")
-        return self._apply_retracted(FootHeights(
-            toe=None if toe is None else float(toe),
-            arch=None if arch is None or not self.use_arch else float(arch)))
-
-    def _apply_retracted(self, heights: FootHeights) -> FootHeights:
-        if not self.retracted:
-            return heights
-        return FootHeights(toe=None if "toe" in self.retracted else heights.toe,
-                           arch=None if "arch" in self.retracted else heights.arch)
+        return FootHeights(toe=None if toe is None or self._toe_out else float(toe),
+                           arch=None if arch is None or self._arch_out else float(arch))
 
     def _heights_from_action(self, action) -> FootHeights:
         a = action if type(action) is np.ndarray else np.asarray(action)
