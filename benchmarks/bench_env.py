@@ -53,7 +53,7 @@ import numpy as np
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
 from toe_env.analytic import simulator as sim
-from toe_env.analytic.integrator import OUT_SIZE, walk_step
+from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.params import contact_offsets
 
 import floor_envs  # the benchmark's own stripped-down envs (this folder)
@@ -140,8 +140,7 @@ def raw_loop(params, slope, seq) -> float:
 def kernel_inputs(params, slope, seq):
     """The compiled step map's arguments for each (state, heights) of ``seq``."""
     walker = Walker(params, slope)
-    rec = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64), np.empty((0, 3)),
-           np.empty((0, 3)), np.zeros(3))
+    rec = (*no_record(), np.zeros(3))
     return [(state, walker.par, contact_offsets(params, heights), walker.rtol, walker.atol,
              *rec, np.empty(OUT_SIZE)) for state, heights in seq]
 
@@ -188,7 +187,7 @@ def breakdown(n: int, repeats: int) -> None:
     stored = np.empty(OUT_SIZE)
     state, heights = seq[0]
     kernel(state, walker.par, contact_offsets(params, heights), walker.rtol, walker.atol,
-           *walker._empty, walker._start_heel, stored)
+           *no_record(), np.zeros(3), stored)
     sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored)
     try:
         rows["Walker.step Python layer"] = [

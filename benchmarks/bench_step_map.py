@@ -21,7 +21,7 @@ import numpy as np
 
 from toe_env.analytic import NO_TOE, PAPER_INITIAL_STATE, PAPER_TOE, Walker, WalkerParams
 from toe_env.analytic.gait import find_gait
-from toe_env.analytic.integrator import OUT_SIZE, walk_step
+from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.reference import ReferenceWalker
 
 
@@ -72,8 +72,7 @@ def main() -> None:
 def _kernel(walker: Walker, y0: np.ndarray, offsets: np.ndarray):
     """The compiled step map alone (toe_env.analytic.integrator.walk_step), without the
     Python layer that validates the input and builds the StepResult."""
-    buffers = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64), np.empty((0, 3)),
-               np.empty((0, 3)), np.zeros(3), np.empty(OUT_SIZE))
+    buffers = (*no_record(), np.zeros(3), np.empty(OUT_SIZE))
     return lambda: walk_step(y0, walker.par, offsets, walker.rtol, walker.atol, *buffers)
 
 

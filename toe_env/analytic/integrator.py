@@ -239,6 +239,13 @@ EV_ROW = 14
 OUT_SIZE = O_EV + MAX_EVENTS * EV_ROW
 
 
+def no_record() -> tuple:
+    """``walk_step``'s five recording buffers (``rec_t, rec_y, rec_n, rec_pivot, rec_pw``),
+    empty: no dense trajectory is kept."""
+    return (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64), np.empty((0, 3)),
+            np.empty((0, 3)))
+
+
 @_jit
 def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_pw, start,
               out):
@@ -322,5 +329,5 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         return code
 
 
-__all__ = ["walk_step", "integrate_phase", "EV_FAILURE", "MAX_EVENTS", "OUT_SIZE", "HEEL",
-           "P_PLANAR"]
+__all__ = ["walk_step", "no_record", "integrate_phase", "EV_FAILURE", "MAX_EVENTS",
+           "OUT_SIZE", "HEEL", "P_PLANAR"]

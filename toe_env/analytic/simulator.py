@@ -24,7 +24,7 @@ import numpy as np
 
 from . import dynamics as dyn
 from .integrator import (EV_FAILURE, EV_ROW, MAX_EVENTS, O_EV, O_HEEL, O_MID, O_Y,
-                         OUT_SIZE, walk_step)
+                         OUT_SIZE, no_record, walk_step)
 from .params import (PAPER_SLOPE, FootHeights, InvalidParameterError, WalkerParams,
                      contact_offsets, validate_state)
 
@@ -238,8 +238,7 @@ class Walker:
         self._start_heel = np.zeros(3)  # (heel, nothing visited): never written
         self._off_key: tuple | None = None  # heights of the last step's offsets
         self._off = np.empty((3, 3))
-        self._empty = (np.empty(0), np.empty((0, 6)), np.zeros(1, dtype=np.int64),
-                       np.empty((0, 3)), np.empty((0, 3)))
+        self._empty = no_record()
 
     def with_slope(self, slope: float) -> "Walker":
         return Walker(self.params, slope, self.rtol, self.atol)
