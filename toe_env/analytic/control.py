@@ -35,7 +35,7 @@ from typing import Callable, Sequence
 import numpy as np
 import scipy.linalg
 
-from .gait import Gait, reduced_index, step_map  # noqa: F401  (step_map re-exported)
+from .gait import Gait, multipliers, reduced_index, step_map  # noqa: F401  (step_map: re-export)
 from .params import FootHeights, InvalidParameterError
 from .simulator import Walker
 
@@ -319,12 +319,10 @@ class StepToStepLQR:
 
     def closed_loop_multipliers(self) -> np.ndarray:
         """Eigenvalues of the linear closed loop on z, largest modulus first."""
-        ev = np.linalg.eigvals(self.closed_loop_matrix())
-        return ev[np.argsort(-np.abs(ev))]
+        return multipliers(self.closed_loop_matrix())
 
     def open_loop_multipliers(self) -> np.ndarray:
-        ev = np.linalg.eigvals(self.lin.A)
-        return ev[np.argsort(-np.abs(ev))]
+        return multipliers(self.lin.A)
 
     def reset(self) -> None:
         self.n_clipped = 0
@@ -461,8 +459,8 @@ class MidStanceLQR:
         self.n_clipped = 0
 
     def closed_loop_multipliers(self) -> np.ndarray:
-        ev = np.linalg.eigvals(self.Az - self.Bz @ self.K)
-        return ev[np.argsort(-np.abs(ev))]
+        """Eigenvalues of the linear closed loop on z, largest modulus first."""
+        return multipliers(self.Az - self.Bz @ self.K)
 
     def reset(self) -> None:
         self.n_clipped = 0

@@ -123,6 +123,12 @@ def garcia_guess(params: WalkerParams, slope: float) -> np.ndarray:
     return np.array([th, 2 * th, 0.0, thd, thd * (1 - math.cos(2 * th)), 0.0])
 
 
+def multipliers(matrix: np.ndarray) -> np.ndarray:
+    """Eigenvalues of a step-to-step (Floquet) matrix, largest modulus first."""
+    ev = np.linalg.eigvals(matrix)
+    return ev[np.argsort(-np.abs(ev))]
+
+
 def find_gait(walker: Walker, heights: FootHeights = NO_TOE, guess=None, tol: float = 1e-10,
               max_iter: int = 40) -> Gait:
     """Newton's method on ``P(x) - x = 0``; raises :class:`GaitNotFound`."""
@@ -151,8 +157,7 @@ def find_gait(walker: Walker, heights: FootHeights = NO_TOE, guess=None, tol: fl
     else:
         raise GaitNotFound(f"no convergence in {max_iter} iterations (residual {residual:.3g})")
     J = jacobian(walker, x, heights)
-    mult = np.linalg.eigvals(J)
-    mult = mult[np.argsort(-np.abs(mult))]
+    mult = multipliers(J)
     y = np.zeros(6)
     y[idx] = x
     res = walker.step(y, heights)
