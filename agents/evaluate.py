@@ -23,6 +23,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from toe_env.jsonio import numpy_default
+
 from .conditions import Condition, ConditionSet
 from .policies import env_kwargs_for
 
@@ -224,11 +226,11 @@ def write_results(out_dir: str | Path, episodes: Sequence[Episode], cset: Condit
 
 
 def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
+    """numpy values as numbers and lists; anything else as its string."""
+    try:
+        return numpy_default(o)
+    except TypeError:
+        return str(o)
 
 
 def format_table(rows: Sequence[dict], condition: str = "all") -> str:

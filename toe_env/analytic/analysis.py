@@ -30,6 +30,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..jsonio import numpy_default
 from .control import (ControlError, MidStanceLQR, StepToStepLQR, lqr_policy_factory,
                       perturbation, push_tolerance,
                       tolerated_perturbation, walk_policy)
@@ -379,16 +380,8 @@ def write_tables(rows: Sequence[GridRow], out_dir: str | Path, stem: str,
         w.writeheader()
         w.writerows(dicts)
     data = {"summary": summary(rows), "rows": [asdict(r) for r in rows], **(extra or {})}
-    json_path.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
+    json_path.write_text(json.dumps(data, indent=1, default=numpy_default) + "\n")
     return csv_path, json_path
-
-
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
 
 
 def _label(h) -> str:
