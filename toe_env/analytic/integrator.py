@@ -227,6 +227,29 @@ def rotate_foot_vector(y, v):
     return np.array([x, ca * v[1] + sa * z0, -sa * v[1] + ca * z0])
 
 
+@_jit
+def fill_offsets(l_fx, w, toe, arch, off):
+    """Foot-frame offsets of (heel, toe tip, arch pin tip) into ``off``, shape (3, 3) [m].
+
+    The toe tip of height ``toe`` sits at ``(sqrt(l_fx^2 - toe^2), 0, toe)``, so it touches
+    after the foot has pitched forward by ``asin(toe / l_fx)``; the arch pin tip at
+    ``(0, w, arch)`` on the outer (+y) edge. A NaN height (retracted) gives a NaN row: that
+    point never touches. The one formula of both ``contact_offsets`` and the env's
+    compiled step."""
+    for j in range(3):
+        off[0, j] = 0.0
+        off[1, j] = math.nan
+        off[2, j] = math.nan
+    if not math.isnan(toe):
+        off[1, 0] = math.sqrt(l_fx ** 2 - toe ** 2)
+        off[1, 1] = 0.0
+        off[1, 2] = toe
+    if not math.isnan(arch):
+        off[2, 0] = 0.0
+        off[2, 1] = w
+        off[2, 2] = arch
+
+
 # Layout of walk_step's output buffer ``out`` (float64, OUT_SIZE entries). One flat buffer
 # keeps the compiled call cheap (few arguments, nothing boxed on return) and lets the
 # Python layer keep views of it instead of copies.
@@ -329,5 +352,5 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         return code
 
 
-__all__ = ["walk_step", "no_record", "integrate_phase", "EV_FAILURE", "MAX_EVENTS",
+__all__ = ["walk_step", "no_record", "fill_offsets", "integrate_phase", "EV_FAILURE", "MAX_EVENTS",
            "OUT_SIZE", "HEEL", "P_PLANAR"]

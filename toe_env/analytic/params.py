@@ -198,20 +198,3 @@ def validate_state(state, params: WalkerParams | None = None) -> np.ndarray:
             f"alpha = {arr[2]!r}, alpha_dot = {arr[5]!r}"
         )
     return arr
-
-
-def contact_offsets(params: WalkerParams, heights: FootHeights) -> np.ndarray:
-    """Foot-frame offsets of (heel, toe tip, arch pin tip), shape (3, 3) [m].
-
-    A retracted point gets a NaN row (it never touches). The toe tip sits at
-    ``(sqrt(l_fx^2 - h_t^2), 0, h_t)``, so it touches after the foot has pitched forward
-    by ``asin(h_t / l_fx)``; the arch pin tip at ``(0, w, h_a)`` on the outer (+y) edge.
-    """
-    heights.validate(params)
-    out = np.full((3, 3), np.nan)
-    out[0] = 0.0
-    if heights.toe is not None:
-        out[1] = (math.sqrt(params.l_fx**2 - heights.toe**2), 0.0, heights.toe)
-    if heights.arch is not None and not params.planar:
-        out[2] = (0.0, params.w, heights.arch)
-    return out

@@ -17,8 +17,8 @@ from scipy.integrate import solve_ivp
 from . import derive
 from . import dynamics as dyn
 from .integrator import rotate_foot_vector
-from .params import FootHeights, WalkerParams, contact_offsets, validate_state
-from .simulator import EVENT_KINDS, FALL_REASONS, Event, StepResult
+from .params import FootHeights, WalkerParams, validate_state
+from .simulator import EVENT_KINDS, FALL_REASONS, Event, StepResult, contact_offsets
 
 REF_RTOL = 1e-13
 REF_ATOL = 1e-13

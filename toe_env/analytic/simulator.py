@@ -24,9 +24,9 @@ import numpy as np
 
 from . import dynamics as dyn
 from .integrator import (EV_FAILURE, EV_ROW, MAX_EVENTS, O_EV, O_HEEL, O_MID, O_Y,
-                         OUT_SIZE, no_record, walk_step)
+                         OUT_SIZE, fill_offsets, no_record, walk_step)
 from .params import (PAPER_SLOPE, FootHeights, InvalidParameterError, WalkerParams,
-                     contact_offsets, validate_state)
+                     validate_state)
 
 EVENT_KINDS = dyn.EVENT_NAMES + ("fall_integration",)
 FALL_REASONS = {
@@ -68,10 +68,31 @@ class Trajectory:
     pivot_world: np.ndarray
 
 
+def contact_offsets(params: WalkerParams, heights: FootHeights) -> np.ndarray:
+    """Foot-frame offsets of (heel, toe tip, arch pin tip), shape (3, 3) [m], for validated
+    ``heights`` (:func:`~toe_env.analytic.integrator.fill_offsets` has the geometry). A
+    retracted point gets a NaN row (it never touches); so does the arch of the planar
+    model."""
+    heights.validate(params)
+    out = np.empty((3, 3))
+    fill_offsets(params.l_fx, params.w, math.nan if heights.toe is None else heights.toe,
+                 math.nan if heights.arch is None or params.planar else heights.arch, out)
+    return out
+
+
 @functools.lru_cache(maxsize=64)
 def _contact_names(codes: tuple[float, ...]) -> tuple[str, ...]:
     """("toe", "arch", ...) of a sequence of contact event codes."""
     return tuple(EVENT_KINDS[int(c)].split("_")[0] for c in codes)
+
+
+def contacts_in(out: np.ndarray, n_ev: int) -> tuple[str, ...]:
+    """Which extra contacts (a subset of "toe", "arch", in order) a step whose
+    ``walk_step`` output buffer is ``out`` and which had ``n_ev`` events made: every event
+    before the last (the heel strike or the fall) is a contact."""
+    if n_ev <= 1:
+        return ()
+    return _contact_names(tuple(out[O_EV:O_EV + (n_ev - 1) * EV_ROW:EV_ROW].tolist()))
 
 
 class StepResult:
@@ -179,13 +200,9 @@ class StepResult:
     @property
     def contacts(self) -> tuple[str, ...]:
         """Which extra contacts happened: a subset of ("toe", "arch"), in order."""
-        if self._n_ev <= 1:  # the one event is the heel strike or the fall
-            return ()
         if self._out is None:
             return self._contacts_until(math.inf)
-        # All events before the last (the heel strike or the fall) are contacts.
-        return _contact_names(tuple(self._out[O_EV:O_EV + (self._n_ev - 1) * EV_ROW:EV_ROW]
-                                    .tolist()))
+        return contacts_in(self._out, self._n_ev)
 
     def _contacts_until(self, t_max: float) -> tuple[str, ...]:
         return tuple(e.kind.split("_")[0] for e in self.events
