@@ -368,7 +368,7 @@ def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
     # the same rollout by hand: the action taken at mid-stance sets the landing foot
     u = env.unwrapped
     walker = Walker(u.params, info["slope"])
-    state = u._last_start
+    state = u._state.copy()  # the start of the stance now simulated
     from toe_env.analytic import FootHeights
     heights = FootHeights(toe=info["toe_height"])
     lo, hi = u.params.toe_height_range()

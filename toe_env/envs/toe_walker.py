@@ -3,13 +3,14 @@
 The physics (equations of motion, events, impacts, gait search) lives in
 :mod:`toe_env.analytic`; this module only maps actions to foot heights, draws the slope,
 the initial state and the pushes from the env's own ``np_random``, and builds the
-observation, reward and info. See :class:`ToeWalkerEnv` and ``docs/env.md``.
+observation, reward and info. Its usual step makes one compiled call for the step and the
+observation (``_core.py``); mid-stance decisions and rendering go through ``Walker.step``.
+See :class:`ToeWalkerEnv` and ``docs/env.md``.
 """
 
 from __future__ import annotations
 
 import math
-import operator
 from typing import Any
 
 import gymnasium as gym
@@ -20,6 +21,11 @@ from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, FootHeights
                               InvalidParameterError, Walker, WalkerParams, validate_state)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
+from toe_env.analytic.integrator import (MAX_EVENTS, O_HEEL, O_LOST, O_NEV, O_NONLIFT, O_T,
+                                         OUT_SIZE)
+from toe_env.analytic.simulator import FALL_REASONS, contacts_in
+
+from ._core import env_step, make_config, observe
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
@@ -36,6 +42,11 @@ SLOPE_LIMIT = 0.5
 
 _GAIT_CACHE_SIZE = 128
 _NO_PUSH = (0.0, 0.0)
+_NAN = math.nan
+_F32 = np.float32
+#: FootHeights from a (toe, arch) tuple, skipping the named tuple's Python-level __new__
+#: (half its cost; the result is the same).
+_new_heights = tuple.__new__
 _RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 
 
@@ -374,7 +385,6 @@ class ToeWalkerEnv(gym.Env):
         # Per-step constants (the step is plain float arithmetic: at one walking step per
         # env step every microsecond here is ~2% of the step's time; benchmarks/bench_env.py).
         n_state = len(self._idx)
-        self._obs_pick = operator.itemgetter(*[int(i) for i in self._idx])
         self._obs_state_bounds = list(zip(
             self.observation_space.low[:n_state].astype(np.float64).tolist(),
             self.observation_space.high[:n_state].astype(np.float64).tolist()))
@@ -389,6 +399,14 @@ class ToeWalkerEnv(gym.Env):
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self._record = render_mode is not None  # keep each step's trajectory for render()
+        # The usual step goes through one compiled call (_core.py); mid-stance decisions
+        # and rendering need Walker.step's full result.
+        self._fast = decision == "strike" and not self._record
+        self._obs_len = self.observation_space.shape[0]
+        self._m_h = self.params.m_h
+        self._mid = decision == "mid_stance"
+        self._out = np.empty(OUT_SIZE)  # the compiled step's output buffer
+        self._cfg: np.ndarray | None = None
         self.width, self.height = int(width), int(height)
         self._renderer = None
 
@@ -457,15 +475,12 @@ class ToeWalkerEnv(gym.Env):
 
     def _heights_from_action(self, action) -> FootHeights:
         a = action if type(action) is np.ndarray else np.asarray(action)
-        if a.shape != self._act_shape:
-            raise ValueError(f"action must have shape {self._act_shape} "
-                             f"({'toe, arch' if self.use_arch else 'toe'}), got shape {a.shape}")
-        if a.dtype.kind not in "fiu":
-            raise ValueError(f"action must be finite real numbers, got {a.tolist()}")
+        if a.shape != self._act_shape or a.dtype.kind not in "fiu":
+            raise self._action_error(a)
         vals = a.tolist()
         u = vals[0]
         if not math.isfinite(u) or (self.use_arch and not math.isfinite(vals[1])):
-            raise ValueError(f"action must be finite real numbers, got {vals}")
+            raise self._action_error(a)
         # Clip to [-1, 1] and rescale to the physical range [m].
         toe = None if self._toe_out else self._toe_lo + self._toe_half * (
             2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
@@ -474,7 +489,14 @@ class ToeWalkerEnv(gym.Env):
             u = vals[1]
             arch = self._arch_lo + self._arch_half * (
                 2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
-        return FootHeights(toe, arch)
+        return _new_heights(FootHeights, (toe, arch))
+
+    def _action_error(self, a: np.ndarray) -> ValueError:
+        if a.shape != self._act_shape:
+            names = "toe, arch" if self.use_arch else "toe"
+            return ValueError(f"action must have shape {self._act_shape} ({names}), "
+                              f"got shape {a.shape}")
+        return ValueError(f"action must be finite real numbers, got {a.tolist()}")
 
     def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
         key = (slope, heights.toe, heights.arch)
@@ -487,19 +509,13 @@ class ToeWalkerEnv(gym.Env):
                 self._gait_cache[key] = None
         return self._gait_cache[key]
 
-    def _obs(self, state: list[float]) -> np.ndarray:
-        """Observation from a (finite) state given as a list of 6 floats."""
-        # The state part is clipped to its bounds (the rates can exceed them after a push);
-        # heights and slope lie inside theirs by construction (validated or clipped).
-        obs = [lo if x < lo else (hi if x > hi else x)
-               for x, (lo, hi) in zip(self._obs_pick(state), self._obs_state_bounds)]
+    def _obs(self, state: np.ndarray) -> np.ndarray:
+        """Observation from a finite state (6,) and the stance foot's heights now."""
+        obs = np.empty(self._obs_len, _F32)
         h = self._heights
-        obs.append(self._toe_range[1] if h.toe is None else h.toe)
-        if self.use_arch:
-            obs.append(self._arch_range[1] if h.arch is None else h.arch)
-        if self.observe_slope:
-            obs.append(self._slope)
-        return np.array(obs, dtype=np.float32)
+        observe(state, self._cfg, _NAN if h.toe is None else h.toe,
+                _NAN if h.arch is None else h.arch, obs)
+        return obs
 
     def _push(self) -> tuple[float, float]:
         """Maybe push the hip; returns the hip velocity change (forward, lateral) [m/s]."""
@@ -540,6 +556,11 @@ class ToeWalkerEnv(gym.Env):
         self._slope = slope
         if self._walker is None or self._walker.slope != slope:  # one Walker per slope
             self._walker = Walker(self.params, slope)
+            self._cfg = make_config(
+                self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
+                self._idx, self._obs_state_bounds, self._toe_range[1],
+                self._arch_range[1] if self.use_arch else None,
+                slope if self.observe_slope else None)
         self._heights = (self._parse_heights(options["heights"], "options['heights']")
                          if "heights" in options else self.init_heights)
 
@@ -574,18 +595,17 @@ class ToeWalkerEnv(gym.Env):
                 state[2] = np.clip(state[2], -lim, lim)
         self._state = state
         self._fallen = False
-        self._last_result = None
-        self._last_start = state
-        self._last_heights = self._heights
+        if self._record:  # what render() draws before the first step
+            self._last_result, self._last_start, self._last_heights = None, state, self._heights
         info = {"slope": slope, "toe_height": self._heights.toe,
                 "arch_height": self._heights.arch, "initial_state_source": source,
                 "target_gait": self._target is not None}
         obs_state = self._state
-        if self.decision == "mid_stance":
+        if self._mid:
             obs_state = self._simulate_to_decision()
         if self.render_mode == "human":
             self.render()
-        return self._obs(obs_state.tolist()), info
+        return self._obs(obs_state), info
 
     def _simulate_to_decision(self) -> np.ndarray:
         """Mid-stance decisions: simulate the stance that starts now (its heights are set),
@@ -604,24 +624,45 @@ class ToeWalkerEnv(gym.Env):
                                "the walker has fallen (terminated=True): call reset()")
         new_heights = self._heights_from_action(action)
         stance = self._heights
-        if self.decision == "mid_stance":
-            # The stance was simulated up to and past this decision point already; the
-            # action only sets the heights of the foot that lands at its end.
-            start, res, push = self._state, self._pending, _NO_PUSH
-        else:
+        obs = None
+        if self._fast:
+            # The usual step in one compiled call (same physics as Walker.step; _core.py).
+            # It writes the new state into self._state and the observation into obs.
             push = self._push() if self.push_prob > 0.0 else _NO_PUSH
-            start = self._state  # after the push
-            res = self._walker.step(start, stance, record=self._record)
-        if self._record:  # what render() draws
-            self._last_result, self._last_start, self._last_heights = res, start, stance
-        fell, reason, duration = res.fell, res.fall_reason, res.duration
-        state = res.state.tolist()
-        if not math.isfinite(sum(state)):  # one NaN/inf makes the sum so
-            if not fell:
-                fell, reason = True, "non_finite_state"
-            state = self._state.tolist()
+            out = self._out  # one buffer, reused: read here, before the next step
+            obs = np.empty(self._obs_len, _F32)
+            toe, arch = stance
+            new_toe, new_arch = new_heights
+            code, finite = env_step(self._state, self._walker.par, self._cfg, out, obs,
+                                    _NAN if toe is None else toe, _NAN if arch is None else arch,
+                                    _NAN if new_toe is None else new_toe,
+                                    _NAN if new_arch is None else new_arch)
+            head = out[:O_HEEL + 1].tolist()
+            n_ev, duration, length = head[O_NEV], head[O_T], head[O_HEEL]
+            energy, n_nonlift = head[O_LOST] * self._m_h, int(head[O_NONLIFT])
+            fell = code != dyn.G_HEEL
+            reason = FALL_REASONS.get(code) if fell else None
+            # (one event: the heel strike or the fall, so no extra contacts)
+            contacts = () if n_ev <= 1.0 else contacts_in(out, min(int(n_ev), MAX_EVENTS))
         else:
-            self._state = res.state
+            if self._mid:
+                # The stance was simulated up to and past this decision point already; the
+                # action only sets the heights of the foot that lands at its end.
+                start, res, push = self._state, self._pending, _NO_PUSH
+            else:
+                push = self._push() if self.push_prob > 0.0 else _NO_PUSH
+                start = self._state  # after the push
+                res = self._walker.step(start, stance, record=self._record)
+            if self._record:  # what render() draws
+                self._last_result, self._last_start, self._last_heights = res, start, stance
+            fell, reason, duration, energy = res.fell, res.fall_reason, res.duration, \
+                res.energy_lost
+            contacts, n_nonlift, length = res.contacts, res.n_nonlift, res.step_length
+            finite = math.isfinite(float(res.state.sum()))  # one NaN/inf makes the sum so
+            if finite:
+                self._state = res.state
+        if not finite and not fell:
+            fell, reason = True, "non_finite_state"
         if not math.isfinite(duration):
             duration = 0.0
         step_length = speed = extra = alive = 0.0
@@ -630,29 +671,28 @@ class ToeWalkerEnv(gym.Env):
         else:
             alive = 1.0  # the step ended in a heel strike
             self._heights = new_heights
-            if self.decision == "mid_stance":
+            if self._mid:
                 push = self._push()
-                state = self._simulate_to_decision().tolist()
+                obs = self._obs(self._simulate_to_decision())
                 if self._pending.fell and self._pending.mid_state is None:
                     # falls before the next decision point: this env step ends the episode
                     fell, reason = True, self._pending.fall_reason
                     self._fallen = True
-            step_length = res.step_length
+            step_length = length
             if duration > 0.0:
                 speed = step_length / duration
             if self._extra_key is not None:
                 extra = self._extra_reward(speed)
         fall = 0.0 - self.fall_penalty if fell else 0.0  # (0.0 - 0.0 is +0.0, not -0.0)
-        energy = res.energy_lost
         info = {
             "step_time": duration,
             "step_length": step_length,
             "speed": speed,
             "energy_lost": energy if math.isfinite(energy) else 0.0,
-            "contacts": res.contacts,
+            "contacts": contacts,
             "toe_height": self._heights.toe,
             "arch_height": self._heights.arch,
-            "n_nonlift": res.n_nonlift,
+            "n_nonlift": n_nonlift,
             "slope": self._slope,
             "fall_reason": reason if fell else None,
             "push": push,
@@ -664,7 +704,9 @@ class ToeWalkerEnv(gym.Env):
             info[self._extra_key] = extra
         if self.render_mode == "human":
             self.render()
-        return self._obs(state), alive + fall + extra, fell, False, info
+        if obs is None:
+            obs = self._obs(self._state)
+        return obs, alive + fall + extra, fell, False, info
 
     def _extra_reward(self, speed: float) -> float:
         """The reward part besides alive and fall, for a step that ended in a heel strike."""
