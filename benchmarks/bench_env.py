@@ -1,18 +1,21 @@
 """Env steps per second through ``gym.make`` (wrappers included) against the raw step map.
 
-For each scenario the raw loop calls ``Walker.step`` on exactly the states and heights the
-env's physics sees (and nothing else), so the difference is the env's own cost: action
-checks and scaling, observation, info, reward, the wrappers ``gym.make`` adds
-(``PassiveEnvChecker``, ``OrderEnforcing``, ``TimeLimit``) and the resets.
-The two loops alternate ``--repeats`` times, so that each pair sees the same machine
-state; rates are the best of the repeats, the overhead is the median over the pairs of
-``t_env / t_raw - 1`` (less sensitive to other load on the machine than the ratio of the
-best rates), and the env's own cost per step is the median of ``(t_env - t_raw) / n``.
-"in-run" is the share of the env loop's time spent outside ``Walker.step``, timed inside
-the same run (free of run-to-run timing noise; it counts the resets as env time).
-"vs kernel" compares the env with the compiled step map alone
-(``toe_env.analytic.integrator.walk_step`` on the same inputs, offsets precomputed): the
-env's cost and ``Walker.step``'s Python layer together.
+The baseline is the compiled step map alone: ``toe_env.analytic.integrator.walk_step``
+called from Python on exactly the states and heights the env's physics sees, with the
+contact offsets and output buffers made beforehand. The difference is everything the env
+adds: action checks and scaling, offsets, observation, info, reward, the wrappers
+``gym.make`` adds (``PassiveEnvChecker``, ``OrderEnforcing``, ``TimeLimit``) and the
+resets. ``Walker.step`` (the Python API over the same step map, with input validation and
+a ``StepResult``) is timed on the same inputs for comparison; the env's usual step does
+not go through it (``toe_env/envs/_core.py``), so it can be faster than ``Walker.step``.
+
+The loops alternate ``--repeats`` times, so that each round sees the same machine state;
+rates are the best of the repeats, the overhead is the median over the rounds of
+``t_env / t_kernel - 1`` (less sensitive to other load on the machine than the ratio of
+the best rates), and the env's own cost per step is the median of
+``(t_env - t_kernel) / n``. "in-run" is the share of the env loop's time spent outside
+the env's compiled call, timed inside the same run (free of run-to-run timing noise; it
+counts the resets as env time, and the timer's own cost, ~0.2 µs a step, too).
 The process is single-threaded (the compiled step takes one core).
 
 Scenarios:
@@ -21,20 +24,11 @@ Scenarios:
   reach (action +1): every step is a full walking step, truncation every 100 steps.
 - ``planar-random``: ``ToeWalkerPlanar-v0`` on the same gait with seeded uniform random
   actions in [-1, 1], as in training: the toe height changes every step, the toe touches
-  on some steps, and an episode ends at a fall or the step limit.
+  on some steps, and an episode ends at a fall (about every 4 steps) or the step limit.
 - ``3d-paper``: ``ToeWalkerToeOnly-v0`` from the paper's initial state with the paper's
   toe; the walker falls in its second step, so a reset comes every two steps (a worst
-  case for the env's share: half the env calls are resets).
-- ``planar-floor``: the ``planar-gait`` run through a stripped-down env made for the
-  measurement only (``floor_envs.FloorEnv``: the same physics calls, action check and
-  observation, but toe only, no pushes, no mid-stance decision, no reward options and
-  constant info entries), made by ``gym.make`` with the same wrappers: roughly the least
-  a Python env step over ``Walker.step`` costs, for comparison with ``planar-gait``.
-- ``planar-core``: the same with ``floor_envs.CoreEnv``, which also moves the contact
-  offsets, the kernel call and the observation into one compiled call and skips
-  ``Walker.step`` altogether: roughly the least any Gymnasium env step costs over the
-  compiled kernel. Only its "vs kernel" column is printed (against ``Walker.step`` it
-  would only show what it skips).
+  case for the env's share: half the env calls are resets, and half the steps are short
+  falling steps).
 
 Usage::
 
@@ -52,27 +46,19 @@ import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
-from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
-from toe_env.analytic.params import contact_offsets
+from toe_env.analytic.simulator import contact_offsets
+from toe_env.envs import toe_walker
 
-import floor_envs  # the benchmark's own stripped-down envs (this folder)
-
-SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "planar-floor", "planar-core")
-#: Scenarios whose env does not go through ``Walker.step``: only "vs kernel" applies.
-NO_WALKER_STEP = ("planar-core",)
+SCENARIOS = ("planar-gait", "planar-random", "3d-paper")
 
 
 def scenario(name: str, n: int):
     """The env, its reset options and the ``n`` actions of the scenario."""
-    if name in ("planar-gait", "planar-random", "planar-floor", "planar-core"):
-        env_id = {"planar-floor": floor_envs.FLOOR_ID,
-                  "planar-core": floor_envs.CORE_ID}.get(name, "ToeWalkerPlanar-v0")
-        if env_id != "ToeWalkerPlanar-v0":
-            floor_envs.check_against(env_id)  # same observations as the real env
-        env = gym.make(env_id)
+    if name.startswith("planar"):
+        env = gym.make("ToeWalkerPlanar-v0")
         options = {"slope": 0.009}
-        if name != "planar-random":
+        if name == "planar-gait":
             actions = np.ones((n, 1), np.float32)
         else:
             actions = np.random.default_rng(0).uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
@@ -86,22 +72,21 @@ def scenario(name: str, n: int):
 
 def env_loop(env, options, actions, split: list | None = None) -> float:
     """Wall time of ``len(actions)`` env steps (resets included). With ``split``, also
-    appends the share of that time spent outside ``Walker.step`` (timed inside the same
-    run)."""
+    appends the share of that time spent outside the env's compiled call (timed inside the
+    same run)."""
     env.reset(seed=0, options=options)
-    u = env.unwrapped
     inner = [0.0]
-    walker_cls_step = type(u._walker).step
+    compiled = toe_walker.env_step
 
-    def timed(self, *a, **k):
+    def timed(*a):
         t = time.perf_counter()
         try:
-            return walker_cls_step(self, *a, **k)
+            return compiled(*a)
         finally:
             inner[0] += time.perf_counter() - t
 
     if split is not None:
-        type(u._walker).step = timed
+        toe_walker.env_step = timed
     try:
         t0 = time.perf_counter()
         for action in actions:
@@ -110,7 +95,7 @@ def env_loop(env, options, actions, split: list | None = None) -> float:
                 env.reset(options=options)
         wall = time.perf_counter() - t0
     finally:
-        type(u._walker).step = walker_cls_step
+        toe_walker.env_step = compiled
     if split is not None:
         split.append((wall - inner[0]) / inner[0] if inner[0] > 0 else float("nan"))
     return wall
@@ -129,7 +114,7 @@ def raw_inputs(env, options, actions):
     return u.params, options["slope"], seq
 
 
-def raw_loop(params, slope, seq) -> float:
+def walker_loop(params, slope, seq) -> float:
     walker = Walker(params, slope)
     t0 = time.perf_counter()
     for state, heights in seq:
@@ -155,55 +140,66 @@ def kernel_loop(calls) -> float:
 def breakdown(n: int, repeats: int) -> None:
     """Where a planar-gait env step's time goes, in µs per step (medians of ``repeats``):
 
-    - the compiled kernel, timed inside the env loop and inside the raw loop;
-    - ``Walker.step``'s Python layer, with the kernel replaced by a copy of a stored output;
-    - the env's own Python through ``gym.make``, with ``Walker.step`` replaced by a stored
-      result (warm caches: the same Python runs slower between real compiled steps).
+    - the env's compiled call, timed inside the env loop, and the compiled step map alone,
+      timed inside the kernel loop;
+    - the env's own Python through ``gym.make``, with the compiled call replaced by a copy
+      of a stored result (warm caches: the same Python runs slower between real compiled
+      steps);
+    - for comparison, ``Walker.step``'s Python layer, with the step map replaced by a copy
+      of a stored output.
     """
     env, options, actions = scenario("planar-gait", n)
     params, slope, seq = raw_inputs(env, options, actions)
+    calls = kernel_inputs(params, slope, seq)
     inner = [0.0]
-    kernel = sim.walk_step
+    compiled = toe_walker.env_step
 
-    def timed_kernel(*a):
+    def timed(*a):
         t = time.perf_counter()
-        code = kernel(*a)
+        result = compiled(*a)
         inner[0] += time.perf_counter() - t
-        return code
+        return result
 
-    rows = {"kernel in the env loop": [], "kernel in the raw loop": []}
-    sim.walk_step = timed_kernel
+    rows = {"compiled call in the env loop": [], "step map alone": []}
+    toe_walker.env_step = timed
     try:
         for _ in range(repeats):
-            for key, run in (("kernel in the env loop", lambda: env_loop(env, options, actions)),
-                             ("kernel in the raw loop", lambda: raw_loop(params, slope, seq))):
-                inner[0] = 0.0
-                run()
-                rows[key].append(inner[0] / n)
+            inner[0] = 0.0
+            env_loop(env, options, actions)
+            rows["compiled call in the env loop"].append(inner[0] / n)
+            rows["step map alone"].append(kernel_loop(calls) / n)
     finally:
-        sim.walk_step = kernel
+        toe_walker.env_step = compiled
+
+    u = env.unwrapped
+    env.reset(seed=0, options=options)
+    stored_out, stored_obs = np.empty(OUT_SIZE), np.empty(u._obs_len, np.float32)
+    h = u._heights
+    stored = compiled(u._state, u._walker.par, u._cfg, stored_out, stored_obs,
+                      h.toe, np.nan, h.toe, np.nan)
+
+    def stub(y0, par, cfg, out, obs, *heights):
+        out[:] = stored_out
+        obs[:] = stored_obs
+        return stored
+
+    toe_walker.env_step = stub
+    try:
+        rows["env's own Python (gym.make)"] = [
+            env_loop(env, options, actions) / n for _ in range(repeats)]
+    finally:
+        toe_walker.env_step = compiled
 
     walker = Walker(params, slope)
-    stored = np.empty(OUT_SIZE)
     state, heights = seq[0]
-    kernel(state, walker.par, contact_offsets(params, heights), walker.rtol, walker.atol,
-           *no_record(), np.zeros(3), stored)
-    sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored)
+    from toe_env.analytic import simulator as sim
+
+    sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored_out)
     try:
         rows["Walker.step Python layer"] = [
             _per_call(lambda: walker.step(state, heights), n) for _ in range(repeats)]
     finally:
-        sim.walk_step = kernel
-
-    result = walker.step(state, heights)
-    real_step = sim.Walker.step
-    sim.Walker.step = lambda self, *a, **k: result
-    try:
-        env.reset(seed=0, options=options)
-        rows["env's own Python (gym.make)"] = [
-            env_loop(env, options, actions) / n for _ in range(repeats)]
-    finally:
-        sim.Walker.step = real_step
+        sim.walk_step = walk_step
     env.close()
     print("planar-gait, per step:")
     for key, vals in rows.items():
@@ -225,39 +221,35 @@ def main(argv=None) -> None:
     ap.add_argument("--breakdown", action="store_true",
                     help="only print where a planar-gait step's time goes")
     args = ap.parse_args(argv)
+    if args.steps < 100 or args.repeats < 1:
+        ap.error("--steps must be >= 100 and --repeats >= 1")
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
     if args.breakdown:
         breakdown(args.steps, args.repeats)
         return
-    print(f"{'scenario':<14} {'env steps/s':>12} {'raw steps/s':>12} {'overhead':>9} "
-          f"{'env cost/step':>14} {'in-run':>9} {'kernel steps/s':>15} {'vs kernel':>10}")
+    print(f"{'scenario':<14} {'env steps/s':>12} {'kernel steps/s':>15} {'overhead':>9} "
+          f"{'env cost/step':>14} {'in-run':>8} {'Walker.step/s':>14} {'env vs Walker':>14}")
     for name in SCENARIOS:
         env, options, actions = scenario(name, args.steps)
         params, slope, seq = raw_inputs(env, options, actions)
         calls = kernel_inputs(params, slope, seq)
         env_loop(env, options, actions[:50])  # warm up (numba compile is cached on disk)
-        raw_loop(params, slope, seq[:50])
+        walker_loop(params, slope, seq[:50])
         kernel_loop(calls[:50])
-        t_env, t_raw, t_kernel, split = [], [], [], []
+        t_env, t_walker, t_kernel, split = [], [], [], []
         for _ in range(args.repeats):
             t_env.append(env_loop(env, options, actions))
-            t_raw.append(raw_loop(params, slope, seq))
             t_kernel.append(kernel_loop(calls))
+            t_walker.append(walker_loop(params, slope, seq))
             env_loop(env, options, actions, split)
-        env_rate = args.steps / min(t_env)
-        raw_rate = len(seq) / min(t_raw)
-        te, tr = np.array(t_env), np.array(t_raw)
-        overhead = float(np.median(te / tr - 1.0))
-        cost_us = float(np.median(te - tr)) / args.steps * 1e6
-        vs_kernel = float(np.median(te / np.array(t_kernel) - 1.0))
-        if name in NO_WALKER_STEP:
-            walker_cols = f"{'-':>9} {'-':>14} {'-':>9}"
-        else:
-            walker_cols = (f"{100 * overhead:8.1f}% {cost_us:11.1f} us "
-                           f"{100 * float(np.median(split)):8.1f}%")
-        print(f"{name:<14} {env_rate:12.0f} {raw_rate:12.0f} {walker_cols} "
-              f"{len(calls) / min(t_kernel):15.0f} {100 * vs_kernel:9.1f}%")
+        te, tk, tw = np.array(t_env), np.array(t_kernel), np.array(t_walker)
+        overhead = float(np.median(te / tk - 1.0))
+        cost_us = float(np.median(te - tk)) / args.steps * 1e6
+        vs_walker = float(np.median(te / tw - 1.0))
+        print(f"{name:<14} {args.steps / te.min():12.0f} {len(calls) / tk.min():15.0f} "
+              f"{100 * overhead:8.1f}% {cost_us:11.2f} us {100 * float(np.median(split)):7.1f}% "
+              f"{len(seq) / tw.min():14.0f} {100 * vs_walker:13.1f}%")
         env.close()
 
 
