@@ -9,13 +9,14 @@ resets. ``Walker.step`` (the Python API over the same step map, with input valid
 a ``StepResult``) is timed on the same inputs for comparison; the env's usual step does
 not go through it (``toe_env/envs/_core.py``), so it can be faster than ``Walker.step``.
 
-The loops alternate ``--repeats`` times, so that each round sees the same machine state;
-rates are the best of the repeats, the overhead is the median over the rounds of
-``t_env / t_kernel - 1`` (less sensitive to other load on the machine than the ratio of
-the best rates), and the env's own cost per step is the median of
-``(t_env - t_kernel) / n``. "in-run" is the share of the env loop's time spent outside
-the env's compiled call, timed inside the same run (free of run-to-run timing noise; it
-counts the resets as env time, and the timer's own cost, ~0.2 µs a step, too).
+The loops alternate ``--repeats`` times. Rates are the best of the repeats (as
+``timeit`` advises: slower repeats come from other load on the machine, not from the
+code), the overhead is the ratio of the best times ``min t_env / min t_kernel - 1``, and
+the env's own cost per step is ``(min t_env - min t_kernel) / n``. "median" is the median
+over the rounds of ``t_env / t_kernel - 1``: under load it rises, since Python slows down
+more than the compiled step does. "in-run" is the median share of the env loop's time
+spent outside the env's compiled call, timed inside the same run (it counts the resets
+as env time, and the timer's own cost, ~0.2 µs a step, too).
 The process is single-threaded (the compiled step takes one core).
 
 Scenarios:
@@ -229,7 +230,8 @@ def main(argv=None) -> None:
         breakdown(args.steps, args.repeats)
         return
     print(f"{'scenario':<14} {'env steps/s':>12} {'kernel steps/s':>15} {'overhead':>9} "
-          f"{'env cost/step':>14} {'in-run':>8} {'Walker.step/s':>14} {'env vs Walker':>14}")
+          f"{'median':>7} {'env cost/step':>14} {'in-run':>7} {'Walker.step/s':>14} "
+          f"{'env vs Walker':>14}")
     for name in SCENARIOS:
         env, options, actions = scenario(name, args.steps)
         params, slope, seq = raw_inputs(env, options, actions)
@@ -243,13 +245,12 @@ def main(argv=None) -> None:
             t_kernel.append(kernel_loop(calls))
             t_walker.append(walker_loop(params, slope, seq))
             env_loop(env, options, actions, split)
-        te, tk, tw = np.array(t_env), np.array(t_kernel), np.array(t_walker)
-        overhead = float(np.median(te / tk - 1.0))
-        cost_us = float(np.median(te - tk)) / args.steps * 1e6
-        vs_walker = float(np.median(te / tw - 1.0))
-        print(f"{name:<14} {args.steps / te.min():12.0f} {len(calls) / tk.min():15.0f} "
-              f"{100 * overhead:8.1f}% {cost_us:11.2f} us {100 * float(np.median(split)):7.1f}% "
-              f"{len(seq) / tw.min():14.0f} {100 * vs_walker:13.1f}%")
+        te, tk, tw = min(t_env), min(t_kernel), min(t_walker)
+        median = float(np.median(np.array(t_env) / np.array(t_kernel) - 1.0))
+        print(f"{name:<14} {args.steps / te:12.0f} {len(calls) / tk:15.0f} "
+              f"{100 * (te / tk - 1.0):8.1f}% {100 * median:6.1f}% "
+              f"{(te - tk) / args.steps * 1e6:11.2f} us {100 * float(np.median(split)):6.1f}% "
+              f"{len(seq) / tw:14.0f} {100 * (te / tw - 1.0):13.1f}%")
         env.close()
 
 
