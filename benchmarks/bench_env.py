@@ -9,14 +9,16 @@ resets. ``Walker.step`` (the Python API over the same step map, with input valid
 a ``StepResult``) is timed on the same inputs for comparison; the env's usual step does
 not go through it (``toe_env/envs/_core.py``), so it can be faster than ``Walker.step``.
 
-The loops alternate ``--repeats`` times. Rates are the best of the repeats (as
-``timeit`` advises: slower repeats come from other load on the machine, not from the
-code), the overhead is the ratio of the best times ``min t_env / min t_kernel - 1``, and
-the env's own cost per step is ``(min t_env - min t_kernel) / n``. "median" is the median
-over the rounds of ``t_env / t_kernel - 1``: under load it rises, since Python slows down
-more than the compiled step does. "in-run" is the median share of the env loop's time
-spent outside the env's compiled call, timed inside the same run (it counts the resets
-as env time, and the timer's own cost, ~0.2 µs a step, too).
+The headline "overhead" is measured step by step: in each of ``--repeats`` rounds, every
+env step (with the reset that follows it, if any) is timed and then the compiled step map
+on that step's inputs, back to back, so both see the same machine state (this machine's
+speed drifts by tens of per cent from one second to the next, and under load Python slows
+down more than compiled code). It is the median over the rounds of
+``sum(t_env) / sum(t_kernel) - 1``; "env cost/step" is the median of
+``(sum(t_env) - sum(t_kernel)) / n``. The rates are the best of ``--repeats`` separate
+loops of each (env, step map, ``Walker.step``), and "best ratio" is the ratio of the best
+loop times, ``min t_env / min t_kernel - 1`` (noisier: the two bests come from different
+seconds).
 The process is single-threaded (the compiled step takes one core).
 
 Scenarios:
@@ -71,35 +73,34 @@ def scenario(name: str, n: int):
     return env, options, list(actions)
 
 
-def env_loop(env, options, actions, split: list | None = None) -> float:
-    """Wall time of ``len(actions)`` env steps (resets included). With ``split``, also
-    appends the share of that time spent outside the env's compiled call (timed inside the
-    same run)."""
+def env_loop(env, options, actions) -> float:
+    """Wall time of ``len(actions)`` env steps (resets included)."""
     env.reset(seed=0, options=options)
-    inner = [0.0]
-    compiled = toe_walker.env_step
+    t0 = time.perf_counter()
+    for action in actions:
+        _, _, term, trunc, _ = env.step(action)
+        if term or trunc:
+            env.reset(options=options)
+    return time.perf_counter() - t0
 
-    def timed(*a):
-        t = time.perf_counter()
-        try:
-            return compiled(*a)
-        finally:
-            inner[0] += time.perf_counter() - t
 
-    if split is not None:
-        toe_walker.env_step = timed
-    try:
-        t0 = time.perf_counter()
-        for action in actions:
-            _, _, term, trunc, _ = env.step(action)
-            if term or trunc:
-                env.reset(options=options)
-        wall = time.perf_counter() - t0
-    finally:
-        toe_walker.env_step = compiled
-    if split is not None:
-        split.append((wall - inner[0]) / inner[0] if inner[0] > 0 else float("nan"))
-    return wall
+def paired_loop(env, options, actions, calls) -> tuple[float, float]:
+    """Each env step (and the reset after it, if any) timed, then the compiled step map on
+    the same step's inputs: (total env time, total step-map time)."""
+    clock = time.perf_counter
+    env.reset(seed=0, options=options)
+    t_env = t_kernel = 0.0
+    for action, args in zip(actions, calls):
+        t0 = clock()
+        _, _, term, trunc, _ = env.step(action)
+        if term or trunc:
+            env.reset(options=options)
+        t1 = clock()
+        walk_step(*args)
+        t2 = clock()
+        t_env += t1 - t0
+        t_kernel += t2 - t1
+    return t_env, t_kernel
 
 
 def raw_inputs(env, options, actions):
@@ -126,9 +127,9 @@ def walker_loop(params, slope, seq) -> float:
 def kernel_inputs(params, slope, seq):
     """The compiled step map's arguments for each (state, heights) of ``seq``."""
     walker = Walker(params, slope)
-    rec = (*no_record(), np.zeros(3))
+    rec = (*no_record(), np.zeros(3), np.empty(OUT_SIZE))  # one output buffer, as the env
     return [(state, walker.par, contact_offsets(params, heights), walker.rtol, walker.atol,
-             *rec, np.empty(OUT_SIZE)) for state, heights in seq]
+             *rec) for state, heights in seq]
 
 
 def kernel_loop(calls) -> float:
@@ -230,26 +231,26 @@ def main(argv=None) -> None:
         breakdown(args.steps, args.repeats)
         return
     print(f"{'scenario':<14} {'env steps/s':>12} {'kernel steps/s':>15} {'overhead':>9} "
-          f"{'median':>7} {'env cost/step':>14} {'in-run':>7} {'Walker.step/s':>14} "
+          f"{'env cost/step':>14} {'best ratio':>11} {'Walker.step/s':>14} "
           f"{'env vs Walker':>14}")
     for name in SCENARIOS:
         env, options, actions = scenario(name, args.steps)
         params, slope, seq = raw_inputs(env, options, actions)
         calls = kernel_inputs(params, slope, seq)
-        env_loop(env, options, actions[:50])  # warm up (numba compile is cached on disk)
+        paired_loop(env, options, actions[:50], calls[:50])  # warm up (numba cache: disk)
         walker_loop(params, slope, seq[:50])
-        kernel_loop(calls[:50])
-        t_env, t_walker, t_kernel, split = [], [], [], []
+        t_env, t_walker, t_kernel, paired = [], [], [], []
         for _ in range(args.repeats):
+            paired.append(paired_loop(env, options, actions, calls))
             t_env.append(env_loop(env, options, actions))
             t_kernel.append(kernel_loop(calls))
             t_walker.append(walker_loop(params, slope, seq))
-            env_loop(env, options, actions, split)
+        pe, pk = np.array(paired).T
+        overhead = float(np.median(pe / pk - 1.0))
+        cost_us = float(np.median(pe - pk)) / args.steps * 1e6
         te, tk, tw = min(t_env), min(t_kernel), min(t_walker)
-        median = float(np.median(np.array(t_env) / np.array(t_kernel) - 1.0))
         print(f"{name:<14} {args.steps / te:12.0f} {len(calls) / tk:15.0f} "
-              f"{100 * (te / tk - 1.0):8.1f}% {100 * median:6.1f}% "
-              f"{(te - tk) / args.steps * 1e6:11.2f} us {100 * float(np.median(split)):6.1f}% "
+              f"{100 * overhead:8.1f}% {cost_us:11.2f} us {100 * (te / tk - 1.0):10.1f}% "
               f"{len(seq) / tw:14.0f} {100 * (te / tw - 1.0):13.1f}%")
         env.close()
 

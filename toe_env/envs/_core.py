@@ -18,7 +18,8 @@ import numba as nb
 import numpy as np
 
 from toe_env.analytic.dynamics import G_HEEL
-from toe_env.analytic.integrator import O_Y, fill_offsets, walk_step
+from toe_env.analytic.integrator import (O_HEEL, O_LOST, O_NEV, O_NONLIFT, O_T, O_Y,
+                                         fill_offsets, walk_step)
 
 # Layout of the configuration array ``cfg`` (float64, one per env and slope).
 C_RTOL, C_ATOL, C_LFX, C_W = 0, 1, 2, 3
@@ -81,7 +82,9 @@ def env_step(state, par, cfg, out, obs, toe, arch, new_toe, new_arch):
     with the swing foot's heights ``new_toe``, ``new_arch``, now on the stance foot;
     otherwise (a fall, or a non-finite state) it is the state the step ended in (finite)
     or began in (non-finite), with the old heights.
-    Returns (end code of ``walk_step``, whether the end state is finite)."""
+    Returns the end code of ``walk_step``, whether the end state is finite, and, read from
+    ``out``, the number of events, the duration [s], the energy lost per unit hip mass
+    [J/kg], the pivot switches that would not lift and the step length [m]."""
     off = np.empty((3, 3))
     fill_offsets(cfg[C_LFX], cfg[C_W], toe, arch, off)
     code = walk_step(state, par, off, cfg[C_RTOL], cfg[C_ATOL], np.empty(0),
@@ -96,4 +99,5 @@ def env_step(state, par, cfg, out, obs, toe, arch, new_toe, new_arch):
         if code == G_HEEL:
             toe, arch = new_toe, new_arch
     observe(state, cfg, toe, arch, obs)
-    return code, finite
+    return (code, finite, int(out[O_NEV]), out[O_T], out[O_LOST], int(out[O_NONLIFT]),
+            out[O_HEEL])

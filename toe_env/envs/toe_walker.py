@@ -21,8 +21,7 @@ from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, FootHeights
                               InvalidParameterError, Walker, WalkerParams, validate_state)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
-from toe_env.analytic.integrator import (MAX_EVENTS, O_HEEL, O_LOST, O_NEV, O_NONLIFT, O_T,
-                                         OUT_SIZE)
+from toe_env.analytic.integrator import MAX_EVENTS, OUT_SIZE
 from toe_env.analytic.simulator import FALL_REASONS, contacts_in
 
 from ._core import env_step, make_config, observe
@@ -633,17 +632,15 @@ class ToeWalkerEnv(gym.Env):
             obs = np.empty(self._obs_len, _F32)
             toe, arch = stance
             new_toe, new_arch = new_heights
-            code, finite = env_step(self._state, self._walker.par, self._cfg, out, obs,
-                                    _NAN if toe is None else toe, _NAN if arch is None else arch,
-                                    _NAN if new_toe is None else new_toe,
-                                    _NAN if new_arch is None else new_arch)
-            head = out[:O_HEEL + 1].tolist()
-            n_ev, duration, length = head[O_NEV], head[O_T], head[O_HEEL]
-            energy, n_nonlift = head[O_LOST] * self._m_h, int(head[O_NONLIFT])
+            code, finite, n_ev, duration, lost, n_nonlift, length = env_step(
+                self._state, self._walker.par, self._cfg, out, obs,
+                _NAN if toe is None else toe, _NAN if arch is None else arch,
+                _NAN if new_toe is None else new_toe, _NAN if new_arch is None else new_arch)
+            energy = lost * self._m_h
             fell = code != dyn.G_HEEL
             reason = FALL_REASONS.get(code) if fell else None
             # (one event: the heel strike or the fall, so no extra contacts)
-            contacts = () if n_ev <= 1.0 else contacts_in(out, min(int(n_ev), MAX_EVENTS))
+            contacts = () if n_ev <= 1 else contacts_in(out, min(n_ev, MAX_EVENTS))
         else:
             if self._mid:
                 # The stance was simulated up to and past this decision point already; the
