@@ -119,7 +119,7 @@ class StepResult:
 
     The fast path (:meth:`Walker.step`) fills it from the compiled step's output buffer
     and decodes ``events`` and the mid-stance data only when they are read (a plain class
-    with slots rather than a dataclass: this runs at every step of every env).
+    with slots rather than a dataclass: this runs at every ``Walker.step``).
     """
 
     __slots__ = ("fell", "fall_reason", "duration", "state", "energy_lost", "heel_offset",
