@@ -49,6 +49,7 @@ import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
+from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.simulator import contact_offsets
 from toe_env.envs import toe_walker
@@ -194,8 +195,6 @@ def breakdown(n: int, repeats: int) -> None:
 
     walker = Walker(params, slope)
     state, heights = seq[0]
-    from toe_env.analytic import simulator as sim
-
     sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored_out)
     try:
         rows["Walker.step Python layer"] = [
