@@ -91,3 +91,20 @@ def test_contact_offsets_geometry():
     assert np.isnan(off[1:]).all() and not np.isnan(off[0]).any()
     planar = contact_offsets(WalkerParams.planar_garcia(), FootHeights(toe=0.02, arch=0.01))
     assert np.isnan(planar[2]).all() and not np.isnan(planar[1]).any()
+
+
+def test_pickled_env_continues_independently():
+    """The compiled path keeps its state and output buffer in arrays of the env; a pickled
+    copy gets its own, so the two continue alike and apart."""
+    import pickle
+
+    env = gym.make("ToeWalkerPlanar-v0")
+    env.reset(seed=0)
+    a = np.zeros(1, np.float32)
+    env.step(a)
+    clone = pickle.loads(pickle.dumps(env))
+    before = env.unwrapped._state.copy()
+    first = clone.step(a)
+    np.testing.assert_array_equal(env.unwrapped._state, before)  # untouched by the clone
+    second = env.step(a)
+    assert np.array_equal(first[0], second[0]) and first[1:] == second[1:]
