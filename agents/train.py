@@ -26,6 +26,7 @@ the same ``num_timesteps``.
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import platform
 import re
@@ -222,12 +223,26 @@ def versions() -> dict:
     out = {"toe_env": toe_env.__version__, "stable_baselines3": stable_baselines3.__version__,
            "torch": torch.__version__, "gymnasium": gymnasium.__version__,
            "numpy": numpy.__version__, "python": platform.python_version()}
+    # The compiled physics: another numba/LLVM can round the last bits differently, and
+    # training runs amplify that (docs/agents.md).
+    for name in ("numba", "llvmlite", "scipy"):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = None
+    here = Path(toe_env.__file__).parent
+
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=here, capture_output=True, text=True,
+                              timeout=5).stdout.strip()
+
     try:
-        out["git_commit"] = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=Path(toe_env.__file__).parent, capture_output=True,
-            text=True, timeout=5).stdout.strip() or None
+        out["git_commit"] = git("rev-parse", "HEAD") or None
+        # uncommitted changes to the code (not to the reports a run writes)
+        out["git_dirty"] = bool(git("status", "--porcelain", "--", ":/toe_env", ":/agents",
+                                    ":/urdf")) if out["git_commit"] else None
     except (OSError, subprocess.SubprocessError):
-        out["git_commit"] = None
+        out["git_commit"] = out["git_dirty"] = None
     return out
 
 

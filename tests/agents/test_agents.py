@@ -248,3 +248,18 @@ def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
             assert a[1] == pytest.approx(2 * 0.6 - 1, abs=1e-6)
     finally:
         env.close()
+
+
+def test_versions_record_the_compiled_stack():
+    """Runs and reports record what the compiled physics was built with: another numba or
+    LLVM can round the last bits differently, and training amplifies that."""
+    import llvmlite
+    import numba
+    import scipy
+
+    from agents.train import versions
+
+    v = versions()
+    assert (v["numba"], v["llvmlite"], v["scipy"]) == (numba.__version__, llvmlite.__version__,
+                                                       scipy.__version__)
+    assert v["git_dirty"] in (True, False, None)
