@@ -177,11 +177,10 @@ def breakdown(n: int, repeats: int) -> None:
     u = env.unwrapped
     env.reset(seed=0, options=options)
     stored_out, stored_obs = np.empty(OUT_SIZE), np.empty(u._obs_len, np.float32)
-    h = u._heights
-    stored = compiled(u._state, u._walker.par, u._cfg, stored_out, stored_obs,
-                      h.toe, np.nan, h.toe, np.nan)
+    stored = compiled(u._state.copy(), u._par, u._cfg, stored_out, stored_obs, u._hs.copy(),
+                      1.0, 1.0)
 
-    def stub(y0, par, cfg, out, obs, *heights):
+    def stub(y0, par, cfg, out, obs, heights, *action):
         out[:] = stored_out
         obs[:] = stored_obs
         return stored

@@ -108,3 +108,42 @@ def test_pickled_env_continues_independently():
     np.testing.assert_array_equal(env.unwrapped._state, before)  # untouched by the clone
     second = env.step(a)
     assert np.array_equal(first[0], second[0]) and first[1:] == second[1:]
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"push_prob": 0.5, "push_std": 0.3},
+                                    {"render_mode": "rgb_array"}], ids=["fast", "push", "slow"])
+@pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.0, np.inf]], ids=["toe", "arch"])
+def test_bad_action_changes_nothing(kwargs, bad):
+    """A non-finite action value raises before anything moves (state, heights, the push's
+    random numbers): the env then goes on exactly like one that never saw it."""
+    env, ref = gym.make("ToeWalker-v0", **kwargs), gym.make("ToeWalker-v0", **kwargs)
+    env.reset(seed=3)
+    ref.reset(seed=3)
+    a = np.zeros(2, np.float32)
+    env.step(a)
+    ref.step(a)
+    state, heights = env.unwrapped._state.copy(), env.unwrapped._heights
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array(bad, np.float32))
+    np.testing.assert_array_equal(env.unwrapped._state, state)
+    assert env.unwrapped._heights == heights
+    for _ in range(5):
+        x, y = env.step(a), ref.step(a)
+        assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]
+        if x[2]:
+            break
+
+
+@pytest.mark.parametrize("render_mode", [None, "rgb_array"])
+def test_action_types_give_the_same_step(render_mode):
+    """Lists, tuples, integers, float64 and strided arrays act like the float32 action."""
+    actions = [[1, 0], (1.0, 0.0), np.array([1, 0]), np.array([1, 0], np.uint8),
+               np.array([1.0, 0.0]), np.array([[1.0, 9.0], [0.0, 9.0]])[:, 0]]
+    ref = gym.make("ToeWalker-v0", render_mode=render_mode)
+    ref.reset(seed=0)
+    expected = ref.step(np.array([1.0, 0.0], np.float32))
+    for action in actions:
+        env = gym.make("ToeWalker-v0", render_mode=render_mode)
+        env.reset(seed=0)
+        got = env.step(action)
+        assert np.array_equal(got[0], expected[0]) and got[1:] == expected[1:], repr(action)

@@ -1,13 +1,15 @@
-"""The analytic env's step in one compiled call: contact offsets, the step map, observation.
+"""The analytic env's step in one compiled call: action, offsets, step map, observation.
 
 :class:`~toe_env.envs.toe_walker.ToeWalkerEnv` spends one walking step (~45 µs of compiled
 integration) per env step, so every microsecond of Python around it is ~2 % of the env's
 time. Its usual step (decision at the heel strike, nothing recorded for rendering)
 therefore calls :func:`env_step` once instead of :meth:`Walker.step
-<toe_env.analytic.simulator.Walker.step>` plus Python bookkeeping. The physics is the
-same: the same compiled step map (``walk_step``) on the same offsets
-(``fill_offsets``), tolerances and parameters; the tests check that both paths give the
-same observations, rewards and infos bit for bit.
+<toe_env.analytic.simulator.Walker.step>` plus Python bookkeeping: the call also clips
+and rescales the action, keeps the stance heights and returns the step's figures ready
+for ``info`` (non-finite ones zeroed). The physics is the same: the same compiled step
+map (``walk_step``) on the same offsets (``fill_offsets``), tolerances and parameters;
+the tests check that both paths give the same observations, rewards and infos bit for
+bit.
 """
 
 from __future__ import annotations
@@ -30,13 +32,27 @@ C_SLOPE = 7        # the slope [rad], or NaN: no slope entry
 C_PICK = 8         # (6,) which state entries, in order
 C_LO = 14          # (6,) their lower bounds
 C_HI = 20          # (6,) their upper bounds
-C_SIZE = 26
+C_TOE_LO, C_TOE_HALF = 26, 27    # toe height = lo + half * (u + 1) [m]; NaN: retracted
+C_ARCH_LO, C_ARCH_HALF = 28, 29  # the same for the arch
+C_MH = 30          # hip mass [kg]
+C_SIZE = 31
+
+#: ``env_step``'s fall code after a heel strike with a finite state.
+NO_FALL = -1
+#: ``env_step``'s fall code for a finite end code but a non-finite end state.
+NON_FINITE = -2
+#: ``env_step``'s fall code for a non-finite action value (nothing was changed).
+BAD_ACTION = -3
 
 
 def make_config(rtol: float, atol: float, l_fx: float, w: float, pick, bounds,
-                toe_top: float, arch_top: float | None, slope: float | None) -> np.ndarray:
+                toe_top: float, arch_top: float | None, slope: float | None,
+                toe_scale: tuple[float, float] | None, arch_scale: tuple[float, float] | None,
+                m_h: float) -> np.ndarray:
     """The ``cfg`` array of :func:`env_step`. ``bounds``: (low, high) of each observed
-    state entry; ``arch_top`` / ``slope`` None when the observation has no such entry."""
+    state entry; ``arch_top`` / ``slope`` None when the observation has no such entry;
+    ``toe_scale`` / ``arch_scale``: (lowest height, half the range) [m] that an action
+    value in [-1, 1] is rescaled to, None when that pin is retracted."""
     cfg = np.full(C_SIZE, math.nan)
     n = len(pick)
     cfg[C_RTOL], cfg[C_ATOL], cfg[C_LFX], cfg[C_W], cfg[C_N] = rtol, atol, l_fx, w, n
@@ -46,6 +62,11 @@ def make_config(rtol: float, atol: float, l_fx: float, w: float, pick, bounds,
     cfg[C_PICK:C_PICK + n] = pick
     cfg[C_LO:C_LO + n] = [lo for lo, _ in bounds]
     cfg[C_HI:C_HI + n] = [hi for _, hi in bounds]
+    if toe_scale is not None:
+        cfg[C_TOE_LO], cfg[C_TOE_HALF] = toe_scale
+    if arch_scale is not None:
+        cfg[C_ARCH_LO], cfg[C_ARCH_HALF] = arch_scale
+    cfg[C_MH] = m_h
     return cfg
 
 
@@ -72,21 +93,40 @@ def observe(state, cfg, toe, arch, obs):
 
 
 @_jit
-def env_step(state, par, cfg, out, obs, toe, arch, new_toe, new_arch):
-    """One walking step from the post-strike ``state`` with stance heights ``toe``,
-    ``arch`` [m] (NaN: retracted) into ``out`` (``walk_step``'s buffer), and the
-    observation that follows into ``obs`` (float32).
+def scaled_height(u, lo, half):
+    """An action value ``u`` clipped to [-1, 1] and rescaled to ``lo + half * (u + 1)``
+    [m]; NaN when the pin is retracted (``lo`` NaN)."""
+    if math.isnan(lo):
+        return math.nan
+    return lo + half * (2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
 
-    A finite end state (a post-strike state, or the state at a fall) is written back into
-    ``state``. After a heel strike with a finite state the observation is the new state
-    with the swing foot's heights ``new_toe``, ``new_arch``, now on the stance foot;
-    otherwise (a fall, or a non-finite state) it is the state the step ended in (finite)
-    or began in (non-finite), with the old heights.
-    Returns the end code of ``walk_step``, whether the end state is finite, and, read from
-    ``out``, the number of events, the duration [s], the energy lost per unit hip mass
-    [J/kg], the pivot switches that would not lift and the step length [m]."""
+
+@_jit
+def env_step(state, par, cfg, out, obs, heights, u_toe, u_arch):
+    """One env step: the walking step from the post-strike ``state`` on the stance heights
+    ``heights`` = (toe, arch) [m] (NaN: retracted), with the action values ``u_toe``,
+    ``u_arch`` (in [-1, 1], clipped) setting the swing foot's heights. ``out`` is
+    ``walk_step``'s buffer; the observation that follows goes into ``obs`` (float32).
+
+    A non-finite action value changes nothing and returns the fall code ``BAD_ACTION``.
+    Otherwise a finite end state (a post-strike state, or the state at a fall) is written
+    back into ``state``. After a heel strike with a finite state the swing foot's new
+    heights are written into ``heights`` (now the stance foot's) and the observation is
+    the new state with them; otherwise (a fall, or a non-finite state) it is the state the
+    step ended in (finite) or began in (non-finite), with the old heights.
+
+    Returns (fall code, number of events, duration [s], energy lost [J], pivot switches
+    that would not lift, step length [m], speed [m/s], toe, arch): the fall code is
+    ``NO_FALL`` after a heel strike, ``walk_step``'s end code at a fall, ``NON_FINITE``
+    for a heel strike into a non-finite state; duration and energy are 0 when not finite;
+    step length and speed are 0 at a fall; toe and arch are the stance heights after the
+    step [m], None when retracted."""
+    if not (math.isfinite(u_toe) and math.isfinite(u_arch)):
+        return BAD_ACTION, 0, 0.0, 0.0, 0, 0.0, 0.0, None, None
+    new_toe = scaled_height(u_toe, cfg[C_TOE_LO], cfg[C_TOE_HALF])
+    new_arch = scaled_height(u_arch, cfg[C_ARCH_LO], cfg[C_ARCH_HALF])
     off = np.empty((3, 3))
-    fill_offsets(cfg[C_LFX], cfg[C_W], toe, arch, off)
+    fill_offsets(cfg[C_LFX], cfg[C_W], heights[0], heights[1], off)
     code = walk_step(state, par, off, cfg[C_RTOL], cfg[C_ATOL], np.empty(0),
                      np.empty((0, 6)), np.zeros(1, dtype=np.int64), np.empty((0, 3)),
                      np.empty((0, 3)), np.zeros(3), out)
@@ -94,10 +134,25 @@ def env_step(state, par, cfg, out, obs, toe, arch, new_toe, new_arch):
     for i in range(6):
         if not math.isfinite(out[O_Y + i]):
             finite = False
+    fall = code
     if finite:
         state[:] = out[O_Y:O_Y + 6]  # (walk_step works on a copy of its start state)
         if code == G_HEEL:
-            toe, arch = new_toe, new_arch
-    observe(state, cfg, toe, arch, obs)
-    return (code, finite, int(out[O_NEV]), out[O_T], out[O_LOST], int(out[O_NONLIFT]),
-            out[O_HEEL])
+            fall = NO_FALL
+            heights[0], heights[1] = new_toe, new_arch
+    elif code == G_HEEL:
+        fall = NON_FINITE
+    observe(state, cfg, heights[0], heights[1], obs)
+    duration = out[O_T] if math.isfinite(out[O_T]) else 0.0
+    energy = out[O_LOST] * cfg[C_MH]
+    if not math.isfinite(energy):
+        energy = 0.0
+    length = speed = 0.0
+    if fall == NO_FALL:
+        length = out[O_HEEL]
+        if duration > 0.0:
+            speed = length / duration
+    toe = None if math.isnan(heights[0]) else heights[0]
+    arch = None if math.isnan(heights[1]) else heights[1]
+    return (fall, int(out[O_NEV]), duration, energy, int(out[O_NONLIFT]), length, speed,
+            toe, arch)

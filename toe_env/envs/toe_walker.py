@@ -24,7 +24,7 @@ from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
 from toe_env.analytic.integrator import MAX_EVENTS, OUT_SIZE
 from toe_env.analytic.simulator import FALL_REASONS, contacts_in
 
-from ._core import env_step, make_config, observe
+from ._core import BAD_ACTION, NO_FALL, NON_FINITE, env_step, make_config, observe
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
@@ -402,10 +402,11 @@ class ToeWalkerEnv(gym.Env):
         # and rendering need Walker.step's full result.
         self._fast = decision == "strike" and not self._record
         self._obs_len = self.observation_space.shape[0]
-        self._m_h = self.params.m_h
         self._mid = decision == "mid_stance"
+        self._human = render_mode == "human"
         self._out = np.empty(OUT_SIZE)  # the compiled step's output buffer
         self._cfg: np.ndarray | None = None
+        self._par: np.ndarray | None = None  # the Walker's parameter array
         self.width, self.height = int(width), int(height)
         self._renderer = None
 
@@ -414,7 +415,8 @@ class ToeWalkerEnv(gym.Env):
         self._walker: Walker | None = None
         self._slope = 0.5 * (lo + hi)
         self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
-        self._heights = self.init_heights
+        self._hs = np.empty(2)  # the stance heights [m] as the compiled step reads them
+        self._set_heights(self.init_heights)
         self._target: Gait | None = None
         self._fallen = True  # no episode yet: step() needs a reset() first
         self._last_result = None
@@ -490,6 +492,18 @@ class ToeWalkerEnv(gym.Env):
                 2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
         return _new_heights(FootHeights, (toe, arch))
 
+    def _real_action(self, a: np.ndarray) -> np.ndarray:
+        """An action of the right shape and integer type as float64; raises otherwise."""
+        if a.shape != self._act_shape or a.dtype.kind not in "fiu":
+            raise self._action_error(a)
+        return a if a.dtype.kind == "f" else a.astype(np.float64)
+
+    def _set_heights(self, heights: FootHeights) -> None:
+        """Set the stance foot's heights (the compiled step reads them from ``_hs``)."""
+        self._heights = heights
+        self._hs[0] = _NAN if heights.toe is None else heights.toe
+        self._hs[1] = _NAN if heights.arch is None else heights.arch
+
     def _action_error(self, a: np.ndarray) -> ValueError:
         if a.shape != self._act_shape:
             names = "toe, arch" if self.use_arch else "toe"
@@ -559,9 +573,12 @@ class ToeWalkerEnv(gym.Env):
                 self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
                 self._idx, self._obs_state_bounds, self._toe_range[1],
                 self._arch_range[1] if self.use_arch else None,
-                slope if self.observe_slope else None)
-        self._heights = (self._parse_heights(options["heights"], "options['heights']")
-                         if "heights" in options else self.init_heights)
+                slope if self.observe_slope else None,
+                None if self._toe_out else (self._toe_lo, self._toe_half),
+                None if self._arch_out else (self._arch_lo, self._arch_half), self.params.m_h)
+            self._par = self._walker.par
+        self._set_heights(self._parse_heights(options["heights"], "options['heights']")
+                          if "heights" in options else self.init_heights)
 
         self._target = self._gait(slope, self._heights) if self.reward_mode == "gait_tracking" \
             else None
@@ -621,77 +638,55 @@ class ToeWalkerEnv(gym.Env):
         if self._fallen:  # also before the first reset
             raise RuntimeError("call reset() before step()" if self._walker is None else
                                "the walker has fallen (terminated=True): call reset()")
-        new_heights = self._heights_from_action(action)
-        stance = self._heights
-        obs = None
         if self._fast:
-            # The usual step in one compiled call (same physics as Walker.step; _core.py).
-            # It writes the new state into self._state and the observation into obs.
-            push = self._push() if self.push_prob > 0.0 else _NO_PUSH
-            out = self._out  # one buffer, reused: read here, before the next step
+            # The usual step in one compiled call (the same physics as Walker.step; _core.py):
+            # it checks and rescales the action, writes the new state into self._state, the
+            # new stance heights into self._hs and the observation into obs.
+            a = action if type(action) is np.ndarray else np.asarray(action)
+            if a.shape != self._act_shape or a.dtype.kind != "f":
+                a = self._real_action(a)
+            u = a.tolist()
+            push = _NO_PUSH
+            if self.push_prob > 0.0:
+                self._heights_from_action(a)  # (a bad action raises before the push)
+                push = self._push()
             obs = np.empty(self._obs_len, _F32)
-            toe, arch = stance
-            new_toe, new_arch = new_heights
-            code, finite, n_ev, duration, lost, n_nonlift, length = env_step(
-                self._state, self._walker.par, self._cfg, out, obs,
-                _NAN if toe is None else toe, _NAN if arch is None else arch,
-                _NAN if new_toe is None else new_toe, _NAN if new_arch is None else new_arch)
-            energy = lost * self._m_h
-            fell = code != dyn.G_HEEL
-            reason = FALL_REASONS.get(code) if fell else None
-            # (one event: the heel strike or the fall, so no extra contacts)
+            out = self._out  # one buffer, reused: read here, before the next step
+            fall, n_ev, duration, energy, n_nonlift, length, speed, toe, arch = env_step(
+                self._state, self._par, self._cfg, out, obs, self._hs, u[0], u[-1])
+            heel = fall == NO_FALL
+            if heel:
+                reason = None
+                self._heights = _new_heights(FootHeights, (toe, arch))
+            elif fall == BAD_ACTION:
+                raise self._action_error(a)
+            else:
+                reason = "non_finite_state" if fall == NON_FINITE else FALL_REASONS.get(fall)
+            terminated = not heel
+            # (one event: the heel strike or the fall, so no other contacts)
             contacts = () if n_ev <= 1 else contacts_in(out, min(n_ev, MAX_EVENTS))
         else:
-            if self._mid:
-                # The stance was simulated up to and past this decision point already; the
-                # action only sets the heights of the foot that lands at its end.
-                start, res, push = self._state, self._pending, _NO_PUSH
-            else:
-                push = self._push() if self.push_prob > 0.0 else _NO_PUSH
-                start = self._state  # after the push
-                res = self._walker.step(start, stance, record=self._record)
-            if self._record:  # what render() draws
-                self._last_result, self._last_start, self._last_heights = res, start, stance
-            fell, reason, duration, energy = res.fell, res.fall_reason, res.duration, \
-                res.energy_lost
-            contacts, n_nonlift, length = res.contacts, res.n_nonlift, res.step_length
-            finite = math.isfinite(float(res.state.sum()))  # one NaN/inf makes the sum so
-            if finite:
-                self._state = res.state
-        if not finite and not fell:
-            fell, reason = True, "non_finite_state"
-        if not math.isfinite(duration):
-            duration = 0.0
-        step_length = speed = extra = alive = 0.0
-        if fell:
+            (obs, heel, terminated, reason, contacts, duration, energy, n_nonlift, length,
+             speed, push) = self._walker_step(action)
+            toe, arch = self._heights
+        if terminated:
             self._fallen = True
-        else:
-            alive = 1.0  # the step ended in a heel strike
-            self._heights = new_heights
-            if self._mid:
-                push = self._push()
-                obs = self._obs(self._simulate_to_decision())
-                if self._pending.fell and self._pending.mid_state is None:
-                    # falls before the next decision point: this env step ends the episode
-                    fell, reason = True, self._pending.fall_reason
-                    self._fallen = True
-            step_length = length
-            if duration > 0.0:
-                speed = step_length / duration
-            if self._extra_key is not None:
-                extra = self._extra_reward(speed)
-        fall = 0.0 - self.fall_penalty if fell else 0.0  # (0.0 - 0.0 is +0.0, not -0.0)
+        extra = 0.0
+        if heel and self._extra_key is not None:
+            extra = self._extra_reward(speed)
+        alive = 1.0 if heel else 0.0  # the step ended in a heel strike
+        fall = 0.0 - self.fall_penalty if terminated else 0.0  # (0.0 - 0.0 is +0.0, not -0.0)
         info = {
             "step_time": duration,
-            "step_length": step_length,
+            "step_length": length,
             "speed": speed,
-            "energy_lost": energy if math.isfinite(energy) else 0.0,
+            "energy_lost": energy,
             "contacts": contacts,
-            "toe_height": self._heights.toe,
-            "arch_height": self._heights.arch,
+            "toe_height": toe,
+            "arch_height": arch,
             "n_nonlift": n_nonlift,
             "slope": self._slope,
-            "fall_reason": reason if fell else None,
+            "fall_reason": reason,
             "push": push,
             "target_gait": self._target is not None,
             "reward_alive": alive,
@@ -699,11 +694,51 @@ class ToeWalkerEnv(gym.Env):
         }
         if self._extra_key is not None:
             info[self._extra_key] = extra
-        if self.render_mode == "human":
+        if self._human:
             self.render()
+        return obs, alive + fall + extra, terminated, False, info
+
+    def _walker_step(self, action):
+        """The step through ``Walker.step``, for mid-stance decisions and rendering. Returns
+        (obs, heel strike?, terminated, fall reason, contacts, duration [s], energy lost [J],
+        pivot switches that would not lift, step length [m], speed [m/s], push)."""
+        new_heights = self._heights_from_action(action)
+        stance = self._heights
+        if self._mid:
+            # The stance was simulated up to and past this decision point already; the
+            # action only sets the heights of the foot that lands at its end.
+            start, res, push = self._state, self._pending, _NO_PUSH
+        else:
+            push = self._push() if self.push_prob > 0.0 else _NO_PUSH
+            start = self._state  # after the push
+            res = self._walker.step(start, stance, record=self._record)
+        if self._record:  # what render() draws
+            self._last_result, self._last_start, self._last_heights = res, start, stance
+        finite = math.isfinite(float(res.state.sum()))  # one NaN/inf makes the sum so
+        if finite:
+            self._state = res.state
+        heel = finite and not res.fell
+        reason = None if heel else (res.fall_reason if res.fell else "non_finite_state")
+        terminated = not heel
+        duration = res.duration if math.isfinite(res.duration) else 0.0
+        energy = res.energy_lost if math.isfinite(res.energy_lost) else 0.0
+        length = speed = 0.0
+        obs = None
+        if heel:
+            self._set_heights(new_heights)
+            length = res.step_length
+            if duration > 0.0:
+                speed = length / duration
+            if self._mid:
+                push = self._push()
+                obs = self._obs(self._simulate_to_decision())
+                if self._pending.fell and self._pending.mid_state is None:
+                    # falls before the next decision point: this env step ends the episode
+                    terminated, reason = True, self._pending.fall_reason
         if obs is None:
             obs = self._obs(self._state)
-        return obs, alive + fall + extra, fell, False, info
+        return (obs, heel, terminated, reason, res.contacts, duration, energy, res.n_nonlift,
+                length, speed, push)
 
     def _extra_reward(self, speed: float) -> float:
         """The reward part besides alive and fall, for a step that ended in a heel strike."""
