@@ -262,6 +262,18 @@ EV_ROW = 14
 OUT_SIZE = O_EV + MAX_EVENTS * EV_ROW
 
 
+@_jit
+def contact_key(out, n_ev):
+    """The contacts of a step whose output buffer is ``out`` and which had ``n_ev`` events
+    (every event before the last, the heel strike or the fall, is a contact; the buffer
+    keeps the first MAX_EVENTS) as one int: the event codes + 1, 4 bits each, the first
+    contact in the lowest bits; 0 when there were none."""
+    key = 0
+    for i in range(min(n_ev, MAX_EVENTS) - 2, -1, -1):
+        key = (key << 4) | (int(out[O_EV + i * EV_ROW]) + 1)
+    return key
+
+
 def no_record() -> tuple:
     """``walk_step``'s five recording buffers (``rec_t, rec_y, rec_n, rec_pivot, rec_pw``),
     empty: no dense trajectory is kept."""
@@ -352,5 +364,5 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         return code
 
 
-__all__ = ["walk_step", "no_record", "fill_offsets", "integrate_phase", "EV_FAILURE",
+__all__ = ["walk_step", "no_record", "fill_offsets", "contact_key", "integrate_phase", "EV_FAILURE",
            "MAX_EVENTS", "OUT_SIZE", "HEEL", "P_PLANAR"]

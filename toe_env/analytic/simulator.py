@@ -24,7 +24,7 @@ import numpy as np
 
 from . import dynamics as dyn
 from .integrator import (EV_FAILURE, EV_ROW, MAX_EVENTS, O_EV, O_HEEL, O_MID, O_Y,
-                         OUT_SIZE, fill_offsets, no_record, walk_step)
+                         OUT_SIZE, contact_key, fill_offsets, no_record, walk_step)
 from .params import (PAPER_SLOPE, FootHeights, InvalidParameterError, WalkerParams,
                      validate_state)
 
@@ -80,19 +80,22 @@ def contact_offsets(params: WalkerParams, heights: FootHeights) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=64)
-def _contact_names(codes: tuple[float, ...]) -> tuple[str, ...]:
-    """("toe", "arch", ...) of a sequence of contact event codes."""
-    return tuple(EVENT_KINDS[int(c)].split("_")[0] for c in codes)
+@functools.lru_cache(maxsize=256)
+def contact_names(key: int) -> tuple[str, ...]:
+    """("toe", "arch", ...): the contacts packed in ``key`` by
+    :func:`~toe_env.analytic.integrator.contact_key`, in order."""
+    names = []
+    while key:
+        names.append(EVENT_KINDS[(key & 15) - 1].split("_")[0])
+        key >>= 4
+    return tuple(names)
 
 
 def contacts_in(out: np.ndarray, n_ev: int) -> tuple[str, ...]:
     """Which extra contacts (a subset of "toe", "arch", in order) a step whose
     ``walk_step`` output buffer is ``out`` and which had ``n_ev`` events made: every event
     before the last (the heel strike or the fall) is a contact."""
-    if n_ev <= 1:
-        return ()
-    return _contact_names(tuple(out[O_EV:O_EV + (n_ev - 1) * EV_ROW:EV_ROW].tolist()))
+    return contact_names(contact_key(out, n_ev)) if n_ev > 1 else ()
 
 
 class StepResult:

@@ -21,7 +21,7 @@ import numpy as np
 
 from toe_env.analytic.dynamics import G_HEEL
 from toe_env.analytic.integrator import (O_HEEL, O_LOST, O_NEV, O_NONLIFT, O_T, O_Y,
-                                         fill_offsets, walk_step)
+                                         contact_key, fill_offsets, walk_step)
 
 # Layout of the configuration array ``cfg`` (float64, one per env and slope).
 C_RTOL, C_ATOL, C_LFX, C_W = 0, 1, 2, 3
@@ -115,7 +115,7 @@ def env_step(state, par, cfg, out, obs, heights, u_toe, u_arch):
     the new state with them; otherwise (a fall, or a non-finite state) it is the state the
     step ended in (finite) or began in (non-finite), with the old heights.
 
-    Returns (fall code, number of events, duration [s], energy lost [J], pivot switches
+    Returns (fall code, the contacts as ``contact_key`` packs them, duration [s], energy lost [J], pivot switches
     that would not lift, step length [m], speed [m/s], toe, arch): the fall code is
     ``NO_FALL`` after a heel strike, ``walk_step``'s end code at a fall, ``NON_FINITE``
     for a heel strike into a non-finite state; duration and energy are 0 when not finite;
@@ -154,5 +154,5 @@ def env_step(state, par, cfg, out, obs, heights, u_toe, u_arch):
             speed = length / duration
     toe = None if math.isnan(heights[0]) else heights[0]
     arch = None if math.isnan(heights[1]) else heights[1]
-    return (fall, int(out[O_NEV]), duration, energy, int(out[O_NONLIFT]), length, speed,
+    return (fall, contact_key(out, int(out[O_NEV])), duration, energy, int(out[O_NONLIFT]), length, speed,
             toe, arch)

@@ -21,8 +21,8 @@ from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, FootHeights
                               InvalidParameterError, Walker, WalkerParams, validate_state)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
-from toe_env.analytic.integrator import MAX_EVENTS, OUT_SIZE
-from toe_env.analytic.simulator import FALL_REASONS, contacts_in
+from toe_env.analytic.integrator import OUT_SIZE
+from toe_env.analytic.simulator import FALL_REASONS, contact_names
 
 from ._core import BAD_ACTION, NO_FALL, NON_FINITE, env_step, make_config, observe
 
@@ -577,8 +577,10 @@ class ToeWalkerEnv(gym.Env):
                 None if self._toe_out else (self._toe_lo, self._toe_half),
                 None if self._arch_out else (self._arch_lo, self._arch_half), self.params.m_h)
             self._par = self._walker.par
-        self._set_heights(self._parse_heights(options["heights"], "options['heights']")
-                          if "heights" in options else self.init_heights)
+        heights = (self._parse_heights(options["heights"], "options['heights']")
+                   if "heights" in options else self.init_heights)
+        if heights is not self._heights:
+            self._set_heights(heights)
 
         self._target = self._gait(slope, self._heights) if self.reward_mode == "gait_tracking" \
             else None
@@ -651,9 +653,8 @@ class ToeWalkerEnv(gym.Env):
                 self._heights_from_action(a)  # (a bad action raises before the push)
                 push = self._push()
             obs = np.empty(self._obs_len, _F32)
-            out = self._out  # one buffer, reused: read here, before the next step
-            fall, n_ev, duration, energy, n_nonlift, length, speed, toe, arch = env_step(
-                self._state, self._par, self._cfg, out, obs, self._hs, u[0], u[-1])
+            fall, ckey, duration, energy, n_nonlift, length, speed, toe, arch = env_step(
+                self._state, self._par, self._cfg, self._out, obs, self._hs, u[0], u[-1])
             heel = fall == NO_FALL
             if heel:
                 reason = None
@@ -663,8 +664,7 @@ class ToeWalkerEnv(gym.Env):
             else:
                 reason = "non_finite_state" if fall == NON_FINITE else FALL_REASONS.get(fall)
             terminated = not heel
-            # (one event: the heel strike or the fall, so no other contacts)
-            contacts = () if n_ev <= 1 else contacts_in(out, min(n_ev, MAX_EVENTS))
+            contacts = contact_names(ckey) if ckey else ()
         else:
             (obs, heel, terminated, reason, contacts, duration, energy, n_nonlift, length,
              speed, push) = self._walker_step(action)
