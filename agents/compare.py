@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .conditions import DEFAULT_ENV, evaluation_set
-from .evaluate import make_env, rollout, run_policy, summarise, write_results, format_table
+from .evaluate import make_env, rollout, run_policy, write_results, format_table
 from .policies import (FixedHeights, SB3Policy, SlopeScheduledHeights, env_kwargs_for,
                        load_heights_json, no_toe_policy, paper_policy)
 from .train import command_line, train, versions
@@ -231,7 +231,6 @@ def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, tim
              "## All slopes", "", format_table(rows, "all"), "## Per slope bin", ""]
     for b in cset.bins:
         lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
-    g = tuned["global"]
     lines += ["## Hand-tuned heights", "", summary_line(tuned), "",
               "Per slope bin: " + "; ".join(
                   f"bin {p['bin']}: toe {1000 * p['toe']:.2f} mm"

@@ -83,7 +83,7 @@ class LQRPolicy:
         from toe_env.analytic import FootHeights, Walker
         from toe_env.analytic.analysis import arch_continuation, k_continuation
         from toe_env.analytic.control import ControlError, StepToStepLQR
-        from toe_env.analytic.gait import GaitNotFound, find_gait
+        from toe_env.analytic.gait import GaitNotFound
 
         u = env.unwrapped
         params = u.params

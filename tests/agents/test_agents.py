@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -13,7 +12,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import toe_env
 from agents import conditions as C
 from agents import evaluate as E
 from agents import policies as P

@@ -1,10 +1,8 @@
 """The symbolic derivation, the generated code, and the paper's Appendix, term by term."""
 
-import math
 import random
 
 import numpy as np
-import pytest
 import sympy as sp
 
 from toe_env.analytic import _generated, derive

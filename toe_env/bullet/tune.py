@@ -16,7 +16,6 @@ This is a tool for the developer, not used by the env.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import multiprocessing as mp

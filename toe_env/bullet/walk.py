@@ -31,7 +31,7 @@ from toe_env.bullet.params import SimParams, TreadmillParams, WalkerParams
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.treadmill import Treadmill
 from toe_env.bullet.urdf_gen import treadmill_urdf
-from toe_env.bullet.walker import PINS, SIDE_NAMES, LaunchState, Walker
+from toe_env.bullet.walker import SIDE_NAMES, LaunchState, Walker
 
 OTHER = {"left": "right", "right": "left"}
 

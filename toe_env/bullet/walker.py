@@ -21,7 +21,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from toe_env.bullet.params import ParameterError, SimParams, WalkerParams
+from toe_env.bullet.params import ParameterError, WalkerParams
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.urdf_gen import SIDES, foot_geometry, walker_urdf
 

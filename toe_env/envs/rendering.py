@@ -93,7 +93,7 @@ class WalkerRenderer:
              title: str) -> np.ndarray | None:
         """Draw the hip path (slope frame, (n, 3)) and the stick figure of ``frames[-1]``
         (earlier frames faint). Returns an RGB uint8 array (H, W, 3) in rgb_array mode."""
-        fig = self._figure()
+        self._figure()
         side, front = self._axes
         for ax in (side, front):
             ax.clear()

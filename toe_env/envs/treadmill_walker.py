@@ -18,7 +18,7 @@ from gymnasium import spaces
 
 from toe_env.bullet.params import SimParams, TreadmillParams, WalkerParams
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
-from toe_env.bullet.walk import OTHER, TreadmillWalk
+from toe_env.bullet.walk import TreadmillWalk
 from toe_env.bullet.walker import LaunchState
 
 OBS_NAMES: tuple[str, ...] = (
