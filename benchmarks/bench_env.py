@@ -54,11 +54,16 @@ from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.simulator import contact_offsets
 from toe_env.envs import toe_walker
 
-SCENARIOS = ("planar-gait", "planar-random", "3d-paper")
+SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "planar-default", "3d-default")
 
 
 def scenario(name: str, n: int):
     """The env, its reset options and the ``n`` actions of the scenario."""
+    if name.endswith("-default"):  # registered defaults: a new slope at every reset
+        env = gym.make("ToeWalkerPlanar-v0" if name.startswith("planar") else "ToeWalker-v0")
+        rng = np.random.default_rng(0)
+        return env, None, list(rng.uniform(-1.0, 1.0, (n, *env.action_space.shape))
+                                .astype(np.float32))
     if name.startswith("planar"):
         env = gym.make("ToeWalkerPlanar-v0")
         options = {"slope": 0.009}
@@ -105,32 +110,33 @@ def paired_loop(env, options, actions, calls) -> tuple[float, float]:
 
 
 def raw_inputs(env, options, actions):
-    """The (state, heights) sequence the env's physics sees."""
+    """The (walker, state, heights) sequence the env's physics sees: one ``Walker`` per
+    slope, made beforehand."""
     u = env.unwrapped
     env.reset(seed=0, options=options)
-    seq = []
+    seq, walkers = [], {}
     for action in actions:
-        seq.append((u._state.copy(), u._heights))
+        if u._slope not in walkers:
+            walkers[u._slope] = Walker(u.params, u._slope)
+        seq.append((walkers[u._slope], u._state.copy(), u._heights))
         _, _, term, trunc, _ = env.step(action)
         if term or trunc:
             env.reset(options=options)
-    return u.params, options["slope"], seq
+    return seq
 
 
-def walker_loop(params, slope, seq) -> float:
-    walker = Walker(params, slope)
+def walker_loop(seq) -> float:
     t0 = time.perf_counter()
-    for state, heights in seq:
+    for walker, state, heights in seq:
         walker.step(state, heights)
     return time.perf_counter() - t0
 
 
-def kernel_inputs(params, slope, seq):
-    """The compiled step map's arguments for each (state, heights) of ``seq``."""
-    walker = Walker(params, slope)
+def kernel_inputs(seq):
+    """The compiled step map's arguments for each (walker, state, heights) of ``seq``."""
     rec = (*no_record(), np.zeros(3), np.empty(OUT_SIZE))  # one output buffer, as the env
-    return [(state, walker.par, contact_offsets(params, heights), walker.rtol, walker.atol,
-             *rec) for state, heights in seq]
+    return [(state, w.par, contact_offsets(w.params, heights), w.rtol, w.atol, *rec)
+            for w, state, heights in seq]
 
 
 def kernel_loop(calls) -> float:
@@ -152,8 +158,8 @@ def breakdown(n: int, repeats: int) -> None:
       of a stored output.
     """
     env, options, actions = scenario("planar-gait", n)
-    params, slope, seq = raw_inputs(env, options, actions)
-    calls = kernel_inputs(params, slope, seq)
+    seq = raw_inputs(env, options, actions)
+    calls = kernel_inputs(seq)
     inner = [0.0]
     compiled = toe_walker.env_step
 
@@ -192,8 +198,7 @@ def breakdown(n: int, repeats: int) -> None:
     finally:
         toe_walker.env_step = compiled
 
-    walker = Walker(params, slope)
-    state, heights = seq[0]
+    walker, state, heights = seq[0]
     sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored_out)
     try:
         rows["Walker.step Python layer"] = [
@@ -218,6 +223,7 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--cpu", type=int, default=None, help="pin the process to this core")
+    ap.add_argument("--scenarios", nargs="+", choices=SCENARIOS, default=list(SCENARIOS))
     ap.add_argument("--breakdown", action="store_true",
                     help="only print where a planar-gait step's time goes")
     args = ap.parse_args(argv)
@@ -231,18 +237,18 @@ def main(argv=None) -> None:
     print(f"{'scenario':<14} {'env steps/s':>12} {'kernel steps/s':>15} {'overhead':>9} "
           f"{'env cost/step':>14} {'best ratio':>11} {'Walker.step/s':>14} "
           f"{'env vs Walker':>14}")
-    for name in SCENARIOS:
+    for name in args.scenarios:
         env, options, actions = scenario(name, args.steps)
-        params, slope, seq = raw_inputs(env, options, actions)
-        calls = kernel_inputs(params, slope, seq)
+        seq = raw_inputs(env, options, actions)
+        calls = kernel_inputs(seq)
         paired_loop(env, options, actions[:50], calls[:50])  # warm up (numba cache: disk)
-        walker_loop(params, slope, seq[:50])
+        walker_loop(seq[:50])
         t_env, t_walker, t_kernel, paired = [], [], [], []
         for _ in range(args.repeats):
             paired.append(paired_loop(env, options, actions, calls))
             t_env.append(env_loop(env, options, actions))
             t_kernel.append(kernel_loop(calls))
-            t_walker.append(walker_loop(params, slope, seq))
+            t_walker.append(walker_loop(seq))
         pe, pk = np.array(paired).T
         overhead = float(np.median(pe / pk - 1.0))
         cost_us = float(np.median(pe - pk)) / args.steps * 1e6

@@ -45,3 +45,20 @@ def test_each_step_owns_its_result():
     again = pickle.loads(pickle.dumps(first))
     assert again.contacts == first.contacts and again.mid_time == first.mid_time
     assert [e.kind for e in again.events] == [e.kind for e in first.events]
+
+
+def test_with_slope_is_a_new_walker_on_that_slope():
+    """``Walker.with_slope`` (no validation again) steps exactly like a new Walker, and
+    leaves the walker it came from alone."""
+    base = Walker(WalkerParams(), 0.02)
+    other = base.with_slope(0.027)
+    fresh = Walker(WalkerParams(), 0.027)
+    np.testing.assert_array_equal(other.par, fresh.par)
+    assert other.slope == 0.027 and base.slope == 0.02 and other.par is not base.par
+    heights = FootHeights(toe=0.0089395, arch=None)
+    a, b = other.step(PAPER_INITIAL_STATE, heights), fresh.step(PAPER_INITIAL_STATE, heights)
+    np.testing.assert_array_equal(a.state, b.state)
+    assert a.duration == b.duration and a.contacts == b.contacts
+    np.testing.assert_array_equal(base.par, Walker(WalkerParams(), 0.02).par)
+    with pytest.raises(Exception, match="slope"):
+        base.with_slope(0.6)

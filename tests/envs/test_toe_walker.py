@@ -13,7 +13,8 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import toe_env
-from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, WalkerParams
+from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, Walker, WalkerParams
+from toe_env.analytic.gait import find_gait
 from toe_env.envs.toe_walker import ToeWalkerEnv
 
 INFO_KEYS = {"step_time", "step_length", "speed", "energy_lost", "contacts", "toe_height",
@@ -196,6 +197,21 @@ def test_planar_gait_walks_until_truncation():
     for _ in range(5):
         _, _, term, trunc, _ = raw.step(np.array([1.0], np.float32))
         assert not trunc
+
+
+def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
+    """The registered planar env starts every episode on the gait of its drawn slope,
+    from the slope range's gait family: no Newton search per slope."""
+    env = gym.make("ToeWalkerPlanar-v0")
+    u = env.unwrapped
+    for seed in range(4):
+        _, info = env.reset(seed=seed)
+        assert info["initial_state_source"] == "gait"
+        gait = find_gait(Walker(u.params, info["slope"]), u._heights)
+        np.testing.assert_allclose(u._state, gait.state, rtol=0, atol=1e-9)
+    assert len(u._gait_cache) == 0  # (the per-slope search's cache)
+    _, info = env.reset(options={"slope": 0.003})  # outside the range: Newton at the slope
+    assert info["initial_state_source"] == "gait" and len(u._gait_cache) == 1
 
 
 def test_3d_gait_initial_state_falls_back_cleanly():

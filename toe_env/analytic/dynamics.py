@@ -25,8 +25,12 @@ import math
 import numba as nb
 import numpy as np
 
-from . import _generated
-from .params import InvalidParameterError, WalkerParams
+from ._cache import drop_stale_cache
+
+drop_stale_cache()  # before the first compiled function (see _cache.py)
+
+from . import _generated  # noqa: E402
+from .params import InvalidParameterError, WalkerParams  # noqa: E402
 
 # Packed parameter layout.
 (P_L, P_K, P_G, P_GAM, P_PLANAR, P_HIPMIN, P_THMARGIN, P_ALMAX, P_TMAX, P_MH, P_GX,
@@ -53,16 +57,22 @@ def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
     par[P_L] = params.l
     par[P_K] = 0.0 if params.planar else params.k
     par[P_G] = params.g
-    par[P_GAM] = gamma
     par[P_PLANAR] = 1.0 if params.planar else 0.0
     par[P_HIPMIN] = params.hip_height_min_frac
     par[P_THMARGIN] = params.theta_margin
     par[P_ALMAX] = params.alpha_max
     par[P_TMAX] = params.max_step_time
     par[P_MH] = params.m_h
-    par[P_GX] = params.g * math.sin(gamma)   # gravity's slope-frame components [m/s^2]
-    par[P_GZ] = params.g * math.cos(gamma)
+    set_slope(par, gamma)
     return par
+
+
+def set_slope(par: np.ndarray, gamma: float) -> None:
+    """Write the slope [rad] and gravity's slope-frame components [m/s^2] into ``par``
+    (gamma checked by :func:`model_array`)."""
+    par[P_GAM] = gamma
+    par[P_GX] = par[P_G] * math.sin(gamma)
+    par[P_GZ] = par[P_G] * math.cos(gamma)
 
 
 @_jit

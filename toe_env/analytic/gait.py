@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from .params import FootHeights, NO_TOE, WalkerParams
@@ -165,3 +166,95 @@ def find_gait(walker: Walker, heights: FootHeights = NO_TOE, guess=None, tol: fl
                 step_length=res.step_length, energy_lost=res.energy_lost,
                 contacts=res.contacts, residual=residual, iterations=it,
                 slope=walker.slope, planar=bool(walker.params.planar))
+
+
+@nb.njit(cache=True, nogil=True)
+def _clenshaw(coef, t, idx, out):
+    """``out[idx[j]] = sum_k coef[k, j] T_k(t)`` (Chebyshev polynomials T_k, Clenshaw's
+    sum)."""
+    n, m = coef.shape
+    for j in range(m):
+        b1 = 0.0
+        b2 = 0.0
+        for k in range(n - 1, 0, -1):
+            b1, b2 = 2.0 * t * b1 - b2 + coef[k, j], b1
+        out[idx[j]] = t * b1 - b2 + coef[0, j]
+
+
+class GaitFamily:
+    """The period-one gaits of one walker and stance heights over a slope interval, as a
+    Chebyshev interpolant of the fixed point in the slope.
+
+    The fixed point is a smooth function of the slope wherever the gait's contacts do not
+    change, so a Chebyshev interpolant through ``n_nodes`` gaits found by Newton
+    (:func:`find_gait`, each started from its neighbour's, or from Garcia's estimate if
+    Newton fails from there) gives the fixed point at any
+    slope of the interval without a search. The interpolant is checked when it is made:
+    at the ``n_nodes - 1`` slopes halfway between the nodes its state must be a fixed
+    point to ``check_tol`` (the largest ``|P(x) - x|`` of one step, rad and rad/s); if it
+    is not (the contacts change within the interval, or no gait exists somewhere in it),
+    :class:`GaitNotFound` is raised and per-slope Newton is the way.
+
+    Args:
+        params: the walker's parameters.
+        heights: the stance heights the gait walks on (those of every stance).
+        slopes: (lowest, highest) slope [rad], lowest < highest.
+        n_nodes: interpolation nodes (Chebyshev points of the second kind, ends included).
+        tol: Newton's tolerance at the nodes (:func:`find_gait`).
+        check_tol: the check's tolerance at the midpoints.
+
+    Attributes:
+        nodes: the slopes of the nodes [rad], ascending.
+        residual: the largest ``|P(x) - x|`` the check found.
+    """
+
+    def __init__(self, params: WalkerParams, heights: FootHeights,
+                 slopes: tuple[float, float], n_nodes: int = 16, tol: float = 1e-10,
+                 check_tol: float = 1e-9):
+        lo, hi = (float(v) for v in slopes)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"slopes must be finite with lowest < highest, got {slopes!r}")
+        if int(n_nodes) != n_nodes or n_nodes < 2:
+            raise ValueError(f"n_nodes must be an integer >= 2, got {n_nodes!r}")
+        if not (check_tol > 0.0 and math.isfinite(check_tol)):
+            raise ValueError(f"check_tol must be finite and > 0, got {check_tol!r}")
+        n = int(n_nodes)
+        self.params, self.heights, self.lo, self.hi = params, heights, lo, hi
+        self._mid, self._half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        t = np.cos(np.pi * np.arange(n - 1, -1, -1) / (n - 1))  # -1 .. 1
+        self.nodes = self._mid + self._half * t
+        walker = Walker(params, float(self.nodes[0]))
+        self._idx = reduced_index(walker)
+        xs, guess = [], None
+        for slope in self.nodes:
+            at = walker.with_slope(float(slope))
+            try:  # from the neighbour's gait, else from Garcia's estimate
+                gait = find_gait(at, heights, guess=guess, tol=tol)
+            except GaitNotFound:
+                if guess is None:
+                    raise
+                gait = find_gait(at, heights, tol=tol)
+            guess = gait.state
+            xs.append(gait.state[self._idx])
+        self._coef = np.ascontiguousarray(np.polynomial.chebyshev.chebfit(t, np.array(xs),
+                                                                          n - 1))
+        self.residual = 0.0
+        for k in range(n - 1):
+            slope = self._mid + self._half * math.cos(math.pi * (k + 0.5) / (n - 1))
+            x = self.state(slope)[self._idx]
+            fx, fell = step_map(walker.with_slope(slope), x, heights)
+            r = math.inf if fell else float(np.max(np.abs(fx - x)))
+            self.residual = max(self.residual, r)
+            if not r <= check_tol:
+                raise GaitNotFound(
+                    f"the interpolated gait at slope {slope:.6g} rad is no fixed point: "
+                    f"|P(x) - x| = {r:.3g} > {check_tol:.3g} ({n} nodes over [{lo}, {hi}] rad)")
+
+    def state(self, slope: float) -> np.ndarray:
+        """The post-strike fixed point (6,) at ``slope`` [rad], within the interval."""
+        if not self.lo <= slope <= self.hi:
+            raise ValueError(f"slope {slope!r} rad is outside the family's interval "
+                             f"[{self.lo}, {self.hi}] rad")
+        y = np.zeros(6)
+        _clenshaw(self._coef, (slope - self._mid) / self._half, self._idx, y)
+        return y

@@ -261,7 +261,20 @@ class Walker:
         self._empty = no_record()
 
     def with_slope(self, slope: float) -> "Walker":
-        return Walker(self.params, slope, self.rtol, self.atol)
+        """The same walker (parameters, tolerances) on another slope [rad]. Cheaper than a
+        new ``Walker``: the parameters are not validated again."""
+        gamma = float(slope)
+        if not math.isfinite(gamma) or abs(gamma) >= 0.5:
+            dyn.model_array(self.params, gamma)  # raises the slope's error
+        w = Walker.__new__(Walker)
+        w.__dict__.update(self.__dict__)  # (the empty recording buffers are never read)
+        w.slope = gamma
+        w.par = self.par.copy()
+        dyn.set_slope(w.par, gamma)
+        w._start = np.zeros(3)
+        w._off_key = None
+        w._off = np.empty((3, 3))
+        return w
 
     def offsets(self, heights: FootHeights) -> np.ndarray:
         return contact_offsets(self.params, heights)

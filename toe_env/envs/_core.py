@@ -28,14 +28,15 @@ C_RTOL, C_ATOL, C_LFX, C_W = 0, 1, 2, 3
 C_N = 4            # number of state entries observed (6, or 4 for the planar model)
 C_TOE_TOP = 5      # what a retracted toe shows in the observation [m]
 C_ARCH_TOP = 6     # what a retracted arch shows, or NaN: no arch entry
-C_SLOPE = 7        # the slope [rad], or NaN: no slope entry
+C_SLOPE = 7        # the slope [rad] (set_slope)
 C_PICK = 8         # (6,) which state entries, in order
 C_LO = 14          # (6,) their lower bounds
 C_HI = 20          # (6,) their upper bounds
 C_TOE_LO, C_TOE_HALF = 26, 27    # toe height = lo + half * (u + 1) [m]; NaN: retracted
 C_ARCH_LO, C_ARCH_HALF = 28, 29  # the same for the arch
 C_MH = 30          # hip mass [kg]
-C_SIZE = 31
+C_OBS_SLOPE = 31   # 1: the observation ends with the slope, 0: it has no slope entry
+C_SIZE = 32
 
 #: ``env_step``'s fall code after a heel strike with a finite state.
 NO_FALL = -1
@@ -46,11 +47,12 @@ BAD_ACTION = -3
 
 
 def make_config(rtol: float, atol: float, l_fx: float, w: float, pick, bounds,
-                toe_top: float, arch_top: float | None, slope: float | None,
+                toe_top: float, arch_top: float | None, observe_slope: bool,
                 toe_scale: tuple[float, float] | None, arch_scale: tuple[float, float] | None,
                 m_h: float) -> np.ndarray:
     """The ``cfg`` array of :func:`env_step`. ``bounds``: (low, high) of each observed
-    state entry; ``arch_top`` / ``slope`` None when the observation has no such entry;
+    state entry; ``arch_top`` None when the observation has no arch entry; the slope is
+    set by :func:`set_slope`;
     ``toe_scale`` / ``arch_scale``: (lowest height, half the range) [m] that an action
     value in [-1, 1] is rescaled to, None when that pin is retracted."""
     cfg = np.full(C_SIZE, math.nan)
@@ -58,7 +60,7 @@ def make_config(rtol: float, atol: float, l_fx: float, w: float, pick, bounds,
     cfg[C_RTOL], cfg[C_ATOL], cfg[C_LFX], cfg[C_W], cfg[C_N] = rtol, atol, l_fx, w, n
     cfg[C_TOE_TOP] = toe_top
     cfg[C_ARCH_TOP] = math.nan if arch_top is None else arch_top
-    cfg[C_SLOPE] = math.nan if slope is None else slope
+    cfg[C_OBS_SLOPE] = 1.0 if observe_slope else 0.0
     cfg[C_PICK:C_PICK + n] = pick
     cfg[C_LO:C_LO + n] = [lo for lo, _ in bounds]
     cfg[C_HI:C_HI + n] = [hi for _, hi in bounds]
@@ -68,6 +70,11 @@ def make_config(rtol: float, atol: float, l_fx: float, w: float, pick, bounds,
         cfg[C_ARCH_LO], cfg[C_ARCH_HALF] = arch_scale
     cfg[C_MH] = m_h
     return cfg
+
+
+def set_slope(cfg: np.ndarray, slope: float) -> None:
+    """Set the slope [rad] that ``cfg``'s observations show (if they show it)."""
+    cfg[C_SLOPE] = slope
 
 
 _jit = nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -88,7 +95,7 @@ def observe(state, cfg, toe, arch, obs):
     if not math.isnan(cfg[C_ARCH_TOP]):
         n += 1
         obs[n] = cfg[C_ARCH_TOP] if math.isnan(arch) else arch
-    if not math.isnan(cfg[C_SLOPE]):
+    if cfg[C_OBS_SLOPE] != 0.0:
         obs[n + 1] = cfg[C_SLOPE]
 
 
@@ -115,8 +122,9 @@ def env_step(state, par, cfg, out, obs, heights, u_toe, u_arch):
     the new state with them; otherwise (a fall, or a non-finite state) it is the state the
     step ended in (finite) or began in (non-finite), with the old heights.
 
-    Returns (fall code, the contacts as ``contact_key`` packs them, duration [s], energy lost [J], pivot switches
-    that would not lift, step length [m], speed [m/s], toe, arch): the fall code is
+    Returns (fall code, the contacts as ``contact_key`` packs them, duration [s], energy
+    lost [J], pivot switches that would not lift, step length [m], speed [m/s], toe,
+    arch): the fall code is
     ``NO_FALL`` after a heel strike, ``walk_step``'s end code at a fall, ``NON_FINITE``
     for a heel strike into a non-finite state; duration and energy are 0 when not finite;
     step length and speed are 0 at a fall; toe and arch are the stance heights after the
@@ -154,5 +162,5 @@ def env_step(state, par, cfg, out, obs, heights, u_toe, u_arch):
             speed = length / duration
     toe = None if math.isnan(heights[0]) else heights[0]
     arch = None if math.isnan(heights[1]) else heights[1]
-    return (fall, contact_key(out, int(out[O_NEV])), duration, energy, int(out[O_NONLIFT]), length, speed,
-            toe, arch)
+    return (fall, contact_key(out, int(out[O_NEV])), duration, energy, int(out[O_NONLIFT]),
+            length, speed, toe, arch)

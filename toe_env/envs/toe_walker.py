@@ -10,6 +10,7 @@ See :class:`ToeWalkerEnv` and ``docs/env.md``.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -20,11 +21,12 @@ from gymnasium import spaces
 from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, FootHeights,
                               InvalidParameterError, Walker, WalkerParams, validate_state)
 from toe_env.analytic import dynamics as dyn
-from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitNotFound, find_gait
+from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitFamily, GaitNotFound, find_gait
 from toe_env.analytic.integrator import OUT_SIZE
 from toe_env.analytic.simulator import FALL_REASONS, contact_names
 
-from ._core import BAD_ACTION, NO_FALL, NON_FINITE, env_step, make_config, observe
+from ._core import (BAD_ACTION, NO_FALL, NON_FINITE, env_step, make_config, observe,
+                    set_slope)
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
@@ -40,6 +42,18 @@ DEFAULT_SLOPE_RANGE_PLANAR = (0.004, 0.012)
 SLOPE_LIMIT = 0.5
 
 _GAIT_CACHE_SIZE = 128
+_MISSING = object()
+
+
+@functools.lru_cache(maxsize=16)
+def _gait_family(params: WalkerParams, heights: FootHeights, lo: float,
+                 hi: float) -> GaitFamily | None:
+    """The gaits over a slope range (one family per process for all envs alike), or None
+    where they cannot be interpolated (then each slope gets its own Newton search)."""
+    try:
+        return GaitFamily(params, heights, (lo, hi))
+    except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+        return None
 _NO_PUSH = (0.0, 0.0)
 _NAN = math.nan
 _F32 = np.float32
@@ -412,12 +426,13 @@ class ToeWalkerEnv(gym.Env):
 
         # Episode state.
         self._gait_cache: dict[tuple, Gait | None] = {}
+        self._families: dict[FootHeights, GaitFamily | None] = {}  # (from _gait_family)
         self._walker: Walker | None = None
         self._slope = 0.5 * (lo + hi)
         self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
         self._hs = np.empty(2)  # the stance heights [m] as the compiled step reads them
         self._set_heights(self.init_heights)
-        self._target: Gait | None = None
+        self._target: np.ndarray | None = None  # the gait tracked (its post-strike state)
         self._fallen = True  # no episode yet: step() needs a reset() first
         self._last_result = None
         self._last_start = None
@@ -511,6 +526,20 @@ class ToeWalkerEnv(gym.Env):
                               f"got shape {a.shape}")
         return ValueError(f"action must be finite real numbers, got {a.tolist()}")
 
+    def _gait_state(self, slope: float, heights: FootHeights) -> np.ndarray | None:
+        """The post-strike state of the periodic gait at ``slope`` on ``heights``, or None
+        if none was found: from the slope range's gait family where it has one (no
+        search), else from Newton at this slope."""
+        lo, hi = self.slope_range
+        if lo < hi and lo <= slope <= hi:
+            family = self._families.get(heights, _MISSING)
+            if family is _MISSING:
+                family = self._families[heights] = _gait_family(self.params, heights, lo, hi)
+            if family is not None:
+                return family.state(slope)
+        gait = self._gait(slope, heights)
+        return None if gait is None else gait.state
+
     def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
         key = (slope, heights.toe, heights.arch)
         if key not in self._gait_cache:
@@ -568,22 +597,25 @@ class ToeWalkerEnv(gym.Env):
             slope = float(self.np_random.uniform(*self.slope_range))
         self._slope = slope
         if self._walker is None or self._walker.slope != slope:  # one Walker per slope
-            self._walker = Walker(self.params, slope)
-            self._cfg = make_config(
-                self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
-                self._idx, self._obs_state_bounds, self._toe_range[1],
-                self._arch_range[1] if self.use_arch else None,
-                slope if self.observe_slope else None,
-                None if self._toe_out else (self._toe_lo, self._toe_half),
-                None if self._arch_out else (self._arch_lo, self._arch_half), self.params.m_h)
+            self._walker = Walker(self.params, slope) if self._walker is None \
+                else self._walker.with_slope(slope)
             self._par = self._walker.par
+            if self._cfg is None:
+                self._cfg = make_config(
+                    self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
+                    self._idx, self._obs_state_bounds, self._toe_range[1],
+                    self._arch_range[1] if self.use_arch else None, self.observe_slope,
+                    None if self._toe_out else (self._toe_lo, self._toe_half),
+                    None if self._arch_out else (self._arch_lo, self._arch_half),
+                    self.params.m_h)
+            set_slope(self._cfg, slope)
         heights = (self._parse_heights(options["heights"], "options['heights']")
                    if "heights" in options else self.init_heights)
         if heights is not self._heights:
             self._set_heights(heights)
 
-        self._target = self._gait(slope, self._heights) if self.reward_mode == "gait_tracking" \
-            else None
+        self._target = self._gait_state(slope, self._heights) \
+            if self.reward_mode == "gait_tracking" else None
         if "state" in options:
             st = np.asarray(options["state"], dtype=float)
             if self.planar and st.shape == (4,):
@@ -599,9 +631,9 @@ class ToeWalkerEnv(gym.Env):
             source = self.initial_state
             state = None
             if self.initial_state == "gait":
-                gait = self._gait(slope, self._heights)
+                gait = self._gait_state(slope, self._heights)
                 if gait is not None:
-                    state = gait.state.copy()
+                    state = gait.copy()
                 else:
                     source = "paper_fallback"
             if state is None:
@@ -745,7 +777,7 @@ class ToeWalkerEnv(gym.Env):
         if self._extra_key == "reward_tracking":
             if self._target is None:
                 return 0.0
-            d = (self._state - self._target.state)[self._idx]
+            d = (self._state - self._target)[self._idx]
             d[len(self._idx) // 2:] *= self._time_unit
             return -self.tracking_weight * float(d @ d)
         return -self.speed_weight * abs(speed - self.target_speed)
