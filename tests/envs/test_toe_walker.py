@@ -214,6 +214,19 @@ def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
     assert info["initial_state_source"] == "gait" and len(u._gait_cache) == 1
 
 
+@pytest.mark.parametrize("env_id", ["ToeWalkerPlanar-v0", "ToeWalker-v0"])
+def test_drawn_slope_is_numpys_uniform_draw(env_id):
+    """The reset draws its slope as np_random.uniform(*slope_range) would, to the bit,
+    and leaves the random state where uniform would."""
+    env = gym.make(env_id)
+    lo, hi = env.unwrapped.slope_range
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        _, info = env.reset(seed=None if _ else 11)
+        assert info["slope"] == float(rng.uniform(lo, hi))
+    assert env.unwrapped.np_random.random() == rng.random()
+
+
 def test_3d_gait_initial_state_falls_back_cleanly():
     env = gym.make("ToeWalkerToeOnly-v0", initial_state="gait")
     obs, info = env.reset(seed=0)

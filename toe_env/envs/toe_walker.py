@@ -165,8 +165,12 @@ class ToeWalkerEnv(gym.Env):
     initial state (theta, phi, alpha, theta_dot, phi_dot, alpha_dot) = (pi/6, pi/3, 0,
     -1.79, -1.79, 1.1) (``initial_state="paper"``, the default for the 3D model) or the
     period-one gait for the slope and the initial heights (``"gait"``, default for the
-    planar model; found with ``toe_env.analytic.gait.find_gait`` and cached per slope and
-    heights). When no gait is found, the paper's state is used instead and
+    planar model). For slopes within ``slope_range`` the gait comes from
+    ``toe_env.analytic.gait.GaitFamily``: Newton's gaits at 16 slopes of the range,
+    interpolated in the slope and checked to be fixed points to 1e-9 rad and rad/s, made
+    once per process and heights, so a reset draws a new slope without a search; for other
+    slopes (``options``), or where the family cannot be made, ``find_gait`` at that
+    slope, cached per slope and heights. When no gait is found, the paper's state is used instead and
     ``info["initial_state_source"]`` says ``"paper_fallback"`` (planar: the rates of the
     paper's state are not a planar gait either, but the start is well defined). Gaussian
     noise of standard deviation ``init_noise`` (scalar, or one value per state component
@@ -594,7 +598,10 @@ class ToeWalkerEnv(gym.Env):
                 raise ValueError(f"options['slope'] = {options['slope']!r} rad must be finite and "
                                  f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
         else:
-            slope = float(self.np_random.uniform(*self.slope_range))
+            # = self.np_random.uniform(lo, hi), the same number and random state, without
+            # numpy's argument handling (tests/envs/test_toe_walker.py checks it)
+            lo, hi = self.slope_range
+            slope = lo + (hi - lo) * self.np_random.random()
         self._slope = slope
         if self._walker is None or self._walker.slope != slope:  # one Walker per slope
             self._walker = Walker(self.params, slope) if self._walker is None \
