@@ -1,6 +1,7 @@
 """StepResult of the fast path: the lazily decoded parts agree with the eager ones, and
 every step owns its output (no step overwrites an earlier result)."""
 
+import math
 import pickle
 
 import numpy as np
@@ -62,3 +63,11 @@ def test_with_slope_is_a_new_walker_on_that_slope():
     np.testing.assert_array_equal(base.par, Walker(WalkerParams(), 0.02).par)
     with pytest.raises(Exception, match="slope"):
         base.with_slope(0.6)
+    par = base.par
+    base.set_slope(0.027)  # in place
+    assert base.slope == 0.027 and base.par is par
+    np.testing.assert_array_equal(base.par, fresh.par)
+    np.testing.assert_array_equal(base.step(PAPER_INITIAL_STATE, heights).state, b.state)
+    with pytest.raises(Exception, match="slope"):
+        base.set_slope(math.nan)
+    assert base.slope == 0.027  # a bad slope changes nothing

@@ -261,20 +261,30 @@ class Walker:
         self._empty = no_record()
 
     def with_slope(self, slope: float) -> "Walker":
-        """The same walker (parameters, tolerances) on another slope [rad]. Cheaper than a
-        new ``Walker``: the parameters are not validated again."""
-        gamma = float(slope)
-        if not math.isfinite(gamma) or abs(gamma) >= 0.5:
-            dyn.model_array(self.params, gamma)  # raises the slope's error
+        """The same walker (parameters, tolerances) on another slope [rad], as a new
+        walker. Cheaper than a new ``Walker``: the parameters are not validated again."""
+        self._check_slope(slope)
         w = Walker.__new__(Walker)
         w.__dict__.update(self.__dict__)  # (the empty recording buffers are never read)
-        w.slope = gamma
         w.par = self.par.copy()
-        dyn.set_slope(w.par, gamma)
         w._start = np.zeros(3)
         w._off_key = None
         w._off = np.empty((3, 3))
+        w.set_slope(slope)
         return w
+
+    def set_slope(self, slope: float) -> None:
+        """Put this walker on another slope [rad], in place (a step already taken keeps its
+        result)."""
+        gamma = self._check_slope(slope)
+        self.slope = gamma
+        dyn.set_slope(self.par, gamma)
+
+    def _check_slope(self, slope) -> float:
+        gamma = float(slope)
+        if not math.isfinite(gamma) or abs(gamma) >= 0.5:
+            dyn.model_array(self.params, gamma)  # raises the slope's error
+        return gamma
 
     def offsets(self, heights: FootHeights) -> np.ndarray:
         return contact_offsets(self.params, heights)

@@ -603,18 +603,19 @@ class ToeWalkerEnv(gym.Env):
             lo, hi = self.slope_range
             slope = lo + (hi - lo) * self.np_random.random()
         self._slope = slope
-        if self._walker is None or self._walker.slope != slope:  # one Walker per slope
-            self._walker = Walker(self.params, slope) if self._walker is None \
-                else self._walker.with_slope(slope)
+        if self._walker is None:
+            self._walker = Walker(self.params, slope)  # the env's own: moved to each slope
             self._par = self._walker.par
-            if self._cfg is None:
-                self._cfg = make_config(
-                    self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
-                    self._idx, self._obs_state_bounds, self._toe_range[1],
-                    self._arch_range[1] if self.use_arch else None, self.observe_slope,
-                    None if self._toe_out else (self._toe_lo, self._toe_half),
-                    None if self._arch_out else (self._arch_lo, self._arch_half),
-                    self.params.m_h)
+            self._cfg = make_config(
+                self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
+                self._idx, self._obs_state_bounds, self._toe_range[1],
+                self._arch_range[1] if self.use_arch else None, self.observe_slope,
+                None if self._toe_out else (self._toe_lo, self._toe_half),
+                None if self._arch_out else (self._arch_lo, self._arch_half),
+                self.params.m_h)
+            set_slope(self._cfg, slope)
+        elif self._walker.slope != slope:
+            self._walker.set_slope(slope)  # (self._par is its parameter array)
             set_slope(self._cfg, slope)
         heights = (self._parse_heights(options["heights"], "options['heights']")
                    if "heights" in options else self.init_heights)
