@@ -43,6 +43,7 @@ SLOPE_LIMIT = 0.5
 
 _GAIT_CACHE_SIZE = 128
 _MISSING = object()
+_NO_OPTIONS = (None, None, None)
 
 
 @functools.lru_cache(maxsize=16)
@@ -531,8 +532,8 @@ class ToeWalkerEnv(gym.Env):
         return ValueError(f"action must be finite real numbers, got {a.tolist()}")
 
     def _gait_state(self, slope: float, heights: FootHeights) -> np.ndarray | None:
-        """The post-strike state of the periodic gait at ``slope`` on ``heights``, or None
-        if none was found: from the slope range's gait family where it has one (no
+        """The post-strike state of the periodic gait at ``slope`` on ``heights`` (a new
+        array), or None if none was found: from the slope range's gait family where it has one (no
         search), else from Newton at this slope."""
         lo, hi = self.slope_range
         if lo < hi and lo <= slope <= hi:
@@ -542,7 +543,7 @@ class ToeWalkerEnv(gym.Env):
             if family is not None:
                 return family.state(slope)
         gait = self._gait(slope, heights)
-        return None if gait is None else gait.state
+        return None if gait is None else gait.state.copy()
 
     def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
         key = (slope, heights.toe, heights.arch)
@@ -587,17 +588,8 @@ class ToeWalkerEnv(gym.Env):
     # ---------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        options = options or {}
-        if not _RESET_OPTIONS.issuperset(options):
-            unknown = [k for k in options if k not in _RESET_OPTIONS]
-            raise ValueError(f"reset options: unknown keys {sorted(unknown)} "
-                             "(use 'slope', 'state', 'heights')")
-        if "slope" in options:
-            slope = float(options["slope"])
-            if not (math.isfinite(slope) and abs(slope) < SLOPE_LIMIT):
-                raise ValueError(f"options['slope'] = {options['slope']!r} rad must be finite and "
-                                 f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
-        else:
+        slope, heights, state = self._reset_options(options) if options else _NO_OPTIONS
+        if slope is None:
             # = self.np_random.uniform(lo, hi), the same number and random state, without
             # numpy's argument handling (tests/envs/test_toe_walker.py checks it)
             lo, hi = self.slope_range
@@ -617,32 +609,20 @@ class ToeWalkerEnv(gym.Env):
         elif self._walker.slope != slope:
             self._walker.set_slope(slope)  # (self._par is its parameter array)
             set_slope(self._cfg, slope)
-        heights = (self._parse_heights(options["heights"], "options['heights']")
-                   if "heights" in options else self.init_heights)
+        if heights is None:
+            heights = self.init_heights
         if heights is not self._heights:
             self._set_heights(heights)
 
-        self._target = self._gait_state(slope, self._heights) \
-            if self.reward_mode == "gait_tracking" else None
-        if "state" in options:
-            st = np.asarray(options["state"], dtype=float)
-            if self.planar and st.shape == (4,):
-                full = np.zeros(6)
-                full[self._idx] = st
-                st = full
-            try:
-                state = validate_state(st, self.params).copy()
-            except InvalidParameterError as err:
-                raise ValueError(f"options['state']: {err}") from None
+        self._target = self._gait_state(slope, heights) \
+            if self._extra_key == "reward_tracking" else None
+        if state is not None:
             source = "options"
         else:
             source = self.initial_state
-            state = None
-            if self.initial_state == "gait":
-                gait = self._gait_state(slope, self._heights)
-                if gait is not None:
-                    state = gait.copy()
-                else:
+            if source == "gait":
+                state = self._gait_state(slope, heights)
+                if state is None:
                     source = "paper_fallback"
             if state is None:
                 state = self._paper_state.copy()
@@ -654,16 +634,41 @@ class ToeWalkerEnv(gym.Env):
         self._state = state
         self._fallen = False
         if self._record:  # what render() draws before the first step
-            self._last_result, self._last_start, self._last_heights = None, state, self._heights
-        info = {"slope": slope, "toe_height": self._heights.toe,
-                "arch_height": self._heights.arch, "initial_state_source": source,
-                "target_gait": self._target is not None}
-        obs_state = self._state
+            self._last_result, self._last_start, self._last_heights = None, state, heights
+        info = {"slope": slope, "toe_height": heights.toe, "arch_height": heights.arch,
+                "initial_state_source": source, "target_gait": self._target is not None}
         if self._mid:
-            obs_state = self._simulate_to_decision()
-        if self.render_mode == "human":
+            state = self._simulate_to_decision()
+        if self._human:
             self.render()
-        return self._obs(obs_state), info
+        return self._obs(state), info
+
+    def _reset_options(self, options: dict):
+        """The validated (slope [rad], heights, state) of ``reset``'s options, None for
+        each one not given."""
+        if not _RESET_OPTIONS.issuperset(options):
+            unknown = [k for k in options if k not in _RESET_OPTIONS]
+            raise ValueError(f"reset options: unknown keys {sorted(unknown)} "
+                             "(use 'slope', 'state', 'heights')")
+        slope = heights = state = None
+        if "slope" in options:
+            slope = float(options["slope"])
+            if not (math.isfinite(slope) and abs(slope) < SLOPE_LIMIT):
+                raise ValueError(f"options['slope'] = {options['slope']!r} rad must be finite and "
+                                 f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
+        if "heights" in options:
+            heights = self._parse_heights(options["heights"], "options['heights']")
+        if "state" in options:
+            st = np.asarray(options["state"], dtype=float)
+            if self.planar and st.shape == (4,):
+                full = np.zeros(6)
+                full[self._idx] = st
+                st = full
+            try:
+                state = validate_state(st, self.params).copy()
+            except InvalidParameterError as err:
+                raise ValueError(f"options['state']: {err}") from None
+        return slope, heights, state
 
     def _simulate_to_decision(self) -> np.ndarray:
         """Mid-stance decisions: simulate the stance that starts now (its heights are set),
