@@ -32,10 +32,20 @@ Scenarios:
   toe; the walker falls in its second step, so a reset comes every two steps (a worst
   case for the env's share: half the env calls are resets, and half the steps are short
   falling steps).
+- ``planar-default``: ``ToeWalkerPlanar-v0`` with its registered defaults, as training
+  sees it: every reset draws a new slope from ``slope_range`` and starts on that slope's
+  gait; seeded uniform random actions (a fall about every 4 steps).
+- ``3d-default``: ``ToeWalker-v0`` with its registered defaults (a new slope every reset,
+  the paper's start; toe and arch from seeded uniform random actions); it falls in its
+  second step.
+
+The step map's inputs are recorded from the env's own run (same seeds, so the same
+slopes), with one ``Walker`` per slope made beforehand.
 
 Usage::
 
-    python benchmarks/bench_env.py [--steps 3000] [--repeats 5] [--cpu 0] [--breakdown]
+    python benchmarks/bench_env.py [--steps 3000] [--repeats 5] [--cpu 0]
+        [--scenarios NAME ...] [--breakdown]
 """
 
 from __future__ import annotations
