@@ -71,3 +71,23 @@ def test_with_slope_is_a_new_walker_on_that_slope():
     with pytest.raises(Exception, match="slope"):
         base.set_slope(math.nan)
     assert base.slope == 0.027  # a bad slope changes nothing
+
+
+def test_contact_key_packs_the_contacts_in_order():
+    from toe_env.analytic.dynamics import G_ARCH, G_HEEL, G_TOE
+    from toe_env.analytic.integrator import EV_ROW, MAX_EVENTS, O_EV, OUT_SIZE, contact_key
+    from toe_env.analytic.simulator import contact_names, contacts_in
+
+    out = np.zeros(OUT_SIZE)
+    codes = [G_ARCH, G_TOE, G_ARCH, G_TOE, G_TOE, G_ARCH, G_TOE, G_HEEL]  # MAX_EVENTS rows
+    assert len(codes) == MAX_EVENTS
+    for i, c in enumerate(codes):
+        out[O_EV + i * EV_ROW] = c
+    names = {G_TOE: "toe", G_ARCH: "arch"}
+    for n_ev in range(1, MAX_EVENTS + 1):
+        expected = tuple(names[c] for c in codes[:n_ev - 1])
+        assert contacts_in(out, n_ev) == expected
+        assert contact_names(contact_key(out, n_ev)) == expected
+    assert contact_key(out, 1) == 0
+    # More events than the buffer keeps: the contacts it kept (the last row counts as the end).
+    assert contacts_in(out, MAX_EVENTS + 3) == contacts_in(out, MAX_EVENTS)

@@ -188,8 +188,8 @@ class GaitFamily:
     The fixed point is a smooth function of the slope wherever the gait's contacts do not
     change, so a Chebyshev interpolant through ``n_nodes`` gaits found by Newton
     (:func:`find_gait`, each started from its neighbour's, or from Garcia's estimate if
-    Newton fails from there) gives the fixed point at any
-    slope of the interval without a search. The interpolant is checked when it is made:
+    Newton fails from there) gives the fixed point at any slope of the interval without a
+    search. The interpolant is checked when it is made:
     at the ``n_nodes - 1`` slopes halfway between the nodes its state must be a fixed
     point to ``check_tol`` (the largest ``|P(x) - x|`` of one step, rad and rad/s); if it
     is not (the contacts change within the interval, or no gait exists somewhere in it),

@@ -364,5 +364,5 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         return code
 
 
-__all__ = ["walk_step", "no_record", "fill_offsets", "contact_key", "integrate_phase", "EV_FAILURE",
-           "MAX_EVENTS", "OUT_SIZE", "HEEL", "P_PLANAR"]
+__all__ = ["walk_step", "no_record", "fill_offsets", "contact_key", "integrate_phase",
+           "EV_FAILURE", "MAX_EVENTS", "OUT_SIZE", "HEEL", "P_PLANAR"]

@@ -124,11 +124,10 @@ def env_step(state, par, cfg, out, obs, heights, u_toe, u_arch):
 
     Returns (fall code, the contacts as ``contact_key`` packs them, duration [s], energy
     lost [J], pivot switches that would not lift, step length [m], speed [m/s], toe,
-    arch): the fall code is
-    ``NO_FALL`` after a heel strike, ``walk_step``'s end code at a fall, ``NON_FINITE``
-    for a heel strike into a non-finite state; duration and energy are 0 when not finite;
-    step length and speed are 0 at a fall; toe and arch are the stance heights after the
-    step [m], None when retracted."""
+    arch). The fall code is ``NO_FALL`` after a heel strike, ``walk_step``'s end code at
+    a fall, ``NON_FINITE`` for a heel strike into a non-finite state; duration and energy
+    are 0 when not finite; step length and speed are 0 at a fall; toe and arch are the
+    stance heights after the step [m], None when retracted."""
     if not (math.isfinite(u_toe) and math.isfinite(u_arch)):
         return BAD_ACTION, 0, 0.0, 0.0, 0, 0.0, 0.0, None, None
     new_toe = scaled_height(u_toe, cfg[C_TOE_LO], cfg[C_TOE_HALF])
