@@ -44,6 +44,13 @@ SLOPE_LIMIT = 0.5
 _GAIT_CACHE_SIZE = 128
 _MISSING = object()
 _NO_OPTIONS = (None, None, None)
+_NO_PUSH = (0.0, 0.0)
+_NAN = math.nan
+_F32 = np.float32
+#: FootHeights from a (toe, arch) tuple, skipping the named tuple's Python-level __new__
+#: (half its cost; the result is the same).
+_new_heights = tuple.__new__
+_RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 
 
 @functools.lru_cache(maxsize=16)
@@ -55,13 +62,6 @@ def _gait_family(params: WalkerParams, heights: FootHeights, lo: float,
         return GaitFamily(params, heights, (lo, hi))
     except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
         return None
-_NO_PUSH = (0.0, 0.0)
-_NAN = math.nan
-_F32 = np.float32
-#: FootHeights from a (toe, arch) tuple, skipping the named tuple's Python-level __new__
-#: (half its cost; the result is the same).
-_new_heights = tuple.__new__
-_RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 
 
 class ToeWalkerEnv(gym.Env):
@@ -171,8 +171,8 @@ class ToeWalkerEnv(gym.Env):
     interpolated in the slope and checked to be fixed points to 1e-9 rad and rad/s, made
     once per process and heights, so a reset draws a new slope without a search; for other
     slopes (``options``), or where the family cannot be made, ``find_gait`` at that
-    slope, cached per slope and heights. When no gait is found, the paper's state is used instead and
-    ``info["initial_state_source"]`` says ``"paper_fallback"`` (planar: the rates of the
+    slope, cached per slope and heights. When no gait is found, the paper's state is used
+    instead and ``info["initial_state_source"]`` says ``"paper_fallback"`` (planar: the rates of the
     paper's state are not a planar gait either, but the start is well defined). Gaussian
     noise of standard deviation ``init_noise`` (scalar, or one value per state component
     in rad and rad/s) is added; angles are then clipped inside the physics' valid range.
@@ -513,7 +513,8 @@ class ToeWalkerEnv(gym.Env):
         return _new_heights(FootHeights, (toe, arch))
 
     def _real_action(self, a: np.ndarray) -> np.ndarray:
-        """An action of the right shape and integer type as float64; raises otherwise."""
+        """An action of the right shape: a float array as it is, an integer one as
+        float64; anything else raises."""
         if a.shape != self._act_shape or a.dtype.kind not in "fiu":
             raise self._action_error(a)
         return a if a.dtype.kind == "f" else a.astype(np.float64)
@@ -533,8 +534,8 @@ class ToeWalkerEnv(gym.Env):
 
     def _gait_state(self, slope: float, heights: FootHeights) -> np.ndarray | None:
         """The post-strike state of the periodic gait at ``slope`` on ``heights`` (a new
-        array), or None if none was found: from the slope range's gait family where it has one (no
-        search), else from Newton at this slope."""
+        array), or None if none was found: from the slope range's gait family where it
+        has one (no search), else from Newton at this slope."""
         lo, hi = self.slope_range
         if lo < hi and lo <= slope <= hi:
             family = self._families.get(heights, _MISSING)
