@@ -50,9 +50,6 @@ swing_kinematics = _jit(_generated.swing_kinematics)
 
 def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
     """Pack parameters and slope [rad] into the array the compiled code reads."""
-    if not math.isfinite(gamma) or abs(gamma) >= 0.5:
-        raise InvalidParameterError(
-            f"slope gamma = {gamma!r} rad must be finite and within (-0.5, 0.5) rad")
     par = np.empty(N_PAR)
     par[P_L] = params.l
     par[P_K] = 0.0 if params.planar else params.k
@@ -67,12 +64,18 @@ def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
     return par
 
 
-def set_slope(par: np.ndarray, gamma: float) -> None:
-    """Write the slope [rad] and gravity's slope-frame components [m/s^2] into ``par``
-    (gamma checked by :func:`model_array`)."""
+def set_slope(par: np.ndarray, gamma: float) -> float:
+    """Write the slope [rad] and gravity's slope-frame components [m/s^2] into ``par``;
+    returns the slope as a float. A slope that is not finite and within (-0.5, 0.5) rad
+    raises ``InvalidParameterError`` and leaves ``par`` alone."""
+    gamma = float(gamma)
+    if not math.isfinite(gamma) or abs(gamma) >= 0.5:
+        raise InvalidParameterError(
+            f"slope gamma = {gamma!r} rad must be finite and within (-0.5, 0.5) rad")
     par[P_GAM] = gamma
     par[P_GX] = par[P_G] * math.sin(gamma)
     par[P_GZ] = par[P_G] * math.cos(gamma)
+    return gamma
 
 
 @_jit

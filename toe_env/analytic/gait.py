@@ -189,11 +189,11 @@ class GaitFamily:
     change, so a Chebyshev interpolant through ``n_nodes`` gaits found by Newton
     (:func:`find_gait`, each started from its neighbour's, or from Garcia's estimate if
     Newton fails from there) gives the fixed point at any slope of the interval without a
-    search. The interpolant is checked when it is made:
-    at the ``n_nodes - 1`` slopes halfway between the nodes its state must be a fixed
-    point to ``check_tol`` (the largest ``|P(x) - x|`` of one step, rad and rad/s); if it
-    is not (the contacts change within the interval, or no gait exists somewhere in it),
-    :class:`GaitNotFound` is raised and per-slope Newton is the way.
+    search. The interpolant is checked when it is made: at the ``n_nodes - 1`` slopes
+    halfway between the nodes its state must be a fixed point to ``check_tol`` (the largest
+    ``|P(x) - x|`` of one step, rad and rad/s); if it is not (the contacts change within
+    the interval, or no gait exists somewhere in it), :class:`GaitNotFound` is raised and
+    per-slope Newton is the way.
 
     Args:
         params: the walker's parameters.
@@ -223,17 +223,17 @@ class GaitFamily:
         self._mid, self._half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         t = np.cos(np.pi * np.arange(n - 1, -1, -1) / (n - 1))  # -1 .. 1
         self.nodes = self._mid + self._half * t
-        walker = Walker(params, float(self.nodes[0]))
+        walker = Walker(params, float(self.nodes[0]))  # moved to each slope in turn
         self._idx = reduced_index(walker)
         xs, guess = [], None
         for slope in self.nodes:
-            at = walker.with_slope(float(slope))
+            walker.set_slope(slope)
             try:  # from the neighbour's gait, else from Garcia's estimate
-                gait = find_gait(at, heights, guess=guess, tol=tol)
+                gait = find_gait(walker, heights, guess=guess, tol=tol)
             except GaitNotFound:
                 if guess is None:
                     raise
-                gait = find_gait(at, heights, tol=tol)
+                gait = find_gait(walker, heights, tol=tol)
             guess = gait.state
             xs.append(gait.state[self._idx])
         self._coef = np.ascontiguousarray(np.polynomial.chebyshev.chebfit(t, np.array(xs),
@@ -242,7 +242,8 @@ class GaitFamily:
         for k in range(n - 1):
             slope = self._mid + self._half * math.cos(math.pi * (k + 0.5) / (n - 1))
             x = self.state(slope)[self._idx]
-            fx, fell = step_map(walker.with_slope(slope), x, heights)
+            walker.set_slope(slope)
+            fx, fell = step_map(walker, x, heights)
             r = math.inf if fell else float(np.max(np.abs(fx - x)))
             self.residual = max(self.residual, r)
             if not r <= check_tol:

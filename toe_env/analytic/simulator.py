@@ -263,7 +263,6 @@ class Walker:
     def with_slope(self, slope: float) -> "Walker":
         """The same walker (parameters, tolerances) on another slope [rad], as a new
         walker. Cheaper than a new ``Walker``: the parameters are not validated again."""
-        self._check_slope(slope)
         w = Walker.__new__(Walker)
         w.__dict__.update(self.__dict__)  # (the empty recording buffers are never read)
         w.par = self.par.copy()
@@ -276,15 +275,7 @@ class Walker:
     def set_slope(self, slope: float) -> None:
         """Put this walker on another slope [rad], in place (a step already taken keeps its
         result)."""
-        gamma = self._check_slope(slope)
-        self.slope = gamma
-        dyn.set_slope(self.par, gamma)
-
-    def _check_slope(self, slope) -> float:
-        gamma = float(slope)
-        if not math.isfinite(gamma) or abs(gamma) >= 0.5:
-            dyn.model_array(self.params, gamma)  # raises the slope's error
-        return gamma
+        self.slope = dyn.set_slope(self.par, slope)  # (checks the slope before writing)
 
     def offsets(self, heights: FootHeights) -> np.ndarray:
         return contact_offsets(self.params, heights)
