@@ -26,7 +26,7 @@ from toe_env.analytic.integrator import OUT_SIZE
 from toe_env.analytic.simulator import FALL_REASONS, contact_names
 
 from ._core import (BAD_ACTION, NO_FALL, NON_FINITE, env_step, make_config, observe,
-                    set_slope)
+                    scaled_height, set_slope)
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
@@ -502,14 +502,10 @@ class ToeWalkerEnv(gym.Env):
         u = vals[0]
         if not math.isfinite(u) or (self.use_arch and not math.isfinite(vals[1])):
             raise self._action_error(a)
-        # Clip to [-1, 1] and rescale to the physical range [m].
-        toe = None if self._toe_out else self._toe_lo + self._toe_half * (
-            2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
-        arch = None
-        if not self._arch_out:
-            u = vals[1]
-            arch = self._arch_lo + self._arch_half * (
-                2.0 if u > 1.0 else (0.0 if u < -1.0 else u + 1.0))
+        # Clip to [-1, 1] and rescale to the physical range [m] (the compiled step's formula).
+        toe = None if self._toe_out else scaled_height(float(u), self._toe_lo, self._toe_half)
+        arch = None if self._arch_out else scaled_height(float(vals[1]), self._arch_lo,
+                                                         self._arch_half)
         return _new_heights(FootHeights, (toe, arch))
 
     def _real_action(self, a: np.ndarray) -> np.ndarray:
