@@ -50,7 +50,7 @@ def _train(args) -> int:
 
 def _tune(args) -> int:
     from .policies import default_hand_tuned_path
-    from .tune import summary_line, tune_heights
+    from .hand_tuning import summary_line, tune_heights
 
     _check_env(args.env)
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)

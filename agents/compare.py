@@ -19,7 +19,7 @@ from .evaluate import make_env, rollout, run_policy, write_results, format_table
 from .policies import (FixedHeights, SB3Policy, SlopeScheduledHeights, env_kwargs_for,
                        load_heights_json, no_toe_policy, paper_policy)
 from .train import command_line, train, versions
-from .tune import summary_line, tune_heights
+from .hand_tuning import summary_line, tune_heights
 
 BUDGETS = {
     "tiny": {"timesteps": {"ppo": 2048, "sac": 600, "td3": 600}, "eval_per_bin": 2,

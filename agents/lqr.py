@@ -80,7 +80,7 @@ class LQRPolicy:
         self._arch_obs = False
 
     def _build(self, env):
-        from toe_env.analytic import FootHeights, Walker
+        from toe_env.analytic import FootHeights, AnalyticWalker
         from toe_env.analytic.analysis import arch_continuation, k_continuation
         from toe_env.analytic.control import ControlError, StepToStepLQR
         from toe_env.analytic.gait import GaitNotFound
@@ -96,7 +96,7 @@ class LQRPolicy:
         if key in self._cache:
             return self._cache[key], planar, use_arch
         heights = FootHeights(toe=self.toe, arch=arch)
-        walker = Walker(params, slope)
+        walker = AnalyticWalker(params, slope)
         try:
             if planar:
                 heights, g = _planar_nominal(walker, self.toe, self.toe_candidates)

@@ -5,9 +5,9 @@ called from Python on exactly the states and heights the env's physics sees, wit
 contact offsets and output buffers made beforehand. The difference is everything the env
 adds: action checks and scaling, offsets, observation, info, reward, the wrappers
 ``gym.make`` adds (``PassiveEnvChecker``, ``OrderEnforcing``, ``TimeLimit``) and the
-resets. ``Walker.step`` (the Python API over the same step map, with input validation and
-a ``StepResult``) is timed on the same inputs for comparison; the env's usual step does
-not go through it (``toe_env/envs/_core.py``), so it can be faster than ``Walker.step``.
+resets. ``AnalyticWalker.step`` (the Python API over the same step map, with input validation and
+a ``AnalyticStepResult``) is timed on the same inputs for comparison; the env's usual step does
+not go through it (``toe_env/envs/_core.py``), so it can be faster than ``AnalyticWalker.step``.
 
 The headline "overhead" is measured step by step: in each of ``--repeats`` rounds, every
 env step (with the reset that follows it, if any) is timed and then the compiled step map
@@ -16,7 +16,7 @@ speed drifts by tens of per cent from one second to the next, and under load Pyt
 down more than compiled code). It is the median over the rounds of
 ``sum(t_env) / sum(t_kernel) - 1``; "env cost/step" is the median of
 ``(sum(t_env) - sum(t_kernel)) / n``. The rates are the best of ``--repeats`` separate
-loops of each (env, step map, ``Walker.step``), and "best ratio" is the ratio of the best
+loops of each (env, step map, ``AnalyticWalker.step``), and "best ratio" is the ratio of the best
 loop times, ``min t_env / min t_kernel - 1`` (noisier: the two bests come from different
 seconds).
 The process is single-threaded (the compiled step takes one core).
@@ -40,7 +40,7 @@ Scenarios:
   second step.
 
 The step map's inputs are recorded from the env's own run (same seeds, so the same
-slopes), with one ``Walker`` per slope made beforehand.
+slopes), with one ``AnalyticWalker`` per slope made beforehand.
 
 Usage::
 
@@ -58,7 +58,7 @@ import gymnasium as gym
 import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.analytic import PAPER_TOE_HEIGHT, Walker
+from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker
 from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.simulator import contact_offsets
@@ -120,14 +120,14 @@ def paired_loop(env, options, actions, calls) -> tuple[float, float]:
 
 
 def raw_inputs(env, options, actions):
-    """The (walker, state, heights) sequence the env's physics sees: one ``Walker`` per
+    """The (walker, state, heights) sequence the env's physics sees: one ``AnalyticWalker`` per
     slope, made beforehand."""
     u = env.unwrapped
     env.reset(seed=0, options=options)
     seq, walkers = [], {}
     for action in actions:
         if u._slope not in walkers:
-            walkers[u._slope] = Walker(u.params, u._slope)
+            walkers[u._slope] = AnalyticWalker(u.params, u._slope)
         seq.append((walkers[u._slope], u._state.copy(), u._heights))
         _, _, term, trunc, _ = env.step(action)
         if term or trunc:
@@ -164,7 +164,7 @@ def breakdown(n: int, repeats: int) -> None:
     - the env's own Python through ``gym.make``, with the compiled call replaced by a copy
       of a stored result (warm caches: the same Python runs slower between real compiled
       steps);
-    - for comparison, ``Walker.step``'s Python layer, with the step map replaced by a copy
+    - for comparison, ``AnalyticWalker.step``'s Python layer, with the step map replaced by a copy
       of a stored output.
     """
     env, options, actions = scenario("planar-gait", n)
@@ -211,7 +211,7 @@ def breakdown(n: int, repeats: int) -> None:
     walker, state, heights = seq[0]
     sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored_out)
     try:
-        rows["Walker.step Python layer"] = [
+        rows["AnalyticWalker.step Python layer"] = [
             _per_call(lambda: walker.step(state, heights), n) for _ in range(repeats)]
     finally:
         sim.walk_step = walk_step
@@ -245,8 +245,8 @@ def main(argv=None) -> None:
         breakdown(args.steps, args.repeats)
         return
     print(f"{'scenario':<14} {'env steps/s':>12} {'kernel steps/s':>15} {'overhead':>9} "
-          f"{'env cost/step':>14} {'best ratio':>11} {'Walker.step/s':>14} "
-          f"{'env vs Walker':>14}")
+          f"{'env cost/step':>14} {'best ratio':>11} {'AnalyticWalker.step/s':>14} "
+          f"{'env vs AnalyticWalker':>14}")
     for name in args.scenarios:
         env, options, actions = scenario(name, args.steps)
         seq = raw_inputs(env, options, actions)

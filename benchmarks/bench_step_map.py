@@ -6,7 +6,7 @@ measured in the same run.
 Two workloads: the planar walker on Garcia's gait (gamma = 0.009 rad, toe out of reach)
 and the 3D walker's first step from the paper's initial state with the paper's toe
 (toe contact + heel strike). Prints steps/s of the compiled kernel alone, of
-``Walker.step`` (the kernel plus the Python layer that validates input and builds the
+``AnalyticWalker.step`` (the kernel plus the Python layer that validates input and builds the
 result) and of the scipy reference, and the ratios. Timing runs on one core (the numba
 code is single-threaded). Not a test: nothing is asserted.
 """
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from toe_env.analytic import NO_TOE, PAPER_INITIAL_STATE, PAPER_TOE, Walker, WalkerParams
+from toe_env.analytic import NO_TOE, PAPER_INITIAL_STATE, PAPER_TOE, AnalyticWalker, AnalyticWalkerParams
 from toe_env.analytic.gait import find_gait
 from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.reference import ReferenceWalker
@@ -41,19 +41,19 @@ def main() -> None:
                     help="alternating rounds; figures are medians over the rounds")
     args = ap.parse_args()
 
-    p = WalkerParams.planar_garcia()
-    gait = find_gait(Walker(p, 0.009))
+    p = AnalyticWalkerParams.planar_garcia()
+    gait = find_gait(AnalyticWalker(p, 0.009))
     cases = [
         ("planar Garcia gait, no toe", p, 0.009, gait.state, NO_TOE),
-        ("3D paper state, paper toe", WalkerParams(), math.radians(1.5),
+        ("3D paper state, paper toe", AnalyticWalkerParams(), math.radians(1.5),
          np.array(PAPER_INITIAL_STATE), PAPER_TOE),
     ]
-    print(f"medians over {args.rounds} rounds (kernel, Walker.step and scipy measured in turn "
+    print(f"medians over {args.rounds} rounds (kernel, AnalyticWalker.step and scipy measured in turn "
           f"in each round, {args.seconds} s each); ratio range in brackets")
-    print(f"{'workload':<28} {'kernel [steps/s]':>16} {'Walker.step':>12} {'scipy':>8} "
+    print(f"{'workload':<28} {'kernel [steps/s]':>16} {'AnalyticWalker.step':>12} {'scipy':>8} "
           f"{'ratio kernel':>19} {'ratio step':>19}")
     for name, params, slope, y0, heights in cases:
-        fast, ref = Walker(params, slope), ReferenceWalker(params, slope)
+        fast, ref = AnalyticWalker(params, slope), ReferenceWalker(params, slope)
         off = fast.offsets(heights)
         kernel = _kernel(fast, np.asarray(y0, float), off)
         rows = []
@@ -69,9 +69,9 @@ def main() -> None:
               f"{med[4]:6.1f} [{a[:, 4].min():4.0f}-{a[:, 4].max():4.0f}]")
 
 
-def _kernel(walker: Walker, y0: np.ndarray, offsets: np.ndarray):
+def _kernel(walker: AnalyticWalker, y0: np.ndarray, offsets: np.ndarray):
     """The compiled step map alone (toe_env.analytic.integrator.walk_step), without the
-    Python layer that validates the input and builds the StepResult."""
+    Python layer that validates the input and builds the AnalyticStepResult."""
     buffers = (*no_record(), np.zeros(3), np.empty(OUT_SIZE))
     return lambda: walk_step(y0, walker.par, offsets, walker.rtol, walker.atol, *buffers)
 

@@ -107,7 +107,7 @@ def run(args) -> int:
     from toe_env.analytic.analysis import (DEFAULT_BASIN_SIZES, ControllerSetup,
                                            analyze_grid, controller_experiment,
                                            plot_controller, plot_maps, summary, write_tables)
-    from toe_env.analytic.params import InvalidParameterError
+    from toe_env.analytic.params import ParameterError
 
     if args.basin_trials < 0 or args.basin_steps < 1:
         print("error: --basin-trials must be >= 0 and --basin-steps >= 1", file=sys.stderr)
@@ -129,7 +129,7 @@ def run(args) -> int:
                                 basin_sizes=sizes, basin_trials=args.basin_trials,
                                 basin_steps=args.basin_steps, seed=args.seed,
                                 progress=not args.no_progress)
-        except (ValueError, InvalidParameterError) as exc:
+        except (ValueError, ParameterError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         stem = f"gaits_{model}"

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from toe_env.analytic import FootHeights, Walker, WalkerParams
+from toe_env.analytic import FootHeights, AnalyticWalker, AnalyticWalkerParams
 from toe_env.analytic.analysis import (ControllerSetup, analyze_grid, k_continuation,
                                        setup_gait, stability_boundary)
 from toe_env.analytic.control import (ControlError, StepToStepLQR, augment, dlqr,
@@ -21,7 +21,7 @@ NO = FootHeights(toe=None, arch=None)
 @pytest.fixture(scope="module")
 def planar_toe():
     """Planar gait with the toe touching every step (slope 0.009 rad, toe 30 mm)."""
-    w = Walker(WalkerParams.planar_garcia(), 0.009)
+    w = AnalyticWalker(AnalyticWalkerParams.planar_garcia(), 0.009)
     g0 = find_gait(w, NO)
     h = FootHeights(toe=0.03, arch=None)
     g = find_gait(w, h, guess=g0.state)
@@ -140,7 +140,7 @@ def test_lqr_walks_where_fixed_heights_fall(lateral):
 
 
 def test_perturbation_is_seeded_and_sized():
-    w = Walker(WalkerParams.planar_garcia(), 0.009)
+    w = AnalyticWalker(AnalyticWalkerParams.planar_garcia(), 0.009)
     a = perturbation(w, 1e-3, np.random.default_rng(1))
     b = perturbation(w, 1e-3, np.random.default_rng(1))
     assert np.array_equal(a, b) and a[2] == 0 and a[5] == 0
@@ -160,10 +160,10 @@ def test_garcia_boundary_on_small_grid():
 
 
 def test_k_continuation_gives_lateral_instability():
-    g = k_continuation(WalkerParams(k=0.02), 0.009, NO)
+    g = k_continuation(AnalyticWalkerParams(k=0.02), 0.009, NO)
     assert 30 < g.max_multiplier < 60
     with pytest.raises(Exception):
-        k_continuation(WalkerParams.planar_garcia(), 0.009, NO)
+        k_continuation(AnalyticWalkerParams.planar_garcia(), 0.009, NO)
 
 
 def test_analyze_command_tiny_grid(tmp_path):
@@ -194,7 +194,7 @@ def test_analyze_command_bad_input(tmp_path, capsys):
 
 
 def test_resuming_a_stance_at_mid_stance_gives_the_same_strike():
-    """Walker.step(mid_state, pivot=..., visited=...) continues the stance exactly."""
+    """AnalyticWalker.step(mid_state, pivot=..., visited=...) continues the stance exactly."""
     from toe_env.analytic.analysis import ControllerSetup, setup_gait
     walker, g, heights = setup_gait(ControllerSetup())
     full = walker.step(g.state, heights)
@@ -226,9 +226,9 @@ def test_mid_stance_lqr_is_stable_and_sees_pushes_earlier():
 
 
 def test_step_restart_rejects_bad_pivots():
-    from toe_env.analytic import FootHeights, InvalidParameterError, Walker, PAPER_INITIAL_STATE
-    w = Walker()
-    with pytest.raises(InvalidParameterError, match="pivot"):
+    from toe_env.analytic import FootHeights, ParameterError, AnalyticWalker, PAPER_INITIAL_STATE
+    w = AnalyticWalker()
+    with pytest.raises(ParameterError, match="pivot"):
         w.step(PAPER_INITIAL_STATE, FootHeights(0.01), pivot="knee")
-    with pytest.raises(InvalidParameterError, match="retracted"):
+    with pytest.raises(ParameterError, match="retracted"):
         w.step(PAPER_INITIAL_STATE, FootHeights(0.01, None), pivot="arch")

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE, Walker
+from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE, AnalyticWalker
 from toe_env.cli import main
 
 
@@ -18,7 +18,7 @@ def test_simulate_default_is_the_papers_experiment(capsys):
     assert out["slope_rad"] == pytest.approx(np.radians(1.5))
     assert out["heights"]["toe"] == pytest.approx(PAPER_TOE.toe)
     # the events are the simulator's, with times accumulated over the steps
-    walk = Walker().walk(PAPER_INITIAL_STATE, PAPER_TOE, 2)
+    walk = AnalyticWalker().walk(PAPER_INITIAL_STATE, PAPER_TOE, 2)
     kinds = [e.kind for s in walk.steps for e in s.events]
     assert [e["kind"] for e in out["events"]] == kinds
     assert out["events"][0]["time"] == pytest.approx(walk.steps[0].events[0].time)

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from toe_env.analytic import FootHeights, Walker, WalkerParams
+from toe_env.analytic import FootHeights, AnalyticWalker, AnalyticWalkerParams
 from toe_env.analytic.gait import PLANAR_IDX, GaitFamily, GaitNotFound, find_gait, step_map
 
-PLANAR = WalkerParams.planar_garcia()
+PLANAR = AnalyticWalkerParams.planar_garcia()
 NO_CONTACT = FootHeights(toe=0.06, arch=None)  # the planar env's default: out of reach
 
 
@@ -21,7 +21,7 @@ def test_family_states_are_the_gaits_newton_finds(family):
     assert family.residual <= 1e-9
     assert family.nodes[0] == pytest.approx(0.004) and family.nodes[-1] == pytest.approx(0.012)
     for slope in np.random.default_rng(0).uniform(0.004, 0.012, 5).tolist() + [0.004, 0.012]:
-        walker = Walker(PLANAR, slope)
+        walker = AnalyticWalker(PLANAR, slope)
         x = family.state(slope)
         assert x.shape == (6,) and x[2] == x[5] == 0.0
         fx, fell = step_map(walker, x[PLANAR_IDX], NO_CONTACT)

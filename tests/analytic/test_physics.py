@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from toe_env.analytic import (NO_TOE, PAPER_INITIAL_STATE, PAPER_TOE, FootHeights,
-                              InvalidParameterError, Walker, WalkerParams)
+                              ParameterError, AnalyticWalker, AnalyticWalkerParams)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import find_gait
 from toe_env.analytic.integrator import rotate_foot_vector
@@ -32,17 +32,17 @@ def test_garcia_gait_from_the_cli(capsys):
 
 def test_planar_gait_energy_balance():
     """On a period-one gait the impacts take exactly the potential energy the slope gives."""
-    p = WalkerParams.planar_garcia()
-    gait = find_gait(Walker(p, 0.009))
+    p = AnalyticWalkerParams.planar_garcia()
+    gait = find_gait(AnalyticWalker(p, 0.009))
     released = p.m_h * p.g * math.sin(0.009) * gait.step_length
     assert gait.energy_lost == pytest.approx(released, rel=1e-8)
 
 
 def test_eq9_toe_contact_ratio():
     """Planar toe contact: theta_dot+/theta_dot- = (l^2 + l_sx^2 - l_fx^2) / (2 l_sx^2)."""
-    p = WalkerParams.planar_garcia()
+    p = AnalyticWalkerParams.planar_garcia()
     for h in (0.0, 0.00894, 0.02, 0.03):
-        walker = Walker(p, 0.009)
+        walker = AnalyticWalker(p, 0.009)
         res = walker.step([0.2, 0.4, 0, -0.63, -0.05, 0], FootHeights(toe=h))
         ev = [e for e in res.events if e.kind == "toe_contact"]
         assert len(ev) == 1, res.events
@@ -55,8 +55,8 @@ def test_eq9_toe_contact_ratio():
 
 def test_garcia_heel_strike_rule():
     """Planar heel strike: theta_dot+ = cos(2 theta) theta_dot- (cos of the inter-leg angle)."""
-    p = WalkerParams.planar_garcia()
-    res = Walker(p, 0.009).step([0.2, 0.4, 0, -0.63, -0.05, 0], NO_TOE)
+    p = AnalyticWalkerParams.planar_garcia()
+    res = AnalyticWalker(p, 0.009).step([0.2, 0.4, 0, -0.63, -0.05, 0], NO_TOE)
     ev = res.events[-1]
     assert ev.kind == "heel_strike"
     assert ev.state_after[3] == pytest.approx(math.cos(ev.state[1]) * ev.state[3], rel=1e-12)
@@ -66,10 +66,10 @@ def test_garcia_heel_strike_rule():
 
 
 CASES = [
-    ("3d-no-toe", WalkerParams(), NO_TOE),
-    ("3d-paper-toe", WalkerParams(), PAPER_TOE),
-    ("3d-toe-and-arch", WalkerParams(), FootHeights(toe=0.02, arch=0.01)),
-    ("planar-toe", WalkerParams.planar_garcia(), FootHeights(toe=0.01)),
+    ("3d-no-toe", AnalyticWalkerParams(), NO_TOE),
+    ("3d-paper-toe", AnalyticWalkerParams(), PAPER_TOE),
+    ("3d-toe-and-arch", AnalyticWalkerParams(), FootHeights(toe=0.02, arch=0.01)),
+    ("planar-toe", AnalyticWalkerParams.planar_garcia(), FootHeights(toe=0.01)),
 ]
 
 
@@ -82,7 +82,7 @@ def _phases(res):
 
 @pytest.mark.parametrize("name,params,heights", CASES, ids=[c[0] for c in CASES])
 def test_energy_conserved_between_impacts(name, params, heights):
-    walker = Walker(params, math.radians(1.5))
+    walker = AnalyticWalker(params, math.radians(1.5))
     y0 = np.array(PAPER_INITIAL_STATE) if not params.planar else np.array([0.2, 0.4, 0, -0.63, -0.05, 0])
     res = walker.step(y0, heights, record=True)
     phases = _phases(res)
@@ -94,7 +94,7 @@ def test_energy_conserved_between_impacts(name, params, heights):
 
 @pytest.mark.parametrize("name,params,heights", CASES, ids=[c[0] for c in CASES])
 def test_impacts_keep_hip_momentum_about_the_new_contact(name, params, heights):
-    walker = Walker(params, math.radians(1.5))
+    walker = AnalyticWalker(params, math.radians(1.5))
     y0 = np.array(PAPER_INITIAL_STATE) if not params.planar else np.array([0.2, 0.4, 0, -0.63, -0.05, 0])
     res = walker.step(y0, heights)
     par = walker.par
@@ -168,12 +168,12 @@ def test_fast_path_matches_reference_from_paper_state(heights):
     """Up to 10 steps from the paper's initial state. The 3D walker falls in its second
     step in this model whatever the heights, so the fall event is compared too."""
     slope = math.radians(1.5)
-    _compare_walks(Walker(slope=slope), ReferenceWalker(slope=slope), PAPER_INITIAL_STATE, heights)
+    _compare_walks(AnalyticWalker(slope=slope), ReferenceWalker(slope=slope), PAPER_INITIAL_STATE, heights)
 
 
 def test_fast_path_matches_reference_over_ten_planar_steps():
-    p = WalkerParams.planar_garcia()
-    fast, ref = Walker(p, 0.009), ReferenceWalker(p, 0.009)
+    p = AnalyticWalkerParams.planar_garcia()
+    fast, ref = AnalyticWalker(p, 0.009), ReferenceWalker(p, 0.009)
     assert _compare_walks(fast, ref, [0.21, 0.42, 0, -0.66, -0.05, 0], NO_TOE) == 10
     # a toe that touches in every step
     assert _compare_walks(fast, ref, [0.21, 0.42, 0, -0.66, -0.05, 0], FootHeights(toe=0.03)) == 10
@@ -187,7 +187,7 @@ def test_mirror_symmetry_of_the_3d_model():
     whose stance foot would be on the other side behaves as the mirror image -- checked
     through the k -> -k equivalence at the level of the roll equation: with k = 0 the
     3D equations keep alpha = 0 invariant."""
-    walker = Walker(WalkerParams(k=0.0), 0.009)
+    walker = AnalyticWalker(AnalyticWalkerParams(k=0.0), 0.009)
     res = walker.step([0.2, 0.4, 0, -0.63, -0.05, 0], NO_TOE)
     assert abs(res.state[2]) < 1e-12 and abs(res.state[5]) < 1e-12
 
@@ -196,29 +196,29 @@ def test_mirror_symmetry_of_the_3d_model():
                                  dict(m_h=float("inf")), dict(alpha_max=3.0)])
 def test_invalid_parameters_raise_before_anything_runs(bad):
     name = next(iter(bad))
-    with pytest.raises(InvalidParameterError, match=name):
-        WalkerParams(**bad)
+    with pytest.raises(ParameterError, match=name):
+        AnalyticWalkerParams(**bad)
 
 
 @pytest.mark.parametrize("state,msg", [([0.1] * 5, "shape"), ([np.nan, 0, 0, 0, 0, 0], "theta"),
                                        ([2.0, 0, 0, 0, 0, 0], "theta"), ([0.1, 0.2, 1.7, 0, 0, 0], "alpha")])
 def test_invalid_states_raise(state, msg):
-    with pytest.raises(InvalidParameterError, match=msg):
-        Walker().step(state, NO_TOE)
+    with pytest.raises(ParameterError, match=msg):
+        AnalyticWalker().step(state, NO_TOE)
 
 
 def test_invalid_heights_and_slope():
-    with pytest.raises(InvalidParameterError, match="toe height"):
-        Walker().step(PAPER_INITIAL_STATE, FootHeights(toe=0.5))
+    with pytest.raises(ParameterError, match="toe height"):
+        AnalyticWalker().step(PAPER_INITIAL_STATE, FootHeights(toe=0.5))
     with pytest.raises(ValueError, match="slope"):
-        Walker(slope=float("nan"))
-    with pytest.raises(InvalidParameterError, match="planar"):
-        Walker(WalkerParams.planar_garcia()).step([0.2, 0.4, 0.1, -0.6, 0, 0], NO_TOE)
+        AnalyticWalker(slope=float("nan"))
+    with pytest.raises(ParameterError, match="planar"):
+        AnalyticWalker(AnalyticWalkerParams.planar_garcia()).step([0.2, 0.4, 0.1, -0.6, 0, 0], NO_TOE)
 
 
 def test_falls_never_return_nan():
     """A violent start ends as a fall with a finite state, not an exception or NaN."""
-    res = Walker().step([0.5, 1.0, 0.3, 5.0, -5.0, 4.0], FootHeights(toe=0.02, arch=0.02))
+    res = AnalyticWalker().step([0.5, 1.0, 0.3, 5.0, -5.0, 4.0], FootHeights(toe=0.02, arch=0.02))
     assert res.fell and np.all(np.isfinite(res.state))
     assert res.step_length == 0.0  # no new heel contact at a fall
 
@@ -227,7 +227,7 @@ def test_mid_stance_observation_matches_reference():
     """The mid-stance observation (theta through zero) agrees with scipy's event location."""
     from scipy.integrate import solve_ivp
     slope = math.radians(1.5)
-    fast, ref = Walker(slope=slope), ReferenceWalker(slope=slope)
+    fast, ref = AnalyticWalker(slope=slope), ReferenceWalker(slope=slope)
     res = fast.step(PAPER_INITIAL_STATE, NO_TOE)
     ev = lambda t, y: y[0]
     ev.terminal, ev.direction = True, -1
@@ -239,7 +239,7 @@ def test_mid_stance_observation_matches_reference():
 
 
 def test_hand_written_guards_match_the_generated_kinematics():
-    walker = Walker(WalkerParams(), 0.02)
+    walker = AnalyticWalker(AnalyticWalkerParams(), 0.02)
     offsets = walker.offsets(FootHeights(toe=0.02, arch=0.01))
     rng = np.random.default_rng(5)
     out = np.empty(dyn.N_GUARDS)

@@ -1,4 +1,4 @@
-"""StepResult of the fast path: the lazily decoded parts agree with the eager ones, and
+"""AnalyticStepResult of the fast path: the lazily decoded parts agree with the eager ones, and
 every step owns its output (no step overwrites an earlier result)."""
 
 import math
@@ -7,7 +7,7 @@ import pickle
 import numpy as np
 import pytest
 
-from toe_env.analytic import PAPER_INITIAL_STATE, FootHeights, Walker, WalkerParams
+from toe_env.analytic import PAPER_INITIAL_STATE, FootHeights, AnalyticWalker, AnalyticWalkerParams
 from toe_env.analytic.reference import ReferenceWalker
 
 # (heights, contacts of the first step from the paper's state, 3D walker): none, one, two
@@ -20,9 +20,9 @@ CASES = [
 
 @pytest.mark.parametrize("heights, expected", CASES)
 def test_contacts_agree_with_events_and_reference(heights, expected):
-    walker = Walker(WalkerParams())
+    walker = AnalyticWalker(AnalyticWalkerParams())
     res = walker.step(PAPER_INITIAL_STATE, heights)
-    ref = ReferenceWalker(WalkerParams()).step(PAPER_INITIAL_STATE, heights)
+    ref = ReferenceWalker(AnalyticWalkerParams()).step(PAPER_INITIAL_STATE, heights)
     from_events = tuple(e.kind.split("_")[0] for e in res.events[:-1])
     assert res.contacts == from_events == ref.contacts
     assert res.contacts == expected
@@ -32,7 +32,7 @@ def test_contacts_agree_with_events_and_reference(heights, expected):
 
 
 def test_each_step_owns_its_result():
-    walker = Walker(WalkerParams())
+    walker = AnalyticWalker(AnalyticWalkerParams())
     toe = FootHeights(toe=0.0089395, arch=None)
     first = walker.step(PAPER_INITIAL_STATE, toe)
     kept = (first.state.copy(), first.duration, first.contacts, first.mid_time,
@@ -49,18 +49,18 @@ def test_each_step_owns_its_result():
 
 
 def test_with_slope_is_a_new_walker_on_that_slope():
-    """``Walker.with_slope`` (no validation again) steps exactly like a new Walker, and
+    """``AnalyticWalker.with_slope`` (no validation again) steps exactly like a new AnalyticWalker, and
     leaves the walker it came from alone."""
-    base = Walker(WalkerParams(), 0.02)
+    base = AnalyticWalker(AnalyticWalkerParams(), 0.02)
     other = base.with_slope(0.027)
-    fresh = Walker(WalkerParams(), 0.027)
+    fresh = AnalyticWalker(AnalyticWalkerParams(), 0.027)
     np.testing.assert_array_equal(other.par, fresh.par)
     assert other.slope == 0.027 and base.slope == 0.02 and other.par is not base.par
     heights = FootHeights(toe=0.0089395, arch=None)
     a, b = other.step(PAPER_INITIAL_STATE, heights), fresh.step(PAPER_INITIAL_STATE, heights)
     np.testing.assert_array_equal(a.state, b.state)
     assert a.duration == b.duration and a.contacts == b.contacts
-    np.testing.assert_array_equal(base.par, Walker(WalkerParams(), 0.02).par)
+    np.testing.assert_array_equal(base.par, AnalyticWalker(AnalyticWalkerParams(), 0.02).par)
     with pytest.raises(Exception, match="slope"):
         base.with_slope(0.6)
     par = base.par

@@ -5,9 +5,9 @@ import math
 import pytest
 
 from toe_env.bullet import urdf_gen
-from toe_env.bullet.params import ParameterError, SimParams, TreadmillParams, WalkerParams
+from toe_env.bullet.params import ParameterError, SimParams, TreadmillParams, BulletWalkerParams
 from toe_env.bullet.sim import BulletSim, URDFNotFoundError, urdf_path
-from toe_env.bullet.walker import LaunchState, Walker
+from toe_env.bullet.walker import LaunchState, BulletWalker
 
 pytestmark = pytest.mark.bullet
 
@@ -27,7 +27,7 @@ def test_generator_check_flags_a_difference(tmp_path):
 
 
 def test_paper_dimensions():
-    p = WalkerParams()
+    p = BulletWalkerParams()
     assert 0.27 <= p.height <= 0.33  # about 300 mm tall
     assert 0.17 <= p.width <= 0.23  # about 200 mm wide
     assert p.weight_mass == 0.45
@@ -37,7 +37,7 @@ def test_paper_dimensions():
                                          ("hip_half_width", 1.0), ("weight_count", 2.5)])
 def test_invalid_walker_parameter_names_field_and_range(field, value):
     with pytest.raises(ParameterError) as err:
-        WalkerParams(**{field: value})
+        BulletWalkerParams(**{field: value})
     msg = str(err.value)
     assert field in msg
     assert "[" in msg and "]" in msg
@@ -51,7 +51,7 @@ def test_invalid_other_parameters():
     with pytest.raises(ParameterError, match="friction"):
         TreadmillParams(friction=-1)
     with pytest.raises(ParameterError, match="weight_on"):
-        WalkerParams(weight_on="knee")
+        BulletWalkerParams(weight_on="knee")
     with pytest.raises(ParameterError, match="stance"):
         LaunchState(stance="middle")
     with pytest.raises(ParameterError, match="pitch_rate"):
@@ -66,7 +66,7 @@ def test_missing_urdf_file_is_a_clear_error():
 def test_bodies_and_joints_by_name_and_inertia_from_file():
     sim = BulletSim()
     try:
-        w = Walker(sim)
+        w = BulletWalker(sim)
         names = set(w.body.joints)
         for side in ("left", "right"):
             for j in ("hip", "knee", "ankle", "toe_pin", "arch_pin"):

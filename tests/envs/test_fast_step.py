@@ -1,7 +1,7 @@
-"""The env's compiled step (``toe_env/envs/_core.py``) against its ``Walker.step`` path.
+"""The env's compiled step (``toe_env/envs/_core.py``) against its ``AnalyticWalker.step`` path.
 
 An env without rendering takes the compiled path; one that records for ``render()`` goes
-through ``Walker.step``. Both run the same step map, so they must agree bit for bit.
+through ``AnalyticWalker.step``. Both run the same step map, so they must agree bit for bit.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from toe_env.analytic import FootHeights, WalkerParams
+from toe_env.analytic import FootHeights, AnalyticWalkerParams
 from toe_env.analytic.simulator import contact_offsets
 
 CONFIGS = [
@@ -82,14 +82,14 @@ def test_non_finite_end_state_never_reaches_the_observation():
 
 
 def test_contact_offsets_geometry():
-    p = WalkerParams()
+    p = AnalyticWalkerParams()
     off = contact_offsets(p, FootHeights(toe=0.02, arch=0.01))
     np.testing.assert_array_equal(off[0], [0.0, 0.0, 0.0])
     np.testing.assert_array_equal(off[1], [math.sqrt(p.l_fx ** 2 - 0.02 ** 2), 0.0, 0.02])
     np.testing.assert_array_equal(off[2], [0.0, p.w, 0.01])
     off = contact_offsets(p, FootHeights(toe=None, arch=None))
     assert np.isnan(off[1:]).all() and not np.isnan(off[0]).any()
-    planar = contact_offsets(WalkerParams.planar_garcia(), FootHeights(toe=0.02, arch=0.01))
+    planar = contact_offsets(AnalyticWalkerParams.planar_garcia(), FootHeights(toe=0.02, arch=0.01))
     assert np.isnan(planar[2]).all() and not np.isnan(planar[1]).any()
 
 

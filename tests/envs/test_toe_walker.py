@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import toe_env
-from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, Walker, WalkerParams
+from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, AnalyticWalker, AnalyticWalkerParams
 from toe_env.analytic.gait import find_gait
 from toe_env.envs.toe_walker import ToeWalkerEnv
 
@@ -115,16 +115,16 @@ def test_out_of_range_action_clipped():
     obs, _, term, _, info = env.step(np.array([5.0, -7.0], np.float32))
     assert not term  # the first step from the paper's state always completes
     # the heights now on the stance foot are the clipped action's
-    lo, hi = WalkerParams().toe_height_range()
+    lo, hi = AnalyticWalkerParams().toe_height_range()
     assert info["toe_height"] == pytest.approx(hi)
-    assert info["arch_height"] == pytest.approx(WalkerParams().arch_height_range()[0])
+    assert info["arch_height"] == pytest.approx(AnalyticWalkerParams().arch_height_range()[0])
     assert obs[6] == pytest.approx(hi)
 
 
 def test_action_maps_to_swing_foot_and_observation():
     env = gym.make("ToeWalkerPlanar-v0")
     obs, info = env.reset(seed=0)
-    lo, hi = WalkerParams.planar_garcia().toe_height_range()
+    lo, hi = AnalyticWalkerParams.planar_garcia().toe_height_range()
     assert (lo, hi) == (0.0, pytest.approx(0.06))
     assert info["toe_height"] == pytest.approx(hi)   # planar default: top of the range
     obs, _, term, _, info = env.step(np.array([0.0], np.float32))
@@ -207,7 +207,7 @@ def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
     for seed in range(4):
         _, info = env.reset(seed=seed)
         assert info["initial_state_source"] == "gait"
-        gait = find_gait(Walker(u.params, info["slope"]), u._heights)
+        gait = find_gait(AnalyticWalker(u.params, info["slope"]), u._heights)
         np.testing.assert_allclose(u._state, gait.state, rtol=0, atol=1e-9)
     assert len(u._gait_cache) == 0  # (the per-slope search's cache)
     _, info = env.reset(options={"slope": 0.003})  # outside the range: Newton at the slope
@@ -370,7 +370,7 @@ def test_retracted_pins_never_touch():
     env = gym.make("ToeWalkerPlanar-v0", retracted=("toe",))
     obs, info = env.reset(seed=1, options={"heights": {"toe": None}})
     assert info["toe_height"] is None
-    hi = WalkerParams.planar_garcia().toe_height_range()[1]
+    hi = AnalyticWalkerParams.planar_garcia().toe_height_range()[1]
     for _ in range(5):
         obs, _, term, trunc, info = env.step(np.array([-1.0], np.float32))  # lowest toe asked
         assert info["contacts"] == () and info["toe_height"] is None
@@ -390,13 +390,13 @@ def test_none_heights_retract_for_one_stance():
 
 
 def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
-    from toe_env.analytic import Walker
+    from toe_env.analytic import AnalyticWalker
     env = gym.make("ToeWalkerPlanar-v0", decision="mid_stance")
     obs, info = env.reset(seed=3)
     assert obs[0] == pytest.approx(0.0, abs=1e-6)  # theta = 0 at mid-stance
     # the same rollout by hand: the action taken at mid-stance sets the landing foot
     u = env.unwrapped
-    walker = Walker(u.params, info["slope"])
+    walker = AnalyticWalker(u.params, info["slope"])
     state = u._state.copy()  # the start of the stance now simulated
     from toe_env.analytic import FootHeights
     heights = FootHeights(toe=info["toe_height"])

@@ -2,8 +2,8 @@
 
 This subpackage knows nothing of Gymnasium. Main entry points:
 
-- :class:`WalkerParams`, :class:`FootHeights` -- validated parameters (SI units);
-- :class:`Walker` -- the compiled hybrid simulator (step-to-step map, events, trajectory);
+- :class:`AnalyticWalkerParams`, :class:`FootHeights` -- validated parameters (SI units);
+- :class:`AnalyticWalker` -- the compiled hybrid simulator (step-to-step map, events, trajectory);
 - :mod:`toe_env.analytic.reference` -- the accurate scipy (DOP853) reference path;
 - :mod:`toe_env.analytic.gait` -- periodic gaits (Newton) and Floquet multipliers;
 - :mod:`toe_env.analytic.derive` -- the symbolic derivation the runtime code is generated from.
@@ -13,10 +13,10 @@ toe_env.analytic.derive`` can regenerate the code even when the generated file i
 """
 
 from .params import (NO_TOE, PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE, PAPER_TOE_HEIGHT,
-                     STATE_NAMES, STATE_UNITS, FootHeights, InvalidParameterError,
-                     WalkerParams, toe_height_from_lsx, validate_state)
+                     STATE_NAMES, STATE_UNITS, FootHeights, ParameterError,
+                     AnalyticWalkerParams, toe_height_from_lsx, validate_state)
 
-_SIMULATOR_NAMES = ("Event", "StepResult", "Trajectory", "Walk", "Walker")
+_SIMULATOR_NAMES = ("Event", "AnalyticStepResult", "Trajectory", "Walk", "AnalyticWalker")
 
 
 def __getattr__(name):
@@ -28,6 +28,6 @@ def __getattr__(name):
 
 __all__ = [
     "NO_TOE", "PAPER_INITIAL_STATE", "PAPER_SLOPE", "PAPER_TOE", "PAPER_TOE_HEIGHT",
-    "STATE_NAMES", "STATE_UNITS", "FootHeights", "InvalidParameterError", "WalkerParams",
+    "STATE_NAMES", "STATE_UNITS", "FootHeights", "ParameterError", "AnalyticWalkerParams",
     "toe_height_from_lsx", "validate_state", *_SIMULATOR_NAMES,
 ]

@@ -35,8 +35,8 @@ from .control import (ControlError, MidStanceLQR, StepToStepLQR, lqr_policy_fact
                       perturbation, push_tolerance,
                       tolerated_perturbation, walk_policy)
 from .gait import Gait, GaitNotFound, find_gait, garcia_guess
-from .params import FootHeights, InvalidParameterError, WalkerParams
-from .simulator import Walker
+from .params import FootHeights, ParameterError, AnalyticWalkerParams
+from .simulator import AnalyticWalker
 
 DEFAULT_BASIN_SIZES = (1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
 MODELS = ("planar", "3d")
@@ -104,28 +104,28 @@ def _sagittal_max(g: Gait) -> float:
     return float(best)
 
 
-def k_continuation(params: WalkerParams, slope: float, heights: FootHeights,
+def k_continuation(params: AnalyticWalkerParams, slope: float, heights: FootHeights,
                    dk: float = 0.01, guess=None) -> Gait:
     """The 3D gait at ``params.k`` by continuation in k from k = 0 (Garcia's gait with
     alpha = 0), Newton from the previous k's fixed point at each step of ``dk`` [m]."""
     if params.planar:
-        raise InvalidParameterError("k continuation is for the 3D model (planar=False)")
+        raise ParameterError("k continuation is for the 3D model (planar=False)")
     if not (0 < dk <= 0.1):
-        raise InvalidParameterError(f"dk = {dk!r} m must lie in (0, 0.1]")
+        raise ParameterError(f"dk = {dk!r} m must lie in (0, 0.1]")
     x = guess
     if x is None:
-        planar = Walker(WalkerParams.planar_garcia(l=params.l, l_fx=params.l_fx, g=params.g,
+        planar = AnalyticWalker(AnalyticWalkerParams.planar_garcia(l=params.l, l_fx=params.l_fx, g=params.g,
                                                    m_h=params.m_h), slope)
         x = find_gait(planar, FootHeights(toe=None, arch=None)).state
     ks = list(np.arange(0.0, params.k, dk)) + [params.k]
     g = None
     for kk in ks:
-        g = find_gait(Walker(params.replace(k=float(kk)), slope), heights, guess=x)
+        g = find_gait(AnalyticWalker(params.replace(k=float(kk)), slope), heights, guess=x)
         x = g.state
     return g
 
 
-def arch_continuation(walker: Walker, toe: float | None, arch: float, base: Gait,
+def arch_continuation(walker: AnalyticWalker, toe: float | None, arch: float, base: Gait,
                       frac: float = 0.83, step: float = 0.0002) -> Gait | None:
     """Gait with the arch at ``arch`` [m] by continuation from the arch-retracted gait
     ``base``: Newton from ``base`` at ``frac`` of the arch's reach (``w tan`` of the largest
@@ -153,13 +153,13 @@ def _heights(toe, arch, planar) -> FootHeights:
     return FootHeights(toe=toe, arch=None if planar else arch)
 
 
-def _try(walker: Walker, heights: FootHeights, guesses: Iterable) -> Gait | None:
+def _try(walker: AnalyticWalker, heights: FootHeights, guesses: Iterable) -> Gait | None:
     for guess in guesses:
         if guess is None:
             continue
         try:
             return find_gait(walker, heights, guess=guess)
-        except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+        except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
             continue
     return None
 
@@ -188,7 +188,7 @@ def parse_heights(text: str) -> list[float | None]:
 
 def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | None],
                  arches: Sequence[float | None] = (None,), k: float = 0.1,
-                 params: WalkerParams | None = None,
+                 params: AnalyticWalkerParams | None = None,
                  basin_sizes: Sequence[float] = DEFAULT_BASIN_SIZES, basin_trials: int = 4,
                  basin_steps: int = 50, seed: int = 0, progress: bool = True) -> list[GridRow]:
     """Gaits and their stability over slopes x toe heights x arch heights.
@@ -212,7 +212,7 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
         raise ValueError(f"slopes must be non-empty and in (0, 0.5) rad, got {slopes}")
     planar = model == "planar"
     if params is None:
-        params = WalkerParams.planar_garcia() if planar else WalkerParams(k=float(k))
+        params = AnalyticWalkerParams.planar_garcia() if planar else AnalyticWalkerParams(k=float(k))
     elif planar:
         params = params.replace(k=0.0, planar=True)
     else:
@@ -243,7 +243,7 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
     rows: list[GridRow] = []
     prev_slope: dict[tuple, np.ndarray] = {}
     for slope in slopes:
-        walker = Walker(params, slope)
+        walker = AnalyticWalker(params, slope)
         fresh = None  # fresh start at this slope (no heights), computed on demand
         for toe in toes:
             prev_arch = None
@@ -262,7 +262,7 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
                 if g is None and not planar and arch is None:
                     try:
                         g = k_continuation(params, slope, heights)
-                    except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+                    except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
                         g = None
                 row = GridRow(model=model, k=params.k, slope=slope, toe=toe,
                               arch=None if planar else arch, found=g is not None)
@@ -288,7 +288,7 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
         heights = _heights(toe, arch, planar)
         for i in range(len(col) - 2, -1, -1):
             if not col[i].found and col[i + 1].found:
-                walker = Walker(params, col[i].slope)
+                walker = AnalyticWalker(params, col[i].slope)
                 g = _try(walker, heights, [np.asarray(col[i + 1].state)])
                 if g is not None:
                     col[i].found = True
@@ -296,16 +296,16 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
     return rows
 
 
-def _fresh_start(params: WalkerParams, slope: float, planar: bool) -> np.ndarray | None:
+def _fresh_start(params: AnalyticWalkerParams, slope: float, planar: bool) -> np.ndarray | None:
     try:
         if planar:
-            return find_gait(Walker(params, slope), FootHeights(toe=None, arch=None)).state
+            return find_gait(AnalyticWalker(params, slope), FootHeights(toe=None, arch=None)).state
         return k_continuation(params, slope, FootHeights(toe=None, arch=None)).state
-    except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+    except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
         return garcia_guess(params, slope)
 
 
-def _fill(row: GridRow, g: Gait, walker: Walker, heights: FootHeights, basin) -> None:
+def _fill(row: GridRow, g: Gait, walker: AnalyticWalker, heights: FootHeights, basin) -> None:
     tol = basin(walker, g, heights)
     if tol is not None:
         row.basin = tol.tolerated
@@ -501,11 +501,11 @@ class ControllerSetup:
     seed: int = 0
 
 
-def setup_gait(setup: ControllerSetup) -> tuple[Walker, Gait, FootHeights]:
+def setup_gait(setup: ControllerSetup) -> tuple[AnalyticWalker, Gait, FootHeights]:
     """The nominal gait: k continuation with the toe, then Newton with the arch from the
     arch-retracted gait."""
-    params = WalkerParams(k=setup.k)
-    walker = Walker(params, setup.slope)
+    params = AnalyticWalkerParams(k=setup.k)
+    walker = AnalyticWalker(params, setup.slope)
     g0 = k_continuation(params, setup.slope, FootHeights(toe=setup.toe, arch=None))
     heights = FootHeights(toe=setup.toe, arch=setup.arch)
     g = _try(walker, heights, [g0.state])
@@ -595,7 +595,7 @@ def controller_experiment(setup: ControllerSetup | None = None, Q=None, R=None,
     }
 
 
-def closed_loop_trace(walker: Walker, ctrl: StepToStepLQR | None, g: Gait,
+def closed_loop_trace(walker: AnalyticWalker, ctrl: StepToStepLQR | None, g: Gait,
                       heights: FootHeights, y0, n_steps: int) -> dict:
     """Deviation norm from the gait and the heights chosen at each heel strike."""
     y = np.asarray(y0, float)

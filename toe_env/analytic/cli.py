@@ -11,7 +11,7 @@ import sys
 import numpy as np
 
 from .params import (PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE_HEIGHT, STATE_NAMES,
-                     FootHeights, InvalidParameterError, WalkerParams)
+                     FootHeights, ParameterError, AnalyticWalkerParams)
 
 
 RETRACTED = "none"
@@ -33,7 +33,7 @@ def _height(text: str) -> float | str:
 
 def _param(text: str) -> tuple[str, float]:
     name, sep, value = text.partition("=")
-    fields = {f for f in WalkerParams.__dataclass_fields__ if f != "planar"}
+    fields = {f for f in AnalyticWalkerParams.__dataclass_fields__ if f != "planar"}
     if not sep or name not in fields:
         raise argparse.ArgumentTypeError(
             f"--param takes NAME=VALUE with NAME one of {sorted(fields)}, got {text!r}")
@@ -60,16 +60,16 @@ def _add_common(p: argparse.ArgumentParser, default_slope_deg: float | None,
                         "analytic: none; bullet: the tuned pin)")
     p.set_defaults(toe_default=toe_default)
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="override a WalkerParams field (SI units), e.g. --param k=0.3")
+                   help="override an AnalyticWalkerParams field (SI units), e.g. --param k=0.3")
     p.add_argument("--planar", action="store_true", help="sagittal limit (k = 0, no roll)")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
 
 
-def _params(args) -> WalkerParams:
+def _params(args) -> AnalyticWalkerParams:
     changes = dict(args.param)
     if args.planar:
-        return WalkerParams.planar_garcia(**changes)
-    return WalkerParams(**changes)
+        return AnalyticWalkerParams.planar_garcia(**changes)
+    return AnalyticWalkerParams(**changes)
 
 
 def _slope(args, default_rad: float) -> float:
@@ -124,9 +124,9 @@ def _heights(args) -> FootHeights:
 
 def _setup(args):
     """(params, walker, heights) from the shared flags; raises on bad values."""
-    from .simulator import Walker
+    from .simulator import AnalyticWalker
     params = _params(args)
-    return params, Walker(params, _slope(args, PAPER_SLOPE)), _heights(args)
+    return params, AnalyticWalker(params, _slope(args, PAPER_SLOPE)), _heights(args)
 
 
 def cmd_simulate(args) -> int:
@@ -142,7 +142,7 @@ def cmd_simulate(args) -> int:
         if params.planar:
             state[2] = state[5] = 0.0
         walk = walker.walk(state, heights, args.steps, record=args.plot is not None)
-    except (InvalidParameterError, ValueError) as exc:
+    except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     t0 = 0.0
@@ -190,7 +190,7 @@ def cmd_gait(args) -> int:
         else:
             print(f"no periodic gait found: {exc}")
         return 1
-    except (InvalidParameterError, ValueError) as exc:
+    except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     d = {"found": True, "heights": {"toe": heights.toe, "arch": heights.arch},

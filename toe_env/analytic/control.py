@@ -36,8 +36,8 @@ import numpy as np
 import scipy.linalg
 
 from .gait import Gait, multipliers, reduced_index, step_map  # noqa: F401  (step_map: re-export)
-from .params import FootHeights, InvalidParameterError
-from .simulator import Walker
+from .params import FootHeights, ParameterError
+from .simulator import AnalyticWalker
 
 INPUT_NAMES = ("toe", "arch")
 SCHEMES = ("central", "forward", "central4")
@@ -47,7 +47,7 @@ class ControlError(ValueError):
     """Bad input to the linearisation or the controller; the message names the problem."""
 
 
-def _check_inputs(inputs: Sequence[str], walker: Walker) -> tuple[str, ...]:
+def _check_inputs(inputs: Sequence[str], walker: AnalyticWalker) -> tuple[str, ...]:
     inputs = tuple(inputs)
     if not inputs:
         raise ControlError("inputs must name at least one of 'toe', 'arch'")
@@ -61,7 +61,7 @@ def _check_inputs(inputs: Sequence[str], walker: Walker) -> tuple[str, ...]:
     return inputs
 
 
-def height_ranges(walker: Walker, inputs: Sequence[str]) -> np.ndarray:
+def height_ranges(walker: AnalyticWalker, inputs: Sequence[str]) -> np.ndarray:
     """(m, 2) array of [low, high] [m] for each input."""
     p = walker.params
     rng = {"toe": p.toe_height_range(), "arch": p.arch_height_range()}
@@ -138,7 +138,7 @@ def _difference(fun: Callable[[np.ndarray], np.ndarray], v: np.ndarray, steps: n
     return np.column_stack(cols)
 
 
-def linearize(walker: Walker, x, heights: FootHeights, inputs: Sequence[str] = ("toe",),
+def linearize(walker: AnalyticWalker, x, heights: FootHeights, inputs: Sequence[str] = ("toe",),
               eps: float = 1e-6, scheme: str = "central") -> Linearization:
     """Finite-difference ``A = dP/dx`` and ``B = dP/du`` of the step map at ``(x, heights)``.
 
@@ -237,7 +237,7 @@ def dlqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np
     return K, S
 
 
-def default_weights(walker: Walker, inputs: Sequence[str], roll_weight: float = 10.0,
+def default_weights(walker: AnalyticWalker, inputs: Sequence[str], roll_weight: float = 10.0,
                     input_weight: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
     """Q on z = (x, u) and R on the chosen heights.
 
@@ -278,10 +278,10 @@ class StepToStepLQR:
     Use: ``reset()`` at the start of an episode, then at each heel strike
     ``act(state, stance_heights)`` with the post-strike state and the heights now on the
     stance foot; it returns the heights for the swing foot (acting from the next heel
-    strike), clipped to ``WalkerParams.toe_height_range()`` / ``arch_height_range()``.
+    strike), clipped to ``AnalyticWalkerParams.toe_height_range()`` / ``arch_height_range()``.
     """
 
-    def __init__(self, walker: Walker, gait_state, nominal: FootHeights,
+    def __init__(self, walker: AnalyticWalker, gait_state, nominal: FootHeights,
                  inputs: Sequence[str] = ("toe",), Q=None, R=None, eps: float = 1e-6,
                  scheme: str = "central", name: str = "LQR"):
         self.walker = walker
@@ -303,7 +303,7 @@ class StepToStepLQR:
         self._last: np.ndarray | None = None
 
     @classmethod
-    def from_gait(cls, walker: Walker, gait: Gait, nominal: FootHeights, **kw) -> "StepToStepLQR":
+    def from_gait(cls, walker: AnalyticWalker, gait: Gait, nominal: FootHeights, **kw) -> "StepToStepLQR":
         return cls(walker, gait.state, nominal, **kw)
 
     @property
@@ -371,12 +371,12 @@ class StepToStepLQR:
 # --------------------------------------------------------------------------------------
 # Decisions at mid-stance.
 
-def mid_stance_map(walker: Walker, m: np.ndarray, stance: FootHeights,
+def mid_stance_map(walker: AnalyticWalker, m: np.ndarray, stance: FootHeights,
                    landing: FootHeights, resume: dict | None = None
                    ) -> tuple[np.ndarray | None, dict, tuple, bool]:
     """Mid-stance to mid-stance: from the mid-stance state ``m`` (full 6-state) with
     ``stance`` heights on the stance foot (``resume``: its pivot and the points that
-    touched before mid-stance, :meth:`StepResult.resume_at_mid`), finish the stance, land
+    touched before mid-stance, :meth:`AnalyticStepResult.resume_at_mid`), finish the stance, land
     the swing foot with ``landing`` heights and run to the next mid-stance. Returns (next
     mid-stance state or None, its ``resume``, the contacts of both halves, fell)."""
     first = walker.step(m, stance, **(resume or {}))
@@ -401,7 +401,7 @@ class MidStanceLQR:
     :class:`StepToStepLQR`; ``gait_state`` is the gait's post-strike fixed point.
     """
 
-    def __init__(self, walker: Walker, gait_state, nominal: FootHeights,
+    def __init__(self, walker: AnalyticWalker, gait_state, nominal: FootHeights,
                  inputs: Sequence[str] = ("toe",), Q=None, R=None, eps: float = 1e-6,
                  name: str = "LQR (mid-stance)"):
         self.walker = walker
@@ -477,7 +477,7 @@ class MidStanceLQR:
         return heights_from_vector(clipped, self.inputs, self.nominal)
 
 
-def walk_policy_mid_stance(walker: Walker, state, first_heights: FootHeights,
+def walk_policy_mid_stance(walker: AnalyticWalker, state, first_heights: FootHeights,
                            policy: Callable[[np.ndarray, FootHeights], FootHeights] | None,
                            n_steps: int) -> tuple[int, str | None]:
     """As :func:`walk_policy`, with ``policy(mid_stance_state, stance_heights)`` choosing
@@ -498,7 +498,7 @@ def walk_policy_mid_stance(walker: Walker, state, first_heights: FootHeights,
 # --------------------------------------------------------------------------------------
 # Closed-loop walking and tolerated perturbations.
 
-def walk_policy(walker: Walker, state, first_heights: FootHeights,
+def walk_policy(walker: AnalyticWalker, state, first_heights: FootHeights,
                 policy: Callable[[np.ndarray, FootHeights], FootHeights] | None,
                 n_steps: int) -> tuple[int, str | None]:
     """Walk up to ``n_steps`` with ``policy(post_strike_state, stance_heights) -> heights``
@@ -516,7 +516,7 @@ def walk_policy(walker: Walker, state, first_heights: FootHeights,
     return n_steps, None
 
 
-def perturbation(walker: Walker, size: float, rng: np.random.Generator) -> np.ndarray:
+def perturbation(walker: AnalyticWalker, size: float, rng: np.random.Generator) -> np.ndarray:
     """A random full-state perturbation of norm ``size``: angles [rad] and rates in the
     time unit sqrt(l/g) (so rates [rad/s] are divided by it); planar: alpha, alpha_dot 0."""
     idx = reduced_index(walker)
@@ -557,7 +557,7 @@ class ToleranceResult:
                 "mean_steps": self.mean_steps(), "tolerated": self.tolerated}
 
 
-def tolerated_perturbation(walker: Walker, gait_state, first_heights: FootHeights,
+def tolerated_perturbation(walker: AnalyticWalker, gait_state, first_heights: FootHeights,
                            policy_factory: Callable[[], Callable | None] | None,
                            sizes: Sequence[float], n_trials: int = 5, n_steps: int = 100,
                            seed: int = 0, stop_after_fail: bool = True,
@@ -603,7 +603,7 @@ def tolerated_perturbation(walker: Walker, gait_state, first_heights: FootHeight
     return out
 
 
-def walk_with_pushes(walker: Walker, gait_state, nominal: FootHeights, controller,
+def walk_with_pushes(walker: AnalyticWalker, gait_state, nominal: FootHeights, controller,
                      decision: str, push: float, rng: np.random.Generator,
                      n_steps: int = 100) -> int:
     """Steps walked from the gait with a push at every heel strike: the post-strike state
@@ -636,7 +636,7 @@ def walk_with_pushes(walker: Walker, gait_state, nominal: FootHeights, controlle
     return n_steps
 
 
-def push_tolerance(walker: Walker, gait_state, nominal: FootHeights, controllers: dict,
+def push_tolerance(walker: AnalyticWalker, gait_state, nominal: FootHeights, controllers: dict,
                    pushes: Sequence[float], n_trials: int = 5, n_steps: int = 100,
                    seed: int = 0) -> dict:
     """Mean steps walked per push size for each ``{label: (controller, decision)}``, the
@@ -673,4 +673,4 @@ __all__ = ["INPUT_NAMES", "ControlError", "Linearization", "MidStanceLQR", "Step
            "walk_with_pushes",
            "augment", "default_weights", "dlqr", "heights_from_vector", "heights_vector",
            "linearize", "lqr_policy_factory", "perturbation", "step_map",
-           "tolerated_perturbation", "walk_policy", "InvalidParameterError"]
+           "tolerated_perturbation", "walk_policy", "ParameterError"]

@@ -30,7 +30,7 @@ from ._cache import drop_stale_cache
 drop_stale_cache()  # before the first compiled function (see _cache.py)
 
 from . import _generated  # noqa: E402
-from .params import InvalidParameterError, WalkerParams  # noqa: E402
+from .params import ParameterError, AnalyticWalkerParams  # noqa: E402
 
 # Packed parameter layout.
 (P_L, P_K, P_G, P_GAM, P_PLANAR, P_HIPMIN, P_THMARGIN, P_ALMAX, P_TMAX, P_MH, P_GX,
@@ -48,7 +48,7 @@ hip_kinematics = _jit(_generated.hip_kinematics)
 swing_kinematics = _jit(_generated.swing_kinematics)
 
 
-def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
+def model_array(params: AnalyticWalkerParams, gamma: float) -> np.ndarray:
     """Pack parameters and slope [rad] into the array the compiled code reads."""
     par = np.empty(N_PAR)
     par[P_L] = params.l
@@ -67,10 +67,10 @@ def model_array(params: WalkerParams, gamma: float) -> np.ndarray:
 def set_slope(par: np.ndarray, gamma: float) -> float:
     """Write the slope [rad] and gravity's slope-frame components [m/s^2] into ``par``;
     returns the slope as a float. A slope that is not finite and within (-0.5, 0.5) rad
-    raises ``InvalidParameterError`` and leaves ``par`` alone."""
+    raises ``ParameterError`` and leaves ``par`` alone."""
     gamma = float(gamma)
     if not math.isfinite(gamma) or abs(gamma) >= 0.5:
-        raise InvalidParameterError(
+        raise ParameterError(
             f"slope gamma = {gamma!r} rad must be finite and within (-0.5, 0.5) rad")
     par[P_GAM] = gamma
     par[P_GX] = par[P_G] * math.sin(gamma)

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .params import FootHeights, NO_TOE, WalkerParams
-from .simulator import Walker
+from .params import FootHeights, NO_TOE, AnalyticWalkerParams
+from .simulator import AnalyticWalker
 
 PLANAR_IDX = np.array([0, 1, 3, 4])
 FULL_IDX = np.arange(6)
@@ -64,13 +64,13 @@ class Gait:
     def stable(self) -> bool:
         return self.max_multiplier < 1.0
 
-    def scaled_state(self, params: WalkerParams) -> np.ndarray:
+    def scaled_state(self, params: AnalyticWalkerParams) -> np.ndarray:
         """The fixed point with rates in Garcia's time unit sqrt(l/g)."""
         out = self.state.copy()
         out[3:] *= math.sqrt(params.l / params.g)
         return out
 
-    def as_dict(self, params: WalkerParams | None = None) -> dict:
+    def as_dict(self, params: AnalyticWalkerParams | None = None) -> dict:
         d = {
             "slope_rad": self.slope, "planar": self.planar, "state": self.state.tolist(),
             "multipliers_real": self.multipliers.real.tolist(),
@@ -86,12 +86,12 @@ class Gait:
         return d
 
 
-def reduced_index(walker: Walker) -> np.ndarray:
+def reduced_index(walker: AnalyticWalker) -> np.ndarray:
     """Indices of the reduced state in the full 6-vector (4 planar, 6 in 3D)."""
     return PLANAR_IDX if walker.params.planar else FULL_IDX
 
 
-def step_map(walker: Walker, x: np.ndarray, heights: FootHeights) -> tuple[np.ndarray, bool]:
+def step_map(walker: AnalyticWalker, x: np.ndarray, heights: FootHeights) -> tuple[np.ndarray, bool]:
     """Reduced step map: returns (next reduced state, fell)."""
     idx = reduced_index(walker)
     y = np.zeros(6)
@@ -100,7 +100,7 @@ def step_map(walker: Walker, x: np.ndarray, heights: FootHeights) -> tuple[np.nd
     return res.state[idx], res.fell
 
 
-def jacobian(walker: Walker, x: np.ndarray, heights: FootHeights, eps: float = 1e-6) -> np.ndarray:
+def jacobian(walker: AnalyticWalker, x: np.ndarray, heights: FootHeights, eps: float = 1e-6) -> np.ndarray:
     """Central finite-difference Jacobian of the reduced step map."""
     n = x.size
     J = np.empty((n, n))
@@ -115,7 +115,7 @@ def jacobian(walker: Walker, x: np.ndarray, heights: FootHeights, eps: float = 1
     return J
 
 
-def garcia_guess(params: WalkerParams, slope: float) -> np.ndarray:
+def garcia_guess(params: AnalyticWalkerParams, slope: float) -> np.ndarray:
     """Garcia et al. 1998's small-slope approximation of the fixed point (theta ~ 0.97
     gamma^(1/3), theta_dot ~ -0.961 gamma^(1/3) sqrt(g/l)), in SI units; good enough to start Newton on a planar or 3D walker."""
     th = 0.970 * slope ** (1.0 / 3.0) if slope > 0 else 0.2
@@ -130,7 +130,7 @@ def multipliers(matrix: np.ndarray) -> np.ndarray:
     return ev[np.argsort(-np.abs(ev))]
 
 
-def find_gait(walker: Walker, heights: FootHeights = NO_TOE, guess=None, tol: float = 1e-10,
+def find_gait(walker: AnalyticWalker, heights: FootHeights = NO_TOE, guess=None, tol: float = 1e-10,
               max_iter: int = 40) -> Gait:
     """Newton's method on ``P(x) - x = 0``; raises :class:`GaitNotFound`."""
     idx = reduced_index(walker)
@@ -208,7 +208,7 @@ class GaitFamily:
         residual: the largest ``|P(x) - x|`` the check found.
     """
 
-    def __init__(self, params: WalkerParams, heights: FootHeights,
+    def __init__(self, params: AnalyticWalkerParams, heights: FootHeights,
                  slopes: tuple[float, float], n_nodes: int = 16, tol: float = 1e-10,
                  check_tol: float = 1e-9):
         lo, hi = (float(v) for v in slopes)
@@ -223,7 +223,7 @@ class GaitFamily:
         self._mid, self._half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         t = np.cos(np.pi * np.arange(n - 1, -1, -1) / (n - 1))  # -1 .. 1
         self.nodes = self._mid + self._half * t
-        walker = Walker(params, float(self.nodes[0]))  # moved to each slope in turn
+        walker = AnalyticWalker(params, float(self.nodes[0]))  # moved to each slope in turn
         self._idx = reduced_index(walker)
         xs, guess = [], None
         for slope in self.nodes:

@@ -20,6 +20,8 @@ the +y side of the hip and the same equations serve every step.
 
 from __future__ import annotations
 
+from toe_env.errors import ParameterError
+
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -55,31 +57,27 @@ PAPER_TOE_HEIGHT = toe_height_from_lsx(1.0, 0.2, 1.011)
 _HALF_PI = 0.5 * math.pi
 
 
-class InvalidParameterError(ValueError):
-    """A parameter or a state is NaN, infinite or out of its documented range."""
-
-
 def _check_range(name: str, value: float, low: float, high: float, unit: str,
                  low_open: bool = False) -> None:
     if not isinstance(value, (int, float, np.floating, np.integer)) or isinstance(value, bool):
-        raise InvalidParameterError(f"{name} must be a real number, got {value!r}")
+        raise ParameterError(f"{name} must be a real number, got {value!r}")
     if not math.isfinite(value):
-        raise InvalidParameterError(f"{name} must be finite, got {value!r}")
+        raise ParameterError(f"{name} must be finite, got {value!r}")
     bad_low = value <= low if low_open else value < low
     if bad_low or value > high:
         bracket = "(" if low_open else "["
-        raise InvalidParameterError(
+        raise ParameterError(
             f"{name} = {value!r} {unit} is outside its valid range {bracket}{low}, {high}] {unit}"
         )
 
 
 @dataclass(frozen=True)
-class WalkerParams:
+class AnalyticWalkerParams:
     """Physical parameters of the 3D point-mass walker with toe and lateral arch.
 
     Defaults are the seed paper's (section IV) and ``shared/MODEL.md``'s. Every field is
     checked by :meth:`validate` (called on construction): NaN, infinities and values
-    outside the documented range raise :class:`InvalidParameterError`.
+    outside the documented range raise :class:`ParameterError`.
     """
 
     l: float = 1.0
@@ -112,7 +110,7 @@ class WalkerParams:
         self.validate()
 
     def validate(self) -> None:
-        """Raise :class:`InvalidParameterError` naming the first bad field."""
+        """Raise :class:`ParameterError` naming the first bad field."""
         _check_range("l", self.l, 0.0, 10.0, "m", low_open=True)
         _check_range("k", self.k, 0.0, 5.0, "m")
         _check_range("l_fx", self.l_fx, 0.0, 1.0, "m", low_open=True)
@@ -124,14 +122,14 @@ class WalkerParams:
         _check_range("alpha_max", self.alpha_max, 0.0, math.pi / 2, "rad", low_open=True)
         _check_range("max_step_time", self.max_step_time, 0.0, 60.0, "s", low_open=True)
         if not isinstance(self.planar, (bool, np.bool_)):
-            raise InvalidParameterError(f"planar must be a bool, got {self.planar!r}")
+            raise ParameterError(f"planar must be a bool, got {self.planar!r}")
 
-    def replace(self, **changes) -> "WalkerParams":
+    def replace(self, **changes) -> "AnalyticWalkerParams":
         """A copy with some fields changed (validated)."""
         return dataclasses.replace(self, **changes)
 
     @classmethod
-    def planar_garcia(cls, **changes) -> "WalkerParams":
+    def planar_garcia(cls, **changes) -> "AnalyticWalkerParams":
         """Garcia et al. 1998's simplest walker: k = 0, no roll."""
         return cls(**{"k": 0.0, "planar": True, **changes})
 
@@ -159,7 +157,7 @@ class FootHeights(NamedTuple):
     toe: float | None = PAPER_TOE_HEIGHT
     arch: float | None = None
 
-    def validate(self, params: WalkerParams) -> None:
+    def validate(self, params: AnalyticWalkerParams) -> None:
         if self.toe is not None:
             _check_range("toe height", self.toe, 0.0, 0.999 * params.l_fx, "m")
         if self.arch is not None:
@@ -170,7 +168,7 @@ NO_TOE = FootHeights(toe=None, arch=None)
 PAPER_TOE = FootHeights(toe=PAPER_TOE_HEIGHT, arch=None)
 
 
-def validate_state(state, params: WalkerParams | None = None) -> np.ndarray:
+def validate_state(state, params: AnalyticWalkerParams | None = None) -> np.ndarray:
     """Return ``state`` as a float64 array of shape (6,), or raise naming the problem."""
     arr = np.asarray(state, dtype=float)
     # Fast path for the usual valid state (this runs at every step; plain floats are
@@ -181,19 +179,19 @@ def validate_state(state, params: WalkerParams | None = None) -> np.ndarray:
                 and (params is None or not params.planar or (al == 0.0 and ald == 0.0))):
             return arr
     if arr.shape != (6,):
-        raise InvalidParameterError(
+        raise ParameterError(
             f"state must have shape (6,) = {STATE_NAMES}, got shape {arr.shape}"
         )
     bad = [STATE_NAMES[i] for i in range(6) if not math.isfinite(arr[i])]
     if bad:
-        raise InvalidParameterError(f"state has non-finite entries: {', '.join(bad)} = "
+        raise ParameterError(f"state has non-finite entries: {', '.join(bad)} = "
                                     f"{[float(arr[STATE_NAMES.index(b)]) for b in bad]}")
     if abs(arr[0]) >= math.pi / 2:
-        raise InvalidParameterError(f"theta = {arr[0]!r} rad must lie in (-pi/2, pi/2)")
+        raise ParameterError(f"theta = {arr[0]!r} rad must lie in (-pi/2, pi/2)")
     if abs(arr[2]) >= math.pi / 2:
-        raise InvalidParameterError(f"alpha = {arr[2]!r} rad must lie in (-pi/2, pi/2)")
+        raise ParameterError(f"alpha = {arr[2]!r} rad must lie in (-pi/2, pi/2)")
     if params is not None and params.planar and (arr[2] != 0.0 or arr[5] != 0.0):
-        raise InvalidParameterError(
+        raise ParameterError(
             "the planar model holds alpha = alpha_dot = 0; got "
             f"alpha = {arr[2]!r}, alpha_dot = {arr[5]!r}"
         )

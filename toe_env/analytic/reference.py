@@ -17,8 +17,8 @@ from scipy.integrate import solve_ivp
 from . import derive
 from . import dynamics as dyn
 from .integrator import rotate_foot_vector
-from .params import FootHeights, WalkerParams, validate_state
-from .simulator import EVENT_KINDS, FALL_REASONS, Event, StepResult, contact_offsets
+from .params import FootHeights, AnalyticWalkerParams, validate_state
+from .simulator import EVENT_KINDS, FALL_REASONS, Event, AnalyticStepResult, contact_offsets
 
 REF_RTOL = 1e-13
 REF_ATOL = 1e-13
@@ -35,9 +35,9 @@ def _lambdified(planar: bool):
 class ReferenceWalker:
     """Same interface as :class:`~toe_env.analytic.Walker` (``step``), on scipy."""
 
-    def __init__(self, params: WalkerParams | None = None, slope: float = 0.0,
+    def __init__(self, params: AnalyticWalkerParams | None = None, slope: float = 0.0,
                  rtol: float = REF_RTOL, atol: float = REF_ATOL):
-        self.params = params if params is not None else WalkerParams()
+        self.params = params if params is not None else AnalyticWalkerParams()
         self.slope = float(slope)
         self.par = dyn.model_array(self.params, self.slope)
         self.rtol, self.atol = rtol, atol
@@ -82,7 +82,7 @@ class ReferenceWalker:
         t_ev, code, y_ev = min(hits, key=lambda h: h[0])
         return code, float(t_ev), np.asarray(y_ev, dtype=float), sol.nfev
 
-    def step(self, state, heights: FootHeights) -> StepResult:
+    def step(self, state, heights: FootHeights) -> AnalyticStepResult:
         y = validate_state(state, self.params)
         offsets = contact_offsets(self.params, heights)
         p = np.zeros(3)
@@ -116,10 +116,10 @@ class ReferenceWalker:
             if code == dyn.G_HEEL:
                 yp, dl, r3 = dyn.heel_strike(y_ev, self.par, p)
                 events.append(Event(EVENT_KINDS[code], t_ev, y_ev, yp))
-                return StepResult(False, None, t_ev, yp, events, (lost + dl) * self.params.m_h,
+                return AnalyticStepResult(False, None, t_ev, yp, events, (lost + dl) * self.params.m_h,
                                   pivot_world + r3, n_nonlift, n_rhs)
             events.append(Event(EVENT_KINDS[code], t_ev, y_ev, y_ev))
-            return StepResult(True, FALL_REASONS[code], t_ev, y_ev, events,
+            return AnalyticStepResult(True, FALL_REASONS[code], t_ev, y_ev, events,
                               lost * self.params.m_h, np.zeros(3), n_nonlift, n_rhs)
 
 

@@ -2,13 +2,13 @@
 
 A step runs from one heel strike to the next: integration between events, located events
 (toe contact, arch contact, heel strike, fall), the impact maps, the leg swap and the
-mirroring. :class:`Walker` returns :class:`StepResult` objects with the events and, on
+mirroring. :class:`AnalyticWalker` returns :class:`AnalyticStepResult` objects with the events and, on
 request, the dense trajectory for plotting.
 
 Example::
 
-    from toe_env.analytic import Walker, PAPER_INITIAL_STATE, PAPER_TOE
-    walker = Walker()                       # paper's parameters, slope 1.5 deg
+    from toe_env.analytic import AnalyticWalker, PAPER_INITIAL_STATE, PAPER_TOE
+    walker = AnalyticWalker()                       # paper's parameters, slope 1.5 deg
     walk = walker.walk(PAPER_INITIAL_STATE, PAPER_TOE, n_steps=10)
     print(walk.n_steps, walk.fall_reason)
 """
@@ -25,7 +25,7 @@ import numpy as np
 from . import dynamics as dyn
 from .integrator import (EV_FAILURE, EV_ROW, MAX_EVENTS, O_EV, O_HEEL, O_MID, O_Y,
                          OUT_SIZE, contact_key, fill_offsets, no_record, walk_step)
-from .params import (PAPER_SLOPE, FootHeights, InvalidParameterError, WalkerParams,
+from .params import (PAPER_SLOPE, FootHeights, ParameterError, AnalyticWalkerParams,
                      validate_state)
 
 EVENT_KINDS = dyn.EVENT_NAMES + ("fall_integration",)
@@ -68,7 +68,7 @@ class Trajectory:
     pivot_world: np.ndarray
 
 
-def contact_offsets(params: WalkerParams, heights: FootHeights) -> np.ndarray:
+def contact_offsets(params: AnalyticWalkerParams, heights: FootHeights) -> np.ndarray:
     """Foot-frame offsets of (heel, toe tip, arch pin tip), shape (3, 3) [m], for validated
     ``heights`` (:func:`~toe_env.analytic.integrator.fill_offsets` has the geometry). A
     retracted point gets a NaN row (it never touches); so does the arch of the planar
@@ -98,7 +98,7 @@ def contacts_in(out: np.ndarray, n_ev: int) -> tuple[str, ...]:
     return contact_names(contact_key(out, n_ev)) if n_ev > 1 else ()
 
 
-class StepResult:
+class AnalyticStepResult:
     """What one step did.
 
     Attributes:
@@ -120,9 +120,9 @@ class StepResult:
         mid_state: state at mid-stance (the swing foot is in the air); None if it never
             came.
 
-    The fast path (:meth:`Walker.step`) fills it from the compiled step's output buffer
+    The fast path (:meth:`AnalyticWalker.step`) fills it from the compiled step's output buffer
     and decodes ``events`` and the mid-stance data only when they are read (a plain class
-    with slots rather than a dataclass: this runs at every ``Walker.step``).
+    with slots rather than a dataclass: this runs at every ``AnalyticWalker.step``).
     """
 
     __slots__ = ("fell", "fall_reason", "duration", "state", "energy_lost", "heel_offset",
@@ -153,7 +153,7 @@ class StepResult:
 
     @classmethod
     def _from_kernel(cls, out: np.ndarray, m_h: float,
-                     trajectory: Trajectory | None) -> "StepResult":
+                     trajectory: Trajectory | None) -> "AnalyticStepResult":
         """Wrap ``walk_step``'s output buffer (kept, not copied: give each step its own)."""
         code, n_ev, t, lost, n_nonlift, n_rhs = out[:O_Y].tolist()
         code = int(code)
@@ -166,7 +166,7 @@ class StepResult:
 
     def __repr__(self) -> str:
         end = f"fell ({self.fall_reason})" if self.fell else "heel strike"
-        return (f"StepResult({end} after {self.duration:.4f} s, "
+        return (f"AnalyticStepResult({end} after {self.duration:.4f} s, "
                 f"events={[e.kind for e in self.events]}, energy_lost={self.energy_lost:.4g} J)")
 
     @property
@@ -195,7 +195,7 @@ class StepResult:
         return self._contacts_until(self.mid_time if self.mid_time is not None else math.inf)
 
     def resume_at_mid(self) -> dict:
-        """Keyword arguments of :meth:`Walker.step` that resume this stance from its
+        """Keyword arguments of :meth:`AnalyticWalker.step` that resume this stance from its
         mid-stance state (``pivot``, ``visited``)."""
         before = self.contacts_before_mid()
         return {"pivot": before[-1] if before else "heel", "visited": before}
@@ -216,7 +216,7 @@ class StepResult:
 class Walk:
     """A sequence of steps."""
 
-    steps: list[StepResult] = field(default_factory=list)
+    steps: list[AnalyticStepResult] = field(default_factory=list)
     initial_state: np.ndarray | None = None
 
     @property
@@ -233,7 +233,7 @@ class Walk:
         return self.steps[-1].fall_reason if self.fell else None
 
 
-class Walker:
+class AnalyticWalker:
     """The analytic walker on a slope.
 
     Args:
@@ -242,14 +242,14 @@ class Walker:
         rtol, atol: integration tolerances of the compiled DOPRI5 path.
     """
 
-    def __init__(self, params: WalkerParams | None = None, slope: float = PAPER_SLOPE,
+    def __init__(self, params: AnalyticWalkerParams | None = None, slope: float = PAPER_SLOPE,
                  rtol: float = FAST_RTOL, atol: float = FAST_ATOL):
-        self.params = params if params is not None else WalkerParams()
-        if not isinstance(self.params, WalkerParams):
-            raise TypeError(f"params must be a WalkerParams, got {type(self.params).__name__}")
+        self.params = params if params is not None else AnalyticWalkerParams()
+        if not isinstance(self.params, AnalyticWalkerParams):
+            raise TypeError(f"params must be an AnalyticWalkerParams, got {type(self.params).__name__}")
         for name, tol in (("rtol", rtol), ("atol", atol)):
             if not (math.isfinite(tol) and 1e-15 <= tol <= 1e-2):
-                raise InvalidParameterError(f"{name} = {tol!r} must lie in [1e-15, 1e-2]")
+                raise ParameterError(f"{name} = {tol!r} must lie in [1e-15, 1e-2]")
         self.slope = float(slope)
         self.par = dyn.model_array(self.params, self.slope)
         self.rtol = rtol
@@ -260,10 +260,10 @@ class Walker:
         self._off = np.empty((3, 3))
         self._empty = no_record()
 
-    def with_slope(self, slope: float) -> "Walker":
+    def with_slope(self, slope: float) -> "AnalyticWalker":
         """The same walker (parameters, tolerances) on another slope [rad], as a new
-        walker. Cheaper than a new ``Walker``: the parameters are not validated again."""
-        w = Walker.__new__(Walker)
+        walker. Cheaper than a new ``AnalyticWalker``: the parameters are not validated again."""
+        w = AnalyticWalker.__new__(AnalyticWalker)
         w.__dict__.update(self.__dict__)  # (the empty recording buffers are never read)
         w.par = self.par.copy()
         w._start = np.zeros(3)
@@ -282,7 +282,7 @@ class Walker:
 
     def step(self, state, heights: FootHeights, record: bool = False,
              max_samples: int = 20000, offsets: np.ndarray | None = None,
-             pivot: str = "heel", visited: tuple[str, ...] = ()) -> StepResult:
+             pivot: str = "heel", visited: tuple[str, ...] = ()) -> AnalyticStepResult:
         """One step from a post-strike ``state`` with ``heights`` on the stance foot.
 
         ``pivot`` and ``visited`` restart a stance part-way (e.g. from its mid-stance
@@ -301,12 +301,12 @@ class Walker:
             start = self._start
             names = ("heel", "toe", "arch")
             if pivot not in names or any(v not in names[1:] for v in visited):
-                raise InvalidParameterError(
+                raise ParameterError(
                     f"pivot must be one of {names} and visited a subset of {names[1:]}, "
                     f"got {pivot!r}, {visited!r}")
             start[0] = names.index(pivot)
             if pivot != "heel" and math.isnan(off[int(start[0]), 0]):
-                raise InvalidParameterError(f"the {pivot} is retracted: it cannot be the pivot")
+                raise ParameterError(f"the {pivot} is retracted: it cannot be the pivot")
             start[1] = 1 if "toe" in visited else 0
             start[2] = 1 if "arch" in visited else 0
         if record:
@@ -322,17 +322,17 @@ class Walker:
             n = int(rec[2][0])
             traj = Trajectory(rec[0][:n].copy(), rec[1][:n].copy(), rec[3][:n].copy(),
                               rec[4][:n].copy())
-        return StepResult._from_kernel(out, self.params.m_h, traj)
+        return AnalyticStepResult._from_kernel(out, self.params.m_h, traj)
 
     def walk(self, state, heights: FootHeights | Sequence[FootHeights], n_steps: int,
              record: bool = False) -> Walk:
         """Up to ``n_steps`` steps, stopping at a fall. ``heights`` is one FootHeights for
         every stance or a sequence, item i for the stance foot of step i."""
         if not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
-            raise InvalidParameterError(f"n_steps must be a non-negative integer, got {n_steps!r}")
+            raise ParameterError(f"n_steps must be a non-negative integer, got {n_steps!r}")
         seq = [heights] * n_steps if isinstance(heights, FootHeights) else list(heights)
         if len(seq) < n_steps:
-            raise InvalidParameterError(
+            raise ParameterError(
                 f"heights has {len(seq)} entries for {n_steps} steps")
         walk = Walk(initial_state=validate_state(state, self.params))
         y = walk.initial_state

@@ -14,7 +14,7 @@ import json
 import math
 import sys
 
-from toe_env.bullet.params import SimParams, WalkerParams
+from toe_env.bullet.params import SimParams, BulletWalkerParams
 
 # pybullet (behind toe_env.bullet.walk and .tuned) is imported only when a bullet walk
 # runs: importing it prints a banner on stdout, which would spoil the analytic commands'
@@ -71,7 +71,7 @@ def run_simulate(args: argparse.Namespace, out=None) -> int:
     from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
     from toe_env.bullet.walk import TreadmillWalk
 
-    wp = WalkerParams()
+    wp = BulletWalkerParams()
     try:
         toe = _height(getattr(args, "toe_height", None), TUNED_PINS[0], wp.toe_travel, "toe-height")
         arch = _height(getattr(args, "arch_height", None), TUNED_PINS[1], wp.arch_travel, "arch-height")

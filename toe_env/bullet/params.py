@@ -3,7 +3,7 @@
 Every field carries its unit, its valid range and, where the paper (section V of the
 seed paper) is silent, why the default was chosen. :meth:`validate` rejects NaN and
 out-of-range values with a message naming the field and its range, before anything is
-built. The URDF files in ``urdf/`` are generated from :class:`WalkerParams` and
+built. The URDF files in ``urdf/`` are generated from :class:`BulletWalkerParams` and
 :class:`TreadmillParams` by :mod:`toe_env.bullet.urdf_gen`.
 
 Frames. The walker is described standing upright on a flat belt: x forward (walking
@@ -18,6 +18,8 @@ here is a documented choice (see ``docs/bullet.md``).
 
 from __future__ import annotations
 
+from toe_env.errors import ParameterError
+
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
@@ -27,10 +29,6 @@ from typing import Any
 def _p(default: Any, unit: str, lo: float | None, hi: float | None, doc: str) -> Any:
     """A dataclass field with unit, valid range [lo, hi] and a description."""
     return field(default=default, metadata={"unit": unit, "range": (lo, hi), "doc": doc})
-
-
-class ParameterError(ValueError):
-    """A parameter is NaN, of the wrong type or outside its valid range."""
 
 
 class _Validated:
@@ -84,7 +82,7 @@ class _Validated:
 
 
 @dataclass(frozen=True)
-class WalkerParams(_Validated):
+class BulletWalkerParams(_Validated):
     """Geometry and masses of the kneed walker (one leg described; the other mirrors it).
 
     Each leg is thigh -> knee -> shank -> foot. The foot carries two sole runners (the
@@ -166,13 +164,13 @@ class WalkerParams(_Validated):
     def _check_relations(self) -> None:
         if self.weight_on not in ("hip", "thigh"):
             raise ParameterError(
-                f"WalkerParams.weight_on must be 'hip' or 'thigh', got {self.weight_on!r}")
+                f"BulletWalkerParams.weight_on must be 'hip' or 'thigh', got {self.weight_on!r}")
         if self.weight_on == "thigh" and self.weight_count not in (0, 2):
-            raise ParameterError("WalkerParams: weight_on='thigh' needs weight_count 0 or 2")
+            raise ParameterError("BulletWalkerParams: weight_on='thigh' needs weight_count 0 or 2")
         if self.foot_height + self.pin_radius > self.sole_radius * 2:
-            raise ParameterError("WalkerParams: foot_height must be < 2 * sole_radius")
+            raise ParameterError("BulletWalkerParams: foot_height must be < 2 * sole_radius")
         if self.pin_radius * 2 > self.toe_travel + self.foot_height:
-            raise ParameterError("WalkerParams: pin_radius too large for the foot height")
+            raise ParameterError("BulletWalkerParams: pin_radius too large for the foot height")
 
     @property
     def leg_length(self) -> float:

@@ -1,6 +1,6 @@
-"""The hand-tuned launch state and pin heights (found with :mod:`toe_env.bullet.tune`).
+"""The hand-tuned launch state and pin heights (found with :mod:`toe_env.bullet.walk_tuning`).
 
-The walker geometry that goes with them is the default :class:`WalkerParams` (the
+The walker geometry that goes with them is the default :class:`BulletWalkerParams` (the
 checked-in URDF). ``docs/bullet.md`` gives the measured step counts and the commands
 that reproduce them.
 """

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toe_env.bullet.params import TreadmillParams, WalkerParams
+from toe_env.bullet.params import TreadmillParams, BulletWalkerParams
 
 SIDES = (("left", 1.0), ("right", -1.0))
 WALKER_FILE = "walker.urdf"
@@ -140,7 +140,7 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz, axis=None,
     return s + "  </joint>\n"
 
 
-def foot_geometry(p: WalkerParams, side_sign: float) -> dict[str, tuple[float, float, float]]:
+def foot_geometry(p: BulletWalkerParams, side_sign: float) -> dict[str, tuple[float, float, float]]:
     """Key points of one foot in its own frame (the ankle) [m].
 
     ``outer_runner``/``inner_runner``: lowest points of the two sole runners;
@@ -157,7 +157,7 @@ def foot_geometry(p: WalkerParams, side_sign: float) -> dict[str, tuple[float, f
     }
 
 
-def walker_urdf(p: WalkerParams) -> str:
+def walker_urdf(p: BulletWalkerParams) -> str:
     """The walker's URDF text for parameters ``p``."""
     p.validate()
     out = ['<?xml version="1.0"?>\n',
@@ -283,16 +283,16 @@ def treadmill_urdf(t: TreadmillParams) -> str:
     return "".join(out)
 
 
-def params_json(walker: WalkerParams, treadmill: TreadmillParams) -> str:
+def params_json(walker: BulletWalkerParams, treadmill: TreadmillParams) -> str:
     """The parameters the files were generated from, as JSON (written beside them)."""
     data = {"walker": dataclasses.asdict(walker), "treadmill": dataclasses.asdict(treadmill)}
     return json.dumps(data, indent=2, sort_keys=True) + "\n"
 
 
-def generate(walker: WalkerParams | None = None,
+def generate(walker: BulletWalkerParams | None = None,
              treadmill: TreadmillParams | None = None) -> dict[str, str]:
     """File name -> text for every generated file."""
-    walker = walker or WalkerParams()
+    walker = walker or BulletWalkerParams()
     treadmill = treadmill or TreadmillParams()
     return {
         WALKER_FILE: walker_urdf(walker),
@@ -313,7 +313,7 @@ def default_urdf_dir() -> Path:
     return Path(str(importlib.resources.files("toe_env.urdf")))
 
 
-def write(directory: Path | str, walker: WalkerParams | None = None,
+def write(directory: Path | str, walker: BulletWalkerParams | None = None,
           treadmill: TreadmillParams | None = None) -> list[Path]:
     """Write the generated files into ``directory``; returns their paths."""
     directory = Path(directory)

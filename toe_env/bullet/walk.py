@@ -27,17 +27,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toe_env.bullet.params import SimParams, TreadmillParams, WalkerParams
+from toe_env.bullet.params import SimParams, TreadmillParams, BulletWalkerParams
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.treadmill import Treadmill
 from toe_env.bullet.urdf_gen import treadmill_urdf
-from toe_env.bullet.walker import SIDE_NAMES, LaunchState, Walker
+from toe_env.bullet.walker import SIDE_NAMES, LaunchState, BulletWalker
 
 OTHER = {"left": "right", "right": "left"}
 
 
 @dataclass(frozen=True)
-class StepResult:
+class BulletStepResult:
     """What happened during one walking step."""
 
     event: str
@@ -74,7 +74,7 @@ class TreadmillWalk:
     max_roll, max_pitch: fall limits on the hip axle's roll and the legs' mean pitch [rad].
     """
 
-    def __init__(self, walker: WalkerParams | None = None, treadmill: TreadmillParams | None = None,
+    def __init__(self, walker: BulletWalkerParams | None = None, treadmill: TreadmillParams | None = None,
                  sim: SimParams | None = None, belt_mode: str = "fixed", gui: bool = False,
                  max_step_time: float = 1.5, min_step_time: float = 0.08, hip_min: float = 0.6,
                  max_roll: float = 0.7, max_pitch: float = 1.2):
@@ -88,7 +88,7 @@ class TreadmillWalk:
         self.max_pitch = float(max_pitch)
         self.sim = BulletSim(sim, gui=gui)
         self._treadmill_params = treadmill or TreadmillParams()
-        self._walker_params = walker or WalkerParams()
+        self._walker_params = walker or BulletWalkerParams()
         self._load()
         self.stance = "left"
         self.time = 0.0
@@ -100,7 +100,7 @@ class TreadmillWalk:
         tp = self._treadmill_params
         text = None if tp == TreadmillParams() else treadmill_urdf(tp)
         self.treadmill = Treadmill(self.sim, tp, text=text)
-        self.walker = Walker(self.sim, self._walker_params)
+        self.walker = BulletWalker(self.sim, self._walker_params)
         self.params = self.walker.params
         self.dt = self.sim.params.time_step
         self._link_kind = self.walker.link_kind
@@ -238,7 +238,7 @@ class TreadmillWalk:
             return "body pitched too far"
         return None
 
-    def step(self, observer=None, observe_every: int = 0) -> StepResult:
+    def step(self, observer=None, observe_every: int = 0) -> BulletStepResult:
         """Run the physics until the next heel strike or a fall.
 
         ``observer()``, if given, is called every ``observe_every`` physics steps (e.g. to
@@ -291,7 +291,7 @@ class TreadmillWalk:
             if self.time - t0 > self.max_step_time:
                 return self._fall(f"no heel strike within {self.max_step_time:g} s", t0, pins_touched, scuffs)
 
-    def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> StepResult:
+    def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:
         x = self.foot_x(side)
         length = x - self._prev_print
         dt = self.time - t0
@@ -307,15 +307,15 @@ class TreadmillWalk:
             pos, _ = self.sim.get_base_pose(self.walker.uid)
             mean = float(np.mean(self._speeds[-4:]))
             self.treadmill.match(mean, pos[0], step_time=dt)
-        return StepResult("heel_strike", side, dt, length, speed, tuple(sorted(pins)), None,
+        return BulletStepResult("heel_strike", side, dt, length, speed, tuple(sorted(pins)), None,
                           self.time, scuffs)
 
-    def _fall(self, reason: str, t0: float, pins: set[str], scuffs: int) -> StepResult:
+    def _fall(self, reason: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:
         self.fallen = reason
-        return StepResult("fall", self.stance, self.time - t0, 0.0, 0.0, tuple(sorted(pins)), reason,
+        return BulletStepResult("fall", self.stance, self.time - t0, 0.0, 0.0, tuple(sorted(pins)), reason,
                           self.time, scuffs)
 
-    def walk(self, max_steps: int, observer=None, observe_every: int = 0) -> list[StepResult]:
+    def walk(self, max_steps: int, observer=None, observe_every: int = 0) -> list[BulletStepResult]:
         """Step until a fall or ``max_steps`` heel strikes."""
         out = []
         for _ in range(max_steps):

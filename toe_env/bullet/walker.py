@@ -21,7 +21,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from toe_env.bullet.params import ParameterError, WalkerParams
+from toe_env.bullet.params import ParameterError, BulletWalkerParams
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.urdf_gen import SIDES, foot_geometry, walker_urdf
 
@@ -93,17 +93,17 @@ def _quat(r: np.ndarray) -> list[float]:
     return [x, y, z, w]
 
 
-class Walker:
+class BulletWalker:
     """The walker body in ``sim``, built from ``params``.
 
     ``pin_targets[side]`` holds the commanded (toe, arch) heights [m] of each foot.
     """
 
-    def __init__(self, sim: BulletSim, params: WalkerParams | None = None, use_package_file: bool = True):
+    def __init__(self, sim: BulletSim, params: BulletWalkerParams | None = None, use_package_file: bool = True):
         self.sim = sim
-        self.params = params or WalkerParams()
+        self.params = params or BulletWalkerParams()
         self.params.validate()
-        text = None if (use_package_file and self.params == WalkerParams()) else walker_urdf(self.params)
+        text = None if (use_package_file and self.params == BulletWalkerParams()) else walker_urdf(self.params)
         self.body = sim.load("walker.urdf", text=text)
         self.uid = self.body.uid
         b = self.body

@@ -3,7 +3,7 @@
 :class:`~toe_env.envs.toe_walker.ToeWalkerEnv` spends one walking step (~45 µs of compiled
 integration) per env step, so every microsecond of Python around it is ~2 % of the env's
 time. Its usual step (decision at the heel strike, nothing recorded for rendering)
-therefore calls :func:`env_step` once instead of :meth:`Walker.step
+therefore calls :func:`env_step` once instead of :meth:`AnalyticWalker.step
 <toe_env.analytic.simulator.Walker.step>` plus Python bookkeeping: the call also clips
 and rescales the action, keeps the stance heights and returns the step's figures ready
 for ``info`` (non-finite ones zeroed). The physics is the same: the same compiled step

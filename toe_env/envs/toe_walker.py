@@ -4,7 +4,7 @@ The physics (equations of motion, events, impacts, gait search) lives in
 :mod:`toe_env.analytic`; this module only maps actions to foot heights, draws the slope,
 the initial state and the pushes from the env's own ``np_random``, and builds the
 observation, reward and info. Its usual step makes one compiled call for the step and the
-observation (``_core.py``); mid-stance decisions and rendering go through ``Walker.step``.
+observation (``_core.py``); mid-stance decisions and rendering go through ``AnalyticWalker.step``.
 See :class:`ToeWalkerEnv` and ``docs/env.md``.
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, FootHeights,
-                              InvalidParameterError, Walker, WalkerParams, validate_state)
+                              ParameterError, AnalyticWalker, AnalyticWalkerParams, validate_state)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitFamily, GaitNotFound, find_gait
 from toe_env.analytic.integrator import OUT_SIZE
@@ -54,13 +54,13 @@ _RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 
 
 @functools.lru_cache(maxsize=16)
-def _gait_family(params: WalkerParams, heights: FootHeights, lo: float,
+def _gait_family(params: AnalyticWalkerParams, heights: FootHeights, lo: float,
                  hi: float) -> GaitFamily | None:
     """The gaits over a slope range (one family per process for all envs alike), or None
     where they cannot be interpolated (then each slope gets its own Newton search)."""
     try:
         return GaitFamily(params, heights, (lo, hi))
-    except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+    except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
         return None
 
 
@@ -110,7 +110,7 @@ class ToeWalkerEnv(gym.Env):
     | 0   | toe height of the swing foot (next stance) | -1  | 1   | ``[0, 0.3 l_fx]`` = [0, 0.06] |
     | 1   | arch height of the swing foot (``use_arch``) | -1 | 1  | ``[0, 0.5 w]`` = [0, 0.05]  |
 
-    (The ranges are ``WalkerParams.toe_height_range()`` / ``arch_height_range()``; the
+    (The ranges are ``AnalyticWalkerParams.toe_height_range()`` / ``arch_height_range()``; the
     numbers are for the default parameters. Without ``use_arch`` the arch is retracted and
     never touches; the planar model has no arch.) A toe of height ``h_t`` touches once the
     foot has pitched forward by ``asin(h_t / l_fx)``: low toes engage early in the stance,
@@ -243,7 +243,7 @@ class ToeWalkerEnv(gym.Env):
     |-----------------|---------------------------|-------------|
     | `model`         | `"3d"`                    | `"3d"` or `"planar"` (sagittal, k = 0, no roll) |
     | `use_arch`      | `True`                    | arch height in the action (3D only) |
-    | `params`        | `None`                    | `WalkerParams` or a dict of its fields (planar: on top of `WalkerParams.planar_garcia()`) |
+    | `params`        | `None`                    | `AnalyticWalkerParams` or a dict of its fields (planar: on top of `AnalyticWalkerParams.planar_garcia()`) |
     | `slope_range`   | 1.25-1.75 deg / (0.004, 0.012) rad | slope drawn at reset [rad] |
     | `initial_state` | `"paper"` / `"gait"`      | start state, see above |
     | `init_noise`    | `0.0`                     | std of the start state's noise (rad, rad/s) |
@@ -274,7 +274,7 @@ class ToeWalkerEnv(gym.Env):
         self,
         model: str = "3d",
         use_arch: bool = True,
-        params: WalkerParams | dict | None = None,
+        params: AnalyticWalkerParams | dict | None = None,
         slope_range: tuple[float, float] | None = None,
         initial_state: str | None = None,
         init_noise: float | Any = 0.0,
@@ -418,21 +418,21 @@ class ToeWalkerEnv(gym.Env):
         self.render_mode = render_mode
         self._record = render_mode is not None  # keep each step's trajectory for render()
         # The usual step goes through one compiled call (_core.py); mid-stance decisions
-        # and rendering need Walker.step's full result.
+        # and rendering need AnalyticWalker.step's full result.
         self._fast = decision == "strike" and not self._record
         self._obs_len = self.observation_space.shape[0]
         self._mid = decision == "mid_stance"
         self._human = render_mode == "human"
         self._out = np.empty(OUT_SIZE)  # the compiled step's output buffer
         self._cfg: np.ndarray | None = None
-        self._par: np.ndarray | None = None  # the Walker's parameter array
+        self._par: np.ndarray | None = None  # the AnalyticWalker's parameter array
         self.width, self.height = int(width), int(height)
         self._renderer = None
 
         # Episode state.
         self._gait_cache: dict[tuple, Gait | None] = {}
         self._families: dict[FootHeights, GaitFamily | None] = {}  # (from _gait_family)
-        self._walker: Walker | None = None
+        self._walker: AnalyticWalker | None = None
         self._slope = 0.5 * (lo + hi)
         self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
         self._hs = np.empty(2)  # the stance heights [m] as the compiled step reads them
@@ -445,15 +445,15 @@ class ToeWalkerEnv(gym.Env):
         self._pending = None
 
     # ------------------------------------------------------------------ helpers
-    def _make_params(self, params) -> WalkerParams:
+    def _make_params(self, params) -> AnalyticWalkerParams:
         if params is None:
-            return WalkerParams.planar_garcia() if self.planar else WalkerParams()
+            return AnalyticWalkerParams.planar_garcia() if self.planar else AnalyticWalkerParams()
         if isinstance(params, dict):
             if self.planar:
-                return WalkerParams.planar_garcia(**params)
-            return WalkerParams(**params)
-        if not isinstance(params, WalkerParams):
-            raise TypeError(f"params must be a WalkerParams, a dict or None, got "
+                return AnalyticWalkerParams.planar_garcia(**params)
+            return AnalyticWalkerParams(**params)
+        if not isinstance(params, AnalyticWalkerParams):
+            raise TypeError(f"params must be an AnalyticWalkerParams, a dict or None, got "
                             f"{type(params).__name__}")
         if bool(params.planar) != self.planar:
             raise ValueError(f"params.planar = {params.planar} does not match model={self.model!r}")
@@ -549,7 +549,7 @@ class ToeWalkerEnv(gym.Env):
                 self._gait_cache.pop(next(iter(self._gait_cache)))
             try:
                 self._gait_cache[key] = find_gait(self._walker, heights)
-            except (GaitNotFound, InvalidParameterError, np.linalg.LinAlgError):
+            except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
                 self._gait_cache[key] = None
         return self._gait_cache[key]
 
@@ -593,7 +593,7 @@ class ToeWalkerEnv(gym.Env):
             slope = lo + (hi - lo) * self.np_random.random()
         self._slope = slope
         if self._walker is None:
-            self._walker = Walker(self.params, slope)  # the env's own: moved to each slope
+            self._walker = AnalyticWalker(self.params, slope)  # the env's own: moved to each slope
             self._par = self._walker.par
             self._cfg = make_config(
                 self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
@@ -663,7 +663,7 @@ class ToeWalkerEnv(gym.Env):
                 st = full
             try:
                 state = validate_state(st, self.params).copy()
-            except InvalidParameterError as err:
+            except ParameterError as err:
                 raise ValueError(f"options['state']: {err}") from None
         return slope, heights, state
 
@@ -683,7 +683,7 @@ class ToeWalkerEnv(gym.Env):
             raise RuntimeError("call reset() before step()" if self._walker is None else
                                "the walker has fallen (terminated=True): call reset()")
         if self._fast:
-            # The usual step in one compiled call (the same physics as Walker.step; _core.py):
+            # The usual step in one compiled call (the same physics as AnalyticWalker.step; _core.py):
             # it checks and rescales the action, writes the new state into self._state, the
             # new stance heights into self._hs and the observation into obs.
             a = action if type(action) is np.ndarray else np.asarray(action)
@@ -741,7 +741,7 @@ class ToeWalkerEnv(gym.Env):
         return obs, alive + fall + extra, terminated, False, info
 
     def _walker_step(self, action):
-        """The step through ``Walker.step``, for mid-stance decisions and rendering. Returns
+        """The step through ``AnalyticWalker.step``, for mid-stance decisions and rendering. Returns
         (obs, heel strike?, terminated, fall reason, contacts, duration [s], energy lost [J],
         pivot switches that would not lift, step length [m], speed [m/s], push)."""
         new_heights = self._heights_from_action(action)
@@ -801,7 +801,7 @@ class ToeWalkerEnv(gym.Env):
 
         if self._renderer is None:
             self._renderer = WalkerRenderer(self.render_mode, self.width, self.height)
-        walker = self._walker if self._walker is not None else Walker(self.params, self._slope)
+        walker = self._walker if self._walker is not None else AnalyticWalker(self.params, self._slope)
         heights = self._last_heights if self._last_heights is not None else self._heights
         offsets = walker.offsets(heights)
         res = self._last_result

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from toe_env.bullet.params import SimParams, TreadmillParams, WalkerParams
+from toe_env.bullet.params import SimParams, TreadmillParams, BulletWalkerParams
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.walk import TreadmillWalk
 from toe_env.bullet.walker import LaunchState
@@ -144,7 +144,7 @@ class TreadmillWalkerEnv(gym.Env):
                  target_speed: float = 0.25, speed_weight: float = 1.0,
                  launch: LaunchState | dict | None = None,
                  launch_pins: tuple[float, float] | None = TUNED_PINS,
-                 walker_params: WalkerParams | dict | None = None,
+                 walker_params: BulletWalkerParams | dict | None = None,
                  treadmill_params: TreadmillParams | dict | None = None,
                  sim_params: SimParams | dict | None = None,
                  slope_range_deg: float = 0.0, belt_speed_range: float = 0.0,
@@ -176,7 +176,7 @@ class TreadmillWalkerEnv(gym.Env):
         self.belt_speed = None if belt_speed is None else float(belt_speed)
         self.launch = launch if isinstance(launch, LaunchState) else LaunchState(**(launch or {})) if launch else TUNED_LAUNCH
         self.launch_pins = launch_pins
-        wp = walker_params if not isinstance(walker_params, dict) else WalkerParams(**walker_params)
+        wp = walker_params if not isinstance(walker_params, dict) else BulletWalkerParams(**walker_params)
         tp = treadmill_params if not isinstance(treadmill_params, dict) else TreadmillParams(**treadmill_params)
         sp = sim_params if not isinstance(sim_params, dict) else SimParams(**sim_params)
         sp = dataclasses.replace(sp or SimParams(), slope_deg=self.slope_deg)

@@ -8,7 +8,7 @@ enough not to be left, and scores the number of heel strikes before a fall, up t
 
 Run (2 workers, about 10 minutes)::
 
-    python -m toe_env.bullet.tune --trials 400 --local 300 --out tune.jsonl
+    python -m toe_env.bullet.walk_tuning --trials 400 --local 300 --out tune.jsonl
 
 This is a tool for the developer, not used by the env.
 """
@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 
-from toe_env.bullet.params import ParameterError, SimParams, TreadmillParams, WalkerParams
+from toe_env.bullet.params import ParameterError, SimParams, TreadmillParams, BulletWalkerParams
 from toe_env.bullet.walk import TreadmillWalk
 from toe_env.bullet.walker import LaunchState
 
@@ -60,7 +60,7 @@ def pin_height(radius: float, offset: float, angle: float) -> float:
     return max(0.0, h)
 
 
-def pins_for(wp: WalkerParams, toe_angle: float, arch_angle: float) -> tuple[float, float]:
+def pins_for(wp: BulletWalkerParams, toe_angle: float, arch_angle: float) -> tuple[float, float]:
     """(toe, arch) heights [m] that make the pins touch at these foot angles [rad]."""
     return (min(pin_height(wp.sole_radius, wp.toe_x, toe_angle), wp.toe_travel),
             min(pin_height(wp.sole_radius, wp.arch_y, arch_angle), wp.arch_travel))
@@ -78,7 +78,7 @@ def evaluate(x: dict[str, float], steps: int = 20, slope_deg: float = 5.5,
     walker, launch, angles = split(x)
     walker = {**(base or {}), **walker}
     try:
-        wp = WalkerParams(**walker)
+        wp = BulletWalkerParams(**walker)
         ls = LaunchState(**launch)
         pins = pins_for(wp, *angles)
     except ParameterError as exc:
@@ -135,7 +135,7 @@ def _eval_star(args):
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m toe_env.bullet.tune", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m toe_env.bullet.walk_tuning", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=200, help="random trials")
     ap.add_argument("--local", type=int, default=200, help="local-search trials")
