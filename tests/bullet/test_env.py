@@ -91,21 +91,21 @@ def rollout(seed, n=6, **kw):
 
 
 def test_same_seed_same_rollout_and_reward_parts():
-    kw = dict(slope_range_deg=1.0, belt_speed_range=0.05, mass_range=0.1, friction_range=0.1,
-              launch_noise=0.05, reward="speed")
+    kw = {"slope_range_deg": 1.0, "belt_speed_range": 0.05, "mass_range": 0.1,
+          "friction_range": 0.1, "launch_noise": 0.05, "reward": "speed"}
     a, ia = rollout(3, **kw)
-    b, ib = rollout(3, **kw)
+    b, _ = rollout(3, **kw)
     np.testing.assert_array_equal(a, b)
     c, _ = rollout(4, **kw)
     assert a[0][22] != c[0][22]  # a different seed draws a different slope
-    assert "reward_speed" in ia[0] and "reward_step" in ia[0]
+    assert "reward_speed" in ia[0] and "reward_alive" in ia[0]
 
 
 def test_observation_layout():
     assert len(OBS_NAMES) == 23
     env = TreadmillWalkerEnv()
     try:
-        obs, info = env.reset(seed=0, options={"slope_deg": 3.0})
+        obs, _ = env.reset(seed=0, options={"slope_deg": 3.0})
         assert obs[OBS_NAMES.index("slope")] == pytest.approx(np.radians(3.0), rel=1e-6)
         assert obs[OBS_NAMES.index("stance_side")] == 1.0
         assert np.all(np.isfinite(env.observation_space.low))
@@ -158,7 +158,7 @@ def test_subproc_vec_env_two_workers():
         obs = venv.reset()
         assert obs.shape == (2, 23)
         for _ in range(3):
-            obs, rew, done, info = venv.step(np.zeros((2, 2), dtype=np.float32))
+            obs, _, _, _ = venv.step(np.zeros((2, 2), dtype=np.float32))
             assert np.all(np.isfinite(obs))
     finally:
         venv.close()

@@ -1,25 +1,30 @@
 """Gymnasium env: the kneed passive walker of the seed paper's section V, in PyBullet.
 
 A thin layer over :class:`toe_env.bullet.walk.TreadmillWalk`; all physics lives in
-:mod:`toe_env.bullet`.
+:mod:`toe_env.bullet`. This module checks the arguments, maps actions to pin heights,
+draws the randomised quantities from the env's own ``np_random`` and builds the
+observation, reward and info.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import os
 import sys
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import EzPickle
 
-from toe_env.bullet.params import SimParams, TreadmillParams, BulletWalkerParams
+from toe_env.bullet.params import BulletWalkerParams, SimParams, TreadmillParams
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.walk import TreadmillWalk
 from toe_env.bullet.walker import LaunchState
+from toe_env.errors import ParameterError
 
 OBS_NAMES: tuple[str, ...] = (
     "roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate",
@@ -29,9 +34,101 @@ OBS_NAMES: tuple[str, ...] = (
     "stance_toe", "stance_arch", "swing_toe", "swing_arch",
     "stance_side", "slope",
 )
+"""Names of the observation's entries, in order (see the class docstring's table)."""
+
+OBS_UNITS: dict[str, str] = {
+    **dict.fromkeys(("roll", "pitch", "yaw"), "rad"),
+    **dict.fromkeys(("roll_rate", "pitch_rate", "yaw_rate"), "rad/s"),
+    **dict.fromkeys(("vx", "vy", "vz"), "m/s"),
+    **dict.fromkeys(("left_hip", "right_hip", "left_knee", "right_knee"), "rad"),
+    **dict.fromkeys(("left_hip_rate", "right_hip_rate", "left_knee_rate", "right_knee_rate"),
+                    "rad/s"),
+    **dict.fromkeys(("stance_toe", "stance_arch", "swing_toe", "swing_arch"), "m"),
+    "stance_side": "-",
+    "slope": "rad",
+}
+"""Unit of each observation entry, by name."""
+
+#: Belt slopes the simulation accepts [deg]: the range of ``SimParams.slope_deg``.
+SLOPE_RANGE_DEG: tuple[float, float] = next(
+    f.metadata["range"] for f in dataclasses.fields(SimParams) if f.name == "slope_deg")
+#: Belt speeds the treadmill accepts [m/s], either way (``Treadmill.set_speed``).
+BELT_SPEED_LIMIT = 5.0
+#: Largest ``rgb_array`` frame side [px].
+MAX_FRAME_SIZE = 4096
+#: Longest ``max_step_time`` [s].
+MAX_STEP_TIME_LIMIT = 60.0
+RESET_OPTIONS = ("launch", "slope_deg", "belt_speed", "pins")
+
+# What step() says when it cannot step (see TreadmillWalkerEnv._step_error).
+_NEED_RESET = "call reset() before step()"
+_FALLEN = "the walker has fallen (terminated=True): call reset()"
+_CLOSED = "the env is closed: make a new one (gymnasium.make) to go on"
+_COPIED = ("this env is a copy (pickle or copy.deepcopy) made mid-episode; the PyBullet"
+           " episode does not copy: call reset() on the copy before step()")
 
 
-class TreadmillWalkerEnv(gym.Env):
+def _number(name: str, value: Any, lo: float, hi: float, unit: str = "",
+            lo_open: bool = False) -> float:
+    """``value`` as a float, or a ValueError naming ``name`` unless it is a finite real
+    number in [lo, hi] (``(lo, hi]`` with ``lo_open``)."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    v = float(value) if ok else math.nan
+    if not (math.isfinite(v) and (lo < v if lo_open else lo <= v) and v <= hi):
+        interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        raise ValueError(f"{name} = {value!r} must be a finite number in {interval}"
+                         f"{' ' + unit if unit else ''}")
+    return v
+
+
+def _frame_size(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) \
+            or not 1 <= int(value) <= MAX_FRAME_SIZE:
+        raise ValueError(f"{name} = {value!r} must be a whole number of pixels in"
+                         f" [1, {MAX_FRAME_SIZE}]")
+    return int(value)
+
+
+def _dataclass_arg(name: str, cls: type, value: Any, default: Any):
+    """``value`` as a ``cls``: an instance as it is, a dict as its fields, None as
+    ``default``; anything else, unknown fields or bad values raise naming ``name``."""
+    if value is None:
+        return default
+    if isinstance(value, cls):
+        return value
+    if not isinstance(value, dict):
+        raise TypeError(f"{name} must be a {cls.__name__}, a dict of its fields or None,"
+                        f" got {type(value).__name__} {value!r}")
+    known = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(value) - set(known), key=str)
+    if unknown:
+        raise ValueError(f"{name}: unknown {cls.__name__} fields {unknown}; known: {known}")
+    try:
+        return cls(**value)
+    except ParameterError as err:
+        raise ParameterError(f"{name}: {err}") from None
+
+
+def _pins(name: str, value: Any, travel: tuple[float, float]) -> tuple[float, float] | None:
+    """(toe, arch) pin heights [m] within their travel, or None (both retracted)."""
+    if value is None:
+        return None
+    if isinstance(value, (str, bytes, dict)) or np.ndim(value) != 1 or len(value) != 2:
+        raise ValueError(f"{name} must be (toe, arch) heights [m] or None (retracted), got"
+                         f" {value!r}")
+    return (_number(f"{name}[0] (toe)", value[0], 0.0, travel[0], "m"),
+            _number(f"{name}[1] (arch)", value[1], 0.0, travel[1], "m"))
+
+
+def _span_check(name: str, centre: float, spread: float, lo: float, hi: float,
+                unit: str) -> None:
+    """Raise naming ``name`` unless centre +- spread lies within [lo, hi]."""
+    if centre - spread < lo or centre + spread > hi:
+        raise ValueError(f"{name}: {centre:g} +- {spread:g} {unit} reaches outside the"
+                         f" valid range [{lo:g}, {hi:g}] {unit}")
+
+
+class TreadmillWalkerEnv(gym.Env, EzPickle):
     r"""## Description
 
     The 3D passive dynamic walker with knees of Mizoguchi, Mikami and Hyodo, "Passive sole
@@ -137,11 +234,12 @@ class TreadmillWalkerEnv(gym.Env):
     * v0: initial version.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
 
     def __init__(self, render_mode: str | None = None, slope_deg: float = 5.5,
                  belt_speed: float | None = None, reward: str = "steps",
                  target_speed: float = 0.25, speed_weight: float = 1.0,
+                 fall_penalty: float = 0.0,
                  launch: LaunchState | dict | None = None,
                  launch_pins: tuple[float, float] | None = TUNED_PINS,
                  walker_params: BulletWalkerParams | dict | None = None,
@@ -150,19 +248,55 @@ class TreadmillWalkerEnv(gym.Env):
                  slope_range_deg: float = 0.0, belt_speed_range: float = 0.0,
                  mass_range: float = 0.0, friction_range: float = 0.0, launch_noise: float = 0.0,
                  max_step_time: float = 1.5, width: int = 320, height: int = 240):
-        self._init_kwargs = dict(locals())
-        self._init_kwargs.pop("self")
-        self._init_kwargs.pop("__class__", None)
+        EzPickle.__init__(
+            self, render_mode=render_mode, slope_deg=slope_deg, belt_speed=belt_speed,
+            reward=reward, target_speed=target_speed, speed_weight=speed_weight,
+            fall_penalty=fall_penalty, launch=launch, launch_pins=launch_pins,
+            walker_params=walker_params, treadmill_params=treadmill_params,
+            sim_params=sim_params, slope_range_deg=slope_range_deg,
+            belt_speed_range=belt_speed_range, mass_range=mass_range,
+            friction_range=friction_range, launch_noise=launch_noise,
+            max_step_time=max_step_time, width=width, height=height)
+        # Every argument is checked here, before a physics client exists.
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None,"
                              f" got {render_mode!r}")
         if reward not in ("steps", "speed"):
             raise ValueError(f"reward must be 'steps' or 'speed', got {reward!r}")
-        for name, v in (("slope_range_deg", slope_range_deg), ("belt_speed_range", belt_speed_range),
-                        ("mass_range", mass_range), ("friction_range", friction_range),
-                        ("launch_noise", launch_noise)):
-            if not math.isfinite(v) or v < 0 or v > (1.0 if name in ("mass_range", "friction_range", "launch_noise") else 10.0):
-                raise ValueError(f"{name} = {v!r} is outside its valid range")
+        lo_deg, hi_deg = SLOPE_RANGE_DEG
+        self.slope_deg = _number("slope_deg", slope_deg, lo_deg, hi_deg, "deg")
+        self.belt_speed = None if belt_speed is None else _number(
+            "belt_speed", belt_speed, -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
+        self.target_speed = _number("target_speed", target_speed, -BELT_SPEED_LIMIT,
+                                    BELT_SPEED_LIMIT, "m/s")
+        self.speed_weight = _number("speed_weight", speed_weight, 0.0, math.inf, "1/(m/s)")
+        # (+-inf are accepted as bounds, never as a value)
+        self.fall_penalty = _number("fall_penalty", fall_penalty, -math.inf, math.inf)
+        self.ranges = {
+            "slope": _number("slope_range_deg", slope_range_deg, 0.0, hi_deg - lo_deg, "deg"),
+            "belt": _number("belt_speed_range", belt_speed_range, 0.0, 2 * BELT_SPEED_LIMIT,
+                            "m/s"),
+            # up to 0.9: a mass scale near 1 - 1 = 0 would leave the hip massless
+            "mass": _number("mass_range", mass_range, 0.0, 0.9),
+            "friction": _number("friction_range", friction_range, 0.0, 1.0),
+            "launch": _number("launch_noise", launch_noise, 0.0, 1.0)}
+        _span_check("slope_deg +- slope_range_deg", self.slope_deg, self.ranges["slope"],
+                    lo_deg, hi_deg, "deg")
+        belt0 = TUNED_BELT_SPEED if self.belt_speed is None else self.belt_speed
+        _span_check("belt_speed +- belt_speed_range", belt0, self.ranges["belt"],
+                    -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
+        self.max_step_time = _number("max_step_time", max_step_time, 0.0, MAX_STEP_TIME_LIMIT,
+                                     "s", lo_open=True)
+        self.width = _frame_size("width", width)
+        self.height = _frame_size("height", height)
+        self.launch = _dataclass_arg("launch", LaunchState, launch, TUNED_LAUNCH)
+        wp = _dataclass_arg("walker_params", BulletWalkerParams, walker_params,
+                            BulletWalkerParams())
+        tp = _dataclass_arg("treadmill_params", TreadmillParams, treadmill_params,
+                            TreadmillParams())
+        sp = _dataclass_arg("sim_params", SimParams, sim_params, SimParams())
+        sp = dataclasses.replace(sp, slope_deg=self.slope_deg)
+        self.launch_pins = _pins("launch_pins", launch_pins, (wp.toe_travel, wp.arch_travel))
         if render_mode == "human" and sys.platform.startswith("linux") and not (
                 os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             # PyBullet's GUI ends the whole process when it cannot reach a display.
@@ -170,37 +304,39 @@ class TreadmillWalkerEnv(gym.Env):
                                " (DISPLAY is not set); use render_mode='rgb_array' instead")
         self.render_mode = render_mode
         self.reward_kind = reward
-        self.target_speed = float(target_speed)
-        self.speed_weight = float(speed_weight)
-        self.slope_deg = float(slope_deg)
-        self.belt_speed = None if belt_speed is None else float(belt_speed)
-        self.launch = launch if isinstance(launch, LaunchState) else LaunchState(**(launch or {})) if launch else TUNED_LAUNCH
-        self.launch_pins = launch_pins
-        wp = walker_params if not isinstance(walker_params, dict) else BulletWalkerParams(**walker_params)
-        tp = treadmill_params if not isinstance(treadmill_params, dict) else TreadmillParams(**treadmill_params)
-        sp = sim_params if not isinstance(sim_params, dict) else SimParams(**sim_params)
-        sp = dataclasses.replace(sp or SimParams(), slope_deg=self.slope_deg)
-        self.ranges = dict(slope=slope_range_deg, belt=belt_speed_range, mass=mass_range,
-                           friction=friction_range, launch=launch_noise)
-        self.width, self.height = int(width), int(height)
+
         self._walk = TreadmillWalk(wp, tp, sp, belt_mode="fixed" if belt_speed is not None else "match",
-                                   gui=render_mode == "human", max_step_time=max_step_time)
+                                   gui=render_mode == "human", max_step_time=self.max_step_time)
         p = self._walk.params
         self._travel = np.array([p.toe_travel, p.arch_travel])
         high = np.array([math.pi] * 3 + [50.0] * 3 + [10.0] * 3 + [p.hip_range] * 2
                         + [p.knee_max_flex] * 2 + [100.0] * 4 + [p.toe_travel, p.arch_travel] * 2
-                        + [1.0, math.radians(15.0)], dtype=np.float32)
+                        + [1.0, math.radians(hi_deg)], dtype=np.float32)
         low = -high.copy()
         low[11:13] = 0.0
         low[17:21] = 0.0
-        low[22] = math.radians(-5.0)
+        low[22] = math.radians(lo_deg)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._done = False
+        self.observation_structure: dict[str, slice] = {
+            name: slice(i, i + 1) for i, name in enumerate(OBS_NAMES)}
+        """Which slice of the observation is which entry of :data:`OBS_NAMES` (units in
+        :data:`OBS_UNITS`)."""
+        # Why step() cannot step now, or None while an episode runs.
+        self._step_error: str | None = _NEED_RESET
         self._closed = False
 
+    # ---- public state ------------------------------------------------------------------
+    @property
+    def slope(self) -> float:
+        """Slope of the belt [rad]: the current episode's (drawn at reset), or before the
+        first reset the constructor's ``slope_deg``."""
+        return math.radians(self._walk.sim.slope_deg)
+
     # ---- helpers --------------------------------------------------------------------
-    def _obs(self) -> np.ndarray:
+    def _obs(self) -> tuple[np.ndarray, bool]:
+        """The observation, and whether the physics gave only finite values (a
+        non-finite entry reads 0 and ends the episode as a fall)."""
         w = self._walk
         ang, rates = w.body_angles()
         _, _, lin, _ = w.hip_state()
@@ -208,9 +344,12 @@ class TreadmillWalkerEnv(gym.Env):
         q, qd = w.joint_states()
         pins = w.pin_heights()
         side = 1.0 if w.stance == "left" else -1.0
-        obs = np.concatenate([ang, rates, vrel, q, qd, pins, [side, math.radians(w.sim.slope_deg)]])
-        obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(np.float32)
+        obs = np.concatenate([ang, rates, vrel, q, qd, pins, [side, self.slope]])
+        finite = bool(np.all(np.isfinite(obs)))
+        if not finite:
+            obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+        obs = np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return obs.astype(np.float32), finite
 
     def _info(self, res=None) -> dict[str, Any]:
         w = self._walk
@@ -220,6 +359,7 @@ class TreadmillWalkerEnv(gym.Env):
             "toe_height": float(toe), "arch_height": float(arch),
             "contacts": (), "fall_reason": None, "stance": w.stance,
             "belt_speed": float(w.treadmill.speed), "scuffs": 0, "time": float(w.time),
+            "slope": self.slope,
         }
         if res is not None:
             info.update(step_time=float(res.step_time), step_length=float(res.step_length),
@@ -230,16 +370,52 @@ class TreadmillWalkerEnv(gym.Env):
     def _uniform(self, r: float) -> float:
         return float(self.np_random.uniform(-r, r)) if r > 0 else 0.0
 
+    def _check_open(self, what: str) -> None:
+        if self._closed:
+            raise RuntimeError(f"{what}: {_CLOSED}")
+
+    def _reset_options(self, options: dict) -> dict:
+        """``reset``'s options checked: launch as a LaunchState, slope_deg [deg],
+        belt_speed [m/s], pins (toe, arch) [m] or None."""
+        unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
+        if unknown:
+            raise ValueError(f"unknown reset options {unknown}; known: {', '.join(RESET_OPTIONS)}")
+        out = {}
+        if "launch" in options:
+            if options["launch"] is None:
+                raise TypeError("options['launch'] must be a LaunchState or a dict of its fields,"
+                                " got None (leave the key out for the env's launch)")
+            out["launch"] = _dataclass_arg("options['launch']", LaunchState, options["launch"],
+                                           None)
+        if "slope_deg" in options:
+            out["slope_deg"] = _number("options['slope_deg']", options["slope_deg"],
+                                       *SLOPE_RANGE_DEG, "deg")
+        if "belt_speed" in options:
+            out["belt_speed"] = _number("options['belt_speed']", options["belt_speed"],
+                                        -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
+        if "pins" in options:
+            out["pins"] = _pins("options['pins']", options["pins"], tuple(self._travel))
+        return out
+
+    def _action_heights(self, action) -> np.ndarray:
+        """The action checked, clipped to [-1, 1] and rescaled to pin heights [m]."""
+        a = np.asarray(action)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,) = (toe pin, arch pin), got shape"
+                             f" {a.shape}")
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"action must be finite real numbers (a float or int array), got"
+                             f" dtype {a.dtype}: {a.tolist()}")
+        a = a.astype(np.float64)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite real numbers, got {a.tolist()}")
+        return (np.clip(a, -1.0, 1.0) + 1.0) / 2.0 * self._travel
+
     # ---- Gymnasium API ---------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._check_open("reset()")
         super().reset(seed=seed)
-        if self._closed:
-            raise RuntimeError("the env is closed")
-        options = dict(options or {})
-        unknown = set(options) - {"launch", "slope_deg", "belt_speed", "pins"}
-        if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; known: launch, slope_deg,"
-                             " belt_speed, pins")
+        opts = self._reset_options(options) if options else {}
         w = self._walk
         # Draw every random number first, in a fixed order, from the env's own generator.
         d_slope = self._uniform(self.ranges["slope"])
@@ -248,8 +424,8 @@ class TreadmillWalkerEnv(gym.Env):
         k_fric = 1.0 + self._uniform(self.ranges["friction"])
         n = self.ranges["launch"]
         noise = self.np_random.uniform(-1.0, 1.0, size=9) * n if n > 0 else np.zeros(9)
-        slope = float(options.get("slope_deg", self.slope_deg + d_slope))
-        launch = options.get("launch")
+        slope = opts.get("slope_deg", self.slope_deg + d_slope)
+        launch = opts.get("launch")
         if launch is None:
             base = self.launch
             launch = dataclasses.replace(
@@ -263,13 +439,9 @@ class TreadmillWalkerEnv(gym.Env):
                 swing_rate=base.swing_rate * (1 + noise[6]),
                 swing_knee_rate=base.swing_knee_rate * (1 + noise[7]),
             )
-        elif isinstance(launch, dict):
-            launch = LaunchState(**launch)
-        elif not isinstance(launch, LaunchState):
-            raise TypeError(f"options['launch'] must be a LaunchState or a dict, got {type(launch).__name__}")
         belt = self.belt_speed if self.belt_speed is not None else TUNED_BELT_SPEED
-        belt = float(options.get("belt_speed", belt + d_belt))
-        pins = options.get("pins", self.launch_pins)
+        belt = opts.get("belt_speed", belt + d_belt)
+        pins = opts.get("pins", self.launch_pins)
         w.rebuild()
         w.sim.set_slope(slope)
         if k_mass != 1.0:
@@ -277,40 +449,39 @@ class TreadmillWalkerEnv(gym.Env):
         if k_fric != 1.0:
             w.walker.set_friction(k_fric)
         w.reset(launch, belt_speed=belt, stance_pins=pins, swing_pins=pins)
-        self._done = False
+        self._step_error = None
         if self.render_mode == "human":
             self.render()
-        return self._obs(), self._info()
+        return self._obs()[0], self._info()
 
     def step(self, action):
-        if self._closed:
-            raise RuntimeError("the env is closed")
-        if self._done:
-            raise RuntimeError("step() called after the episode ended; call reset()")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,):
-            raise ValueError(f"action must have shape (2,) = (toe pin, arch pin), got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
-        heights = (a + 1.0) / 2.0 * self._travel
+        self._check_open("step()")
+        if self._step_error is not None:
+            raise RuntimeError(self._step_error)
+        heights = self._action_heights(action)
         w = self._walk
         w.command_swing_pins(float(heights[0]), float(heights[1]))
         res = w.step()
+        obs, finite = self._obs()
+        info = self._info(res)
         terminated = res.event == "fall"
-        obs = self._obs()
-        parts = {"reward_step": 0.0 if terminated else 1.0}
+        if not finite and not terminated:
+            terminated = True
+            info["fall_reason"] = "non_finite_state"
+        parts = {"reward_alive": 0.0 if terminated else 1.0,
+                 "reward_fall": -self.fall_penalty if terminated else 0.0}
         if self.reward_kind == "speed":
             parts["reward_speed"] = 0.0 if terminated else -self.speed_weight * abs(res.speed - self.target_speed)
         reward = float(sum(parts.values()))
-        info = self._info(res)
         info.update(parts)
-        self._done = terminated
+        if terminated:
+            self._step_error = _FALLEN
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
 
     def render(self):
+        self._check_open("render()")
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'"
                             " or 'human' to the constructor")
@@ -332,9 +503,14 @@ class TreadmillWalkerEnv(gym.Env):
             self._walk.close()
             self._closed = True
 
-    # ---- pickling: an env pickles as its constructor arguments ---------------------
+    # ---- pickling and copying: through the constructor's arguments (EzPickle) -----------
     def __getstate__(self):
-        return {"init_kwargs": self._init_kwargs}
+        state = EzPickle.__getstate__(self)
+        # The PyBullet world does not copy; a copy made mid-episode says so at its step().
+        state["mid_episode"] = self._step_error is None and not self._closed
+        return state
 
     def __setstate__(self, state):
-        self.__init__(**state["init_kwargs"])
+        EzPickle.__setstate__(self, state)
+        if state.get("mid_episode"):
+            self._step_error = _COPIED
