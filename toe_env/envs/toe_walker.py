@@ -12,21 +12,36 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from toe_env.analytic import (PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, FootHeights,
-                              ParameterError, AnalyticWalker, AnalyticWalkerParams, validate_state)
+from toe_env.analytic import (
+    PAPER_INITIAL_STATE,
+    PAPER_TOE_HEIGHT,
+    AnalyticWalker,
+    AnalyticWalkerParams,
+    FootHeights,
+    ParameterError,
+    validate_state,
+)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitFamily, GaitNotFound, find_gait
 from toe_env.analytic.integrator import OUT_SIZE
 from toe_env.analytic.simulator import FALL_REASONS, contact_names
 
-from ._core import (BAD_ACTION, NO_FALL, NON_FINITE, env_step, make_config, observe,
-                    scaled_height, set_slope)
+from ._core import (
+    BAD_ACTION,
+    NO_FALL,
+    NON_FINITE,
+    env_step,
+    make_config,
+    observe,
+    scaled_height,
+    set_slope,
+)
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
@@ -51,6 +66,14 @@ _F32 = np.float32
 #: (half its cost; the result is the same).
 _new_heights = tuple.__new__
 _RESET_OPTIONS = frozenset(("slope", "state", "heights"))
+
+#: Unit of each observation entry (``ToeWalkerEnv.observation_structure`` names them).
+OBS_UNITS: dict[str, str] = {
+    "theta": "rad", "phi": "rad", "alpha": "rad",
+    "theta_dot": "rad/s", "phi_dot": "rad/s", "alpha_dot": "rad/s",
+    "toe_height": "m", "arch_height": "m", "slope": "rad",
+}
+_STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
 
 
 @functools.lru_cache(maxsize=16)
@@ -134,12 +157,15 @@ class ToeWalkerEnv(gym.Env):
     | 3   | ``theta_dot``                                 | -R         | R         | rad/s |
     | 4   | ``phi_dot``                                   | -R         | R         | rad/s |
     | 5   | ``alpha_dot`` (3D only)                       | -R         | R         | rad/s |
-    | 6   | toe height on the stance foot                 | 0          | 0.3 l_fx  | m     |
-    | 7   | arch height on the stance foot (``use_arch`` only) | 0     | 0.5 w     | m     |
-    | 8   | slope ``gamma`` (``observe_slope`` only)      | -0.5       | 0.5       | rad   |
+    | 6   | ``toe_height`` on the stance foot             | 0          | 0.3 l_fx  | m     |
+    | 7   | ``arch_height`` on the stance foot (``use_arch`` only) | 0 | 0.5 w     | m     |
+    | 8   | ``slope`` ``gamma`` (``observe_slope`` only)  | -0.5       | 0.5       | rad   |
 
     In the planar model entries 2 and 5 are left out (the later ones move up). ``R`` is
-    ``rate_bound`` (default ``20 sqrt(g / l)`` = 62.6 rad/s).
+    ``rate_bound`` (default ``20 sqrt(g / l)`` = 62.6 rad/s). Read entries by name, not
+    by index: ``env.unwrapped.observation_structure`` maps the names above (those
+    present) to their slices of the observation, and the module's ``OBS_UNITS`` gives
+    their units. ``env.unwrapped.slope`` is the episode's slope [rad].
 
     ## Rewards
 
@@ -267,7 +293,7 @@ class ToeWalkerEnv(gym.Env):
     - v0: first version (this project's issue 3).
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
+    metadata: ClassVar[dict] = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
     """One frame per walking step; a step takes about 1 s of simulated time."""
 
     def __init__(
@@ -400,6 +426,14 @@ class ToeWalkerEnv(gym.Env):
             high.append(SLOPE_LIMIT)
         self.observation_space = spaces.Box(np.array(low, dtype=np.float32),
                                             np.array(high, dtype=np.float32), dtype=np.float32)
+        names = [_STATE_NAMES[i] for i in self._idx] + ["toe_height"]
+        if self.use_arch:
+            names.append("arch_height")
+        if self.observe_slope:
+            names.append("slope")
+        self.observation_structure: dict[str, slice] = {
+            name: slice(i, i + 1) for i, name in enumerate(names)}
+        """Observation entry name -> its slice of the observation (units: ``OBS_UNITS``)."""
         # Per-step constants (the step is plain float arithmetic: at one walking step per
         # env step every microsecond here is ~2% of the step's time; benchmarks/bench_env.py).
         n_state = len(self._idx)
@@ -443,6 +477,12 @@ class ToeWalkerEnv(gym.Env):
         self._last_start = None
         self._last_heights = None
         self._pending = None
+
+    @property
+    def slope(self) -> float:
+        """The current episode's slope [rad] (before the first reset: the middle of
+        ``slope_range``)."""
+        return self._slope
 
     # ------------------------------------------------------------------ helpers
     def _make_params(self, params) -> AnalyticWalkerParams:
