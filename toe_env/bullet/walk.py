@@ -35,6 +35,13 @@ from toe_env.bullet.walker import SIDE_NAMES, LaunchState, BulletWalker
 
 OTHER = {"left": "right", "right": "left"}
 
+#: The fall codes a step can report (``BulletStepResult.fall_reason``), the envs' shared
+#: snake_case vocabulary (``toe_env.envs.vocabulary.FALL_CODES``).
+FALL_REASONS: tuple[str, ...] = (
+    "body_contact", "hip_low", "body_roll", "body_pitch", "off_belt_front", "off_belt_back",
+    "off_belt_side", "no_heel_strike", "non_finite_state",
+)
+
 
 @dataclass(frozen=True)
 class BulletStepResult:
@@ -53,6 +60,7 @@ class BulletStepResult:
     contacts: tuple[str, ...]
     """Pins that touched the belt during the step, e.g. ('left_toe_pin',)."""
     fall_reason: str | None
+    """None after a heel strike, else a code of :data:`FALL_REASONS`."""
     time: float
     """Simulated time since the launch [s]."""
     scuffs: int
@@ -221,21 +229,21 @@ class TreadmillWalk:
         w = self.walker
         pos, _ = self.sim.get_base_pose(w.uid)
         if not all(math.isfinite(v) for v in pos):
-            return "simulation diverged"
+            return "non_finite_state"
         tp = self.treadmill.params
         if pos[0] > tp.length / 2:
-            return "left the belt at the front"
+            return "off_belt_front"
         if pos[0] < -tp.length / 2:
-            return "left the belt at the back"
+            return "off_belt_back"
         if abs(pos[1]) > tp.width / 2:
-            return "left the belt at the side"
+            return "off_belt_side"
         if pos[2] < self.hip_min * self.params.leg_length:
-            return "hip too low"
+            return "hip_low"
         (roll, pitch, _), _ = self.body_angles()
         if abs(roll) > self.max_roll:
-            return "body rolled too far"
+            return "body_roll"
         if abs(pitch) > self.max_pitch:
-            return "body pitched too far"
+            return "body_pitch"
         return None
 
     def step(self, observer=None, observe_every: int = 0) -> BulletStepResult:
@@ -264,7 +272,7 @@ class TreadmillWalk:
             touch, pins, other = self._contacts()
             pins_touched |= pins
             if other is not None:
-                return self._fall(f"{other} touched the belt", t0, pins_touched, scuffs)
+                return self._fall("body_contact", t0, pins_touched, scuffs)
             for s in SIDE_NAMES:
                 if touch[s] and not self._touch[s]:
                     w.hold_pins(s)
@@ -289,7 +297,7 @@ class TreadmillWalk:
                 if reason is not None:
                     return self._fall(reason, t0, pins_touched, scuffs)
             if self.time - t0 > self.max_step_time:
-                return self._fall(f"no heel strike within {self.max_step_time:g} s", t0, pins_touched, scuffs)
+                return self._fall("no_heel_strike", t0, pins_touched, scuffs)
 
     def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:
         x = self.foot_x(side)
