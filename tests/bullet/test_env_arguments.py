@@ -21,7 +21,6 @@ NAN, INF = float("nan"), float("inf")
     ({"height": True}, "height"),
     ({"reward": "speed", "target_speed": NAN}, "target_speed"),
     ({"reward": "speed", "speed_weight": INF}, "speed_weight"),
-    ({"reward": "speed", "speed_weight": -1.0}, "speed_weight"),
     ({"fall_penalty": NAN}, "fall_penalty"),
     ({"max_step_time": 0}, "max_step_time"),
     ({"max_step_time": -1}, "max_step_time"),

@@ -73,7 +73,7 @@ def test_a_copy_made_mid_episode_refuses_to_step_until_reset(how):
             with pytest.raises(RuntimeError, match=r"copy .* mid-episode.*call reset\(\)"):
                 clone.step(ACTION)
             # the copy has the original's arguments and walks like a fresh env
-            assert (clone.slope_deg, clone.reward_kind, clone.target_speed) == (5.0, "speed", 0.3)
+            assert (clone.slope_deg, clone.reward_mode, clone.target_speed) == (5.0, "speed", 0.3)
             obs, _ = clone.reset(seed=0)
             fresh = TreadmillWalkerEnv(slope_deg=5.0, reward="speed", target_speed=0.3)
             try:

@@ -26,6 +26,8 @@ from toe_env.bullet.walk import TreadmillWalk
 from toe_env.bullet.walker import LaunchState
 from toe_env.errors import ParameterError
 
+from .vocabulary import StepRecord, make_reward
+
 OBS_NAMES: tuple[str, ...] = (
     "roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate",
     "vx", "vy", "vz",
@@ -59,6 +61,9 @@ MAX_FRAME_SIZE = 4096
 #: Longest ``max_step_time`` [s].
 MAX_STEP_TIME_LIMIT = 60.0
 RESET_OPTIONS = ("launch", "slope_deg", "belt_speed", "pins")
+#: Reward modes of :mod:`toe_env.envs.vocabulary` this env offers (``"gait_tracking"``
+#: needs a target gait, which the PyBullet walker has none of).
+REWARD_MODES = ("steps", "speed")
 
 # What step() says when it cannot step (see TreadmillWalkerEnv._step_error).
 _NEED_RESET = "call reset() before step()"
@@ -160,8 +165,12 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     ## Observation Space
 
     ``Box(low, high, (23,), float32)`` with finite bounds; values are clipped to them
-    (and a non-finite value would be replaced by 0, which ends the episode as a fall).
-    Frame: the belt's; x down the slope (walking direction), z normal to the belt.
+    (and a non-finite value is replaced by 0 and ends the episode as a fall,
+    ``"non_finite_state"``). Frame: the belt's; x down the slope (walking direction), z
+    normal to the belt. Read entries by name, not by index:
+    ``env.unwrapped.observation_structure`` maps each name of :data:`OBS_NAMES` to its
+    slice of the observation and :data:`OBS_UNITS` gives its unit;
+    ``env.unwrapped.slope`` is the episode's belt slope [rad].
 
     | Num | Observation | Min | Max | Unit |
     |-----|-------------|-----|-----|------|
@@ -176,14 +185,19 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     | 17-18 | stance foot's toe and arch pin heights | 0 | travel | m |
     | 19-20 | swing foot's toe and arch pin heights | 0 | travel | m |
     | 21 | stance foot: +1 left, -1 right | -1 | 1 | - |
-    | 22 | slope of the belt | -0.1 | 0.27 | rad |
+    | 22 | slope of the belt | -5 deg = -0.0873 | 15 deg = 0.2618 | rad |
+
+    (The slope's bounds are the range of ``SimParams.slope_deg``, :data:`SLOPE_RANGE_DEG`.)
 
     ## Rewards
 
-    ``reward="steps"`` (default): 1 per completed step (``reward_step``), 0 on the step
-    that ends in a fall. ``reward="speed"``: ``reward_step`` plus
-    ``reward_speed = -speed_weight * |speed - target_speed|`` (speed relative to the belt).
-    ``info`` holds every part as ``reward_<part>``; they add up to the reward.
+    The reward modes of :mod:`toe_env.envs.vocabulary`, with the same part names as the
+    analytic env (``info`` holds every part; they add up to the reward):
+    ``reward="steps"`` (default): ``reward_alive`` = 1 per completed step, and
+    ``reward_fall`` = ``-fall_penalty`` (default 0) on the step that ends in a fall.
+    ``reward="speed"``: those plus ``reward_speed = -speed_weight * |speed -
+    target_speed|`` on a completed step (speed relative to the belt). (The analytic env's
+    ``"gait_tracking"`` needs a target gait, which this walker has none of.)
 
     ## Starting State
 
@@ -192,46 +206,67 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     optional randomisation (``launch_noise``: each rate scaled by ``1 + U(-n, n)``, each
     angle shifted by ``U(-n, n) * 0.05`` rad). ``reset(options=...)`` sets things
     exactly: ``{"launch": LaunchState | dict, "slope_deg": float, "belt_speed": float,
-    "pins": (toe, arch) [m] or None for retracted}``.
+    "pins": (toe, arch) [m] or None for retracted}``, each checked like the
+    constructor's arguments (``ValueError`` naming the option).
 
     ## Episode End
 
-    Terminated (a fall; ``info["fall_reason"]`` says which): a link other than a sole or a
-    pin touches the belt, the hip drops below 0.6 leg lengths, the axle rolls more than
-    0.7 rad or the legs' mean pitch passes 1.2 rad, the hip leaves the belt (front, back,
-    side), or no heel strike within ``max_step_time``. Truncated only by the registered
+    Terminated (a fall; ``info["fall_reason"]`` is its code of
+    :data:`toe_env.envs.vocabulary.FALL_CODES`): a link other than a sole or a pin
+    touches the belt (``"body_contact"``), the hip drops below 0.6 leg lengths
+    (``"hip_low"``), the axle rolls more than 0.7 rad (``"body_roll"``) or the legs' mean
+    pitch passes 1.2 rad (``"body_pitch"``), the hip leaves the belt
+    (``"off_belt_front"``, ``"off_belt_back"``, ``"off_belt_side"``), no heel strike
+    within ``max_step_time`` (``"no_heel_strike"``), or the simulation gives NaN or
+    infinite values (``"non_finite_state"``). Truncated only by the registered
     ``max_episode_steps`` (50 for ``TreadmillWalker-v0``).
+
+    ## Lifecycle
+
+    As in the analytic env, ``step()`` before the first ``reset()`` raises
+    ``RuntimeError("call reset() before step()")``, and after a fall ``RuntimeError("the
+    walker has fallen (terminated=True): call reset()")``; after ``close()``, ``step``,
+    ``reset`` and ``render`` raise ``RuntimeError`` ("the env is closed"). The env pickles
+    (and deep-copies) through its constructor arguments (``gymnasium.utils.EzPickle``):
+    the copy has its own PyBullet client and a new world. The PyBullet episode itself does
+    not copy, so a copy made mid-episode refuses to ``step()`` (``RuntimeError`` asking
+    for ``reset()``) instead of carrying on from a state it does not have.
 
     ## Info
 
     ``step_time`` [s], ``step_length`` [m] (between footprints, along the belt), ``speed``
     [m/s] (relative to the belt), ``toe_height``/``arch_height`` [m] now on the stance foot,
     ``contacts`` (tuple of str: pins that touched this step), ``fall_reason`` (str or None),
-    ``stance`` ("left"/"right"), ``belt_speed`` [m/s], ``scuffs``, ``time`` [s], and the
-    ``reward_<part>`` terms.
+    ``stance`` ("left"/"right"), ``belt_speed`` [m/s], ``scuffs``, ``time`` [s], ``slope``
+    [rad], and the ``reward_<part>`` terms.
 
     ## Arguments
+
+    Every argument is checked at construction (``ValueError`` or, for a wrong type,
+    ``TypeError``, naming it), before a physics client exists.
 
     | argument | default | meaning |
     |---|---|---|
     | ``render_mode`` | None | "rgb_array" (tiny renderer, camera following the walker) or "human" (GUI) |
-    | ``slope_deg`` | 5.5 | belt inclination [deg] |
-    | ``belt_speed`` | None | fixed belt speed [m/s]; None: start at the tuned speed and match the walker |
+    | ``slope_deg`` | 5.5 | belt inclination [deg], in [-5, 15] |
+    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: start at the tuned speed (0.2 m/s) and match the walker |
     | ``reward`` | "steps" | "steps" or "speed" |
-    | ``target_speed``, ``speed_weight`` | 0.25, 1.0 | for ``reward="speed"`` [m/s], [1/(m/s)] |
-    | ``launch``, ``launch_pins`` | tuned | starting state and its pin heights (toe, arch) [m] |
-    | ``walker_params``, ``treadmill_params``, ``sim_params`` | defaults | dataclasses of :mod:`toe_env.bullet.params` (or dicts) |
-    | ``slope_range_deg`` | 0 | slope drawn from slope_deg + U(-r, r) at reset [deg] |
-    | ``belt_speed_range`` | 0 | belt speed drawn from belt_speed + U(-r, r) [m/s] |
-    | ``mass_range`` | 0 | added-weight mass scaled by 1 + U(-r, r) |
-    | ``friction_range`` | 0 | sole friction scaled by 1 + U(-r, r) |
-    | ``launch_noise`` | 0 | launch state randomisation (see Starting State) |
-    | ``max_step_time`` | 1.5 | a step longer than this is a fall [s] |
-    | ``width``, ``height`` | 320, 240 | rgb_array frame size [px] |
+    | ``target_speed``, ``speed_weight`` | 0.25, 1.0 | for ``reward="speed"`` [m/s], [1/(m/s)]; finite |
+    | ``fall_penalty`` | 0.0 | subtracted at a fall (``reward_fall``); finite |
+    | ``launch``, ``launch_pins`` | tuned | starting state (``LaunchState`` or a dict of its fields) and its pin heights (toe, arch) [m] within the travel, or None (retracted) |
+    | ``walker_params``, ``treadmill_params``, ``sim_params`` | defaults | dataclasses of :mod:`toe_env.bullet.params` (or dicts of their fields) |
+    | ``slope_range_deg`` | 0 | slope drawn from slope_deg + U(-r, r) at reset [deg]; slope_deg +- r within [-5, 15] |
+    | ``belt_speed_range`` | 0 | belt speed drawn from belt_speed + U(-r, r) [m/s]; within [-5, 5] |
+    | ``mass_range`` | 0 | hip mass (with the added weights) scaled by 1 + U(-r, r); r in [0, 0.9] |
+    | ``friction_range`` | 0 | sole friction scaled by 1 + U(-r, r); r in [0, 1] |
+    | ``launch_noise`` | 0 | launch state randomisation (see Starting State), in [0, 1] |
+    | ``max_step_time`` | 1.5 | a step longer than this is a fall [s], in (0, 60] |
+    | ``width``, ``height`` | 320, 240 | rgb_array frame size [px], whole numbers in [1, 4096] |
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version; reward parts, fall codes, ``slope`` and
+      ``observation_structure`` shared with the analytic env.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
@@ -261,17 +296,21 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None,"
                              f" got {render_mode!r}")
-        if reward not in ("steps", "speed"):
-            raise ValueError(f"reward must be 'steps' or 'speed', got {reward!r}")
+        if reward not in REWARD_MODES:
+            raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
         lo_deg, hi_deg = SLOPE_RANGE_DEG
         self.slope_deg = _number("slope_deg", slope_deg, lo_deg, hi_deg, "deg")
         self.belt_speed = None if belt_speed is None else _number(
             "belt_speed", belt_speed, -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
-        self.target_speed = _number("target_speed", target_speed, -BELT_SPEED_LIMIT,
-                                    BELT_SPEED_LIMIT, "m/s")
-        self.speed_weight = _number("speed_weight", speed_weight, 0.0, math.inf, "1/(m/s)")
-        # (+-inf are accepted as bounds, never as a value)
+        # (whatever the mode, as in the analytic env; +-inf are bounds, never values)
+        self.target_speed = _number("target_speed", target_speed, -math.inf, math.inf, "m/s")
+        self.speed_weight = _number("speed_weight", speed_weight, -math.inf, math.inf,
+                                    "1/(m/s)")
         self.fall_penalty = _number("fall_penalty", fall_penalty, -math.inf, math.inf)
+        self.reward_mode = reward
+        self._reward = make_reward(reward, target_speed=self.target_speed,
+                                   speed_weight=self.speed_weight,
+                                   fall_penalty=self.fall_penalty)
         self.ranges = {
             "slope": _number("slope_range_deg", slope_range_deg, 0.0, hi_deg - lo_deg, "deg"),
             "belt": _number("belt_speed_range", belt_speed_range, 0.0, 2 * BELT_SPEED_LIMIT,
@@ -303,7 +342,6 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
             raise RuntimeError("render_mode='human' opens the PyBullet GUI and needs a display"
                                " (DISPLAY is not set); use render_mode='rgb_array' instead")
         self.render_mode = render_mode
-        self.reward_kind = reward
 
         self._walk = TreadmillWalk(wp, tp, sp, belt_mode="fixed" if belt_speed is not None else "match",
                                    gui=render_mode == "human", max_step_time=self.max_step_time)
@@ -468,10 +506,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         if not finite and not terminated:
             terminated = True
             info["fall_reason"] = "non_finite_state"
-        parts = {"reward_alive": 0.0 if terminated else 1.0,
-                 "reward_fall": -self.fall_penalty if terminated else 0.0}
-        if self.reward_kind == "speed":
-            parts["reward_speed"] = 0.0 if terminated else -self.speed_weight * abs(res.speed - self.target_speed)
+        parts = self._reward.parts(StepRecord(fell=terminated, speed=info["speed"]))
         reward = float(sum(parts.values()))
         info.update(parts)
         if terminated:
