@@ -50,6 +50,9 @@ NAN, INF = float("nan"), float("inf")
     ({"treadmill_params": {"width": 0.0}}, "treadmill_params.*width"),
     ({"launch": {"roll": 3.0}}, "launch.*roll"),
     ({"launch": {"rolll": 0.0}}, "launch.*rolll"),
+    # noise that can push the launch outside LaunchState's ranges (pitch_rate <= 10 rad/s)
+    ({"launch": {"pitch_rate": 9.0}, "launch_noise": 0.5}, "launch_noise.*pitch_rate"),
+    ({"launch": {"roll": 0.49}, "launch_noise": 0.5}, "launch_noise.*roll"),
 ])
 def test_bad_argument_is_refused_at_construction_naming_it(kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -103,6 +106,8 @@ def test_bad_reset_option_is_refused_naming_it(options, name):
 def test_reset_options_within_limits_are_used():
     env = TreadmillWalkerEnv()
     try:
+        with pytest.raises(TypeError, match="reset options must be a dict"):
+            env.reset(seed=0, options="slope_deg")
         with pytest.raises(TypeError, match="launch"):
             env.reset(seed=0, options={"launch": 1.0})
         _, info = env.reset(seed=0, options={"pins": None, "slope_deg": 3.0, "belt_speed": 0.1})

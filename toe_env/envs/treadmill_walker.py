@@ -133,6 +133,22 @@ def _span_check(name: str, centre: float, spread: float, lo: float, hi: float,
                          f" valid range [{lo:g}, {hi:g}] {unit}")
 
 
+def _noisy_launch(base: LaunchState, noise: np.ndarray) -> LaunchState:
+    """``base`` with launch noise (9 numbers in [-n, n], the last unused): angles shifted
+    by ``0.05 * noise`` rad, rates scaled by ``1 + noise``."""
+    return dataclasses.replace(
+        base,
+        stance_angle=base.stance_angle + 0.05 * noise[0],
+        swing_angle=base.swing_angle + 0.05 * noise[1],
+        swing_knee=max(0.0, base.swing_knee + 0.05 * noise[2]),
+        roll=base.roll + 0.05 * noise[3],
+        pitch_rate=base.pitch_rate * (1 + noise[4]),
+        roll_rate=base.roll_rate * (1 + noise[5]),
+        swing_rate=base.swing_rate * (1 + noise[6]),
+        swing_knee_rate=base.swing_knee_rate * (1 + noise[7]),
+    )
+
+
 class TreadmillWalkerEnv(gym.Env, EzPickle):
     r"""## Description
 
@@ -329,6 +345,13 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         self.width = _frame_size("width", width)
         self.height = _frame_size("height", height)
         self.launch = _dataclass_arg("launch", LaunchState, launch, TUNED_LAUNCH)
+        # Each field moves with its own noise number, linearly: the two extremes cover all.
+        for sign in (-1.0, 1.0):
+            try:
+                _noisy_launch(self.launch, np.full(9, sign * self.ranges["launch"]))
+            except ParameterError as err:
+                raise ValueError(f"launch_noise = {launch_noise!r} can take the launch state"
+                                 f" outside its valid range: {err}") from None
         wp = _dataclass_arg("walker_params", BulletWalkerParams, walker_params,
                             BulletWalkerParams())
         tp = _dataclass_arg("treadmill_params", TreadmillParams, treadmill_params,
@@ -415,6 +438,9 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     def _reset_options(self, options: dict) -> dict:
         """``reset``'s options checked: launch as a LaunchState, slope_deg [deg],
         belt_speed [m/s], pins (toe, arch) [m] or None."""
+        if not isinstance(options, dict):
+            raise TypeError(f"reset options must be a dict, got {type(options).__name__}"
+                            f" {options!r}")
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
         if unknown:
             raise ValueError(f"unknown reset options {unknown}; known: {', '.join(RESET_OPTIONS)}")
@@ -465,18 +491,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         slope = opts.get("slope_deg", self.slope_deg + d_slope)
         launch = opts.get("launch")
         if launch is None:
-            base = self.launch
-            launch = dataclasses.replace(
-                base,
-                stance_angle=base.stance_angle + 0.05 * noise[0],
-                swing_angle=base.swing_angle + 0.05 * noise[1],
-                swing_knee=max(0.0, base.swing_knee + 0.05 * noise[2]),
-                roll=base.roll + 0.05 * noise[3],
-                pitch_rate=base.pitch_rate * (1 + noise[4]),
-                roll_rate=base.roll_rate * (1 + noise[5]),
-                swing_rate=base.swing_rate * (1 + noise[6]),
-                swing_knee_rate=base.swing_knee_rate * (1 + noise[7]),
-            )
+            launch = _noisy_launch(self.launch, noise)
         belt = self.belt_speed if self.belt_speed is not None else TUNED_BELT_SPEED
         belt = opts.get("belt_speed", belt + d_belt)
         pins = opts.get("pins", self.launch_pins)
