@@ -141,3 +141,19 @@ def test_per_slope_heights_see_the_treadmills_real_slope():
                                           heights_to_action(env, toe, 0.0))
     finally:
         env.close()
+
+
+def test_non_finite_physics_ends_the_episode_and_never_reaches_the_observation(monkeypatch):
+    env = TreadmillWalkerEnv()
+    try:
+        env.reset(seed=0)
+        walk = env._walk
+        good = walk.joint_states
+        monkeypatch.setattr(walk, "joint_states",
+                            lambda: tuple(np.full_like(x, np.nan) for x in good()))
+        obs, reward, terminated, _, info = env.step(ACTION)
+        assert terminated and info["fall_reason"] == "non_finite_state"
+        assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+        assert reward == 0.0 and info["reward_alive"] == 0.0
+    finally:
+        env.close()
