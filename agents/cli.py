@@ -35,7 +35,8 @@ def _train(args) -> int:
     from .train import ALGO_NAMES, resume, train
 
     if args.resume:
-        res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps)
+        res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps,
+                     extend=args.extend)
     else:
         _check_env(args.env)
         if args.algo not in ALGO_NAMES:
@@ -111,6 +112,8 @@ def register(subparsers) -> None:
     p.add_argument("--vec-env", default="dummy", choices=("dummy", "subproc"))
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
                    help="continue a cut-off run from its latest checkpoint")
+    p.add_argument("--extend", action="store_true",
+                   help="with --resume and a larger --n-timesteps: train the run on to it")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_guard(_train))
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from .conditions import DEFAULT_ENV, evaluation_set
 from .evaluate import make_env, rollout, run_policy, write_results, format_table
+from .fileio import RunLock
 from .policies import (FixedHeights, SB3Policy, SlopeScheduledHeights, env_kwargs_for,
                        load_heights_json, no_toe_policy, paper_policy)
 from .train import command_line, train, versions
@@ -61,12 +62,14 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
         t = time.time()
         n = b["timesteps"][algo]
         rd = runs_root / f"{algo}_seed{seed}"
-        res, was_reused = _train_or_reuse(env_id, algo, rd, n, seed, progress, fresh)
+        # locked from the decision to reuse/resume/delete it until its model is loaded
+        with RunLock(rd):
+            res, was_reused = _train_or_reuse(env_id, algo, rd, n, seed, progress, fresh)
+            policies.append(SB3Policy(rd, name=f"{algo.upper()} ({res.num_timesteps} steps)"))
         timings[f"train_{algo}"] = time.time() - t
         if was_reused:
             reused.append(algo)
         run_dirs[algo] = str(rd)
-        policies.append(SB3Policy(rd, name=f"{algo.upper()} ({res.num_timesteps} steps)"))
 
     cset = evaluation_set(env_id, n_per_bin=b["eval_per_bin"])
     lqr = _lqr_policy(env_id, cset)
@@ -119,7 +122,14 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
     comparison that was interrupted loses no training. Returns (result, reused)."""
     from toe_env import __version__
 
-    from .train import RunDirError, TrainResult, load_hyperparams, read_run_config, resume
+    from .train import (
+        RunDirError,
+        TrainResult,
+        load_hyperparams,
+        read_run_config,
+        read_state,
+        resume,
+    )
 
     if not fresh and (rd / "config.yml").exists():
         try:
@@ -131,8 +141,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         same = (cfg.get("env_id") == env_id and cfg.get("algo") == algo
                 and int(cfg.get("seed", -1)) == seed and int(cfg.get("n_timesteps", -1)) == n
                 and cfg.get("hyperparams") == wanted and made_by == __version__)
-        state = rd / "state.json"
-        done = json.loads(state.read_text()) if state.exists() else {}
+        done = read_state(rd)
         if same and done.get("complete") and (rd / "model.zip").exists():
             print(f"[compare] reusing the complete {algo.upper()} run in {rd} "
                   f"({done.get('num_timesteps')} steps; --fresh retrains)", flush=True)

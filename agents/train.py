@@ -3,7 +3,8 @@
 Hyperparameters: ``agents/hyperparams/{ppo,sac,td3}.yml``, keyed by env id (a ``default``
 key is the fallback), in rl-baselines3-zoo's format: ``n_timesteps``, ``n_envs``,
 ``normalize`` (bool, or a string/dict of VecNormalize kwargs), ``policy``,
-``policy_kwargs`` (a Python expression string), ``env_kwargs``, ``lin_<x>`` schedules,
+``policy_kwargs`` (an expression string, parsed by :func:`parse_expr`, never evaluated),
+``env_kwargs``, ``lin_<x>`` schedules,
 ``noise_type``/``noise_std`` for TD3/SAC; the same files work with
 ``python -m rl_zoo3.train --conf-file``.
 
@@ -13,7 +14,8 @@ A run directory holds::
     command.txt           the exact command line(s) (one line per start/resume)
     versions.json         toe_env, SB3, torch, gymnasium, numpy versions; git commit
     checkpoints/          model_<N>_steps.zip + vecnormalize_<N>_steps.pkl
-                          (+ replay_buffer_<N>_steps.pkl for SAC/TD3)
+                          (+ replay_buffer_<N>_steps.pkl for SAC/TD3), one of them at
+                          the last timestep
     tb/                   TensorBoard logs
     model.zip, vecnormalize.pkl   the final model and normalisation statistics
     state.json            num_timesteps reached, whether the run is complete
@@ -22,18 +24,29 @@ Checkpoints are taken at the start of a rollout (after the previous update), so 
 run (``--resume RUN_DIR``: latest checkpoint, ``reset_num_timesteps=False``, remaining =
 total - done) collects exactly the rollouts the uninterrupted run would have, and ends at
 the same ``num_timesteps``.
+
+Faults lose nothing that was written: every file is written atomically (temporary file,
+fsync, rename; agents/fileio.py), a checkpoint's model file last, so a kill leaves whole
+files only. A resume starts from the newest checkpoint whose files all load, naming each
+newer one that does not. A run directory is locked while a process trains in it (a
+second ``train``/``--resume``/``compare`` on it is refused with the holder named), and
+its folder is checked for writing before training starts. ``--resume`` with another
+``--n-timesteps`` is refused unless ``--extend`` asks to train the run on to it.
 """
 
 from __future__ import annotations
 
+import ast
 import importlib.metadata
 import json
+import pickle
 import platform
 import re
 import shlex
 import subprocess
 import sys
 import time
+import zipfile
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -42,6 +55,13 @@ from typing import Any
 import yaml
 
 from .conditions import check_training_seed
+from .fileio import (
+    RunLock,
+    atomic_write,
+    check_writable_dir,
+    remove_stale_temporaries,
+    write_text_atomic,
+)
 
 ALGO_NAMES = ("ppo", "sac", "td3")
 
@@ -96,14 +116,54 @@ def _linear(initial: float):
     return schedule
 
 
-def _eval_expr(text: str) -> Any:
-    """Evaluate an rl-zoo3 style expression (``dict(net_arch=[64, 64])``) with only dict,
-    list, tuple and torch.nn in scope."""
-    import torch.nn as nn
+_EXPR_ALLOWED = ("numbers, strings, True/False/None, lists, tuples, {...} dicts, "
+                 "dict(key=value, ...) and torch.nn classes (nn.ReLU)")
 
-    return eval(text, {"__builtins__": {}}, {"dict": dict, "list": list, "tuple": tuple,
-                                             "nn": nn, "True": True, "False": False,
-                                             "None": None})
+
+def parse_expr(text: str, what: str) -> Any:
+    """The value of an rl-zoo3 hyperparameter expression such as
+    ``dict(net_arch=dict(pi=[64, 64]), activation_fn=nn.ReLU)``, parsed, never evaluated:
+    only the forms in ``_EXPR_ALLOWED`` (``nn.X``, ``th.nn.X`` and ``torch.nn.X`` name a
+    ``torch.nn.Module`` subclass). Anything else (another call, a name, an operator) is a
+    ValueError naming ``what`` (the hyperparameter) and the refused part."""
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise ValueError(f"{what}: {text!r} is not an expression ({exc.msg})") from None
+    return _expr_value(tree.body, text.strip(), what)
+
+
+def _expr_value(node: ast.AST, text: str, what: str) -> Any:
+    def value(n: ast.AST) -> Any:
+        return _expr_value(n, text, what)
+
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, str, type(None))):
+        return node.value
+    if (isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd))
+            and isinstance(node.operand, ast.Constant)
+            and type(node.operand.value) in (int, float)):
+        return -node.operand.value if isinstance(node.op, ast.USub) else node.operand.value
+    if isinstance(node, ast.List):
+        return [value(e) for e in node.elts]
+    if isinstance(node, ast.Tuple):
+        return tuple(value(e) for e in node.elts)
+    if isinstance(node, ast.Dict) and None not in node.keys:
+        return {value(k): value(v) for k, v in zip(node.keys, node.values)}
+    if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict"
+            and not node.args and all(k.arg is not None for k in node.keywords)):
+        return {k.arg: value(k.value) for k in node.keywords}
+    if isinstance(node, ast.Attribute):
+        dotted = ast.unparse(node)
+        prefix, _, name = dotted.rpartition(".")
+        if prefix in ("nn", "th.nn", "torch.nn"):
+            from torch import nn
+
+            cls = getattr(nn, name, None)
+            if isinstance(cls, type) and issubclass(cls, nn.Module):
+                return cls
+    part = ast.get_source_segment(text, node) or ast.unparse(node)
+    raise ValueError(f"{what}: {part!r} in {text!r} is not allowed; hyperparameter "
+                     f"expressions may hold only {_EXPR_ALLOWED}")
 
 
 @dataclass
@@ -128,7 +188,7 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
     normalize = hp.pop("normalize", False)
     norm_kwargs: dict | None
     if isinstance(normalize, str):
-        norm_kwargs = dict(_eval_expr(normalize))
+        norm_kwargs = dict(parse_expr(normalize, "hyperparameter normalize"))
     elif isinstance(normalize, dict):
         norm_kwargs = dict(normalize)
     elif normalize:
@@ -139,9 +199,9 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
         norm_kwargs["gamma"] = float(hp["gamma"])
     env_kwargs = hp.pop("env_kwargs", {}) or {}
     if isinstance(env_kwargs, str):
-        env_kwargs = _eval_expr(env_kwargs)
+        env_kwargs = parse_expr(env_kwargs, "hyperparameter env_kwargs")
     if "policy_kwargs" in hp and isinstance(hp["policy_kwargs"], str):
-        hp["policy_kwargs"] = _eval_expr(hp["policy_kwargs"])
+        hp["policy_kwargs"] = parse_expr(hp["policy_kwargs"], "hyperparameter policy_kwargs")
     for key in ("learning_rate", "clip_range", "clip_range_vf"):
         if isinstance(hp.get(key), str):
             kind, _, value = hp[key].partition("_")
@@ -154,7 +214,10 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
     noise_std = float(hp.pop("noise_std", 0.1))
     if noise_type:
         import numpy as np
-        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+        from stable_baselines3.common.noise import (
+            NormalActionNoise,
+            OrnsteinUhlenbeckActionNoise,
+        )
 
         cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
         if noise_type.strip() not in cls:
@@ -172,12 +235,19 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
 # Run directories.
 
 def next_run_dir(log_dir: str | Path, algo: str, env_id: str) -> Path:
-    """``log_dir/algo/env_id_<k>`` with the next free k (rl-zoo3's naming)."""
+    """Make ``log_dir/algo/env_id_<k>`` with the next free k (rl-zoo3's naming) and return
+    it; made here, so two trainings started together never get the same one."""
     base = Path(log_dir) / algo
     base.mkdir(parents=True, exist_ok=True)
     ids = [int(m.group(1)) for p in base.iterdir()
            if (m := re.fullmatch(re.escape(env_id) + r"_(\d+)", p.name))]
-    return base / f"{env_id}_{max(ids, default=0) + 1}"
+    k = max(ids, default=0) + 1
+    while True:
+        try:
+            (base / f"{env_id}_{k}").mkdir()
+            return base / f"{env_id}_{k}"
+        except FileExistsError:
+            k += 1
 
 
 def read_run_config(run_dir: str | Path) -> dict:
@@ -187,29 +257,64 @@ def read_run_config(run_dir: str | Path) -> dict:
     cfg = run_dir / "config.yml"
     if not cfg.exists():
         raise RunDirError(f"run dir {run_dir} has no config.yml (not a toe-walker run dir)")
-    with open(cfg) as f:
-        data = yaml.safe_load(f)
-    for key in ("algo", "env_id", "n_timesteps"):
-        if key not in data:
-            raise RunDirError(f"{cfg} lacks {key!r}")
+    try:
+        with open(cfg) as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError) as exc:
+        data = str(exc).splitlines()[0]
+    if not isinstance(data, dict) or not all(k in data for k in ("algo", "env_id", "n_timesteps")):
+        why = data if isinstance(data, str) else "it lacks algo, env_id or n_timesteps"
+        raise RunDirError(f"{cfg} is unreadable ({why}; truncated?): the run's settings are "
+                          "lost, so it cannot be resumed; train it again into another "
+                          f"--run-dir (or delete {run_dir} first)")
     return data
 
 
-def latest_checkpoint(run_dir: str | Path) -> dict | None:
+def checkpoint_paths(ck_dir: Path, n: int) -> dict:
+    """The files of checkpoint ``n`` in ``ck_dir`` (the model file marks it as written)."""
+    return {"num_timesteps": n, "model": ck_dir / f"model_{n}_steps.zip",
+            "vecnormalize": ck_dir / f"vecnormalize_{n}_steps.pkl",
+            "replay_buffer": ck_dir / f"replay_buffer_{n}_steps.pkl"}
+
+
+def checkpoints(run_dir: str | Path) -> list[dict]:
+    """The checkpoints of ``run_dir`` whose model file exists, newest first (see
+    :func:`checkpoint_paths`); whether their files read whole is checked on loading."""
     ck = Path(run_dir) / "checkpoints"
     if not ck.is_dir():
-        return None
-    found = []
-    for p in ck.glob("model_*_steps.zip"):
-        m = re.fullmatch(r"model_(\d+)_steps\.zip", p.name)
-        if m:
-            found.append((int(m.group(1)), p))
-    if not found:
-        return None
-    n, p = max(found)
-    return {"num_timesteps": n, "model": p,
-            "vecnormalize": ck / f"vecnormalize_{n}_steps.pkl",
-            "replay_buffer": ck / f"replay_buffer_{n}_steps.pkl"}
+        return []
+    found = [int(m.group(1)) for p in ck.iterdir()
+             if (m := re.fullmatch(r"model_(\d+)_steps\.zip", p.name))]
+    return [checkpoint_paths(ck, n) for n in sorted(found, reverse=True)]
+
+
+def latest_checkpoint(run_dir: str | Path) -> dict | None:
+    found = checkpoints(run_dir)
+    return found[0] if found else None
+
+
+def read_state(run_dir: str | Path) -> dict:
+    """``state.json`` of ``run_dir`` ({} when there is none). An unreadable one (from a
+    run cut off while writing it before state.json was written atomically) is named on
+    stderr and read as {}: the run counts as not complete, and a resume continues it
+    from its newest intact checkpoint."""
+    p = Path(run_dir) / "state.json"
+    if not p.exists():
+        return {}
+    try:
+        state = json.loads(p.read_text())
+        if not isinstance(state, dict):
+            raise TypeError("not a JSON object")
+    except (OSError, ValueError, TypeError) as exc:
+        print(f"{p} is unreadable ({exc}); taking the run as not complete: a resume "
+              "continues it from its newest intact checkpoint", file=sys.stderr)
+        return {}
+    return state
+
+
+def _write_state(run_dir: Path, n: int, complete: bool) -> None:
+    write_text_atomic(run_dir / "state.json", json.dumps(
+        {"num_timesteps": n, "complete": complete}, indent=2) + "\n")
 
 
 def versions() -> dict:
@@ -234,7 +339,7 @@ def versions() -> dict:
 
     def git(*args: str) -> str:
         return subprocess.run(["git", *args], cwd=here, capture_output=True, text=True,
-                              timeout=5).stdout.strip()
+                              timeout=5, check=False).stdout.strip()
 
     try:
         out["git_commit"] = git("rev-parse", "HEAD") or None
@@ -257,8 +362,9 @@ def _checkpoint_callback(run_dir: Path, every: int, off_policy: bool):
     from stable_baselines3.common.callbacks import BaseCallback
 
     class RolloutCheckpoint(BaseCallback):
-        """Save model + VecNormalize (+ replay buffer) at the start of a rollout once
-        ``every`` timesteps have passed since the last save."""
+        """Save a checkpoint at the start of a rollout once ``every`` timesteps have passed
+        since the last one; ``last`` is the timestep of the last one (at the start of
+        training: the timestep training started from)."""
 
         def __init__(self):
             super().__init__()
@@ -282,14 +388,26 @@ def _checkpoint_callback(run_dir: Path, every: int, off_policy: bool):
 
 
 def save_checkpoint(model, ck_dir: Path, n: int, off_policy: bool) -> None:
-    ck_dir.mkdir(parents=True, exist_ok=True)
-    vn = model.get_vec_normalize_env()
-    if vn is not None:
-        vn.save(str(ck_dir / f"vecnormalize_{n}_steps.pkl"))
-    if off_policy:
-        model.save_replay_buffer(str(ck_dir / f"replay_buffer_{n}_steps.pkl"))
-    # The model last: its presence marks a complete checkpoint.
-    model.save(str(ck_dir / f"model_{n}_steps.zip"))
+    """Write checkpoint ``n``: VecNormalize, replay buffer (SAC/TD3), then the model, each
+    file atomically (agents/fileio.py). The model file goes last, so a model file under its
+    final name means the whole checkpoint is there; a kill mid-way leaves at most a
+    temporary file and companions without a model, which nothing reads."""
+    ck = checkpoint_paths(ck_dir, n)
+    try:
+        ck_dir.mkdir(parents=True, exist_ok=True)
+        vn = model.get_vec_normalize_env()
+        if vn is not None:
+            with atomic_write(ck["vecnormalize"]) as tmp:
+                vn.save(str(tmp))
+        if off_policy:
+            with atomic_write(ck["replay_buffer"]) as tmp:
+                model.save_replay_buffer(str(tmp))
+        with atomic_write(ck["model"]) as tmp:
+            model.save(str(tmp))
+    except OSError as exc:
+        raise RunDirError(f"could not write checkpoint {ck['model']} ({exc}); `toe-walker "
+                          f"train --resume {ck_dir.parent}` continues from the newest whole "
+                          "checkpoint") from None
 
 
 def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: str):
@@ -316,7 +434,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
           n_envs: int | None = None, conf_file: str | Path | None = None,
           checkpoint_freq: int | None = None, progress: bool = True, vec_env: str = "dummy",
           verbose: int = 0, extra_env_kwargs: dict | None = None) -> TrainResult:
-    """Train a new run. Returns the run dir and timesteps reached."""
+    """Train a new run. Returns the run dir and timesteps reached. The run dir is checked
+    for writing before anything starts and locked while the run trains (agents/fileio.py)."""
     import toe_env
 
     if algo not in ALGO_NAMES:
@@ -335,38 +454,67 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
         raw["n_envs"] = int(n_envs)
     if extra_env_kwargs:
         raw["env_kwargs"] = {**(raw.get("env_kwargs") or {}), **extra_env_kwargs}
-    run_dir = Path(run_dir) if run_dir else next_run_dir(log_dir, algo, env_id)
-    if (run_dir / "config.yml").exists():
-        raise RunDirError(f"run dir {run_dir} already holds a run; use --resume {run_dir} "
-                          "or another --run-dir")
-    run_dir.mkdir(parents=True, exist_ok=True)
-    cfg = {"algo": algo, "env_id": env_id, "seed": int(seed),
-           "n_timesteps": int(float(raw["n_timesteps"])), "n_envs": int(raw.get("n_envs", 1)),
-           "normalize": raw.get("normalize", False), "vec_env": vec_env,
-           "checkpoint_freq": checkpoint_freq,
-           "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
-           "hyperparams": raw}
-    with open(run_dir / "config.yml", "w") as f:
-        yaml.safe_dump(cfg, f, sort_keys=False)
-    (run_dir / "versions.json").write_text(json.dumps(versions(), indent=2) + "\n")
-    with open(run_dir / "command.txt", "a") as f:
-        f.write(command_line() + "\n")
-    return _learn(run_dir, cfg, resume=False, progress=progress, verbose=verbose)
+    if run_dir:
+        run_dir = check_writable_dir(run_dir, "--run-dir")
+    else:
+        run_dir = next_run_dir(check_writable_dir(Path(log_dir), "--log-dir"), algo, env_id)
+    with RunLock(run_dir):
+        if (run_dir / "config.yml").exists():
+            raise RunDirError(f"run dir {run_dir} already holds a run; use --resume {run_dir} "
+                              "or another --run-dir")
+        cfg = {"algo": algo, "env_id": env_id, "seed": int(seed),
+               "n_timesteps": int(float(raw["n_timesteps"])),
+               "n_envs": int(raw.get("n_envs", 1)), "normalize": raw.get("normalize", False),
+               "vec_env": vec_env, "checkpoint_freq": checkpoint_freq,
+               "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
+               "hyperparams": raw}
+        write_text_atomic(run_dir / "versions.json", json.dumps(versions(), indent=2) + "\n")
+        _append_command(run_dir)
+        # config.yml last: its presence marks a run dir
+        write_text_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+        return _learn(run_dir, cfg, resume=False, progress=progress, verbose=verbose)
 
 
 def resume(run_dir: str | Path, *, progress: bool = True, verbose: int = 0,
-           n_timesteps: int | None = None) -> TrainResult:
-    """Continue a cut-off run from its latest checkpoint to its total ``n_timesteps``."""
+           n_timesteps: int | None = None, extend: bool = False) -> TrainResult:
+    """Continue a cut-off run from its newest intact checkpoint to its total
+    ``n_timesteps``. A different ``n_timesteps`` needs ``extend=True`` (``--extend``) and
+    must be larger: the run then trains on to it, and config.yml keeps the old totals in
+    ``extended_from``. Refused (RunLockedError) while another process holds the run."""
     run_dir = Path(run_dir)
-    cfg = read_run_config(run_dir)
-    if n_timesteps is not None:
-        cfg["n_timesteps"] = int(n_timesteps)
-        cfg["hyperparams"]["n_timesteps"] = int(n_timesteps)
-        with open(run_dir / "config.yml", "w") as f:
-            yaml.safe_dump(cfg, f, sort_keys=False)
+    if not run_dir.is_dir():
+        raise RunDirError(f"run dir {run_dir} does not exist")
+    check_writable_dir(run_dir, "--resume")
+    with RunLock(run_dir):
+        cfg = read_run_config(run_dir)
+        total = int(cfg["n_timesteps"])
+        if n_timesteps is not None and int(n_timesteps) != total:
+            if not extend:
+                raise RunDirError(f"run {run_dir} is set to {total} timesteps; --n-timesteps "
+                                  f"{n_timesteps} would rewrite its config.yml: add --extend "
+                                  f"to train it on to {n_timesteps}, or leave --n-timesteps "
+                                  "out to finish it")
+            if int(n_timesteps) < total:
+                raise RunDirError(f"--extend lengthens a run: {run_dir} is set to {total} "
+                                  f"timesteps, more than --n-timesteps {n_timesteps}")
+            cfg["extended_from"] = [*cfg.get("extended_from", []), total]
+            cfg["n_timesteps"] = cfg["hyperparams"]["n_timesteps"] = int(n_timesteps)
+            write_text_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+        elif extend:
+            raise RunDirError(f"--extend needs an --n-timesteps larger than the {total} "
+                              f"timesteps run {run_dir} is set to")
+        # temporaries of killed writes (no live writer: the lock is ours)
+        for folder in (run_dir, run_dir / "checkpoints"):
+            for p in remove_stale_temporaries(folder):
+                print(f"removed {p}, left by a write that was cut off", file=sys.stderr)
+        _append_command(run_dir)
+        return _learn(run_dir, cfg, resume=True, progress=progress, verbose=verbose)
+
+
+def _append_command(run_dir: Path) -> None:
+    # appended, not replaced: a line cut off by a kill loses only itself
     with open(run_dir / "command.txt", "a") as f:
         f.write(command_line() + "\n")
-    return _learn(run_dir, cfg, resume=True, progress=progress, verbose=verbose)
 
 
 def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int) -> TrainResult:
@@ -391,60 +539,146 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     off_policy = algo in OFF_POLICY
     cls = ALGOS[algo]
     t0 = time.time()
-    ck = latest_checkpoint(run_dir) if resume else None
     if resume:
-        state = _read_state(run_dir)
-        if state.get("complete") and state.get("num_timesteps", 0) >= total:
-            print(f"run {run_dir} is already complete ({state['num_timesteps']} timesteps)")
-            return TrainResult(run_dir, int(state["num_timesteps"]), 0.0)
-    venv = _make_venv(env_id, prep.n_envs, seed + (ck["num_timesteps"] if ck else 0),
-                      prep.env_kwargs, cfg.get("vec_env", "dummy"))
-    if ck is not None:
-        if prep.normalize is not None:
-            if not ck["vecnormalize"].exists():
-                raise RunDirError(f"checkpoint {ck['model']} has no matching {ck['vecnormalize']}")
-            venv = VecNormalize.load(str(ck["vecnormalize"]), venv)
-            venv.training = True
-        model = cls.load(str(ck["model"]), env=venv, device="cpu",
-                         tensorboard_log=str(run_dir / "tb"))
-        if off_policy and ck["replay_buffer"].exists():
-            model.load_replay_buffer(str(ck["replay_buffer"]))
+        complete_at = _completed_timesteps(run_dir, total, prep.normalize is not None)
+        if complete_at is not None:
+            print(f"run {run_dir} is already complete ({complete_at} timesteps)")
+            return TrainResult(run_dir, complete_at, 0.0)
+    loaded = _load_newest_checkpoint(run_dir, cls, prep, cfg) if resume else None
+    if loaded is not None:
+        model, ck = loaded
         done = int(model.num_timesteps)
         print(f"resuming {run_dir} from {ck['model'].name} at {done} / {total} timesteps")
     else:
         if resume:
             print(f"no checkpoint in {run_dir}; starting it from scratch")
+        venv = _make_venv(env_id, prep.n_envs, seed, prep.env_kwargs, cfg.get("vec_env", "dummy"))
         if prep.normalize is not None:
             venv = VecNormalize(venv, **prep.normalize)
         model = cls(prep.policy, venv, seed=seed, verbose=verbose, device="cpu",
                     tensorboard_log=str(run_dir / "tb"), **prep.model_kwargs)
         done = 0
-    remaining = total - done
-    if remaining > 0:
+    last_checkpoint = done if loaded is not None else None
+    if total - done > 0:
         cb = _checkpoint_callback(run_dir, every, off_policy)
         try:
-            model.learn(remaining, callback=cb, progress_bar=progress,
-                        reset_num_timesteps=not resume or ck is None, tb_log_name=algo)
+            model.learn(total - done, callback=cb, progress_bar=progress,
+                        reset_num_timesteps=loaded is None, tb_log_name=algo)
         except KeyboardInterrupt:
             _write_state(run_dir, int(model.num_timesteps), complete=False)
             print(f"interrupted at {model.num_timesteps} timesteps; continue with "
                   f"`toe-walker train --resume {run_dir}` (from the last checkpoint)",
                   file=sys.stderr)
             raise
-    model.save(str(run_dir / "model.zip"))
-    vn = model.get_vec_normalize_env()
-    if vn is not None:
-        vn.save(str(run_dir / "vecnormalize.pkl"))
-    _write_state(run_dir, int(model.num_timesteps), complete=True)
-    venv.close()
-    return TrainResult(run_dir, int(model.num_timesteps), time.time() - t0)
+        last_checkpoint = cb.last
+    n = int(model.num_timesteps)
+    # A checkpoint of the end first: if the final files below cannot be written, or the run
+    # is extended later, a resume starts from here and loses no training.
+    if last_checkpoint != n:
+        save_checkpoint(model, run_dir / "checkpoints", n, off_policy)
+    _save_final(model, run_dir, n)
+    model.get_env().close()
+    return TrainResult(run_dir, n, time.time() - t0)
 
 
-def _read_state(run_dir: Path) -> dict:
-    p = run_dir / "state.json"
-    return json.loads(p.read_text()) if p.exists() else {}
+def _save_final(model, run_dir: Path, n: int) -> None:
+    """model.zip and vecnormalize.pkl, then state.json marking the run complete, each
+    written atomically."""
+    path = run_dir / "model.zip"
+    try:
+        with atomic_write(path) as tmp:
+            model.save(str(tmp))
+        vn = model.get_vec_normalize_env()
+        if vn is not None:
+            path = run_dir / "vecnormalize.pkl"
+            with atomic_write(path) as tmp:
+                vn.save(str(tmp))
+        path = run_dir / "state.json"
+        _write_state(run_dir, n, complete=True)
+    except OSError as exc:
+        raise RunDirError(f"could not write {path} ({exc}); the trained model is kept in "
+                          f"checkpoint model_{n}_steps.zip: `toe-walker train --resume "
+                          f"{run_dir}` writes the final files from it") from None
 
 
-def _write_state(run_dir: Path, n: int, complete: bool) -> None:
-    (run_dir / "state.json").write_text(json.dumps(
-        {"num_timesteps": n, "complete": complete}, indent=2) + "\n")
+class _CheckpointError(Exception):
+    """A checkpoint file that does not load; the message names it and why."""
+
+
+# What reading a cut-off or damaged file raises (SB3 reports a bad zip as ValueError).
+_UNREADABLE = (OSError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError)
+
+
+def _load_newest_checkpoint(run_dir: Path, cls, prep: Prepared, cfg: dict):
+    """(model, checkpoint) from the newest checkpoint of ``run_dir`` whose files all load,
+    each newer one that does not named on stderr with why; None when there is no
+    checkpoint. Checkpoints that exist but of which none loads are an error, not a
+    silent restart from scratch."""
+    problems = []
+    for ck in checkpoints(run_dir):
+        try:
+            return _load_checkpoint(ck, cls, prep, cfg, run_dir), ck
+        except _CheckpointError as exc:
+            problems.append(str(exc))
+            print(f"checkpoint {ck['model'].name} of {run_dir} is unusable ({exc}); "
+                  "falling back to the one before it", file=sys.stderr)
+    if problems:
+        raise RunDirError(f"no checkpoint of {run_dir} loads: {'; '.join(problems)}")
+    return None
+
+
+def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    problem = _zip_problem(ck["model"])
+    if problem:
+        raise _CheckpointError(problem)
+    # seeded with seed + done, so that the resumed run does not replay its first episodes
+    venv = _make_venv(cfg["env_id"], prep.n_envs, int(cfg["seed"]) + ck["num_timesteps"],
+                      prep.env_kwargs, cfg.get("vec_env", "dummy"))
+    path = ck["vecnormalize"]
+    try:
+        if prep.normalize is not None:
+            venv = VecNormalize.load(str(path), venv)
+            venv.training = True
+        path = ck["model"]
+        model = cls.load(str(path), env=venv, device="cpu", tensorboard_log=str(run_dir / "tb"))
+        path = ck["replay_buffer"]
+        if cfg["algo"] in OFF_POLICY and path.exists():
+            model.load_replay_buffer(str(path))
+    except _UNREADABLE as exc:
+        venv.close()
+        raise _CheckpointError(f"{path.name}: {exc}") from None
+    return model
+
+
+def _zip_problem(path: Path) -> str | None:
+    """None when the zip file ``path`` reads whole (every member's CRC), else what is
+    wrong with it."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()
+    except (OSError, zipfile.BadZipFile) as exc:
+        return f"{path.name}: {exc}"
+    return f"{path.name}: member {bad} is damaged" if bad else None
+
+
+def _completed_timesteps(run_dir: Path, total: int, normalized: bool) -> int | None:
+    """The timesteps of ``run_dir`` when it is complete up to ``total``: state.json says
+    so and model.zip (and vecnormalize.pkl if ``normalized``) read whole; else None, with
+    the reason on stderr when state.json says complete but a final file is damaged."""
+    state = read_state(run_dir)
+    if not (state.get("complete") and int(state.get("num_timesteps", 0)) >= total):
+        return None
+    problem = _zip_problem(run_dir / "model.zip")
+    if problem is None and normalized:
+        try:
+            with open(run_dir / "vecnormalize.pkl", "rb") as f:
+                pickle.load(f)
+        except _UNREADABLE as exc:
+            problem = f"vecnormalize.pkl: {exc}"
+    if problem:
+        print(f"run {run_dir} is marked complete but {problem}; writing its final files "
+              "again from its newest intact checkpoint", file=sys.stderr)
+        return None
+    return int(state["num_timesteps"])
