@@ -653,13 +653,18 @@ def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
 
 
 def _zip_problem(path: Path) -> str | None:
-    """None when the zip file ``path`` reads whole (every member's CRC), else what is
-    wrong with it."""
+    """None when ``path`` reads as a whole SB3 model zip, else what is wrong with it.
+    Whole: its members ``data`` and ``policy.pth`` are there and every member's CRC
+    holds. (The members are checked too because the first half of a model zip can open
+    as a zip of its own: the torch archive stored inside it.)"""
     try:
         with zipfile.ZipFile(path) as z:
-            bad = z.testzip()
+            missing = {"data", "policy.pth"} - set(z.namelist())
+            bad = None if missing else z.testzip()
     except (OSError, zipfile.BadZipFile) as exc:
         return f"{path.name}: {exc}"
+    if missing:
+        return f"{path.name}: not a whole SB3 model file (no {', '.join(sorted(missing))})"
     return f"{path.name}: member {bad} is damaged" if bad else None
 
 
