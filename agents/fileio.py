@@ -138,7 +138,8 @@ class RunLock:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self.lock_file = self.path.with_name(self.path.name + ".lock")
+        where = Path(os.path.abspath(self.path))     # "." and "run/" have a name too
+        self.lock_file = where.with_name(where.name + ".lock")
 
     def __enter__(self) -> Self:
         self.acquire()
@@ -148,6 +149,7 @@ class RunLock:
         self.release()
 
     def _key(self) -> Path:
+        # one key per folder however it is spelled (symlinked parents included)
         return self.lock_file.parent.resolve() / self.lock_file.name
 
     def acquire(self) -> None:

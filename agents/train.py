@@ -4,9 +4,8 @@ Hyperparameters: ``agents/hyperparams/{ppo,sac,td3}.yml``, keyed by env id (a ``
 key is the fallback), in rl-baselines3-zoo's format: ``n_timesteps``, ``n_envs``,
 ``normalize`` (bool, or a string/dict of VecNormalize kwargs), ``policy``,
 ``policy_kwargs`` (an expression string, parsed by :func:`parse_expr`, never evaluated),
-``env_kwargs``, ``lin_<x>`` schedules,
-``noise_type``/``noise_std`` for TD3/SAC; the same files work with
-``python -m rl_zoo3.train --conf-file``.
+``env_kwargs``, ``lin_<x>`` schedules, ``noise_type``/``noise_std`` for TD3/SAC; the same
+files work with ``python -m rl_zoo3.train --conf-file``.
 
 A run directory holds::
 
@@ -19,6 +18,8 @@ A run directory holds::
     tb/                   TensorBoard logs
     model.zip, vecnormalize.pkl   the final model and normalisation statistics
     state.json            num_timesteps reached, whether the run is complete
+
+and beside it ``<run dir>.lock``, the lock of the process training in it (agents/fileio.py).
 
 Checkpoints are taken at the start of a rollout (after the previous update), so a resumed
 run (``--resume RUN_DIR``: latest checkpoint, ``reset_num_timesteps=False``, remaining =
