@@ -347,3 +347,11 @@ def test_resume_still_refuses_a_missing_run_dir(tmp_path):
 
     with pytest.raises(RunDirError, match="does not exist"):
         resume(tmp_path / "nowhere")
+
+
+def test_two_trainings_started_together_get_two_run_dirs(tmp_path):
+    from agents.train import next_run_dir
+
+    first, second = (next_run_dir(tmp_path, "ppo", ENV) for _ in range(2))
+    assert first != second and first.is_dir() and second.is_dir()
+    assert [first.name, second.name] == [f"{ENV}_1", f"{ENV}_2"]
