@@ -16,6 +16,10 @@ from .params import (PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE_HEIGHT, STATE_N
 
 RETRACTED = "none"
 
+#: ``simulate --dynamics``: the project's derivation (AnalyticWalker) or the paper's
+#: printed equations (paper_equations.PaperWalker, imported on use).
+DYNAMICS = ("derived", "paper")
+
 
 def _height(text: str) -> float | str:
     """A height in metres, or the string 'none' for retracted. An omitted flag stays None,
@@ -87,6 +91,10 @@ def register(sub) -> None:
                     "initial state, 1.5 deg slope, its toe, two steps).")
     sim.add_argument("--model", choices=("analytic", "bullet"), default="analytic",
                      help="analytic point-mass model (default) or the PyBullet treadmill walker")
+    sim.add_argument("--dynamics", choices=DYNAMICS, default="derived",
+                     help="analytic physics: 'derived' (default) the project's derivation; "
+                          "'paper' the paper's Appendix and transition rules as printed "
+                          "(docs/model.md compares them; no lateral arch)")
     _add_common(sim, default_slope_deg=1.5, toe_default=PAPER_TOE_HEIGHT)
     sim.add_argument("--steps", type=int, default=2, help="number of steps (default 2)")
     sim.add_argument("--state", type=float, nargs=6, default=None, metavar=STATE_NAMES,
@@ -131,6 +139,9 @@ def _setup(args):
 
 def cmd_simulate(args) -> int:
     if args.model == "bullet":
+        if args.dynamics != "derived":
+            print("error: --dynamics applies to the analytic model only", file=sys.stderr)
+            return 2
         from toe_env.bullet.cli import run_simulate
         return run_simulate(args)
     if args.steps < 1:
@@ -138,6 +149,9 @@ def cmd_simulate(args) -> int:
         return 2
     try:
         params, walker, heights = _setup(args)
+        if args.dynamics == "paper":
+            from .paper_equations import PaperWalker
+            walker = PaperWalker(params, walker.slope)
         state = np.array(args.state if args.state is not None else PAPER_INITIAL_STATE)
         if params.planar:
             state[2] = state[5] = 0.0
@@ -152,7 +166,7 @@ def cmd_simulate(args) -> int:
             rows.append({"step": i, "kind": ev.kind, "time": t0 + ev.time,
                          "state": ev.state.tolist(), "state_after": ev.state_after.tolist()})
         t0 += step.duration
-    summary = {"model": "analytic", "slope_rad": walker.slope,
+    summary = {"model": "analytic", "dynamics": args.dynamics, "slope_rad": walker.slope,
                "heights": {"toe": heights.toe, "arch": heights.arch},
                "initial_state": state.tolist(), "steps_completed": walk.n_steps,
                "fell": walk.fell, "fall_reason": walk.fall_reason,
@@ -162,7 +176,8 @@ def cmd_simulate(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"slope {math.degrees(walker.slope):.3f} deg, toe {heights.toe}, arch {heights.arch} [m]")
+        print(f"{args.dynamics} dynamics, slope {math.degrees(walker.slope):.3f} deg, "
+              f"toe {heights.toe}, arch {heights.arch} [m]")
         print(f"{'step':>4} {'event':<14} {'t [s]':>9}  " + " ".join(f"{n:>10}" for n in STATE_NAMES))
         for r in rows:
             print(f"{r['step']:>4} {r['kind']:<14} {r['time']:9.5f}  "
