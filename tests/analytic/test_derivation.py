@@ -6,6 +6,7 @@ import numpy as np
 import sympy as sp
 
 from toe_env.analytic import _generated, derive
+from toe_env.analytic.paper_equations import appendix
 
 th, ph, al = derive.Q
 thd, phd, ald = derive.QD
@@ -38,19 +39,6 @@ def test_heel_phase_positions_are_model_md():
     sub = {px: 0, py: 0, pz: 0}
     assert sp.simplify(kin["r2"].subs(sub) - r2) == sp.zeros(3, 1)
     assert sp.simplify(kin["r3"].subs(sub) - r3) == sp.zeros(3, 1)
-
-
-def _appendix():
-    """The paper's Appendix, transcribed as printed (y is the slope, g = 9.8 folded in)."""
-    S, C, y = sp.sin, sp.cos, gam
-    thdd = (sp.Rational(2, 10) * k * (5 * k * l * C(th) * thd**2 - 49 * k * C(y) * C(al)
-            + 5 * l**2 * S(2 * th) * ald * thd + 49 * l * S(al) * C(y) * C(th)) * S(th)
-            - sp.Rational(1, 10) * (k**2 + l**2 * C(th)**2) * (5 * l * S(2 * th) * ald**2
-            + 98 * S(y) * C(th) - 98 * S(th) * C(y) * C(al))) / (l * (k**2 + l**2) * C(th))
-    aldd = (k * l * C(th)**2 * ald**2 - k * l * ald**2 + k * l * thd**2
-            - sp.Rational(98, 10) * k * S(y) * S(th) - sp.Rational(98, 10) * k * C(y) * C(al) * C(th)
-            + 2 * l**2 * S(th) * ald * thd + sp.Rational(98, 10) * l * S(al) * C(y)) / ((k**2 + l**2) * C(th))
-    return thdd, aldd
 
 
 def _terms(expr):
@@ -92,7 +80,7 @@ def test_appendix_term_by_term():
     thdd, _, aldd = derive.accelerations_symbolic()
     sub = {px: 0, py: 0, pz: 0, g: sp.Rational(98, 10)}
     ours = {"theta": thdd.subs(sub), "alpha": aldd.subs(sub)}
-    paper_th, paper_al = _appendix()
+    paper_th, _, paper_al = (e.subs(g, sp.Rational(98, 10)) for e in appendix())
     theirs = {"theta": paper_th, "alpha": paper_al}
     found = {}
     for eq in ("theta", "alpha"):
