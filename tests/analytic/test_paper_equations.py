@@ -105,13 +105,6 @@ def test_planar_toe_contact_ratio_is_eq_9_in_both_models():
         assert ev.state_after[0] == pytest.approx(ev.state[0], abs=1e-12)  # package convention
 
 
-def _energy_spread(walker, state, heights=NO_TOE):
-    step = walker.step(state, heights, record=True)
-    tr = step.trajectory
-    e = np.array([walker.energy(y, walker.params.l) for y in tr.y])
-    return (e.max() - e.min()) / abs(e).max()
-
-
 @pytest.mark.parametrize("params,state,slope", [
     (AnalyticWalkerParams.planar_garcia(), GARCIA_STATE, 0.009),
     (AnalyticWalkerParams(), PAPER_INITIAL_STATE, math.radians(1.5)),
@@ -119,8 +112,8 @@ def _energy_spread(walker, state, heights=NO_TOE):
 def test_energy_drifts_with_the_printed_theta_only(params, state, slope):
     """Between impacts the printed theta'' does not conserve energy; divided by cos(theta)
     (the derivation's) it does, with everything else the paper's."""
-    printed = _energy_spread(pe.PaperWalker(params, slope), state)
-    derived = _energy_spread(pe.PaperWalker(params, slope, stance_equation="derived"), state)
+    printed = pe.energy_spread(pe.PaperWalker(params, slope), state)
+    derived = pe.energy_spread(pe.PaperWalker(params, slope, stance_equation="derived"), state)
     assert printed > 1e-4     # measured 2.4e-4 (planar), 1.5e-2 (3D) of the energy
     assert derived < 1e-8
 

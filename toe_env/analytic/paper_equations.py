@@ -413,7 +413,16 @@ def fig8_9_summary(walk: Walk) -> dict:
             "fall": t0 if walk.fell else None, "fall_reason": walk.fall_reason}
 
 
-def main(argv=None) -> int:
+def energy_spread(walker: PaperWalker, state) -> float:
+    """Relative spread ``(max E - min E) / max |E|`` of the hip's energy over one step
+    from ``state`` without a toe (one phase, no impact inside) [-]: zero up to the
+    integration tolerance for a conservative right-hand side."""
+    step = walker.step(state, FootHeights(toe=None, arch=None), record=True)
+    e = np.array([walker.energy(y, walker.params.l) for y in step.trajectory.y])
+    return float((e.max() - e.min()) / np.abs(e).max())
+
+
+def main() -> int:
     """Print the paper's Fig. 8-9 experiment (its state, 1.5 deg, with and without its
     toe, up to 4 steps) under the derived model, the paper's equations, and the paper's
     equations with the derivation's theta'' (``docs/model.md`` has the table)."""
@@ -434,6 +443,15 @@ def main(argv=None) -> int:
                   f"{' '.join(ms(t) for t in s['heel_strikes']):>16}"
                   f"{' '.join(ms(t) for t in s['mid_stance']):>20}{ms(s['fall']):>10}"
                   f"  {s['fall_reason']}")
+    print("\nenergy spread over the first step without toe, (max - min) / max |E|:")
+    for name, params, state, slope in (
+            ("3D, paper's state, 1.5 deg", AnalyticWalkerParams(), PAPER_INITIAL_STATE,
+             PAPER_SLOPE),
+            ("planar, Garcia's gait, 0.009 rad", AnalyticWalkerParams.planar_garcia(),
+             (0.2003, 0.4006, 0.0, -0.6255, -0.0495, 0.0), 0.009)):
+        spreads = [energy_spread(PaperWalker(params, slope, stance_equation=eq), state)
+                   for eq in PaperWalker.STANCE_EQUATIONS]
+        print(f"  {name:<34} printed theta'' {spreads[0]:.2e}, derived theta'' {spreads[1]:.2e}")
     return 0
 
 
