@@ -5,7 +5,7 @@ its Fig. 8-9?". The project's derived model (:class:`~toe_env.analytic.AnalyticW
 stays the default; ``docs/model.md`` compares the two. What runs here:
 
 - **Continuous dynamics**: the Appendix's theta'' and alpha'' exactly as printed, and its
-  phi'' in the one reading that is a formula (:func:`appendix` says which repairs that
+  phi'' in the reading that makes it a formula (:func:`appendix` says which repairs that
   takes). The printed constants are 9.8-based (49 = 5 g, 98 = 10 g); they are transcribed
   with g as a symbol so that ``AnalyticWalkerParams.g`` is honoured.
 - **Toe contact**, eqs. (9)-(10): ``theta_dot+ = theta_dot- (l^2 + l_sx^2 - l_fx^2) /
@@ -50,7 +50,7 @@ from scipy.integrate import solve_ivp
 
 from . import derive
 from . import dynamics as dyn
-from .integrator import rotate_foot_vector
+from .integrator import EV_FAILURE, rotate_foot_vector
 from .params import (
     PAPER_SLOPE,
     AnalyticWalkerParams,
@@ -59,6 +59,7 @@ from .params import (
     validate_state,
 )
 from .simulator import (
+    EVENT_KINDS,
     FALL_REASONS,
     AnalyticStepResult,
     Event,
@@ -204,6 +205,7 @@ class PaperWalker:
     Same interface and results as :class:`~toe_env.analytic.AnalyticWalker` (``step``,
     ``walk``, ``energy``; :class:`~toe_env.analytic.AnalyticStepResult` with events and
     trajectory in the package's convention), so that the CLI and the plots take either.
+    ``n_nonlift`` is always 0: the paper's rules do not ask whether the heel lifts.
 
     Args:
         params: physical parameters (validated); ``w`` is unused (no arch).
@@ -333,8 +335,9 @@ class PaperWalker:
             if hits:
                 t_ev, code, y_ev = min(hits, key=lambda h: h[0])
                 y_ev = np.asarray(y_ev, float)
-            else:
-                t_ev, code, y_ev = float(sol.t[-1]), dyn.EV_TIMEOUT, sol.y[:, -1].copy()
+            else:  # the time limit, or scipy gave up (status -1) before it
+                t_ev, y_ev = float(sol.t[-1]), sol.y[:, -1].copy()
+                code = EV_FAILURE if sol.status < 0 else dyn.EV_TIMEOUT
             if record:
                 ts = np.append(np.arange(t, t_ev, RECORD_DT), t_ev)
                 for ti, yi in zip(ts, sol.sol(ts).T):
@@ -368,7 +371,7 @@ class PaperWalker:
             return AnalyticStepResult(False, None, t_ev, yp, events, lost, heel, 0, n_rhs, traj,
                                       mid_time, mid_state)
         y_pkg = self._package(y_ev, mu)
-        events.append(Event(dyn.EVENT_NAMES[code], t_ev, y_pkg, y_pkg.copy()))
+        events.append(Event(EVENT_KINDS[code], t_ev, y_pkg, y_pkg.copy()))
         return AnalyticStepResult(True, FALL_REASONS[code], t_ev, y_pkg, events, lost,
                                   np.zeros(3), 0, n_rhs, traj, mid_time, mid_state)
 
