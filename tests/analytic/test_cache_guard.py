@@ -29,9 +29,27 @@ def test_cache_dropped_when_any_source_changes(tmp_path):
     _tree(root)  # numba writes its cache again; the sources are as before
     kept = _numba_files(root)
     assert not drop_stale_cache(root) and _numba_files(root) == kept
-    (root / "analytic/dynamics.py").write_text("# edited\n")  # a dependency of the others
+    (root / "dynamics.py").write_text("# edited\n")  # a dependency of the others
     assert drop_stale_cache(root) and _numba_files(root) == []
 
 
 def test_missing_sources_never_raise(tmp_path):
     assert drop_stale_cache(tmp_path) is False
+
+
+def test_sources_are_the_physics_layers_compiled_modules():
+    """The guard knows the physics layer only (toe_env/analytic): its sources are files
+    there, and every module of the package whose compiled functions numba caches is one
+    of them (a cached compiled module elsewhere would escape the guard)."""
+    from pathlib import Path
+
+    import toe_env
+    import toe_env.analytic
+
+    here = Path(toe_env.analytic.__file__).resolve().parent
+    for source in SOURCES:
+        assert (here / source).is_file(), source
+    package = Path(toe_env.__file__).resolve().parent
+    cached = {p.resolve() for p in package.rglob("*.py") if "cache=True" in p.read_text()}
+    assert cached <= {(here / s).resolve() for s in SOURCES}
+    assert (here / MARKER).parent.name == "__pycache__"

@@ -13,7 +13,13 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import toe_env
-from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE_HEIGHT, AnalyticWalker, AnalyticWalkerParams
+from toe_env.analytic import (
+    PAPER_INITIAL_STATE,
+    PAPER_TOE_HEIGHT,
+    AnalyticWalker,
+    AnalyticWalkerParams,
+)
+from toe_env.analytic import gait as gait_module
 from toe_env.analytic.gait import find_gait
 from toe_env.envs.toe_walker import ToeWalkerEnv
 
@@ -61,7 +67,7 @@ def test_spaces(env_id):
     assert np.all(np.isfinite(env.observation_space.high))
     obs, _ = env.reset(seed=0)
     assert obs.dtype == np.float32
-    assert obs[-1] == pytest.approx(u._slope, rel=1e-6)
+    assert obs[-1] == pytest.approx(u.slope, rel=1e-6)
     assert env.spec.max_episode_steps == 100
     env.close()
 
@@ -204,14 +210,18 @@ def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
     from the slope range's gait family: no Newton search per slope."""
     env = gym.make("ToeWalkerPlanar-v0")
     u = env.unwrapped
+    searches = gait_module.cached_gait.cache_info
     for seed in range(4):
+        before = searches()
         _, info = env.reset(seed=seed)
+        assert searches() == before  # (the per-slope search was not asked)
         assert info["initial_state_source"] == "gait"
         gait = find_gait(AnalyticWalker(u.params, info["slope"]), u._heights)
         np.testing.assert_allclose(u._state, gait.state, rtol=0, atol=1e-9)
-    assert len(u._gait_cache) == 0  # (the per-slope search's cache)
+    before = searches()
     _, info = env.reset(options={"slope": 0.003})  # outside the range: Newton at the slope
-    assert info["initial_state_source"] == "gait" and len(u._gait_cache) == 1
+    assert info["initial_state_source"] == "gait"
+    assert searches().hits + searches().misses == before.hits + before.misses + 1
 
 
 @pytest.mark.parametrize("env_id", ["ToeWalkerPlanar-v0", "ToeWalker-v0"])
@@ -233,8 +243,10 @@ def test_3d_gait_initial_state_falls_back_cleanly():
     assert info["initial_state_source"] in ("gait", "paper_fallback")
     if info["initial_state_source"] == "paper_fallback":
         np.testing.assert_allclose(obs[:6], np.float32(PAPER_INITIAL_STATE))
+    before = gait_module.cached_gait.cache_info()
     env.reset(seed=0)  # second time from the cache
-    assert len(env.unwrapped._gait_cache) == 1
+    after = gait_module.cached_gait.cache_info()
+    assert (after.hits, after.misses) == (before.hits + 1, before.misses)
 
 
 def test_reset_options_set_exactly():
@@ -349,19 +361,28 @@ def test_render_human_headless():
 
 
 def test_pickle_round_trip(env_id):
-    env = gym.make(env_id, render_mode="rgb_array")
+    """An env pickles as its constructor arguments (EzPickle): the copy is a new env with
+    the same arguments, which runs like the original from the same seed."""
+    env = gym.make(env_id, render_mode="rgb_array", reward="speed", target_speed=0.7,
+                   push_prob=0.5)
     env.reset(seed=0)
     env.step(env.action_space.sample())
     env.render()
     clone = pickle.loads(pickle.dumps(env))
-    a = env.action_space.sample()
-    if not env.unwrapped._fallen:
-        r1 = env.step(a)
-        r2 = clone.step(a)
-        np.testing.assert_array_equal(r1[0], r2[0])
-        assert r1[1:4] == r2[1:4]
-    clone.reset(seed=1)
-    clone.step(a)
+    u, c = env.unwrapped, clone.unwrapped
+    assert isinstance(c, gym.utils.EzPickle) and c is not u
+    assert c.reward_mode == u.reward_mode and c.push_prob == u.push_prob
+    assert c.render_mode == "rgb_array"
+    with pytest.raises(RuntimeError, match="reset"):
+        clone.step(env.action_space.sample())  # a new env: not reset yet
+    a = np.zeros(env.action_space.shape, np.float32)
+    o1, _ = env.reset(seed=1)
+    o2, _ = clone.reset(seed=1)
+    np.testing.assert_array_equal(o1, o2)
+    r1, r2 = env.step(a), clone.step(a)
+    np.testing.assert_array_equal(r1[0], r2[0])
+    assert r1[1:] == r2[1:]
+    assert clone.render().shape == env.render().shape
     clone.close()
 
 

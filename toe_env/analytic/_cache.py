@@ -19,17 +19,18 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-#: The modules with compiled functions, relative to the ``toe_env`` package folder.
-SOURCES = ("analytic/_generated.py", "analytic/dynamics.py", "analytic/integrator.py",
-           "analytic/gait.py", "envs/_core.py")
-MARKER = "analytic/__pycache__/numba_sources.sha256"
+#: The modules with compiled functions, relative to this package's folder
+#: (``toe_env/analytic``: the physics layer knows nothing of the layers above it).
+SOURCES = ("_generated.py", "dynamics.py", "integrator.py", "gait.py")
+MARKER = "__pycache__/numba_sources.sha256"
 
 
 def drop_stale_cache(root: Path | None = None) -> bool:
-    """Delete the numba cache files of :data:`SOURCES` under ``root`` (the ``toe_env``
-    folder) if the sources changed since the last call; True if it deleted. Never
-    raises for file-system trouble (no cache is then kept up to date here)."""
-    root = Path(__file__).resolve().parent.parent if root is None else Path(root)
+    """Delete the numba cache files of :data:`SOURCES` under ``root`` (the
+    ``toe_env/analytic`` folder) if the sources changed since the last call; True if it
+    deleted. Never raises for file-system trouble (no cache is then kept up to date
+    here)."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
     try:
         digest = hashlib.sha256(b"".join((root / s).read_bytes() for s in SOURCES)).hexdigest()
         marker = root / MARKER

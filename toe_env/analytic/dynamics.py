@@ -343,3 +343,28 @@ def heel_strike_allowed(y, par, p):
     r3, _ = swing_state(y, par, p)
     heel_x = point_x(y, -p)
     return r3[0] - heel_x > STRIKE_AHEAD_FRAC * par[P_L]
+
+
+def apply_hip_push(y, par, forward: float, lateral: float) -> np.ndarray:
+    """The state (6,) just after a push that changes the hip's velocity by ``forward``
+    (down the slope, x) and ``lateral`` (y) [m/s], from the state ``y`` with the stance
+    pivot at the heel, as a new array.
+
+    The push acts on the stance leg's rates (theta_dot, alpha_dot) through the hip
+    Jacobian :func:`hip_state`: the change whose hip velocity is closest to the push
+    (least squares: the hip cannot move along the stance leg, so the push's part along
+    it is lost); ``phi_dot`` is kept (the swing leg is massless). The planar model
+    (``par[P_PLANAR]``) has no roll: only ``forward`` acts, on theta_dot."""
+    y = np.asarray(y, dtype=np.float64)
+    _, J = hip_state(y, par, np.zeros(3))
+    v = np.array([forward, lateral, 0.0], dtype=np.float64)
+    if par[P_PLANAR] != 0.0:
+        v[1] = 0.0
+        d_thd, d_ald = float(J[:, 0] @ v) / float(J[:, 0] @ J[:, 0]), 0.0
+    else:
+        sol, *_ = np.linalg.lstsq(J, v, rcond=None)
+        d_thd, d_ald = float(sol[0]), float(sol[1])
+    new = y.copy()
+    new[3] += d_thd
+    new[5] += d_ald
+    return new

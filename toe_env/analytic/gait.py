@@ -259,3 +259,59 @@ class GaitFamily:
         y = np.zeros(6)
         _clenshaw(self._coef, (slope - self._mid) / self._half, self._idx, y)
         return y
+
+
+# ---------------------------------------------------------------------------------------
+# Gait cache: the one place where gaits are kept between searches (the envs' resets ask
+# for the same gaits again and again). Kept apart from the search code above.
+import functools
+
+from toe_env.errors import ParameterError
+
+#: What a failed search raises; :func:`gait_state` answers None for these.
+_SEARCH_ERRORS = (GaitNotFound, ParameterError, np.linalg.LinAlgError)
+
+
+@functools.lru_cache(maxsize=16)
+def cached_family(params: AnalyticWalkerParams, heights: FootHeights, lo: float,
+                  hi: float) -> GaitFamily | None:
+    """The :class:`GaitFamily` of ``params`` and ``heights`` over the slopes ``[lo, hi]``
+    [rad], made once per process (the 16 latest are kept), or None where it cannot be
+    made (the gait's contacts change within the range, or no gait exists somewhere in
+    it). Shared by every caller: do not change it."""
+    try:
+        return GaitFamily(params, heights, (lo, hi))
+    except _SEARCH_ERRORS:
+        return None
+
+
+@functools.lru_cache(maxsize=256)
+def cached_gait(params: AnalyticWalkerParams, heights: FootHeights,
+                slope: float) -> Gait | None:
+    """:func:`find_gait` for ``params`` on ``slope`` [rad] with ``heights`` (from Garcia's
+    estimate, default tolerances), once per process (the 256 latest are kept); None if no
+    gait was found. Shared by every caller: do not change it."""
+    try:
+        return find_gait(AnalyticWalker(params, slope), heights)
+    except _SEARCH_ERRORS:
+        return None
+
+
+def gait_state(params: AnalyticWalkerParams, heights: FootHeights, slope: float,
+               family_slopes: tuple[float, float] | None = None) -> np.ndarray | None:
+    """The post-strike state (6,) of the period-one gait on ``slope`` [rad] with
+    ``heights`` on every stance foot, as a new array, or None if none was found.
+
+    With ``family_slopes`` = (lo, hi) [rad], lo < hi, a slope within them is read off the
+    range's :class:`GaitFamily` (no search; :func:`cached_family`) where it can be made;
+    any other slope, or a range without a family, gets Newton's gait at that slope
+    (:func:`cached_gait`). Both are cached per process."""
+    slope = float(slope)
+    if family_slopes is not None:
+        lo, hi = (float(v) for v in family_slopes)
+        if lo < hi and lo <= slope <= hi:
+            family = cached_family(params, heights, lo, hi)
+            if family is not None:
+                return family.state(slope)
+    gait = cached_gait(params, heights, slope)
+    return None if gait is None else gait.state.copy()

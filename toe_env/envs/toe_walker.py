@@ -3,20 +3,20 @@
 The physics (equations of motion, events, impacts, gait search) lives in
 :mod:`toe_env.analytic`; this module only maps actions to foot heights, draws the slope,
 the initial state and the pushes from the env's own ``np_random``, and builds the
-observation, reward and info. Its usual step makes one compiled call for the step and the
-observation (``_core.py``); mid-stance decisions and rendering go through ``AnalyticWalker.step``.
-See :class:`ToeWalkerEnv` and ``docs/env.md``.
+observation, reward and info in plain Python around one ``AnalyticWalker.step`` per env
+step. The reward modes, their part names and the fall codes are the ones both envs share
+(:mod:`toe_env.envs.vocabulary`). See :class:`ToeWalkerEnv` and ``docs/env.md``.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import EzPickle
 
 from toe_env.analytic import (
     PAPER_INITIAL_STATE,
@@ -28,24 +28,12 @@ from toe_env.analytic import (
     validate_state,
 )
 from toe_env.analytic import dynamics as dyn
-from toe_env.analytic.gait import PLANAR_IDX, Gait, GaitFamily, GaitNotFound, find_gait
-from toe_env.analytic.integrator import OUT_SIZE
-from toe_env.analytic.simulator import FALL_REASONS, contact_names
+from toe_env.analytic.gait import PLANAR_IDX, gait_state
 
-from ._core import (
-    BAD_ACTION,
-    NO_FALL,
-    NON_FINITE,
-    env_step,
-    make_config,
-    observe,
-    scaled_height,
-    set_slope,
-)
+from .vocabulary import RewardMode, StepRecord, make_reward
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
-REWARDS = ("steps", "gait_tracking", "speed")
 INITIAL_STATES = ("paper", "gait")
 
 #: Default slope ranges [rad]: 1.25 to 1.75 degrees around the paper's 1.5 degrees for the
@@ -56,15 +44,8 @@ DEFAULT_SLOPE_RANGE_PLANAR = (0.004, 0.012)
 #: Slopes the physics accepts [rad] (open interval).
 SLOPE_LIMIT = 0.5
 
-_GAIT_CACHE_SIZE = 128
-_MISSING = object()
 _NO_OPTIONS = (None, None, None)
 _NO_PUSH = (0.0, 0.0)
-_NAN = math.nan
-_F32 = np.float32
-#: FootHeights from a (toe, arch) tuple, skipping the named tuple's Python-level __new__
-#: (half its cost; the result is the same).
-_new_heights = tuple.__new__
 _RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 
 #: Unit of each observation entry (``ToeWalkerEnv.observation_structure`` names them).
@@ -76,18 +57,12 @@ OBS_UNITS: dict[str, str] = {
 _STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
 
 
-@functools.lru_cache(maxsize=16)
-def _gait_family(params: AnalyticWalkerParams, heights: FootHeights, lo: float,
-                 hi: float) -> GaitFamily | None:
-    """The gaits over a slope range (one family per process for all envs alike), or None
-    where they cannot be interpolated (then each slope gets its own Newton search)."""
-    try:
-        return GaitFamily(params, heights, (lo, hi))
-    except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
-        return None
+def _scaled_height(u: float, lo: float, half: float) -> float:
+    """An action value ``u`` clipped to [-1, 1] and rescaled to ``lo + half * (u + 1)`` [m]."""
+    return lo + half * (min(max(u, -1.0), 1.0) + 1.0)
 
 
-class ToeWalkerEnv(gym.Env):
+class ToeWalkerEnv(gym.Env, EzPickle):
     r"""The seed paper's 3D point-mass passive walker with an unactuated toe (and, as this
     project's extension, a lateral arch pin) whose heights an agent sets step by step.
 
@@ -95,7 +70,7 @@ class ToeWalkerEnv(gym.Env):
 
     A passive dynamic walker (hip point mass, massless feet, legs of length ``l``, hip
     half-width ``k``) walks down a slope of angle :math:`\gamma` with no actuation at all
-    (``shared/MODEL.md``). Each foot carries a toe (tip at height ``h_t`` above the sole
+    (``docs/model.md``). Each foot carries a toe (tip at height ``h_t`` above the sole
     plane, ``l_fx`` ahead of the heel) and, in the 3D model, a lateral arch pin (height
     ``h_a``, offset ``w`` to the outer side). A pin whose tip touches the ground becomes
     the stance foot's pivot, through a plastic impact; this pitches or rolls the walker
@@ -170,7 +145,9 @@ class ToeWalkerEnv(gym.Env):
     ## Rewards
 
     Chosen by ``reward`` and returned by parts in ``info`` (``info["reward_<part>"]``;
-    their sum is the reward):
+    their sum is the reward). The modes and part names are those of
+    :mod:`toe_env.envs.vocabulary`, shared with ``TreadmillWalker-v0``; the env's mode
+    object is ``env.unwrapped.reward_mode``:
 
     - ``"steps"`` (default): ``reward_alive`` = 1 for each completed step.
     - ``"gait_tracking"``: ``reward_alive`` = 1 per completed step plus ``reward_tracking``
@@ -243,10 +220,12 @@ class ToeWalkerEnv(gym.Env):
 
     ## Episode End
 
-    - Termination: a fall (``shared/MODEL.md``: the hip drops below half the leg length,
+    - Termination: a fall (``docs/model.md``: the hip drops below half the leg length,
       the stance angle or the roll leaves its limits, no heel strike within
       ``max_step_time``, or an integration failure or non-finite state).
-      ``info["fall_reason"]`` names it.
+      ``info["fall_reason"]`` names it: ``"hip_low"``, ``"theta_limit"``,
+      ``"alpha_limit"``, ``"no_heel_strike"``, ``"integration_failure"`` or
+      ``"non_finite_state"`` (codes of ``vocabulary.FALL_CODES``).
     - Truncation: only by the registered step limit (``max_episode_steps=100`` through
       Gymnasium's ``TimeLimit``); the env itself never truncates.
 
@@ -290,7 +269,7 @@ class ToeWalkerEnv(gym.Env):
 
     ## Version History
 
-    - v0: first version (this project's issue 3).
+    - v0: first version.
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
@@ -320,6 +299,15 @@ class ToeWalkerEnv(gym.Env):
         width: int = 640,
         height: int = 360,
     ):
+        # Pickles as its constructor arguments: a copy is a new env (reset it).
+        EzPickle.__init__(
+            self, model=model, use_arch=use_arch, params=params, slope_range=slope_range,
+            initial_state=initial_state, init_noise=init_noise, init_heights=init_heights,
+            observe_slope=observe_slope, reward=reward, fall_penalty=fall_penalty,
+            tracking_weight=tracking_weight, target_speed=target_speed,
+            speed_weight=speed_weight, push_prob=push_prob, push_std=push_std,
+            rate_bound=rate_bound, retracted=retracted, decision=decision,
+            render_mode=render_mode, width=width, height=height)
         if model not in MODELS:
             raise ValueError(f"model must be one of {MODELS}, got {model!r}")
         self.model = model
@@ -383,20 +371,13 @@ class ToeWalkerEnv(gym.Env):
                 init_heights = {"toe": PAPER_TOE_HEIGHT}
         self.init_heights = self._parse_heights(init_heights, "init_heights")
 
-        if reward not in REWARDS:
-            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
-        self.reward_mode = reward
-        self._extra_key = {"steps": None, "gait_tracking": "reward_tracking",
-                           "speed": "reward_speed"}[reward]
-        for name, value in (("fall_penalty", fall_penalty), ("tracking_weight", tracking_weight),
-                            ("target_speed", target_speed), ("speed_weight", speed_weight),
-                            ("push_std", push_std)):
-            if not math.isfinite(float(value)):
-                raise ValueError(f"{name} must be finite, got {value!r}")
-        self.fall_penalty = float(fall_penalty)
-        self.tracking_weight = float(tracking_weight)
-        self.target_speed = float(target_speed)
-        self.speed_weight = float(speed_weight)
+        #: The reward mode (:mod:`toe_env.envs.vocabulary`): ``parts(step)`` by name.
+        self.reward_mode: RewardMode = make_reward(
+            reward, fall_penalty=fall_penalty, tracking_weight=tracking_weight,
+            target_speed=target_speed, speed_weight=speed_weight)
+        self._tracks_gait = "reward_tracking" in self.reward_mode.part_names
+        if not math.isfinite(float(push_std)):
+            raise ValueError(f"push_std must be finite, got {push_std!r}")
         if not 0.0 <= float(push_prob) <= 1.0:
             raise ValueError(f"push_prob must lie in [0, 1], got {push_prob!r}")
         if float(push_std) < 0.0:
@@ -434,12 +415,10 @@ class ToeWalkerEnv(gym.Env):
         self.observation_structure: dict[str, slice] = {
             name: slice(i, i + 1) for i, name in enumerate(names)}
         """Observation entry name -> its slice of the observation (units: ``OBS_UNITS``)."""
-        # Per-step constants (the step is plain float arithmetic: at one walking step per
-        # env step every microsecond here is ~2% of the step's time; benchmarks/bench_env.py).
-        n_state = len(self._idx)
-        self._obs_state_bounds = list(zip(
-            self.observation_space.low[:n_state].astype(np.float64).tolist(),
-            self.observation_space.high[:n_state].astype(np.float64).tolist()))
+        # Per-step constants: the observed state entries' bounds, the action's scaling.
+        self._n_state = n_state = len(self._idx)
+        self._state_low = self.observation_space.low[:n_state].astype(np.float64)
+        self._state_high = self.observation_space.high[:n_state].astype(np.float64)
         self._act_shape = self.action_space.shape
         self._toe_lo = self._toe_range[0]
         self._toe_half = 0.5 * (self._toe_range[1] - self._toe_range[0])
@@ -451,26 +430,17 @@ class ToeWalkerEnv(gym.Env):
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self._record = render_mode is not None  # keep each step's trajectory for render()
-        # The usual step goes through one compiled call (_core.py); mid-stance decisions
-        # and rendering need AnalyticWalker.step's full result.
-        self._fast = decision == "strike" and not self._record
         self._obs_len = self.observation_space.shape[0]
         self._mid = decision == "mid_stance"
         self._human = render_mode == "human"
-        self._out = np.empty(OUT_SIZE)  # the compiled step's output buffer
-        self._cfg: np.ndarray | None = None
-        self._par: np.ndarray | None = None  # the AnalyticWalker's parameter array
         self.width, self.height = int(width), int(height)
         self._renderer = None
 
         # Episode state.
-        self._gait_cache: dict[tuple, Gait | None] = {}
-        self._families: dict[FootHeights, GaitFamily | None] = {}  # (from _gait_family)
-        self._walker: AnalyticWalker | None = None
+        self._walker: AnalyticWalker | None = None  # the env's own: moved to each slope
         self._slope = 0.5 * (lo + hi)
         self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
-        self._hs = np.empty(2)  # the stance heights [m] as the compiled step reads them
-        self._set_heights(self.init_heights)
+        self._heights = self.init_heights  # on the stance foot
         self._target: np.ndarray | None = None  # the gait tracked (its post-strike state)
         self._fallen = True  # no episode yet: step() needs a reset() first
         self._last_result = None
@@ -535,89 +505,60 @@ class ToeWalkerEnv(gym.Env):
                            arch=None if arch is None or self._arch_out else float(arch))
 
     def _heights_from_action(self, action) -> FootHeights:
-        a = action if type(action) is np.ndarray else np.asarray(action)
+        """The swing foot's new heights [m] from an action: each value clipped to [-1, 1]
+        and rescaled to its pin's range. Raises ``ValueError`` for a wrong shape, a
+        non-real dtype or a non-finite value, before anything changes."""
+        a = np.asarray(action)
         if a.shape != self._act_shape or a.dtype.kind not in "fiu":
             raise self._action_error(a)
-        vals = a.tolist()
-        u = vals[0]
-        if not math.isfinite(u) or (self.use_arch and not math.isfinite(vals[1])):
+        vals = [float(v) for v in a.tolist()]  # (Python floats, whatever the dtype)
+        if not all(math.isfinite(v) for v in vals):
             raise self._action_error(a)
-        # Clip to [-1, 1] and rescale to the physical range [m] (the compiled step's formula).
-        toe = None if self._toe_out else scaled_height(float(u), self._toe_lo, self._toe_half)
-        arch = None if self._arch_out else scaled_height(float(vals[1]), self._arch_lo,
-                                                         self._arch_half)
-        return _new_heights(FootHeights, (toe, arch))
-
-    def _real_action(self, a: np.ndarray) -> np.ndarray:
-        """An action of the right shape: a float array as it is, an integer one as
-        float64; anything else raises."""
-        if a.shape != self._act_shape or a.dtype.kind not in "fiu":
-            raise self._action_error(a)
-        return a if a.dtype.kind == "f" else a.astype(np.float64)
-
-    def _set_heights(self, heights: FootHeights) -> None:
-        """Set the stance foot's heights (the compiled step reads them from ``_hs``)."""
-        self._heights = heights
-        self._hs[0] = _NAN if heights.toe is None else heights.toe
-        self._hs[1] = _NAN if heights.arch is None else heights.arch
+        toe = None if self._toe_out else _scaled_height(vals[0], self._toe_lo, self._toe_half)
+        arch = None if self._arch_out else _scaled_height(vals[1], self._arch_lo,
+                                                          self._arch_half)
+        return FootHeights(toe, arch)
 
     def _action_error(self, a: np.ndarray) -> ValueError:
         if a.shape != self._act_shape:
             names = "toe, arch" if self.use_arch else "toe"
             return ValueError(f"action must have shape {self._act_shape} ({names}), "
                               f"got shape {a.shape}")
+        if a.dtype.kind not in "fiu":
+            return ValueError(f"action must be real numbers (a float or integer array), "
+                              f"got dtype {a.dtype}")
         return ValueError(f"action must be finite real numbers, got {a.tolist()}")
 
     def _gait_state(self, slope: float, heights: FootHeights) -> np.ndarray | None:
-        """The post-strike state of the periodic gait at ``slope`` on ``heights`` (a new
-        array), or None if none was found: from the slope range's gait family where it
-        has one (no search), else from Newton at this slope."""
-        lo, hi = self.slope_range
-        if lo < hi and lo <= slope <= hi:
-            family = self._families.get(heights, _MISSING)
-            if family is _MISSING:
-                family = self._families[heights] = _gait_family(self.params, heights, lo, hi)
-            if family is not None:
-                return family.state(slope)
-        gait = self._gait(slope, heights)
-        return None if gait is None else gait.state.copy()
-
-    def _gait(self, slope: float, heights: FootHeights) -> Gait | None:
-        key = (slope, heights.toe, heights.arch)
-        if key not in self._gait_cache:
-            if len(self._gait_cache) >= _GAIT_CACHE_SIZE:
-                self._gait_cache.pop(next(iter(self._gait_cache)))
-            try:
-                self._gait_cache[key] = find_gait(self._walker, heights)
-            except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
-                self._gait_cache[key] = None
-        return self._gait_cache[key]
+        """The post-strike state of the periodic gait at ``slope`` [rad] on ``heights`` (a
+        new array), or None if none was found (``toe_env.analytic.gait.gait_state``: the
+        slope range's gait family where it has one, else Newton at this slope)."""
+        return gait_state(self.params, heights, slope, self.slope_range)
 
     def _obs(self, state: np.ndarray) -> np.ndarray:
-        """Observation from a finite state (6,) and the stance foot's heights now."""
-        obs = np.empty(self._obs_len, _F32)
+        """Observation from a finite state (6,) and the stance foot's heights now: the
+        observed state entries clipped to their bounds, the heights (a retracted pin shows
+        as the top of its range) and the slope."""
+        obs = np.empty(self._obs_len, np.float32)
+        n = self._n_state
+        obs[:n] = np.clip(state[self._idx], self._state_low, self._state_high)
         h = self._heights
-        observe(state, self._cfg, _NAN if h.toe is None else h.toe,
-                _NAN if h.arch is None else h.arch, obs)
+        obs[n] = self._toe_range[1] if h.toe is None else h.toe
+        if self.use_arch:
+            obs[n + 1] = self._arch_range[1] if h.arch is None else h.arch
+        if self.observe_slope:
+            obs[-1] = self._slope
         return obs
 
     def _push(self) -> tuple[float, float]:
-        """Maybe push the hip; returns the hip velocity change (forward, lateral) [m/s]."""
+        """Maybe push the hip (``dynamics.apply_hip_push``); returns the hip velocity
+        change (forward, lateral) [m/s]."""
         if self.push_prob <= 0.0 or self.np_random.random() >= self.push_prob:
             return _NO_PUSH
         dv = self.np_random.normal(0.0, self.push_std, size=2)
         if self.planar:
             dv[1] = 0.0
-        _, J = dyn.hip_state(self._state, self._walker.par, np.zeros(3))
-        v = np.array([dv[0], dv[1], 0.0])
-        if self.planar:
-            d_thd, d_ald = float(J[:, 0] @ v) / float(J[:, 0] @ J[:, 0]), 0.0
-        else:
-            sol, *_ = np.linalg.lstsq(J, v, rcond=None)
-            d_thd, d_ald = float(sol[0]), float(sol[1])
-        new = self._state.copy()
-        new[3] += d_thd
-        new[5] += d_ald
+        new = dyn.apply_hip_push(self._state, self._walker.par, float(dv[0]), float(dv[1]))
         if np.isfinite(new).all():
             self._state = new
         return (float(dv[0]), float(dv[1]))
@@ -627,32 +568,17 @@ class ToeWalkerEnv(gym.Env):
         super().reset(seed=seed)
         slope, heights, state = self._reset_options(options) if options else _NO_OPTIONS
         if slope is None:
-            # = self.np_random.uniform(lo, hi), the same number and random state, without
-            # numpy's argument handling (tests/envs/test_toe_walker.py checks it)
-            lo, hi = self.slope_range
-            slope = lo + (hi - lo) * self.np_random.random()
+            slope = float(self.np_random.uniform(*self.slope_range))
         self._slope = slope
         if self._walker is None:
-            self._walker = AnalyticWalker(self.params, slope)  # the env's own: moved to each slope
-            self._par = self._walker.par
-            self._cfg = make_config(
-                self._walker.rtol, self._walker.atol, self.params.l_fx, self.params.w,
-                self._idx, self._obs_state_bounds, self._toe_range[1],
-                self._arch_range[1] if self.use_arch else None, self.observe_slope,
-                None if self._toe_out else (self._toe_lo, self._toe_half),
-                None if self._arch_out else (self._arch_lo, self._arch_half),
-                self.params.m_h)
-            set_slope(self._cfg, slope)
+            self._walker = AnalyticWalker(self.params, slope)
         elif self._walker.slope != slope:
-            self._walker.set_slope(slope)  # (self._par is its parameter array)
-            set_slope(self._cfg, slope)
+            self._walker.set_slope(slope)
         if heights is None:
             heights = self.init_heights
-        if heights is not self._heights:
-            self._set_heights(heights)
+        self._heights = heights
 
-        self._target = self._gait_state(slope, heights) \
-            if self._extra_key == "reward_tracking" else None
+        self._target = self._gait_state(slope, heights) if self._tracks_gait else None
         if state is not None:
             source = "options"
         else:
@@ -722,76 +648,14 @@ class ToeWalkerEnv(gym.Env):
         if self._fallen:  # also before the first reset
             raise RuntimeError("call reset() before step()" if self._walker is None else
                                "the walker has fallen (terminated=True): call reset()")
-        if self._fast:
-            # The usual step in one compiled call (the same physics as AnalyticWalker.step; _core.py):
-            # it checks and rescales the action, writes the new state into self._state, the
-            # new stance heights into self._hs and the observation into obs.
-            a = action if type(action) is np.ndarray else np.asarray(action)
-            if a.shape != self._act_shape or a.dtype.kind != "f":
-                a = self._real_action(a)
-            u = a.tolist()
-            push = _NO_PUSH
-            if self.push_prob > 0.0:
-                self._heights_from_action(a)  # (a bad action raises before the push)
-                push = self._push()
-            obs = np.empty(self._obs_len, _F32)
-            fall, ckey, duration, energy, n_nonlift, length, speed, toe, arch = env_step(
-                self._state, self._par, self._cfg, self._out, obs, self._hs, u[0], u[-1])
-            heel = fall == NO_FALL
-            if heel:
-                reason = None
-                self._heights = _new_heights(FootHeights, (toe, arch))
-            elif fall == BAD_ACTION:
-                raise self._action_error(a)
-            else:
-                reason = "non_finite_state" if fall == NON_FINITE else FALL_REASONS.get(fall)
-            terminated = not heel
-            contacts = contact_names(ckey) if ckey else ()
-        else:
-            (obs, heel, terminated, reason, contacts, duration, energy, n_nonlift, length,
-             speed, push) = self._walker_step(action)
-            toe, arch = self._heights
-        if terminated:
-            self._fallen = True
-        extra = 0.0
-        if heel and self._extra_key is not None:
-            extra = self._extra_reward(speed)
-        alive = 1.0 if heel else 0.0  # the step ended in a heel strike
-        fall = 0.0 - self.fall_penalty if terminated else 0.0  # (0.0 - 0.0 is +0.0, not -0.0)
-        info = {
-            "step_time": duration,
-            "step_length": length,
-            "speed": speed,
-            "energy_lost": energy,
-            "contacts": contacts,
-            "toe_height": toe,
-            "arch_height": arch,
-            "n_nonlift": n_nonlift,
-            "slope": self._slope,
-            "fall_reason": reason,
-            "push": push,
-            "target_gait": self._target is not None,
-            "reward_alive": alive,
-            "reward_fall": fall,
-        }
-        if self._extra_key is not None:
-            info[self._extra_key] = extra
-        if self._human:
-            self.render()
-        return obs, alive + fall + extra, terminated, False, info
-
-    def _walker_step(self, action):
-        """The step through ``AnalyticWalker.step``, for mid-stance decisions and rendering. Returns
-        (obs, heel strike?, terminated, fall reason, contacts, duration [s], energy lost [J],
-        pivot switches that would not lift, step length [m], speed [m/s], push)."""
-        new_heights = self._heights_from_action(action)
+        new_heights = self._heights_from_action(action)  # (a bad action changes nothing)
         stance = self._heights
         if self._mid:
             # The stance was simulated up to and past this decision point already; the
             # action only sets the heights of the foot that lands at its end.
             start, res, push = self._state, self._pending, _NO_PUSH
         else:
-            push = self._push() if self.push_prob > 0.0 else _NO_PUSH
+            push = self._push()
             start = self._state  # after the push
             res = self._walker.step(start, stance, record=self._record)
         if self._record:  # what render() draws
@@ -799,7 +663,7 @@ class ToeWalkerEnv(gym.Env):
         finite = math.isfinite(float(res.state.sum()))  # one NaN/inf makes the sum so
         if finite:
             self._state = res.state
-        heel = finite and not res.fell
+        heel = finite and not res.fell  # the step ended in a heel strike
         reason = None if heel else (res.fall_reason if res.fell else "non_finite_state")
         terminated = not heel
         duration = res.duration if math.isfinite(res.duration) else 0.0
@@ -807,7 +671,7 @@ class ToeWalkerEnv(gym.Env):
         length = speed = 0.0
         obs = None
         if heel:
-            self._set_heights(new_heights)
+            self._heights = new_heights
             length = res.step_length
             if duration > 0.0:
                 speed = length / duration
@@ -819,18 +683,38 @@ class ToeWalkerEnv(gym.Env):
                     terminated, reason = True, self._pending.fall_reason
         if obs is None:
             obs = self._obs(self._state)
-        return (obs, heel, terminated, reason, res.contacts, duration, energy, res.n_nonlift,
-                length, speed, push)
+        if terminated:
+            self._fallen = True
+        parts = self.reward_mode.parts(StepRecord(
+            fell=terminated, speed=speed, completed=heel,
+            tracking_error=self._tracking_error() if heel else None))
+        info = {
+            "step_time": duration,
+            "step_length": length,
+            "speed": speed,
+            "energy_lost": energy,
+            "contacts": res.contacts,
+            "toe_height": self._heights.toe,
+            "arch_height": self._heights.arch,
+            "n_nonlift": res.n_nonlift,
+            "slope": self._slope,
+            "fall_reason": reason,
+            "push": push,
+            "target_gait": self._target is not None,
+            **parts,
+        }
+        if self._human:
+            self.render()
+        return obs, sum(parts.values()), terminated, False, info
 
-    def _extra_reward(self, speed: float) -> float:
-        """The reward part besides alive and fall, for a step that ended in a heel strike."""
-        if self._extra_key == "reward_tracking":
-            if self._target is None:
-                return 0.0
-            d = (self._state - self._target)[self._idx]
-            d[len(self._idx) // 2:] *= self._time_unit
-            return -self.tracking_weight * float(d @ d)
-        return -self.speed_weight * abs(speed - self.target_speed)
+    def _tracking_error(self) -> float | None:
+        """The squared distance of the state to the target gait's (angles in rad, rates in
+        the time unit sqrt(l/g); planar: the 4 planar components), None without a target."""
+        if self._target is None:
+            return None
+        d = (self._state - self._target)[self._idx]
+        d[len(self._idx) // 2:] *= self._time_unit
+        return float(d @ d)
 
     def render(self):
         if self.render_mode is None:
@@ -873,8 +757,3 @@ class ToeWalkerEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_renderer"] = None  # figures do not pickle; a new one is made on render()
-        return state

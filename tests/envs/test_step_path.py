@@ -1,8 +1,5 @@
-"""The env's compiled step (``toe_env/envs/_core.py``) against its ``AnalyticWalker.step`` path.
-
-An env without rendering takes the compiled path; one that records for ``render()`` goes
-through ``AnalyticWalker.step``. Both run the same step map, so they must agree bit for bit.
-"""
+"""The env's one step path (``AnalyticWalker.step`` and plain Python around it): bad
+actions and non-finite physics, with and without recording for ``render()``."""
 
 from __future__ import annotations
 
@@ -12,61 +9,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from toe_env.analytic import FootHeights, AnalyticWalkerParams
+from toe_env.analytic import AnalyticWalkerParams, FootHeights
 from toe_env.analytic.simulator import contact_offsets
-
-CONFIGS = [
-    {},
-    {"push_prob": 0.5, "push_std": 0.3},
-    {"reward": "speed", "fall_penalty": 2.0},
-    {"reward": "gait_tracking", "init_noise": 0.05},
-    {"retracted": ("toe",)},
-    {"init_heights": {"toe": None}},
-    {"observe_slope": False, "rate_bound": 0.5},  # rates clipped in the observation
-]
-
-
-def rollout(env, seed: int, n: int):
-    rng = np.random.default_rng(seed)
-    out = [env.reset(seed=seed)]
-    for _ in range(n):
-        step = env.step(rng.uniform(-1.2, 1.2, env.action_space.shape).astype(np.float32))
-        out.append(step)
-        if step[2] or step[3]:
-            out.append(env.reset())
-    return out
-
-
-@pytest.mark.parametrize("kwargs", CONFIGS, ids=lambda k: ",".join(k) or "default")
-def test_compiled_step_equals_walker_step_path(env_id, kwargs):
-    if env_id == "ToeWalker-v0" and "init_heights" in kwargs:
-        kwargs = {"init_heights": {"toe": None, "arch": 0.02}}  # (its arch is required)
-    fast = gym.make(env_id, **kwargs)
-    slow = gym.make(env_id, render_mode="rgb_array", **kwargs)
-    assert fast.unwrapped._fast and not slow.unwrapped._fast
-    a, b = rollout(fast, 7, 150), rollout(slow, 7, 150)
-    assert len(a) == len(b)
-    n_steps = n_contacts = 0
-    for i, (x, y) in enumerate(zip(a, b)):
-        assert x[0].dtype == y[0].dtype == np.float32
-        assert np.array_equal(x[0], y[0]), f"entry {i}: {x[0]} != {y[0]}"
-        assert x[1:] == y[1:], f"entry {i}"
-        assert fast.observation_space.contains(x[0])
-        if len(x) == 5:
-            n_steps += not x[2]
-            n_contacts += bool(x[4]["contacts"])
-    assert n_steps > 0  # some steps ended in a heel strike, not only falls
-    if "retracted" not in kwargs and env_id == "ToeWalkerPlanar-v0":
-        assert n_contacts > 0  # and the toe touched on some
-    if "rate_bound" in kwargs:
-        n = len(fast.unwrapped._idx)
-        rates = np.array([x[0][n // 2:n] for x in a])
-        assert np.abs(rates).max() == pytest.approx(0.5)  # clipped to the bound
 
 
 def test_non_finite_end_state_never_reaches_the_observation():
     """A step whose end state is NaN (here: a NaN model parameter) is a fall; the
-    observation shows the state the step began in, on both paths."""
+    observation shows the state the step began in, with and without recording."""
     for render_mode in (None, "rgb_array"):
         env = gym.make("ToeWalkerPlanar-v0", render_mode=render_mode)
         obs0, _ = env.reset(seed=0)
@@ -93,25 +42,8 @@ def test_contact_offsets_geometry():
     assert np.isnan(planar[2]).all() and not np.isnan(planar[1]).any()
 
 
-def test_pickled_env_continues_independently():
-    """The compiled path keeps its state and output buffer in arrays of the env; a pickled
-    copy gets its own, so the two continue alike and apart."""
-    import pickle
-
-    env = gym.make("ToeWalkerPlanar-v0")
-    env.reset(seed=0)
-    a = np.zeros(1, np.float32)
-    env.step(a)
-    clone = pickle.loads(pickle.dumps(env))
-    before = env.unwrapped._state.copy()
-    first = clone.step(a)
-    np.testing.assert_array_equal(env.unwrapped._state, before)  # untouched by the clone
-    second = env.step(a)
-    assert np.array_equal(first[0], second[0]) and first[1:] == second[1:]
-
-
 @pytest.mark.parametrize("kwargs", [{}, {"push_prob": 0.5, "push_std": 0.3},
-                                    {"render_mode": "rgb_array"}], ids=["fast", "push", "slow"])
+                                    {"render_mode": "rgb_array"}], ids=["plain", "push", "recording"])
 @pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.0, np.inf]], ids=["toe", "arch"])
 def test_bad_action_changes_nothing(kwargs, bad):
     """A non-finite action value raises before anything moves (state, heights, the push's
