@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from toe_env.envs.toe_walker import STATE_NAMES
+
 from .policies import PolicyError, heights_to_action
 
 
@@ -76,8 +78,9 @@ class LQRPolicy:
         self._cache: dict = {}
         self.controller = None
         self._env = None
-        self._n = 6
-        self._arch_obs = False
+        self._state_idx: np.ndarray | None = None  # observation entries of the state
+        self._toe_idx = 0
+        self._arch_idx: int | None = None
 
     def _build(self, env):
         from toe_env.analytic import FootHeights, AnalyticWalker
@@ -87,7 +90,7 @@ class LQRPolicy:
 
         u = env.unwrapped
         params = u.params
-        slope = float(getattr(u, "slope", getattr(u, "_slope", math.nan)))
+        slope = float(u.slope)
         planar = bool(getattr(u, "planar", params.planar))
         use_arch = bool(getattr(u, "use_arch", False)) and not planar
         arch = self.arch if use_arch else None
@@ -115,22 +118,26 @@ class LQRPolicy:
         return ctrl, planar, use_arch
 
     def reset(self, env) -> None:
-        self.controller, planar, use_arch = self._build(env)
+        self.controller, _, use_arch = self._build(env)
         self.controller.reset()
         self._env = env
-        self._n = 4 if planar else 6
-        self._arch_obs = use_arch
+        # where the walker state and the stance heights sit in the observation
+        st = env.unwrapped.observation_structure
+        self._state_idx = np.r_[tuple(st[n] for n in STATE_NAMES if n in st)]
+        self._toe_idx = st["toe_height"].start
+        self._arch_idx = st["arch_height"].start if use_arch else None
 
     def act(self, obs, info) -> np.ndarray:
         if self.controller is None:
             raise RuntimeError("call reset(env) before act()")
         o = np.asarray(obs, dtype=float).reshape(-1)
-        state = o[: self._n]
-        stance = {"toe": float(o[self._n]),
-                  "arch": float(o[self._n + 1]) if self._arch_obs else None}
+        state = o[self._state_idx]
+        use_arch = self._arch_idx is not None
+        stance = {"toe": float(o[self._toe_idx]),
+                  "arch": float(o[self._arch_idx]) if use_arch else None}
         u = [stance[n] for n in self.controller.inputs]
         h = self.controller.act(state, u)
-        return heights_to_action(self._env, h.toe, h.arch if self._arch_obs else None)
+        return heights_to_action(self._env, h.toe, h.arch if use_arch else None)
 
     def as_dict(self) -> dict:
         d = {"kind": "lqr", "name": self.name, "toe": self.toe, "arch": self.arch,

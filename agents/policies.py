@@ -169,7 +169,7 @@ class SlopeScheduledHeights:
 
     def reset(self, env) -> None:
         u = env.unwrapped
-        slope = float(getattr(u, "slope", getattr(u, "_slope", 0.0)))
+        slope = float(u.slope)  # (both envs; a missing slope must not read as 0)
         self._current = self.pick(slope)
         self._current.reset(env)
 

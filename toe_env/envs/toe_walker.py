@@ -54,7 +54,8 @@ OBS_UNITS: dict[str, str] = {
     "theta_dot": "rad/s", "phi_dot": "rad/s", "alpha_dot": "rad/s",
     "toe_height": "m", "arch_height": "m", "slope": "rad",
 }
-_STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
+#: The walker state entries in observation order (the planar model has no alpha ones).
+STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
 
 
 def _scaled_height(u: float, lo: float, half: float) -> float:
@@ -407,7 +408,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             high.append(SLOPE_LIMIT)
         self.observation_space = spaces.Box(np.array(low, dtype=np.float32),
                                             np.array(high, dtype=np.float32), dtype=np.float32)
-        names = [_STATE_NAMES[i] for i in self._idx] + ["toe_height"]
+        names = [STATE_NAMES[i] for i in self._idx] + ["toe_height"]
         if self.use_arch:
             names.append("arch_height")
         if self.observe_slope:
