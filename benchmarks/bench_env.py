@@ -5,9 +5,10 @@ called from Python on exactly the states and heights the env's physics sees, wit
 contact offsets and output buffers made beforehand. The difference is everything the env
 adds: action checks and scaling, offsets, observation, info, reward, the wrappers
 ``gym.make`` adds (``PassiveEnvChecker``, ``OrderEnforcing``, ``TimeLimit``) and the
-resets. ``AnalyticWalker.step`` (the Python API over the same step map, with input validation and
-a ``AnalyticStepResult``) is timed on the same inputs for comparison; the env's usual step does
-not go through it (``toe_env/envs/_core.py``), so it can be faster than ``AnalyticWalker.step``.
+resets. The env makes one ``AnalyticWalker.step`` per env step (the Python API over the
+same step map, with input validation and an ``AnalyticStepResult``), which is timed alone
+on the same inputs too: "env vs AnalyticWalker" is what the env adds to it. There is no
+target: the figures say what the env's single step path costs (``docs/env.md``).
 
 The headline "overhead" is measured step by step: in each of ``--repeats`` rounds, every
 env step (with the reset that follows it, if any) is timed and then the compiled step map
@@ -62,7 +63,6 @@ from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker
 from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.simulator import contact_offsets
-from toe_env.envs import toe_walker
 
 SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "planar-default", "3d-default")
 
@@ -126,9 +126,9 @@ def raw_inputs(env, options, actions):
     env.reset(seed=0, options=options)
     seq, walkers = [], {}
     for action in actions:
-        if u._slope not in walkers:
-            walkers[u._slope] = AnalyticWalker(u.params, u._slope)
-        seq.append((walkers[u._slope], u._state.copy(), u._heights))
+        if u.slope not in walkers:
+            walkers[u.slope] = AnalyticWalker(u.params, u.slope)
+        seq.append((walkers[u.slope], u._state.copy(), u._heights))
         _, _, term, trunc, _ = env.step(action)
         if term or trunc:
             env.reset(options=options)
@@ -158,67 +158,29 @@ def kernel_loop(calls) -> float:
 
 def breakdown(n: int, repeats: int) -> None:
     """Where a planar-gait env step's time goes, in µs per step (medians of ``repeats``):
-
-    - the env's compiled call, timed inside the env loop, and the compiled step map alone,
-      timed inside the kernel loop;
-    - the env's own Python through ``gym.make``, with the compiled call replaced by a copy
-      of a stored result (warm caches: the same Python runs slower between real compiled
-      steps);
-    - for comparison, ``AnalyticWalker.step``'s Python layer, with the step map replaced by a copy
-      of a stored output.
-    """
+    the compiled step map alone, then the Python around it with the step map replaced by
+    a copy of a stored output (warm caches: the same Python runs slower between real
+    compiled steps): ``AnalyticWalker.step``'s layer, and the env's whole step through
+    ``gym.make`` (which includes that layer)."""
     env, options, actions = scenario("planar-gait", n)
     seq = raw_inputs(env, options, actions)
     calls = kernel_inputs(seq)
-    inner = [0.0]
-    compiled = toe_walker.env_step
-
-    def timed(*a):
-        t = time.perf_counter()
-        result = compiled(*a)
-        inner[0] += time.perf_counter() - t
-        return result
-
-    rows = {"compiled call in the env loop": [], "step map alone": []}
-    toe_walker.env_step = timed
-    try:
-        for _ in range(repeats):
-            inner[0] = 0.0
-            env_loop(env, options, actions)
-            rows["compiled call in the env loop"].append(inner[0] / n)
-            rows["step map alone"].append(kernel_loop(calls) / n)
-    finally:
-        toe_walker.env_step = compiled
-
-    u = env.unwrapped
-    env.reset(seed=0, options=options)
-    stored_out, stored_obs = np.empty(OUT_SIZE), np.empty(u._obs_len, np.float32)
-    stored = compiled(u._state.copy(), u._par, u._cfg, stored_out, stored_obs, u._hs.copy(),
-                      1.0, 1.0)
-
-    def stub(y0, par, cfg, out, obs, heights, *action):
-        out[:] = stored_out
-        obs[:] = stored_obs
-        return stored
-
-    toe_walker.env_step = stub
-    try:
-        rows["env's own Python (gym.make)"] = [
-            env_loop(env, options, actions) / n for _ in range(repeats)]
-    finally:
-        toe_walker.env_step = compiled
-
+    rows = {"step map alone": [kernel_loop(calls) / n for _ in range(repeats)]}
+    walk_step(*calls[0])
+    stored_out = calls[0][-1].copy()
     walker, state, heights = seq[0]
     sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored_out)
     try:
         rows["AnalyticWalker.step Python layer"] = [
             _per_call(lambda: walker.step(state, heights), n) for _ in range(repeats)]
+        rows["env's Python (gym.make)"] = [
+            env_loop(env, options, actions) / n for _ in range(repeats)]
     finally:
         sim.walk_step = walk_step
     env.close()
     print("planar-gait, per step:")
     for key, vals in rows.items():
-        print(f"  {key:<30} {1e6 * float(np.median(vals)):7.2f} us")
+        print(f"  {key:<34} {1e6 * float(np.median(vals)):7.2f} us")
 
 
 def _per_call(fn, n: int) -> float:

@@ -10,7 +10,9 @@ step. The reward modes, their part names and the fall codes are the ones both en
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import numbers
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -56,6 +58,30 @@ OBS_UNITS: dict[str, str] = {
 }
 #: The walker state entries in observation order (the planar model has no alpha ones).
 STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
+
+
+def _number(name: str, value, unit: str) -> float:
+    """``value`` as a float; ``ValueError`` naming the argument ``name`` unless it is a
+    finite real number (not a bool)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number [{unit}], got {value!r}")
+    return float(value)
+
+
+def _flag(name: str, value) -> bool:
+    """``value`` as a bool; ``TypeError`` naming ``name`` unless it is one."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def _pixels(name: str, value) -> int:
+    """A frame size: ``ValueError`` naming ``name`` unless it is a whole number > 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
+            or not (math.isfinite(value) and value > 0 and float(value).is_integer()):
+        raise ValueError(f"{name} must be a whole number of pixels > 0, got {value!r}")
+    return int(value)
 
 
 def _scaled_height(u: float, lo: float, half: float) -> float:
@@ -313,15 +339,20 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             raise ValueError(f"model must be one of {MODELS}, got {model!r}")
         self.model = model
         self.planar = model == "planar"
-        self.use_arch = bool(use_arch) and not self.planar
+        self.use_arch = _flag("use_arch", use_arch) and not self.planar
         self.params = self._make_params(params)
-        self.observe_slope = bool(observe_slope)
+        self.observe_slope = _flag("observe_slope", observe_slope)
 
-        lo, hi = slope_range if slope_range is not None else (
-            DEFAULT_SLOPE_RANGE_PLANAR if self.planar else DEFAULT_SLOPE_RANGE_3D)
-        lo, hi = float(lo), float(hi)
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi
-                and -SLOPE_LIMIT < lo and hi < SLOPE_LIMIT):
+        if slope_range is None:
+            lo, hi = DEFAULT_SLOPE_RANGE_PLANAR if self.planar else DEFAULT_SLOPE_RANGE_3D
+        else:
+            try:
+                lo, hi = slope_range
+            except (TypeError, ValueError):
+                raise ValueError(f"slope_range must be (low, high) [rad], got "
+                                 f"{slope_range!r}") from None
+            lo, hi = _number("slope_range", lo, "rad"), _number("slope_range", hi, "rad")
+        if not (lo <= hi and -SLOPE_LIMIT < lo and hi < SLOPE_LIMIT):
             raise ValueError(f"slope_range = {slope_range!r} rad must be finite, low <= high, "
                              f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
         self.slope_range = (lo, hi)
@@ -333,8 +364,11 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self.initial_state = initial_state
 
         self._idx = PLANAR_IDX if self.planar else np.arange(6)
-        noise = np.broadcast_to(np.asarray(init_noise, dtype=float), (6,)).copy() \
-            if np.ndim(init_noise) == 0 else np.asarray(init_noise, dtype=float)
+        try:
+            noise = np.broadcast_to(np.asarray(init_noise, dtype=float), (6,)).copy() \
+                if np.ndim(init_noise) == 0 else np.asarray(init_noise, dtype=float)
+        except (TypeError, ValueError):
+            noise = np.full(1, np.nan)  # (refused just below, with the argument's name)
         if noise.shape == (len(self._idx),) and self.planar:
             full = np.zeros(6)
             full[self._idx] = noise
@@ -352,7 +386,13 @@ class ToeWalkerEnv(gym.Env, EzPickle):
 
         self._toe_range = self.params.toe_height_range()
         self._arch_range = self.params.arch_height_range()
-        retracted = tuple(retracted)
+        if isinstance(retracted, str):
+            retracted = (retracted,)  # (a lone name, "toe" for ("toe",))
+        try:
+            retracted = tuple(retracted)
+        except TypeError:
+            raise ValueError(f"retracted must be a tuple of pin names ('toe', 'arch'), got "
+                             f"{retracted!r}") from None
         bad = [r for r in retracted if r not in ("toe", "arch")]
         if bad:
             raise ValueError(f"retracted must name 'toe' and/or 'arch', got {bad}")
@@ -377,18 +417,17 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             reward, fall_penalty=fall_penalty, tracking_weight=tracking_weight,
             target_speed=target_speed, speed_weight=speed_weight)
         self._tracks_gait = "reward_tracking" in self.reward_mode.part_names
-        if not math.isfinite(float(push_std)):
-            raise ValueError(f"push_std must be finite, got {push_std!r}")
-        if not 0.0 <= float(push_prob) <= 1.0:
+        self.push_prob = _number("push_prob", push_prob, "probability")
+        if not 0.0 <= self.push_prob <= 1.0:
             raise ValueError(f"push_prob must lie in [0, 1], got {push_prob!r}")
-        if float(push_std) < 0.0:
+        self.push_std = _number("push_std", push_std, "m/s")
+        if self.push_std < 0.0:
             raise ValueError(f"push_std must be >= 0 m/s, got {push_std!r}")
-        self.push_prob = float(push_prob)
-        self.push_std = float(push_std)
 
         self._time_unit = math.sqrt(self.params.l / self.params.g)
-        self.rate_bound = float(rate_bound) if rate_bound is not None else 20.0 / self._time_unit
-        if not (math.isfinite(self.rate_bound) and self.rate_bound > 0):
+        self.rate_bound = _number("rate_bound", rate_bound, "rad/s") \
+            if rate_bound is not None else 20.0 / self._time_unit
+        if not self.rate_bound > 0:
             raise ValueError(f"rate_bound must be finite and > 0 rad/s, got {rate_bound!r}")
 
         # Spaces.
@@ -434,7 +473,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._obs_len = self.observation_space.shape[0]
         self._mid = decision == "mid_stance"
         self._human = render_mode == "human"
-        self.width, self.height = int(width), int(height)
+        self.width, self.height = _pixels("width", width), _pixels("height", height)
         self._renderer = None
 
         # Episode state.
@@ -460,9 +499,17 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if params is None:
             return AnalyticWalkerParams.planar_garcia() if self.planar else AnalyticWalkerParams()
         if isinstance(params, dict):
-            if self.planar:
-                return AnalyticWalkerParams.planar_garcia(**params)
-            return AnalyticWalkerParams(**params)
+            known = {f.name for f in dataclasses.fields(AnalyticWalkerParams)}
+            unknown = sorted(str(k) for k in params if k not in known)
+            if unknown:
+                raise ValueError(f"params: unknown fields {unknown}; AnalyticWalkerParams has "
+                                 f"{sorted(known)}")
+            try:
+                if self.planar:
+                    return AnalyticWalkerParams.planar_garcia(**params)
+                return AnalyticWalkerParams(**params)
+            except ParameterError as err:
+                raise ParameterError(f"params: {err}") from None
         if not isinstance(params, AnalyticWalkerParams):
             raise TypeError(f"params must be an AnalyticWalkerParams, a dict or None, got "
                             f"{type(params).__name__}")
@@ -485,7 +532,10 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                                  "(metres, or None for retracted)")
             toe, arch = heights.get("toe"), heights.get("arch")
         else:
-            seq = list(np.atleast_1d(np.asarray(heights, dtype=float)))
+            try:
+                seq = list(np.atleast_1d(np.asarray(heights, dtype=float)))
+            except (TypeError, ValueError):
+                seq = []  # (refused just below, with the argument's name)
             if len(seq) not in (1, 2):
                 raise ValueError(f"{where}: give {{'toe': m, 'arch': m}} or 1-2 numbers, "
                                  f"got {heights!r}")
@@ -498,7 +548,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         for name, value, (lo, hi) in (("toe", toe, self._toe_range), ("arch", arch, self._arch_range)):
             if value is None:
                 continue
-            v = float(value)
+            v = value if isinstance(value, numbers.Real) else math.nan
             if not (math.isfinite(v) and lo <= v <= hi):
                 raise ValueError(f"{where}: {name} height {value!r} m must be finite and in "
                                  f"[{lo}, {hi}] m, or None (retracted)")

@@ -90,13 +90,16 @@ class RewardMode(Protocol):
         ...
 
 
+def _finite(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
 def _check_finite(mode: object, *names: str) -> None:
     for name in names:
-        value = getattr(mode, name)
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-                or not math.isfinite(value):
-            raise ValueError(f"{name} must be a finite number, got {value!r}")
-        object.__setattr__(mode, name, float(value))
+        object.__setattr__(mode, name, _finite(name, getattr(mode, name)))
 
 
 @dataclass(frozen=True)
@@ -167,10 +170,13 @@ REWARDS: dict[str, type] = {cls.name: cls for cls in (StepsReward, SpeedReward,
 def make_reward(name: str, **settings: float) -> RewardMode:
     """The reward mode ``name`` (a key of :data:`REWARDS`) made from those of
     ``settings`` (e.g. ``fall_penalty``, ``target_speed``) that it takes; the others are
-    ignored, so an env can pass all of its reward arguments whatever the mode. Raises
-    ``ValueError`` naming ``reward`` for an unknown name."""
+    checked but not used, so an env can pass all of its reward arguments whatever the
+    mode. Raises ``ValueError`` naming ``reward`` for an unknown name and naming the
+    setting for one that is not a finite number."""
     cls = REWARDS.get(name) if isinstance(name, str) else None
     if cls is None:
         raise ValueError(f"reward must be one of {tuple(REWARDS)}, got {name!r}")
+    for key, value in settings.items():
+        _finite(key, value)
     own = {f.name for f in dataclasses.fields(cls)}
     return cls(**{k: v for k, v in settings.items() if k in own})
