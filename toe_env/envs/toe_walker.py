@@ -592,7 +592,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         as the top of its range) and the slope."""
         obs = np.empty(self._obs_len, np.float32)
         n = self._n_state
-        obs[:n] = np.clip(state[self._idx], self._state_low, self._state_high)
+        obs[:n] = np.minimum(np.maximum(state[self._idx], self._state_low), self._state_high)
         h = self._heights
         obs[n] = self._toe_range[1] if h.toe is None else h.toe
         if self.use_arch:
@@ -711,7 +711,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             res = self._walker.step(start, stance, record=self._record)
         if self._record:  # what render() draws
             self._last_result, self._last_start, self._last_heights = res, start, stance
-        finite = math.isfinite(float(res.state.sum()))  # one NaN/inf makes the sum so
+        finite = all(map(math.isfinite, res.state.tolist()))
         if finite:
             self._state = res.state
         heel = finite and not res.fell  # the step ended in a heel strike
