@@ -79,3 +79,33 @@ def test_action_types_give_the_same_step(render_mode):
         env.reset(seed=0)
         got = env.step(action)
         assert np.array_equal(got[0], expected[0]) and got[1:] == expected[1:], repr(action)
+
+
+def test_apply_hip_push_is_least_squares_on_the_stance_rates():
+    """dynamics.apply_hip_push (the env's push): only theta_dot and alpha_dot change, the
+    hip velocity change is the push's part the hip can take (the residual is orthogonal
+    to the Jacobian's columns), the input is left alone; planar: forward part only."""
+    from toe_env.analytic import PAPER_INITIAL_STATE, AnalyticWalker
+    from toe_env.analytic import dynamics as dyn
+
+    walker = AnalyticWalker()
+    y = np.asarray(PAPER_INITIAL_STATE, dtype=float)
+    keep = y.copy()
+    new = dyn.apply_hip_push(y, walker.par, 0.2, -0.1)
+    np.testing.assert_array_equal(y, keep)
+    assert new[[0, 1, 2, 4]].tolist() == y[[0, 1, 2, 4]].tolist()
+    _, J = dyn.hip_state(y, walker.par, np.zeros(3))
+    change = J @ (new[[3, 5]] - y[[3, 5]])
+    np.testing.assert_allclose(J.T @ (np.array([0.2, -0.1, 0.0]) - change), 0.0, atol=1e-12)
+    assert abs(new[5] - y[5]) > 0.0
+
+    planar = AnalyticWalker(AnalyticWalkerParams.planar_garcia(), 0.009)
+    yp = np.array([0.2, 0.4, 0.0, -0.2, -0.05, 0.0])
+    a = dyn.apply_hip_push(yp, planar.par, 0.1, 0.0)
+    b = dyn.apply_hip_push(yp, planar.par, 0.1, 5.0)  # the lateral part has no effect
+    np.testing.assert_array_equal(a, b)
+    assert a[5] == 0.0 and a[3] != yp[3]
+    _, Jp = dyn.hip_state(yp, planar.par, np.zeros(3))
+    col = Jp[:, 0]
+    np.testing.assert_allclose(col @ (np.array([0.1, 0.0, 0.0]) - col * (a[3] - yp[3])), 0.0,
+                               atol=1e-12)
