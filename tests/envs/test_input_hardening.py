@@ -78,3 +78,15 @@ def test_other_action_dtypes_get_the_usual_error(render_mode, action):
         env.step(action)
     np.testing.assert_array_equal(env.unwrapped._state, state)  # nothing moved
     env.step(np.zeros(2, np.float32))  # and the env goes on
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"slope": "steep"}, r"options\['slope'\]"),
+    ({"slope": None}, r"options\['slope'\]"),
+    ({"state": ["a"] * 6}, r"options\['state'\]"),
+    ({"heights": {"toe": "low", "arch": 0.01}}, r"options\['heights'\]"),
+])
+def test_bad_reset_option_is_named(options, match):
+    env = gym.make("ToeWalker-v0")
+    with pytest.raises(ValueError, match=match):
+        env.reset(options=options)

@@ -666,14 +666,18 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                              "(use 'slope', 'state', 'heights')")
         slope = heights = state = None
         if "slope" in options:
-            slope = float(options["slope"])
-            if not (math.isfinite(slope) and abs(slope) < SLOPE_LIMIT):
+            slope = _number("options['slope']", options["slope"], "rad")
+            if not abs(slope) < SLOPE_LIMIT:
                 raise ValueError(f"options['slope'] = {options['slope']!r} rad must be finite and "
                                  f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
         if "heights" in options:
             heights = self._parse_heights(options["heights"], "options['heights']")
         if "state" in options:
-            st = np.asarray(options["state"], dtype=float)
+            try:
+                st = np.asarray(options["state"], dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"options['state'] must be {len(self._idx)} numbers (rad, "
+                                 f"rad/s), got {options['state']!r}") from None
             if self.planar and st.shape == (4,):
                 full = np.zeros(6)
                 full[self._idx] = st
