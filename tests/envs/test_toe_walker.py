@@ -121,7 +121,7 @@ def test_out_of_range_action_clipped():
     obs, _, term, _, info = env.step(np.array([5.0, -7.0], np.float32))
     assert not term  # the first step from the paper's state always completes
     # the heights now on the stance foot are the clipped action's
-    lo, hi = AnalyticWalkerParams().toe_height_range()
+    _lo, hi = AnalyticWalkerParams().toe_height_range()
     assert info["toe_height"] == pytest.approx(hi)
     assert info["arch_height"] == pytest.approx(AnalyticWalkerParams().arch_height_range()[0])
     assert obs[6] == pytest.approx(hi)
@@ -162,7 +162,7 @@ def test_reward_parts_add_up(env_id, reward):
     env.reset(seed=3)
     for _ in range(30):
         a = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
-        obs, r, term, trunc, info = env.step(a)
+        _obs, r, term, _trunc, info = env.step(a)
         assert INFO_KEYS <= set(info)
         parts = {k: v for k, v in info.items() if k.startswith("reward_")}
         assert r == pytest.approx(sum(parts.values()), abs=1e-12)
@@ -180,7 +180,7 @@ def test_gait_tracking_reward_on_the_gait_is_zero():
     env = gym.make("ToeWalkerPlanar-v0", reward="gait_tracking")
     _, info = env.reset(seed=0)
     assert info["target_gait"] and info["initial_state_source"] == "gait"
-    _, r, term, _, info = env.step(np.array([1.0], np.float32))
+    _, _r, term, _, info = env.step(np.array([1.0], np.float32))
     assert not term
     assert info["reward_tracking"] == pytest.approx(0.0, abs=1e-8)
 
@@ -188,10 +188,10 @@ def test_gait_tracking_reward_on_the_gait_is_zero():
 def test_planar_gait_walks_until_truncation():
     """Garcia's stable gait, toe out of reach: the TimeLimit truncates, the env never does."""
     env = gym.make("ToeWalkerPlanar-v0")
-    obs0, info = env.reset(seed=0, options={"slope": 0.009})
+    obs0, _ = env.reset(seed=0, options={"slope": 0.009})
     n = 0
     while True:
-        obs, r, term, trunc, info = env.step(np.array([1.0], np.float32))
+        obs, _r, term, trunc, _info = env.step(np.array([1.0], np.float32))
         n += 1
         assert not term
         if trunc:
@@ -427,7 +427,7 @@ def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
         res = walker.step(state, heights)
         assert obs[0] == pytest.approx(0.0, abs=1e-6)
         np.testing.assert_allclose(obs[:4], res.mid_state[[0, 1, 3, 4]], rtol=1e-6, atol=1e-6)
-        obs, r, term, trunc, info = env.step(np.array([a], np.float32))
+        obs, r, term, _trunc, info = env.step(np.array([a], np.float32))
         total += r
         assert info["step_time"] == pytest.approx(res.duration)
         if term:
@@ -447,7 +447,7 @@ def test_mid_stance_decision_is_deterministic_and_checks():
         obs, _ = env.reset(seed=7)
         seq = [obs]
         for i in range(30):
-            obs, r, term, trunc, _ = env.step(np.array([np.sin(i)], np.float32))
+            obs, _r, term, trunc, _ = env.step(np.array([np.sin(i)], np.float32))
             seq.append(obs)
             if term or trunc:
                 obs, _ = env.reset()

@@ -19,10 +19,10 @@ import toe_env
 def test_make_vec(mode):
     envs = gym.make_vec("ToeWalkerToeOnly-v0", num_envs=2, vectorization_mode=mode)
     try:
-        obs, info = envs.reset(seed=0)
+        obs, _ = envs.reset(seed=0)
         assert obs.shape == (2, 8) and obs.dtype == np.float32
         for _ in range(6):  # the 3D walker falls within two steps: autoreset is exercised
-            obs, r, term, trunc, info = envs.step(envs.action_space.sample())
+            obs, r, _term, _trunc, _info = envs.step(envs.action_space.sample())
             assert obs.shape == (2, 8) and np.all(np.isfinite(obs))
             assert r.shape == (2,)
     finally:
@@ -37,7 +37,7 @@ def test_sb3_vec_envs(vec_cls):
         obs = venv.reset()
         assert obs.shape == (2, 9)
         for _ in range(6):
-            obs, r, done, infos = venv.step(np.stack([venv.action_space.sample() for _ in range(2)]))
+            obs, _r, _done, infos = venv.step(np.stack([venv.action_space.sample() for _ in range(2)]))
             assert np.all(np.isfinite(obs)) and len(infos) == 2
     finally:
         venv.close()
@@ -59,7 +59,8 @@ def test_make_in_fresh_interpreter_without_import():
             "obs, r, term, trunc, info = env.step(env.action_space.sample())\n"
             "assert obs.shape == (9,)\n"
             "print('ok')\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
 
