@@ -1,23 +1,25 @@
-"""``toe-walker train | tune-heights | evaluate | compare`` (registered by toe_env.cli)."""
+"""``toe-walker train | tune-heights | evaluate | compare`` (registered by toe_env.cli).
+
+Every subcommand takes the shared flags of :func:`common_flags` (``--env``,
+``--runs-root``, ``--no-progress``). Names are checked by argparse ``choices=``, numbers
+by the ``type=`` helpers of :mod:`agents.argtypes`, so bad input ends in argparse's
+one-line usage error (exit 2) before anything runs. Everything a subcommand writes goes
+under ``--runs-root`` (default ``runs/``, ignored by git) unless ``--out`` says otherwise.
+"""
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import sys
 from pathlib import Path
 
-
-def _env_arg(p, default="ToeWalker-v0"):
-    p.add_argument("--env", default=default, help=f"env id (default {default})")
-
-
-def _check_env(env_id: str) -> None:
-    import toe_env
-
-    if env_id not in toe_env.ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; known ids: {', '.join(toe_env.ENV_IDS)}")
+from .argtypes import comma_list, int_in, positive_int, training_seed
 
 
 def _guard(fn):
+    """Run a subcommand; errors found past the parser (a missing file, a run dir that is
+    not one) end in one line on stderr and exit code 2."""
     def run(args) -> int:
         from .policies import PolicyError
         from .train import RunDirError
@@ -31,16 +33,23 @@ def _guard(fn):
     return run
 
 
+@contextlib.contextmanager
+def _stdout_for_json(json_out: bool):
+    """With ``--json`` everything but the JSON document goes to stderr."""
+    if not json_out:
+        yield
+        return
+    with contextlib.redirect_stdout(sys.stderr):
+        yield
+
+
 def _train(args) -> int:
-    from .train import ALGO_NAMES, resume, train
+    from .train import resume, train
 
     if args.resume:
         res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps)
     else:
-        _check_env(args.env)
-        if args.algo not in ALGO_NAMES:
-            raise ValueError(f"unknown algo {args.algo!r}; known: {', '.join(ALGO_NAMES)}")
-        res = train(args.env, args.algo, run_dir=args.run_dir, log_dir=args.log_dir,
+        res = train(args.env, args.algo, run_dir=args.run_dir, log_dir=args.runs_root,
                     n_timesteps=args.n_timesteps, seed=args.seed, n_envs=args.n_envs,
                     conf_file=args.conf_file, checkpoint_freq=args.checkpoint_freq,
                     progress=not args.no_progress, vec_env=args.vec_env)
@@ -49,10 +58,9 @@ def _train(args) -> int:
 
 
 def _tune(args) -> int:
-    from .policies import default_hand_tuned_path
     from .hand_tuning import summary_line, tune_heights
+    from .policies import default_hand_tuned_path
 
-    _check_env(args.env)
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)
     doc = tune_heights(args.env, n_coarse=args.n_coarse, n_fine=args.n_fine,
                        n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out)
@@ -64,17 +72,20 @@ def _tune(args) -> int:
 def _evaluate(args) -> int:
     from .conditions import evaluation_set
     from .evaluate import format_table, run_policy, write_results
-    from .policies import describe, load_policy
+    from .jsonfiles import to_json
+    from .policies import load_policy
 
-    _check_env(args.env)
-    cset = evaluation_set(args.env, n_per_bin=args.n_per_bin)
-    episodes, meta = [], []
-    for spec in args.policy:
-        pol = load_policy(spec, args.env, runs_root=args.runs_root)
-        episodes += run_policy(args.env, pol, cset, progress=not args.no_progress)
-        meta.append(describe(pol))
-    out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
-    doc = write_results(out, episodes, cset, meta)
+    with _stdout_for_json(args.json):
+        cset = evaluation_set(args.env, n_per_bin=args.n_per_bin)
+        policies = [load_policy(spec, args.env, runs_root=args.runs_root)
+                    for spec in args.policy]
+        episodes = [e for pol in policies
+                    for e in run_policy(args.env, pol, cset, progress=not args.no_progress)]
+        out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
+        doc = write_results(out, episodes, cset, [p.as_dict() for p in policies])
+    if args.json:
+        print(to_json({"out": str(out), **doc}))
+        return 0
     print(format_table(doc["summary"], "all"))
     print(f"written {out}/summary.csv, summary.json, episodes.csv")
     return 0
@@ -82,70 +93,140 @@ def _evaluate(args) -> int:
 
 def _compare(args) -> int:
     from .compare import compare
-    from .train import ALGO_NAMES
+    from .jsonfiles import to_json
 
-    _check_env(args.env)
-    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
-    for a in algos:
-        if a not in ALGO_NAMES:
-            raise ValueError(f"unknown algo {a!r}; known: {', '.join(ALGO_NAMES)}")
-    out = args.out or f"docs/compare/{args.env}-{args.budget}"
-    compare(args.env, args.budget, algos, out=out, seed=args.seed,
-            progress=not args.no_progress, runs_root=args.runs_root, fresh=args.fresh)
+    with _stdout_for_json(args.json):
+        res = compare(args.env, args.budget, args.algos, out=args.out, seed=args.seed,
+                      progress=not args.no_progress, runs_root=args.runs_root,
+                      fresh=args.fresh)
+    if args.json:
+        print(to_json({k: v for k, v in res.items() if k != "table"}))
+        return 0
+    print()
+    print(f"{args.env}, {args.budget} budget, all slopes:")
+    print(res["table"])
+    print(res["verdict"])
+    print(f"report: {res['out']}/README.md")
     return 0
 
 
+def common_flags() -> argparse.ArgumentParser:
+    """The parent parser of the flags every agents subcommand shares."""
+    import toe_env
+
+    from .conditions import DEFAULT_ENV
+
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--env", default=DEFAULT_ENV, choices=toe_env.ENV_IDS, metavar="ENV_ID",
+                   help=f"env id, one of {', '.join(toe_env.ENV_IDS)} (default %(default)s)")
+    p.add_argument("--runs-root", default="runs", metavar="DIR",
+                   help="folder for everything the command writes unless --out is given: "
+                        "training runs, tuned heights, evaluations, reports "
+                        "(default %(default)s, ignored by git)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bars (default: progress bars on stderr)")
+    return p
+
+
+def _json_flag(p) -> None:
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (the summary; NaN as null) on stdout "
+                        "instead of the table; all other output goes to stderr "
+                        "(default: the table)")
+
+
 def register(subparsers) -> None:
-    p = subparsers.add_parser("train", help="train an SB3 agent (PPO/SAC/TD3) from the YAML "
-                                            "hyperparameters")
-    _env_arg(p)
-    p.add_argument("--algo", default="ppo", help="ppo, sac or td3 (default ppo)")
-    p.add_argument("--n-timesteps", type=int, default=None, help="override n_timesteps")
-    p.add_argument("--n-envs", type=int, default=None, help="override n_envs")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--run-dir", default=None, help="run directory (default LOG_DIR/ALGO/ENV_k)")
-    p.add_argument("--log-dir", default="runs", help="root of run directories (default runs)")
-    p.add_argument("--conf-file", default=None, help="hyperparameter YAML (default the shipped one)")
-    p.add_argument("--checkpoint-freq", type=int, default=None,
-                   help="timesteps between checkpoints (default n_timesteps/10)")
-    p.add_argument("--vec-env", default="dummy", choices=("dummy", "subproc"))
+    from .compare import BUDGETS
+    from .conditions import MAX_PER_BIN
+    from .policies import NAMED_POLICIES
+    from .train import ALGO_NAMES
+
+    common = [common_flags()]
+    per_bin = int_in(1, MAX_PER_BIN)
+
+    p = subparsers.add_parser(
+        "train", parents=common, help="train an SB3 agent (PPO/SAC/TD3)",
+        description="Train a Stable-Baselines3 agent from the shipped rl-zoo3-style YAML "
+                    "hyperparameters (agents/hyperparams) into a resumable run directory.")
+    p.add_argument("--algo", default="ppo", choices=ALGO_NAMES,
+                   help="learning algorithm (default %(default)s)")
+    p.add_argument("--n-timesteps", type=positive_int, default=None, metavar="N",
+                   help="env steps (= walking steps) to train for (default: the YAML's "
+                        "n_timesteps)")
+    p.add_argument("--n-envs", type=positive_int, default=None, metavar="N",
+                   help="parallel envs (default: the YAML's n_envs)")
+    p.add_argument("--seed", type=training_seed, default=0,
+                   help="seed of the vector env and the agent, an integer >= 0 outside "
+                        "the held-out and tuning seed ranges (default %(default)s)")
+    p.add_argument("--run-dir", default=None, metavar="DIR",
+                   help="run directory (default RUNS/ALGO/ENV_k with the next free k)")
+    p.add_argument("--conf-file", default=None, metavar="YAML",
+                   help="hyperparameter YAML (default agents/hyperparams/ALGO.yml)")
+    p.add_argument("--checkpoint-freq", type=positive_int, default=None, metavar="N",
+                   help="env steps between checkpoints (default n_timesteps / 10)")
+    p.add_argument("--vec-env", default="dummy", choices=("dummy", "subproc"),
+                   help="vector env: all envs in this process (dummy) or one process "
+                        "each (subproc) (default %(default)s)")
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
-                   help="continue a cut-off run from its latest checkpoint")
-    p.add_argument("--no-progress", action="store_true")
+                   help="continue a cut-off run from its latest checkpoint (default: "
+                        "start a new run)")
     p.set_defaults(func=_guard(_train))
 
-    p = subparsers.add_parser("tune-heights", help="hand-tuned baseline: search fixed toe "
-                                                   "and arch heights on the tuning set")
-    _env_arg(p)
-    p.add_argument("--out", default=None, help="JSON file (default RUNS/tune/ENV/heights.json)")
-    p.add_argument("--runs-root", default="runs")
-    p.add_argument("--n-coarse", type=int, default=9)
-    p.add_argument("--n-fine", type=int, default=5)
-    p.add_argument("--n-per-bin", type=int, default=8, help="tuning episodes per slope bin")
-    p.add_argument("--no-progress", action="store_true")
+    p = subparsers.add_parser(
+        "tune-heights", parents=common, help="hand-tuned baseline: search fixed toe "
+                                             "and arch heights",
+        description="Search fixed toe and arch heights on the tuning set as a person "
+                    "would (a coarse grid, then a finer one around the best), over all "
+                    "slopes and per slope bin.")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="JSON file (default RUNS/tune/ENV/heights.json)")
+    p.add_argument("--n-coarse", type=positive_int, default=9, metavar="N",
+                   help="toe heights on the coarse grid, an integer >= 1 (the arch gets "
+                        "N - 3, at least 2) (default %(default)s)")
+    p.add_argument("--n-fine", type=positive_int, default=5, metavar="N",
+                   help="heights per pin on the fine grid around the best, an integer "
+                        ">= 1 (default %(default)s)")
+    p.add_argument("--n-per-bin", type=per_bin, default=8, metavar="N",
+                   help=f"tuning episodes per slope bin, 1 to {MAX_PER_BIN} "
+                        "(default %(default)s)")
     p.set_defaults(func=_guard(_tune))
 
-    p = subparsers.add_parser("evaluate", help="evaluate policies on the held-out set")
-    _env_arg(p)
-    p.add_argument("--policy", action="append", required=True,
-                   help="none, paper, hand-tuned, hand-tuned-per-slope, a heights JSON "
-                        "(FILE[:per-slope]) or a run dir; repeatable")
-    p.add_argument("--n-per-bin", type=int, default=20, help="held-out episodes per slope bin")
-    p.add_argument("--out", default=None, help="output dir (default RUNS/eval/ENV)")
-    p.add_argument("--runs-root", default="runs")
-    p.add_argument("--no-progress", action="store_true")
+    names = ", ".join(NAMED_POLICIES)
+    p = subparsers.add_parser(
+        "evaluate", parents=common, help="evaluate policies on the held-out set",
+        description="Run policies on the held-out evaluation set and write per-episode "
+                    "and per-slope-bin statistics (mean steps with bootstrap CIs).")
+    p.add_argument("--policy", action="append", required=True, metavar="SPEC",
+                   help=f"a policy: {names}; a tune-heights JSON file (FILE or "
+                        "FILE:per-slope); or an SB3 run dir; repeatable (required)")
+    p.add_argument("--n-per-bin", type=per_bin, default=20, metavar="N",
+                   help=f"held-out episodes per slope bin, 1 to {MAX_PER_BIN} "
+                        "(default %(default)s)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder (default RUNS/eval/ENV)")
+    _json_flag(p)
     p.set_defaults(func=_guard(_evaluate))
 
-    p = subparsers.add_parser("compare", help="tune, train, evaluate every policy, report")
-    from .conditions import DEFAULT_ENV
-    _env_arg(p, default=DEFAULT_ENV)
-    p.add_argument("--budget", default="quick", help="tiny, quick (default) or long")
-    p.add_argument("--algos", default="ppo", help="comma-separated, e.g. ppo,sac,td3")
-    p.add_argument("--out", default=None, help="report dir (default docs/compare/ENV-BUDGET)")
-    p.add_argument("--runs-root", default=None, help="run dirs (default runs/compare/<OUT name>)")
+    p = subparsers.add_parser(
+        "compare", parents=common, help="tune, train, evaluate every policy, report",
+        description="The main job: tune fixed heights, train the agents, evaluate every "
+                    "policy on the same held-out episodes, write a report folder, and "
+                    "print the table and who won.")
+    p.add_argument("--budget", default="quick", choices=tuple(BUDGETS),
+                   help="tiny (seconds, for tests), quick (a few minutes) or long "
+                        "(default %(default)s)")
+    p.add_argument("--algos", type=comma_list(ALGO_NAMES), default="ppo", metavar="LIST",
+                   help=f"comma-separated algos to train, from {','.join(ALGO_NAMES)} "
+                        "(default ppo)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="report folder (default RUNS/compare/ENV-BUDGET/report; the "
+                        "committed reports use --out docs/compare/ENV-BUDGET)")
     p.add_argument("--fresh", action="store_true",
-                   help="retrain even when a complete run of the same budget is in the run dir "
-                        "(default: reuse it, and resume a cut-off one)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--no-progress", action="store_true")
+                   help="retrain even when a complete run of the same budget is in "
+                        "RUNS/compare/ENV-BUDGET (default: reuse it, and resume a "
+                        "cut-off one)")
+    p.add_argument("--seed", type=training_seed, default=0,
+                   help="training seed, an integer >= 0 outside the held-out and tuning "
+                        "seed ranges (default %(default)s)")
+    _json_flag(p)
     p.set_defaults(func=_guard(_compare))

@@ -1,27 +1,51 @@
 """``toe-walker compare``: tune fixed heights, train agents, evaluate all on the held-out set,
-write a report folder (Markdown table, plots, JSON/CSV).
+write a report folder (Markdown table, plots, JSON/CSV) and say who won.
 
-Budgets (``--budget``): ``quick`` (default; PPO 150k steps, 20 held-out episodes per slope
-bin; about 3 minutes on 2 cores) and ``long`` (PPO 600k, SAC/TD3 100k when asked, 40 per bin).
+Four stages, each callable alone; they hand over through files in the report folder
+``out`` and the training runs under ``runs_root``:
+
+1. :func:`tune` -- fixed heights searched on the tuning set -> ``out/hand_tuned_heights.json``;
+2. :func:`train_agents` -- SB3 runs -> ``RUNS/compare/ENV-BUDGET/<algo>_seed<S>/``
+   (a complete run of the same budget is reused, a cut-off one resumed);
+3. :func:`evaluate_all` -- every policy on the held-out set -> ``out/summary.json``,
+   ``summary.csv``, ``episodes.csv``, ``example_trajectories.json``;
+4. :func:`report` -- ``out/README.md`` and the plots from those files, and the verdict.
+
+:func:`compare` runs the four in order. By default everything goes under ``runs/``
+(ignored by git): the report to ``runs/compare/ENV-BUDGET/report``. The committed reports
+in ``docs/compare/`` are written with an explicit ``--out``.
+
+Budgets (``--budget``): ``tiny`` (seconds; for tests and CI, says nothing about the
+policies), ``quick`` (default; PPO 150k steps, 20 held-out episodes per slope bin; about
+3 minutes on 2 cores) and ``long`` (PPO 600k, SAC/TD3 100k when asked, 40 per bin).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import shutil
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .conditions import DEFAULT_ENV, evaluation_set
-from .evaluate import make_env, rollout, run_policy, write_results, format_table
-from .policies import (FixedHeights, SB3Policy, SlopeScheduledHeights, env_kwargs_for,
-                       load_heights_json, no_toe_policy, paper_policy)
-from .train import command_line, train, versions
+from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
+from .evaluate import format_table, make_env, rollout, run_policy, write_results
 from .hand_tuning import summary_line, tune_heights
+from .jsonfiles import write_json
+from .policies import (
+    PolicyError,
+    SB3Policy,
+    format_height,
+    load_heights_json,
+    load_policy,
+)
+from .train import command_line, train, versions
 
 BUDGETS = {
+    # tiny: seconds, for tests and CI; too small to tell the policies apart
     "tiny": {"timesteps": {"ppo": 2048, "sac": 600, "td3": 600}, "eval_per_bin": 2,
              "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2},
     # quick: the README's main job, about 3 minutes on 2 cores (PPO ~1,000 env steps/s)
@@ -31,86 +55,77 @@ BUDGETS = {
              "tune_per_bin": 16, "n_coarse": 13, "n_fine": 7},
 }
 
+TUNED_FILE = "hand_tuned_heights.json"
+EXAMPLE_FILE = "example_trajectories.json"
+#: Policy kinds (``as_dict()["kind"]``) that stand for fixed heights, and for trained agents.
+FIXED_KINDS = ("fixed", "slope_schedule")
+AGENT_KINDS = ("sb3",)
 
-def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
-            out: str | Path = f"docs/compare/{DEFAULT_ENV}-quick", seed: int = 0,
-            progress: bool = True, runs_root: str | Path | None = None,
-            fresh: bool = False) -> dict:
+
+def budget_of(budget: str) -> dict:
     if budget not in BUDGETS:
         raise ValueError(f"unknown budget {budget!r}; known: {', '.join(BUDGETS)}")
-    b = BUDGETS[budget]
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    runs_root = Path(runs_root) if runs_root else Path("runs") / "compare" / out.name
-    t0 = time.time()
-    timings = {}
-    reused: list[str] = []
+    return BUDGETS[budget]
 
-    print(f"[compare] {env_id}, budget {budget}: tuning fixed heights", flush=True)
-    t = time.time()
-    tuned_path = out / "hand_tuned_heights.json"
+
+def comparison_root(env_id: str, budget: str, runs_root: str | Path = "runs") -> Path:
+    """``RUNS/compare/ENV-BUDGET``: the training runs of this comparison."""
+    return Path(runs_root) / "compare" / f"{env_id}-{budget}"
+
+
+def default_out(env_id: str, budget: str, runs_root: str | Path = "runs") -> Path:
+    """The report folder when none is given: ``RUNS/compare/ENV-BUDGET/report``."""
+    return comparison_root(env_id, budget, runs_root) / "report"
+
+
+def _say(msg: str) -> None:
+    print(f"[compare] {msg}", flush=True)
+
+
+# --------------------------------------------------------------------------------------
+# Stage 1: tune.
+
+def tune(env_id: str, budget: str, out: str | Path, progress: bool = True) -> dict:
+    """Hand-tune fixed heights on the tuning set; writes and returns ``out/TUNED_FILE``."""
+    b = budget_of(budget)
+    _say(f"{env_id}, budget {budget}: tuning fixed heights")
     doc = tune_heights(env_id, n_coarse=b["n_coarse"], n_fine=b["n_fine"],
-                       n_per_bin=b["tune_per_bin"], progress=progress, out=tuned_path)
-    timings["tune"] = time.time() - t
-    print("[compare] " + summary_line(doc), flush=True)
+                       n_per_bin=b["tune_per_bin"], progress=progress,
+                       out=Path(out) / TUNED_FILE)
+    _say(summary_line(doc))
+    return doc
 
-    policies = [no_toe_policy(), paper_policy(), load_heights_json(tuned_path),
-                load_heights_json(tuned_path, per_slope=True)]
-    run_dirs = {}
+
+# --------------------------------------------------------------------------------------
+# Stage 2: train.
+
+@dataclass
+class TrainedRun:
+    """One agent's training run: where it is, how far it got, whether it was reused."""
+
+    algo: str
+    run_dir: Path
+    num_timesteps: int
+    seconds: float
+    reused: bool
+
+
+def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path = "runs",
+                 seed: int = 0, progress: bool = True, fresh: bool = False
+                 ) -> dict[str, TrainedRun]:
+    """Train each of ``algos`` for the budget's timesteps into
+    ``comparison_root(...)/<algo>_seed<seed>`` (reusing or resuming what is there unless
+    ``fresh``)."""
+    b = budget_of(budget)
+    root = comparison_root(env_id, budget, runs_root)
+    runs = {}
     for algo in algos:
         t = time.time()
-        n = b["timesteps"][algo]
-        rd = runs_root / f"{algo}_seed{seed}"
-        res, was_reused = _train_or_reuse(env_id, algo, rd, n, seed, progress, fresh)
-        timings[f"train_{algo}"] = time.time() - t
-        if was_reused:
-            reused.append(algo)
-        run_dirs[algo] = str(rd)
-        policies.append(SB3Policy(rd, name=f"{algo.upper()} ({res.num_timesteps} steps)"))
-
-    cset = evaluation_set(env_id, n_per_bin=b["eval_per_bin"])
-    lqr = _lqr_policy(env_id, cset)
-    if lqr is not None:
-        policies.insert(4, lqr)
-    print(f"[compare] evaluating {len(policies)} policies on {len(cset)} held-out episodes",
-          flush=True)
-    t = time.time()
-    episodes = []
-    env = make_env(env_id, cset.env_kwargs)
-    for p in policies:
-        episodes += run_policy(env_id, p, cset, progress=progress, env=env)
-    timings["evaluate"] = time.time() - t
-    meta = [getattr(p, "as_dict", lambda: {"name": p.name})() for p in policies]
-    doc_eval = write_results(out, episodes, cset, meta,
-                             extra={"budget": budget, "algos": list(algos),
-                                    "run_dirs": run_dirs, "versions": versions()})
-    rows = doc_eval["summary"]
-
-    # Example trajectories: best agent and best fixed heights, on the same condition.
-    overall = {r["policy"]: r for r in rows if r["condition"] == "all"}
-    fixed_names = [p.name for p in policies if isinstance(p, (FixedHeights, SlopeScheduledHeights))]
-    agent_names = [p.name for p in policies if isinstance(p, SB3Policy)]
-    best_fixed = max(fixed_names, key=lambda n: overall[n]["mean_steps"])
-    best_agent = max(agent_names, key=lambda n: overall[n]["mean_steps"]) if agent_names else None
-    by_name = {p.name: p for p in policies}
-    mid = [c for c in cset.conditions if c.bin == len(cset.bins) // 2]
-    example = mid[0]
-    trajs = {}
-    env.close()
-    for name in [best_fixed] + ([best_agent] if best_agent else []):
-        pol = by_name[name]
-        ex_env = make_env(env_id, {**cset.env_kwargs, **env_kwargs_for(pol, env_id)})
-        trajs[name] = rollout(ex_env, pol, example, record=True).trajectory
-        ex_env.close()
-    (out / "example_trajectories.json").write_text(json.dumps(
-        {"condition": {"slope": example.slope, "seed": example.seed}, "trajectories": trajs},
-        indent=1, default=str) + "\n")
-    _plots(out, rows, cset, trajs, example)
-    timings["total"] = time.time() - t0
-    _report(out, env_id, budget, algos, rows, doc, best_fixed, best_agent, timings, cset,
-            reused)
-    print(f"[compare] report in {out} ({timings['total']:.0f} s)", flush=True)
-    return {"rows": rows, "timings": timings, "best_fixed": best_fixed, "best_agent": best_agent}
+        rd = root / f"{algo}_seed{seed}"
+        res, reused = _train_or_reuse(env_id, algo, rd, b["timesteps"][algo], seed, progress,
+                                      fresh)
+        runs[algo] = TrainedRun(algo, rd, int(res.num_timesteps), time.time() - t, reused)
+    return runs
 
 
 def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool):
@@ -119,7 +134,13 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
     comparison that was interrupted loses no training. Returns (result, reused)."""
     from toe_env import __version__
 
-    from .train import RunDirError, TrainResult, load_hyperparams, read_run_config, resume
+    from .train import (
+        RunDirError,
+        TrainResult,
+        load_hyperparams,
+        read_run_config,
+        resume,
+    )
 
     if not fresh and (rd / "config.yml").exists():
         try:
@@ -134,21 +155,78 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         state = rd / "state.json"
         done = json.loads(state.read_text()) if state.exists() else {}
         if same and done.get("complete") and (rd / "model.zip").exists():
-            print(f"[compare] reusing the complete {algo.upper()} run in {rd} "
-                  f"({done.get('num_timesteps')} steps; --fresh retrains)", flush=True)
+            _say(f"reusing the complete {algo.upper()} run in {rd} "
+                 f"({done.get('num_timesteps')} steps; --fresh retrains)")
             return TrainResult(rd, int(done.get("num_timesteps", n)), 0.0), True
         if same:
-            print(f"[compare] resuming the cut-off {algo.upper()} run in {rd}", flush=True)
+            _say(f"resuming the cut-off {algo.upper()} run in {rd}")
             return resume(rd, progress=progress), False
     if (rd / "config.yml").exists():
-        import shutil
-
         shutil.rmtree(rd)
-    print(f"[compare] training {algo.upper()} for {n} timesteps", flush=True)
+    _say(f"training {algo.upper()} for {n} timesteps")
     return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress), False
 
 
-def _lqr_policy(env_id: str, cset):
+# --------------------------------------------------------------------------------------
+# Stage 3: evaluate.
+
+def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path], cset: ConditionSet):
+    """The compared policies, in report order: no toe, the paper's toe, the hand-tuned
+    heights of ``out`` (global, per slope), the LQR controller when it can be built on
+    this env, then one SB3 agent per run dir."""
+    tuned = Path(out) / TUNED_FILE
+    policies = [load_policy("none", env_id), load_policy("paper", env_id),
+                load_heights_json(tuned), load_heights_json(tuned, per_slope=True)]
+    lqr = _lqr_policy(env_id, cset)
+    if lqr is not None:
+        policies.append(lqr)
+    for algo, rd in run_dirs.items():
+        pol = SB3Policy(rd)
+        pol.name = f"{algo.upper()} ({pol.model.num_timesteps} steps)"
+        policies.append(pol)
+    return policies
+
+
+def evaluate_all(env_id: str, budget: str, out: str | Path,
+                 run_dirs: dict[str, str | Path] | None = None, progress: bool = True) -> dict:
+    """Every policy of :func:`lineup` on the budget's held-out set, plus example
+    trajectories of the best fixed heights and the best agent; writes the files of
+    :func:`agents.evaluate.write_results` and ``EXAMPLE_FILE`` in ``out``; returns the
+    summary document."""
+    b = budget_of(budget)
+    out = Path(out)
+    run_dirs = {a: Path(rd) for a, rd in (run_dirs or {}).items()}
+    cset = evaluation_set(env_id, n_per_bin=b["eval_per_bin"])
+    policies = lineup(env_id, out, run_dirs, cset)
+    _say(f"evaluating {len(policies)} policies on {len(cset)} held-out episodes")
+    env = make_env(env_id, cset.env_kwargs)
+    try:
+        episodes = [e for p in policies
+                    for e in run_policy(env_id, p, cset, progress=progress, env=env)]
+    finally:
+        env.close()
+    meta = [p.as_dict() for p in policies]
+    doc = write_results(out, episodes, cset, meta,
+                        extra={"budget": budget, "algos": list(run_dirs),
+                               "run_dirs": {a: str(rd) for a, rd in run_dirs.items()},
+                               "versions": versions()})
+    best_fixed, best_agent = best_policies(doc["summary"], meta)
+    by_name = {p.name: p for p in policies}
+    example = next(c for c in cset.conditions if c.bin == len(cset.bins) // 2)
+    trajs = {}
+    for name in [best_fixed] + ([best_agent] if best_agent else []):
+        pol = by_name[name]
+        ex_env = make_env(env_id, {**cset.env_kwargs, **pol.env_kwargs(env_id)})
+        try:
+            trajs[name] = rollout(ex_env, pol, example, record=True).trajectory
+        finally:
+            ex_env.close()
+    write_json(out / EXAMPLE_FILE, {"condition": {"slope": example.slope, "seed": example.seed},
+                                    "trajectories": trajs}, indent=1)
+    return doc
+
+
+def _lqr_policy(env_id: str, cset: ConditionSet):
     """The model-based LQR controller when it can be built on this env (it needs a
     periodic gait to linearise about: the planar env has them; the registered 3D envs,
     with k = 0.5 m, do not), else None with the reason printed."""
@@ -156,23 +234,98 @@ def _lqr_policy(env_id: str, cset):
 
     if env_id not in toe_env.ANALYTIC_ENV_IDS:
         return None
-    from .lqr import LQRPolicy
-    from .policies import PolicyError
-
-    pol = LQRPolicy()
+    pol = load_policy("lqr", env_id)
     env = make_env(env_id, cset.env_kwargs)
     try:
         env.reset(seed=0, options=cset.conditions[0].options_for(env_id))
         pol.reset(env)
     except PolicyError as exc:
-        print(f"[compare] no LQR controller on {env_id}: {exc}", flush=True)
+        _say(f"no LQR controller on {env_id}: {exc}")
         return None
     finally:
         env.close()
     return pol
 
 
-def _plots(out: Path, rows, cset, trajs, example) -> None:
+def _overall(rows) -> dict[str, dict]:
+    return {r["policy"]: r for r in rows if r["condition"] == "all"}
+
+
+def _mean(r: dict) -> float:
+    v = r["mean_steps"]
+    return -math.inf if v is None or not math.isfinite(v) else float(v)
+
+
+def best_policies(rows, policies_meta) -> tuple[str, str | None]:
+    """(best fixed heights, best agent or None) by mean steps over all slopes; ties go to
+    the one listed first."""
+    overall = _overall(rows)
+    fixed = [m["name"] for m in policies_meta if m["kind"] in FIXED_KINDS]
+    agents = [m["name"] for m in policies_meta if m["kind"] in AGENT_KINDS]
+    best_fixed = max(fixed, key=lambda n: _mean(overall[n]))
+    best_agent = max(agents, key=lambda n: _mean(overall[n])) if agents else None
+    return best_fixed, best_agent
+
+
+def verdict(rows, policies_meta) -> str:
+    """Who won, in one paragraph: the best agent against the best fixed heights, and
+    whether the goal (agents at least twice the best fixed heights, CIs apart) is met."""
+    overall = _overall(rows)
+    best_fixed, best_agent = best_policies(rows, policies_meta)
+    f = overall[best_fixed]
+    fixed_text = (f"best fixed heights {best_fixed}: {_num(f['mean_steps'])} steps "
+                  f"[{_num(f['ci_low'])}, {_num(f['ci_high'])}]")
+    if best_agent is None:
+        return f"No agent was trained; {fixed_text}."
+    a = overall[best_agent]
+    ratio = a["mean_steps"] / f["mean_steps"] if f["mean_steps"] > 0 else math.inf
+    apart = a["ci_low"] > f["ci_high"] or a["ci_high"] < f["ci_low"]
+    met = ratio >= 2 and a["ci_low"] > f["ci_high"]
+    return (f"Best agent {best_agent}: {_num(a['mean_steps'])} steps "
+            f"[{_num(a['ci_low'])}, {_num(a['ci_high'])}]; {fixed_text}. "
+            f"Ratio {ratio:.2f}; CIs {'do not overlap' if apart else 'overlap'}. "
+            f"Goal (agent at least twice the best fixed heights, CIs apart) "
+            f"{'met' if met else 'NOT met'}.")
+
+
+def _num(x, fmt: str = ".1f") -> str:
+    return "n/a" if x is None or not math.isfinite(x) else format(x, fmt)
+
+
+# --------------------------------------------------------------------------------------
+# Stage 4: report.
+
+@dataclass
+class Report:
+    """What :func:`report` wrote, and what the terminal shows at the end."""
+
+    out: Path
+    table: str
+    verdict: str
+
+
+def report(out: str | Path, timings: dict | None = None, reused=()) -> Report:
+    """Write ``out/README.md``, ``steps_vs_slope.png`` and ``example_trajectories.png`` from
+    the files of :func:`tune` and :func:`evaluate_all` in ``out``. ``timings`` [s] per
+    stage and the algos whose run was ``reused`` go into its "Time" section."""
+    out = Path(out)
+    doc = json.loads((out / "summary.json").read_text())
+    tuned = json.loads((out / TUNED_FILE).read_text())
+    example = json.loads((out / EXAMPLE_FILE).read_text())
+    cset = ConditionSet.from_dict(doc["condition_set"])
+    rows, meta = doc["summary"], doc["policies"]
+    text = verdict(rows, meta)
+    _plot_steps(out, rows, cset)
+    _plot_example(out, example)
+    _write_readme(out, doc, tuned, cset, text, timings or {}, reused)
+    return Report(out, format_table(rows, "all"), text)
+
+
+def _floats(values) -> np.ndarray:
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
+def _plot_steps(out: Path, rows, cset: ConditionSet) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -180,13 +333,13 @@ def _plots(out: Path, rows, cset, trajs, example) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     names = list(dict.fromkeys(r["policy"] for r in rows))
+    dodge = 0.004 * math.degrees(cset.bin_edges[-1] - cset.bin_edges[0])
     for i, n in enumerate(names):
         rs = [r for r in rows if r["policy"] == n and r["condition"] != "all"]
-        x = np.array([r["slope_deg"] for r in rs]) + (i - len(names) / 2) * 0.004 * \
-            (math.degrees(cset.bin_edges[-1] - cset.bin_edges[0]))
-        y = np.array([r["mean_steps"] for r in rs])
-        err = np.array([[r["mean_steps"] - r["ci_low"] for r in rs],
-                        [r["ci_high"] - r["mean_steps"] for r in rs]])
+        x = _floats(r["slope_deg"] for r in rs) + (i - len(names) / 2) * dodge
+        y = _floats(r["mean_steps"] for r in rs)
+        err = np.array([y - _floats(r["ci_low"] for r in rs),
+                        _floats(r["ci_high"] for r in rs) - y])
         ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=n)
     ax.set_xlabel("slope [deg]")
     ax.set_ylabel("steps walked (mean, 95 % bootstrap CI)")
@@ -197,22 +350,30 @@ def _plots(out: Path, rows, cset, trajs, example) -> None:
     fig.savefig(out / "steps_vs_slope.png", dpi=120)
     plt.close(fig)
 
+
+def _plot_example(out: Path, example: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
-    for name, tr in trajs.items():
+    for name, tr in example["trajectories"].items():
         steps = [s["step"] for s in tr]
-        toe = [np.nan if s.get("toe_height") is None else 1000 * s["toe_height"] for s in tr]
+        toe = 1000 * _floats(s.get("toe_height") for s in tr)
         axes[0].plot(steps, toe, marker=".", label=name)
-        arch = [np.nan if s.get("arch_height") is None else 1000 * s["arch_height"] for s in tr]
-        if not all(np.isnan(arch)):
+        arch = 1000 * _floats(s.get("arch_height") for s in tr)
+        if not np.isnan(arch).all():
             axes[0].plot(steps, arch, ls="--", marker=".", label=f"{name}: arch")
-        axes[1].plot(steps, [s.get("step_length", np.nan) for s in tr], marker=".", label=name)
-        axes[2].plot(steps, [s.get("obs", [np.nan])[0] for s in tr], marker=".", label=name)
+        axes[1].plot(steps, _floats(s.get("step_length") for s in tr), marker=".", label=name)
+        axes[2].plot(steps, _floats(s["obs"][0] for s in tr), marker=".", label=name)
     axes[0].set_ylabel("height on stance foot [mm]")
     axes[1].set_ylabel("step length [m]")
     axes[2].set_ylabel("theta after strike [rad]")
     axes[2].set_xlabel("step")
     axes[0].legend(fontsize=7)
-    axes[0].set_title(f"example: slope {math.degrees(example.slope):.3f} deg, seed {example.seed}")
+    c = example["condition"]
+    axes[0].set_title(f"example: slope {math.degrees(c['slope']):.3f} deg, seed {c['seed']}")
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
@@ -220,42 +381,64 @@ def _plots(out: Path, rows, cset, trajs, example) -> None:
     plt.close(fig)
 
 
-def _report(out, env_id, budget, algos, rows, tuned, best_fixed, best_agent, timings, cset,
-            reused=()):
-    overall = {r["policy"]: r for r in rows if r["condition"] == "all"}
-    lines = [f"# Agents against hand-tuned heights: {env_id} ({budget} budget)", "",
-             "Made by:", "", "```", command_line(), "```", "",
-             f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes, "
-             f"seeds from 1_000_000, env kwargs {cset.env_kwargs}); see agents/conditions.py. "
-             "Steps walked = completed heel strikes; limit 100.", "",
+def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
+                  timings: dict, reused) -> None:
+    rows = doc["summary"]
+    kwargs = ", ".join(f"{k}={v}" for k, v in cset.env_kwargs.items()) or "none"
+    lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget)",
+             "", "Made by:", "", "```", command_line(), "```", "",
+             (f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes, "
+              f"seeds from 1_000_000, env kwargs {kwargs}); see agents/conditions.py. "
+              "Steps walked = completed heel strikes; limit 100."), "",
              "## All slopes", "", format_table(rows, "all"), "## Per slope bin", ""]
     for b in cset.bins:
         lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
-    lines += ["## Hand-tuned heights", "", summary_line(tuned), "",
-              "Per slope bin: " + "; ".join(
-                  f"bin {p['bin']}: toe {1000 * p['toe']:.2f} mm"
-                  + ("" if p["arch"] is None else f", arch {1000 * p['arch']:.2f} mm")
-                  for p in tuned["per_slope"]), ""]
-    if best_agent:
-        a, f = overall[best_agent], overall[best_fixed]
-        ratio = a["mean_steps"] / f["mean_steps"] if f["mean_steps"] > 0 else float("inf")
-        sep = a["ci_low"] > f["ci_high"] or a["ci_high"] < f["ci_low"]
-        lines += ["## Goal: agents at least twice the best fixed heights", "",
-                  f"Best agent {best_agent}: {a['mean_steps']:.1f} steps "
-                  f"[{a['ci_low']:.1f}, {a['ci_high']:.1f}]; best fixed {best_fixed}: "
-                  f"{f['mean_steps']:.1f} [{f['ci_low']:.1f}, {f['ci_high']:.1f}]. "
-                  f"Ratio {ratio:.2f}; CIs {'do not overlap' if sep else 'overlap'}. "
-                  f"Goal {'met' if ratio >= 2 and sep and a['ci_low'] > f['ci_high'] else 'NOT met'}.", ""]
-    nt = overall.get("no toe")
+    per_bin = "; ".join(f"bin {p['bin']}: toe {format_height(p['toe'])}"
+                        + ("" if p["arch"] is None else f", arch {format_height(p['arch'])}")
+                        for p in tuned["per_slope"])
+    lines += ["## Hand-tuned heights", "", summary_line(tuned), "", f"Per slope bin: {per_bin}",
+              "", "## Verdict", "", verdict_text, ""]
+    nt = _overall(rows).get("no toe")
     if nt is not None:
-        lines += ["Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "
-                  "'arch')`), the first stance included; toe contacts in its episodes: "
-                  f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']}. Every other "
-                  "policy starts from the same state with the env's default first-stance "
-                  "heights; the policies differ from the first heel strike on.", ""]
-    lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
-              + "".join(f" ({a.upper()}: a complete run of this budget in the run dir was "
-                        "reused, its training time is not included)" for a in reused), "",
-              "Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
-              "hand_tuned_heights.json, steps_vs_slope.png, example_trajectories.png/json.", ""]
+        lines += [("Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "
+                   "'arch')`), the first stance included; toe contacts in its episodes: "
+                   f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']}. Every other "
+                   "policy starts from the same state with the env's default first-stance "
+                   "heights; the policies differ from the first heel strike on."), ""]
+    if timings:
+        lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
+                  + "".join(f" ({a.upper()}: a complete run of this budget in the run dir was "
+                            "reused, its training time is not included)" for a in reused), ""]
+    lines += [("Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
+               f"{TUNED_FILE}, steps_vs_slope.png, example_trajectories.png/json."), ""]
     (out / "README.md").write_text("\n".join(lines))
+
+
+# --------------------------------------------------------------------------------------
+
+def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
+            out: str | Path | None = None, seed: int = 0, progress: bool = True,
+            runs_root: str | Path = "runs", fresh: bool = False) -> dict:
+    """The four stages in order; ``out`` defaults to :func:`default_out`. Returns the
+    summary rows, the timings [s], the best fixed heights and agent, and the report."""
+    budget_of(budget)
+    out = Path(out) if out is not None else default_out(env_id, budget, runs_root)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    timings: dict[str, float] = {}
+
+    t = time.time()
+    tune(env_id, budget, out, progress)
+    timings["tune"] = time.time() - t
+    runs = train_agents(env_id, budget, algos, runs_root, seed, progress, fresh)
+    timings.update({f"train_{a}": r.seconds for a, r in runs.items()})
+    t = time.time()
+    doc = evaluate_all(env_id, budget, out, {a: r.run_dir for a, r in runs.items()}, progress)
+    timings["evaluate"] = time.time() - t
+    timings["total"] = time.time() - t0
+    rep = report(out, timings, reused=[a for a, r in runs.items() if r.reused])
+    best_fixed, best_agent = best_policies(doc["summary"], doc["policies"])
+    _say(f"report in {out} ({timings['total']:.0f} s)")
+    return {"rows": doc["summary"], "timings": timings, "best_fixed": best_fixed,
+            "best_agent": best_agent, "verdict": rep.verdict, "table": rep.table,
+            "out": str(out)}

@@ -42,6 +42,10 @@ SEED_RANGE = 100_000
 N_SLOPE_BINS = 5
 """Number of slope bins of the evaluation and tuning sets."""
 
+MAX_PER_BIN = 1000
+"""Most episodes per slope bin: seeds are ``base + 1000 * bin + i``, so more would run
+into the next bin's seeds."""
+
 #: Disturbances of the held-out and tuning sets (env constructor kwargs) per env id; only
 #: the kwargs the env accepts are used (:func:`supported_kwargs`). Sizes were picked so that
 #: the best fixed heights walk a part, not all, of the 100-step limit (planar) -- see
@@ -109,6 +113,12 @@ class ConditionSet:
                 "bin_edges": list(self.bin_edges),
                 "conditions": [asdict(c) for c in self.conditions]}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> ConditionSet:
+        """The set :meth:`as_dict` wrote (e.g. the ``condition_set`` of a summary.json)."""
+        return cls(d["name"], d["env_id"], tuple(Condition(**c) for c in d["conditions"]),
+                   dict(d.get("env_kwargs", {})), tuple(float(e) for e in d["bin_edges"]))
+
 
 def slope_range(env_id: str) -> tuple[float, float]:
     """The env's own default slope range [rad] (``env.unwrapped.slope_range``)."""
@@ -164,15 +174,23 @@ def supported_kwargs(env_id: str, wanted: dict) -> dict:
     return {k: v for k, v in wanted.items() if k in params}
 
 
-def _check_env_id(env_id: str) -> None:
-    import gymnasium as gym
+def _check_per_bin(n_per_bin: int) -> None:
+    if not (1 <= n_per_bin <= MAX_PER_BIN):
+        raise ValueError(f"n_per_bin must lie in [1, {MAX_PER_BIN}], got {n_per_bin}")
+
+
+def check_env_id(env_id: str) -> None:
+    """The one check of an env id for the agents layer: a :class:`ValueError` naming the
+    known ids (and the nearest one) unless ``env_id`` is a registered toe_env id."""
+    import difflib
 
     import toe_env
 
     if env_id not in toe_env.ENV_IDS:
-        known = ", ".join(toe_env.ENV_IDS)
-        raise ValueError(f"unknown env id {env_id!r}; known ids: {known}")
-    gym.spec(env_id)
+        near = difflib.get_close_matches(str(env_id), toe_env.ENV_IDS, n=1)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        raise ValueError(f"unknown env id {env_id!r}{hint}; known ids: "
+                         f"{', '.join(toe_env.ENV_IDS)}")
 
 
 def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS) -> ConditionSet:
@@ -181,9 +199,8 @@ def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS)
     Seeds are ``EVAL_SEED_BASE + bin * 1000 + i`` so that a larger ``n_per_bin`` extends
     each bin without changing the episodes already in it.
     """
-    _check_env_id(env_id)
-    if not (1 <= n_per_bin <= 1000):
-        raise ValueError(f"n_per_bin must lie in [1, 1000], got {n_per_bin}")
+    check_env_id(env_id)
+    _check_per_bin(n_per_bin)
     edges = bin_edges(env_id, n_bins)
     conds = tuple(Condition(slope=float(0.5 * (edges[b] + edges[b + 1])),
                             seed=EVAL_SEED_BASE + b * 1000 + i, bin=b)
@@ -195,9 +212,8 @@ def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS)
 def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int = N_SLOPE_BINS) -> ConditionSet:
     """The hand-tuning set: half the seeds a quarter bin below each centre, half above;
     seeds from TUNE_SEED_BASE; same disturbance sizes as the held-out set."""
-    _check_env_id(env_id)
-    if not (1 <= n_per_bin <= 1000):
-        raise ValueError(f"n_per_bin must lie in [1, 1000], got {n_per_bin}")
+    check_env_id(env_id)
+    _check_per_bin(n_per_bin)
     edges = bin_edges(env_id, n_bins)
     width = edges[1] - edges[0]
     conds = []

@@ -15,18 +15,16 @@ counts of each ending.
 from __future__ import annotations
 
 import csv
-import json
 import math
+import sys
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
-from toe_env.jsonio import numpy_default
-
-from .conditions import Condition, ConditionSet
-from .policies import env_kwargs_for
+from .conditions import Condition, ConditionSet, check_env_id
+from .jsonfiles import write_json
 
 BOOTSTRAP_SEED = 12345
 N_BOOTSTRAP = 2000
@@ -57,13 +55,35 @@ class Episode:
 
 
 def make_env(env_id: str, env_kwargs: dict | None = None):
+    """``gym.make(env_id, **env_kwargs)`` after the agents' env-id check; the first time
+    in a process, says so when numba has yet to compile the walker (a one-off wait)."""
     import gymnasium as gym
 
+    check_env_id(env_id)
+    _announce_first_compile(env_id)
+    return gym.make(env_id, **(env_kwargs or {}))
+
+
+_announced = False
+
+
+def _announce_first_compile(env_id: str) -> None:
+    """On a first run the analytic walker's physics is compiled by numba (about 20 s to
+    2 min on 2 cores) before the first step; say so on stderr instead of waiting in
+    silence. The sign of a compiled cache is numba's index file of the step function
+    (``integrator.walk_step-*.nbi``) beside the package's sources."""
+    global _announced
     import toe_env
 
-    if env_id not in toe_env.ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; known ids: {', '.join(toe_env.ENV_IDS)}")
-    return gym.make(env_id, **(env_kwargs or {}))
+    if _announced or env_id not in toe_env.ANALYTIC_ENV_IDS:
+        return
+    from toe_env.analytic import integrator
+
+    _announced = True
+    cache = Path(integrator.__file__).parent / "__pycache__"
+    if not any(cache.glob("integrator.walk_step-*.nbi")):
+        print("first run: numba compiles the walker's physics once (up to ~2 min); later "
+              "runs load it from the cache", file=sys.stderr, flush=True)
 
 
 def _num(x, default=float("nan")) -> float:
@@ -133,7 +153,7 @@ def rollout(env, policy, condition: Condition, record: bool = False,
 def run_policy(env_id: str, policy, cset: ConditionSet, progress: bool = False,
                env=None, desc: str | None = None) -> list[Episode]:
     """Every condition of ``cset`` once, in order (deterministic for a given policy)."""
-    extra = env_kwargs_for(policy, env_id)
+    extra = policy.env_kwargs(env_id)
     own = env is None or bool(extra)
     if own:
         env = make_env(env_id, {**cset.env_kwargs, **extra})
@@ -221,20 +241,16 @@ def write_results(out_dir: str | Path, episodes: Sequence[Episode], cset: Condit
     doc = {"env_id": cset.env_id, "condition_set": cset.as_dict(), "policies": policies_meta or [],
            "bootstrap": {"n": N_BOOTSTRAP, "seed": BOOTSTRAP_SEED, "level": 0.95},
            "summary": rows, **(extra or {})}
-    (out / "summary.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
+    write_json(out / "summary.json", doc)
     return doc
 
 
-def _json_default(o):
-    """numpy values as numbers and lists; anything else as its string."""
-    try:
-        return numpy_default(o)
-    except TypeError:
-        return str(o)
-
-
 def format_table(rows: Sequence[dict], condition: str = "all") -> str:
-    """Markdown table of the rows for one condition."""
+    """Markdown table of the rows for one condition (rows as :func:`summarise` makes them
+    or as read back from summary.json, where a NaN is null: shown as n/a)."""
+    def f(x, fmt=".1f", scale=1.0):
+        return "n/a" if x is None or not math.isfinite(x) else format(scale * x, fmt)
+
     head = ("| policy | mean steps | 95 % CI | median | reach limit | speed [m/s] | "
             "energy/step [J] | endings |\n|---|---:|---|---:|---:|---:|---:|---|\n")
     body = ""
@@ -242,7 +258,8 @@ def format_table(rows: Sequence[dict], condition: str = "all") -> str:
         if r["condition"] != condition:
             continue
         ends = ", ".join(f"{k} {v}" for k, v in r["endings"].items())
-        body += (f"| {r['policy']} | {r['mean_steps']:.1f} | [{r['ci_low']:.1f}, "
-                 f"{r['ci_high']:.1f}] | {r['median_steps']:.0f} | {100 * r['share_limit']:.0f} % "
-                 f"| {r['speed']:.3f} | {r['energy_per_step']:.4f} | {ends} |\n")
+        body += (f"| {r['policy']} | {f(r['mean_steps'])} | [{f(r['ci_low'])}, "
+                 f"{f(r['ci_high'])}] | {f(r['median_steps'], '.0f')} | "
+                 f"{f(r['share_limit'], '.0f', 100)} % | {f(r['speed'], '.3f')} | "
+                 f"{f(r['energy_per_step'], '.4f')} | {ends} |\n")
     return head + body

@@ -13,20 +13,15 @@ first in grid order, i.e. the lowest toe, then the lowest arch. Output: a JSON f
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .conditions import ConditionSet, tuning_set
+from .conditions import tuning_set
 from .evaluate import make_env, rollout
-from .policies import FixedHeights, height_ranges, save_heights_json
-
-
-def _score(env, cset: ConditionSet, toe: float, arch: float | None) -> np.ndarray:
-    pol = FixedHeights(toe, arch)
-    return np.array([rollout(env, pol, c).steps for c in cset.conditions], dtype=float)
+from .jsonfiles import write_json
+from .policies import FixedHeights, format_height, height_ranges
 
 
 def _grid(lo: float, hi: float, n: int) -> np.ndarray:
@@ -45,14 +40,20 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
     scores: dict[tuple, np.ndarray] = {}
 
     def evaluate(points, desc):
-        todo = [p for p in points if p not in scores]
-        it = todo
-        if progress and todo:
-            from tqdm.auto import tqdm
+        """Steps walked on every tuning episode by each new (toe, arch) of ``points``;
+        the progress bar counts episodes (heights x tuning conditions)."""
+        from tqdm.auto import tqdm
 
-            it = tqdm(todo, desc=desc, unit="heights", leave=False)
-        for p in it:
-            scores[p] = _score(env, cset, p[0], p[1])
+        todo = [p for p in points if p not in scores]
+        with tqdm(total=len(todo) * len(cset), desc=desc, unit="ep", leave=False,
+                  disable=not (progress and todo)) as bar:
+            for toe, arch in todo:
+                pol = FixedHeights(toe, arch)
+                steps = []
+                for c in cset.conditions:
+                    steps.append(rollout(env, pol, c).steps)
+                    bar.update()
+                scores[(toe, arch)] = np.array(steps, dtype=float)
 
     def coarse_points():
         toes = _grid(*toe_r, n_coarse)
@@ -111,17 +112,13 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
                        for p, s in scores.items()],
     }
     if out is not None:
-        save_heights_json(out, doc)
+        write_json(out, doc)
     return doc
 
 
 def summary_line(doc: dict) -> str:
+    """One line on the tuned global heights and what they walked on the tuning set."""
     g = doc["global"]
-    arch = "retracted" if g["arch"] is None else f"{1000 * g['arch']:.2f} mm"
-    return (f"hand-tuned {doc['env_id']}: toe {1000 * g['toe']:.2f} mm, arch {arch}: "
-            f"{g['mean_steps']:.1f} mean steps on the tuning set "
+    return (f"hand-tuned {doc['env_id']}: toe {format_height(g['toe'])}, arch "
+            f"{format_height(g['arch'])}: {g['mean_steps']:.1f} mean steps on the tuning set "
             f"({doc['n_heights_tried']} heights, {doc['seconds']:.0f} s)")
-
-
-def load(path: str | Path) -> dict:
-    return json.loads(Path(path).read_text())

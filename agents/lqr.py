@@ -20,7 +20,6 @@ import numpy as np
 
 from .policies import PolicyError, heights_to_action
 
-
 #: Nominal toe heights [m] tried for the planar walker at each slope: the gait whose toe
 #: touches every step with the smallest largest multiplier is the one linearised about
 #: (docs/analysis.md: the most stable toe is "just within reach" and rises with slope).
@@ -80,7 +79,7 @@ class LQRPolicy:
         self._arch_obs = False
 
     def _build(self, env):
-        from toe_env.analytic import FootHeights, AnalyticWalker
+        from toe_env.analytic import AnalyticWalker, FootHeights
         from toe_env.analytic.analysis import arch_continuation, k_continuation
         from toe_env.analytic.control import ControlError, StepToStepLQR
         from toe_env.analytic.gait import GaitNotFound
@@ -131,6 +130,9 @@ class LQRPolicy:
         u = [stance[n] for n in self.controller.inputs]
         h = self.controller.act(state, u)
         return heights_to_action(self._env, h.toe, h.arch if self._arch_obs else None)
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return {}
 
     def as_dict(self) -> dict:
         d = {"kind": "lqr", "name": self.name, "toe": self.toe, "arch": self.arch,

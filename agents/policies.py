@@ -1,16 +1,22 @@
 """Policies behind one small interface, for the evaluator and the comparison.
 
-A policy is anything with ``name``, ``reset(env)`` and ``act(obs, info) -> action``
-(:class:`Policy`). ``reset`` is called after every ``env.reset`` with the (wrapped) env, so
-a policy can read what a person tuning pins would know (the slope) or the env's
-height <-> action mapping; ``act`` returns an action in the env's Box [-1, 1].
+A policy is anything that follows :class:`Policy`: ``name``, ``reset(env)``,
+``act(obs, info) -> action``, ``env_kwargs(env_id)`` and ``as_dict()``. ``reset`` is called
+after every ``env.reset`` with the (wrapped) env, so a policy can read what a person tuning
+pins would know (the slope) or the env's height <-> action mapping; ``act`` returns an
+action in the env's Box [-1, 1].
 
 - :class:`FixedHeights` -- the same toe and arch heights on every step (no toe, the
   paper's toe, the hand-tuned heights);
 - :class:`SlopeScheduledHeights` -- hand-tuned heights per slope bin;
 - :class:`SB3Policy` -- a trained Stable-Baselines3 agent from a run directory, with its
-  VecNormalize statistics applied to the observation;
-- a model-based controller (another issue) only has to follow :class:`Policy`.
+  saved VecNormalize statistics applied to the observation;
+- :class:`agents.lqr.LQRPolicy` -- the model-based step-to-step controller.
+
+Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``) are
+the entries of one registry, :data:`NAMED_POLICIES`; a new one is one
+:func:`register_policy` call. :func:`load_policy` also takes a heights JSON file or an SB3
+run directory.
 
 Heights are physical, in metres; ``None`` means retracted (never touches). The first
 stance foot carries the env's default heights for every policy (the evaluator starts all
@@ -21,15 +27,12 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
-
-PAPER = "paper"
-NONE = "none"
-HAND_TUNED = "hand-tuned"
-LQR = "lqr"
 
 
 class PolicyError(ValueError):
@@ -38,13 +41,21 @@ class PolicyError(ValueError):
 
 @runtime_checkable
 class Policy(Protocol):
+    """Every hook the evaluator and the comparison call on a policy."""
+
     name: str
 
     def reset(self, env) -> None:
-        """Called after each ``env.reset``."""
+        """Called after each ``env.reset`` with the (wrapped) env."""
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
         """Action in [-1, 1] for this heel strike."""
+
+    def env_kwargs(self, env_id: str) -> dict:
+        """Env constructor arguments this policy needs on ``env_id`` ({} for none)."""
+
+    def as_dict(self) -> dict:
+        """JSON-ready description: ``kind``, ``name`` and the policy's settings."""
 
 
 # --------------------------------------------------------------------------------------
@@ -81,13 +92,20 @@ def physical_heights(env, toe: float | None, arch: float | None) -> tuple[float,
     toe_r, arch_r = height_ranges(env)
     t = toe_r[1] if toe is None else float(toe)
     if not toe_r[0] <= t <= toe_r[1]:
-        raise PolicyError(f"toe height {t} m is outside the env's range {toe_r} m")
+        raise PolicyError(f"toe height {format_height(t)} is outside the env's range "
+                          f"{format_height(toe_r[0])} to {format_height(toe_r[1])}")
     if arch_r is None:
         return t, None
     a = arch_r[1] if arch is None else float(arch)
     if not arch_r[0] <= a <= arch_r[1]:
-        raise PolicyError(f"arch height {a} m is outside the env's range {arch_r} m")
+        raise PolicyError(f"arch height {format_height(a)} is outside the env's range "
+                          f"{format_height(arch_r[0])} to {format_height(arch_r[1])}")
     return t, a
+
+
+def format_height(h: float | None) -> str:
+    """A height [m] as people read it: millimetres to 0.01 mm, or "retracted" for None."""
+    return "retracted" if h is None else f"{h * 1000:.2f} mm"
 
 
 # --------------------------------------------------------------------------------------
@@ -102,7 +120,8 @@ class FixedHeights:
                                   f"number of metres, got {h!r}")
         self.toe = None if toe is None else float(toe)
         self.arch = None if arch is None else float(arch)
-        self.name = name or f"fixed(toe={_fmt(self.toe)}, arch={_fmt(self.arch)})"
+        self.name = name or (f"fixed(toe={format_height(self.toe)}, "
+                             f"arch={format_height(self.arch)})")
         self._action: np.ndarray | None = None
         self._env_key = None
 
@@ -126,15 +145,6 @@ class FixedHeights:
             return {}
         retracted = tuple(n for n, h in (("toe", self.toe), ("arch", self.arch)) if h is None)
         return {"retracted": retracted} if retracted else {}
-
-    def initial_heights(self, env) -> dict | None:
-        """Heights of the first stance foot (reset option), the same as every other step."""
-        import toe_env
-
-        if env.spec is None or env.spec.id not in toe_env.ANALYTIC_ENV_IDS:
-            return None
-        t, a = physical_heights(env, self.toe, self.arch)
-        return {"toe": t} if a is None else {"toe": t, "arch": a}
 
     def as_dict(self) -> dict:
         return {"kind": "fixed", "name": self.name, "toe": self.toe, "arch": self.arch}
@@ -164,9 +174,6 @@ class SlopeScheduledHeights:
     def pick(self, slope: float) -> FixedHeights:
         return self._fixed[self._index(float(slope))]
 
-    def initial_heights_for(self, env, slope: float) -> dict | None:
-        return self.pick(slope).initial_heights(env)
-
     def reset(self, env) -> None:
         u = env.unwrapped
         slope = float(getattr(u, "slope", getattr(u, "_slope", 0.0)))
@@ -178,6 +185,11 @@ class SlopeScheduledHeights:
             raise RuntimeError("call reset(env) before act()")
         return self._current.act(obs, info)
 
+    def env_kwargs(self, env_id: str) -> dict:
+        """None: every bin's heights are set by the action (a retracted pin in a bin is
+        the top of its range there, :func:`physical_heights`)."""
+        return {}
+
     def as_dict(self) -> dict:
         return {"kind": "slope_schedule", "name": self.name,
                 "bins": [{"slope_lo": lo, "slope_hi": hi, "toe": t, "arch": a}
@@ -187,80 +199,82 @@ class SlopeScheduledHeights:
 class SB3Policy:
     """A trained SB3 agent from a run directory (``model.zip`` + ``vecnormalize.pkl``).
 
-    The observation is normalised with the saved VecNormalize statistics (frozen) before
+    The observation is normalised by the run's saved :class:`VecNormalize`, loaded with
+    SB3's own ``VecNormalize.load`` and frozen (``training = False``), before
     ``model.predict(deterministic=True)``. ``checkpoint`` picks a checkpoint file instead of
     the final model (the matching VecNormalize checkpoint is used)."""
 
     def __init__(self, run_dir: str | Path, checkpoint: str | Path | None = None,
                  name: str | None = None, deterministic: bool = True):
-        from .train import ALGOS, read_run_config
+        from .train import ALGOS, latest_checkpoint, read_run_config
 
         self.run_dir = Path(run_dir)
         cfg = read_run_config(self.run_dir)
-        algo = cfg["algo"]
+        self.algo = cfg["algo"]
         self.env_id = cfg["env_id"]
-        if checkpoint is None:
-            model_path = self.run_dir / "model.zip"
-            vn_path = self.run_dir / "vecnormalize.pkl"
-            if not model_path.exists():
-                from .train import latest_checkpoint
-
-                ck = latest_checkpoint(self.run_dir)
-                if ck is None:
-                    raise PolicyError(f"run dir {self.run_dir} has neither model.zip nor a "
-                                      "checkpoint")
-                model_path, vn_path = ck["model"], ck["vecnormalize"]
-        else:
+        if checkpoint is not None:
             model_path = Path(checkpoint)
             steps = model_path.stem.split("_")[-2]
             vn_path = model_path.with_name(f"vecnormalize_{steps}_steps.pkl")
-        if not Path(model_path).exists():
+        elif (self.run_dir / "model.zip").exists():
+            model_path, vn_path = self.run_dir / "model.zip", self.run_dir / "vecnormalize.pkl"
+        else:
+            ck = latest_checkpoint(self.run_dir)
+            if ck is None:
+                raise PolicyError(f"run dir {self.run_dir} has neither model.zip nor a "
+                                  "checkpoint")
+            model_path, vn_path = ck["model"], ck["vecnormalize"]
+        if not model_path.exists():
             raise PolicyError(f"model file {model_path} does not exist")
-        self.model = ALGOS[algo].load(str(model_path), device="cpu")
-        self.obs_rms = None
-        self.clip_obs = 10.0
-        self.epsilon = 1e-8
-        if vn_path is not None and Path(vn_path).exists():
-            import pickle
-
-            with open(vn_path, "rb") as f:
-                vn = pickle.load(f)
-            if getattr(vn, "norm_obs", True):
-                self.obs_rms = vn.obs_rms
-                self.clip_obs = float(vn.clip_obs)
-                self.epsilon = float(vn.epsilon)
+        self.model = ALGOS[self.algo].load(str(model_path), device="cpu")
+        #: The run's frozen VecNormalize, or None for a run trained without normalisation.
+        self.vec_normalize = None
+        if vn_path.exists():
+            self.vec_normalize = _load_vec_normalize(vn_path, self.env_id)
         elif cfg.get("normalize"):
             raise PolicyError(f"run dir {self.run_dir} was trained with normalisation but "
                               f"{vn_path} is missing")
-        self.algo = algo
         self.deterministic = deterministic
-        self.name = name or f"{algo.upper()} ({self.run_dir.name})"
-
-    def normalize(self, obs: np.ndarray) -> np.ndarray:
-        if self.obs_rms is None:
-            return obs
-        return np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
-                       -self.clip_obs, self.clip_obs).astype(np.float32)
+        self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
 
     def reset(self, env) -> None:
         pass
 
     def act(self, obs, info) -> np.ndarray:
-        action, _ = self.model.predict(self.normalize(np.asarray(obs)),
-                                       deterministic=self.deterministic)
+        obs = np.asarray(obs)
+        if self.vec_normalize is not None:
+            obs = np.asarray(self.vec_normalize.normalize_obs(obs), dtype=np.float32)
+        action, _ = self.model.predict(obs, deterministic=self.deterministic)
         return np.asarray(action, dtype=np.float32)
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return {}
 
     def as_dict(self) -> dict:
         return {"kind": "sb3", "name": self.name, "algo": self.algo,
-                "run_dir": str(self.run_dir)}
+                "run_dir": str(self.run_dir), "num_timesteps": int(self.model.num_timesteps)}
+
+
+def _load_vec_normalize(path: Path, env_id: str):
+    """SB3's ``VecNormalize.load`` on a one-env stand-in of ``env_id`` (it checks the
+    spaces against the saved ones); frozen, observations only."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    import toe_env  # noqa: F401  (registers the ids)
+
+    venv = DummyVecEnv([lambda: gym.make(env_id)])
+    try:
+        vn = VecNormalize.load(str(path), venv)
+    finally:
+        venv.close()  # normalize_obs needs only the statistics
+    vn.training = False
+    vn.norm_reward = False
+    return vn
 
 
 # --------------------------------------------------------------------------------------
 # Loading from specs and files.
-
-def _fmt(h: float | None) -> str:
-    return "retracted" if h is None else f"{h * 1000:.2f} mm"
-
 
 def paper_policy() -> FixedHeights:
     from toe_env.analytic import PAPER_TOE_HEIGHT
@@ -270,11 +284,6 @@ def paper_policy() -> FixedHeights:
 
 def no_toe_policy() -> FixedHeights:
     return FixedHeights(None, None, name="no toe")
-
-
-def save_heights_json(path: str | Path, data: dict) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(data, indent=2) + "\n")
 
 
 def load_heights_json(path: str | Path, per_slope: bool = False) -> Policy:
@@ -304,32 +313,71 @@ def default_hand_tuned_path(env_id: str, root: str | Path = "runs") -> Path:
     return Path(root) / "tune" / env_id / "heights.json"
 
 
-def env_kwargs_for(policy, env_id: str) -> dict:
-    """The env arguments a policy needs (see :meth:`FixedHeights.env_kwargs`), or {}."""
-    fn = getattr(policy, "env_kwargs", None)
-    return dict(fn(env_id)) if fn is not None else {}
+@dataclass(frozen=True)
+class NamedPolicy:
+    """A registry entry: ``make(env_id, runs_root)`` builds the policy."""
+
+    name: str
+    help: str
+    make: Callable[[str, Path], Policy]
+
+
+#: The policies ``--policy NAME`` knows, by name (:func:`register_policy`).
+NAMED_POLICIES: dict[str, NamedPolicy] = {}
+
+
+def register_policy(name: str, help: str):
+    """Decorator: register ``make(env_id, runs_root) -> Policy`` under ``name``."""
+    def deco(make: Callable[[str, Path], Policy]):
+        if name in NAMED_POLICIES:
+            raise ValueError(f"policy name {name!r} is already registered")
+        NAMED_POLICIES[name] = NamedPolicy(name, help, make)
+        return make
+
+    return deco
+
+
+@register_policy("none", "both pins retracted")
+def _none(env_id: str, runs_root: Path) -> Policy:
+    return no_toe_policy()
+
+
+@register_policy("paper", "the paper's toe height, 8.94 mm")
+def _paper(env_id: str, runs_root: Path) -> Policy:
+    return paper_policy()
+
+
+def _hand_tuned_file(env_id: str, runs_root: Path) -> Path:
+    p = default_hand_tuned_path(env_id, runs_root)
+    if not p.exists():
+        raise PolicyError(f"no hand-tuned heights for {env_id} at {p}; run "
+                          f"`toe-walker tune-heights --env {env_id}` first or pass the file")
+    return p
+
+
+@register_policy("hand-tuned", "the heights of `tune-heights` (RUNS/tune/ENV/heights.json)")
+def _hand_tuned(env_id: str, runs_root: Path) -> Policy:
+    return load_heights_json(_hand_tuned_file(env_id, runs_root))
+
+
+@register_policy("hand-tuned-per-slope", "the per-slope-bin heights of the same file")
+def _hand_tuned_per_slope(env_id: str, runs_root: Path) -> Policy:
+    return load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
+
+
+@register_policy("lqr", "the model-based step-to-step LQR controller (agents/lqr.py)")
+def _lqr(env_id: str, runs_root: Path) -> Policy:
+    from .lqr import LQRPolicy
+
+    return LQRPolicy()
 
 
 def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:
-    """A policy from a spec: ``none``, ``paper``, ``hand-tuned`` (default tune file of
-    ``env_id``), ``hand-tuned-per-slope``, ``lqr`` (the model-based step-to-step
-    controller, :mod:`agents.lqr`), a tune-heights JSON file (``FILE`` or
-    ``FILE:per-slope``), or an SB3 run directory."""
+    """A policy from a spec: a name of :data:`NAMED_POLICIES`, a tune-heights JSON file
+    (``FILE`` or ``FILE:per-slope``), or an SB3 run directory trained on ``env_id``."""
     s = str(spec)
-    if s == NONE:
-        return no_toe_policy()
-    if s == LQR:
-        from .lqr import LQRPolicy
-
-        return LQRPolicy()
-    if s == PAPER:
-        return paper_policy()
-    if s in (HAND_TUNED, HAND_TUNED + "-per-slope"):
-        p = default_hand_tuned_path(env_id, runs_root)
-        if not p.exists():
-            raise PolicyError(f"no hand-tuned heights for {env_id} at {p}; run "
-                              f"`toe-walker tune-heights --env {env_id}` first or pass the file")
-        return load_heights_json(p, per_slope=s.endswith("per-slope"))
+    if s in NAMED_POLICIES:
+        return NAMED_POLICIES[s].make(env_id, Path(runs_root))
     per_slope = s.endswith(":per-slope")
     path = Path(s[: -len(":per-slope")] if per_slope else s)
     if path.is_dir():
@@ -340,11 +388,6 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
     if path.suffix == ".json":
         return load_heights_json(path, per_slope=per_slope)
     if not path.exists():
-        raise PolicyError(f"policy {spec!r} is neither none/paper/hand-tuned/lqr nor an existing "
-                          "run directory or heights JSON file")
+        raise PolicyError(f"policy {spec!r} is neither one of {', '.join(NAMED_POLICIES)} nor "
+                          "an existing run directory or heights JSON file")
     raise PolicyError(f"policy file {path} is not a run directory or a .json heights file")
-
-
-def describe(policy: Any) -> dict:
-    fn = getattr(policy, "as_dict", None)
-    return fn() if fn else {"kind": type(policy).__name__, "name": getattr(policy, "name", "?")}

@@ -41,18 +41,23 @@ from typing import Any
 
 import yaml
 
-from .conditions import check_training_seed
+from .conditions import check_env_id, check_training_seed
 
 ALGO_NAMES = ("ppo", "sac", "td3")
+
+
+def check_algo(algo: str) -> None:
+    """The one check of an algo name: a ValueError naming the known ones."""
+    if algo not in ALGO_NAMES:
+        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
 
 
 class _Algos(dict):
     def __missing__(self, key):
         from stable_baselines3 import PPO, SAC, TD3
 
+        check_algo(key)
         table = {"ppo": PPO, "sac": SAC, "td3": TD3}
-        if key not in table:
-            raise ValueError(f"unknown algo {key!r}; known: {', '.join(ALGO_NAMES)}")
         self[key] = table[key]
         return table[key]
 
@@ -69,8 +74,7 @@ class RunDirError(ValueError):
 # Hyperparameters.
 
 def hyperparams_path(algo: str) -> Path:
-    if algo not in ALGO_NAMES:
-        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
+    check_algo(algo)
     return Path(str(resources.files("agents.hyperparams") / f"{algo}.yml"))
 
 
@@ -317,12 +321,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
           checkpoint_freq: int | None = None, progress: bool = True, vec_env: str = "dummy",
           verbose: int = 0, extra_env_kwargs: dict | None = None) -> TrainResult:
     """Train a new run. Returns the run dir and timesteps reached."""
-    import toe_env
-
-    if algo not in ALGO_NAMES:
-        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
-    if env_id not in toe_env.ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; known ids: {', '.join(toe_env.ENV_IDS)}")
+    check_algo(algo)
+    check_env_id(env_id)
     check_training_seed(seed)
     raw = load_hyperparams(algo, env_id, conf_file)
     if n_timesteps is not None:

@@ -37,7 +37,11 @@ def test_condition_sets_are_disjoint():
 def test_unknown_env_id_is_named():
     with pytest.raises(ValueError, match="unknown env id 'Nope-v0'"):
         C.evaluation_set("Nope-v0")
-    assert main(["evaluate", "--env", "Nope-v0", "--policy", "none"]) == 2
+    with pytest.raises(ValueError, match="did you mean 'ToeWalkerPlanar-v0'"):
+        E.make_env("ToeWalkerPlanr-v0")
+    with pytest.raises(SystemExit) as exc:
+        main(["evaluate", "--env", "Nope-v0", "--policy", "none"])
+    assert exc.value.code == 2
 
 
 def test_bootstrap_is_seeded():
@@ -63,10 +67,10 @@ def test_fixed_heights_equals_manual_rollout():
     lo, hi = env.unwrapped.params.toe_height_range()
     action = np.array([2 * (toe - lo) / (hi - lo) - 1], dtype=np.float32)
     for c, ep in zip(cset.conditions, eps):
-        obs, info = env.reset(seed=c.seed, options={"slope": c.slope})
+        env.reset(seed=c.seed, options={"slope": c.slope})
         steps, lengths = 0, []
         while True:
-            obs, r, term, trunc, info = env.step(action)
+            _, _, term, trunc, info = env.step(action)
             if term:
                 ending = info["fall_reason"]
                 break
@@ -114,7 +118,9 @@ def test_bad_policy_file(tmp_path):
 def test_unknown_algo_and_missing_run_dir(tmp_path):
     with pytest.raises(ValueError, match="unknown algo 'dqn'"):
         train(ENV, "dqn", run_dir=tmp_path / "x")
-    assert main(["train", "--env", ENV, "--algo", "dqn"]) == 2
+    with pytest.raises(SystemExit) as exc:
+        main(["train", "--env", ENV, "--algo", "dqn"])
+    assert exc.value.code == 2
     with pytest.raises(RunDirError, match="does not exist"):
         resume(tmp_path / "nowhere")
     assert main(["train", "--resume", str(tmp_path / "nowhere")]) == 2
@@ -128,7 +134,7 @@ def _write(path: Path, text: str) -> Path:
 
 
 def test_train_resume_same_timesteps_and_checkpoints_load(tmp_path):
-    kw = dict(n_timesteps=2048, n_envs=2, checkpoint_freq=512, progress=False)
+    kw = {"n_timesteps": 2048, "n_envs": 2, "checkpoint_freq": 512, "progress": False}
     full = train(ENV, "ppo", run_dir=tmp_path / "full", **kw)
     cut = train(ENV, "ppo", run_dir=tmp_path / "cut", **kw)
     # Simulate a run cut off after its 1024-step checkpoint.
@@ -152,7 +158,7 @@ def test_train_resume_same_timesteps_and_checkpoints_load(tmp_path):
     cset = C.evaluation_set(ENV, n_per_bin=1)
     for f in sorted(ck.glob("model_*_steps.zip")):
         pol = P.SB3Policy(run, checkpoint=f)
-        assert pol.obs_rms is not None
+        assert pol.vec_normalize is not None and not pol.vec_normalize.training
         E.run_policy(ENV, pol, cset)
     # The final policy through the CLI.
     assert main(["evaluate", "--env", ENV, "--policy", str(run), "--n-per-bin", "1",
@@ -177,7 +183,15 @@ def test_compare_tiny(tmp_path):
                  "example_trajectories.png", "hand_tuned_heights.json"):
         assert (out / name).exists(), name
     text = (out / "README.md").read_text()
-    assert "| PPO" in text and "hand-tuned" in text
+    assert "| PPO" in text and "hand-tuned" in text and "## Verdict" in text
+    # the report stage alone, from the files the other stages left in the folder
+    from agents.compare import report
+
+    (out / "README.md").unlink()
+    (out / "steps_vs_slope.png").unlink()
+    rep = report(out)
+    assert (out / "README.md").exists() and (out / "steps_vs_slope.png").exists()
+    assert "| PPO" in rep.table and "Goal" in rep.verdict and rep.verdict in text
 
 
 def test_compare_reuses_a_complete_run_and_resumes_a_cut_one(tmp_path, capsys):
@@ -218,7 +232,7 @@ def test_rl_zoo3_trains_with_shipped_conf(tmp_path):
            "--gym-packages", "toe_env", "--conf-file", str(hyperparams_path("ppo")),
            "--n-timesteps", "1024", "--log-folder", str(tmp_path), "--eval-freq", "-1",
            "--seed", "1"]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=170,
+    res = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=170,
                          env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert res.returncode == 0, res.stderr[-2000:]
     assert list(tmp_path.rglob(f"{ENV}.zip"))
