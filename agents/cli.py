@@ -47,7 +47,8 @@ def _train(args) -> int:
     from .train import resume, train
 
     if args.resume:
-        res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps)
+        res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps,
+                     extend=args.extend)
     else:
         res = train(args.env, args.algo, run_dir=args.run_dir, log_dir=args.runs_root,
                     n_timesteps=args.n_timesteps, seed=args.seed, n_envs=args.n_envs,
@@ -170,6 +171,9 @@ def register(subparsers) -> None:
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
                    help="continue a cut-off run from its latest checkpoint (default: "
                         "start a new run)")
+    p.add_argument("--extend", action="store_true",
+                   help="with --resume and a larger --n-timesteps: train the run on to it "
+                        "(default: refuse to change a run's length)")
     p.set_defaults(func=_guard(_train))
 
     p = subparsers.add_parser(

@@ -22,6 +22,7 @@ policies), ``quick`` (default; PPO 150k steps, 20 held-out episodes per slope bi
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import shutil
@@ -33,6 +34,7 @@ import numpy as np
 
 from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
 from .evaluate import format_table, make_env, rollout, run_policy, write_results
+from .fileio import RunLock
 from .hand_tuning import summary_line, tune_heights
 from .jsonfiles import write_json
 from .policies import (
@@ -122,8 +124,11 @@ def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path
     for algo in algos:
         t = time.time()
         rd = root / f"{algo}_seed{seed}"
-        res, reused = _train_or_reuse(env_id, algo, rd, b["timesteps"][algo], seed, progress,
-                                      fresh)
+        # locked from the decision to reuse/resume/delete it (compare() holds the lock
+        # on until lineup has loaded the model)
+        with RunLock(rd):
+            res, reused = _train_or_reuse(env_id, algo, rd, b["timesteps"][algo], seed,
+                                          progress, fresh)
         runs[algo] = TrainedRun(algo, rd, int(res.num_timesteps), time.time() - t, reused)
     return runs
 
@@ -139,6 +144,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         TrainResult,
         load_hyperparams,
         read_run_config,
+        read_state,
         resume,
     )
 
@@ -152,8 +158,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         same = (cfg.get("env_id") == env_id and cfg.get("algo") == algo
                 and int(cfg.get("seed", -1)) == seed and int(cfg.get("n_timesteps", -1)) == n
                 and cfg.get("hyperparams") == wanted and made_by == __version__)
-        state = rd / "state.json"
-        done = json.loads(state.read_text()) if state.exists() else {}
+        done = read_state(rd)
         if same and done.get("complete") and (rd / "model.zip").exists():
             _say(f"reusing the complete {algo.upper()} run in {rd} "
                  f"({done.get('num_timesteps')} steps; --fresh retrains)")
@@ -181,7 +186,8 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path], cset: 
     if lqr is not None:
         policies.append(lqr)
     for algo, rd in run_dirs.items():
-        pol = SB3Policy(rd)
+        with RunLock(rd):
+            pol = SB3Policy(rd)
         pol.name = f"{algo.upper()} ({pol.model.num_timesteps} steps)"
         policies.append(pol)
     return policies
@@ -430,11 +436,17 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     t = time.time()
     tune(env_id, budget, out, progress)
     timings["tune"] = time.time() - t
-    runs = train_agents(env_id, budget, algos, runs_root, seed, progress, fresh)
-    timings.update({f"train_{a}": r.seconds for a, r in runs.items()})
-    t = time.time()
-    doc = evaluate_all(env_id, budget, out, {a: r.run_dir for a, r in runs.items()}, progress)
-    timings["evaluate"] = time.time() - t
+    root = comparison_root(env_id, budget, runs_root)
+    with contextlib.ExitStack() as locks:
+        # each run dir stays locked from training to the loading of its model
+        for algo in algos:
+            locks.enter_context(RunLock(root / f"{algo}_seed{seed}"))
+        runs = train_agents(env_id, budget, algos, runs_root, seed, progress, fresh)
+        timings.update({f"train_{a}": r.seconds for a, r in runs.items()})
+        t = time.time()
+        doc = evaluate_all(env_id, budget, out, {a: r.run_dir for a, r in runs.items()},
+                           progress)
+        timings["evaluate"] = time.time() - t
     timings["total"] = time.time() - t0
     rep = report(out, timings, reused=[a for a, r in runs.items() if r.reused])
     best_fixed, best_agent = best_policies(doc["summary"], doc["policies"])
