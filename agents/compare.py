@@ -219,15 +219,19 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     best_fixed, best_agent = best_policies(doc["summary"], meta)
     by_name = {p.name: p for p in policies}
     example = next(c for c in cset.conditions if c.bin == len(cset.bins) // 2)
-    trajs = {}
+    trajs, structure = {}, {}
     for name in [best_fixed] + ([best_agent] if best_agent else []):
         pol = by_name[name]
         ex_env = make_env(env_id, {**cset.env_kwargs, **pol.env_kwargs(env_id)})
         try:
             trajs[name] = rollout(ex_env, pol, example, record=True).trajectory
+            # which entries of the recorded observations are what (envs that name them)
+            structure = {k: [sl.start, sl.stop] for k, sl in
+                         getattr(ex_env.unwrapped, "observation_structure", {}).items()}
         finally:
             ex_env.close()
     write_json(out / EXAMPLE_FILE, {"condition": {"slope": example.slope, "seed": example.seed},
+                                    "observation_structure": structure,
                                     "trajectories": trajs}, indent=1)
     return doc
 
@@ -363,6 +367,7 @@ def _plot_example(out: Path, example: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    theta = example.get("observation_structure", {}).get("theta")
     fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
     for name, tr in example["trajectories"].items():
         steps = [s["step"] for s in tr]
@@ -372,10 +377,12 @@ def _plot_example(out: Path, example: dict) -> None:
         if not np.isnan(arch).all():
             axes[0].plot(steps, arch, ls="--", marker=".", label=f"{name}: arch")
         axes[1].plot(steps, _floats(s.get("step_length") for s in tr), marker=".", label=name)
-        axes[2].plot(steps, _floats(s["obs"][0] for s in tr), marker=".", label=name)
+        if theta is not None:
+            axes[2].plot(steps, _floats(s["obs"][theta[0]] for s in tr), marker=".", label=name)
     axes[0].set_ylabel("height on stance foot [mm]")
     axes[1].set_ylabel("step length [m]")
-    axes[2].set_ylabel("theta after strike [rad]")
+    axes[2].set_ylabel("theta after strike [rad]" if theta is not None
+                       else "(no theta in this env's observation)")
     axes[2].set_xlabel("step")
     axes[0].legend(fontsize=7)
     c = example["condition"]
