@@ -175,10 +175,14 @@ def test_off_policy_train(tmp_path, algo):
     assert list((tmp_path / algo / "checkpoints").glob("replay_buffer_*_steps.pkl"))
 
 
-def test_compare_tiny(tmp_path):
+def test_compare_tiny(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["compare", "--env", ENV, "--budget", "tiny", "--out", str(out),
-                 "--runs-root", str(tmp_path / "runs"), "--no-progress"]) == 0
+                 "--runs-root", str(tmp_path / "runs"), "--no-progress", "--json"]) == 0
+    # --json: exactly one JSON document on stdout, without bare NaN
+    res = json.loads(capsys.readouterr().out,
+                     parse_constant=lambda c: pytest.fail(f"bare {c} in --json output"))
+    assert res["out"] == str(out) and "Goal" in res["verdict"]
     for name in ("README.md", "summary.csv", "summary.json", "steps_vs_slope.png",
                  "example_trajectories.png", "hand_tuned_heights.json"):
         assert (out / name).exists(), name
