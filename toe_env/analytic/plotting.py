@@ -50,6 +50,13 @@ def world_points(walker, walk):
     return (np.array(ts), np.array(heels), np.array(hips), np.array(swings), np.array(idx))
 
 
+def contacts_text(per_step, most: int = 8) -> str:
+    """The pins that touched on each step, as a title reads them: ``heel only, toe,
+    toe+arch`` (the first ``most`` steps, then "..."), not a Python list of tuples."""
+    words = ["+".join(c) if c else "heel only" for c in per_step]
+    return ", ".join(words[:most]) + (", ..." if len(words) > most else "")
+
+
 def plot_walk(walker, walk, path: str) -> None:
     """Write a PNG: angle and rate traces (paper's convention) and a 3D stick diagram."""
     import matplotlib
@@ -103,7 +110,7 @@ def plot_walk(walker, walk, path: str) -> None:
     ax3.legend(fontsize=8)
     end = f"fell ({walk.fall_reason})" if walk.fell else "walking"
     fig.suptitle(f"slope {math.degrees(walker.slope):.2f} deg; {walk.n_steps} step(s), {end}; "
-                 f"contacts per step: {[s.contacts for s in walk.steps]}")
+                 f"contacts per step: {contacts_text([s.contacts for s in walk.steps])}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
