@@ -4,9 +4,8 @@ Hyperparameters: ``agents/hyperparams/{ppo,sac,td3}.yml``, keyed by env id (a ``
 key is the fallback), in rl-baselines3-zoo's format: ``n_timesteps``, ``n_envs``,
 ``normalize`` (bool, or a string/dict of VecNormalize kwargs), ``policy``,
 ``policy_kwargs`` (an expression string, parsed by :func:`parse_expr`, never evaluated),
-``env_kwargs``, ``lin_<x>`` schedules,
-``noise_type``/``noise_std`` for TD3/SAC; the same files work with
-``python -m rl_zoo3.train --conf-file``.
+``env_kwargs``, ``lin_<x>`` schedules, ``noise_type``/``noise_std`` for TD3/SAC; the same
+files work with ``python -m rl_zoo3.train --conf-file``.
 
 A run directory holds::
 
@@ -19,6 +18,8 @@ A run directory holds::
     tb/                   TensorBoard logs
     model.zip, vecnormalize.pkl   the final model and normalisation statistics
     state.json            num_timesteps reached, whether the run is complete
+
+and beside it ``<run dir>.lock``, the lock of the process training in it (agents/fileio.py).
 
 Checkpoints are taken at the start of a rollout (after the previous update), so a resumed
 run (``--resume RUN_DIR``: latest checkpoint, ``reset_num_timesteps=False``, remaining =
@@ -653,13 +654,18 @@ def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
 
 
 def _zip_problem(path: Path) -> str | None:
-    """None when the zip file ``path`` reads whole (every member's CRC), else what is
-    wrong with it."""
+    """None when ``path`` reads as a whole SB3 model zip, else what is wrong with it.
+    Whole: its members ``data`` and ``policy.pth`` are there and every member's CRC
+    holds. (The members are checked too because the first half of a model zip can open
+    as a zip of its own: the torch archive stored inside it.)"""
     try:
         with zipfile.ZipFile(path) as z:
-            bad = z.testzip()
+            missing = {"data", "policy.pth"} - set(z.namelist())
+            bad = None if missing else z.testzip()
     except (OSError, zipfile.BadZipFile) as exc:
         return f"{path.name}: {exc}"
+    if missing:
+        return f"{path.name}: not a whole SB3 model file (no {', '.join(sorted(missing))})"
     return f"{path.name}: member {bad} is damaged" if bad else None
 
 
