@@ -458,7 +458,7 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     if run_dir:
         run_dir = check_writable_dir(run_dir, "--run-dir")
     else:
-        run_dir = next_run_dir(check_writable_dir(Path(log_dir), "--log-dir"), algo, env_id)
+        run_dir = next_run_dir(check_writable_dir(Path(log_dir), "--runs-root"), algo, env_id)
     with RunLock(run_dir):
         if (run_dir / "config.yml").exists():
             raise RunDirError(f"run dir {run_dir} already holds a run; use --resume {run_dir} "

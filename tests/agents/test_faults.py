@@ -190,7 +190,7 @@ def test_damaged_config_yml_is_named(run_copy, capsys):
 @pytest.mark.slow
 def test_a_second_run_on_a_training_run_dir_is_refused_and_deletes_nothing(tmp_path, capsys):
     root = tmp_path / "runs"
-    rd = root / "ppo_seed0"      # where `compare --runs-root root` trains PPO
+    rd = root / "compare" / f"{ENV}-tiny" / "ppo_seed0"   # where `compare --runs-root root` trains PPO
     # 3072 timesteps: not the tiny budget, so compare would delete the dir and train afresh
     proc, release = _start_blocked(tmp_path, "model_1024_steps", truncate=False,
                                    argv=_train_args(rd, n=3072))
@@ -240,9 +240,9 @@ def test_unwritable_run_dir_and_log_dir_are_named_before_training(tmp_path, caps
     assert main(_train_args(blocker / "run")) == 2
     err = capsys.readouterr().err
     assert "--run-dir" in err and "a-file" in err and "not a folder" in err
-    assert main(["train", "--env", ENV, "--log-dir", str(blocker), "--no-progress"]) == 2
+    assert main(["train", "--env", ENV, "--runs-root", str(blocker), "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert "--log-dir" in err and "is a file" in err
+    assert "--runs-root" in err and "is a file" in err
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
