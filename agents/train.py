@@ -55,7 +55,7 @@ from typing import Any
 
 import yaml
 
-from .conditions import check_training_seed
+from .conditions import check_env_id, check_training_seed
 from .fileio import (
     RunLock,
     atomic_write,
@@ -67,13 +67,18 @@ from .fileio import (
 ALGO_NAMES = ("ppo", "sac", "td3")
 
 
+def check_algo(algo: str) -> None:
+    """The one check of an algo name: a ValueError naming the known ones."""
+    if algo not in ALGO_NAMES:
+        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
+
+
 class _Algos(dict):
     def __missing__(self, key):
         from stable_baselines3 import PPO, SAC, TD3
 
+        check_algo(key)
         table = {"ppo": PPO, "sac": SAC, "td3": TD3}
-        if key not in table:
-            raise ValueError(f"unknown algo {key!r}; known: {', '.join(ALGO_NAMES)}")
         self[key] = table[key]
         return table[key]
 
@@ -90,8 +95,7 @@ class RunDirError(ValueError):
 # Hyperparameters.
 
 def hyperparams_path(algo: str) -> Path:
-    if algo not in ALGO_NAMES:
-        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
+    check_algo(algo)
     return Path(str(resources.files("agents.hyperparams") / f"{algo}.yml"))
 
 
@@ -437,12 +441,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
           verbose: int = 0, extra_env_kwargs: dict | None = None) -> TrainResult:
     """Train a new run. Returns the run dir and timesteps reached. The run dir is checked
     for writing before anything starts and locked while the run trains (agents/fileio.py)."""
-    import toe_env
-
-    if algo not in ALGO_NAMES:
-        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
-    if env_id not in toe_env.ENV_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; known ids: {', '.join(toe_env.ENV_IDS)}")
+    check_algo(algo)
+    check_env_id(env_id)
     check_training_seed(seed)
     raw = load_hyperparams(algo, env_id, conf_file)
     if n_timesteps is not None:
@@ -458,7 +458,7 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     if run_dir:
         run_dir = check_writable_dir(run_dir, "--run-dir")
     else:
-        run_dir = next_run_dir(check_writable_dir(Path(log_dir), "--log-dir"), algo, env_id)
+        run_dir = next_run_dir(check_writable_dir(Path(log_dir), "--runs-root"), algo, env_id)
     with RunLock(run_dir):
         if (run_dir / "config.yml").exists():
             raise RunDirError(f"run dir {run_dir} already holds a run; use --resume {run_dir} "
