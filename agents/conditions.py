@@ -140,9 +140,11 @@ def slope_range(env_id: str) -> tuple[float, float]:
 
 
 def slope_option_supported(env_id: str) -> bool:
+    """Whether ``env_id``'s reset takes the option ``"slope"`` [rad]: every registered env
+    does (the analytic and the treadmill env alike)."""
     import toe_env
 
-    return env_id in toe_env.ANALYTIC_ENV_IDS
+    return env_id in toe_env.ENV_IDS
 
 
 def bin_edges(env_id: str, n_bins: int = N_SLOPE_BINS) -> np.ndarray:

@@ -105,7 +105,7 @@ def test_observation_layout():
     assert len(OBS_NAMES) == 23
     env = TreadmillWalkerEnv()
     try:
-        obs, _ = env.reset(seed=0, options={"slope_deg": 3.0})
+        obs, _ = env.reset(seed=0, options={"slope": np.radians(3.0)})
         assert obs[OBS_NAMES.index("slope")] == pytest.approx(np.radians(3.0), rel=1e-6)
         assert obs[OBS_NAMES.index("stance_side")] == 1.0
         assert np.all(np.isfinite(env.observation_space.low))
@@ -123,7 +123,7 @@ def test_bad_actions_and_arguments():
         with pytest.raises(ValueError, match="finite"):
             env.step(np.array([np.nan, 0.0]))
         with pytest.raises(ValueError, match="unknown reset options"):
-            env.reset(options={"slope": 1.0})
+            env.reset(options={"slope_deg": 1.0})
     finally:
         env.close()
     with pytest.raises(ValueError, match="reward"):

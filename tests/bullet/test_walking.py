@@ -126,7 +126,7 @@ def test_tuned_pins_walk_at_least_20_steps_on_the_treadmill():
             steps += 1
         assert steps >= 20
         assert steps == TUNED_STEPS
-        assert any("toe_pin" in c for c in contacts)  # the pins really touch
+        assert "toe" in contacts  # the pins really touch
     finally:
         env.close()
 

@@ -60,7 +60,15 @@ BELT_SPEED_LIMIT = 5.0
 MAX_FRAME_SIZE = 4096
 #: Longest ``max_step_time`` [s].
 MAX_STEP_TIME_LIMIT = 60.0
-RESET_OPTIONS = ("launch", "slope_deg", "belt_speed", "pins")
+#: Belt slopes the simulation accepts [rad] (the reset option ``"slope"``).
+SLOPE_RANGE: tuple[float, float] = (math.radians(SLOPE_RANGE_DEG[0]),
+                                    math.radians(SLOPE_RANGE_DEG[1]))
+#: ``reset(options=...)`` keys; ``"slope"`` is in rad, as in the analytic env (the
+#: constructor's ``slope_deg`` stays in degrees, the unit of ``SimParams.slope_deg``).
+RESET_OPTIONS = ("launch", "slope", "belt_speed", "pins")
+#: The pin kinds ``info["contacts"]`` names, the analytic env's vocabulary (the walker's
+#: links are ``<side>_toe_pin`` and ``<side>_arch_pin``; ``info["contact_pins"]`` keeps those).
+CONTACT_KINDS: tuple[str, ...] = ("toe", "arch")
 #: Reward modes of :mod:`toe_env.envs.vocabulary` this env offers (``"gait_tracking"``
 #: needs a target gait, which the PyBullet walker has none of).
 REWARD_MODES = ("steps", "speed")
@@ -84,6 +92,13 @@ def _number(name: str, value: Any, lo: float, hi: float, unit: str = "",
         raise ValueError(f"{name} = {value!r} must be a finite number in {interval}"
                          f"{' ' + unit if unit else ''}")
     return v
+
+
+def contact_kinds(pins) -> tuple[str, ...]:
+    """The kinds of :data:`CONTACT_KINDS` among the pin links ``pins`` (e.g.
+    ``("right_toe_pin", "left_toe_pin")`` -> ``("toe",)``), in that order."""
+    touched = {name.rsplit("_", 2)[-2] for name in pins}
+    return tuple(k for k in CONTACT_KINDS if k in touched)
 
 
 def _frame_size(name: str, value: Any) -> int:
@@ -221,9 +236,10 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     the left foot, rotating rigidly about its contact, pins at the tuned heights, plus
     optional randomisation (``launch_noise``: each rate scaled by ``1 + U(-n, n)``, each
     angle shifted by ``U(-n, n) * 0.05`` rad). ``reset(options=...)`` sets things
-    exactly: ``{"launch": LaunchState | dict, "slope_deg": float, "belt_speed": float,
+    exactly: ``{"launch": LaunchState | dict, "slope": float [rad], "belt_speed": float,
     "pins": (toe, arch) [m] or None for retracted}``, each checked like the
-    constructor's arguments (``ValueError`` naming the option).
+    constructor's arguments (``ValueError`` naming the option). ``"slope"`` is in rad
+    and within :data:`SLOPE_RANGE`, the same option and unit as the analytic env's.
 
     ## Episode End
 
@@ -252,7 +268,10 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
 
     ``step_time`` [s], ``step_length`` [m] (between footprints, along the belt), ``speed``
     [m/s] (relative to the belt), ``toe_height``/``arch_height`` [m] now on the stance foot,
-    ``contacts`` (tuple of str: pins that touched this step), ``fall_reason`` (str or None),
+    ``contacts`` (tuple of the pin kinds that touched the belt this step, a subset of
+    ``("toe", "arch")`` in that order, either foot: the analytic env's vocabulary),
+    ``contact_pins`` (the same contacts by link, e.g. ``("left_toe_pin",)``, sorted),
+    ``fall_reason`` (str or None),
     ``stance`` ("left"/"right"), ``belt_speed`` [m/s], ``scuffs``, ``time`` [s], ``slope``
     [rad], and the ``reward_<part>`` terms.
 
@@ -418,14 +437,15 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         info = {
             "step_time": 0.0, "step_length": 0.0, "speed": 0.0,
             "toe_height": float(toe), "arch_height": float(arch),
-            "contacts": (), "fall_reason": None, "stance": w.stance,
+            "contacts": (), "contact_pins": (), "fall_reason": None, "stance": w.stance,
             "belt_speed": float(w.treadmill.speed), "scuffs": 0, "time": float(w.time),
             "slope": self.slope,
         }
         if res is not None:
             info.update(step_time=float(res.step_time), step_length=float(res.step_length),
-                        speed=float(res.speed), contacts=res.contacts, fall_reason=res.fall_reason,
-                        scuffs=int(res.scuffs))
+                        speed=float(res.speed), contacts=contact_kinds(res.contacts),
+                        contact_pins=tuple(sorted(res.contacts)),
+                        fall_reason=res.fall_reason, scuffs=int(res.scuffs))
         return info
 
     def _uniform(self, r: float) -> float:
@@ -436,14 +456,17 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
             raise RuntimeError(f"{what}: {_CLOSED}")
 
     def _reset_options(self, options: dict) -> dict:
-        """``reset``'s options checked: launch as a LaunchState, slope_deg [deg],
+        """``reset``'s options checked: launch as a LaunchState, slope [rad],
         belt_speed [m/s], pins (toe, arch) [m] or None."""
         if not isinstance(options, dict):
             raise TypeError(f"reset options must be a dict, got {type(options).__name__}"
                             f" {options!r}")
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
         if unknown:
-            raise ValueError(f"unknown reset options {unknown}; known: {', '.join(RESET_OPTIONS)}")
+            hint = (" (the slope option is 'slope' in rad, as in the analytic env)"
+                    if "slope_deg" in unknown else "")
+            raise ValueError(f"unknown reset options {unknown}; known: "
+                             f"{', '.join(RESET_OPTIONS)}{hint}")
         out = {}
         if "launch" in options:
             if options["launch"] is None:
@@ -451,9 +474,9 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
                                 " got None (leave the key out for the env's launch)")
             out["launch"] = _dataclass_arg("options['launch']", LaunchState, options["launch"],
                                            None)
-        if "slope_deg" in options:
-            out["slope_deg"] = _number("options['slope_deg']", options["slope_deg"],
-                                       *SLOPE_RANGE_DEG, "deg")
+        if "slope" in options:
+            out["slope_deg"] = math.degrees(_number("options['slope']", options["slope"],
+                                                    *SLOPE_RANGE, "rad"))
         if "belt_speed" in options:
             out["belt_speed"] = _number("options['belt_speed']", options["belt_speed"],
                                         -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
