@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -201,39 +203,58 @@ class SB3Policy:
 
     The observation is normalised by the run's saved :class:`VecNormalize`, loaded with
     SB3's own ``VecNormalize.load`` and frozen (``training = False``), before
-    ``model.predict(deterministic=True)``. ``checkpoint`` picks a checkpoint file instead of
-    the final model (the matching VecNormalize checkpoint is used)."""
+    ``model.predict(deterministic=True)``.
+
+    Which model: ``checkpoint`` picks a checkpoint file (with the matching VecNormalize
+    checkpoint); without it, the final ``model.zip`` when it reads whole, else the newest
+    checkpoint that does (a run cut off before its final files, or a damaged
+    ``model.zip``; each file passed over is named on stderr). "Reads whole" is
+    :func:`agents.train.saved_model_problem`, the check resume uses. ``model_path`` is the
+    file loaded."""
 
     def __init__(self, run_dir: str | Path, checkpoint: str | Path | None = None,
                  name: str | None = None, deterministic: bool = True):
-        from .train import ALGOS, latest_checkpoint, read_run_config
+        from .train import ALGOS, checkpoints, read_run_config, saved_model_problem
 
         self.run_dir = Path(run_dir)
         cfg = read_run_config(self.run_dir)
         self.algo = cfg["algo"]
         self.env_id = cfg["env_id"]
+        normalized = bool(cfg.get("normalize"))
         if checkpoint is not None:
             model_path = Path(checkpoint)
-            steps = model_path.stem.split("_")[-2]
-            vn_path = model_path.with_name(f"vecnormalize_{steps}_steps.pkl")
-        elif (self.run_dir / "model.zip").exists():
-            model_path, vn_path = self.run_dir / "model.zip", self.run_dir / "vecnormalize.pkl"
+            m = re.fullmatch(r"model_(\d+)_steps\.zip", model_path.name)
+            if m is None:
+                raise PolicyError(f"checkpoint {model_path} is not a checkpoint model file "
+                                  "(model_<N>_steps.zip)")
+            candidates = [(model_path,
+                           model_path.with_name(f"vecnormalize_{m.group(1)}_steps.pkl"))]
         else:
-            ck = latest_checkpoint(self.run_dir)
-            if ck is None:
+            candidates = [(self.run_dir / "model.zip", self.run_dir / "vecnormalize.pkl")]
+            if not candidates[0][0].exists():
+                candidates = []
+            candidates += [(ck["model"], ck["vecnormalize"]) for ck in checkpoints(self.run_dir)]
+            if not candidates:
                 raise PolicyError(f"run dir {self.run_dir} has neither model.zip nor a "
                                   "checkpoint")
-            model_path, vn_path = ck["model"], ck["vecnormalize"]
-        if not model_path.exists():
-            raise PolicyError(f"model file {model_path} does not exist")
+        problems = []
+        for model_path, vn_path in candidates:
+            problem = saved_model_problem(model_path, vn_path, normalized)
+            if problem is None:
+                break
+            problems.append(problem)
+            if len(candidates) > 1:
+                print(f"run dir {self.run_dir}: {problem}; passing over it", file=sys.stderr)
+        else:
+            raise PolicyError(f"no model of run dir {self.run_dir} reads whole: "
+                              f"{'; '.join(problems)}")
+        #: The model file loaded [path]: model.zip or a checkpoint's.
+        self.model_path = model_path
         self.model = ALGOS[self.algo].load(str(model_path), device="cpu")
         #: The run's frozen VecNormalize, or None for a run trained without normalisation.
         self.vec_normalize = None
         if vn_path.exists():
             self.vec_normalize = _load_vec_normalize(vn_path, self.env_id)
-        elif cfg.get("normalize"):
-            raise PolicyError(f"run dir {self.run_dir} was trained with normalisation but "
-                              f"{vn_path} is missing")
         self.deterministic = deterministic
         self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
 

@@ -541,7 +541,7 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     cls = ALGOS[algo]
     t0 = time.time()
     if resume:
-        complete_at = _completed_timesteps(run_dir, total, prep.normalize is not None)
+        complete_at = completed_timesteps(run_dir, total, prep.normalize is not None)
         if complete_at is not None:
             print(f"run {run_dir} is already complete ({complete_at} timesteps)")
             return TrainResult(run_dir, complete_at, 0.0)
@@ -631,7 +631,7 @@ def _load_newest_checkpoint(run_dir: Path, cls, prep: Prepared, cfg: dict):
 def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
     from stable_baselines3.common.vec_env import VecNormalize
 
-    problem = _zip_problem(ck["model"])
+    problem = model_file_problem(ck["model"])
     if problem:
         raise _CheckpointError(problem)
     # seeded with seed + done, so that the resumed run does not replay its first episodes
@@ -653,11 +653,14 @@ def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
     return model
 
 
-def _zip_problem(path: Path) -> str | None:
+def model_file_problem(path: str | Path) -> str | None:
     """None when ``path`` reads as a whole SB3 model zip, else what is wrong with it.
     Whole: its members ``data`` and ``policy.pth`` are there and every member's CRC
     holds. (The members are checked too because the first half of a model zip can open
-    as a zip of its own: the torch archive stored inside it.)"""
+    as a zip of its own: the torch archive stored inside it.) A missing file is a problem
+    too. The one integrity check of a saved model: resume, compare's reuse check and
+    :class:`agents.policies.SB3Policy` all use it (through :func:`saved_model_problem`)."""
+    path = Path(path)
     try:
         with zipfile.ZipFile(path) as z:
             missing = {"data", "policy.pth"} - set(z.namelist())
@@ -669,20 +672,32 @@ def _zip_problem(path: Path) -> str | None:
     return f"{path.name}: member {bad} is damaged" if bad else None
 
 
-def _completed_timesteps(run_dir: Path, total: int, normalized: bool) -> int | None:
+def saved_model_problem(model: str | Path, vecnormalize: str | Path,
+                        normalized: bool) -> str | None:
+    """None when the model file ``model`` reads whole (:func:`model_file_problem`) and,
+    for a run trained with normalisation (``normalized``), its VecNormalize file
+    ``vecnormalize`` unpickles; else what is wrong, naming the file."""
+    problem = model_file_problem(model)
+    if problem is None and normalized:
+        vecnormalize = Path(vecnormalize)
+        try:
+            with open(vecnormalize, "rb") as f:
+                pickle.load(f)
+        except _UNREADABLE as exc:
+            problem = f"{vecnormalize.name}: {exc}"
+    return problem
+
+
+def completed_timesteps(run_dir: str | Path, total: int, normalized: bool) -> int | None:
     """The timesteps of ``run_dir`` when it is complete up to ``total``: state.json says
     so and model.zip (and vecnormalize.pkl if ``normalized``) read whole; else None, with
     the reason on stderr when state.json says complete but a final file is damaged."""
+    run_dir = Path(run_dir)
     state = read_state(run_dir)
     if not (state.get("complete") and int(state.get("num_timesteps", 0)) >= total):
         return None
-    problem = _zip_problem(run_dir / "model.zip")
-    if problem is None and normalized:
-        try:
-            with open(run_dir / "vecnormalize.pkl", "rb") as f:
-                pickle.load(f)
-        except _UNREADABLE as exc:
-            problem = f"vecnormalize.pkl: {exc}"
+    problem = saved_model_problem(run_dir / "model.zip", run_dir / "vecnormalize.pkl",
+                                  normalized)
     if problem:
         print(f"run {run_dir} is marked complete but {problem}; writing its final files "
               "again from its newest intact checkpoint", file=sys.stderr)
