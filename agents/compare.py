@@ -34,9 +34,9 @@ import numpy as np
 
 from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
 from .evaluate import format_table, make_env, rollout, run_policy, write_results
-from .fileio import RunLock
+from .fileio import OutputPathError, RunLock, atomic_write, check_writable_dir
 from .hand_tuning import summary_line, tune_heights
-from .jsonfiles import write_json
+from .jsonfiles import write_json, write_output
 from .policies import (
     PolicyError,
     SB3Policy,
@@ -142,9 +142,9 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
     from .train import (
         RunDirError,
         TrainResult,
+        completed_timesteps,
         load_hyperparams,
         read_run_config,
-        read_state,
         resume,
     )
 
@@ -158,11 +158,13 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         same = (cfg.get("env_id") == env_id and cfg.get("algo") == algo
                 and int(cfg.get("seed", -1)) == seed and int(cfg.get("n_timesteps", -1)) == n
                 and cfg.get("hyperparams") == wanted and made_by == __version__)
-        done = read_state(rd)
-        if same and done.get("complete") and (rd / "model.zip").exists():
+        # complete = state.json says so and the final files read whole (a damaged
+        # model.zip is written again from the newest intact checkpoint by the resume)
+        done = completed_timesteps(rd, n, bool(cfg.get("normalize"))) if same else None
+        if done is not None:
             _say(f"reusing the complete {algo.upper()} run in {rd} "
-                 f"({done.get('num_timesteps')} steps; --fresh retrains)")
-            return TrainResult(rd, int(done.get("num_timesteps", n)), 0.0), True
+                 f"({done} steps; --fresh retrains)")
+            return TrainResult(rd, done, 0.0), True
         if same:
             _say(f"resuming the cut-off {algo.upper()} run in {rd}")
             return resume(rd, progress=progress), False
@@ -357,8 +359,7 @@ def _plot_steps(out: Path, rows, cset: ConditionSet) -> None:
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "steps_vs_slope.png", dpi=120)
-    plt.close(fig)
+    _save_figure(fig, out / "steps_vs_slope.png")
 
 
 def _plot_example(out: Path, example: dict) -> None:
@@ -390,8 +391,21 @@ def _plot_example(out: Path, example: dict) -> None:
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "example_trajectories.png", dpi=120)
-    plt.close(fig)
+    _save_figure(fig, out / "example_trajectories.png")
+
+
+def _save_figure(fig, path: Path) -> None:
+    """``fig`` saved to ``path`` atomically and closed; OutputPathError when it cannot be
+    written (the report's data files are written before, so they are kept)."""
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic_write(path) as tmp:
+            fig.savefig(tmp, dpi=120)
+    except OSError as exc:
+        raise OutputPathError(f"could not write {path} ({exc.strerror or exc})") from None
+    finally:
+        plt.close(fig)
 
 
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
@@ -424,7 +438,7 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
                             "reused, its training time is not included)" for a in reused), ""]
     lines += [("Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
                f"{TUNED_FILE}, steps_vs_slope.png, example_trajectories.png/json."), ""]
-    (out / "README.md").write_text("\n".join(lines))
+    write_output(out / "README.md", "\n".join(lines))
 
 
 # --------------------------------------------------------------------------------------
@@ -433,10 +447,32 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
             out: str | Path | None = None, seed: int = 0, progress: bool = True,
             runs_root: str | Path = "runs", fresh: bool = False) -> dict:
     """The four stages in order; ``out`` defaults to :func:`default_out`. Returns the
-    summary rows, the timings [s], the best fixed heights and agent, and the report."""
+    summary rows, the timings [s], the best fixed heights and agent, and the report.
+
+    Before any work: the report folder and the training folder are checked for writing
+    (:class:`agents.fileio.OutputPathError` naming ``--out`` or ``--runs-root``), and the
+    report folder is locked (:class:`agents.fileio.RunLock`) for all four stages, so a
+    second compare on the same ``out`` is refused (``RunLockedError``) before it
+    rewrites a file of the first."""
     budget_of(budget)
+    out_flag = "--out" if out is not None else "--runs-root"
     out = Path(out) if out is not None else default_out(env_id, budget, runs_root)
-    out.mkdir(parents=True, exist_ok=True)
+    check_writable_dir(out, out_flag)
+    check_writable_dir(comparison_root(env_id, budget, runs_root), "--runs-root")
+    lock = RunLock(out)
+    try:
+        lock.acquire()
+    except OSError as exc:  # the lock file goes beside the folder, in its parent
+        raise OutputPathError(f"{out_flag} {out}: cannot create its lock file "
+                              f"{lock.lock_file} ({exc.strerror or exc})") from None
+    try:
+        return _compare(env_id, budget, algos, out, seed, progress, runs_root, fresh)
+    finally:
+        lock.release()
+
+
+def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bool,
+             runs_root: str | Path, fresh: bool) -> dict:
     t0 = time.time()
     timings: dict[str, float] = {}
 
