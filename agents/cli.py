@@ -64,7 +64,8 @@ def _tune(args) -> int:
 
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)
     doc = tune_heights(args.env, n_coarse=args.n_coarse, n_fine=args.n_fine,
-                       n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out)
+                       n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out,
+                       out_flag="--out" if args.out else "--runs-root")
     print(summary_line(doc))
     print(f"written {out}")
     return 0
@@ -73,16 +74,18 @@ def _tune(args) -> int:
 def _evaluate(args) -> int:
     from .conditions import evaluation_set
     from .evaluate import format_table, run_policy, write_results
+    from .fileio import check_writable_dir
     from .jsonfiles import to_json
     from .policies import load_policy
 
+    out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
+    check_writable_dir(out, "--out" if args.out else "--runs-root")  # before the work
     with _stdout_for_json(args.json):
         cset = evaluation_set(args.env, n_per_bin=args.n_per_bin)
         policies = [load_policy(spec, args.env, runs_root=args.runs_root)
                     for spec in args.policy]
         episodes = [e for pol in policies
                     for e in run_policy(args.env, pol, cset, progress=not args.no_progress)]
-        out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
         doc = write_results(out, episodes, cset, [p.as_dict() for p in policies])
     if args.json:
         print(to_json({"out": str(out), **doc}))

@@ -15,6 +15,7 @@ counts of each ending.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import sys
 from collections.abc import Iterable, Sequence
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .conditions import Condition, ConditionSet, check_env_id
-from .jsonfiles import write_json
+from .jsonfiles import write_json, write_output
 
 BOOTSTRAP_SEED = 12345
 N_BOOTSTRAP = 2000
@@ -224,25 +225,27 @@ def write_results(out_dir: str | Path, episodes: Sequence[Episode], cset: Condit
                   policies_meta: list[dict] | None = None, extra: dict | None = None) -> dict:
     """Write ``episodes.csv``, ``summary.csv`` and ``summary.json`` in ``out_dir``."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     rows = summarise(episodes, cset)
     ep_rows = [e.row() for e in episodes]
-    if ep_rows:
-        with open(out / "episodes.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(ep_rows[0]))
-            w.writeheader()
-            w.writerows(ep_rows)
     flat = [{**{k: v for k, v in r.items() if k != "endings"},
              "endings": ";".join(f"{k}={v}" for k, v in r["endings"].items())} for r in rows]
-    with open(out / "summary.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(flat[0]))
-        w.writeheader()
-        w.writerows(flat)
     doc = {"env_id": cset.env_id, "condition_set": cset.as_dict(), "policies": policies_meta or [],
            "bootstrap": {"n": N_BOOTSTRAP, "seed": BOOTSTRAP_SEED, "level": 0.95},
            "summary": rows, **(extra or {})}
+    # each file written whole or kept elsewhere (agents.jsonfiles.write_output)
+    if ep_rows:
+        write_output(out / "episodes.csv", _csv_text(ep_rows))
+    write_output(out / "summary.csv", _csv_text(flat))
     write_json(out / "summary.json", doc)
     return doc
+
+
+def _csv_text(rows: Sequence[dict]) -> str:
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
 
 
 def format_table(rows: Sequence[dict], condition: str = "all") -> str:

@@ -20,6 +20,7 @@ import numpy as np
 
 from .conditions import tuning_set
 from .evaluate import make_env, rollout
+from .fileio import OutputPathError, check_writable_dir
 from .jsonfiles import write_json
 from .policies import FixedHeights, format_height, height_ranges
 
@@ -29,8 +30,13 @@ def _grid(lo: float, hi: float, n: int) -> np.ndarray:
 
 
 def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int = 8,
-                 progress: bool = True, out: str | Path | None = None) -> dict:
-    """Search fixed heights; returns (and writes to ``out``) the tune-heights document."""
+                 progress: bool = True, out: str | Path | None = None,
+                 out_flag: str = "out") -> dict:
+    """Search fixed heights; returns (and writes to ``out``) the tune-heights document.
+    ``out`` is checked before the search starts (:func:`check_output_file`; its error
+    names ``out_flag``, e.g. ``"--out"``), and written atomically at the end."""
+    if out is not None:
+        out = check_output_file(out, out_flag)
     t0 = time.time()
     cset = tuning_set(env_id, n_per_bin=n_per_bin)
     env = make_env(env_id, cset.env_kwargs)
@@ -114,6 +120,18 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
     if out is not None:
         write_json(out, doc)
     return doc
+
+
+def check_output_file(path: str | Path, flag: str) -> Path:
+    """``path`` as a file that can be written: its folder passes
+    :func:`agents.fileio.check_writable_dir` and no folder stands at ``path`` itself;
+    else :class:`agents.fileio.OutputPathError` naming ``flag``."""
+    path = Path(path)
+    check_writable_dir(path.parent, flag)
+    if path.is_dir():
+        raise OutputPathError(f"{flag} {path}: is a folder; give a file name (e.g. "
+                              f"{path / 'heights.json'})")
+    return path
 
 
 def summary_line(doc: dict) -> str:
