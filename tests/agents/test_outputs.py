@@ -1,0 +1,257 @@
+"""Outputs of tune-heights, evaluate and compare: checked before any work, locked for a
+whole compare, written so that a failure at the end keeps what was computed; and the one
+integrity check of a saved model used by SB3Policy and compare's reuse check (planar env,
+tiny runs).
+
+"Before any work" is made visible by replacing the first piece of work of each command
+(the tuning rollouts, the evaluation rollouts, compare's tune stage) with a function that
+fails the test if it is called.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from agents import compare as compare_mod
+from agents import evaluate as evaluate_mod
+from agents import hand_tuning
+from agents.fileio import OutputPathError
+from agents.jsonfiles import write_json
+from agents.policies import SB3Policy
+from agents.train import checkpoints, train
+from toe_env.cli import main
+
+ENV = "ToeWalkerPlanar-v0"
+REPO = Path(__file__).resolve().parents[2]
+#: A folder no process can create anything in, root included (sysfs refuses mkdir).
+UNWRITABLE = Path("/sys/toe-walker-test/out")
+
+
+def _no_work(*args, **kwargs):
+    raise AssertionError("the work started before the output path was checked")
+
+
+def _bad_outputs(tmp_path: Path) -> dict[str, Path]:
+    """Output folders that cannot be written, by kind."""
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    cases = {"a file": a_file, "under a file": a_file / "sub" / "out"}
+    try:
+        UNWRITABLE.mkdir(parents=True)
+    except OSError:
+        cases["unwritable"] = UNWRITABLE
+    else:
+        UNWRITABLE.rmdir()
+    return cases
+
+
+def _one_error_line(err: str, flag: str) -> str:
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert flag in lines[0] and "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize("kind", ["a file", "under a file", "unwritable"])
+@pytest.mark.parametrize("command", ["tune-heights", "evaluate", "compare"])
+def test_unwritable_out_is_named_before_any_work(command, kind, tmp_path, monkeypatch, capsys):
+    cases = _bad_outputs(tmp_path)
+    if kind not in cases:
+        pytest.skip("no unwritable folder on this machine")
+    out = cases[kind]
+    if command == "tune-heights" and kind == "a file":
+        out = tmp_path / "folder"       # tune-heights writes a file: a folder is the wrong kind
+        out.mkdir()
+    elif command == "tune-heights":
+        out = out / "heights.json"
+    monkeypatch.setattr(hand_tuning, "rollout", _no_work)
+    monkeypatch.setattr(evaluate_mod, "run_policy", _no_work)
+    monkeypatch.setattr(compare_mod, "tune", _no_work)
+    argv = [command, "--env", ENV, "--out", str(out), "--no-progress",
+            "--runs-root", str(tmp_path / "runs")]
+    if command == "evaluate":
+        argv += ["--policy", "paper"]
+    if command == "compare":
+        argv += ["--budget", "tiny"]
+    assert main(argv) == 2
+    _one_error_line(capsys.readouterr().err, "--out")
+
+
+@pytest.mark.parametrize("command", ["tune-heights", "evaluate", "compare"])
+def test_unwritable_runs_root_is_named_before_any_work(command, tmp_path, monkeypatch, capsys):
+    runs = tmp_path / "a_file"
+    runs.write_text("x")
+    monkeypatch.setattr(hand_tuning, "rollout", _no_work)
+    monkeypatch.setattr(evaluate_mod, "run_policy", _no_work)
+    monkeypatch.setattr(compare_mod, "tune", _no_work)
+    argv = [command, "--env", ENV, "--runs-root", str(runs), "--no-progress"]
+    if command == "evaluate":
+        argv += ["--policy", "paper"]
+    if command == "compare":
+        argv += ["--budget", "tiny"]
+    assert main(argv) == 2
+    _one_error_line(capsys.readouterr().err, "--runs-root")
+
+
+def test_compare_with_out_writable_but_its_training_folder_not(tmp_path, monkeypatch, capsys):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "compare").write_text("x")     # the training runs go to RUNS/compare/ENV-tiny
+    monkeypatch.setattr(compare_mod, "tune", _no_work)
+    assert main(["compare", "--env", ENV, "--budget", "tiny", "--out", str(tmp_path / "rep"),
+                 "--runs-root", str(runs), "--no-progress"]) == 2
+    _one_error_line(capsys.readouterr().err, "--runs-root")
+
+
+def test_second_compare_on_the_same_out_is_refused_before_any_work(tmp_path, monkeypatch,
+                                                                    capsys):
+    """A compare holding --out (another process) makes a second one stop at once, with
+    the holder named, leaving the first one's files as they are."""
+    out = tmp_path / "report"
+    out.mkdir()
+    tuned = out / compare_mod.TUNED_FILE
+    tuned.write_text('{"first": true}\n')
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         ("import sys, time; from agents.fileio import RunLock; "
+          "RunLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)"),
+         str(out)], stdout=subprocess.PIPE, text=True, cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)})
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        monkeypatch.setattr(compare_mod, "tune", _no_work)
+        assert main(["compare", "--env", ENV, "--budget", "tiny", "--out", str(out),
+                     "--runs-root", str(tmp_path / "runs"), "--no-progress"]) == 2
+        line = _one_error_line(capsys.readouterr().err, str(out))
+        assert f"pid {holder.pid}" in line
+        assert tuned.read_text() == '{"first": true}\n'
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_compare_holds_the_report_lock_through_all_stages(tmp_path, monkeypatch):
+    """The lock is taken before the first stage and released after the last."""
+    from agents.fileio import RunLock, _held
+
+    out = tmp_path / "report"
+    seen = []
+
+    def stage(*args, **kwargs):
+        seen.append(RunLock(out)._key() in _held)
+        raise RuntimeError("stop")
+
+    monkeypatch.setattr(compare_mod, "tune", stage)
+    with pytest.raises(RuntimeError, match="stop"):
+        compare_mod.compare(ENV, "tiny", out=out, runs_root=tmp_path / "runs",
+                            progress=False)
+    assert seen == [True]
+    assert RunLock(out)._key() not in _held
+
+
+def test_a_failed_final_write_keeps_what_was_computed(tmp_path):
+    doc = {"steps": [1, 2, float("nan")]}
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    with pytest.raises(OutputPathError, match="kept in") as err:
+        write_json(a_file / "summary.json", doc)
+    kept = Path(str(err.value).rsplit("kept in ", 1)[1])
+    try:
+        assert json.loads(kept.read_text()) == {"steps": [1, 2, None]}
+    finally:
+        kept.unlink()
+
+
+def test_results_are_written_atomically(tmp_path, monkeypatch):
+    """A write cut off half-way leaves the old summary.json whole (nothing is written in
+    place)."""
+    from agents import fileio
+
+    path = tmp_path / "summary.json"
+    write_json(path, {"old": 1})
+
+    def cut_replace(src, dst):
+        raise KeyboardInterrupt  # the process ends between writing and renaming
+
+    monkeypatch.setattr(fileio.os, "replace", cut_replace)
+    with pytest.raises(KeyboardInterrupt):
+        write_json(path, {"new": 2})
+    assert json.loads(path.read_text()) == {"old": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+# --------------------------------------------------------------------------------------
+# The integrity of saved models.
+
+RUN = {"n_timesteps": 1024, "n_envs": 2, "checkpoint_freq": 512}
+
+
+@pytest.fixture(scope="module")
+def complete_run(tmp_path_factory) -> Path:
+    rd = tmp_path_factory.mktemp("outputs") / "complete"
+    train(ENV, "ppo", run_dir=rd, progress=False, **RUN)
+    return rd
+
+
+@pytest.fixture
+def run_copy(complete_run, tmp_path) -> Path:
+    rd = tmp_path / "run"
+    shutil.copytree(complete_run, rd)
+    return rd
+
+
+def _cut(path: Path) -> None:
+    os.truncate(path, path.stat().st_size // 2)
+
+
+def test_sb3_policy_passes_over_a_damaged_model_zip(run_copy, capsys):
+    _cut(run_copy / "model.zip")
+    pol = SB3Policy(run_copy)
+    newest = checkpoints(run_copy)[0]["model"]
+    assert pol.model_path == newest
+    assert "model.zip" in capsys.readouterr().err
+
+
+def test_sb3_policy_passes_over_damaged_checkpoints_to_the_newest_intact(run_copy, capsys):
+    (run_copy / "model.zip").unlink()      # cut off before its final files
+    newest, older = (c["model"] for c in checkpoints(run_copy)[:2])
+    _cut(newest)
+    pol = SB3Policy(run_copy)
+    assert pol.model_path == older
+    assert newest.name in capsys.readouterr().err
+
+
+def test_sb3_policy_refuses_when_no_model_reads_whole(run_copy):
+    from agents.policies import PolicyError
+
+    _cut(run_copy / "model.zip")
+    for ck in checkpoints(run_copy):
+        _cut(ck["model"])
+    with pytest.raises(PolicyError, match="reads whole"):
+        SB3Policy(run_copy)
+    with pytest.raises(PolicyError, match="model_512_steps.zip"):
+        SB3Policy(run_copy, checkpoint=run_copy / "checkpoints" / "model_512_steps.zip")
+
+
+def test_compare_does_not_reuse_a_run_with_a_damaged_model_zip(tmp_path, capsys):
+    from agents.compare import BUDGETS, _train_or_reuse
+    from agents.train import model_file_problem
+
+    rd = tmp_path / "ppo_seed0"
+    n = BUDGETS["tiny"]["timesteps"]["ppo"]
+    _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    _cut(rd / "model.zip")
+    t = time.time()
+    res, reused = _train_or_reuse(ENV, "ppo", rd, n, 0, False, fresh=False)
+    assert not reused
+    assert "model.zip" in capsys.readouterr().err
+    assert model_file_problem(rd / "model.zip") is None   # written again ...
+    assert res.num_timesteps == n and time.time() - t < 60  # ... from the last checkpoint
