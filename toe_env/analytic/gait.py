@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .params import FootHeights, NO_TOE, AnalyticWalkerParams
+from .params import NO_TOE, AnalyticWalkerParams, FootHeights, ParameterError
 from .simulator import AnalyticWalker
 
 PLANAR_IDX = np.array([0, 1, 3, 4])
@@ -64,6 +64,12 @@ class Gait:
     def stable(self) -> bool:
         return self.max_multiplier < 1.0
 
+    @property
+    def pivots(self) -> tuple[str, ...]:
+        """The points that carry each stance, in order: the heel at landing, then the
+        contacts (a period-one gait uses the same on every stance)."""
+        return ("heel",) + tuple(self.contacts)
+
     def scaled_state(self, params: AnalyticWalkerParams) -> np.ndarray:
         """The fixed point with rates in Garcia's time unit sqrt(l/g)."""
         out = self.state.copy()
@@ -78,7 +84,7 @@ class Gait:
             "max_multiplier": self.max_multiplier, "stable": self.stable,
             "period_s": self.period, "step_length_m": self.step_length,
             "speed_m_per_s": self.speed, "energy_lost_J": self.energy_lost,
-            "contacts": list(self.contacts), "residual": self.residual,
+            "contacts": list(self.contacts), "pivots": list(self.pivots), "residual": self.residual,
             "iterations": self.iterations,
         }
         if params is not None:
@@ -166,6 +172,153 @@ def find_gait(walker: AnalyticWalker, heights: FootHeights = NO_TOE, guess=None,
                 step_length=res.step_length, energy_lost=res.energy_lost,
                 contacts=res.contacts, residual=residual, iterations=it,
                 slope=walker.slope, planar=bool(walker.params.planar))
+
+
+#: Ranges of the multi-start sample (:func:`sample_guesses`): stance angle theta and roll
+#: alpha [rad], their rates [rad per sqrt(l/g)]. theta < 0 (hip downhill of the stance
+#: heel) is where the short gaits live whose landing foot rolls over its toe tip at once;
+#: alpha of both signs reaches the arch pivot (outward roll) and the heel-only stances.
+GUESS_RANGES = {"theta": (-0.45, 0.45), "alpha": (-0.3, 0.3), "theta_dot": (-1.2, 0.6),
+                "alpha_dot": (-1.0, 1.0)}
+
+#: Two converged gaits closer than this in every state component [rad, rad/s] are one.
+SAME_GAIT_TOL = 1e-6
+
+#: Failures of one Newton start that mean "no gait from here" (any other error is a bug).
+_NO_GAIT = (GaitNotFound, ParameterError, np.linalg.LinAlgError)
+
+
+def sample_guesses(params: AnalyticWalkerParams, n: int, seed: int = 0,
+                   ranges: dict | None = None) -> np.ndarray:
+    """``n`` starting states (n, 6) for :func:`search_gaits`: a scrambled Sobol sample
+    (``scipy.stats.qmc.Sobol``, seeded) of (theta, alpha, theta_dot, alpha_dot) over
+    ``ranges`` (default :data:`GUESS_RANGES`; rates in Garcia's unit sqrt(l/g), turned to
+    rad/s here), with the swing leg placed as at a level heel strike, ``phi = 2 theta``,
+    and ``phi_dot = theta_dot (1 - cos 2 theta)`` (Garcia's post-strike swing rate). In the
+    planar model alpha = alpha_dot = 0 (the sample is then over theta and theta_dot)."""
+    from scipy.stats import qmc
+
+    if int(n) != n or n < 0:
+        raise ValueError(f"n (the number of starts) must be an integer >= 0, got {n!r}")
+    r = dict(GUESS_RANGES, **(ranges or {}))
+    for name, (lo, hi) in r.items():
+        if name not in GUESS_RANGES or not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"ranges[{name!r}] must be a known name with finite lo < hi, "
+                             f"got {(lo, hi)!r}")
+    n = int(n)
+    out = np.zeros((n, 6))
+    if n == 0:
+        return out
+    names = ("theta", "theta_dot") if params.planar else ("theta", "alpha", "theta_dot",
+                                                          "alpha_dot")
+    # (n need not be a power of two: the balance warning is about integration error)
+    u = qmc.Sobol(len(names), scramble=True, seed=seed).random(1 << max(0, (n - 1).bit_length()))[:n]
+    lo = np.array([r[k][0] for k in names])
+    hi = np.array([r[k][1] for k in names])
+    v = dict(zip(names, (lo + u * (hi - lo)).T))
+    rate = math.sqrt(params.g / params.l)
+    th, thd = v["theta"], v["theta_dot"] * rate
+    out[:, 0], out[:, 1], out[:, 3] = th, 2.0 * th, thd
+    out[:, 4] = thd * (1.0 - np.cos(2.0 * th))
+    if not params.planar:
+        out[:, 2], out[:, 5] = v["alpha"], v["alpha_dot"] * rate
+    return out
+
+
+@dataclass
+class GaitSearch:
+    """What :func:`search_gaits` found at one walker, slope and heights."""
+
+    gaits: list[Gait]
+    """The distinct gaits, least unstable (smallest largest multiplier) first."""
+    n_starts: int
+    """Newton starts tried (continuation guesses and the sample)."""
+    n_converged: int
+    """Starts that converged (duplicates included)."""
+    seed: int
+    ranges: dict
+    """The sample's ranges (:data:`GUESS_RANGES` with overrides)."""
+
+    @property
+    def found(self) -> bool:
+        return bool(self.gaits)
+
+    def as_dict(self) -> dict:
+        return {"n_starts": self.n_starts, "n_converged": self.n_converged,
+                "n_gaits": len(self.gaits), "seed": self.seed,
+                "ranges": {k: list(v) for k, v in self.ranges.items()}}
+
+
+def merge_gaits(gaits, tol: float = SAME_GAIT_TOL) -> list[Gait]:
+    """The distinct gaits of ``gaits`` (a gait within ``tol`` of an earlier one in every
+    state component is dropped), least unstable first."""
+    out: list[Gait] = []
+    for g in gaits:
+        if not any(np.max(np.abs(g.state - h.state)) < tol for h in out):
+            out.append(g)
+    return sorted(out, key=lambda g: g.max_multiplier)
+
+
+def search_gaits(walker: AnalyticWalker, heights: FootHeights = NO_TOE, n_starts: int = 64,
+                 seed: int = 0, guesses=(), ranges: dict | None = None, tol: float = 1e-10,
+                 max_iter: int = 40) -> GaitSearch:
+    """Every period-one gait that Newton (:func:`find_gait`) reaches from ``guesses``
+    (e.g. neighbours' gaits: continuation) and from ``n_starts`` starts of
+    :func:`sample_guesses` (seeded: the same starts give the same gaits), merged by
+    :func:`merge_gaits`."""
+    starts = [np.asarray(g, dtype=float) for g in guesses if g is not None]
+    starts += list(sample_guesses(walker.params, n_starts, seed, ranges))
+    found = []
+    for y0 in starts:
+        try:
+            found.append(find_gait(walker, heights, guess=y0, tol=tol, max_iter=max_iter))
+        except _NO_GAIT:
+            continue
+    return GaitSearch(gaits=merge_gaits(found), n_starts=len(starts),
+                      n_converged=len(found), seed=seed,
+                      ranges=dict(GUESS_RANGES, **(ranges or {})))
+
+
+CONTINUATION_PARAMETERS = ("slope", "toe", "arch", "k")
+
+
+def continue_gait(gait: Gait, params: AnalyticWalkerParams, heights: FootHeights,
+                  along: str, values, tol: float = 1e-10) -> list[tuple[float, Gait]]:
+    """Follow ``gait`` (found with ``params``, ``heights`` on the slope ``gait.slope``)
+    through ``values`` of one parameter: ``along`` is "slope" [rad], "toe" or "arch"
+    (height [m]) or "k" [m]. Newton at each value starts from the last two gaits'
+    secant extrapolation, else from the last gait. Stops where Newton fails (a fold, a
+    change of contacts, a fall); returns the (value, gait) pairs reached, in order."""
+    if along not in CONTINUATION_PARAMETERS:
+        raise ValueError(f"along must be one of {CONTINUATION_PARAMETERS}, got {along!r}")
+    walker = AnalyticWalker(params, gait.slope)
+    out: list[tuple[float, Gait]] = []
+    start = {"slope": gait.slope, "k": params.k, "toe": heights.toe, "arch": heights.arch}
+    prev = [(start[along], gait.state)]  # (a retracted height has no value: no secant)
+    for v in values:
+        v = float(v)
+        if along == "slope":
+            walker.set_slope(v)
+        elif along == "k":
+            walker = AnalyticWalker(params.replace(k=v), gait.slope)
+        else:
+            heights = heights._replace(**{along: v})
+        guesses = [prev[-1][1]]
+        if len(prev) == 2 and prev[0][0] is not None and prev[1][0] != prev[0][0]:
+            (v0, x0), (v1, x1) = prev
+            guesses.insert(0, x1 + (x1 - x0) * (v - v1) / (v1 - v0))
+        g = None
+        for y0 in guesses:
+            try:
+                g = find_gait(walker, heights, guess=y0, tol=tol)
+                break
+            except _NO_GAIT:
+                continue
+        if g is None:
+            break
+        out.append((v, g))
+        prev = [prev[-1], (v, g.state)]
+    return out
 
 
 @nb.njit(cache=True, nogil=True)
