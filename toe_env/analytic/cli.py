@@ -103,12 +103,19 @@ def register(sub) -> None:
     sim.set_defaults(func=cmd_simulate)
 
     gait = sub.add_parser(
-        "gait", help="find a periodic gait and its Floquet multipliers",
-        description="Newton's method on the step-to-step map. Rates are in rad/s; "
-                    "'state_scaled' gives them in Garcia's unit sqrt(l/g).")
+        "gait", help="find the periodic gaits and their Floquet multipliers",
+        description="Multi-start Newton on the step-to-step map: every distinct period-one "
+                    "gait reached from a seeded Sobol sample of starts (docs/analysis.md has "
+                    "the ranges), least unstable first. Rates are in rad/s; 'state_scaled' "
+                    "gives them in Garcia's unit sqrt(l/g).")
     _add_common(gait, default_slope_deg=None, toe_default=None)
     gait.add_argument("--guess", type=float, nargs=6, default=None, metavar=STATE_NAMES,
-                      help="initial guess (default: Garcia's small-slope approximation)")
+                      help="start Newton here (then only here, unless --starts is given)")
+    gait.add_argument("--starts", type=int, default=None, metavar="N",
+                      help="Newton starts of the multi-start sample (default 64; 0 with "
+                           "--guess)")
+    gait.add_argument("--seed", type=int, default=0,
+                      help="seed of the multi-start sample (default 0)")
     gait.set_defaults(func=cmd_gait)
 
 
@@ -177,33 +184,53 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_gait(args) -> int:
-    from .gait import GaitNotFound, find_gait
+    from .gait import search_gaits
     if args.slope_deg is None and args.slope_rad is None:
         print("error: gait needs --slope-rad or --slope-deg", file=sys.stderr)
         return 2
+    n_starts = args.starts if args.starts is not None else (0 if args.guess else 64)
+    if n_starts < 0 or (n_starts == 0 and args.guess is None):
+        print(f"error: --starts must be >= 1 (>= 0 with --guess), got {n_starts}",
+              file=sys.stderr)
+        return 2
     try:
         params, walker, heights = _setup(args)
-        gait = find_gait(walker, heights, guess=args.guess)
-    except GaitNotFound as exc:
-        if args.json:
-            print(json.dumps({"found": False, "reason": str(exc)}))
-        else:
-            print(f"no periodic gait found: {exc}")
-        return 1
+        guesses = [] if args.guess is None else [np.asarray(args.guess, dtype=float)]
+        if guesses and guesses[0].shape != (6,):
+            raise ValueError(f"--guess must give 6 numbers, got {guesses[0].shape}")
+        search = search_gaits(walker, heights, n_starts=n_starts, seed=args.seed,
+                              guesses=guesses)
     except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    d = {"found": True, "heights": {"toe": heights.toe, "arch": heights.arch},
-         **gait.as_dict(params)}
+    where = {"slope_rad": walker.slope, "planar": bool(params.planar), "k": params.k,
+             "heights": {"toe": heights.toe, "arch": heights.arch}}
+    if not search.found:
+        reason = (f"Newton converged from none of {search.n_starts} starts "
+                  f"(seed {search.seed})")
+        if args.json:
+            print(json.dumps({"found": False, "reason": reason, **where,
+                              "search": search.as_dict()}, indent=2))
+        else:
+            print(f"no periodic gait found: {reason}")
+        return 1
+    gaits = [g.as_dict(params) for g in search.gaits]
     if args.json:
-        print(json.dumps(d, indent=2))
-    else:
-        print(f"periodic gait at slope {walker.slope:.6g} rad ({'planar' if params.planar else '3D'}),"
-              f" toe {heights.toe}, arch {heights.arch}")
+        # the least unstable gait's fields at the top level, every gait under "gaits"
+        print(json.dumps({"found": True, **where, **gaits[0], "n_gaits": len(gaits),
+                          "gaits": gaits, "search": search.as_dict()}, indent=2))
+        return 0
+    print(f"{len(gaits)} periodic gait(s) at slope {walker.slope:.6g} rad "
+          f"({'planar' if params.planar else f'3D, k = {params.k:g} m'}), toe {heights.toe}, "
+          f"arch {heights.arch} [m]; Newton converged from {search.n_starts} starts "
+          f"{search.n_converged} times (seed {search.seed}); least unstable first")
+    for i, gait in enumerate(search.gaits, 1):
+        print(f"gait {i}: pivots {' -> '.join(gait.pivots)}")
         for n, v, s in zip(STATE_NAMES, gait.state, gait.scaled_state(params)):
             print(f"  {n:<10} {v: .6f}   (scaled by sqrt(l/g): {s: .6f})")
         print(f"  period {gait.period:.5f} s, step length {gait.step_length:.5f} m, "
               f"speed {gait.speed:.5f} m/s, energy lost {gait.energy_lost:.6g} J")
         print("  multipliers: " + ", ".join(f"{m.real:.5f}{m.imag:+.5f}j" for m in gait.multipliers))
-        print(f"  largest |multiplier| {gait.max_multiplier:.5f}: {'stable' if gait.stable else 'unstable'}")
+        print(f"  largest |multiplier| {gait.max_multiplier:.5f}: "
+              f"{'stable' if gait.stable else 'unstable'}")
     return 0
