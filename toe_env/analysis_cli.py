@@ -75,9 +75,10 @@ def register(subparsers) -> None:
     p.add_argument("--arch-heights", type=_heights, default=None, metavar="LIST",
                    help="arch heights [m] or 'none' (3d only; default none,0.005,0.004,"
                         "0.003,0.0021)")
-    p.add_argument("--k", type=float, default=0.1,
-                   help="hip half-width of the 3D model [m] (default 0.1; the paper's 0.5 "
-                        "has no gait reachable by continuation)")
+    p.add_argument("--k", type=float, default=0.5,
+                   help="hip half-width of the 3D model [m] (default the paper's 0.5)")
+    p.add_argument("--starts", type=int, default=64, metavar="N",
+                   help="multi-start Newton guesses per grid point (default 64)")
     p.add_argument("--basin-sizes", type=_sizes, default=None, metavar="LIST",
                    help="perturbation sizes of the basin estimate (rad, rad per sqrt(l/g))")
     p.add_argument("--basin-trials", type=int, default=4,
@@ -104,11 +105,22 @@ DEFAULTS = {
 
 
 def run(args) -> int:
-    from toe_env.analytic.analysis import (DEFAULT_BASIN_SIZES, ControllerSetup,
-                                           analyze_grid, controller_experiment,
-                                           plot_controller, plot_maps, summary, write_tables)
+    from toe_env.analytic.analysis import (
+        DEFAULT_BASIN_SIZES,
+        ControllerSetup,
+        analyze_grid,
+        controller_experiment,
+        plot_controller,
+        plot_maps,
+        summary,
+        write_tables,
+    )
+    from toe_env.analytic.gait import GUESS_RANGES
     from toe_env.analytic.params import ParameterError
 
+    if args.starts < 0:
+        print(f"error: --starts must be >= 0, got {args.starts}", file=sys.stderr)
+        return 2
     if args.basin_trials < 0 or args.basin_steps < 1:
         print("error: --basin-trials must be >= 0 and --basin-steps >= 1", file=sys.stderr)
         return 2
@@ -128,13 +140,15 @@ def run(args) -> int:
                                 args.arch_heights or d["arches"], k=args.k,
                                 basin_sizes=sizes, basin_trials=args.basin_trials,
                                 basin_steps=args.basin_steps, seed=args.seed,
-                                progress=not args.no_progress)
+                                progress=not args.no_progress, n_starts=args.starts)
         except (ValueError, ParameterError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        stem = f"gaits_{model}"
-        csv_p, json_p = write_tables(rows, out, stem, extra={"settings": {
+        # 3D file names carry k, so the maps of two walkers sit side by side
+        tag = model if model == "planar" else f"3d_k{args.k:g}"
+        csv_p, json_p = write_tables(rows, out, f"gaits_{tag}", extra={"settings": {
             "model": model, "k": 0.0 if model == "planar" else args.k,
+            "n_starts": args.starts, "guess_ranges": GUESS_RANGES,
             "basin_sizes": sizes, "basin_trials": args.basin_trials,
             "basin_steps": args.basin_steps, "seed": args.seed}})
         print(f"{model}: {sum(r.found for r in rows)}/{len(rows)} gaits found; "
@@ -145,7 +159,7 @@ def run(args) -> int:
             print(f"  {lab}: multiplier crosses 1 at slope "
                   f"{'(none in the grid)' if s is None else f'{s:.5f} rad'}")
         if not args.no_plots:
-            for p in plot_maps(rows, out, f"analysis_{model}"):
+            for p in plot_maps(rows, out, f"analysis_{tag}"):
                 print(f"  wrote {p}")
     if args.lqr:
         setup = ControllerSetup(n_trials=args.lqr_trials, seed=args.seed)

@@ -1,18 +1,18 @@
-"""Gait analysis over a grid of slopes and fixed toe and arch heights (issue 6).
+"""Gait analysis over a grid of slopes and fixed toe and arch heights.
 
 For every grid point (slope gamma [rad], toe height [m] or retracted, arch height [m] or
-retracted) :func:`analyze_grid` looks for the period-one gait of the analytic model
-(planar: Garcia's limit with the toe; 3D: hip half-width ``k``), and records whether it
-exists, its Floquet multipliers, speed [m/s], step length [m], step time [s], energy lost
-per step [J], the contacts, and a basin estimate: the steps walked from seeded random
-perturbations of growing size (angles [rad], rates in the time unit sqrt(l/g); see
-:func:`toe_env.analytic.control.perturbation`).
+retracted) :func:`analyze_grid` looks for the period-one gaits of the analytic model
+(planar: Garcia's limit with the toe; 3D: hip half-width ``k``), and records whether one
+exists, the least unstable one's Floquet multipliers, speed [m/s], step length [m], step
+time [s], energy lost per step [J], the contacts, the other distinct gaits, and a basin
+estimate: the steps walked from seeded random perturbations of growing size (angles
+[rad], rates in the time unit sqrt(l/g); see :func:`toe_env.analytic.control.perturbation`).
 
-Gaits are found by continuation: along the slopes (each slope starts Newton from the
-previous slope's fixed point), and in 3D from Garcia's gait at ``k = 0`` stepped up to the
-requested ``k`` (the 3D gaits at the paper's k = 0.5 m are not reached this way; see
-docs/analysis.md). An arch column starts from the same slope's gait with the arch one
-column higher (or retracted).
+Gaits are found by one search, :func:`toe_env.analytic.gait.search_gaits`: Newton from the
+gaits of the neighbouring grid points (continuation in slope, toe and arch, in both
+directions) and from a seeded multi-start sample (docs/analysis.md gives its size and
+ranges). :func:`k_continuation` (Garcia's gait at ``k = 0`` stepped up in k) is kept for
+the LQR experiment's gait at k = 0.1 m.
 
 :func:`controller_experiment` builds the LQR step-to-step controller of
 :mod:`toe_env.analytic.control` on a laterally unstable 3D gait and measures the
@@ -22,20 +22,28 @@ perturbation size it tolerates against fixed heights.
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
 from ..jsonio import numpy_default
-from .control import (ControlError, MidStanceLQR, StepToStepLQR, lqr_policy_factory,
-                      perturbation, push_tolerance,
-                      tolerated_perturbation, walk_policy)
-from .gait import Gait, GaitNotFound, find_gait, garcia_guess
-from .params import FootHeights, ParameterError, AnalyticWalkerParams
+from .control import (
+    ControlError,
+    MidStanceLQR,
+    StepToStepLQR,
+    lqr_policy_factory,
+    perturbation,
+    push_tolerance,
+    tolerated_perturbation,
+    walk_policy,
+)
+from .gait import Gait, GaitNotFound, find_gait, merge_gaits, search_gaits
+from .params import AnalyticWalkerParams, FootHeights, ParameterError
 from .simulator import AnalyticWalker
 
 DEFAULT_BASIN_SIZES = (1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
@@ -81,6 +89,10 @@ class GridRow:
     """[[re, im], ...] largest first."""
     state: list = field(default_factory=list)
     basin_mean_steps: list = field(default_factory=list)
+    n_gaits: int = 0
+    """Distinct gaits found at this point (the row's numbers are the least unstable's)."""
+    gaits: list = field(default_factory=list)
+    """Each distinct gait: state, max_multiplier, step_length [m], step_time [s], pivots."""
 
     def csv_row(self) -> dict:
         d = asdict(self)
@@ -89,6 +101,8 @@ class GridRow:
         d["multipliers"] = ";".join(f"{re:.6g}{im:+.6g}j" for re, im in self.multipliers)
         d["state"] = ";".join(f"{v:.9g}" for v in self.state)
         d["basin_mean_steps"] = ";".join(f"{v:.3g}" for v in self.basin_mean_steps)
+        d["gaits"] = ";".join(f"{g['max_multiplier']:.4g}@{g['step_length']:.4g}m"
+                              for g in self.gaits)  # the JSON has every field
         return d
 
 
@@ -186,30 +200,53 @@ def parse_heights(text: str) -> list[float | None]:
     return out
 
 
+def _neighbours(key: tuple[int, int, int], shape: tuple[int, int, int], side: int):
+    """Grid indices next to ``key`` along slope, toe and arch, on one ``side`` (-1: the
+    ones visited before it in the forward pass, +1: after)."""
+    for axis in range(3):
+        nb = list(key)
+        nb[axis] += side
+        if 0 <= nb[axis] < shape[axis]:
+            yield tuple(nb)
+
+
 def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | None],
-                 arches: Sequence[float | None] = (None,), k: float = 0.1,
+                 arches: Sequence[float | None] = (None,), k: float = 0.5,
                  params: AnalyticWalkerParams | None = None,
                  basin_sizes: Sequence[float] = DEFAULT_BASIN_SIZES, basin_trials: int = 4,
-                 basin_steps: int = 50, seed: int = 0, progress: bool = True) -> list[GridRow]:
+                 basin_steps: int = 50, seed: int = 0, progress: bool = True,
+                 n_starts: int = 64) -> list[GridRow]:
     """Gaits and their stability over slopes x toe heights x arch heights.
+
+    At every grid point :func:`~toe_env.analytic.gait.search_gaits` runs Newton from the
+    gaits already found at the neighbouring points (continuation in slope, toe and arch)
+    and from ``n_starts`` seeded multi-start guesses; a second pass, in reverse order,
+    runs Newton from the neighbours found later (continuation the other way). A row
+    reports the least unstable of the distinct gaits found there (``n_gaits`` counts them;
+    ``gaits`` lists each one's state, largest multiplier, step length and pivots).
 
     Args:
         model: "planar" (Garcia's limit, k = 0, no arch) or "3d".
         slopes: slopes [rad], each in (0, 0.5).
         toes, arches: heights [m] or None (retracted); arches ignored in the planar model.
-        k: hip half-width of the 3D model [m].
+            Neighbours are taken in the order given.
+        k: hip half-width of the 3D model [m] (default the paper's 0.5 m).
         params: base parameters (default: the paper's; planar: ``planar_garcia()``).
-        basin_sizes, basin_trials, basin_steps: the basin estimate (sizes increasing;
-            ``basin_trials`` seeded draws per size; a trial succeeds if it walks
-            ``basin_steps`` steps). ``basin_trials = 0`` skips it.
-        seed: seed of the perturbations' Generator (the same draws at every grid point).
-        progress: tqdm bar over the grid points.
+        basin_sizes, basin_trials, basin_steps: the basin estimate of the row's gait
+            (sizes increasing; ``basin_trials`` seeded draws per size; a trial succeeds if
+            it walks ``basin_steps`` steps). ``basin_trials = 0`` skips it.
+        seed: seed of the multi-start sample and of the perturbations (the same draws at
+            every grid point).
+        progress: tqdm bar over the grid points (both passes).
+        n_starts: multi-start guesses per grid point (``sample_guesses``).
     """
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
     slopes = sorted(float(s) for s in slopes)
     if not slopes or any(not (0.0 < s < 0.5) for s in slopes):
         raise ValueError(f"slopes must be non-empty and in (0, 0.5) rad, got {slopes}")
+    if int(n_starts) != n_starts or n_starts < 0:
+        raise ValueError(f"n_starts must be an integer >= 0, got {n_starts!r}")
     planar = model == "planar"
     if params is None:
         params = AnalyticWalkerParams.planar_garcia() if planar else AnalyticWalkerParams(k=float(k))
@@ -219,99 +256,67 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
         params = params.replace(k=float(k), planar=False)
     toes = list(toes)
     arches = [None] if planar else list(arches)
-    # arch columns from the highest (or retracted) down, so each continues from the last
-    arches = sorted(arches, key=lambda a: math.inf if a is None else -a)
-    arches = [a for a in arches if a is None] + [a for a in arches if a is not None]
     for h in toes:
         if h is not None:
             FootHeights(toe=h).validate(params)
     for h in arches:
         if h is not None:
             FootHeights(toe=None, arch=h).validate(params)
-    def basin(walker, g, heights):
-        if basin_trials <= 0:
-            return None
-        return tolerated_perturbation(walker, g.state, heights, None, basin_sizes,
-                                      n_trials=basin_trials, n_steps=basin_steps, seed=seed)
 
-    total = len(slopes) * len(toes) * len(arches)
+    shape = (len(slopes), len(toes), len(arches))
+    order = [(i, j, m) for i in range(shape[0]) for j in range(shape[1]) for m in range(shape[2])]
+    walker = AnalyticWalker(params, slopes[0])  # moved to each slope in turn
+    found: dict[tuple[int, int, int], list[Gait]] = {}
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=total, desc=f"analyze {model}", unit="gait")
-    rows: list[GridRow] = []
-    prev_slope: dict[tuple, np.ndarray] = {}
-    for slope in slopes:
-        walker = AnalyticWalker(params, slope)
-        fresh = None  # fresh start at this slope (no heights), computed on demand
-        for toe in toes:
-            prev_arch = None
-            arch_base = None
-            for arch in arches:
-                heights = _heights(toe, arch, planar)
-                key = (toe, arch)
-                guesses = [prev_slope.get(key), prev_arch]
-                g = _try(walker, heights, guesses)
-                if g is None:
-                    if fresh is None:
-                        fresh = _fresh_start(params, slope, planar)
-                    g = _try(walker, heights, [fresh])
-                if g is None and not planar and arch is not None and arch_base is not None:
-                    g = arch_continuation(walker, toe, arch, arch_base)
-                if g is None and not planar and arch is None:
-                    try:
-                        g = k_continuation(params, slope, heights)
-                    except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
-                        g = None
-                row = GridRow(model=model, k=params.k, slope=slope, toe=toe,
-                              arch=None if planar else arch, found=g is not None)
-                if g is not None:
-                    prev_slope[key] = g.state
-                    prev_arch = g.state
-                    if arch is None:
-                        arch_base = g
-                    _fill(row, g, walker, heights, basin)
-                else:
-                    prev_slope.pop(key, None)
-                rows.append(row)
-                if bar is not None:
-                    bar.update(1)
+        bar = tqdm(total=2 * len(order), desc=f"analyze {model} (k = {params.k:g} m)",
+                   unit="point")
+    for side, starts, keys in ((-1, n_starts, order), (+1, 0, order[::-1])):
+        for key in keys:
+            i, j, m = key
+            walker.set_slope(slopes[i])
+            heights = _heights(toes[j], arches[m], planar)
+            guesses = [g.state for nb in _neighbours(key, shape, side) for g in found.get(nb, ())]
+            res = search_gaits(walker, heights, n_starts=starts, seed=seed, guesses=guesses)
+            found[key] = merge_gaits(found.get(key, []) + res.gaits)
+            if bar is not None:
+                bar.update(1)
     if bar is not None:
         bar.close()
-    # Back-fill: continue each column down the slopes from gaits found at higher slopes.
-    by_key: dict[tuple, list[GridRow]] = {}
-    for r in rows:
-        by_key.setdefault((r.toe, r.arch), []).append(r)
-    for (toe, arch), col in by_key.items():
-        col.sort(key=lambda r: r.slope)
-        heights = _heights(toe, arch, planar)
-        for i in range(len(col) - 2, -1, -1):
-            if not col[i].found and col[i + 1].found:
-                walker = AnalyticWalker(params, col[i].slope)
-                g = _try(walker, heights, [np.asarray(col[i + 1].state)])
-                if g is not None:
-                    col[i].found = True
-                    _fill(col[i], g, walker, heights, basin)
+
+    rows: list[GridRow] = []
+    for key in order:
+        i, j, m = key
+        row = GridRow(model=model, k=params.k, slope=slopes[i], toe=toes[j],
+                      arch=None if planar else arches[m], found=bool(found[key]))
+        if found[key]:
+            walker.set_slope(slopes[i])
+            heights = _heights(toes[j], arches[m], planar)
+            tol = None
+            if basin_trials > 0:
+                tol = tolerated_perturbation(walker, found[key][0].state, heights, None,
+                                             basin_sizes, n_trials=basin_trials,
+                                             n_steps=basin_steps, seed=seed)
+            _fill(row, found[key], tol)
+        rows.append(row)
     return rows
 
 
-def _fresh_start(params: AnalyticWalkerParams, slope: float, planar: bool) -> np.ndarray | None:
-    try:
-        if planar:
-            return find_gait(AnalyticWalker(params, slope), FootHeights(toe=None, arch=None)).state
-        return k_continuation(params, slope, FootHeights(toe=None, arch=None)).state
-    except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
-        return garcia_guess(params, slope)
-
-
-def _fill(row: GridRow, g: Gait, walker: AnalyticWalker, heights: FootHeights, basin) -> None:
-    tol = basin(walker, g, heights)
+def _fill(row: GridRow, gaits: Sequence[Gait], tol) -> None:
+    """Fill ``row`` from the distinct gaits of its point (least unstable first) and the
+    basin estimate ``tol`` of the first (None: skipped)."""
+    g = gaits[0]
     if tol is not None:
         row.basin = tol.tolerated
         row.basin_mean_steps = tol.mean_steps()
         row.basin_steps_smallest = tol.mean_steps()[0]
     m = g.multipliers
+    row.n_gaits = len(gaits)
+    row.gaits = [{"state": h.state.tolist(), "max_multiplier": h.max_multiplier,
+                  "step_length": h.step_length, "step_time": h.period,
+                  "pivots": list(h.pivots)} for h in gaits]
     row.max_multiplier = g.max_multiplier
     row.leading_multiplier_re = float(m[0].real)
     row.leading_multiplier_im = float(m[0].imag)
@@ -335,7 +340,7 @@ def stability_boundary(rows: Sequence[GridRow], toe, arch=None) -> float | None:
     pts = [(r.slope, r.max_multiplier) for r in rows
            if r.toe == toe and r.arch == arch and r.found]
     pts.sort()
-    for (s0, m0), (s1, m1) in zip(pts, pts[1:]):
+    for (s0, m0), (s1, m1) in itertools.pairwise(pts):
         if m0 < 1.0 <= m1:
             return s0 + (1.0 - m0) * (s1 - s0) / (m1 - m0)
     return None
@@ -389,8 +394,9 @@ def _label(h) -> str:
 
 
 def plot_maps(rows: Sequence[GridRow], out_dir: str | Path, stem: str) -> list[Path]:
-    """Maps of the largest multiplier over slope and heights, the multiplier against
-    slope per height, and the most stable heights against slope."""
+    """Maps over slope and heights of the least unstable gait's largest multiplier, step
+    length [m] and basin estimate (mean steps walked from the smallest perturbation); the
+    multiplier against slope per height, and the most stable heights against slope."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -405,46 +411,65 @@ def plot_maps(rows: Sequence[GridRow], out_dir: str | Path, stem: str) -> list[P
     for r in rows:
         if (r.toe, r.arch) not in combos:
             combos.append((r.toe, r.arch))
-    grid = np.full((len(combos), len(slopes)), np.nan)
-    for r in rows:
-        if r.found:
-            grid[combos.index((r.toe, r.arch)), slopes.index(r.slope)] = r.max_multiplier
     labels = [f"toe {_label(t)}" + ("" if rows[0].model == "planar" else f", arch {_label(a)}")
               for t, a in combos]
 
-    fig, ax = plt.subplots(figsize=(8, 0.9 + 0.32 * len(combos) + 1.5))
-    finite = grid[np.isfinite(grid)]
-    vmin = max(1e-2, float(finite.min())) if finite.size else 0.1
-    vmax = max(vmin * 10, float(finite.max())) if finite.size else 10
-    ds = (slopes[1] - slopes[0]) if len(slopes) > 1 else 1e-3
-    im = ax.imshow(np.ma.masked_invalid(grid), aspect="auto", origin="lower", cmap="coolwarm",
-                   norm=LogNorm(vmin=min(vmin, 0.99), vmax=max(vmax, 1.01)),
-                   extent=(slopes[0] - ds / 2, slopes[-1] + ds / 2, -0.5, len(combos) - 0.5))
-    if finite.size and np.nanmin(grid) < 1 < np.nanmax(grid):
-        ax.contour(slopes, np.arange(len(combos)), np.nan_to_num(grid, nan=np.inf),
-                   levels=[1.0], colors="k", linewidths=1.5)
-    ax.set_yticks(range(len(combos)))
-    ax.set_yticklabels(labels, fontsize=7)
-    ax.set_xlabel("slope [rad]")
-    fig.colorbar(im, ax=ax, label="largest |Floquet multiplier| (white: no gait)")
-    ax.set_title(f"{rows[0].model}: largest multiplier (black: = 1)"
-                 + ("" if rows[0].model == "planar" else f", k = {rows[0].k} m"))
+    def grid_of(attr):
+        g = np.full((len(combos), len(slopes)), np.nan)
+        for r in rows:
+            if r.found:
+                g[combos.index((r.toe, r.arch)), slopes.index(r.slope)] = getattr(r, attr)
+        return g
+
+    # the slopes as equal columns (the grid need not be evenly spaced), labelled by value
+    panels = [("max_multiplier", "largest |Floquet multiplier|", "coolwarm", True),
+              ("step_length", "step length [m]", "viridis", False),
+              ("basin_steps_smallest", "mean steps walked from the smallest perturbation",
+               "magma", False)]
+    fig, axes = plt.subplots(1, 3, figsize=(17, 1.2 + 0.22 * len(combos) + 1.5), sharey=True)
+    for ax, (attr, title, cmap, log) in zip(axes, panels):
+        grid = grid_of(attr)
+        finite = grid[np.isfinite(grid)]
+        norm = None
+        if log:
+            vmin = max(1e-2, float(finite.min())) if finite.size else 0.1
+            vmax = max(vmin * 10, float(finite.max())) if finite.size else 10
+            norm = LogNorm(vmin=min(vmin, 0.99), vmax=max(vmax, 1.01))
+        im = ax.imshow(np.ma.masked_invalid(grid), aspect="auto", origin="lower", cmap=cmap,
+                       norm=norm, interpolation="nearest")
+        if log and finite.size and np.nanmin(grid) < 1 < np.nanmax(grid):
+            ax.contour(np.nan_to_num(grid, nan=np.inf), levels=[1.0], colors="k",
+                       linewidths=1.5)
+        ax.set_xticks(range(len(slopes)))
+        ax.set_xticklabels([f"{s:.4g} ({math.degrees(s):.3g} deg)" for s in slopes],
+                           rotation=60, fontsize=7)
+        ax.set_xlabel("slope [rad]")
+        fig.colorbar(im, ax=ax, fraction=0.05, pad=0.02)
+        ax.set_title(title + " (white: no gait)", fontsize=9)
+    axes[0].set_yticks(range(len(combos)))
+    axes[0].set_yticklabels(labels, fontsize=6)
+    fig.suptitle(f"{rows[0].model}" + ("" if rows[0].model == "planar" else f", k = {rows[0].k:g} m")
+                 + ": the least unstable gait found at each point (black contour: multiplier 1)")
     fig.tight_layout()
     p = out / f"{stem}_map.png"
-    fig.savefig(p, dpi=110)
+    fig.savefig(p, dpi=100)
     plt.close(fig)
     paths.append(p)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for (t, a), lab in zip(combos, labels):
-        sel = sorted((r.slope, r.max_multiplier, r.leading_multiplier_re) for r in rows
-                     if r.toe == t and r.arch == a and r.found)
-        if sel:
-            s, m, _ = zip(*sel)
-            axes[0].semilogy(s, m, ".-", label=lab, ms=3)
+    toes = list(dict.fromkeys(t for t, _ in combos))
+    for t in toes:  # per toe height, the best arch height at each slope
+        best: dict[float, float] = {}
+        for r in rows:
+            if r.toe == t and r.found:
+                best[r.slope] = min(best.get(r.slope, math.inf), r.max_multiplier)
+        if best:
+            s, m = zip(*sorted(best.items()))
+            axes[0].semilogy(s, m, ".-", label=f"toe {_label(t)}", ms=3)
     axes[0].axhline(1.0, color="k", lw=0.8)
     axes[0].set_xlabel("slope [rad]")
-    axes[0].set_ylabel("largest |multiplier|")
+    axes[0].set_ylabel("largest |multiplier|" + ("" if rows[0].model == "planar"
+                                                 else " (best arch height)"))
     axes[0].legend(fontsize=6)
     ms = most_stable(rows)
     s = [d["slope"] for d in ms if d["max_multiplier"] is not None]
@@ -650,7 +675,20 @@ def plot_controller(result: dict, out_dir: str | Path, stem: str) -> Path:
     return p
 
 
-__all__ = ["GridRow", "analyze_grid", "k_continuation", "stability_boundary", "most_stable",
-           "summary", "write_tables", "plot_maps", "ControllerSetup", "setup_gait",
-           "controller_experiment", "plot_controller", "parse_heights", "ControlError",
-           "walk_policy"]
+__all__ = [
+    "ControlError",
+    "ControllerSetup",
+    "GridRow",
+    "analyze_grid",
+    "controller_experiment",
+    "k_continuation",
+    "most_stable",
+    "parse_heights",
+    "plot_controller",
+    "plot_maps",
+    "setup_gait",
+    "stability_boundary",
+    "summary",
+    "walk_policy",
+    "write_tables",
+]
