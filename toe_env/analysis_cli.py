@@ -3,11 +3,13 @@
 Examples::
 
     toe-walker analyze --model planar --slopes 0.002:0.02:37 --toe-heights none,0.04,0.03
-    toe-walker analyze --model 3d --k 0.1 --slopes 0.006:0.012:7 \\
-        --toe-heights none,0.03 --arch-heights none,0.005,0.003,0.0021
+    toe-walker analyze --model 3d                 # the paper's walker, k = 0.5 m
+    toe-walker analyze --model 3d --k 0.3333333333 --slopes 0.0262,0.0785 \\
+        --toe-heights none,0.00894,0.02 --arch-heights none,0.001
     toe-walker analyze --model none --lqr         # only the controller experiment
 
-Writes ``<out>/gaits_<model>.csv`` / ``.json`` and ``<out>/analysis_<model>_*.png``; with
+Writes ``<out>/gaits_<model>.csv`` / ``.json`` and ``<out>/analysis_<model>_*.png`` (3D:
+``<model>`` is ``3d_k<k>``); with
 ``--lqr`` also ``<out>/lqr.json`` and ``<out>/analysis_lqr.png``.
 """
 
@@ -68,13 +70,13 @@ def register(subparsers) -> None:
                    help="which grid to run (default planar; 'none' with --lqr only)")
     p.add_argument("--slopes", type=_slopes, default=None,
                    help="slopes [rad]: START:STOP:N or a comma list (default planar "
-                        "0.002:0.02:37, 3d 0.006:0.012:7)")
+                        "0.002:0.02:37, 3d 0.5-6 deg at 9 slopes)")
     p.add_argument("--toe-heights", type=_heights, default=None, metavar="LIST",
                    help="toe heights [m] or 'none', comma separated (default planar "
-                        "none,0.1,0.05,0.04,0.035,0.03; 3d none,0.03)")
+                        "none,0.1,0.05,0.04,0.035,0.03; 3d none and 3-40 mm)")
     p.add_argument("--arch-heights", type=_heights, default=None, metavar="LIST",
-                   help="arch heights [m] or 'none' (3d only; default none,0.005,0.004,"
-                        "0.003,0.0021)")
+                   help="arch heights [m] or 'none' (3d only; default none,0.0005,0.001,"
+                        "0.002,0.005)")
     p.add_argument("--k", type=float, default=0.5,
                    help="hip half-width of the 3D model [m] (default the paper's 0.5)")
     p.add_argument("--starts", type=int, default=64, metavar="N",
@@ -99,8 +101,11 @@ def register(subparsers) -> None:
 DEFAULTS = {
     "planar": {"slopes": list(np.linspace(0.002, 0.02, 37)),
                "toes": [None, 0.1, 0.05, 0.04, 0.035, 0.03], "arches": [None]},
-    "3d": {"slopes": list(np.linspace(0.006, 0.012, 7)), "toes": [None, 0.03],
-           "arches": [None, 0.005, 0.004, 0.003, 0.0021]},
+    # slopes 0.5-6 deg (the registered 1.25-1.75 deg inside), toes up to 40 mm (the
+    # paper's 8.94 mm among them), arches that touch at the small rolls of these gaits
+    "3d": {"slopes": list(np.radians([0.5, 1.0, 1.25, 1.5, 1.75, 2.0, 3.0, 4.5, 6.0])),
+           "toes": [None, 0.003, 0.006, 0.00894, 0.012, 0.016, 0.02, 0.025, 0.03, 0.04],
+           "arches": [None, 0.0005, 0.001, 0.002, 0.005]},
 }
 
 

@@ -219,8 +219,10 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
     """Gaits and their stability over slopes x toe heights x arch heights.
 
     At every grid point :func:`~toe_env.analytic.gait.search_gaits` runs Newton from the
-    gaits already found at the neighbouring points (continuation in slope, toe and arch)
-    and from ``n_starts`` seeded multi-start guesses; a second pass, in reverse order,
+    gaits already found at the neighbouring points (continuation in slope, toe and arch),
+    in 3D from Garcia's gait continued in k from k = 0 (:func:`k_continuation`, with the
+    point's toe), with the arch from the arch-free gait of its slope and toe
+    (:func:`arch_continuation`), and from ``n_starts`` seeded multi-start guesses; a second pass, in reverse order,
     runs Newton from the neighbours found later (continuation the other way). A row
     reports the least unstable of the distinct gaits found there (``n_gaits`` counts them;
     ``gaits`` lists each one's state, largest multiplier, step length and pivots).
@@ -229,7 +231,8 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
         model: "planar" (Garcia's limit, k = 0, no arch) or "3d".
         slopes: slopes [rad], each in (0, 0.5).
         toes, arches: heights [m] or None (retracted); arches ignored in the planar model.
-            Neighbours are taken in the order given.
+            Toe neighbours are taken in the order given, arches retracted first and then
+            from the highest down.
         k: hip half-width of the 3D model [m] (default the paper's 0.5 m).
         params: base parameters (default: the paper's; planar: ``planar_garcia()``).
         basin_sizes, basin_trials, basin_steps: the basin estimate of the row's gait
@@ -255,7 +258,8 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
     else:
         params = params.replace(k=float(k), planar=False)
     toes = list(toes)
-    arches = [None] if planar else list(arches)
+    # arches: retracted first, then from the highest down (each continues from the last)
+    arches = [None] if planar else sorted(arches, key=lambda a: -math.inf if a is None else -a)
     for h in toes:
         if h is not None:
             FootHeights(toe=h).validate(params)
@@ -273,12 +277,34 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
 
         bar = tqdm(total=2 * len(order), desc=f"analyze {model} (k = {params.k:g} m)",
                    unit="point")
+    k_start: dict[tuple[int, int], list] = {}  # continuation in k, per (slope, toe)
+
+    def from_k0(i: int, j: int) -> list:
+        """Garcia's gait at k = 0 followed in k up to this walker's k with this toe
+        (:func:`k_continuation`); [] where it folds before (3D only)."""
+        if planar:
+            return []
+        if (i, j) not in k_start:
+            try:
+                k_start[i, j] = [k_continuation(params, slopes[i],
+                                                FootHeights(toe=toes[j], arch=None)).state]
+            except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
+                k_start[i, j] = []
+        return k_start[i, j]
+
     for side, starts, keys in ((-1, n_starts, order), (+1, 0, order[::-1])):
         for key in keys:
             i, j, m = key
             walker.set_slope(slopes[i])
             heights = _heights(toes[j], arches[m], planar)
             guesses = [g.state for nb in _neighbours(key, shape, side) for g in found.get(nb, ())]
+            if side < 0:
+                guesses += from_k0(i, j)
+                if arches[m] is not None and None in arches:  # arch lowered onto the gait
+                    for base in found.get((i, j, arches.index(None)), ()):
+                        g = arch_continuation(walker, toes[j], arches[m], base)
+                        if g is not None:
+                            guesses.append(g.state)
             res = search_gaits(walker, heights, n_starts=starts, seed=seed, guesses=guesses)
             found[key] = merge_gaits(found.get(key, []) + res.gaits)
             if bar is not None:
