@@ -8,6 +8,10 @@ Newton works on the full state. The Jacobian is a central finite difference of t
 compiled step map.
 
 In the planar limit the state is (theta, phi, theta_dot, phi_dot); alpha = alpha_dot = 0.
+
+:func:`find_gait` is Newton from one guess; :func:`search_gaits` is the search for every
+gait (Newton from continuation guesses and a seeded Sobol sample, duplicates merged) and
+:func:`continue_gait` follows one gait through values of the slope, a height or k.
 """
 
 from __future__ import annotations
@@ -211,8 +215,10 @@ def sample_guesses(params: AnalyticWalkerParams, n: int, seed: int = 0,
         return out
     names = ("theta", "theta_dot") if params.planar else ("theta", "alpha", "theta_dot",
                                                           "alpha_dot")
-    # (n need not be a power of two: the balance warning is about integration error)
-    u = qmc.Sobol(len(names), scramble=True, seed=seed).random(1 << max(0, (n - 1).bit_length()))[:n]
+    # Sobol points come in powers of two: draw the next one up and keep the first n (the
+    # first n of a seeded sequence, so n + 1 starts extend n starts)
+    m = 1 << max(0, (n - 1).bit_length())
+    u = qmc.Sobol(len(names), scramble=True, seed=seed).random(m)[:n]
     lo = np.array([r[k][0] for k in names])
     hi = np.array([r[k][1] for k in names])
     v = dict(zip(names, (lo + u * (hi - lo)).T))
