@@ -196,8 +196,6 @@ def cmd_gait(args) -> int:
     try:
         params, walker, heights = _setup(args)
         guesses = [] if args.guess is None else [np.asarray(args.guess, dtype=float)]
-        if guesses and guesses[0].shape != (6,):
-            raise ValueError(f"--guess must give 6 numbers, got {guesses[0].shape}")
         search = search_gaits(walker, heights, n_starts=n_starts, seed=args.seed,
                               guesses=guesses)
     except (ParameterError, ValueError) as exc:
