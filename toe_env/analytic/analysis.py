@@ -485,13 +485,13 @@ def plot_maps(rows: Sequence[GridRow], out_dir: str | Path, stem: str) -> list[P
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     toes = list(dict.fromkeys(t for t, _ in combos))
     for t in toes:  # per toe height, the best arch height at each slope
-        best: dict[float, float] = {}
+        best = {sl: math.inf for sl in slopes}  # a gap in the line where there is no gait
         for r in rows:
             if r.toe == t and r.found:
-                best[r.slope] = min(best.get(r.slope, math.inf), r.max_multiplier)
-        if best:
-            s, m = zip(*sorted(best.items()))
-            axes[0].semilogy(s, m, ".-", label=f"toe {_label(t)}", ms=3)
+                best[r.slope] = min(best[r.slope], r.max_multiplier)
+        if any(math.isfinite(v) for v in best.values()):
+            m = [v if math.isfinite(v) else np.nan for v in best.values()]
+            axes[0].semilogy(slopes, m, ".-", label=f"toe {_label(t)}", ms=3)
     axes[0].axhline(1.0, color="k", lw=0.8)
     axes[0].set_xlabel("slope [rad]")
     axes[0].set_ylabel("largest |multiplier|" + ("" if rows[0].model == "planar"
