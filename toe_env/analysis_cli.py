@@ -3,11 +3,13 @@
 Examples::
 
     toe-walker analyze --model planar --slopes 0.002:0.02:37 --toe-heights none,0.04,0.03
-    toe-walker analyze --model 3d --k 0.1 --slopes 0.006:0.012:7 \\
-        --toe-heights none,0.03 --arch-heights none,0.005,0.003,0.0021
+    toe-walker analyze --model 3d                 # the paper's walker, k = 0.5 m
+    toe-walker analyze --model 3d --k 0.3333333333 --slopes 0.0262,0.0785 \\
+        --toe-heights none,0.00894,0.02 --arch-heights none,0.001
     toe-walker analyze --model none --lqr         # only the controller experiment
 
-Writes ``<out>/gaits_<model>.csv`` / ``.json`` and ``<out>/analysis_<model>_*.png``; with
+Writes ``<out>/gaits_<model>.csv`` / ``.json`` and ``<out>/analysis_<model>_*.png`` (3D:
+``<model>`` is ``3d_k<k>``); with
 ``--lqr`` also ``<out>/lqr.json`` and ``<out>/analysis_lqr.png``.
 """
 
@@ -68,16 +70,17 @@ def register(subparsers) -> None:
                    help="which grid to run (default planar; 'none' with --lqr only)")
     p.add_argument("--slopes", type=_slopes, default=None,
                    help="slopes [rad]: START:STOP:N or a comma list (default planar "
-                        "0.002:0.02:37, 3d 0.006:0.012:7)")
+                        "0.002:0.02:37, 3d 0.5-6 deg at 9 slopes)")
     p.add_argument("--toe-heights", type=_heights, default=None, metavar="LIST",
                    help="toe heights [m] or 'none', comma separated (default planar "
-                        "none,0.1,0.05,0.04,0.035,0.03; 3d none,0.03)")
+                        "none,0.1,0.05,0.04,0.035,0.03; 3d none and 3-40 mm)")
     p.add_argument("--arch-heights", type=_heights, default=None, metavar="LIST",
-                   help="arch heights [m] or 'none' (3d only; default none,0.005,0.004,"
-                        "0.003,0.0021)")
-    p.add_argument("--k", type=float, default=0.1,
-                   help="hip half-width of the 3D model [m] (default 0.1; the paper's 0.5 "
-                        "has no gait reachable by continuation)")
+                   help="arch heights [m] or 'none' (3d only; default none,0.0005,0.001,"
+                        "0.002,0.005)")
+    p.add_argument("--k", type=float, default=0.5,
+                   help="hip half-width of the 3D model [m] (default the paper's 0.5)")
+    p.add_argument("--starts", type=int, default=64, metavar="N",
+                   help="multi-start Newton guesses per grid point (default 64)")
     p.add_argument("--basin-sizes", type=_sizes, default=None, metavar="LIST",
                    help="perturbation sizes of the basin estimate (rad, rad per sqrt(l/g))")
     p.add_argument("--basin-trials", type=int, default=4,
@@ -98,17 +101,31 @@ def register(subparsers) -> None:
 DEFAULTS = {
     "planar": {"slopes": list(np.linspace(0.002, 0.02, 37)),
                "toes": [None, 0.1, 0.05, 0.04, 0.035, 0.03], "arches": [None]},
-    "3d": {"slopes": list(np.linspace(0.006, 0.012, 7)), "toes": [None, 0.03],
-           "arches": [None, 0.005, 0.004, 0.003, 0.0021]},
+    # slopes 0.5-6 deg (the registered 1.25-1.75 deg inside), toes up to 40 mm (the
+    # paper's 8.94 mm among them), arches that touch at the small rolls of these gaits
+    "3d": {"slopes": list(np.radians([0.5, 1.0, 1.25, 1.5, 1.75, 2.0, 3.0, 4.5, 6.0])),
+           "toes": [None, 0.003, 0.006, 0.00894, 0.012, 0.016, 0.02, 0.025, 0.03, 0.04],
+           "arches": [None, 0.0005, 0.001, 0.002, 0.005]},
 }
 
 
 def run(args) -> int:
-    from toe_env.analytic.analysis import (DEFAULT_BASIN_SIZES, ControllerSetup,
-                                           analyze_grid, controller_experiment,
-                                           plot_controller, plot_maps, summary, write_tables)
+    from toe_env.analytic.analysis import (
+        DEFAULT_BASIN_SIZES,
+        ControllerSetup,
+        analyze_grid,
+        controller_experiment,
+        plot_controller,
+        plot_maps,
+        summary,
+        write_tables,
+    )
+    from toe_env.analytic.gait import GUESS_RANGES
     from toe_env.analytic.params import ParameterError
 
+    if args.starts < 0:
+        print(f"error: --starts must be >= 0, got {args.starts}", file=sys.stderr)
+        return 2
     if args.basin_trials < 0 or args.basin_steps < 1:
         print("error: --basin-trials must be >= 0 and --basin-steps >= 1", file=sys.stderr)
         return 2
@@ -128,13 +145,15 @@ def run(args) -> int:
                                 args.arch_heights or d["arches"], k=args.k,
                                 basin_sizes=sizes, basin_trials=args.basin_trials,
                                 basin_steps=args.basin_steps, seed=args.seed,
-                                progress=not args.no_progress)
+                                progress=not args.no_progress, n_starts=args.starts)
         except (ValueError, ParameterError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        stem = f"gaits_{model}"
-        csv_p, json_p = write_tables(rows, out, stem, extra={"settings": {
+        # 3D file names carry k, so the maps of two walkers sit side by side
+        tag = model if model == "planar" else f"3d_k{args.k:g}"
+        csv_p, json_p = write_tables(rows, out, f"gaits_{tag}", extra={"settings": {
             "model": model, "k": 0.0 if model == "planar" else args.k,
+            "n_starts": args.starts, "guess_ranges": GUESS_RANGES,
             "basin_sizes": sizes, "basin_trials": args.basin_trials,
             "basin_steps": args.basin_steps, "seed": args.seed}})
         print(f"{model}: {sum(r.found for r in rows)}/{len(rows)} gaits found; "
@@ -145,7 +164,7 @@ def run(args) -> int:
             print(f"  {lab}: multiplier crosses 1 at slope "
                   f"{'(none in the grid)' if s is None else f'{s:.5f} rad'}")
         if not args.no_plots:
-            for p in plot_maps(rows, out, f"analysis_{model}"):
+            for p in plot_maps(rows, out, f"analysis_{tag}"):
                 print(f"  wrote {p}")
     if args.lqr:
         setup = ControllerSetup(n_trials=args.lqr_trials, seed=args.seed)
