@@ -1,10 +1,10 @@
 """Generate the walker and treadmill URDF files from the parameter dataclasses.
 
-The files in ``urdf/`` (installed as the data package ``toe_env.urdf``) are the output
+The files in ``toe_env/urdf/`` (the data package ``toe_env.urdf``) are the output
 of this module with default parameters, checked in; a test regenerates them and compares.
 Regenerate with::
 
-    python -m toe_env.bullet.urdf_gen            # writes urdf/*.urdf and urdf/*.json
+    python -m toe_env.bullet.urdf_gen            # writes toe_env/urdf/*.urdf and *.json
     python -m toe_env.bullet.urdf_gen --check    # exit 1 if the checked-in files differ
 
 Inertias are written explicitly (solid cylinders, spheres and boxes about their own
@@ -302,12 +302,8 @@ def generate(walker: BulletWalkerParams | None = None,
 
 
 def default_urdf_dir() -> Path:
-    """Where the URDF files live: the ``urdf/`` directory of the source checkout when this
-    module runs from one (editable install, or the repository on ``sys.path``; that is
-    where regenerated files go), else the installed data package ``toe_env.urdf``."""
-    src = Path(__file__).resolve().parents[2] / "urdf"
-    if (src / "__init__.py").exists():
-        return src
+    """Where the URDF files live: the data package ``toe_env.urdf`` (``toe_env/urdf/`` of the
+    source checkout when it runs from one, which is where regenerated files go)."""
     import importlib.resources
 
     return Path(str(importlib.resources.files("toe_env.urdf")))
