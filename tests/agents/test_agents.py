@@ -47,6 +47,7 @@ def test_bootstrap_is_seeded():
     assert lo < x.mean() < hi
 
 
+@pytest.mark.slow
 def test_evaluator_is_deterministic():
     cset = C.evaluation_set(ENV, n_per_bin=2)
     pol = P.FixedHeights(0.025)
@@ -211,6 +212,7 @@ def test_compare_reuses_a_complete_run_and_resumes_a_cut_one(tmp_path, capsys):
     assert "training PPO" in capsys.readouterr().out and other.num_timesteps >= 2 * n
 
 
+@pytest.mark.slow
 def test_rl_zoo3_trains_with_shipped_conf(tmp_path):
     from agents.train import hyperparams_path
 

@@ -3,6 +3,7 @@
 import random
 
 import numpy as np
+import pytest
 import sympy as sp
 
 from toe_env.analytic import _generated, derive
@@ -12,6 +13,7 @@ thd, phd, ald = derive.QD
 l, k, g, gam, px, py, pz = derive.PARAMS
 
 
+@pytest.mark.slow
 def test_generated_code_is_what_the_derivation_gives():
     """Regenerate _generated.py in memory and compare it with the checked-in file."""
     fresh = derive.generate_source()
@@ -112,6 +114,7 @@ def test_mass_matrix_is_symmetric_positive_definite():
         assert np.all(np.linalg.eigvalsh(m) > 0)
 
 
+@pytest.mark.slow
 def test_planar_limit_is_garcia():
     """k = 0, alpha = 0: theta'' = (g/l) sin(theta - gamma) and Garcia's swing equation."""
     thdd, phdd, _ = derive.accelerations_symbolic(planar=True)

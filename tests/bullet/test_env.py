@@ -148,6 +148,7 @@ def test_close_twice_and_pickle():
     env.close()
 
 
+@pytest.mark.slow
 def test_subproc_vec_env_two_workers():
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
