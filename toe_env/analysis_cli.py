@@ -8,18 +8,23 @@ Examples::
     toe-walker analyze --model none --lqr         # only the controller experiment
 
 Writes ``<out>/gaits_<model>.csv`` / ``.json`` and ``<out>/analysis_<model>_*.png``; with
-``--lqr`` also ``<out>/lqr.json`` and ``<out>/analysis_lqr.png``.
+``--lqr`` also ``<out>/lqr.json`` and ``<out>/analysis_lqr.png``. The JSON files are standard
+JSON (a quantity that does not exist, such as the multiplier where no gait was found, is
+``null``); ``--json`` prints one JSON document that lists them with their summaries.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from toe_env import jsonio
+from toe_env.analytic.params import AnalyticWalkerParams
+from toe_env.cli_types import format_height, int_in, output_dir, params_field
 
 
 def _slopes(text: str) -> list[float]:
@@ -27,10 +32,10 @@ def _slopes(text: str) -> list[float]:
     try:
         if ":" in text:
             a, b, n = text.split(":")
-            n = int(n)
-            if n < 1:
+            count = int(n)
+            if count < 1:
                 raise ValueError
-            vals = list(np.linspace(float(a), float(b), n))
+            vals = [float(v) for v in np.linspace(float(a), float(b), count)]
         else:
             vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
@@ -54,79 +59,114 @@ def _sizes(text: str) -> list[float]:
     try:
         vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"sizes must be a comma list of numbers, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"sizes must be a comma list of numbers, got {text!r}") from None
     if not vals or vals != sorted(vals) or any(not (math.isfinite(v) and v > 0) for v in vals):
         raise argparse.ArgumentTypeError(f"sizes must be positive and increasing, got {text!r}")
     return vals
 
 
+DEFAULTS = {
+    "planar": {"slopes": (0.002, 0.02, 37), "toes": [None, 0.1, 0.05, 0.04, 0.035, 0.03],
+               "arches": [None]},
+    "3d": {"slopes": (0.006, 0.012, 7), "toes": [None, 0.03],
+           "arches": [None, 0.005, 0.004, 0.003, 0.0021]},
+}
+"""The grids of each model: slopes as (START, STOP, N) [rad], heights [m] (None: retracted)."""
+
+
+def _listed(heights) -> str:
+    return ",".join("none" if h is None else f"{h:g}" for h in heights)
+
+
+def _default_slopes(model: str) -> list[float]:
+    a, b, n = DEFAULTS[model]["slopes"]
+    return [float(v) for v in np.linspace(a, b, n)]
+
+
 def register(subparsers) -> None:
+    from toe_env.analytic.analysis import DEFAULT_BASIN_SIZES
+
     p = subparsers.add_parser(
         "analyze", help="gait maps over slope and fixed toe/arch heights; LQR experiment",
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--model", choices=("planar", "3d", "both", "none"), default="planar",
-                   help="which grid to run (default planar; 'none' with --lqr only)")
-    p.add_argument("--slopes", type=_slopes, default=None,
-                   help="slopes [rad]: START:STOP:N or a comma list (default planar "
-                        "0.002:0.02:37, 3d 0.006:0.012:7)")
+                   help="which grid to run: the planar (k = 0) or 3D walker, both, or none "
+                        "(with --lqr only) (default: %(default)s)")
+    p.add_argument("--slopes", type=_slopes, default=None, metavar="RAD",
+                   help="slopes [rad] in (0, 0.5): START:STOP:N or a comma list (default: "
+                        + ", ".join(f"{m} " + ":".join(f"{v:g}" for v in d["slopes"])
+                                    for m, d in DEFAULTS.items()) + ")")
     p.add_argument("--toe-heights", type=_heights, default=None, metavar="LIST",
-                   help="toe heights [m] or 'none', comma separated (default planar "
-                        "none,0.1,0.05,0.04,0.035,0.03; 3d none,0.03)")
+                   help="toe heights [m] or 'none', comma separated (default: "
+                        + "; ".join(f"{m} {_listed(d['toes'])}" for m, d in DEFAULTS.items())
+                        + ")")
     p.add_argument("--arch-heights", type=_heights, default=None, metavar="LIST",
-                   help="arch heights [m] or 'none' (3d only; default none,0.005,0.004,"
-                        "0.003,0.0021)")
-    p.add_argument("--k", type=float, default=0.1,
-                   help="hip half-width of the 3D model [m] (default 0.1; the paper's 0.5 "
-                        "has no gait reachable by continuation)")
+                   help="arch heights [m] or 'none', comma separated; 3d only (default: "
+                        + _listed(DEFAULTS["3d"]["arches"]) + ")")
+    p.add_argument("--k", type=params_field(AnalyticWalkerParams, "k"), default=0.1, metavar="M",
+                   help="hip half-width of the 3D model [m], valid [0, 5] (default: %(default)s;"
+                        " the paper's 0.5 has no gait reachable by continuation)")
     p.add_argument("--basin-sizes", type=_sizes, default=None, metavar="LIST",
-                   help="perturbation sizes of the basin estimate (rad, rad per sqrt(l/g))")
-    p.add_argument("--basin-trials", type=int, default=4,
-                   help="seeded trials per size (0 skips the basin estimate)")
-    p.add_argument("--basin-steps", type=int, default=50,
-                   help="steps a trial must walk to count as inside the basin")
-    p.add_argument("--seed", type=int, default=0, help="seed of the perturbations")
+                   help="perturbation sizes of the basin estimate, positive and increasing "
+                        "[rad, and rad per sqrt(l/g) for rates] (default: "
+                        + ",".join(f"{v:g}" for v in DEFAULT_BASIN_SIZES) + ")")
+    p.add_argument("--basin-trials", type=int_in(0), default=4, metavar="N",
+                   help="seeded trials per size; 0 skips the basin estimate (integer >= 0, "
+                        "default: %(default)s)")
+    p.add_argument("--basin-steps", type=int_in(1), default=50, metavar="N",
+                   help="steps a trial must walk to count as inside the basin (integer >= 1, "
+                        "default: %(default)s)")
+    p.add_argument("--seed", type=int_in(0), default=0,
+                   help="seed of the perturbations (integer >= 0, default: %(default)s)")
     p.add_argument("--lqr", action="store_true",
-                   help="also run the LQR controller experiment (lqr.json, analysis_lqr.png)")
-    p.add_argument("--lqr-trials", type=int, default=5, help="trials per size for --lqr")
-    p.add_argument("--out", type=Path, default=Path("runs/analysis"),
-                   help="output directory (default runs/analysis)")
-    p.add_argument("--no-plots", action="store_true", help="tables only")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+                   help="also run the LQR controller experiment, writing lqr.json and "
+                        "analysis_lqr.png (default: off)")
+    p.add_argument("--lqr-trials", type=int_in(1), default=5, metavar="N",
+                   help="trials per perturbation size for --lqr (integer >= 1, "
+                        "default: %(default)s)")
+    p.add_argument("--out", type=output_dir, default=Path("runs/analysis"), metavar="DIR",
+                   help="output directory, created if missing (default: %(default)s)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (files written, summaries) instead of text "
+                        "(default: text)")
+    p.add_argument("--no-plots", action="store_true", help="tables only (default: plots too)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bars on stderr (default: progress bars)")
     p.set_defaults(func=run)
 
 
-DEFAULTS = {
-    "planar": {"slopes": list(np.linspace(0.002, 0.02, 37)),
-               "toes": [None, 0.1, 0.05, 0.04, 0.035, 0.03], "arches": [None]},
-    "3d": {"slopes": list(np.linspace(0.006, 0.012, 7)), "toes": [None, 0.03],
-           "arches": [None, 0.005, 0.004, 0.003, 0.0021]},
-}
-
-
 def run(args) -> int:
-    from toe_env.analytic.analysis import (DEFAULT_BASIN_SIZES, ControllerSetup,
-                                           analyze_grid, controller_experiment,
-                                           plot_controller, plot_maps, summary, write_tables)
-    from toe_env.analytic.params import ParameterError
+    from toe_env.analytic.analysis import (
+        DEFAULT_BASIN_SIZES,
+        ControllerSetup,
+        analyze_grid,
+        controller_experiment,
+        plot_controller,
+        plot_maps,
+        summary,
+        write_tables,
+    )
+    from toe_env.errors import ParameterError
 
-    if args.basin_trials < 0 or args.basin_steps < 1:
-        print("error: --basin-trials must be >= 0 and --basin-steps >= 1", file=sys.stderr)
-        return 2
-    if not (math.isfinite(args.k) and 0.0 <= args.k <= 5.0):
-        print(f"error: --k {args.k} m must lie in [0, 5]", file=sys.stderr)
-        return 2
     if args.model == "none" and not args.lqr:
         print("error: --model none does nothing without --lqr", file=sys.stderr)
         return 2
     models = {"both": ["planar", "3d"], "none": []}.get(args.model, [args.model])
     out: Path = args.out
     sizes = args.basin_sizes or list(DEFAULT_BASIN_SIZES)
+    doc: dict = {"out": str(out), "grids": {}, "lqr": None}  # the --json report
+
+    def say(*lines: str) -> None:  # the text report, as the work goes, unless --json
+        if lines and not args.json:
+            print(*lines, sep="\n", flush=True)
+
     for model in models:
         d = DEFAULTS[model]
         try:
-            rows = analyze_grid(model, args.slopes or d["slopes"], args.toe_heights or d["toes"],
-                                args.arch_heights or d["arches"], k=args.k,
-                                basin_sizes=sizes, basin_trials=args.basin_trials,
+            rows = analyze_grid(model, args.slopes or _default_slopes(model),
+                                args.toe_heights or d["toes"], args.arch_heights or d["arches"],
+                                k=args.k, basin_sizes=sizes, basin_trials=args.basin_trials,
                                 basin_steps=args.basin_steps, seed=args.seed,
                                 progress=not args.no_progress)
         except (ValueError, ParameterError) as exc:
@@ -137,16 +177,19 @@ def run(args) -> int:
             "model": model, "k": 0.0 if model == "planar" else args.k,
             "basin_sizes": sizes, "basin_trials": args.basin_trials,
             "basin_steps": args.basin_steps, "seed": args.seed}})
-        print(f"{model}: {sum(r.found for r in rows)}/{len(rows)} gaits found; "
-              f"wrote {csv_p} and {json_p}")
-        for b in summary(rows)["stability_boundary"]:
-            lab = f"toe {b['toe']}" + ("" if model == "planar" else f", arch {b['arch']}")
-            s = b["slope"]
-            print(f"  {lab}: multiplier crosses 1 at slope "
-                  f"{'(none in the grid)' if s is None else f'{s:.5f} rad'}")
-        if not args.no_plots:
-            for p in plot_maps(rows, out, f"analysis_{model}"):
-                print(f"  wrote {p}")
+        grid_summary = summary(rows)
+        say(f"{model}: {sum(r.found for r in rows)}/{len(rows)} gaits found; "
+            f"wrote {csv_p} and {json_p}")
+        for b in grid_summary["stability_boundary"]:
+            lab = f"toe {format_height(b['toe'])}" + (
+                "" if model == "planar" else f", arch {format_height(b['arch'])}")
+            sl = b["slope"]
+            say(f"  {lab}: multiplier crosses 1 at slope "
+                f"{'(none in the grid)' if sl is None else f'{sl:.5f} rad'}")
+        plots = [] if args.no_plots else [str(p) for p in plot_maps(rows, out, f"analysis_{model}")]
+        say(*(f"  wrote {p}" for p in plots))
+        doc["grids"][model] = {"csv": str(csv_p), "json": str(json_p), "plots": plots,
+                               "summary": grid_summary}
     if args.lqr:
         setup = ControllerSetup(n_trials=args.lqr_trials, seed=args.seed)
         try:
@@ -155,19 +198,28 @@ def run(args) -> int:
             print(f"error: LQR experiment failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             return 1
         out.mkdir(parents=True, exist_ok=True)
-        (out / "lqr.json").write_text(json.dumps(res, indent=1) + "\n")
-        c = res["controller"]
-        print(f"lqr: gait max multiplier {res['gait']['max_multiplier']:.3f}, closed loop "
-              f"{c['closed_loop_max']:.3f}, transient growth {c['transient_growth_30']:.3g}; "
-              f"tolerated perturbation {res['lqr']['tolerated']:.3g} (fixed nominal "
-              f"{res['fixed_nominal']['tolerated']:.3g}; best fixed heights on the grid "
-              f"walk {res['fixed_grid_best']['steps_max']} steps)")
-        d = res["decision_delay"]
-        print("decision delay (a push at every heel strike): pushes "
-              + ", ".join(f"{p:.0e}" for p in d["lqr_strike"]["pushes"]))
-        for key in ("lqr_strike", "lqr_mid_stance", "fixed"):
-            print(f"  {key:<15} mean steps " + ", ".join(f"{m:5.1f}" for m in d[key]["mean_steps"])
-                  + f"; tolerated {d[key]['tolerated']:.3g}")
-        if not args.no_plots:
-            print(f"  wrote {plot_controller(res, out, 'analysis_lqr')}")
+        (out / "lqr.json").write_text(jsonio.dumps(res, indent=1) + "\n")
+        say(*_lqr_lines(res))
+        plots = [] if args.no_plots else [str(plot_controller(res, out, "analysis_lqr"))]
+        say(*(f"  wrote {p}" for p in plots))
+        doc["lqr"] = {"json": str(out / "lqr.json"), "plots": plots, "result": res}
+    if args.json:
+        print(jsonio.dumps(doc, indent=1))
     return 0
+
+
+def _lqr_lines(res: dict) -> list[str]:
+    """The text report of the controller experiment."""
+    c = res["controller"]
+    lines = [f"lqr: gait max multiplier {res['gait']['max_multiplier']:.3f}, closed loop "
+             f"{c['closed_loop_max']:.3f}, transient growth {c['transient_growth_30']:.3g}; "
+             f"tolerated perturbation {res['lqr']['tolerated']:.3g} (fixed nominal "
+             f"{res['fixed_nominal']['tolerated']:.3g}; best fixed heights on the grid "
+             f"walk {res['fixed_grid_best']['steps_max']} steps)"]
+    d = res["decision_delay"]
+    lines.append("decision delay (a push at every heel strike): pushes "
+                 + ", ".join(f"{p:.0e}" for p in d["lqr_strike"]["pushes"]))
+    for key in ("lqr_strike", "lqr_mid_stance", "fixed"):
+        lines.append(f"  {key:<15} mean steps " + ", ".join(f"{m:5.1f}" for m in d[key]["mean_steps"])
+                     + f"; tolerated {d[key]['tolerated']:.3g}")
+    return lines

@@ -20,17 +20,22 @@ import os
 import sys
 
 from . import __version__
+from .cli_types import CLIParser
 
 _COMMAND_MODULES = ("toe_env.analytic.cli", "toe_env.analysis_cli", "agents.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = CLIParser(
         prog="toe-walker",
         description="Passive dynamic walkers stabilised by unactuated toes and lateral "
-                    "arches: simulate, find gaits, train and compare agents.")
-    parser.add_argument("--version", action="version", version=f"toe_env {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+                    "arches: simulate, find gaits, analyse gait maps, train and compare "
+                    "agents. `toe-walker COMMAND --help` documents each command's flags "
+                    "with their units and defaults.")
+    parser.add_argument("--version", action="version", version=f"toe_env {__version__}",
+                        help="print the toe_env version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND",
+                                help="one of the commands below (required)")
     sub.required = True
     for name in _COMMAND_MODULES:
         try:

@@ -44,10 +44,14 @@ def test_simulate_planar_with_state(capsys):
 
 @pytest.mark.parametrize("argv,msg", [
     (["simulate", "--toe-height", "-0.1"], "non-negative"),
-    (["simulate", "--param", "k=abc"], "not a number"),
+    (["simulate", "--param", "k=abc"], "expected a number"),
     (["simulate", "--param", "zz=1"], "NAME=VALUE"),
+    (["simulate", "--param", "l=-1"], "l = -1.0 m is outside"),
+    (["simulate", "--steps", "0"], "argument --steps: expected an integer >= 1"),
+    (["simulate", "--state", "nan", "0", "0", "0", "0", "0"], "expected a finite number"),
+    (["gait", "--planar"], "--slope-rad is required"),
 ])
-def test_simulate_rejects_bad_flags(argv, msg, capsys):
+def test_parser_rejects_bad_flags(argv, msg, capsys):
     with pytest.raises(SystemExit) as exc:
         main(argv)
     assert exc.value.code == 2
@@ -55,12 +59,12 @@ def test_simulate_rejects_bad_flags(argv, msg, capsys):
 
 
 @pytest.mark.parametrize("argv,msg", [
-    (["simulate", "--param", "l=-1"], "l = -1.0 m is outside"),
     (["simulate", "--toe-height", "0.5"], "toe height"),
-    (["simulate", "--state", "nan", "0", "0", "0", "0", "0"], "non-finite"),
-    (["gait", "--planar"], "--slope-rad"),
+    (["simulate", "--slope-deg", "45"], "slope gamma"),
+    (["gait", "--slope-rad", "0.009", "--param", "l_fx=0.1", "--toe-height", "0.1"], "toe height"),
 ])
-def test_invalid_values_give_clear_errors(argv, msg, capsys):
+def test_model_ranges_give_clear_errors(argv, msg, capsys):
+    """Ranges that depend on the walker are the model's to check, before the walk starts."""
     assert main(argv) == 2
     assert msg in capsys.readouterr().err
 

@@ -22,7 +22,6 @@ perturbation size it tolerates against fixed heights.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,7 +29,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from ..jsonio import numpy_default
+from .. import jsonio
 from .control import (ControlError, MidStanceLQR, StepToStepLQR, lqr_policy_factory,
                       perturbation, push_tolerance,
                       tolerated_perturbation, walk_policy)
@@ -380,7 +379,7 @@ def write_tables(rows: Sequence[GridRow], out_dir: str | Path, stem: str,
         w.writeheader()
         w.writerows(dicts)
     data = {"summary": summary(rows), "rows": [asdict(r) for r in rows], **(extra or {})}
-    json_path.write_text(json.dumps(data, indent=1, default=numpy_default) + "\n")
+    json_path.write_text(jsonio.dumps(data, indent=1) + "\n")
     return csv_path, json_path
 
 

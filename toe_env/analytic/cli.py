@@ -10,59 +10,96 @@ import sys
 
 import numpy as np
 
-from .params import (PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE_HEIGHT, STATE_NAMES,
-                     FootHeights, ParameterError, AnalyticWalkerParams)
+from toe_env.cli_types import (
+    finite_float,
+    format_height,
+    int_in,
+    matplotlib_formats,
+    output_file,
+    params_field,
+)
 
+from .params import (
+    PAPER_INITIAL_STATE,
+    PAPER_SLOPE,
+    PAPER_TOE_HEIGHT,
+    STATE_NAMES,
+    AnalyticWalkerParams,
+    FootHeights,
+    ParameterError,
+)
 
 RETRACTED = "none"
 
 
 def _height(text: str) -> float | str:
     """A height in metres, or the string 'none' for retracted. An omitted flag stays None,
-    which means "the model's default" (the paper's toe here; the tuned pins in PyBullet)."""
+    which means "the model's default" (the paper's toe here; the tuned pins in PyBullet).
+    The height's valid range depends on the walker (the toe's on l_fx), so the model checks
+    it before the walk starts."""
     if text.strip().lower() in ("none", "off", "retracted"):
         return RETRACTED
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"height must be metres or 'none', got {text!r}")
+        raise argparse.ArgumentTypeError(f"height must be metres or 'none', got {text!r}") from None
     if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"height must be a finite, non-negative number of metres, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"height must be a finite, non-negative number of metres, got {text!r}")
     return value
 
 
+_PARAM_FIELDS = sorted(f for f in AnalyticWalkerParams.__dataclass_fields__ if f != "planar")
+
+
 def _param(text: str) -> tuple[str, float]:
+    """NAME=VALUE for one AnalyticWalkerParams field, its value checked by the dataclass."""
     name, sep, value = text.partition("=")
-    fields = {f for f in AnalyticWalkerParams.__dataclass_fields__ if f != "planar"}
-    if not sep or name not in fields:
+    if not sep or name not in _PARAM_FIELDS:
         raise argparse.ArgumentTypeError(
-            f"--param takes NAME=VALUE with NAME one of {sorted(fields)}, got {text!r}")
+            f"--param takes NAME=VALUE with NAME one of {_PARAM_FIELDS}, got {text!r}")
     try:
-        return name, float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--param {name}: {value!r} is not a number")
+        return name, params_field(AnalyticWalkerParams, name)(value)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{name}: {exc}") from None
 
 
-def _add_common(p: argparse.ArgumentParser, default_slope_deg: float | None,
-                toe_default: float | None) -> None:
-    slope = p.add_mutually_exclusive_group()
-    slope.add_argument("--slope-deg", type=float, default=None,
-                       help=f"slope angle [deg] (default {default_slope_deg}"
-                            f"{'' if default_slope_deg is None else ' deg'})")
-    slope.add_argument("--slope-rad", type=float, default=None, help="slope angle [rad]")
-    toe_help = ("none" if toe_default is None else
-                f"analytic: the paper's {PAPER_TOE_HEIGHT:.5f} m, i.e. l_sx = 1.011 m; "
-                "bullet: the tuned pin")
-    p.add_argument("--toe-height", type=_height, default=None, metavar="M|none",
-                   help=f"toe height [m] on both feet, or 'none' (default: {toe_help})")
-    p.add_argument("--arch-height", type=_height, default=None, metavar="M|none",
-                   help="lateral-arch pin height [m] on both feet, or 'none' (default: "
-                        "analytic: none; bullet: the tuned pin)")
-    p.set_defaults(toe_default=toe_default)
+def _add_common(p: argparse.ArgumentParser, simulate: bool) -> None:
+    """The flags ``simulate`` and ``gait`` share; ``simulate`` also runs the PyBullet walker,
+    ``gait`` only the analytic one."""
+    slope = p.add_mutually_exclusive_group(required=not simulate)
+    if simulate:
+        deg_help = (f"slope angle [deg] (default: analytic {math.degrees(PAPER_SLOPE):g} deg, "
+                    "the paper's Fig. 8-9; bullet 5.5 deg, the tuned treadmill); the model "
+                    "checks its range (analytic |slope| < 0.5 rad, bullet [-5, 15] deg)")
+        rad_help = "slope angle [rad], analytic only (default: 1.5 deg = 0.02618 rad)"
+        toe_help = (f"toe height [m] on both feet, or 'none' (default: analytic the paper's "
+                    f"{PAPER_TOE_HEIGHT * 1000:.4f} mm, i.e. l_sx = 1.011 m; bullet the tuned "
+                    "pin); valid [0, 0.999 l_fx) analytic, the pin's travel in bullet")
+        arch_help = ("lateral-arch pin height [m] on both feet, or 'none' (default: analytic "
+                     "none; bullet the tuned pin); ignored with --planar")
+    else:
+        deg_help = "slope angle [deg]; this or --slope-rad is required (|slope| < 0.5 rad)"
+        rad_help = "slope angle [rad]; this or --slope-deg is required (|slope| < 0.5 rad)"
+        toe_help = ("toe height [m] on both feet, or 'none' (default: none); "
+                    "valid [0, 0.999 l_fx)")
+        arch_help = ("lateral-arch pin height [m] on both feet, or 'none' (default: none); "
+                     "ignored with --planar. Analytic walker only: gait has no PyBullet "
+                     "counterpart")
+    slope.add_argument("--slope-deg", type=finite_float, default=None, metavar="DEG", help=deg_help)
+    slope.add_argument("--slope-rad", type=finite_float, default=None, metavar="RAD", help=rad_help)
+    p.add_argument("--toe-height", type=_height, default=None, metavar="M|none", help=toe_help)
+    p.add_argument("--arch-height", type=_height, default=None, metavar="M|none", help=arch_help)
+    p.set_defaults(toe_default=PAPER_TOE_HEIGHT if simulate else None)
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="override an AnalyticWalkerParams field (SI units), e.g. --param k=0.3")
-    p.add_argument("--planar", action="store_true", help="sagittal limit (k = 0, no roll)")
-    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+                   help="override an AnalyticWalkerParams field in SI units (m, kg, s, rad), "
+                        "e.g. --param k=0.3; repeatable; analytic only (default: the paper's "
+                        "parameters, docs/model.md)")
+    p.add_argument("--planar", action="store_true",
+                   help="sagittal limit: k = 0 m, no roll (Garcia et al. 1998); analytic only "
+                        "(default: off, the 3D walker)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document instead of text (default: text)")
 
 
 def _params(args) -> AnalyticWalkerParams:
@@ -83,17 +120,28 @@ def _slope(args, default_rad: float) -> float:
 def register(sub) -> None:
     sim = sub.add_parser(
         "simulate", help="simulate a passive walk and print its events",
-        description="Simulate the walker. Default: the paper's Fig. 8-9 experiment (its "
-                    "initial state, 1.5 deg slope, its toe, two steps).")
+        description="Simulate a passive walk with fixed toe and arch heights and print its "
+                    "events (toe and arch contacts, heel strikes, the fall). Default: the "
+                    "paper's Fig. 8-9 experiment on the analytic walker (its initial state, "
+                    "1.5 deg slope, its toe, two steps); --model bullet walks the PyBullet "
+                    "treadmill walker instead.")
     sim.add_argument("--model", choices=("analytic", "bullet"), default="analytic",
-                     help="analytic point-mass model (default) or the PyBullet treadmill walker")
-    _add_common(sim, default_slope_deg=1.5, toe_default=PAPER_TOE_HEIGHT)
-    sim.add_argument("--steps", type=int, default=2, help="number of steps (default 2)")
-    sim.add_argument("--state", type=float, nargs=6, default=None, metavar=STATE_NAMES,
-                     help="initial post-strike state [rad, rad/s] (default: the paper's)")
-    sim.add_argument("--plot", metavar="FILE.png", default=None,
-                     help="draw Fig. 9-style traces and a Fig. 8-style 3D stick diagram")
-    sim.add_argument("--seed", type=int, default=0, help="seed (PyBullet model)")
+                     help="analytic point-mass walker or the PyBullet treadmill walker "
+                          "(default: %(default)s)")
+    _add_common(sim, simulate=True)
+    sim.add_argument("--steps", type=int_in(1), default=2, metavar="N",
+                     help="walking steps to simulate, at most; the walk ends earlier at a fall "
+                          "(integer >= 1, default: %(default)s)")
+    sim.add_argument("--state", type=finite_float, nargs=6, default=None, metavar=STATE_NAMES,
+                     help="initial post-strike state [rad, rad, rad, rad/s, rad/s, rad/s]; "
+                          "analytic only (default: the paper's, docs/model.md)")
+    sim.add_argument("--plot", type=output_file(matplotlib_formats), metavar="FILE.png",
+                     default=None,
+                     help="also draw Fig. 9-style traces and a Fig. 8-style 3D stick diagram "
+                          "into FILE (.png, .pdf, .svg, ...); analytic only (default: no plot)")
+    sim.add_argument("--seed", type=int_in(0), default=0,
+                     help="random seed (integer >= 0, default: %(default)s); both walks are "
+                          "deterministic and draw no random numbers today")
     try:
         from toe_env.bullet.cli import add_bullet_arguments
     except ImportError:
@@ -104,11 +152,14 @@ def register(sub) -> None:
 
     gait = sub.add_parser(
         "gait", help="find a periodic gait and its Floquet multipliers",
-        description="Newton's method on the step-to-step map. Rates are in rad/s; "
-                    "'state_scaled' gives them in Garcia's unit sqrt(l/g).")
-    _add_common(gait, default_slope_deg=None, toe_default=None)
-    gait.add_argument("--guess", type=float, nargs=6, default=None, metavar=STATE_NAMES,
-                      help="initial guess (default: Garcia's small-slope approximation)")
+        description="Find a periodic gait of the analytic walker by Newton's method on the "
+                    "step-to-step map, and its Floquet multipliers (stable when all lie "
+                    "inside the unit circle). Rates are in rad/s; 'state_scaled' gives them "
+                    "in Garcia's unit sqrt(l/g). Exit code 1 when no gait is found.")
+    _add_common(gait, simulate=False)
+    gait.add_argument("--guess", type=finite_float, nargs=6, default=None, metavar=STATE_NAMES,
+                      help="initial guess of the post-strike state [rad, rad/s] (default: "
+                           "Garcia's small-slope approximation)")
     gait.set_defaults(func=cmd_gait)
 
 
@@ -133,9 +184,6 @@ def cmd_simulate(args) -> int:
     if args.model == "bullet":
         from toe_env.bullet.cli import run_simulate
         return run_simulate(args)
-    if args.steps < 1:
-        print("error: --steps must be at least 1", file=sys.stderr)
-        return 2
     try:
         params, walker, heights = _setup(args)
         state = np.array(args.state if args.state is not None else PAPER_INITIAL_STATE)
@@ -162,7 +210,8 @@ def cmd_simulate(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"slope {math.degrees(walker.slope):.3f} deg, toe {heights.toe}, arch {heights.arch} [m]")
+        print(f"slope {math.degrees(walker.slope):.3f} deg, toe {format_height(heights.toe)}, "
+              f"arch {format_height(heights.arch)}")
         print(f"{'step':>4} {'event':<14} {'t [s]':>9}  " + " ".join(f"{n:>10}" for n in STATE_NAMES))
         for r in rows:
             print(f"{r['step']:>4} {r['kind']:<14} {r['time']:9.5f}  "
@@ -199,8 +248,8 @@ def cmd_gait(args) -> int:
         print(json.dumps(d, indent=2))
     else:
         print(f"periodic gait at slope {walker.slope:.6g} rad ({'planar' if params.planar else '3D'}),"
-              f" toe {heights.toe}, arch {heights.arch}")
-        for n, v, s in zip(STATE_NAMES, gait.state, gait.scaled_state(params)):
+              f" toe {format_height(heights.toe)}, arch {format_height(heights.arch)}")
+        for n, v, s in zip(STATE_NAMES, gait.state, gait.scaled_state(params), strict=True):
             print(f"  {n:<10} {v: .6f}   (scaled by sqrt(l/g): {s: .6f})")
         print(f"  period {gait.period:.5f} s, step length {gait.step_length:.5f} m, "
               f"speed {gait.speed:.5f} m/s, energy lost {gait.energy_lost:.6g} J")

@@ -1,0 +1,189 @@
+"""Bad input to the ``toe-walker`` commands simulate, gait and analyze (and the top-level
+parser): every flag that takes a value is given bad values; each must stop the command
+with a non-zero exit, one line on stderr, no traceback, within seconds."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from toe_env.cli import build_parser, main
+
+# {subcommand: {flag: [bad values, each a list of argv words]}}. Paths are filled in by
+# the fixture: DIR is an existing directory, FILE an existing file.
+BAD = {
+    "simulate": {
+        "--model": [["quantum"]],
+        "--slope-deg": [["abc"], ["nan"], ["45"]],
+        "--slope-rad": [["0.6"], ["inf"], ["-0.5"]],
+        "--toe-height": [["-0.1"], ["x"], ["0.5"]],
+        "--arch-height": [["-1"], ["2"], ["inf"]],
+        "--param": [["k=abc"], ["zz=1"], ["l=-1"], ["k"], ["g=nan"]],
+        "--steps": [["0"], ["1.5"], ["x"], ["-3"]],
+        "--state": [["nan", "0", "0", "0", "0", "0"], ["0", "0", "0"], ["2", "0", "0", "0", "0", "0"]],
+        "--plot": [["/nonexistent-dir/x.png"], ["x.xyz"], ["DIR"], ["FILE/x.png"]],
+        "--seed": [["-1"], ["x"]],
+    },
+    "gait": {
+        "--slope-deg": [["abc"], ["60"]],
+        "--slope-rad": [["1"], ["nan"]],
+        "--toe-height": [["-1"], ["0.5"]],
+        "--arch-height": [["x"], ["-0.01"]],
+        "--param": [["g=0"], ["w"]],
+        "--guess": [["nan", "0", "0", "0", "0", "0"], ["1", "2"]],
+    },
+    "analyze": {
+        "--model": [["x"]],
+        "--slopes": [["0.6"], ["a:b:c"], ["0.1:0.2:0"], ["0.01,nan"]],
+        "--toe-heights": [["-1"], ["x"]],
+        "--arch-heights": [["x"], ["nan"]],
+        "--k": [["7"], ["inf"], ["-0.1"]],
+        "--basin-sizes": [["0.1,0.01"], ["-1"], ["x"]],
+        "--basin-trials": [["-1"], ["x"]],
+        "--basin-steps": [["0"], ["2.5"]],
+        "--seed": [["-1"]],
+        "--lqr-trials": [["0"]],
+        "--out": [["FILE"], ["FILE/sub"]],
+    },
+}
+# Given with each case, so that the value under test is the only bad one (gait needs a slope).
+REQUIRED = {"gait": ["--planar", "--slope-rad", "0.009"], "simulate": [], "analyze": []}
+SLOPE_FLAGS = ("--slope-deg", "--slope-rad")
+# argv that are bad as a whole.
+BAD_ARGV = [[], ["nosuch"], ["--bogus"], ["simulate", "--bogus"], ["gait", "--planar"],
+            ["analyze", "--model", "none"]]
+# Flags that toe_env.bullet.cli adds to simulate (checked by its own tests).
+BULLET_GROUP = "PyBullet walker"
+
+
+def _cases():
+    for command, flags in BAD.items():
+        for flag, values in flags.items():
+            for value in values:
+                yield pytest.param(command, flag, value, id=f"{command}{flag}={'_'.join(value)}")
+
+
+def _value_flags(command: str) -> set[str]:
+    """Flags of ``command`` that take a value (not store_true, not --help)."""
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    parser = sub.choices[command]
+    bullet = {a.dest for g in parser._action_groups if g.title == BULLET_GROUP
+              for a in g._group_actions}
+    return {a.option_strings[-1] for a in parser._actions
+            if a.option_strings and a.nargs != 0 and a.dest not in bullet}
+
+
+@pytest.mark.parametrize("command", sorted(BAD))
+def test_every_flag_that_takes_a_value_has_bad_cases(command):
+    assert _value_flags(command) == set(BAD[command])
+
+
+def _run(argv, capsys) -> tuple[int, str, str, float]:
+    t = time.perf_counter()
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    elapsed = time.perf_counter() - t
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err, elapsed
+
+
+def _assert_one_line_error(code, err, elapsed, argv):
+    assert code != 0, argv
+    assert err.strip() and err.strip().count("\n") == 0, f"{argv}: stderr is\n{err}"
+    assert "Traceback" not in err
+    assert "error" in err
+    assert elapsed < 10, f"{argv} took {elapsed:.1f} s"
+
+
+@pytest.fixture
+def paths(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # nothing a failing case might write lands in the repo
+    (tmp_path / "a_file").write_text("x")
+    return {"DIR": str(tmp_path), "FILE": str(tmp_path / "a_file")}
+
+
+@pytest.mark.parametrize("command,flag,value", list(_cases()))
+def test_bad_value_is_one_line_on_stderr(command, flag, value, paths, capsys):
+    for key, path in paths.items():
+        value = [v.replace(key, path) for v in value]
+    required = REQUIRED[command] if flag not in SLOPE_FLAGS else ["--planar"]
+    argv = [command, *required, flag, *value]
+    code, out, err, elapsed = _run(argv, capsys)
+    _assert_one_line_error(code, err, elapsed, argv)
+    assert not (Path(paths["DIR"]) / "runs").exists()  # stopped before any work
+
+
+@pytest.mark.parametrize("argv", BAD_ARGV, ids=lambda a: " ".join(a) or "nothing")
+def test_bad_command_line_is_one_line_on_stderr(argv, paths, capsys):
+    code, out, err, elapsed = _run(argv, capsys)
+    _assert_one_line_error(code, err, elapsed, argv)
+
+
+@pytest.mark.parametrize("argv", [["simulate", "--steps", "0"],
+                                  ["analyze", "--out", "/dev/null/x"]])
+def test_bad_input_in_a_real_process_prints_no_traceback(argv):
+    out = subprocess.run([sys.executable, "-m", "toe_env.cli", *argv], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr, out.stderr
+
+
+def test_steps_is_not_materialised_before_the_walk():
+    """A walk asked for 1e9 steps that falls in its 2nd costs 2 steps, in time and memory:
+    run under an address-space limit far below the 8 GB a list of 1e9 items needs."""
+    import resource
+
+    limit = 3 * 1024**3
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+    t = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "toe_env.cli", "simulate", "--steps", "1000000000",
+                          "--json"], capture_output=True, text=True, timeout=120, preexec_fn=cap,
+                         env={**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"})
+    assert out.returncode == 0, out.stderr[-2000:]
+    doc = json.loads(out.stdout)
+    assert doc["fell"] and doc["steps_completed"] == 1
+    assert time.perf_counter() - t < 60
+
+
+def test_heights_print_without_float_noise(capsys):
+    assert main(["simulate"]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    assert head == "slope 1.500 deg, toe 8.9395 mm, arch none", head
+
+
+def _no_nan(text: str):
+    def refuse(name):
+        raise AssertionError(f"bare {name} in JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_analyze_json_files_have_no_bare_nan_and_json_prints_one_document(tmp_path, capsys):
+    """A grid with a slope where no gait exists (NaN fields) and no basin estimate."""
+    argv = ["analyze", "--model", "planar", "--slopes", "0.009,0.03", "--toe-heights",
+            "none,0.04", "--basin-trials", "0", "--no-plots", "--no-progress",
+            "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    doc = _no_nan(capsys.readouterr().out)  # the whole of stdout is one document
+    grid = doc["grids"]["planar"]
+    data = _no_nan(Path(grid["json"]).read_text())
+    rows = data["rows"]
+    assert len(rows) == 4 and not all(r["found"] for r in rows)
+    missing = [r for r in rows if not r["found"]][0]
+    assert missing["max_multiplier"] is None and missing["basin"] is None
+    found = [r for r in rows if r["found"]][0]
+    assert math.isfinite(found["max_multiplier"])
+    assert grid["summary"] == data["summary"]
+    assert doc["lqr"] is None
