@@ -7,7 +7,7 @@ works without importing ``toe_env`` first.
 Layout (each layer knows nothing of the one above it):
 
 - :mod:`toe_env.analytic` -- the 3D point-mass walker with toe and lateral arch
-  (``shared/MODEL.md``): parameters, symbolic derivation, generated equations,
+  (``docs/model.md``): parameters, symbolic derivation, generated equations,
   compiled hybrid simulator, scipy reference path, periodic-gait search. No Gymnasium.
 - :mod:`toe_env.bullet` -- the kneed treadmill walker in PyBullet: URDF generation,
   a simulator layer that owns its client. No Gymnasium.

@@ -1,4 +1,4 @@
-"""Linearisation of the step map, the LQR controller, and the analysis command (issue 6)."""
+"""Linearisation of the step map, the LQR controller, and the analysis command."""
 
 from __future__ import annotations
 

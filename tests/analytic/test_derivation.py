@@ -31,7 +31,7 @@ def test_generated_code_is_what_the_derivation_gives():
 
 
 def test_heel_phase_positions_are_model_md():
-    """With the pivot at the heel, r2 and r3 are exactly MODEL.md's heel-phase positions."""
+    """With the pivot at the heel, r2 and r3 are exactly the paper's heel-phase positions (docs/model.md)."""
     kin = derive.kinematics()
     R = derive.roll(al)
     r2 = R * sp.Matrix([-l * sp.sin(th), -k, l * sp.cos(th)])

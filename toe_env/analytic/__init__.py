@@ -1,4 +1,4 @@
-"""The analytic 3D point-mass walker with toe and lateral arch (``shared/MODEL.md``).
+"""The analytic 3D point-mass walker with toe and lateral arch (``docs/model.md``).
 
 This subpackage knows nothing of Gymnasium. Main entry points:
 

@@ -1,4 +1,4 @@
-"""Gait analysis over a grid of slopes and fixed toe and arch heights (issue 6).
+"""Gait analysis over a grid of slopes and fixed toe and arch heights.
 
 For every grid point (slope gamma [rad], toe height [m] or retracted, arch height [m] or
 retracted) :func:`analyze_grid` looks for the period-one gait of the analytic model

@@ -1,7 +1,7 @@
 """The step-to-step map linearised in the state and the foot heights, and a discrete LQR
-step-to-step controller on it (issue 6). Physics only: no Gymnasium here.
+step-to-step controller on it. Physics only: no Gymnasium here.
 
-Action timing (``shared/MODEL.md``): the heights chosen at heel strike ``k`` go on the new
+Action timing (as in the envs, ``docs/env.md``): the heights chosen at heel strike ``k`` go on the new
 swing foot and act one stance later. With ``x_k`` the post-strike state (reduced
 coordinates: 4 planar, 6 in 3D), ``u_k`` the heights on the current stance foot and
 ``a_k`` the heights chosen now, the augmented state ``z_k = (x_k, u_k)`` evolves as

@@ -2,7 +2,7 @@
 
 This is the single source of the analytic model's continuous dynamics. It follows the
 seed paper's eqs. (1)-(6) -- positions of the point masses, gravity, Jacobians, the
-principle of virtual work -- with the kinematics of ``shared/MODEL.md`` (which fixes the
+principle of virtual work -- with the kinematics of ``docs/model.md`` (which fixes the
 typos of the paper's eq. (1)) and a general stance pivot: the stance leg-and-foot is one
 rigid body that pitches (theta) and rolls (alpha) about a single point ``p`` of the foot
 (heel ``p = 0``, toe tip, arch pin tip).
@@ -13,7 +13,7 @@ fixed at the slope-frame origin,
 - hip:        ``r2 = S (h - p)``,  ``h = (0, -k, l)`` the hip in the foot frame;
 - swing foot: ``r3 = r2 + R(alpha) (-l sin(phi - theta), -k, -l cos(phi - theta))``.
 
-For ``p = 0`` these are exactly MODEL.md's heel-phase positions.
+For ``p = 0`` these are exactly the paper's heel-phase positions (``docs/model.md``).
 
 The foot masses are taken to zero analytically: the stance and roll equations are the
 hip's alone, ``J2^T (m_h r2'' - m_h g) = 0``, i.e. ``M qs'' = f`` with
@@ -57,7 +57,7 @@ _GRAVITY = {gx: g * sp.sin(gam), gz: g * sp.cos(gam)}
 
 
 def roll(a):
-    """MODEL.md's R(alpha): (x, y, z) -> (x, y cos a + z sin a, -y sin a + z cos a)."""
+    """R(alpha) of ``docs/model.md``: (x, y, z) -> (x, y cos a + z sin a, -y sin a + z cos a)."""
     return sp.Matrix([[1, 0, 0], [0, sp.cos(a), sp.sin(a)], [0, -sp.sin(a), sp.cos(a)]])
 
 

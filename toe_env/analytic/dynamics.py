@@ -10,7 +10,7 @@ Everything here works on plain float arrays so that it compiles with numba:
   foot, a NaN row for a retracted point.
 
 The continuous dynamics come from the generated code (``_generated.py``, derived in
-``derive.py``). The impacts follow MODEL.md's single rule: plastic, no slip; the hip's
+``derive.py``). The impacts follow one rule (``docs/model.md``): plastic, no slip; the hip's
 velocity loses its component along the line from the new contact point to the hip and
 keeps the rest, so the hip's angular momentum about the new contact is kept in 3D. The
 massless swing foot keeps its momentum conjugate to phi (its velocity along dr3/dphi):
@@ -212,7 +212,7 @@ def pivot_impact(y, par, p_old, p_new):
 
     Returns ``(y_plus, energy_lost_per_unit_mass, old_pivot_lift_speed)``; the last is
     the normal velocity of the old pivot just after the impact (it should be positive:
-    the old pivot lifts; MODEL.md asks that any switch where it would not is counted).
+    the old pivot lifts; ``docs/model.md``: any switch where it would not is counted).
     """
     planar = par[P_PLANAR] != 0.0
     _, J2_old = hip_state(y, par, p_old)

@@ -1,4 +1,4 @@
-"""Parameters and named state of the analytic walker (``shared/MODEL.md``).
+"""Parameters and named state of the analytic walker (``docs/model.md``).
 
 Every quantity is in SI units: metres, kilograms, seconds, radians.
 
@@ -75,7 +75,7 @@ def _check_range(name: str, value: float, low: float, high: float, unit: str,
 class AnalyticWalkerParams:
     """Physical parameters of the 3D point-mass walker with toe and lateral arch.
 
-    Defaults are the seed paper's (section IV) and ``shared/MODEL.md``'s. Every field is
+    Defaults are the seed paper's (section IV) and ``docs/model.md``'s. Every field is
     checked by :meth:`validate` (called on construction): NaN, infinities and values
     outside the documented range raise :class:`ParameterError`.
     """

@@ -112,7 +112,7 @@ class AnalyticStepResult:
             zero at a fall.
         step_length: down-slope distance between successive heel contacts,
             ``heel_offset[0]`` [m]; 0 at a fall.
-        n_nonlift: pivot switches where the old pivot would not lift (MODEL.md asks to
+        n_nonlift: pivot switches where the old pivot would not lift (``docs/model.md`` asks to
             count them).
         n_rhs: right-hand-side evaluations the integration took.
         trajectory: the dense record (:class:`Trajectory`) if it was asked for, else None.
