@@ -19,6 +19,7 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -66,7 +67,7 @@ def _sizes(text: str) -> list[float]:
     return vals
 
 
-DEFAULTS = {
+DEFAULTS: dict[str, dict[str, Any]] = {
     "planar": {"slopes": (0.002, 0.02, 37), "toes": [None, 0.1, 0.05, 0.04, 0.035, 0.03],
                "arches": [None]},
     "3d": {"slopes": (0.006, 0.012, 7), "toes": [None, 0.03],
