@@ -75,14 +75,14 @@ def _add_common(p: argparse.ArgumentParser, simulate: bool) -> None:
         rad_help = "slope angle [rad], analytic only (default: 1.5 deg = 0.02618 rad)"
         toe_help = (f"toe height [m] on both feet, or 'none' (default: analytic the paper's "
                     f"{PAPER_TOE_HEIGHT * 1000:.4f} mm, i.e. l_sx = 1.011 m; bullet the tuned "
-                    "pin); valid [0, 0.999 l_fx) analytic, the pin's travel in bullet")
+                    "pin); valid [0, 0.999 l_fx] analytic, the pin's travel in bullet")
         arch_help = ("lateral-arch pin height [m] on both feet, or 'none' (default: analytic "
                      "none; bullet the tuned pin); ignored with --planar")
     else:
-        deg_help = "slope angle [deg]; this or --slope-rad is required (|slope| < 0.5 rad)"
-        rad_help = "slope angle [rad]; this or --slope-deg is required (|slope| < 0.5 rad)"
+        deg_help = "slope angle [deg], |slope| < 0.5 rad (no default: this or --slope-rad is required)"
+        rad_help = "slope angle [rad], |slope| < 0.5 rad (no default: this or --slope-deg is required)"
         toe_help = ("toe height [m] on both feet, or 'none' (default: none); "
-                    "valid [0, 0.999 l_fx)")
+                    "valid [0, 0.999 l_fx]")
         arch_help = ("lateral-arch pin height [m] on both feet, or 'none' (default: none); "
                      "ignored with --planar. Analytic walker only: gait has no PyBullet "
                      "counterpart")
@@ -92,7 +92,7 @@ def _add_common(p: argparse.ArgumentParser, simulate: bool) -> None:
     p.add_argument("--arch-height", type=_height, default=None, metavar="M|none", help=arch_help)
     p.set_defaults(toe_default=PAPER_TOE_HEIGHT if simulate else None)
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="override an AnalyticWalkerParams field in SI units (m, kg, s, rad), "
+                   help="override an AnalyticWalkerParams field, its value in SI units [m, kg, s, rad], "
                         "e.g. --param k=0.3; repeatable; analytic only (default: the paper's "
                         "parameters, docs/model.md)")
     p.add_argument("--planar", action="store_true",
