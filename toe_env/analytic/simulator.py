@@ -16,9 +16,10 @@ Example::
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -330,16 +331,19 @@ class AnalyticWalker:
         every stance or a sequence, item i for the stance foot of step i."""
         if not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
             raise ParameterError(f"n_steps must be a non-negative integer, got {n_steps!r}")
-        # One FootHeights serves every step as it is (no list of n_steps copies: a walk
-        # asked for 1e9 steps that falls at the first costs one step).
-        seq = None if isinstance(heights, FootHeights) else list(heights)
-        if seq is not None and len(seq) < n_steps:
-            raise ParameterError(
-                f"heights has {len(seq)} entries for {n_steps} steps")
+        # One FootHeights is repeated lazily (no list of n_steps copies: a walk asked for
+        # 1e9 steps that falls at the first costs one step).
+        seq: Iterable[FootHeights]
+        if isinstance(heights, FootHeights):
+            seq = itertools.repeat(heights)
+        else:
+            seq = list(heights)
+            if len(seq) < n_steps:
+                raise ParameterError(f"heights has {len(seq)} entries for {n_steps} steps")
         walk = Walk(initial_state=validate_state(state, self.params))
         y = walk.initial_state
-        for i in range(n_steps):
-            res = self.step(y, heights if seq is None else seq[i], record=record)
+        for h in itertools.islice(seq, n_steps):
+            res = self.step(y, h, record=record)
             walk.steps.append(res)
             if res.fell:
                 break
