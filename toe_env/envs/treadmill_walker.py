@@ -191,7 +191,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     | Num | Action | Min | Max | Unit after rescaling |
     |-----|--------|-----|-----|----------------------|
     | 0 | toe pin height above the sole plane | -1 (0 m) | 1 (``toe_travel``, 0.02 m, retracted) | m |
-    | 1 | lateral-arch pin height above the sole plane | -1 (0 m) | 1 (``arch_travel``, 0.02 m, retracted) | m |
+    | 1 | arch pin height above the sole plane | -1 (0 m) | 1 (``arch_travel``, 0.02 m, retracted) | m |
 
     ## Observation Space
 
@@ -210,7 +210,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     | 2 | yaw of the hip axle (heading) | -pi | pi | rad |
     | 3-5 | roll, pitch, yaw rates | -50 | 50 | rad/s |
     | 6-8 | hip velocity relative to the belt surface (x, y, z) | -10 | 10 | m/s |
-    | 9-10 | left, right hip joint angle (thigh relative to axle; the axle spins freely, so only their difference is physical) | -hip_range | hip_range | rad |
+    | 9-10 | left, right hip joint angle (thigh relative to axle; see below) | -hip_range | hip_range | rad |
     | 11-12 | left, right knee flexion | 0 | knee_max_flex | rad |
     | 13-16 | left, right hip rate; left, right knee rate | -100 | 100 | rad/s |
     | 17-18 | stance foot's toe and arch pin heights | 0 | travel | m |
@@ -218,7 +218,8 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     | 21 | stance foot: +1 left, -1 right | -1 | 1 | - |
     | 22 | slope of the belt | -5 deg = -0.0873 | 15 deg = 0.2618 | rad |
 
-    (The slope's bounds are the range of ``SimParams.slope_deg``, :data:`SLOPE_RANGE_DEG`.)
+    (The axle spins freely, so only the difference of the two hip angles is physical. The
+    slope's bounds are the range of ``SimParams.slope_deg``, :data:`SLOPE_RANGE_DEG`.)
 
     ## Rewards
 
@@ -284,13 +285,15 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     |---|---|---|
     | ``render_mode`` | None | "rgb_array" (tiny renderer, camera following the walker) or "human" (GUI) |
     | ``slope_deg`` | 5.5 | belt inclination [deg], in [-5, 15] |
-    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: start at the tuned speed (0.2 m/s) and match the walker |
+    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: tuned 0.2 m/s, then match the walker |
     | ``reward`` | "steps" | "steps" or "speed" |
     | ``target_speed``, ``speed_weight`` | 0.25, 1.0 | for ``reward="speed"`` [m/s], [1/(m/s)]; finite |
     | ``fall_penalty`` | 0.0 | subtracted at a fall (``reward_fall``); finite |
-    | ``launch``, ``launch_pins`` | tuned | starting state (``LaunchState`` or a dict of its fields) and its pin heights (toe, arch) [m] within the travel, or None (retracted) |
-    | ``walker_params``, ``treadmill_params``, ``sim_params`` | defaults | dataclasses of :mod:`toe_env.bullet.params` (or dicts of their fields) |
-    | ``slope_range_deg`` | 0 | slope drawn from slope_deg + U(-r, r) at reset [deg]; slope_deg +- r within [-5, 15] |
+    | ``launch``, ``launch_pins`` | tuned | start state (``LaunchState`` or a dict of its fields); |
+    | | | its pin heights (toe, arch) [m] within the travel, or None (retracted) |
+    | ``walker_params``, ``treadmill_params``, ``sim_params`` | defaults | |
+    | | | dataclasses of :mod:`toe_env.bullet.params` (or dicts of their fields) |
+    | ``slope_range_deg`` | 0 | slope drawn from slope_deg + U(-r, r) [deg]; slope_deg +- r in [-5, 15] |
     | ``belt_speed_range`` | 0 | belt speed drawn from belt_speed + U(-r, r) [m/s]; within [-5, 5] |
     | ``mass_range`` | 0 | hip mass (with the added weights) scaled by 1 + U(-r, r); r in [0, 0.9] |
     | ``friction_range`` | 0 | sole friction scaled by 1 + U(-r, r); r in [0, 1] |
