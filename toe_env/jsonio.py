@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from typing import Any
 
 import numpy as np
@@ -26,8 +27,8 @@ def numpy_default(o):
 
 
 def jsonable(o: Any) -> Any:
-    """``o`` with numpy values as Python ones and non-finite floats as ``None``; dicts,
-    lists and tuples are walked (tuples become lists, as JSON has them)."""
+    """``o`` with numpy values as Python ones, non-finite floats as ``None`` and paths as
+    strings; dicts, lists and tuples are walked (tuples become lists, as JSON has them)."""
     if isinstance(o, dict):
         return {k: jsonable(v) for k, v in o.items()}
     if isinstance(o, (list, tuple)):
@@ -38,6 +39,8 @@ def jsonable(o: Any) -> Any:
         o = o.item()
     if isinstance(o, float) and not math.isfinite(o):
         return None
+    if isinstance(o, os.PathLike):
+        return os.fspath(o)
     return o
 
 
