@@ -4,9 +4,10 @@ in a real process. (tests/test_cli_bad_input.py holds hand-picked bad values of 
 gait and analyze, run in-process, and their help; this file sweeps every subcommand.)
 
 The subcommands and their flags are read from the parser (``toe_env.cli.build_parser``),
-so a new subcommand or flag is covered without editing this file; a flag whose kind
-:func:`_bad_values` cannot tell (neither a choice, a number, a list, a path nor a known
-special) fails the collection until it is given bad values here.
+so a new subcommand or flag is covered without editing this file: :func:`_bad_values`
+picks bad values by the flag's kind (a choice, a whole or real number, a list, a path
+written or read, a special flag), and a flag of a kind it cannot tell gets ``nan`` and
+``-1``.
 
 Each case runs ``python -m toe_env.cli COMMAND BASE... --flag BAD`` in a subprocess, in a
 fresh folder (anything a case writes stays there). ``BASE`` are cheap valid arguments of
@@ -57,6 +58,10 @@ BASE: dict[str, list[str]] = {
     "compare": ["--env", ENV, "--budget", "tiny", *AGENTS],
 }
 
+#: Arguments a flag's argument group needs to be used at all: simulate refuses the PyBullet
+#: walker's flags for the analytic model, which would hide whether their values are checked.
+GROUP_BASE: dict[str, list[str]] = {"PyBullet walker": ["--model", "bullet"]}
+
 # Placeholders, replaced in each case's folder: an existing file, a path under that file
 # (a file where a folder should be), a path that does not exist.
 FILE, UNDER_FILE, MISSING = "{FILE}", "{FILE}/sub", "{MISSING}"
@@ -75,6 +80,9 @@ SPECIAL = {
 INTEGERS = [["-1"]]
 REALS = [["nan"], ["-1e9"]]
 LISTS = [["abc"], ["nan"]]
+#: A flag of a kind not told apart above (a custom argparse action, a string): values bad
+#: for any number or count. If one of them is valid for it, give it its own in SPECIAL.
+UNKNOWN = [["nan"], ["-1"]]
 
 
 def _returns(kind, parse) -> bool:
@@ -110,19 +118,22 @@ def _bad_values(action: argparse.Action) -> list[list[str]]:
         return REALS
     if parse is not None and _returns(list, parse):
         return LISTS
-    raise AssertionError(f"{action.option_strings}: no bad values known for this kind of flag; "
-                         "add it to tests/test_cli_bad_input.py")
+    return UNKNOWN
 
 
 def _cases() -> list[tuple[str, str, list[str]]]:
+    """(command, flag, bad values); the flag is its longest spelling, preceded by what
+    its group needs (:data:`GROUP_BASE`), e.g. ``"--model bullet --video-fps"``."""
     sub = next(a for a in build_parser()._actions
                if isinstance(a, argparse._SubParsersAction))
     cases = []
     for command, parser in sub.choices.items():
+        group_of = {id(a): g.title for g in parser._action_groups for a in g._group_actions}
         for action in parser._actions:
             if not action.option_strings or action.nargs == 0:
                 continue    # positionals (none so far), -h and on/off switches
-            flag = max(action.option_strings, key=len)
+            flag = " ".join([*GROUP_BASE.get(group_of.get(id(action)), []),
+                             max(action.option_strings, key=len)])
             cases += [(command, flag, values) for values in _bad_values(action)]
     return cases
 
@@ -136,7 +147,8 @@ def _run(case, folder: Path) -> dict:
     (folder / "a_file").write_text("not a folder, a run dir or a heights file\n")
     values = [v.replace("{FILE}", str(folder / "a_file"))
                .replace("{MISSING}", str(folder / "missing")) for v in values]
-    argv = [sys.executable, "-m", "toe_env.cli", command, *BASE.get(command, []), flag, *values]
+    argv = [sys.executable, "-m", "toe_env.cli", command, *BASE.get(command, []),
+            *flag.split(), *values]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get(
         "PYTHONPATH", "")]), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
     t = time.monotonic()
@@ -151,11 +163,15 @@ def _run(case, folder: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def results(tmp_path_factory):
+def results(request, tmp_path_factory):
+    """The runs of the selected cases (``-k`` picks some), :data:`WORKERS` at a time."""
+    selected = [item.callspec.params["case"] for item in request.session.items
+                if item.module is request.module and hasattr(item, "callspec")
+                and "case" in item.callspec.params]
     root = tmp_path_factory.mktemp("bad_input")
     with ThreadPoolExecutor(WORKERS) as pool:
         futures = {_id(c): pool.submit(_run, c, root / f"case{i}")
-                   for i, c in enumerate(CASES)}
+                   for i, c in enumerate(selected)}
         return {k: f.result() for k, f in futures.items()}
 
 
@@ -195,6 +211,6 @@ def test_bad_value_is_one_clear_line(case, results):
     assert "Traceback" not in r["stderr"], shown
     lines = error_lines(r["stderr"])
     assert len(lines) == 1, shown
-    _, flag, _ = case
+    flag = case[1].split()[-1]
     assert flag in lines[0] or any(v and v in lines[0] for v in r["values"]), shown
     assert r["seconds"] < CASE_SECONDS, f"{r['seconds']:.1f} s\n{shown}"
