@@ -32,6 +32,7 @@ BAD = {
         "--state": [["nan", "0", "0", "0", "0", "0"], ["0", "0", "0"], ["2", "0", "0", "0", "0", "0"]],
         "--plot": [["/nonexistent-dir/x.png"], ["x.xyz"], ["DIR"], ["FILE/x.png"]],
         "--seed": [["-1"], ["x"]],
+        "--dynamics": [["printed"]],
     },
     "gait": {
         "--slope-deg": [["abc"], ["60"]],
@@ -40,6 +41,8 @@ BAD = {
         "--arch-height": [["x"], ["-0.01"]],
         "--param": [["g=0"], ["w"]],
         "--guess": [["nan", "0", "0", "0", "0", "0"], ["1", "2"]],
+        "--starts": [["-1"], ["x"], ["0"]],
+        "--seed": [["-2"], ["1.5"]],
     },
     "analyze": {
         "--model": [["x"]],
@@ -52,6 +55,7 @@ BAD = {
         "--basin-steps": [["0"], ["2.5"]],
         "--seed": [["-1"]],
         "--lqr-trials": [["0"]],
+        "--starts": [["-1"], ["2.5"]],
         "--out": [["FILE"], ["FILE/sub"]],
     },
 }
@@ -183,7 +187,7 @@ def test_steps_is_not_materialised_before_the_walk():
 def test_heights_print_without_float_noise(capsys):
     assert main(["simulate"]) == 0
     head = capsys.readouterr().out.splitlines()[0]
-    assert head == "slope 1.500 deg, toe 8.9395 mm, arch none", head
+    assert head == "derived dynamics, slope 1.500 deg, toe 8.9395 mm, arch none", head
 
 
 def _no_nan(text: str):
@@ -193,16 +197,17 @@ def _no_nan(text: str):
 
 
 def test_analyze_json_files_have_no_bare_nan_and_json_prints_one_document(tmp_path, capsys):
-    """A grid with a slope where no gait exists (NaN fields) and no basin estimate."""
-    argv = ["analyze", "--model", "planar", "--slopes", "0.009,0.03", "--toe-heights",
-            "none,0.04", "--basin-trials", "0", "--no-plots", "--no-progress",
+    """A grid with a point where no gait exists (NaN fields) and one with a gait, and no
+    basin estimate: the paper's 3D walker at 1.5 deg without a toe (none) and with its toe."""
+    argv = ["analyze", "--model", "3d", "--slopes", "0.02618", "--toe-heights", "none,0.00894",
+            "--arch-heights", "none", "--basin-trials", "0", "--no-plots", "--no-progress",
             "--out", str(tmp_path), "--json"]
     assert main(argv) == 0
     doc = _no_nan(capsys.readouterr().out)  # the whole of stdout is one document
-    grid = doc["grids"]["planar"]
+    grid = doc["grids"]["3d_k0.5"]
     data = _no_nan(Path(grid["json"]).read_text())
     rows = data["rows"]
-    assert len(rows) == 4 and not all(r["found"] for r in rows)
+    assert len(rows) == 2 and not all(r["found"] for r in rows)
     missing = [r for r in rows if not r["found"]][0]
     assert missing["max_multiplier"] is None and missing["basin"] is None
     found = [r for r in rows if r["found"]][0]

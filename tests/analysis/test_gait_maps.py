@@ -5,6 +5,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams
 from toe_env.analytic.analysis import analyze_grid, most_stable
@@ -67,5 +68,7 @@ def test_analyze_3d_command_writes_maps_named_by_k(tmp_path):
 
 
 def test_analyze_rejects_negative_starts(capsys):
-    assert main(["analyze", "--model", "3d", "--starts", "-1", "--no-plots"]) == 2
+    with pytest.raises(SystemExit) as exc:  # refused by the parser, before any work
+        main(["analyze", "--model", "3d", "--starts", "-1", "--no-plots"])
+    assert exc.value.code == 2
     assert "--starts" in capsys.readouterr().err

@@ -271,7 +271,9 @@ def search_gaits(walker: AnalyticWalker, heights: FootHeights = NO_TOE, n_starts
     """Every period-one gait that Newton (:func:`find_gait`) reaches from ``guesses``
     (e.g. neighbours' gaits: continuation) and from ``n_starts`` starts of
     :func:`sample_guesses` (seeded: the same starts give the same gaits), merged by
-    :func:`merge_gaits`."""
+    :func:`merge_gaits`. Heights outside their ranges raise ``ParameterError`` here,
+    before any start (a start that fails is skipped, bad heights fail every start)."""
+    heights.validate(walker.params)
     starts = [np.asarray(g, dtype=float) for g in guesses if g is not None]
     starts += list(sample_guesses(walker.params, n_starts, seed, ranges))
     found = []
