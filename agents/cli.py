@@ -44,7 +44,7 @@ def _stdout_for_json(json_out: bool):
 
 
 def _train(args) -> int:
-    from .train import resume, train
+    from .train import parse_env_kwargs, resume, train
 
     if args.resume:
         res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps,
@@ -53,7 +53,9 @@ def _train(args) -> int:
         res = train(args.env, args.algo, run_dir=args.run_dir, log_dir=args.runs_root,
                     n_timesteps=args.n_timesteps, seed=args.seed, n_envs=args.n_envs,
                     conf_file=args.conf_file, checkpoint_freq=args.checkpoint_freq,
-                    progress=not args.no_progress, vec_env=args.vec_env)
+                    progress=not args.no_progress, vec_env=args.vec_env,
+                    extra_env_kwargs=parse_env_kwargs(args.env_kwargs),
+                    residual=args.residual, residual_scale=args.residual_scale)
     print(f"run dir {res.run_dir}: {res.num_timesteps} timesteps ({res.seconds:.0f} s)")
     return 0
 
@@ -146,7 +148,7 @@ def register(subparsers) -> None:
     per_bin = int_in(1, MAX_PER_BIN)
 
     p = subparsers.add_parser(
-        "train", parents=common, help="train an SB3 agent (PPO/SAC/TD3)",
+        "train", parents=common, help=f"train an SB3 agent ({'/'.join(ALGO_NAMES)})",
         description="Train a Stable-Baselines3 agent from the shipped rl-zoo3-style YAML "
                     "hyperparameters (agents/hyperparams) into a resumable run directory.")
     p.add_argument("--algo", default="ppo", choices=ALGO_NAMES,
@@ -168,6 +170,16 @@ def register(subparsers) -> None:
     p.add_argument("--vec-env", default="dummy", choices=("dummy", "subproc"),
                    help="vector env: all envs in this process (dummy) or one process "
                         "each (subproc) (default %(default)s)")
+    p.add_argument("--env-kwargs", nargs="+", default=None, metavar="KEY=VALUE",
+                   help="env arguments over the YAML's env_kwargs, values read as YAML, "
+                        "e.g. decision=mid_stance to act at mid-stance (default: none)")
+    p.add_argument("--residual", default=None, choices=tuple(NAMED_POLICIES), metavar="BASE",
+                   help="learn a correction added to this policy's action (residual "
+                        f"policy learning), one of {', '.join(NAMED_POLICIES)} (default: "
+                        "none)")
+    p.add_argument("--residual-scale", type=float, default=None, metavar="S",
+                   help="with --residual: largest correction in action units, in (0, 2] "
+                        "(default 0.2)")
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
                    help="continue a cut-off run from its latest checkpoint (default: "
                         "start a new run)")

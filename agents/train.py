@@ -1,10 +1,12 @@
 """SB3 training from rl-zoo3-style YAML hyperparameters, with resumable run directories.
 
-Hyperparameters: ``agents/hyperparams/{ppo,sac,td3}.yml``, keyed by env id (a ``default``
-key is the fallback), in rl-baselines3-zoo's format: ``n_timesteps``, ``n_envs``,
-``normalize`` (bool, or a string/dict of VecNormalize kwargs), ``policy``,
-``policy_kwargs`` (an expression string, parsed by :func:`parse_expr`, never evaluated),
-``env_kwargs``, ``lin_<x>`` schedules, ``noise_type``/``noise_std`` for TD3/SAC; the same
+Algorithms: the registry ``ALGO_SPECS`` (PPO, SAC, TD3 from Stable-Baselines3; TQC, CrossQ,
+ARS from sb3-contrib). Hyperparameters: ``agents/hyperparams/<algo>.yml``, one file per
+algorithm, keyed by env id (a ``default`` key is the fallback), in rl-baselines3-zoo's
+format: ``n_timesteps``, ``n_envs``, ``normalize`` (bool, or a string/dict of VecNormalize
+kwargs), ``policy``, ``policy_kwargs`` (an expression string, parsed by
+:func:`parse_expr`, never evaluated), ``env_kwargs``, ``lin_<x>`` schedules,
+``noise_type``/``noise_std`` for the off-policy algos; the same
 files work with ``python -m rl_zoo3.train --conf-file``.
 
 A run directory holds::
@@ -13,7 +15,7 @@ A run directory holds::
     command.txt           the exact command line(s) (one line per start/resume)
     versions.json         toe_env, SB3, torch, gymnasium, numpy versions; git commit
     checkpoints/          model_<N>_steps.zip + vecnormalize_<N>_steps.pkl
-                          (+ replay_buffer_<N>_steps.pkl for SAC/TD3), one of them at
+                          (+ replay_buffer_<N>_steps.pkl for the off-policy algos), one of them at
                           the last timestep
     tb/                   TensorBoard logs
     model.zip, vecnormalize.pkl   the final model and normalisation statistics
@@ -64,27 +66,73 @@ from .fileio import (
     write_text_atomic,
 )
 
-ALGO_NAMES = ("ppo", "sac", "td3")
+
+@dataclass(frozen=True)
+class AlgoSpec:
+    """One learning algorithm ``train`` can run: where its class lives and what its
+    checkpoints hold.
+
+    Attributes:
+        name: the ``--algo`` name (rl-zoo3's name for it too).
+        package: the distribution that provides it (named in the error when missing).
+        module, class_name: where the class is imported from.
+        replay_buffer: off-policy; checkpoints also save its replay buffer.
+        summary: one line for the docs and the CLI help.
+    """
+    name: str
+    package: str
+    module: str
+    class_name: str
+    replay_buffer: bool
+    summary: str
+
+    def load_class(self):
+        """The algorithm's class (imported here, so that the registry costs nothing)."""
+        try:
+            module = importlib.import_module(self.module)
+        except ImportError:
+            raise ImportError(f"--algo {self.name} needs {self.package}: "
+                              f"pip install {self.package}") from None
+        return getattr(module, self.class_name)
+
+
+#: Every algorithm ``toe-walker train --algo`` knows, keyed by name. A new one is one
+#: entry here and one agents/hyperparams/<name>.yml.
+ALGO_SPECS: dict[str, AlgoSpec] = {s.name: s for s in (
+    AlgoSpec("ppo", "stable-baselines3", "stable_baselines3", "PPO", False,
+             "proximal policy optimisation (on-policy)"),
+    AlgoSpec("sac", "stable-baselines3", "stable_baselines3", "SAC", True,
+             "soft actor-critic (off-policy)"),
+    AlgoSpec("td3", "stable-baselines3", "stable_baselines3", "TD3", True,
+             "twin delayed DDPG (off-policy)"),
+    AlgoSpec("tqc", "sb3-contrib", "sb3_contrib", "TQC", True,
+             "truncated quantile critics (off-policy, sample-efficient)"),
+    AlgoSpec("crossq", "sb3-contrib", "sb3_contrib", "CrossQ", True,
+             "CrossQ: SAC with batch-normalised critics, no target networks"),
+    AlgoSpec("ars", "sb3-contrib", "sb3_contrib", "ARS", False,
+             "augmented random search over linear (or MLP) policies"),
+)}
+ALGO_NAMES = tuple(ALGO_SPECS)
 
 
 def check_algo(algo: str) -> None:
     """The one check of an algo name: a ValueError naming the known ones."""
-    if algo not in ALGO_NAMES:
+    if algo not in ALGO_SPECS:
         raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
 
 
 class _Algos(dict):
-    def __missing__(self, key):
-        from stable_baselines3 import PPO, SAC, TD3
+    """name -> algorithm class, imported on first use."""
 
+    def __missing__(self, key):
         check_algo(key)
-        table = {"ppo": PPO, "sac": SAC, "td3": TD3}
-        self[key] = table[key]
-        return table[key]
+        self[key] = ALGO_SPECS[key].load_class()
+        return self[key]
 
 
 ALGOS = _Algos()
-OFF_POLICY = ("sac", "td3")
+#: The algorithms whose checkpoints include a replay buffer.
+OFF_POLICY = tuple(name for name, spec in ALGO_SPECS.items() if spec.replay_buffer)
 
 
 class RunDirError(ValueError):
@@ -393,7 +441,7 @@ def _checkpoint_callback(run_dir: Path, every: int, off_policy: bool):
 
 
 def save_checkpoint(model, ck_dir: Path, n: int, off_policy: bool) -> None:
-    """Write checkpoint ``n``: VecNormalize, replay buffer (SAC/TD3), then the model, each
+    """Write checkpoint ``n``: VecNormalize, replay buffer (off-policy algos), then the model, each
     file atomically (agents/fileio.py). The model file goes last, so a model file under its
     final name means the whole checkpoint is there; a kill mid-way leaves at most a
     temporary file and companions without a model, which nothing reads."""
@@ -415,7 +463,10 @@ def save_checkpoint(model, ck_dir: Path, n: int, off_policy: bool) -> None:
                           "checkpoint") from None
 
 
-def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: str):
+def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: str,
+               residual: dict | None = None):
+    """The training vector env; with ``residual`` ({"base": name, "scale": s}) each env is
+    wrapped in :class:`agents.residual.ResidualEnv`."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -424,7 +475,49 @@ def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: s
     if vec_env not in ("dummy", "subproc"):
         raise ValueError(f"unknown vec env {vec_env!r}; use dummy or subproc")
     cls = SubprocVecEnv if vec_env == "subproc" else DummyVecEnv
-    return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls)
+    wrapper, wrapper_kwargs = None, None
+    if residual:
+        from .residual import ResidualEnv
+
+        wrapper, wrapper_kwargs = ResidualEnv, dict(residual)
+    return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls,
+                        wrapper_class=wrapper, wrapper_kwargs=wrapper_kwargs)
+
+
+def parse_env_kwargs(items: list[str] | None) -> dict:
+    """``["decision=mid_stance", "push_std=0.05"]`` (``--env-kwargs``) as a dict; each value
+    is read as YAML (numbers, true/false, null, [lists], strings)."""
+    out: dict = {}
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        if not sep or not key.isidentifier():
+            raise ValueError(f"--env-kwargs: {item!r} is not KEY=VALUE")
+        try:
+            out[key] = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ValueError(f"--env-kwargs: the value of {key} ({text!r}) does not "
+                             "read as YAML") from None
+    return out
+
+
+def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None) -> None:
+    """Build the env as training will (kwargs, residual wrapper) and close it, so that an
+    env argument it does not take is a ValueError naming it, before a run dir is made."""
+    import gymnasium as gym
+
+    import toe_env  # noqa: F401
+
+    try:
+        env = gym.make(env_id, **env_kwargs)
+    except TypeError as exc:
+        raise ValueError(f"env kwargs {env_kwargs} do not fit {env_id}: {exc}") from None
+    try:
+        if residual:
+            from .residual import ResidualEnv
+
+            ResidualEnv(env, **residual)
+    finally:
+        env.close()
 
 
 @dataclass
@@ -438,9 +531,17 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
           log_dir: str | Path = "runs", n_timesteps: int | None = None, seed: int = 0,
           n_envs: int | None = None, conf_file: str | Path | None = None,
           checkpoint_freq: int | None = None, progress: bool = True, vec_env: str = "dummy",
-          verbose: int = 0, extra_env_kwargs: dict | None = None) -> TrainResult:
+          verbose: int = 0, extra_env_kwargs: dict | None = None,
+          residual: str | None = None, residual_scale: float | None = None) -> TrainResult:
     """Train a new run. Returns the run dir and timesteps reached. The run dir is checked
-    for writing before anything starts and locked while the run trains (agents/fileio.py)."""
+    for writing before anything starts and locked while the run trains (agents/fileio.py).
+
+    ``extra_env_kwargs`` (``--env-kwargs``) override the YAML's ``env_kwargs``, e.g.
+    ``{"decision": "mid_stance"}``. ``residual`` (``--residual``) names a base policy of
+    :data:`agents.policies.NAMED_POLICIES` (``"lqr"``): the agent then learns a correction
+    of at most ``residual_scale`` action units (default
+    :data:`agents.residual.DEFAULT_SCALE`) added to its action (agents/residual.py); it
+    is kept in config.yml as ``residual``."""
     check_algo(algo)
     check_env_id(env_id)
     check_training_seed(seed)
@@ -455,6 +556,18 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
         raw["n_envs"] = int(n_envs)
     if extra_env_kwargs:
         raw["env_kwargs"] = {**(raw.get("env_kwargs") or {}), **extra_env_kwargs}
+    res_cfg = None
+    if residual is not None:
+        from .residual import DEFAULT_SCALE
+
+        res_cfg = {"base": residual,
+                   "scale": float(DEFAULT_SCALE if residual_scale is None else residual_scale)}
+    elif residual_scale is not None:
+        raise ValueError("--residual-scale needs --residual")
+    env_kwargs = raw.get("env_kwargs") or {}
+    if isinstance(env_kwargs, str):
+        env_kwargs = parse_expr(env_kwargs, "hyperparameter env_kwargs")
+    check_env_config(env_id, env_kwargs, res_cfg)
     if run_dir:
         run_dir = check_writable_dir(run_dir, "--run-dir")
     else:
@@ -466,7 +579,7 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
         cfg = {"algo": algo, "env_id": env_id, "seed": int(seed),
                "n_timesteps": int(float(raw["n_timesteps"])),
                "n_envs": int(raw.get("n_envs", 1)), "normalize": raw.get("normalize", False),
-               "vec_env": vec_env, "checkpoint_freq": checkpoint_freq,
+               "vec_env": vec_env, "checkpoint_freq": checkpoint_freq, "residual": res_cfg,
                "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
                "hyperparams": raw}
         write_text_atomic(run_dir / "versions.json", json.dumps(versions(), indent=2) + "\n")
@@ -553,7 +666,8 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     else:
         if resume:
             print(f"no checkpoint in {run_dir}; starting it from scratch")
-        venv = _make_venv(env_id, prep.n_envs, seed, prep.env_kwargs, cfg.get("vec_env", "dummy"))
+        venv = _make_venv(env_id, prep.n_envs, seed, prep.env_kwargs, cfg.get("vec_env", "dummy"),
+                          cfg.get("residual"))
         if prep.normalize is not None:
             venv = VecNormalize(venv, **prep.normalize)
         model = cls(prep.policy, venv, seed=seed, verbose=verbose, device="cpu",
@@ -636,7 +750,7 @@ def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
         raise _CheckpointError(problem)
     # seeded with seed + done, so that the resumed run does not replay its first episodes
     venv = _make_venv(cfg["env_id"], prep.n_envs, int(cfg["seed"]) + ck["num_timesteps"],
-                      prep.env_kwargs, cfg.get("vec_env", "dummy"))
+                      prep.env_kwargs, cfg.get("vec_env", "dummy"), cfg.get("residual"))
     path = ck["vecnormalize"]
     try:
         if prep.normalize is not None:

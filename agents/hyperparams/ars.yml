@@ -1,0 +1,39 @@
+# ARS hyperparameters (sb3-contrib's Augmented Random Search; rl-baselines3-zoo format,
+# keyed by env id; `default` is the fallback). One env step = one walking step.
+# A linear policy on the normalised observation (VecNormalize: the running mean of the
+# observation is about the gait), action = W (obs - mean) / std + b, clipped to [-1, 1]:
+# the form of the step-to-step LQR, u = u* + K (x - x*), so ARS can represent it
+# exactly (docs/agents.md). Each update evaluates 2 n_delta perturbed policies for one
+# episode each (up to 100 walking steps), keeps the best n_top directions.
+# Used by `toe-walker train --algo ars` and by
+#   python -m rl_zoo3.train --algo ars --env ToeWalkerPlanar-v0 --gym-packages toe_env \
+#       --conf-file agents/hyperparams/ars.yml
+default: &ars_default
+  n_timesteps: !!float 2e5
+  policy: 'LinearPolicy'
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_delta: 8
+  n_top: 4
+  learning_rate: 0.02
+  delta_std: 0.05
+  zero_policy: true
+
+ToeWalker-v0:
+  <<: *ars_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+ToeWalkerToeOnly-v0:
+  <<: *ars_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+# Planar walker: the toe heights that help form a narrow band (docs/agents.md), so the
+# perturbations are small.
+ToeWalkerPlanar-v0:
+  <<: *ars_default
+  delta_std: 0.02
+  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
+
+TreadmillWalker-v0:
+  <<: *ars_default
+  env_kwargs: {launch_noise: 0.05}

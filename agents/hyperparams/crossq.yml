@@ -1,0 +1,41 @@
+# CrossQ hyperparameters (sb3-contrib; rl-baselines3-zoo format, keyed by env id;
+# `default` is the fallback). One env step = one walking step. CrossQ drops the target
+# networks and batch-normalises the critics (BatchRenorm), so it trains with one gradient
+# step per env step and a higher learning rate; the critics are wider than the actor, as
+# in the CrossQ paper, but kept small for 2-3 number observations.
+# Used by `toe-walker train --algo crossq` and by
+#   python -m rl_zoo3.train --algo crossq --env ToeWalkerPlanar-v0 --gym-packages toe_env \
+#       --conf-file agents/hyperparams/crossq.yml
+default: &crossq_default
+  n_timesteps: !!float 5e4
+  policy: 'MlpPolicy'
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 1e-3
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 1000
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 1
+  policy_delay: 3
+  ent_coef: 'auto'
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], qf=[256, 256]), log_std_init=-1.0)"
+
+ToeWalker-v0:
+  <<: *crossq_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+ToeWalkerToeOnly-v0:
+  <<: *crossq_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+# Planar walker: the useful toe band is narrow (docs/agents.md): small initial noise.
+ToeWalkerPlanar-v0:
+  <<: *crossq_default
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], qf=[256, 256]), log_std_init=-2.0)"
+  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
+
+TreadmillWalker-v0:
+  <<: *crossq_default
+  env_kwargs: {launch_noise: 0.05}

@@ -1,0 +1,41 @@
+# TQC hyperparameters (sb3-contrib; rl-baselines3-zoo format, keyed by env id; `default`
+# is the fallback). One env step = one walking step. SAC's settings (sac.yml) plus TQC's
+# quantile critics: 2 critics x 25 quantiles, the top 2 per critic dropped from the target.
+# Used by `toe-walker train --algo tqc` and by
+#   python -m rl_zoo3.train --algo tqc --env ToeWalkerPlanar-v0 --gym-packages toe_env \
+#       --conf-file agents/hyperparams/tqc.yml
+default: &tqc_default
+  n_timesteps: !!float 5e4
+  policy: 'MlpPolicy'
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 7.3e-4
+  buffer_size: 100000
+  batch_size: 256
+  learning_starts: 1000
+  gamma: 0.99
+  tau: 0.02
+  train_freq: 8
+  gradient_steps: 8
+  ent_coef: 'auto'
+  top_quantiles_to_drop_per_net: 2
+  policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-1.0)"
+
+ToeWalker-v0:
+  <<: *tqc_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+ToeWalkerToeOnly-v0:
+  <<: *tqc_default
+  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+
+# Planar walker: the useful toe band is narrow (docs/agents.md), so the initial policy
+# noise is small, as for PPO (log_std_init -2).
+ToeWalkerPlanar-v0:
+  <<: *tqc_default
+  policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
+  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
+
+TreadmillWalker-v0:
+  <<: *tqc_default
+  env_kwargs: {launch_noise: 0.05}

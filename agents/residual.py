@@ -1,0 +1,97 @@
+"""Residual policy learning: an agent learns a correction on top of a base controller.
+
+:class:`ResidualEnv` wraps a toe_env env. At each decision point the base policy (by
+default the step-to-step LQR, :class:`agents.lqr.LQRPolicy`) computes its action from the
+observation; the agent's action ``a`` in [-1, 1] is a correction added to it::
+
+    applied = clip(base_action + scale * a, -1, 1)
+
+so ``a = 0`` walks exactly as the base policy does, and training starts from the LQR's
+basin instead of from scratch (Silver et al. 2018, "Residual Policy Learning"; Johannink
+et al. 2019). Actions are in the env's action units (docs/env.md: -1 and +1 are the ends
+of each pin's height range); ``scale`` bounds the correction, e.g. ``scale = 0.2`` moves a
+toe at most 10 % of its height range from the LQR's choice.
+
+The base is any named policy of :data:`agents.policies.NAMED_POLICIES` (``lqr``,
+``hand-tuned``, ...), reset with the env after every ``env.reset`` as the evaluator does.
+The observation is the env's own. ``info`` gains ``base_action`` and ``applied_action``.
+
+Used by ``toe-walker train --residual lqr`` (agents/train.py builds every training env
+with this wrapper) and by rl-zoo3 through the hyperparameter
+``env_wrapper: [{agents.residual.ResidualEnv: {base: lqr}}]``.
+
+The base policies act at heel strikes: the wrapper refuses ``decision="mid_stance"``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+#: Default bound of the correction, in action units (a tenth of each height range per side).
+DEFAULT_SCALE = 0.2
+
+
+class ResidualEnv(gym.Wrapper):
+    """The env with actions that correct a base policy's action (module docstring).
+
+    Args:
+        env: a toe_env env (``gym.make(id)``), Box [-1, 1] actions.
+        base: a name of :data:`agents.policies.NAMED_POLICIES` (default ``"lqr"``) or a
+            policy object (:class:`agents.policies.Policy`).
+        scale: largest correction, in action units (> 0, at most 2).
+        runs_root: where named policies find their files (hand-tuned heights).
+    """
+
+    def __init__(self, env: gym.Env, base="lqr", scale: float = DEFAULT_SCALE,
+                 runs_root: str | Path = "runs"):
+        super().__init__(env)
+        from .policies import NAMED_POLICIES
+
+        if not (isinstance(scale, (int, float)) and 0.0 < float(scale) <= 2.0):
+            raise ValueError(f"residual scale must be a number in (0, 2] action units, "
+                             f"got {scale!r}")
+        decision = getattr(env.unwrapped, "decision", "strike")
+        if decision != "strike":
+            raise ValueError(f"a residual agent corrects a base policy that acts at heel "
+                             f"strikes; the env's decision is {decision!r} (use "
+                             "decision=strike)")
+        if isinstance(base, str):
+            if base not in NAMED_POLICIES:
+                raise ValueError(f"unknown residual base {base!r}; known: "
+                                 f"{', '.join(NAMED_POLICIES)}")
+            env_id = env.spec.id if env.spec is not None else None
+            base = NAMED_POLICIES[base].make(env_id, Path(runs_root))
+        box = env.action_space
+        if not (isinstance(box, gym.spaces.Box) and np.all(box.low == -1.0)
+                and np.all(box.high == 1.0)):
+            raise ValueError(f"a residual env needs Box [-1, 1] actions, got {box}")
+        self.base = base
+        self.scale = float(scale)
+        self._obs: np.ndarray | None = None
+        self._info: dict = {}
+
+    def base_action(self) -> np.ndarray:
+        """The base policy's action for the current observation (float32, in [-1, 1])."""
+        if self._obs is None:
+            raise RuntimeError("call reset() before step()")
+        return np.asarray(self.base.act(self._obs, self._info), dtype=np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.base.reset(self.env)
+        self._obs, self._info = obs, info
+        return obs, info
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float32).reshape(self.action_space.shape)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"residual action must be finite, got {action!r}")
+        base = self.base_action()
+        applied = np.clip(base + np.float32(self.scale) * np.clip(a, -1.0, 1.0), -1.0, 1.0)
+        obs, reward, terminated, truncated, info = self.env.step(applied)
+        info = {**info, "base_action": base, "applied_action": applied}
+        self._obs, self._info = obs, info
+        return obs, reward, terminated, truncated, info
