@@ -236,6 +236,9 @@ class SB3Policy:
                               f"{vn_path} is missing")
         self.deterministic = deterministic
         self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
+        #: Where the agent was trained to act (the env's ``decision``), None for the default.
+        train_kwargs = cfg["hyperparams"].get("env_kwargs") or {}
+        self.decision = train_kwargs.get("decision") if isinstance(train_kwargs, dict) else None
 
     def reset(self, env) -> None:
         pass
@@ -248,7 +251,7 @@ class SB3Policy:
         return np.asarray(action, dtype=np.float32)
 
     def env_kwargs(self, env_id: str) -> dict:
-        return {}
+        return {"decision": self.decision} if self.decision else {}
 
     def as_dict(self) -> dict:
         return {"kind": "sb3", "name": self.name, "algo": self.algo,
@@ -384,6 +387,13 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
         pol = SB3Policy(path)
         if pol.env_id != env_id:
             raise PolicyError(f"run dir {path} was trained on {pol.env_id}, not {env_id}")
+        from .train import read_run_config
+
+        residual = read_run_config(path).get("residual")
+        if residual:   # trained with --residual: its action corrects the base's
+            from .residual import ResidualPolicy
+
+            return ResidualPolicy(pol, residual["base"], residual["scale"], env_id, runs_root)
         return pol
     if path.suffix == ".json":
         return load_heights_json(path, per_slope=per_slope)

@@ -21,6 +21,10 @@ with this wrapper) and by rl-zoo3 through the hyperparameter
 ``env_wrapper: [{agents.residual.ResidualEnv: {base: lqr}}]``.
 
 The base policies act at heel strikes: the wrapper refuses ``decision="mid_stance"``.
+
+:class:`ResidualPolicy` is the trained result as a policy for the evaluator: the base
+policy's action plus the agent's correction, by the same :func:`corrected` as in training
+(``load_policy`` builds it for a run dir trained with ``--residual``).
 """
 
 from __future__ import annotations
@@ -32,6 +36,36 @@ import numpy as np
 
 #: Default bound of the correction, in action units (a tenth of each height range per side).
 DEFAULT_SCALE = 0.2
+
+
+def corrected(base_action: np.ndarray, correction, scale: float) -> np.ndarray:
+    """``clip(base_action + scale * clip(correction, -1, 1), -1, 1)`` (float32); a
+    correction of 0 returns ``base_action`` unchanged. A non-finite correction is a
+    ValueError."""
+    a = np.asarray(correction, dtype=np.float32).reshape(np.shape(base_action))
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"residual action must be finite, got {correction!r}")
+    base = np.asarray(base_action, dtype=np.float32)
+    return np.clip(base + np.float32(scale) * np.clip(a, -1.0, 1.0), -1.0, 1.0)
+
+
+def make_base(base, env_id: str | None, runs_root: str | Path = "runs"):
+    """The base policy: ``base`` itself, or the named policy of
+    :data:`agents.policies.NAMED_POLICIES` (a ValueError naming the known ones)."""
+    from .policies import NAMED_POLICIES
+
+    if not isinstance(base, str):
+        return base
+    if base not in NAMED_POLICIES:
+        raise ValueError(f"unknown residual base {base!r}; known: {', '.join(NAMED_POLICIES)}")
+    return NAMED_POLICIES[base].make(env_id, Path(runs_root))
+
+
+def check_scale(scale) -> float:
+    if not (isinstance(scale, (int, float)) and 0.0 < float(scale) <= 2.0):
+        raise ValueError(f"residual scale must be a number in (0, 2] action units, "
+                         f"got {scale!r}")
+    return float(scale)
 
 
 class ResidualEnv(gym.Wrapper):
@@ -48,28 +82,18 @@ class ResidualEnv(gym.Wrapper):
     def __init__(self, env: gym.Env, base="lqr", scale: float = DEFAULT_SCALE,
                  runs_root: str | Path = "runs"):
         super().__init__(env)
-        from .policies import NAMED_POLICIES
-
-        if not (isinstance(scale, (int, float)) and 0.0 < float(scale) <= 2.0):
-            raise ValueError(f"residual scale must be a number in (0, 2] action units, "
-                             f"got {scale!r}")
+        self.scale = check_scale(scale)
         decision = getattr(env.unwrapped, "decision", "strike")
         if decision != "strike":
             raise ValueError(f"a residual agent corrects a base policy that acts at heel "
                              f"strikes; the env's decision is {decision!r} (use "
                              "decision=strike)")
-        if isinstance(base, str):
-            if base not in NAMED_POLICIES:
-                raise ValueError(f"unknown residual base {base!r}; known: "
-                                 f"{', '.join(NAMED_POLICIES)}")
-            env_id = env.spec.id if env.spec is not None else None
-            base = NAMED_POLICIES[base].make(env_id, Path(runs_root))
+        base = make_base(base, env.spec.id if env.spec is not None else None, runs_root)
         box = env.action_space
         if not (isinstance(box, gym.spaces.Box) and np.all(box.low == -1.0)
                 and np.all(box.high == 1.0)):
             raise ValueError(f"a residual env needs Box [-1, 1] actions, got {box}")
         self.base = base
-        self.scale = float(scale)
         self._obs: np.ndarray | None = None
         self._info: dict = {}
 
@@ -86,12 +110,43 @@ class ResidualEnv(gym.Wrapper):
         return obs, info
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float32).reshape(self.action_space.shape)
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"residual action must be finite, got {action!r}")
         base = self.base_action()
-        applied = np.clip(base + np.float32(self.scale) * np.clip(a, -1.0, 1.0), -1.0, 1.0)
+        applied = corrected(base, action, self.scale)
         obs, reward, terminated, truncated, info = self.env.step(applied)
         info = {**info, "base_action": base, "applied_action": applied}
         self._obs, self._info = obs, info
         return obs, reward, terminated, truncated, info
+
+
+class ResidualPolicy:
+    """A residual agent as a policy (:class:`agents.policies.Policy`): the base policy's
+    action corrected by the agent's, as :class:`ResidualEnv` applied them in training.
+
+    Args:
+        agent: the trained policy (an :class:`agents.policies.SB3Policy`), whose action
+            is the correction in [-1, 1].
+        base: the base policy (object or name), e.g. ``"lqr"``.
+        scale: the run's correction bound in action units.
+        env_id: for a named base.
+    """
+
+    def __init__(self, agent, base, scale: float, env_id: str | None = None,
+                 runs_root: str | Path = "runs"):
+        self.agent = agent
+        self.base = make_base(base, env_id, runs_root)
+        self.scale = check_scale(scale)
+        self.name = f"{agent.name} on {self.base.name}"
+
+    def reset(self, env) -> None:
+        self.base.reset(env)
+        self.agent.reset(env)
+
+    def act(self, obs, info) -> np.ndarray:
+        return corrected(self.base.act(obs, info), self.agent.act(obs, info), self.scale)
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return {**self.base.env_kwargs(env_id), **self.agent.env_kwargs(env_id)}
+
+    def as_dict(self) -> dict:
+        return {"kind": "residual", "name": self.name, "scale": self.scale,
+                "base": self.base.as_dict(), "agent": self.agent.as_dict()}

@@ -16,7 +16,7 @@ import yaml
 import toe_env
 from agents import policies as P
 from agents.lqr import LQRPolicy
-from agents.residual import ResidualEnv
+from agents.residual import ResidualEnv, ResidualPolicy
 from agents.train import (
     ALGO_NAMES,
     ALGO_SPECS,
@@ -108,6 +108,9 @@ def test_train_cli_at_mid_stance(tmp_path):
     assert cfg["hyperparams"]["env_kwargs"]["decision"] == "mid_stance"
     # the YAML's other env kwargs are kept
     assert cfg["hyperparams"]["env_kwargs"]["push_std"] == 0.02
+    # evaluated where it was trained to act
+    pol = P.load_policy(str(run), ENV)
+    assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
 
 
 def test_train_cli_names_a_bad_env_kwarg(tmp_path, capsys):
@@ -173,12 +176,60 @@ def test_residual_refuses_what_it_cannot_do():
         ResidualEnv(gym.make(ENV), scale=0.0)
 
 
-def test_train_residual_lqr(tmp_path):
+class _Zero:
+    """An agent whose correction is always 0."""
+    name = "zero"
+
+    def reset(self, env):
+        pass
+
+    def act(self, obs, info):
+        return np.zeros(1, dtype=np.float32)
+
+    def env_kwargs(self, env_id):
+        return {}
+
+
+def test_residual_policy_with_zero_correction_is_the_lqr():
+    env = gym.make(ENV)
+    lqr, res = LQRPolicy(), ResidualPolicy(_Zero(), "lqr", 0.2, ENV)
+    obs, info = env.reset(seed=SEED)
+    lqr.reset(env)
+    res.reset(env)
+    for _ in range(5):
+        a = lqr.act(obs, info)
+        assert np.array_equal(res.act(obs, info), a)
+        obs, _, term, trunc, info = env.step(a)
+        if term or trunc:
+            break
+
+
+def test_train_residual_lqr_and_evaluate_it(tmp_path):
     run = tmp_path / "res"
     assert main(["train", "--env", ENV, "--algo", "ars", "--n-timesteps", "200",
                  "--residual", "lqr", "--residual-scale", "0.1", "--run-dir", str(run),
                  "--no-progress"]) == 0
     assert read_run_config(run)["residual"] == {"base": "lqr", "scale": 0.1}
+    # evaluated as the LQR plus the agent's correction, not as absolute heights
+    pol = P.load_policy(str(run), ENV)
+    assert isinstance(pol, ResidualPolicy) and pol.scale == 0.1
+    assert pol.as_dict()["base"]["kind"] == "lqr"
+    env = gym.make(ENV)
+    obs, info = env.reset(seed=SEED)
+    pol.reset(env)
+    base = pol.base.act(obs, info)
+    assert np.all(np.abs(pol.act(obs, info) - base) <= 0.1 + 1e-6)
+
+
+def test_train_cli_refuses_a_bad_residual(tmp_path, capsys):
+    assert main(["train", "--env", ENV, "--algo", "ars", "--residual", "lqr",
+                 "--residual-scale", "5", "--run-dir", str(tmp_path / "r"),
+                 "--no-progress"]) == 2
+    assert "residual scale" in capsys.readouterr().err
+    assert main(["train", "--env", ENV, "--algo", "ars", "--residual", "lqr",
+                 "--env-kwargs", "decision=mid_stance", "--run-dir", str(tmp_path / "m"),
+                 "--no-progress"]) == 2
+    assert "decision" in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------------------
