@@ -502,7 +502,9 @@ def parse_env_kwargs(items: list[str] | None) -> dict:
 
 def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None) -> None:
     """Build the env as training will (kwargs, residual wrapper) and close it, so that an
-    env argument it does not take is a ValueError naming it, before a run dir is made."""
+    env argument it does not take is a ValueError naming it, before a run dir is made.
+    With ``residual`` the env is also reset once, so a base policy that cannot act on it
+    (the LQR without a gait, agents/lqr.py) is refused here too."""
     import gymnasium as gym
 
     import toe_env  # noqa: F401
@@ -515,7 +517,7 @@ def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None
         if residual:
             from .residual import ResidualEnv
 
-            ResidualEnv(env, **residual)
+            ResidualEnv(env, **residual).reset(seed=0)
     finally:
         env.close()
 

@@ -247,3 +247,11 @@ def test_rl_zoo3_optimize_runs_on_shipped_conf(tmp_path, algo):
     assert res.returncode == 0, res.stderr[-2000:]
     assert "Number of finished trials:  2" in res.stdout
     assert list(tmp_path.rglob("report_*.csv"))
+
+
+def test_residual_lqr_without_a_gait_is_refused_before_a_run_dir(tmp_path, capsys):
+    # the 3D env with the paper's k = 0.5 m: the LQR has no gait to linearise about
+    assert main(["train", "--env", "ToeWalkerToeOnly-v0", "--algo", "ars", "--residual", "lqr",
+                 "--run-dir", str(tmp_path / "r"), "--no-progress"]) == 2
+    assert "LQR" in capsys.readouterr().err
+    assert not (tmp_path / "r" / "config.yml").exists()
