@@ -142,7 +142,7 @@ def register(subparsers) -> None:
     from .compare import BUDGETS
     from .conditions import MAX_PER_BIN
     from .policies import NAMED_POLICIES
-    from .train import ALGO_NAMES
+    from .train import ALGO_NAMES, ALGO_SPECS
 
     common = [common_flags()]
     per_bin = int_in(1, MAX_PER_BIN)
@@ -151,8 +151,9 @@ def register(subparsers) -> None:
         "train", parents=common, help=f"train an SB3 agent ({'/'.join(ALGO_NAMES)})",
         description="Train a Stable-Baselines3 agent from the shipped rl-zoo3-style YAML "
                     "hyperparameters (agents/hyperparams) into a resumable run directory.")
+    algos = "; ".join(f"{s.name}: {s.summary}" for s in ALGO_SPECS.values())
     p.add_argument("--algo", default="ppo", choices=ALGO_NAMES,
-                   help="learning algorithm (default %(default)s)")
+                   help=f"learning algorithm, {algos} (default %(default)s)")
     p.add_argument("--n-timesteps", type=positive_int, default=None, metavar="N",
                    help="env steps (= walking steps) to train for (default: the YAML's "
                         "n_timesteps)")

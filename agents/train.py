@@ -77,7 +77,7 @@ class AlgoSpec:
         package: the distribution that provides it (named in the error when missing).
         module, class_name: where the class is imported from.
         replay_buffer: off-policy; checkpoints also save its replay buffer.
-        summary: one line for the docs and the CLI help.
+        summary: one line for the CLI help.
     """
     name: str
     package: str
