@@ -12,9 +12,20 @@ The simulator's names are loaded on first use, so that ``python -m
 toe_env.analytic.derive`` can regenerate the code even when the generated file is stale.
 """
 
-from .params import (NO_TOE, PAPER_INITIAL_STATE, PAPER_SLOPE, PAPER_TOE, PAPER_TOE_HEIGHT,
-                     STATE_NAMES, STATE_UNITS, FootHeights, ParameterError,
-                     AnalyticWalkerParams, toe_height_from_lsx, validate_state)
+from .params import (
+    NO_TOE,
+    PAPER_INITIAL_STATE,
+    PAPER_SLOPE,
+    PAPER_TOE,
+    PAPER_TOE_HEIGHT,
+    STATE_NAMES,
+    STATE_UNITS,
+    AnalyticWalkerParams,
+    FootHeights,
+    ParameterError,
+    toe_height_from_lsx,
+    validate_state,
+)
 
 _SIMULATOR_NAMES = ("Event", "AnalyticStepResult", "Trajectory", "Walk", "AnalyticWalker")
 

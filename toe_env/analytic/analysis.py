@@ -110,7 +110,7 @@ def _sagittal_max(g: Gait) -> float:
         return g.max_multiplier
     ev, V = np.linalg.eig(g.jacobian)
     best = 0.0
-    for lam, v in zip(ev, V.T):
+    for lam, v in zip(ev, V.T, strict=True):
         a = np.abs(v)
         if a[[0, 1, 3, 4]].sum() > a[[2, 5]].sum():
             best = max(best, abs(lam))
@@ -135,6 +135,7 @@ def k_continuation(params: AnalyticWalkerParams, slope: float, heights: FootHeig
     for kk in ks:
         g = find_gait(AnalyticWalker(params.replace(k=float(kk)), slope), heights, guess=x)
         x = g.state
+    assert g is not None  # ks ends with params.k: the loop ran at least once
     return g
 
 
@@ -221,10 +222,11 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
     gaits already found at the neighbouring points (continuation in slope, toe and arch),
     in 3D from Garcia's gait continued in k from k = 0 (:func:`k_continuation`, with the
     point's toe), with the arch from the arch-free gait of its slope and toe
-    (:func:`arch_continuation`), and from ``n_starts`` seeded multi-start guesses; a second pass, in reverse order,
-    runs Newton from the neighbours found later (continuation the other way). A row
-    reports the least unstable of the distinct gaits found there (``n_gaits`` counts them;
-    ``gaits`` lists each one's state, largest multiplier, step length and pivots).
+    (:func:`arch_continuation`), and from ``n_starts`` seeded multi-start guesses; a second
+    pass, in reverse order, runs Newton from the neighbours found later (continuation the
+    other way). A row reports the least unstable of the distinct gaits found there
+    (``n_gaits`` counts them; ``gaits`` lists each one's state, largest multiplier, step
+    length and pivots).
 
     Args:
         model: "planar" (Garcia's limit, k = 0, no arch) or "3d".
@@ -242,11 +244,51 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
         progress: tqdm bar over the grid points (both passes).
         n_starts: multi-start guesses per grid point (``sample_guesses``).
     """
+    planar, params, slope_list, toe_list, arch_list = _grid_axes(model, slopes, toes, arches, k,
+                                                                 params, n_starts)
+    order = [(i, j, m) for i in range(len(slope_list)) for j in range(len(toe_list))
+             for m in range(len(arch_list))]
+    walker = AnalyticWalker(params, slope_list[0])  # moved to each slope in turn
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=2 * len(order), desc=f"analyze {model} (k = {params.k:g} m)",
+                   unit="point")
+    found = _search_grid(walker, planar, slope_list, toe_list, arch_list, order, n_starts, seed,
+                         bar)
+    if bar is not None:
+        bar.close()
+
+    rows: list[GridRow] = []
+    for key in order:
+        i, j, m = key
+        row = GridRow(model=model, k=params.k, slope=slope_list[i], toe=toe_list[j],
+                      arch=None if planar else arch_list[m], found=bool(found[key]))
+        if found[key]:
+            walker.set_slope(slope_list[i])
+            heights = _heights(toe_list[j], arch_list[m], planar)
+            tol = None
+            if basin_trials > 0:
+                tol = tolerated_perturbation(walker, found[key][0].state, heights, None,
+                                             basin_sizes, n_trials=basin_trials,
+                                             n_steps=basin_steps, seed=seed)
+            _fill(row, found[key], tol)
+        rows.append(row)
+    return rows
+
+
+def _grid_axes(model: str, slopes: Sequence[float], toes: Sequence[float | None],
+               arches: Sequence[float | None], k: float, params: AnalyticWalkerParams | None,
+               n_starts: int) -> tuple[bool, AnalyticWalkerParams, list[float],
+                                       list[float | None], list[float | None]]:
+    """:func:`analyze_grid`'s checked inputs: ``(planar, params, slopes, toes, arches)``
+    with the slopes [rad] sorted and the arches [m] in search order."""
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
-    slopes = sorted(float(s) for s in slopes)
-    if not slopes or any(not (0.0 < s < 0.5) for s in slopes):
-        raise ValueError(f"slopes must be non-empty and in (0, 0.5) rad, got {slopes}")
+    slope_list = sorted(float(s) for s in slopes)
+    if not slope_list or any(not (0.0 < s < 0.5) for s in slope_list):
+        raise ValueError(f"slopes must be non-empty and in (0, 0.5) rad, got {slope_list}")
     if int(n_starts) != n_starts or n_starts < 0:
         raise ValueError(f"n_starts must be an integer >= 0, got {n_starts!r}")
     planar = model == "planar"
@@ -256,26 +298,28 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
         params = params.replace(k=0.0, planar=True)
     else:
         params = params.replace(k=float(k), planar=False)
-    toes = list(toes)
+    toe_list = list(toes)
     # arches: retracted first, then from the highest down (each continues from the last)
-    arches = [None] if planar else sorted(arches, key=lambda a: -math.inf if a is None else -a)
-    for h in toes:
+    arch_list: list[float | None] = (
+        [None] if planar else sorted(arches, key=lambda a: -math.inf if a is None else -a))
+    for h in toe_list:
         if h is not None:
             FootHeights(toe=h).validate(params)
-    for h in arches:
+    for h in arch_list:
         if h is not None:
             FootHeights(toe=None, arch=h).validate(params)
+    return planar, params, slope_list, toe_list, arch_list
 
+
+def _search_grid(walker: AnalyticWalker, planar: bool, slopes: list[float],
+                 toes: list[float | None], arches: list[float | None],
+                 order: list[tuple[int, int, int]], n_starts: int, seed: int,
+                 bar) -> dict[tuple[int, int, int], list[Gait]]:
+    """:func:`analyze_grid`'s two passes over the grid points ``order``: the distinct gaits
+    found at each, least unstable first (``bar`` is updated once per point and pass)."""
+    params = walker.params
     shape = (len(slopes), len(toes), len(arches))
-    order = [(i, j, m) for i in range(shape[0]) for j in range(shape[1]) for m in range(shape[2])]
-    walker = AnalyticWalker(params, slopes[0])  # moved to each slope in turn
     found: dict[tuple[int, int, int], list[Gait]] = {}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=2 * len(order), desc=f"analyze {model} (k = {params.k:g} m)",
-                   unit="point")
     k_start: dict[tuple[int, int], list] = {}  # continuation in k, per (slope, toe)
 
     def from_k0(i: int, j: int) -> list:
@@ -299,34 +343,17 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
             guesses = [g.state for nb in _neighbours(key, shape, side) for g in found.get(nb, ())]
             if side < 0:
                 guesses += from_k0(i, j)
-                if arches[m] is not None and None in arches:  # arch lowered onto the gait
+                arch = arches[m]
+                if arch is not None and None in arches:  # arch lowered onto the gait
                     for base in found.get((i, j, arches.index(None)), ()):
-                        g = arch_continuation(walker, toes[j], arches[m], base)
+                        g = arch_continuation(walker, toes[j], arch, base)
                         if g is not None:
                             guesses.append(g.state)
             res = search_gaits(walker, heights, n_starts=starts, seed=seed, guesses=guesses)
             found[key] = merge_gaits(found.get(key, []) + res.gaits)
             if bar is not None:
                 bar.update(1)
-    if bar is not None:
-        bar.close()
-
-    rows: list[GridRow] = []
-    for key in order:
-        i, j, m = key
-        row = GridRow(model=model, k=params.k, slope=slopes[i], toe=toes[j],
-                      arch=None if planar else arches[m], found=bool(found[key]))
-        if found[key]:
-            walker.set_slope(slopes[i])
-            heights = _heights(toes[j], arches[m], planar)
-            tol = None
-            if basin_trials > 0:
-                tol = tolerated_perturbation(walker, found[key][0].state, heights, None,
-                                             basin_sizes, n_trials=basin_trials,
-                                             n_steps=basin_steps, seed=seed)
-            _fill(row, found[key], tol)
-        rows.append(row)
-    return rows
+    return found
 
 
 def _fill(row: GridRow, gaits: Sequence[Gait], tol) -> None:
@@ -373,7 +400,7 @@ def stability_boundary(rows: Sequence[GridRow], toe, arch=None) -> float | None:
 
 def most_stable(rows: Sequence[GridRow]) -> list[dict]:
     """Per slope, the heights with the smallest largest multiplier among found gaits."""
-    out = []
+    out: list[dict] = []
     for s in sorted({r.slope for r in rows}):
         cand = [r for r in rows if r.slope == s and r.found]
         if not cand:
@@ -452,7 +479,7 @@ def plot_maps(rows: Sequence[GridRow], out_dir: str | Path, stem: str) -> list[P
               ("basin_steps_smallest", "mean steps walked from the smallest perturbation",
                "magma", False)]
     fig, axes = plt.subplots(1, 3, figsize=(17, 1.2 + 0.22 * len(combos) + 1.5), sharey=True)
-    for ax, (attr, title, cmap, log) in zip(axes, panels):
+    for ax, (attr, title, cmap, log) in zip(axes, panels, strict=True):
         grid = grid_of(attr)
         finite = grid[np.isfinite(grid)]
         norm = None
@@ -597,7 +624,7 @@ def controller_experiment(setup: ControllerSetup | None = None, Q=None, R=None,
                                    stop_after_fail=False)
     # every fixed height on a grid, from the smallest perturbations
     rng_sizes = [setup.sizes[0]]
-    best = {"steps_max": -1}
+    best: dict = {"steps_max": -1}
     combos = [(t, a) for t in fixed_toes for a in fixed_arches]
     it = combos
     if progress:

@@ -29,8 +29,8 @@ use a nominal arch height whose contact happens during the stance, or leave the 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 import scipy.linalg
@@ -83,7 +83,7 @@ def heights_vector(heights: FootHeights, inputs: Sequence[str]) -> np.ndarray:
 def heights_from_vector(u: np.ndarray, inputs: Sequence[str], base: FootHeights) -> FootHeights:
     """``base`` with the inputs replaced by the entries of ``u`` [m]."""
     vals = {"toe": base.toe, "arch": base.arch}
-    for n, v in zip(inputs, np.asarray(u, dtype=float)):
+    for n, v in zip(inputs, np.asarray(u, dtype=float), strict=True):
         vals[n] = float(v)
     return FootHeights(toe=vals["toe"], arch=vals["arch"])
 
@@ -303,7 +303,7 @@ class StepToStepLQR:
         self._last: np.ndarray | None = None
 
     @classmethod
-    def from_gait(cls, walker: AnalyticWalker, gait: Gait, nominal: FootHeights, **kw) -> "StepToStepLQR":
+    def from_gait(cls, walker: AnalyticWalker, gait: Gait, nominal: FootHeights, **kw) -> StepToStepLQR:
         return cls(walker, gait.state, nominal, **kw)
 
     @property
@@ -353,6 +353,7 @@ class StepToStepLQR:
 
     def act(self, state, stance_heights: FootHeights | Sequence[float] | None = None) -> FootHeights:
         """Heights for the swing foot (they act from the next heel strike)."""
+        stance_u: np.ndarray | Sequence[float] | None
         if isinstance(stance_heights, FootHeights):
             stance_u = heights_vector(stance_heights, self.inputs)
         else:
@@ -542,7 +543,7 @@ class ToleranceResult:
         """Largest size below which every trial (at that and all smaller sizes) walked
         ``n_steps`` [rad, or rad per time unit]; 0 if the smallest already failed."""
         best = 0.0
-        for s, st in zip(self.sizes, self.steps):
+        for s, st in zip(self.sizes, self.steps, strict=True):
             if min(st) >= self.n_steps:
                 best = s
             else:
@@ -567,8 +568,9 @@ def tolerated_perturbation(walker: AnalyticWalker, gait_state, first_heights: Fo
 
     ``policy_factory()`` returns a fresh policy callable for each trial (or None for fixed
     heights); ``decision`` says where it decides ("strike": it gets the post-strike state;
-    "mid_stance": the mid-stance state, see :func:`walk_policy_mid_stance`). Stops at the first size where a trial fails if ``stop_after_fail`` (every
-    remaining size is then recorded as failing with 0 steps)."""
+    "mid_stance": the mid-stance state, see :func:`walk_policy_mid_stance`). Stops at the
+    first size where a trial fails if ``stop_after_fail`` (every remaining size is then
+    recorded as failing with 0 steps)."""
     if n_trials < 1 or n_steps < 1:
         raise ControlError("n_trials and n_steps must be >= 1")
     walks = {"strike": walk_policy, "mid_stance": walk_policy_mid_stance}

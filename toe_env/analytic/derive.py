@@ -68,10 +68,10 @@ def pitch(t):
 
 def _time_derivative(expr, coords, rates):
     """d/dt of an expression in the coordinates (rates = their time derivatives)."""
-    return sum((sp.diff(expr, c) * r for c, r in zip(coords, rates)), sp.S.Zero)
+    return sum((sp.diff(expr, c) * r for c, r in zip(coords, rates, strict=True)), sp.S.Zero)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def kinematics():
     """Positions and Jacobians: dict of sympy matrices."""
     S = roll(al) * pitch(th)
@@ -84,7 +84,7 @@ def kinematics():
     return {"S": S, "r2": r2, "r3": r3, "J2": J2, "J3": J3}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def equations_of_motion():
     """Mass matrix, forcing and swing-equation coefficients (per unit hip mass).
 

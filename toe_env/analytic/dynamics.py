@@ -30,7 +30,7 @@ from ._cache import drop_stale_cache
 drop_stale_cache()  # before the first compiled function (see _cache.py)
 
 from . import _generated  # noqa: E402
-from .params import ParameterError, AnalyticWalkerParams  # noqa: E402
+from .params import AnalyticWalkerParams, ParameterError  # noqa: E402
 
 # Packed parameter layout.
 (P_L, P_K, P_G, P_GAM, P_PLANAR, P_HIPMIN, P_THMARGIN, P_ALMAX, P_TMAX, P_MH, P_GX,

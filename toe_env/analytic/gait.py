@@ -16,6 +16,7 @@ gait (Newton from continuation guesses and a seeded Sobol sample, duplicates mer
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -127,7 +128,8 @@ def jacobian(walker: AnalyticWalker, x: np.ndarray, heights: FootHeights, eps: f
 
 def garcia_guess(params: AnalyticWalkerParams, slope: float) -> np.ndarray:
     """Garcia et al. 1998's small-slope approximation of the fixed point (theta ~ 0.97
-    gamma^(1/3), theta_dot ~ -0.961 gamma^(1/3) sqrt(g/l)), in SI units; good enough to start Newton on a planar or 3D walker."""
+    gamma^(1/3), theta_dot ~ -0.961 gamma^(1/3) sqrt(g/l)), in SI units; good enough to
+    start Newton on a planar or 3D walker."""
     th = 0.970 * slope ** (1.0 / 3.0) if slope > 0 else 0.2
     s = math.sqrt(params.g / params.l)
     thd = -0.961 * slope ** (1.0 / 3.0) * s if slope > 0 else -0.2 * s
@@ -221,7 +223,7 @@ def sample_guesses(params: AnalyticWalkerParams, n: int, seed: int = 0,
     u = qmc.Sobol(len(names), scramble=True, seed=seed).random(m)[:n]
     lo = np.array([r[k][0] for k in names])
     hi = np.array([r[k][1] for k in names])
-    v = dict(zip(names, (lo + u * (hi - lo)).T))
+    v = dict(zip(names, (lo + u * (hi - lo)).T, strict=True))
     rate = math.sqrt(params.g / params.l)
     th, thd = v["theta"], v["theta_dot"] * rate
     out[:, 0], out[:, 1], out[:, 3] = th, 2.0 * th, thd
@@ -312,9 +314,10 @@ def continue_gait(gait: Gait, params: AnalyticWalkerParams, heights: FootHeights
         else:
             heights = heights._replace(**{along: v})
         guesses = [prev[-1][1]]
-        if len(prev) == 2 and prev[0][0] is not None and prev[1][0] != prev[0][0]:
+        if len(prev) == 2:
             (v0, x0), (v1, x1) = prev
-            guesses.insert(0, x1 + (x1 - x0) * (v - v1) / (v1 - v0))
+            if v0 is not None and v1 is not None and v1 != v0:
+                guesses.insert(0, x1 + (x1 - x0) * (v - v1) / (v1 - v0))
         g = None
         for y0 in guesses:
             try:
@@ -425,9 +428,6 @@ class GaitFamily:
 # ---------------------------------------------------------------------------------------
 # Gait cache: the one place where gaits are kept between searches (the envs' resets ask
 # for the same gaits again and again). Kept apart from the search code above.
-import functools
-
-from toe_env.errors import ParameterError
 
 #: What a failed search raises; :func:`gait_state` answers None for these.
 _SEARCH_ERRORS = (GaitNotFound, ParameterError, np.linalg.LinAlgError)

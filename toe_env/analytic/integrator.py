@@ -14,9 +14,24 @@ import math
 import numba as nb
 import numpy as np
 
-from .dynamics import (ARCH, EV_TIMEOUT, G_ARCH, G_HEEL, G_TOE, HEEL, N_GUARDS, P_PLANAR,
-                       P_TMAX, TOE, contact_already_down, guards, heel_strike,
-                       heel_strike_allowed, pivot_impact, rhs)
+from .dynamics import (
+    ARCH,
+    EV_TIMEOUT,
+    G_ARCH,
+    G_HEEL,
+    G_TOE,
+    HEEL,
+    N_GUARDS,
+    P_PLANAR,
+    P_TMAX,
+    TOE,
+    contact_already_down,
+    guards,
+    heel_strike,
+    heel_strike_allowed,
+    pivot_impact,
+    rhs,
+)
 
 _jit = nb.njit(cache=True, nogil=True, error_model="numpy")
 
@@ -86,8 +101,10 @@ def _locate(cont, g0, g1, par, p, offsets, active, which, ytmp, gtmp):
     return b
 
 
+# C901: the adaptive stepper, guard location and recording are one compiled loop on purpose
+# (numba inlines nothing across a split as cheaply, and the loop is the hot path)
 @_jit
-def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,
+def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,  # noqa: C901
                     rec_t, rec_y, rec_n, rec_pivot, rec_pw, pivot_world, mid):
     """Integrate from (t0, y0) with pivot p until a guard fires or t_end.
 

@@ -43,6 +43,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -293,13 +294,17 @@ class PaperWalker:
         def mid_stance(t, y):
             return y[0] - mu
 
-        guards = {dyn.G_HEEL: heel, dyn.G_HIP: hip_low, dyn.G_THETA: theta, dyn.G_ALPHA: alpha}
+        # solve_ivp reads ``terminal`` and ``direction`` set on the event functions (Any:
+        # plain functions have no such attributes for the type checker)
+        guards: dict[int, Any] = {dyn.G_HEEL: heel, dyn.G_HIP: hip_low, dyn.G_THETA: theta,
+                                  dyn.G_ALPHA: alpha}
         if toe is not None:
             guards[dyn.G_TOE] = toe_line
         for fn in guards.values():
             fn.terminal, fn.direction = True, -1
-        mid_stance.terminal, mid_stance.direction = False, -1
-        return list(guards), [*guards.values(), mid_stance]
+        witness: Any = mid_stance
+        witness.terminal, witness.direction = False, -1
+        return list(guards), [*guards.values(), witness]
 
     def step(self, state, heights: FootHeights, record: bool = False) -> AnalyticStepResult:
         """One step from a post-strike ``state`` (package's convention, which on the heel
@@ -330,8 +335,9 @@ class PaperWalker:
             if mid_time is None and len(sol.t_events[-1]):
                 mid_time = float(sol.t_events[-1][0])
                 mid_state = self._package(sol.y_events[-1][0], mu)
-            hits = [(te[0], c, ye[0]) for c, te, ye in zip(codes, sol.t_events, sol.y_events)
-                    if len(te)]
+            # codes name the terminal guards only: zip stops before the mid-stance witness (last)
+            hits = [(te[0], c, ye[0])
+                    for c, te, ye in zip(codes, sol.t_events, sol.y_events, strict=False) if len(te)]
             if hits:
                 t_ev, code, y_ev = min(hits, key=lambda h: h[0])
                 y_ev = np.asarray(y_ev, float)
@@ -340,7 +346,7 @@ class PaperWalker:
                 code = EV_FAILURE if sol.status < 0 else dyn.EV_TIMEOUT
             if record:
                 ts = np.append(np.arange(t, t_ev, RECORD_DT), t_ev)
-                for ti, yi in zip(ts, sol.sol(ts).T):
+                for ti, yi in zip(ts, sol.sol(ts).T, strict=True):
                     rec.append((ti, self._package(yi, mu), pivot, pivot_world))
             if code == dyn.G_HEEL and swing_foot(y_ev, radius, self.k)[0] <= dyn.STRIKE_AHEAD_FRAC * p.l:
                 # the swing foot grazes the slope beside the stance foot: not a strike
@@ -349,6 +355,7 @@ class PaperWalker:
                               rtol=self.rtol, atol=self.atol).y[:, -1]
                 continue
             if code == dyn.G_TOE:
+                assert toe is not None  # its guard is only watched while the toe is ahead
                 yp = toe_contact(y_ev, toe)
                 events.append(Event("toe_contact", t_ev, self._package(y_ev, 0.0),
                                     self._package(yp, toe.mu)))
@@ -420,8 +427,9 @@ def energy_spread(walker: PaperWalker, state) -> float:
     """Relative spread ``(max E - min E) / max |E|`` of the hip's energy over one step
     from ``state`` without a toe (one phase, no impact inside) [-]: zero up to the
     integration tolerance for a conservative right-hand side."""
-    step = walker.step(state, FootHeights(toe=None, arch=None), record=True)
-    e = np.array([walker.energy(y, walker.params.l) for y in step.trajectory.y])
+    tr = walker.step(state, FootHeights(toe=None, arch=None), record=True).trajectory
+    assert tr is not None  # asked for with record=True
+    e = np.array([walker.energy(y, walker.params.l) for y in tr.y])
     return float((e.max() - e.min()) / np.abs(e).max())
 
 

@@ -20,14 +20,14 @@ the +y side of the hip and the same equations serve every step.
 
 from __future__ import annotations
 
-from toe_env.errors import ParameterError
-
 import dataclasses
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+
+from toe_env.errors import ParameterError
 
 STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
 STATE_UNITS = ("rad", "rad", "rad", "rad/s", "rad/s", "rad/s")
@@ -124,12 +124,12 @@ class AnalyticWalkerParams:
         if not isinstance(self.planar, (bool, np.bool_)):
             raise ParameterError(f"planar must be a bool, got {self.planar!r}")
 
-    def replace(self, **changes) -> "AnalyticWalkerParams":
+    def replace(self, **changes) -> AnalyticWalkerParams:
         """A copy with some fields changed (validated)."""
         return dataclasses.replace(self, **changes)
 
     @classmethod
-    def planar_garcia(cls, **changes) -> "AnalyticWalkerParams":
+    def planar_garcia(cls, **changes) -> AnalyticWalkerParams:
         """Garcia et al. 1998's simplest walker: k = 0, no roll."""
         return cls(**{"k": 0.0, "planar": True, **changes})
 

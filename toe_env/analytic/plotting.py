@@ -35,7 +35,7 @@ def world_points(walker, walk):
         tr = step.trajectory
         if tr is None:
             raise ValueError("the walk was not recorded: use walk(..., record=True)")
-        for t, y, p, pw in zip(tr.t, tr.y, tr.pivot, tr.pivot_world):
+        for t, y, p, pw in zip(tr.t, tr.y, tr.pivot, tr.pivot_world, strict=True):
             r2, _ = dyn.hip_state(y, walker.par, p)
             r3, _ = dyn.swing_state(y, walker.par, p)
             heel = pw + rotate_foot_vector(y, -p)
@@ -68,7 +68,7 @@ def plot_walk(walker, walk, path: str) -> None:
     t0 = 0.0
     for step in walk.steps:
         tr = step.trajectory
-        for t, y, p in zip(tr.t, tr.y, tr.pivot):
+        for t, y, p in zip(tr.t, tr.y, tr.pivot, strict=True):
             th, ph = paper_angles(y, p, l)
             t_all.append(t0 + t)
             ang.append((th, ph, y[2]))
@@ -77,15 +77,15 @@ def plot_walk(walker, walk, path: str) -> None:
         ang.append((np.nan,) * 3)
         rate.append((np.nan,) * 3)
         t0 += step.duration
-    t_all, ang, rate = np.array(t_all), np.array(ang), np.array(rate)
+    t_arr, ang_arr, rate_arr = np.array(t_all), np.array(ang), np.array(rate)
 
     fig = plt.figure(figsize=(11, 8.5))
     ax1 = fig.add_subplot(2, 2, 1)
     ax2 = fig.add_subplot(2, 2, 2)
     for j, (name, style) in enumerate(((r"$\theta$ stance", "-"), (r"$\phi$ swing", "--"),
                                        (r"$\alpha$ sway", ":"))):
-        ax1.plot(t_all * 1000, ang[:, j], style, label=name)
-        ax2.plot(t_all * 1000, rate[:, j], style, label=name.replace("$ ", r"}$ ").replace(
+        ax1.plot(t_arr * 1000, ang_arr[:, j], style, label=name)
+        ax2.plot(t_arr * 1000, rate_arr[:, j], style, label=name.replace("$ ", r"}$ ").replace(
             r"$\theta", r"$\dot{\theta").replace(r"$\phi", r"$\dot{\phi").replace(
             r"$\alpha", r"$\dot{\alpha"))
     t0 = 0.0
@@ -103,8 +103,8 @@ def plot_walk(walker, walk, path: str) -> None:
     ax3 = fig.add_subplot(2, 1, 2, projection="3d")
     stride = max(1, len(ts) // 40)
     for j in range(0, len(ts), stride):
-        ax3.plot(*zip(heel[j], hip[j]), color="tab:blue", lw=0.8, alpha=0.7)
-        ax3.plot(*zip(hip[j], swing[j]), color="tab:orange", lw=0.8, alpha=0.7)
+        ax3.plot(*zip(heel[j], hip[j], strict=True), color="tab:blue", lw=0.8, alpha=0.7)
+        ax3.plot(*zip(hip[j], swing[j], strict=True), color="tab:orange", lw=0.8, alpha=0.7)
     ax3.plot(hip[:, 0], hip[:, 1], hip[:, 2], color="k", lw=1.5, label="hip path")
     ax3.set(xlabel="x down slope [m]", ylabel="y [m]", zlabel="z [m]")
     ax3.legend(fontsize=8)

@@ -17,8 +17,8 @@ from scipy.integrate import solve_ivp
 from . import derive
 from . import dynamics as dyn
 from .integrator import rotate_foot_vector
-from .params import FootHeights, AnalyticWalkerParams, validate_state
-from .simulator import EVENT_KINDS, FALL_REASONS, Event, AnalyticStepResult, contact_offsets
+from .params import AnalyticWalkerParams, FootHeights, validate_state
+from .simulator import EVENT_KINDS, FALL_REASONS, AnalyticStepResult, Event, contact_offsets
 
 REF_RTOL = 1e-13
 REF_ATOL = 1e-13
@@ -75,7 +75,7 @@ class ReferenceWalker:
             y, t = _advance(self._rhs(p), t, y, _START_DT), t + _START_DT
         sol = solve_ivp(self._rhs(p), (t, t_max), y, method="DOP853", rtol=self.rtol,
                         atol=self.atol, events=self._events(p, offsets, active))
-        hits = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events))
+        hits = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events, strict=True))
                 if len(te)]
         if not hits:
             return dyn.EV_TIMEOUT, float(sol.t[-1]), np.asarray(sol.y[:, -1], float), sol.nfev

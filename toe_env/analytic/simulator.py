@@ -18,16 +18,28 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
+from typing import cast
 
 import numpy as np
 
 from . import dynamics as dyn
-from .integrator import (EV_FAILURE, EV_ROW, MAX_EVENTS, O_EV, O_HEEL, O_MID, O_Y,
-                         OUT_SIZE, contact_key, fill_offsets, no_record, walk_step)
-from .params import (PAPER_SLOPE, FootHeights, ParameterError, AnalyticWalkerParams,
-                     validate_state)
+from .integrator import (
+    EV_FAILURE,
+    EV_ROW,
+    MAX_EVENTS,
+    O_EV,
+    O_HEEL,
+    O_MID,
+    O_Y,
+    OUT_SIZE,
+    contact_key,
+    fill_offsets,
+    no_record,
+    walk_step,
+)
+from .params import PAPER_SLOPE, AnalyticWalkerParams, FootHeights, ParameterError, validate_state
 
 EVENT_KINDS = dyn.EVENT_NAMES + ("fall_integration",)
 FALL_REASONS = {
@@ -150,11 +162,12 @@ class AnalyticStepResult:
         self._mid_time = mid_time
         self._mid_state = mid_state
         self._out = _out  # the compiled step's output buffer, decoded on demand
-        self._n_ev = len(events) if _n_ev is None else _n_ev
+        # without the kernel's buffer (and its event count ``_n_ev``) the events are given
+        self._n_ev = len(cast("list[Event]", events)) if _n_ev is None else _n_ev
 
     @classmethod
     def _from_kernel(cls, out: np.ndarray, m_h: float,
-                     trajectory: Trajectory | None) -> "AnalyticStepResult":
+                     trajectory: Trajectory | None) -> AnalyticStepResult:
         """Wrap ``walk_step``'s output buffer (kept, not copied: give each step its own)."""
         code, n_ev, t, lost, n_nonlift, n_rhs = out[:O_Y].tolist()
         code = int(code)
@@ -172,8 +185,8 @@ class AnalyticStepResult:
 
     @property
     def events(self) -> list[Event]:
-        if self._events is None:
-            rows = self._out[O_EV:O_EV + self._n_ev * EV_ROW].reshape(self._n_ev, EV_ROW)
+        if self._events is None:  # then the kernel's buffer holds them
+            rows = cast(np.ndarray, self._out)[O_EV:O_EV + self._n_ev * EV_ROW].reshape(self._n_ev, EV_ROW)
             self._events = [Event(EVENT_KINDS[int(r[0])], float(r[1]), r[2:8].copy(),
                                   r[8:14].copy()) for r in rows]
         return self._events
@@ -261,7 +274,7 @@ class AnalyticWalker:
         self._off = np.empty((3, 3))
         self._empty = no_record()
 
-    def with_slope(self, slope: float) -> "AnalyticWalker":
+    def with_slope(self, slope: float) -> AnalyticWalker:
         """The same walker (parameters, tolerances) on another slope [rad], as a new
         walker. Cheaper than a new ``AnalyticWalker``: the parameters are not validated again."""
         w = AnalyticWalker.__new__(AnalyticWalker)
