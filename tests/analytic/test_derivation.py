@@ -108,6 +108,7 @@ def test_planar_limit_is_garcia():
     thdd, phdd, _ = derive.accelerations_symbolic(planar=True)
     sub = {k: 0, al: 0, ald: 0, px: 0, py: 0, pz: 0}
     assert sp.simplify(thdd.subs(sub) - g / l * sp.sin(th - gam)) == 0
-    # Garcia (scaled time, phi measured as here): phi'' = theta'' + thd^2 sin(phi) - (g/l) cos(theta - gam) sin(phi)
+    # Garcia (scaled time, phi measured as here):
+    # phi'' = theta'' + thd^2 sin(phi) - (g/l) cos(theta - gam) sin(phi)
     garcia_phdd = g / l * sp.sin(th - gam) + thd**2 * sp.sin(ph) - g / l * sp.cos(th - gam) * sp.sin(ph)
     assert sp.simplify(sp.expand_trig(phdd.subs(sub) - garcia_phdd)) == 0

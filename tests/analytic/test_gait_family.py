@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from toe_env.analytic import FootHeights, AnalyticWalker, AnalyticWalkerParams
+from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams, FootHeights
 from toe_env.analytic.gait import PLANAR_IDX, GaitFamily, GaitNotFound, find_gait, step_map
 
 PLANAR = AnalyticWalkerParams.planar_garcia()

@@ -136,7 +136,7 @@ def test_planar_strike_agrees_with_garcia_in_both_models():
     a = AnalyticWalker(params, 0.009).walk(GARCIA_STATE, NO_TOE, 5)
     b = pe.PaperWalker(params, 0.009, stance_equation="derived").walk(GARCIA_STATE, NO_TOE, 5)
     assert a.n_steps == b.n_steps == 5
-    for sa, sb in zip(a.steps, b.steps):
+    for sa, sb in zip(a.steps, b.steps, strict=True):
         assert sb.duration == pytest.approx(sa.duration, abs=1e-7)
         np.testing.assert_allclose(sb.state, sa.state, atol=1e-6)
         assert sb.energy_lost == pytest.approx(sa.energy_lost, abs=1e-7)

@@ -1,14 +1,22 @@
 """Physics of the hybrid walker: published numbers, conservation laws, impacts, and the
 fast path against the scipy reference path."""
 
+import itertools
 import json
 import math
 
 import numpy as np
 import pytest
 
-from toe_env.analytic import (NO_TOE, PAPER_INITIAL_STATE, PAPER_TOE, FootHeights,
-                              ParameterError, AnalyticWalker, AnalyticWalkerParams)
+from toe_env.analytic import (
+    NO_TOE,
+    PAPER_INITIAL_STATE,
+    PAPER_TOE,
+    AnalyticWalker,
+    AnalyticWalkerParams,
+    FootHeights,
+    ParameterError,
+)
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.gait import find_gait
 from toe_env.analytic.integrator import rotate_foot_vector
@@ -62,7 +70,8 @@ def test_garcia_heel_strike_rule():
     assert ev.state_after[3] == pytest.approx(math.cos(ev.state[1]) * ev.state[3], rel=1e-12)
     assert ev.state[1] == pytest.approx(2 * ev.state[0], abs=1e-9)   # phi = 2 theta at strike
     # Garcia's eq. (15) / the paper's: phi_dot+ = theta_dot+ (1 - cos phi+)
-    assert ev.state_after[4] == pytest.approx(ev.state_after[3] * (1 - math.cos(ev.state_after[1])), rel=1e-10)
+    assert ev.state_after[4] == pytest.approx(ev.state_after[3] * (1 - math.cos(ev.state_after[1])),
+                                              rel=1e-10)
 
 
 CASES = [
@@ -77,7 +86,7 @@ def _phases(res):
     """Split a recorded step into runs of samples that share a pivot."""
     tr = res.trajectory
     cuts = [0] + [i for i in range(1, len(tr.t)) if np.any(tr.pivot[i] != tr.pivot[i - 1])] + [len(tr.t)]
-    return [(tr.y[a:b], tr.pivot[a], tr.pivot_world[a]) for a, b in zip(cuts[:-1], cuts[1:])]
+    return [(tr.y[a:b], tr.pivot[a], tr.pivot_world[a]) for a, b in itertools.pairwise(cuts)]
 
 
 @pytest.mark.parametrize("name,params,heights", CASES, ids=[c[0] for c in CASES])
@@ -142,7 +151,7 @@ def test_impacts_keep_hip_momentum_about_the_new_contact(name, params, heights):
 
 def _compare(fast_step, ref_step):
     assert [e.kind for e in fast_step.events] == [e.kind for e in ref_step.events]
-    for ef, er in zip(fast_step.events, ref_step.events):
+    for ef, er in zip(fast_step.events, ref_step.events, strict=True):
         assert abs(ef.time - er.time) < 1e-7
         assert np.max(np.abs(ef.state - er.state)) < 1e-6
         assert np.max(np.abs(ef.state_after - er.state_after)) < 1e-6
@@ -229,7 +238,8 @@ def test_mid_stance_observation_matches_reference():
     slope = math.radians(1.5)
     fast, ref = AnalyticWalker(slope=slope), ReferenceWalker(slope=slope)
     res = fast.step(PAPER_INITIAL_STATE, NO_TOE)
-    ev = lambda t, y: y[0]
+    def ev(t, y):
+        return y[0]
     ev.terminal, ev.direction = True, -1
     sol = solve_ivp(ref._rhs(np.zeros(3)), (0, 2), PAPER_INITIAL_STATE, method="DOP853",
                     rtol=1e-13, atol=1e-13, events=ev)

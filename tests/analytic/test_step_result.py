@@ -7,7 +7,7 @@ import pickle
 import numpy as np
 import pytest
 
-from toe_env.analytic import PAPER_INITIAL_STATE, FootHeights, AnalyticWalker, AnalyticWalkerParams
+from toe_env.analytic import PAPER_INITIAL_STATE, AnalyticWalker, AnalyticWalkerParams, FootHeights
 from toe_env.analytic.reference import ReferenceWalker
 
 # (heights, contacts of the first step from the paper's state, 3D walker): none, one, two
