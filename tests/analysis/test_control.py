@@ -2,17 +2,30 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
 import pytest
 
-from toe_env.analytic import FootHeights, AnalyticWalker, AnalyticWalkerParams
-from toe_env.analytic.analysis import (ControllerSetup, analyze_grid, k_continuation,
-                                       setup_gait, stability_boundary)
-from toe_env.analytic.control import (ControlError, StepToStepLQR, augment, dlqr,
-                                      linearize, lqr_policy_factory, perturbation,
-                                      tolerated_perturbation)
+from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams, FootHeights, ParameterError
+from toe_env.analytic.analysis import (
+    ControllerSetup,
+    analyze_grid,
+    k_continuation,
+    setup_gait,
+    stability_boundary,
+)
+from toe_env.analytic.control import (
+    ControlError,
+    StepToStepLQR,
+    augment,
+    dlqr,
+    linearize,
+    lqr_policy_factory,
+    perturbation,
+    tolerated_perturbation,
+)
 from toe_env.analytic.gait import find_gait
 
 NO = FootHeights(toe=None, arch=None)
@@ -62,7 +75,7 @@ def test_one_step_error_is_quadratic(lateral):
         assert not res.fell
         errs.append(np.linalg.norm(res.state - lin.predict(s * d, s * du)))
     # error ~ C s^2: each factor 10 in s gives ~ factor 100 in the error
-    for e0, e1 in zip(errs, errs[1:]):
+    for e0, e1 in itertools.pairwise(errs):
         assert 30 < e0 / e1 < 300, errs
 
 
@@ -162,7 +175,7 @@ def test_garcia_boundary_on_small_grid():
 def test_k_continuation_gives_lateral_instability():
     g = k_continuation(AnalyticWalkerParams(k=0.02), 0.009, NO)
     assert 30 < g.max_multiplier < 60
-    with pytest.raises(Exception):
+    with pytest.raises(ParameterError, match="3D model"):
         k_continuation(AnalyticWalkerParams.planar_garcia(), 0.009, NO)
 
 
@@ -226,7 +239,7 @@ def test_mid_stance_lqr_is_stable_and_sees_pushes_earlier():
 
 
 def test_step_restart_rejects_bad_pivots():
-    from toe_env.analytic import FootHeights, ParameterError, AnalyticWalker, PAPER_INITIAL_STATE
+    from toe_env.analytic import PAPER_INITIAL_STATE, AnalyticWalker, FootHeights, ParameterError
     w = AnalyticWalker()
     with pytest.raises(ParameterError, match="pivot"):
         w.step(PAPER_INITIAL_STATE, FootHeights(0.01), pivot="knee")

@@ -7,11 +7,12 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-import toe_env  # noqa: F401  (registers the envs)
-from agents.lqr import LQRPolicy
-from agents.policies import PolicyError
-from toe_env.analytic.analysis import ControllerSetup, setup_gait
-from toe_env.analytic.control import perturbation
+# E402: these need gymnasium, so they come after the skip above
+import toe_env  # noqa: F401, E402  (registers the envs)
+from agents.lqr import LQRPolicy  # noqa: E402
+from agents.policies import PolicyError  # noqa: E402
+from toe_env.analytic.analysis import ControllerSetup, setup_gait  # noqa: E402
+from toe_env.analytic.control import perturbation  # noqa: E402
 
 
 def _episode(env, policy, state, heights, n=100):
