@@ -27,7 +27,6 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Self
 
 
 class OutputPathError(ValueError):
@@ -141,7 +140,7 @@ class RunLock:
         where = Path(os.path.abspath(self.path))     # "." and "run/" have a name too
         self.lock_file = where.with_name(where.name + ".lock")
 
-    def __enter__(self) -> Self:
+    def __enter__(self) -> RunLock:
         self.acquire()
         return self
 

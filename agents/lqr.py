@@ -15,12 +15,16 @@ the env with e.g. ``params={"k": 0.1}`` and ``slope_range=(0.009, 0.009)``.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from toe_env.envs.toe_walker import STATE_NAMES
 
 from .policies import PolicyError, heights_to_action
+
+if TYPE_CHECKING:  # the analytic package is imported when a controller is built
+    from toe_env.analytic.control import StepToStepLQR
 
 #: Nominal toe heights [m] tried for the planar walker at each slope: the gait whose toe
 #: touches every step with the smallest largest multiplier is the one linearised about
@@ -75,7 +79,7 @@ class LQRPolicy:
         self.Q, self.R = Q, R
         self.name = name
         self._cache: dict = {}
-        self.controller = None
+        self.controller: StepToStepLQR | None = None
         self._env = None
         self._state_idx: np.ndarray | None = None  # observation entries of the state
         self._toe_idx = 0
@@ -117,8 +121,9 @@ class LQRPolicy:
         return ctrl, planar, use_arch
 
     def reset(self, env) -> None:
-        self.controller, _, use_arch = self._build(env)
-        self.controller.reset()
+        ctrl, _, use_arch = self._build(env)
+        self.controller = ctrl
+        ctrl.reset()
         self._env = env
         # where the walker state and the stance heights sit in the observation
         st = env.unwrapped.observation_structure
@@ -134,7 +139,8 @@ class LQRPolicy:
         use_arch = self._arch_idx is not None
         stance = {"toe": float(o[self._toe_idx]),
                   "arch": float(o[self._arch_idx]) if use_arch else None}
-        u = [stance[n] for n in self.controller.inputs]
+        # the arch is among the inputs only where the env has one (``_build``)
+        u = cast("list[float]", [stance[n] for n in self.controller.inputs])
         h = self.controller.act(state, u)
         return heights_to_action(self._env, h.toe, h.arch if use_arch else None)
 

@@ -67,7 +67,7 @@ def test_fixed_heights_equals_manual_rollout():
     env = gym.make(ENV, **cset.env_kwargs)
     lo, hi = env.unwrapped.params.toe_height_range()
     action = np.array([2 * (toe - lo) / (hi - lo) - 1], dtype=np.float32)
-    for c, ep in zip(cset.conditions, eps):
+    for c, ep in zip(cset.conditions, eps, strict=True):
         env.reset(seed=c.seed, options={"slope": c.slope})
         steps, lengths = 0, []
         while True:

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 import yaml
@@ -29,7 +30,7 @@ from toe_env.cli import main
 ENV = "ToeWalkerPlanar-v0"
 REPO = Path(__file__).resolve().parents[2]
 # 2 envs x 256 steps: a rollout is 512 timesteps; checkpoints at 512, 1024, 1536, 2048.
-RUN = {"n_timesteps": 2048, "n_envs": 2, "checkpoint_freq": 512}
+RUN: dict[str, Any] = {"n_timesteps": 2048, "n_envs": 2, "checkpoint_freq": 512}
 
 _HOOK = r"""
 import os, sys, time
@@ -222,7 +223,8 @@ def test_lock_is_reentrant_and_names_its_holder(tmp_path):
         assert info["pid"] == os.getpid()
         child = subprocess.run(
             [sys.executable, "-c",
-             f"from agents.fileio import RunLock; RunLock({str(rd)!r}).acquire()"], cwd=REPO, capture_output=True, text=True,
+             f"from agents.fileio import RunLock; RunLock({str(rd)!r}).acquire()"],
+            cwd=REPO, capture_output=True, text=True,
             env={**os.environ, "PYTHONPATH": str(REPO)}, check=False)
         assert child.returncode != 0
         assert f"in use by pid {os.getpid()}" in child.stderr
