@@ -56,17 +56,24 @@ def main() -> None:
         fast, ref = AnalyticWalker(params, slope), ReferenceWalker(params, slope)
         off = fast.offsets(heights)
         kernel = _kernel(fast, np.asarray(y0, float), off)
+        fast_step, ref_step = _steps(fast, ref, y0, heights, off)
         rows = []
         for _ in range(args.rounds):
             k_rate = _rate(kernel, args.seconds)
-            f_rate = _rate(lambda: fast.step(y0, heights, offsets=off), args.seconds)
-            r_rate = _rate(lambda: ref.step(y0, heights), args.seconds)
+            f_rate = _rate(fast_step, args.seconds)
+            r_rate = _rate(ref_step, args.seconds)
             rows.append((k_rate, f_rate, r_rate, k_rate / r_rate, f_rate / r_rate))
         a = np.array(rows)
         med = np.median(a, axis=0)
         print(f"{name:<28} {med[0]:16.0f} {med[1]:12.0f} {med[2]:8.1f} "
               f"{med[3]:6.1f} [{a[:, 3].min():4.0f}-{a[:, 3].max():4.0f}] "
               f"{med[4]:6.1f} [{a[:, 4].min():4.0f}-{a[:, 4].max():4.0f}]")
+
+
+def _steps(fast: AnalyticWalker, ref: ReferenceWalker, y0, heights, off: np.ndarray):
+    """``AnalyticWalker.step`` and the scipy reference's step from ``y0`` with ``heights``
+    (``off``: the fast walker's contact offsets [m]), as calls without arguments."""
+    return (lambda: fast.step(y0, heights, offsets=off)), (lambda: ref.step(y0, heights))
 
 
 def _kernel(walker: AnalyticWalker, y0: np.ndarray, offsets: np.ndarray):
