@@ -14,6 +14,7 @@ state); the ``human`` path opens a pyplot figure and, when the backend has no di
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -64,9 +65,10 @@ class WalkerRenderer:
         self.mode = mode
         self.width = int(width)
         self.height = int(height)
-        self._fig = None
-        self._canvas = None
-        self._axes = None
+        # matplotlib's figure, canvas and (side, front) axes, made at the first draw
+        self._fig: Any = None
+        self._canvas: Any = None
+        self._axes: Any = None
 
     def _figure(self):
         if self._fig is not None:
