@@ -1,0 +1,119 @@
+"""agents/executor.py: the same jobs give the same results, in job order, on every executor."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from agents.executor import (
+    ExecutorError,
+    JobError,
+    LocalExecutor,
+    SerialExecutor,
+    make_executor,
+)
+
+
+def _train_tiny_net(seed: int) -> tuple[int, int, list[float]]:
+    """A small seeded torch training run: its weights depend on the seed, on the job
+    running alone and on float summation order, so a job run differently shows."""
+    import torch
+
+    torch.manual_seed(seed)
+    net = torch.nn.Sequential(torch.nn.Linear(8, 32), torch.nn.Tanh(), torch.nn.Linear(32, 1))
+    opt = torch.optim.Adam(net.parameters(), lr=1e-2)
+    x = torch.randn(256, 8)
+    y = torch.sin(x.sum(dim=1, keepdim=True))
+    for _ in range(20):
+        opt.zero_grad()
+        loss = ((net(x) - y) ** 2).mean()
+        loss.backward()
+        opt.step()
+    weights = torch.cat([p.detach().flatten() for p in net.parameters()]).numpy()
+    return seed, torch.get_num_threads(), weights.astype(float).tolist()
+
+
+def _fail_on_three(i: int) -> int:
+    if i == 3:
+        raise ValueError("three is bad")
+    return i
+
+
+JOBS = [5, 1, 4, 2, 3, 0]
+
+
+@pytest.fixture(scope="module")
+def serial_results():
+    return SerialExecutor().map(_train_tiny_net, JOBS, progress=False)
+
+
+def test_serial_results_are_in_job_order_and_seed_dependent(serial_results):
+    assert [r[0] for r in serial_results] == JOBS
+    assert all(r[1] == 1 for r in serial_results)  # one torch thread inside every job
+    w = [np.array(r[2]) for r in serial_results]
+    assert not np.array_equal(w[0], w[1])
+
+
+def test_serial_executor_restores_the_callers_thread_count():
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        SerialExecutor().map(_train_tiny_net, [0], progress=False)
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+
+
+def test_local_executor_matches_serial(serial_results):
+    with LocalExecutor(workers=2) as ex:
+        results = ex.map(_train_tiny_net, JOBS, progress=False)
+        assert ex.map(_train_tiny_net, [], progress=False) == []
+    assert results == serial_results
+
+
+def test_ray_executor_matches_serial(serial_results):
+    ray = pytest.importorskip("ray")
+    from ray import cloudpickle
+
+    from agents.executor import RayExecutor
+
+    # This test module is not importable in Ray's workers: send its functions by value.
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    try:
+        with RayExecutor("local", workers=2) as ex:
+            results = ex.map(_train_tiny_net, JOBS, progress=False)
+            with pytest.raises(JobError, match=r"job 3 \(3\) failed: .*three is bad"):
+                ex.map(_fail_on_three, [0, 1, 2, 3], progress=False)
+        assert not ray.is_initialized()
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert results == serial_results
+
+
+@pytest.mark.parametrize("ex", [SerialExecutor, lambda: LocalExecutor(workers=2)])
+def test_a_failing_job_is_named(ex):
+    with ex() as e, pytest.raises(JobError, match=r"job 3 \(3\) failed: ValueError: three"):
+        e.map(_fail_on_three, [0, 1, 2, 3, 4], progress=False)
+
+
+def test_make_executor_picks_by_flags():
+    assert isinstance(make_executor(None, 1), SerialExecutor)
+    ex = make_executor(None, 3)
+    assert isinstance(ex, LocalExecutor) and ex.workers == 3
+    for bad in (0, -2, 1.5, True, "2"):
+        with pytest.raises(ExecutorError, match="--workers must be a positive integer"):
+            make_executor(None, bad)
+    with pytest.raises(ExecutorError, match="start_method"):
+        LocalExecutor(2, start_method="fork")
+
+
+def test_missing_ray_names_the_install_command(monkeypatch):
+    from agents.executor import RayExecutor
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` raise ImportError
+    with pytest.raises(ImportError, match=r'pip install "\.\[ray\]"'):
+        RayExecutor("local")
