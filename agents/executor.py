@@ -1,7 +1,8 @@
 """One way to run independent jobs: in this process, in local worker processes, or on Ray.
 
 Every executor has the same method, ``map(fn, jobs) -> [fn(job) for job in jobs]``, results
-in job order, with a tqdm progress bar over finished jobs. ``fn`` must be a module-level
+in job order, with a tqdm progress bar over finished jobs. A job that raises stops the map
+(jobs not started yet are cancelled) with the job's own exception, noted with the job. ``fn`` must be a module-level
 function and each job picklable (they cross a process boundary). Executors differ only in
 where ``fn`` runs:
 
@@ -40,10 +41,6 @@ class ExecutorError(ValueError):
     """A bad executor setting (the message names the argument or flag)."""
 
 
-class JobError(RuntimeError):
-    """A job raised; the message names the job's index and the job, the cause is chained."""
-
-
 def available_cores() -> int:
     """The number of cores this process may run on (its CPU affinity where the OS has it)."""
     try:
@@ -79,11 +76,15 @@ def _progress(total: int, desc: str | None, enabled: bool):
                 leave=False)
 
 
-def _job_failed(i: int, job: Any, exc: BaseException) -> JobError:
+def _job_failed(i: int, job: Any, exc: BaseException) -> BaseException:
+    """The job's own exception (so its type still tells the caller what went wrong, e.g. a
+    ValueError for bad input), with a note naming the job's index and the job."""
     text = repr(job)
     if len(text) > 200:
         text = text[:200] + "..."
-    return JobError(f"job {i} ({text}) failed: {type(exc).__name__}: {exc}")
+    if hasattr(exc, "add_note"):  # Python >= 3.11
+        exc.add_note(f"(in job {i} of the executor's map: {text})")
+    return exc
 
 
 class SerialExecutor:
@@ -101,7 +102,8 @@ class SerialExecutor:
                 try:
                     results.append(run_job(fn, job))
                 except Exception as exc:
-                    raise _job_failed(i, job, exc) from exc
+                    _job_failed(i, job, exc)
+                    raise
                 bar.update()
         return results
 
@@ -163,7 +165,7 @@ class LocalExecutor(SerialExecutor):
                     if exc is not None:
                         for other in pending:
                             other.cancel()
-                        raise _job_failed(i, jobs[i], exc) from exc
+                        raise _job_failed(i, jobs[i], exc)
                     results[i] = fut.result()
                     bar.update()
         return results
@@ -236,7 +238,7 @@ class RayExecutor(SerialExecutor):
                         for other in pending:
                             ray.cancel(other)
                         cause = exc.cause if exc.cause is not None else exc  # the job's own
-                        raise _job_failed(i, jobs[i], cause) from exc
+                        raise _job_failed(i, jobs[i], cause) from None
                     bar.update()
         return ray.get(refs)
 

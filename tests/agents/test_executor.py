@@ -9,7 +9,6 @@ import pytest
 
 from agents.executor import (
     ExecutorError,
-    JobError,
     LocalExecutor,
     SerialExecutor,
     make_executor,
@@ -86,8 +85,9 @@ def test_ray_executor_matches_serial(serial_results):
     try:
         with RayExecutor("local", workers=2) as ex:
             results = ex.map(_train_tiny_net, JOBS, progress=False)
-            with pytest.raises(JobError, match=r"job 3 \(3\) failed: .*three is bad"):
+            with pytest.raises(ValueError, match="three is bad") as err:
                 ex.map(_fail_on_three, [0, 1, 2, 3], progress=False)
+            assert "in job 3 of the executor's map: 3" in "".join(err.value.__notes__)
         assert not ray.is_initialized()
     finally:
         cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
@@ -95,9 +95,10 @@ def test_ray_executor_matches_serial(serial_results):
 
 
 @pytest.mark.parametrize("ex", [SerialExecutor, lambda: LocalExecutor(workers=2)])
-def test_a_failing_job_is_named(ex):
-    with ex() as e, pytest.raises(JobError, match=r"job 3 \(3\) failed: ValueError: three"):
+def test_a_failing_job_raises_its_own_exception_noted_with_the_job(ex):
+    with ex() as e, pytest.raises(ValueError, match="three is bad") as err:
         e.map(_fail_on_three, [0, 1, 2, 3, 4], progress=False)
+    assert "in job 3 of the executor's map: 3" in "".join(err.value.__notes__)
 
 
 def test_make_executor_picks_by_flags():
