@@ -116,16 +116,23 @@ def interquartile_means(scores: Mapping[str, np.ndarray], *, reps: int = DEFAULT
 
 
 def probabilities_of_improvement(scores: Mapping[str, np.ndarray], baseline: str, *,
+                                 candidates: Sequence[str] | None = None,
                                  reps: int = DEFAULT_REPS, seed: int = 0,
                                  confidence: float = 0.95) -> dict[str, Estimate]:
-    """P(policy > ``baseline``) for every other policy in ``scores``, with a stratified
-    bootstrap CI (each policy's runs and the baseline's resampled independently)."""
+    """P(policy > ``baseline``) for each of ``candidates`` (default: every other policy in
+    ``scores``), with a stratified bootstrap CI (each policy's runs and the baseline's
+    resampled independently). rliable computes it with one Mann-Whitney U per candidate,
+    task and bootstrap sample (59 s for 6 candidates x 5 tasks x 2000 reps on a loaded
+    2-core machine), so name only the candidates wanted."""
     library, metrics = _rliable()
     scores = check_scores(scores)
-    if baseline not in scores:
-        raise ValueError(f"baseline {baseline!r} is not among the scores' policies: "
-                         f"{', '.join(scores)}")
-    pairs = {k: (v, scores[baseline]) for k, v in scores.items() if k != baseline}
+    for name in [baseline, *(candidates or ())]:
+        if name not in scores:
+            raise ValueError(f"policy {name!r} is not among the scores' policies: "
+                             f"{', '.join(scores)}")
+    if candidates is None:
+        candidates = [k for k in scores if k != baseline]
+    pairs = {k: (scores[k], scores[baseline]) for k in candidates if k != baseline}
     if not pairs:
         return {}
     with _seeded(seed):
@@ -183,11 +190,14 @@ def plot_performance_profiles(scores: Mapping[str, np.ndarray], path: str | Path
 
 
 def summary_rows(scores: Mapping[str, np.ndarray], baseline: str, *,
-                 reps: int = DEFAULT_REPS, seed: int = 0) -> list[dict]:
+                 candidates: Sequence[str] | None = None, reps: int = DEFAULT_REPS,
+                 seed: int = 0) -> list[dict]:
     """One row per policy: ``policy``, ``runs``, ``iqm`` with ``iqm_ci_low``/``iqm_ci_high``,
-    and (except for the baseline) ``p_improve`` with its CI, P(policy > ``baseline``)."""
+    and ``p_improve`` with its CI, P(policy > ``baseline``), for the ``candidates``
+    (default: all but the baseline; None in the others' rows)."""
     iqm = interquartile_means(scores, reps=reps, seed=seed)
-    poi = probabilities_of_improvement(scores, baseline, reps=reps, seed=seed)
+    poi = probabilities_of_improvement(scores, baseline, candidates=candidates, reps=reps,
+                                       seed=seed)
     rows = []
     for name, s in check_scores(scores).items():
         row = {"policy": name, "runs": int(s.shape[0]), "iqm": iqm[name].value,
@@ -205,8 +215,10 @@ def format_summary(rows: Sequence[dict], baseline: str) -> str:
             "[95 % CI] |")
     lines = [head, "|---|---|---|---|"]
     for r in rows:
-        p = ("(baseline)" if r["p_improve"] is None else
-             f"{r['p_improve']:.2f} [{r['p_ci_low']:.2f}, {r['p_ci_high']:.2f}]")
+        if r["p_improve"] is not None:
+            p = f"{r['p_improve']:.2f} [{r['p_ci_low']:.2f}, {r['p_ci_high']:.2f}]"
+        else:
+            p = "(baseline)" if r["policy"] == baseline else ""
         lines.append(f"| {r['policy']} | {r['runs']} | {r['iqm']:.1f} "
                      f"[{r['iqm_ci_low']:.1f}, {r['iqm_ci_high']:.1f}] | {p} |")
     return "\n".join(lines) + "\n"

@@ -19,14 +19,16 @@ from .argtypes import comma_list, int_in, positive_int, training_seed
 
 def _guard(fn):
     """Run a subcommand; errors found past the parser (a missing file, a run dir that is
-    not one) end in one line on stderr and exit code 2."""
+    not one, an optional dependency not installed) end in one line on stderr and exit
+    code 2."""
     def run(args) -> int:
         from .policies import PolicyError
         from .train import RunDirError
 
         try:
             return int(fn(args) or 0)
-        except (ValueError, KeyError, FileNotFoundError, PolicyError, RunDirError) as exc:
+        except (ValueError, KeyError, FileNotFoundError, ImportError, PolicyError,
+                RunDirError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             print(f"toe-walker {args.command}: error: {msg}", file=sys.stderr)
             return 2
@@ -94,18 +96,21 @@ def _evaluate(args) -> int:
 
 def _compare(args) -> int:
     from .compare import compare
+    from .executor import make_executor
     from .jsonfiles import to_json
 
-    with _stdout_for_json(args.json):
+    with _stdout_for_json(args.json), make_executor(args.ray, args.workers) as executor:
         res = compare(args.env, args.budget, args.algos, out=args.out, seed=args.seed,
                       progress=not args.no_progress, runs_root=args.runs_root,
-                      fresh=args.fresh)
+                      fresh=args.fresh, n_seeds=args.seeds, executor=executor)
     if args.json:
-        print(to_json({k: v for k, v in res.items() if k != "table"}))
+        print(to_json({k: v for k, v in res.items() if k not in ("table", "aggregate_table")}))
         return 0
     print()
-    print(f"{args.env}, {args.budget} budget, all slopes:")
+    print(f"{args.env}, {args.budget} budget, all slopes (each seed its own row):")
     print(res["table"])
+    print("Across training seeds:")
+    print(res["aggregate_table"])
     print(res["verdict"])
     print(f"report: {res['out']}/README.md")
     return 0
@@ -230,7 +235,20 @@ def register(subparsers) -> None:
                         "RUNS/compare/ENV-BUDGET (default: reuse it, and resume a "
                         "cut-off one)")
     p.add_argument("--seed", type=training_seed, default=0,
-                   help="training seed, an integer >= 0 outside the held-out and tuning "
-                        "seed ranges (default %(default)s)")
+                   help="first training seed, an integer >= 0 outside the held-out and "
+                        "tuning seed ranges; the seeds are SEED, SEED+1, ... "
+                        "(default %(default)s)")
+    p.add_argument("--seeds", type=positive_int, default=None, metavar="N",
+                   help="training seeds per algorithm (default: the budget's: "
+                        + ", ".join(f"{k} {v['seeds']}" for k, v in BUDGETS.items()) + ")")
+    p.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                   help="local worker processes for the training and evaluation jobs; 1 "
+                        "runs them in this process (default: one per core); with --ray "
+                        "local, the CPUs of the local Ray instance")
+    p.add_argument("--ray", default=None, metavar="ADDRESS",
+                   help="run the jobs on Ray: 'local' starts a Ray instance on this "
+                        "machine, an address ('auto', 'ray://HOST:10001') joins a running "
+                        "cluster; needs pip install \".[ray]\" (docs/ray.md) (default: "
+                        "local worker processes, no Ray)")
     _json_flag(p)
     p.set_defaults(func=_guard(_compare))

@@ -5,24 +5,34 @@ Four stages, each callable alone; they hand over through files in the report fol
 ``out`` and the training runs under ``runs_root``:
 
 1. :func:`tune` -- fixed heights searched on the tuning set -> ``out/hand_tuned_heights.json``;
-2. :func:`train_agents` -- SB3 runs -> ``RUNS/compare/ENV-BUDGET/<algo>_seed<S>/``
-   (a complete run of the same budget is reused, a cut-off one resumed);
-3. :func:`evaluate_all` -- every policy on the held-out set -> ``out/summary.json``,
-   ``summary.csv``, ``episodes.csv``, ``example_trajectories.json``;
-4. :func:`report` -- ``out/README.md`` and the plots from those files, and the verdict.
+2. :func:`train_agents` -- SB3 runs, one per algorithm and training seed ->
+   ``RUNS/compare/ENV-BUDGET/<algo>_seed<S>/`` (a complete run of the same budget is
+   reused, a cut-off one resumed);
+3. :func:`evaluate_all` -- every policy on the held-out set (each fixed-height baseline
+   once, each agent seed on the same episodes) -> ``out/summary.json``, ``summary.csv``,
+   ``episodes.csv``, ``example_trajectories.json``;
+4. :func:`report` -- ``out/README.md``, the plots and ``aggregate.json`` (statistics
+   across seeds, :mod:`agents.aggregate`) from those files, and the verdict.
+
+The training runs and the evaluation shards (one policy on a slice of the held-out set)
+are independent jobs, run through an executor (:mod:`agents.executor`: in this process,
+local worker processes, or Ray); the same seeds give the same figures on every executor.
 
 :func:`compare` runs the four in order. By default everything goes under ``runs/``
 (ignored by git): the report to ``runs/compare/ENV-BUDGET/report``. The committed reports
 in ``docs/compare/`` are written with an explicit ``--out``.
 
 Budgets (``--budget``): ``tiny`` (seconds; for tests and CI, says nothing about the
-policies), ``quick`` (default; PPO 150k steps, 20 held-out episodes per slope bin; about
-3 minutes on 2 cores) and ``long`` (PPO 600k, SAC/TD3 100k when asked, 40 per bin).
+policies; 1 training seed), ``quick`` (default; 3 seeds of PPO 150k steps, 20 held-out
+episodes per slope bin) and ``long`` (5 seeds of PPO 600k, SAC/TD3 100k when asked, 40 per
+bin). ``--seeds N`` overrides the budget's number of seeds.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import itertools
 import json
 import math
 import shutil
@@ -32,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
+from .conditions import DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
 from .evaluate import format_table, make_env, rollout, run_policy, write_results
 from .fileio import RunLock
 from .hand_tuning import summary_line, tune_heights
@@ -41,24 +51,29 @@ from .policies import (
     PolicyError,
     SB3Policy,
     format_height,
-    load_heights_json,
     load_policy,
 )
-from .train import command_line, train, versions
+from .train import command_line, read_run_config, train, versions
 
 BUDGETS = {
     # tiny: seconds, for tests and CI; too small to tell the policies apart
     "tiny": {"timesteps": {"ppo": 2048, "sac": 600, "td3": 600}, "eval_per_bin": 2,
-             "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2},
-    # quick: the README's main job, about 3 minutes on 2 cores (PPO ~1,000 env steps/s)
+             "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2, "seeds": 1, "bootstrap_reps": 200},
+    # bootstrap_reps: replications of the stratified bootstraps across seeds (report stage)
+    # quick: the README's main job; 3 seeds (the fewest the statistics across seeds ask
+    # for), two at a time on 2 cores (PPO ~1,000 env steps/s on one core)
     "quick": {"timesteps": {"ppo": 150_000, "sac": 10_000, "td3": 10_000}, "eval_per_bin": 20,
-              "tune_per_bin": 8, "n_coarse": 9, "n_fine": 5},
+              "tune_per_bin": 8, "n_coarse": 9, "n_fine": 5, "seeds": 3,
+              "bootstrap_reps": 2000},
     "long": {"timesteps": {"ppo": 600_000, "sac": 100_000, "td3": 100_000}, "eval_per_bin": 40,
-             "tune_per_bin": 16, "n_coarse": 13, "n_fine": 7},
+             "tune_per_bin": 16, "n_coarse": 13, "n_fine": 7, "seeds": 5,
+             "bootstrap_reps": 2000},
 }
 
 TUNED_FILE = "hand_tuned_heights.json"
 EXAMPLE_FILE = "example_trajectories.json"
+AGGREGATE_FILE = "aggregate.json"
+PROFILE_PLOT = "performance_profile.png"
 #: Policy kinds (``as_dict()["kind"]``) that stand for fixed heights, and for trained agents.
 FIXED_KINDS = ("fixed", "slope_schedule")
 AGENT_KINDS = ("sb3",)
@@ -106,31 +121,75 @@ class TrainedRun:
     """One agent's training run: where it is, how far it got, whether it was reused."""
 
     algo: str
+    seed: int
     run_dir: Path
     num_timesteps: int
     seconds: float
     reused: bool
 
 
+def run_name(algo: str, seed: int) -> str:
+    """The folder name of one training run under :func:`comparison_root`."""
+    return f"{algo}_seed{seed}"
+
+
+def training_seeds(seed: int, n_seeds: int) -> list[int]:
+    """The ``n_seeds`` training seeds ``seed, seed + 1, ...``, each checked to lie outside
+    the held-out and tuning seed ranges."""
+    if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
+        raise ValueError(f"seeds must be a positive integer, got {n_seeds!r}")
+    seeds = [seed + i for i in range(n_seeds)]
+    for s in seeds:
+        check_training_seed(s)
+    return seeds
+
+
+@dataclass(frozen=True)
+class TrainJob:
+    """One training run for an executor (picklable: plain values only)."""
+
+    env_id: str
+    algo: str
+    seed: int
+    run_dir: Path
+    n_timesteps: int
+    progress: bool
+    fresh: bool
+
+
+def train_one(job: TrainJob) -> TrainedRun:
+    """Run one :class:`TrainJob` (in whichever process the executor picked), holding the run
+    dir's lock from the decision to reuse/resume/delete it to the end of training."""
+    t = time.time()
+    with RunLock(job.run_dir):
+        res, reused = _train_or_reuse(job.env_id, job.algo, job.run_dir, job.n_timesteps,
+                                      job.seed, job.progress, job.fresh)
+    return TrainedRun(job.algo, job.seed, job.run_dir, int(res.num_timesteps),
+                      time.time() - t, reused)
+
+
 def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path = "runs",
-                 seed: int = 0, progress: bool = True, fresh: bool = False
-                 ) -> dict[str, TrainedRun]:
-    """Train each of ``algos`` for the budget's timesteps into
-    ``comparison_root(...)/<algo>_seed<seed>`` (reusing or resuming what is there unless
-    ``fresh``)."""
+                 seed: int = 0, progress: bool = True, fresh: bool = False,
+                 n_seeds: int | None = None, executor=None) -> dict[str, TrainedRun]:
+    """Train each of ``algos`` with each of ``training_seeds(seed, n_seeds)`` (default the
+    budget's number of seeds) for the budget's timesteps into
+    ``comparison_root(...)/<algo>_seed<S>`` (reusing or resuming what is there unless
+    ``fresh``), the runs as jobs of ``executor`` (default: one after the other in this
+    process). Returns the runs by :func:`run_name`, in (algo, seed) order."""
+    from .executor import SerialExecutor
+
     b = budget_of(budget)
+    seeds = training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)
     root = comparison_root(env_id, budget, runs_root)
-    runs = {}
-    for algo in algos:
-        t = time.time()
-        rd = root / f"{algo}_seed{seed}"
-        # locked from the decision to reuse/resume/delete it (compare() holds the lock
-        # on until lineup has loaded the model)
-        with RunLock(rd):
-            res, reused = _train_or_reuse(env_id, algo, rd, b["timesteps"][algo], seed,
-                                          progress, fresh)
-        runs[algo] = TrainedRun(algo, rd, int(res.num_timesteps), time.time() - t, reused)
-    return runs
+    executor = executor if executor is not None else SerialExecutor()
+    # SB3's own progress bars only when the runs take turns in this process
+    bars = progress and executor.workers == 1
+    jobs = [TrainJob(env_id, algo, s, root / run_name(algo, s), b["timesteps"][algo], bars,
+                     fresh) for algo in algos for s in seeds]
+    _say(f"training {len(jobs)} runs ({', '.join(a.upper() for a in algos)} x seeds "
+         f"{', '.join(map(str, seeds))}) on {executor!r}")
+    runs = executor.map(train_one, jobs, desc="train", progress=progress)
+    return {run_name(r.algo, r.seed): r for r in runs}
 
 
 def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool):
@@ -160,61 +219,102 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
                 and cfg.get("hyperparams") == wanted and made_by == __version__)
         done = read_state(rd)
         if same and done.get("complete") and (rd / "model.zip").exists():
-            _say(f"reusing the complete {algo.upper()} run in {rd} "
+            _say(f"reusing the complete {algo.upper()} seed {seed} run in {rd} "
                  f"({done.get('num_timesteps')} steps; --fresh retrains)")
             return TrainResult(rd, int(done.get("num_timesteps", n)), 0.0), True
         if same:
-            _say(f"resuming the cut-off {algo.upper()} run in {rd}")
+            _say(f"resuming the cut-off {algo.upper()} seed {seed} run in {rd}")
             return resume(rd, progress=progress), False
     if (rd / "config.yml").exists():
         shutil.rmtree(rd)
-    _say(f"training {algo.upper()} for {n} timesteps")
+    _say(f"training {algo.upper()} seed {seed} for {n} timesteps")
     return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress), False
 
 
 # --------------------------------------------------------------------------------------
 # Stage 3: evaluate.
 
-def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path], cset: ConditionSet):
-    """The compared policies, in report order: no toe, the paper's toe, the hand-tuned
-    heights of ``out`` (global, per slope), the LQR controller when it can be built on
-    this env, then one SB3 agent per run dir."""
+def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
+           cset: ConditionSet) -> list[tuple[str, object]]:
+    """The compared policies, in report order, each with its :func:`load_policy` spec
+    (what an evaluation job in another process rebuilds it from): no toe, the paper's toe,
+    the hand-tuned heights of ``out`` (global, per slope), the LQR controller when it can
+    be built on this env, then one SB3 agent per run dir (named by algo and seed)."""
     tuned = Path(out) / TUNED_FILE
-    policies = [load_policy("none", env_id), load_policy("paper", env_id),
-                load_heights_json(tuned), load_heights_json(tuned, per_slope=True)]
+    specs = ["none", "paper", str(tuned), f"{tuned}:per-slope"]
+    entries = [(spec, load_policy(spec, env_id)) for spec in specs]
     lqr = _lqr_policy(env_id, cset)
     if lqr is not None:
-        policies.append(lqr)
-    for algo, rd in run_dirs.items():
+        entries.append(("lqr", lqr))
+    for rd in run_dirs.values():
         with RunLock(rd):
             pol = SB3Policy(rd)
-        pol.name = f"{algo.upper()} ({pol.model.num_timesteps} steps)"
-        policies.append(pol)
-    return policies
+        seed = int(read_run_config(rd)["seed"])
+        pol.name = f"{pol.algo.upper()} seed {seed} ({pol.model.num_timesteps} steps)"
+        entries.append((str(rd), pol))
+    return entries
+
+
+@dataclass(frozen=True)
+class EvalShard:
+    """One policy on a slice of the held-out set, for an executor (picklable)."""
+
+    env_id: str
+    spec: str
+    name: str
+    cset: ConditionSet
+
+
+def evaluate_shard(shard: EvalShard) -> list:
+    """The episodes of one :class:`EvalShard`: the policy rebuilt from its spec and name."""
+    pol = load_policy(shard.spec, shard.env_id)
+    pol.name = shard.name
+    return run_policy(shard.env_id, pol, shard.cset)
+
+
+def _shards(env_id: str, entries, cset: ConditionSet, workers: int) -> list[EvalShard]:
+    """Each policy's episodes cut into slices so that there are at least twice as many
+    jobs as workers (one slice per policy for one worker). Every episode is reset with its
+    own seed, so how the set is cut does not change a result."""
+    per_policy = min(len(cset), max(1, math.ceil(2 * workers / len(entries)))) \
+        if workers > 1 else 1
+    bounds = np.linspace(0, len(cset), per_policy + 1).round().astype(int)
+    return [EvalShard(env_id, spec, pol.name,
+                      dataclasses.replace(cset, conditions=cset.conditions[a:b]))
+            for spec, pol in entries for a, b in itertools.pairwise(bounds.tolist()) if b > a]
 
 
 def evaluate_all(env_id: str, budget: str, out: str | Path,
-                 run_dirs: dict[str, str | Path] | None = None, progress: bool = True) -> dict:
-    """Every policy of :func:`lineup` on the budget's held-out set, plus example
-    trajectories of the best fixed heights and the best agent; writes the files of
+                 run_dirs: dict[str, str | Path] | None = None, progress: bool = True,
+                 executor=None) -> dict:
+    """Every policy of :func:`lineup` on the budget's held-out set (as shards on
+    ``executor``, default this process), plus example trajectories of the best fixed
+    heights and the best agent run; writes the files of
     :func:`agents.evaluate.write_results` and ``EXAMPLE_FILE`` in ``out``; returns the
     summary document."""
+    from .executor import SerialExecutor
+
     b = budget_of(budget)
     out = Path(out)
-    run_dirs = {a: Path(rd) for a, rd in (run_dirs or {}).items()}
+    run_dirs = {k: Path(rd) for k, rd in (run_dirs or {}).items()}
+    executor = executor if executor is not None else SerialExecutor()
     cset = evaluation_set(env_id, n_per_bin=b["eval_per_bin"])
-    policies = lineup(env_id, out, run_dirs, cset)
-    _say(f"evaluating {len(policies)} policies on {len(cset)} held-out episodes")
-    env = make_env(env_id, cset.env_kwargs)
-    try:
-        episodes = [e for p in policies
-                    for e in run_policy(env_id, p, cset, progress=progress, env=env)]
-    finally:
-        env.close()
+    entries = lineup(env_id, out, run_dirs, cset)
+    policies = [pol for _, pol in entries]
+    shards = _shards(env_id, entries, cset, executor.workers)
+    _say(f"evaluating {len(policies)} policies on {len(cset)} held-out episodes "
+         f"({len(shards)} jobs)")
+    episodes = [e for eps in executor.map(evaluate_shard, shards, desc="evaluate",
+                                          progress=progress) for e in eps]
     meta = [p.as_dict() for p in policies]
+    for m in meta:
+        if m["kind"] in AGENT_KINDS:
+            m["seed"] = int(read_run_config(m["run_dir"])["seed"])
     doc = write_results(out, episodes, cset, meta,
-                        extra={"budget": budget, "algos": list(run_dirs),
-                               "run_dirs": {a: str(rd) for a, rd in run_dirs.items()},
+                        extra={"budget": budget,
+                               "algos": list(dict.fromkeys(m["algo"] for m in meta
+                                                           if m["kind"] in AGENT_KINDS)),
+                               "run_dirs": {k: str(rd) for k, rd in run_dirs.items()},
                                "versions": versions()})
     best_fixed, best_agent = best_policies(doc["summary"], meta)
     by_name = {p.name: p for p in policies}
@@ -277,25 +377,81 @@ def best_policies(rows, policies_meta) -> tuple[str, str | None]:
     return best_fixed, best_agent
 
 
-def verdict(rows, policies_meta) -> str:
-    """Who won, in one paragraph: the best agent against the best fixed heights, and
-    whether the goal (agents at least twice the best fixed heights, CIs apart) is met."""
+def seed_scores(doc: dict) -> dict[str, np.ndarray]:
+    """The score matrices of :mod:`agents.aggregate` from a summary document: one column
+    per slope bin (a score = the mean steps walked in that bin), one row per run. Each
+    policy that is not a trained agent is one run under its own name; each algorithm's
+    agent seeds are the runs of ``"ALGO (N seeds)"``."""
+    rows, meta = doc["summary"], doc["policies"]
+    bins = sorted({r["bin"] for r in rows if r["condition"] != "all"})
+    per_bin = {(r["policy"], r["bin"]): r["mean_steps"] for r in rows if r["condition"] != "all"}
+
+    def vector(name: str) -> list[float]:
+        return [per_bin[(name, b)] for b in bins]
+
+    scores = {m["name"]: np.array([vector(m["name"])]) for m in meta
+              if m["kind"] not in AGENT_KINDS}
+    algos = list(dict.fromkeys(m["algo"] for m in meta if m["kind"] in AGENT_KINDS))
+    for algo in algos:
+        names = [m["name"] for m in meta if m["kind"] in AGENT_KINDS and m["algo"] == algo]
+        scores[agent_group(algo, len(names))] = np.array([vector(n) for n in names])
+    return scores
+
+
+def agent_group(algo: str, n_seeds: int) -> str:
+    """The name of an algorithm's seeds taken together, e.g. ``"PPO (3 seeds)"``."""
+    return f"{algo.upper()} ({n_seeds} seed{'s' if n_seeds != 1 else ''})"
+
+
+def aggregate_across_seeds(doc: dict) -> dict:
+    """IQM with stratified-bootstrap CIs and P(better than the best fixed heights) for
+    every policy and every algorithm's seeds (:func:`seed_scores`); the document that
+    :func:`report` writes to ``AGGREGATE_FILE``."""
+    from . import aggregate
+
+    best_fixed, _ = best_policies(doc["summary"], doc["policies"])
+    scores = seed_scores(doc)
+    agents = [k for k in scores if k not in {m["name"] for m in doc["policies"]}]
+    reps = budget_of(doc["budget"])["bootstrap_reps"]
+    return {"score": "mean steps walked per slope bin (one column per bin, one row per "
+                     "training seed; fixed heights and LQR: one run)",
+            "baseline": best_fixed, "bootstrap": {"reps": reps, "seed": 0, "level": 0.95,
+                                                  "kind": "stratified"},
+            "rows": aggregate.summary_rows(scores, best_fixed, candidates=agents, reps=reps)}
+
+
+def verdict(rows, policies_meta, aggregate_rows) -> str:
+    """Who won, in one paragraph, across training seeds: the algorithm with the best IQM
+    against the best fixed heights, and whether the goal (agents at least twice the best
+    fixed heights, the agents' IQM CI above the fixed heights' IQM) is met. A single
+    training seed gives no verdict (it says so)."""
     overall = _overall(rows)
-    best_fixed, best_agent = best_policies(rows, policies_meta)
+    best_fixed, _ = best_policies(rows, policies_meta)
     f = overall[best_fixed]
-    fixed_text = (f"best fixed heights {best_fixed}: {_num(f['mean_steps'])} steps "
-                  f"[{_num(f['ci_low'])}, {_num(f['ci_high'])}]")
-    if best_agent is None:
+    agg = {r["policy"]: r for r in aggregate_rows}
+    fixed_text = (f"best fixed heights {best_fixed}: IQM over slope bins "
+                  f"{_num(agg[best_fixed]['iqm'])} steps (held-out mean "
+                  f"{_num(f['mean_steps'])} [{_num(f['ci_low'])}, {_num(f['ci_high'])}])")
+    algos = list(dict.fromkeys(m["algo"] for m in policies_meta if m["kind"] in AGENT_KINDS))
+    if not algos:
         return f"No agent was trained; {fixed_text}."
-    a = overall[best_agent]
-    ratio = a["mean_steps"] / f["mean_steps"] if f["mean_steps"] > 0 else math.inf
-    apart = a["ci_low"] > f["ci_high"] or a["ci_high"] < f["ci_low"]
-    met = ratio >= 2 and a["ci_low"] > f["ci_high"]
-    return (f"Best agent {best_agent}: {_num(a['mean_steps'])} steps "
-            f"[{_num(a['ci_low'])}, {_num(a['ci_high'])}]; {fixed_text}. "
-            f"Ratio {ratio:.2f}; CIs {'do not overlap' if apart else 'overlap'}. "
-            f"Goal (agent at least twice the best fixed heights, CIs apart) "
-            f"{'met' if met else 'NOT met'}.")
+    groups = [agent_group(a, sum(1 for m in policies_meta if m.get("algo") == a
+                                 and m["kind"] in AGENT_KINDS)) for a in algos]
+    best = max(groups, key=lambda g: agg[g]["iqm"])
+    a, fixed_iqm = agg[best], agg[best_fixed]["iqm"]
+    ratio = a["iqm"] / fixed_iqm if fixed_iqm > 0 else math.inf
+    above = a["iqm_ci_low"] > fixed_iqm
+    if a["runs"] < 2:
+        judged = "NOT met (one training seed: a single run is no verdict; use --seeds 3 or more)."
+    else:
+        judged = "met." if ratio >= 2 and above else "NOT met."
+    return (f"Best agent {best}: IQM {_num(a['iqm'])} steps [{_num(a['iqm_ci_low'])}, "
+            f"{_num(a['iqm_ci_high'])}] over seeds and slope bins; {fixed_text}. "
+            f"P({best.split(' ')[0]} run > {best_fixed}) = {_num(a['p_improve'], '.2f')} "
+            f"[{_num(a['p_ci_low'], '.2f')}, {_num(a['p_ci_high'], '.2f')}]. "
+            f"Ratio of IQMs {ratio:.2f}; the agent's IQM CI is "
+            f"{'above' if above else 'not above'} the fixed heights' IQM. "
+            f"Goal (agent at least twice the best fixed heights, CI above them) {judged}")
 
 
 def _num(x, fmt: str = ".1f") -> str:
@@ -312,23 +468,51 @@ class Report:
     out: Path
     table: str
     verdict: str
+    aggregate: list[dict]
+    aggregate_table: str
 
 
 def report(out: str | Path, timings: dict | None = None, reused=()) -> Report:
-    """Write ``out/README.md``, ``steps_vs_slope.png`` and ``example_trajectories.png`` from
-    the files of :func:`tune` and :func:`evaluate_all` in ``out``. ``timings`` [s] per
-    stage and the algos whose run was ``reused`` go into its "Time" section."""
+    """Write ``out/README.md``, ``steps_vs_slope.png``, ``example_trajectories.png``,
+    ``AGGREGATE_FILE`` and ``PROFILE_PLOT`` from the files of :func:`tune` and
+    :func:`evaluate_all` in ``out``. ``timings`` [s] per stage and the runs that were
+    ``reused`` go into its "Time" section."""
     out = Path(out)
     doc = json.loads((out / "summary.json").read_text())
     tuned = json.loads((out / TUNED_FILE).read_text())
     example = json.loads((out / EXAMPLE_FILE).read_text())
     cset = ConditionSet.from_dict(doc["condition_set"])
     rows, meta = doc["summary"], doc["policies"]
-    text = verdict(rows, meta)
+    agg = aggregate_across_seeds(doc)
+    write_json(out / AGGREGATE_FILE, agg)
+    text = verdict(rows, meta, agg["rows"])
     _plot_steps(out, rows, cset)
     _plot_example(out, example)
-    _write_readme(out, doc, tuned, cset, text, timings or {}, reused)
-    return Report(out, format_table(rows, "all"), text)
+    _plot_profiles(out, doc)
+    agg_table = _aggregate_table(agg)
+    _write_readme(out, doc, tuned, cset, text, timings or {}, reused, agg_table)
+    return Report(out, format_table(rows, "all"), text, agg["rows"], agg_table)
+
+
+def _aggregate_table(agg: dict) -> str:
+    from .aggregate import format_summary
+
+    return format_summary(agg["rows"], agg["baseline"])
+
+
+def _plot_profiles(out: Path, doc: dict) -> None:
+    import gymnasium as gym
+
+    import toe_env  # noqa: F401  (registers the ids)
+
+    from .aggregate import plot_performance_profiles
+
+    limit = gym.spec(doc["env_id"]).max_episode_steps
+    plot_performance_profiles(
+        seed_scores(doc), out / PROFILE_PLOT, max_score=limit,
+        reps=budget_of(doc["budget"])["bootstrap_reps"],
+        title=f"{doc['env_id']}: performance profiles over seeds and slope bins "
+              "(95 % stratified-bootstrap bands)")
 
 
 def _floats(values) -> np.ndarray:
@@ -395,7 +579,7 @@ def _plot_example(out: Path, example: dict) -> None:
 
 
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
-                  timings: dict, reused) -> None:
+                  timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
     kwargs = ", ".join(f"{k}={v}" for k, v in cset.env_kwargs.items()) or "none"
     lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget)",
@@ -403,7 +587,16 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
              (f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes, "
               f"seeds from 1_000_000, env kwargs {kwargs}); see agents/conditions.py. "
               "Steps walked = completed heel strikes; limit 100."), "",
-             "## All slopes", "", format_table(rows, "all"), "## Per slope bin", ""]
+             "## Across training seeds", "",
+             ("Agarwal et al. (2021), with rliable (agents/aggregate.py): per policy, the "
+              "interquartile mean (IQM) of its mean steps per slope bin over all its runs "
+              "(training seeds) and bins, with a 95 % stratified-bootstrap CI (runs "
+              "resampled within each bin), and for the agents P(better than the best "
+              "fixed heights): the chance that one of its runs walks further than the "
+              "baseline in a random bin (ties count half). Fixed heights and LQR are deterministic on the "
+              f"held-out set: one run each. Performance profile: {PROFILE_PLOT}."), "",
+             agg_table, "## All slopes (each seed its own row)", "", format_table(rows, "all"),
+             "## Per slope bin", ""]
     for b in cset.bins:
         lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
     per_bin = "; ".join(f"bin {p['bin']}: toe {format_height(p['toe'])}"
@@ -420,10 +613,11 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
                    "heights; the policies differ from the first heel strike on."), ""]
     if timings:
         lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
-                  + "".join(f" ({a.upper()}: a complete run of this budget in the run dir was "
+                  + "".join(f" ({a}: a complete run of this budget in the run dir was "
                             "reused, its training time is not included)" for a in reused), ""]
     lines += [("Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
-               f"{TUNED_FILE}, steps_vs_slope.png, example_trajectories.png/json."), ""]
+               f"{AGGREGATE_FILE} (across seeds), {PROFILE_PLOT}, {TUNED_FILE}, "
+               "steps_vs_slope.png, example_trajectories.png/json."), ""]
     (out / "README.md").write_text("\n".join(lines))
 
 
@@ -431,10 +625,14 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
 
 def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
             out: str | Path | None = None, seed: int = 0, progress: bool = True,
-            runs_root: str | Path = "runs", fresh: bool = False) -> dict:
-    """The four stages in order; ``out`` defaults to :func:`default_out`. Returns the
-    summary rows, the timings [s], the best fixed heights and agent, and the report."""
-    budget_of(budget)
+            runs_root: str | Path = "runs", fresh: bool = False, n_seeds: int | None = None,
+            executor=None) -> dict:
+    """The four stages in order; ``out`` defaults to :func:`default_out`; ``n_seeds``
+    training seeds per algorithm (default the budget's), the training runs and evaluation
+    shards on ``executor`` (default: this process). Returns the summary rows, the timings
+    [s], the best fixed heights and agent run, and the report."""
+    b = budget_of(budget)
+    training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)  # checked before tuning
     out = Path(out) if out is not None else default_out(env_id, budget, runs_root)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
@@ -443,21 +641,24 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     t = time.time()
     tune(env_id, budget, out, progress)
     timings["tune"] = time.time() - t
-    root = comparison_root(env_id, budget, runs_root)
+    t = time.time()
+    # each job locks its run dir while it trains (in its own process)
+    runs = train_agents(env_id, budget, algos, runs_root, seed, progress, fresh, n_seeds,
+                        executor)
+    timings["train"] = time.time() - t
     with contextlib.ExitStack() as locks:
-        # each run dir stays locked from training to the loading of its model
-        for algo in algos:
-            locks.enter_context(RunLock(root / f"{algo}_seed{seed}"))
-        runs = train_agents(env_id, budget, algos, runs_root, seed, progress, fresh)
-        timings.update({f"train_{a}": r.seconds for a, r in runs.items()})
+        # the run dirs stay locked while their models are evaluated: no other process may
+        # retrain them meanwhile (the evaluation jobs only read them)
+        for r in runs.values():
+            locks.enter_context(RunLock(r.run_dir))
         t = time.time()
-        doc = evaluate_all(env_id, budget, out, {a: r.run_dir for a, r in runs.items()},
-                           progress)
+        doc = evaluate_all(env_id, budget, out, {k: r.run_dir for k, r in runs.items()},
+                           progress, executor)
         timings["evaluate"] = time.time() - t
     timings["total"] = time.time() - t0
-    rep = report(out, timings, reused=[a for a, r in runs.items() if r.reused])
+    rep = report(out, timings, reused=[k for k, r in runs.items() if r.reused])
     best_fixed, best_agent = best_policies(doc["summary"], doc["policies"])
     _say(f"report in {out} ({timings['total']:.0f} s)")
-    return {"rows": doc["summary"], "timings": timings, "best_fixed": best_fixed,
-            "best_agent": best_agent, "verdict": rep.verdict, "table": rep.table,
-            "out": str(out)}
+    return {"rows": doc["summary"], "aggregate": rep.aggregate, "timings": timings,
+            "best_fixed": best_fixed, "best_agent": best_agent, "verdict": rep.verdict,
+            "table": rep.table, "aggregate_table": rep.aggregate_table, "out": str(out)}

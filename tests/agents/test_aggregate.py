@@ -42,8 +42,12 @@ def test_probability_of_improvement_counts_wins_and_half_ties():
     assert p["never"] == A.Estimate(0.0, 0.0, 0.0)
     assert p["half"].value == pytest.approx(0.5)
     assert p["half"].low <= 0.5 <= p["half"].high
-    with pytest.raises(ValueError, match="baseline 'nope' is not among"):
+    only = A.probabilities_of_improvement(scores, "base", candidates=["half"], reps=REPS)
+    assert list(only) == ["half"] and only["half"] == p["half"]
+    with pytest.raises(ValueError, match="policy 'nope' is not among"):
         A.probabilities_of_improvement(scores, "nope")
+    with pytest.raises(ValueError, match="policy 'nope' is not among"):
+        A.probabilities_of_improvement(scores, "base", candidates=["nope"])
 
 
 def test_performance_profile_is_the_fraction_above_tau():
@@ -57,11 +61,14 @@ def test_performance_profile_is_the_fraction_above_tau():
 def test_summary_table_and_plot(tmp_path):
     scores = {"fixed": np.array([[20.0, 30.0, 40.0]]),
               "PPO": np.array([[25.0, 35.0, 60.0], [10.0, 20.0, 30.0], [50.0, 60.0, 70.0]])}
-    rows = A.summary_rows(scores, "fixed", reps=REPS)
-    assert [r["policy"] for r in rows] == ["fixed", "PPO"]
+    scores["other"] = np.array([[1.0, 2.0, 3.0]])
+    rows = A.summary_rows(scores, "fixed", candidates=["PPO"], reps=REPS)
+    assert [r["policy"] for r in rows] == ["fixed", "PPO", "other"]
     assert rows[0]["p_improve"] is None and rows[1]["runs"] == 3
+    assert rows[2]["p_improve"] is None and rows[2]["iqm"] == pytest.approx(2.0)
     text = A.format_summary(rows, "fixed")
     assert "| fixed | 1 | 30.0 [30.0, 30.0] | (baseline) |" in text
+    assert "| other | 1 | 2.0 [2.0, 2.0] |  |" in text
     assert f"| PPO | 3 | {rows[1]['iqm']:.1f}" in text
     png = A.plot_performance_profiles(scores, tmp_path / "profile.png", max_score=100,
                                       reps=REPS, title="test")

@@ -118,3 +118,34 @@ def test_missing_ray_names_the_install_command(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` raise ImportError
     with pytest.raises(ImportError, match=r'pip install "\.\[ray\]"'):
         RayExecutor("local")
+
+
+def _figures(out) -> dict:
+    """What a comparison reports: the per-policy, per-bin summary, the statistics across
+    seeds and every episode."""
+    import json
+
+    return {"summary": json.loads((out / "summary.json").read_text())["summary"],
+            "aggregate": json.loads((out / "aggregate.json").read_text()),
+            "episodes": (out / "episodes.csv").read_text()}
+
+
+@pytest.mark.slow
+def test_compare_gives_the_same_figures_in_this_process_and_on_ray(tmp_path):
+    """`compare --budget tiny --seeds 2`: serial (--workers 1) and on a local Ray instance,
+    from scratch each, write the same summary, statistics across seeds and episodes."""
+    pytest.importorskip("ray")
+    from toe_env.cli import main
+
+    args = ["compare", "--env", "ToeWalkerPlanar-v0", "--budget", "tiny", "--seeds", "2",
+            "--no-progress"]
+    serial, on_ray = tmp_path / "serial", tmp_path / "ray"
+    assert main([*args, "--workers", "1", "--runs-root", str(serial / "runs"),
+                 "--out", str(serial / "report")]) == 0
+    assert main([*args, "--ray", "local", "--workers", "2", "--runs-root",
+                 str(on_ray / "runs"), "--out", str(on_ray / "report")]) == 0
+    a, b = _figures(serial / "report"), _figures(on_ray / "report")
+    assert {r["policy"] for r in a["summary"]} >= {"PPO seed 0 (2048 steps)",
+                                                    "PPO seed 1 (2048 steps)"}
+    assert [r["policy"] for r in a["aggregate"]["rows"]][-1] == "PPO (2 seeds)"
+    assert a == b
