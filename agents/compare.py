@@ -441,11 +441,11 @@ def verdict(rows, policies_meta, aggregate_rows) -> str:
     a, fixed_iqm = agg[best], agg[best_fixed]["iqm"]
     ratio = a["iqm"] / fixed_iqm if fixed_iqm > 0 else math.inf
     above = a["iqm_ci_low"] > fixed_iqm
-    if a["runs"] < 2:
-        judged = "NOT met (one training seed: a single run is no verdict; use --seeds 3 or more)."
-    else:
-        judged = "met." if ratio >= 2 and above else "NOT met."
-    return (f"Best agent {best}: IQM {_num(a['iqm'])} steps [{_num(a['iqm_ci_low'])}, "
+    one_seed = a["runs"] < 2
+    judged = "met." if ratio >= 2 and above and not one_seed else "NOT met."
+    return (("One training seed: a single run is no verdict (use --seeds 3 or more). "
+             if one_seed else "")
+            + f"Best agent {best}: IQM {_num(a['iqm'])} steps [{_num(a['iqm_ci_low'])}, "
             f"{_num(a['iqm_ci_high'])}] over seeds and slope bins; {fixed_text}. "
             f"P({best.split(' ')[0]} run > {best_fixed}) = {_num(a['p_improve'], '.2f')} "
             f"[{_num(a['p_ci_low'], '.2f')}, {_num(a['p_ci_high'], '.2f')}]. "
