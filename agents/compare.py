@@ -511,8 +511,7 @@ def _plot_profiles(out: Path, doc: dict) -> None:
     plot_performance_profiles(
         seed_scores(doc), out / PROFILE_PLOT, max_score=limit,
         reps=budget_of(doc["budget"])["bootstrap_reps"],
-        title=f"{doc['env_id']}: performance profiles over seeds and slope bins "
-              "(95 % stratified-bootstrap bands)")
+        title=f"{doc['env_id']}: runs x slope bins, 95 % bootstrap bands")
 
 
 def _floats(values) -> np.ndarray:
