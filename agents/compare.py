@@ -36,6 +36,7 @@ import itertools
 import json
 import math
 import shutil
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -161,7 +162,9 @@ def train_one(job: TrainJob) -> TrainedRun:
     """Run one :class:`TrainJob` (in whichever process the executor picked), holding the run
     dir's lock from the decision to reuse/resume/delete it to the end of training."""
     t = time.time()
-    with RunLock(job.run_dir):
+    # a job's messages go to stderr: in a worker process, stdout is the terminal's own,
+    # past the parent's redirection of everything but the JSON document (--json)
+    with contextlib.redirect_stdout(sys.stderr), RunLock(job.run_dir):
         res, reused = _train_or_reuse(job.env_id, job.algo, job.run_dir, job.n_timesteps,
                                       job.seed, job.progress, job.fresh)
     return TrainedRun(job.algo, job.seed, job.run_dir, int(res.num_timesteps),
@@ -267,9 +270,10 @@ class EvalShard:
 
 def evaluate_shard(shard: EvalShard) -> list:
     """The episodes of one :class:`EvalShard`: the policy rebuilt from its spec and name."""
-    pol = load_policy(shard.spec, shard.env_id)
-    pol.name = shard.name
-    return run_policy(shard.env_id, pol, shard.cset)
+    with contextlib.redirect_stdout(sys.stderr):  # as in train_one
+        pol = load_policy(shard.spec, shard.env_id)
+        pol.name = shard.name
+        return run_policy(shard.env_id, pol, shard.cset)
 
 
 def _shards(env_id: str, entries, cset: ConditionSet, workers: int) -> list[EvalShard]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -149,3 +150,40 @@ def test_compare_gives_the_same_figures_in_this_process_and_on_ray(tmp_path):
                                                     "PPO seed 1 (2048 steps)"}
     assert [r["policy"] for r in a["aggregate"]["rows"]][-1] == "PPO (2 seeds)"
     assert a == b
+
+
+def test_compare_flags_for_the_executor_are_checked(monkeypatch, capsys, tmp_path):
+    from toe_env.cli import main
+
+    base = ["compare", "--budget", "tiny", "--no-progress", "--runs-root", str(tmp_path)]
+    for bad in (["--workers", "0"], ["--seeds", "0"], ["--seeds", "x"]):
+        with pytest.raises(SystemExit) as exit_:
+            main([*base, *bad])
+        assert exit_.value.code == 2
+        assert bad[0] in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "ray", None)  # Ray not installed
+    assert main([*base, "--ray", "local"]) == 2
+    assert 'pip install ".[ray]"' in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # refused before anything ran
+
+
+@pytest.mark.slow
+def test_compare_json_from_worker_processes_is_one_document(tmp_path):
+    """With --json, stdout holds the JSON document alone, also when the jobs run in worker
+    processes (whose stdout is the terminal's, not the parent's redirected one)."""
+    import json
+    import os
+    import subprocess
+
+    repo = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(repo), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.run(
+        [sys.executable, "-m", "toe_env.cli", "compare", "--env", "ToeWalkerPlanar-v0",
+         "--budget", "tiny", "--workers", "2", "--no-progress", "--json",
+         "--runs-root", str(tmp_path / "runs"), "--out", str(tmp_path / "report")],
+        capture_output=True, text=True, env=env, timeout=900, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    doc = json.loads(proc.stdout)
+    assert doc["aggregate"][-1]["policy"] == "PPO (1 seed)"
+    assert "[compare] training PPO seed 0" in proc.stderr
