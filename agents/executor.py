@@ -2,9 +2,9 @@
 
 Every executor has the same method, ``map(fn, jobs) -> [fn(job) for job in jobs]``, results
 in job order, with a tqdm progress bar over finished jobs. A job that raises stops the map
-(jobs not started yet are cancelled) with the job's own exception, noted with the job. ``fn`` must be a module-level
-function and each job picklable (they cross a process boundary). Executors differ only in
-where ``fn`` runs:
+(jobs not started yet are cancelled) with the job's own exception, noted with the job.
+``fn`` must be a module-level function and each job picklable (they cross a process
+boundary). Executors differ only in where ``fn`` runs:
 
 - :class:`SerialExecutor`: in this process, one job after the other (``--workers 1``).
 - :class:`LocalExecutor` (the default): a ``concurrent.futures.ProcessPoolExecutor`` of
