@@ -58,15 +58,18 @@ from .train import command_line, read_run_config, train, versions
 
 BUDGETS = {
     # tiny: seconds, for tests and CI; too small to tell the policies apart
-    "tiny": {"timesteps": {"ppo": 2048, "sac": 600, "td3": 600}, "eval_per_bin": 2,
+    "tiny": {"timesteps": {"ppo": 2048, "sac": 600, "td3": 600, "tqc": 600, "crossq": 600,
+                           "ars": 2048}, "eval_per_bin": 2,
              "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2, "seeds": 1, "bootstrap_reps": 200},
     # bootstrap_reps: replications of the stratified bootstraps across seeds (report stage)
     # quick: the README's main job; 3 seeds (the fewest the statistics across seeds ask
     # for), two at a time on 2 cores (PPO ~1,000 env steps/s on one core)
-    "quick": {"timesteps": {"ppo": 150_000, "sac": 10_000, "td3": 10_000}, "eval_per_bin": 20,
+    "quick": {"timesteps": {"ppo": 150_000, "sac": 10_000, "td3": 10_000, "tqc": 10_000,
+                            "crossq": 10_000, "ars": 150_000}, "eval_per_bin": 20,
               "tune_per_bin": 8, "n_coarse": 9, "n_fine": 5, "seeds": 3,
               "bootstrap_reps": 2000},
-    "long": {"timesteps": {"ppo": 600_000, "sac": 100_000, "td3": 100_000}, "eval_per_bin": 40,
+    "long": {"timesteps": {"ppo": 600_000, "sac": 100_000, "td3": 100_000, "tqc": 100_000,
+                           "crossq": 100_000, "ars": 600_000}, "eval_per_bin": 40,
              "tune_per_bin": 16, "n_coarse": 13, "n_fine": 7, "seeds": 5,
              "bootstrap_reps": 2000},
 }

@@ -255,3 +255,13 @@ def test_residual_lqr_without_a_gait_is_refused_before_a_run_dir(tmp_path, capsy
                  "--run-dir", str(tmp_path / "r"), "--no-progress"]) == 2
     assert "LQR" in capsys.readouterr().err
     assert not (tmp_path / "r" / "config.yml").exists()
+
+
+def test_every_budget_trains_every_registered_algorithm():
+    """compare --algos offers every registered algorithm: each budget says how long to train
+    it (a missing entry was a KeyError after tuning)."""
+    from agents.compare import BUDGETS
+    from agents.train import ALGO_NAMES
+
+    for name, budget in BUDGETS.items():
+        assert set(budget["timesteps"]) == set(ALGO_NAMES), name
