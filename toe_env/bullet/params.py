@@ -18,12 +18,12 @@ here is a documented choice (see ``docs/bullet.md``).
 
 from __future__ import annotations
 
-from toe_env.errors import ParameterError
-
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 from typing import Any
+
+from toe_env.errors import ParameterError
 
 
 def _p(default: Any, unit: str, lo: float | None, hi: float | None, doc: str) -> Any:
@@ -213,6 +213,22 @@ class TreadmillParams(_Validated):
     belt_mass: float = _p(5.0, "kg", 0.1, 100.0, "belt mass (moved by a velocity motor)")
     max_drive_force: float = _p(
         1.0e4, "N", 1.0, 1.0e6, "force limit of the belt's velocity motor")
+    # --- the belt-speed law (belt_mode="match"; see Treadmill.control) ----------------------
+    centring_frequency: float = _p(
+        0.6, "rad/s", 0.05, 5.0,
+        "natural frequency of the walker's position on the belt under the belt-speed law"
+        " (an excursion settles in a few seconds, over many steps)")
+    centring_damping: float = _p(1.0, "-", 0.1, 5.0, "damping ratio of that position loop")
+    velocity_filter_time: float = _p(
+        0.3, "s", 0.0, 2.0,
+        "time constant of the low-pass filter on the hip's velocity that the law uses (about"
+        " one step, so the law sees the walking speed, not the sway within a step)")
+    max_acceleration: float = _p(
+        0.5, "m/s^2", 0.01, 10.0,
+        "bound on the belt's acceleration (a treadmill motor's rate limit; consumer"
+        " treadmills accelerate at roughly 0.1-1 m/s^2)")
+    max_speed: float = _p(2.0, "m/s", 0.1, 5.0, "bound on the belt's speed under the law")
+    control_period: float = _p(0.01, "s", 1e-3, 0.1, "update period of the belt-speed law (100 Hz)")
 
     @property
     def box_length(self) -> float:
@@ -225,9 +241,13 @@ class SimParams(_Validated):
     """Physics settings (see docs/bullet.md for why each value)."""
 
     time_step: float = _p(
-        1e-3, "s", 1e-4, 5e-3,
-        "physics step; 1 ms or finer: 240 Hz is too coarse for heel and knee impacts")
-    solver_iterations: int = _p(150, "-", 10, 1000, "constraint solver iterations per step")
+        2e-3, "s", 1e-4, 5e-3,
+        "physics step; 2 ms (240 Hz, 4.2 ms, is too coarse for heel and knee impacts; the"
+        " gait's statistics at 2 ms agree with 1 ms, see docs/bullet.md)")
+    solver_iterations: int = _p(
+        50, "-", 10, 1000,
+        "constraint solver iterations per step (150 before; 50 keeps the gait's statistics,"
+        " see docs/bullet.md)")
     gravity: float = _p(9.81, "m/s^2", 0.1, 30.0, "gravitational acceleration")
     slope_deg: float = _p(5.5, "deg", -5.0, 15.0, "treadmill inclination (paper: 5.5 deg)")
     pin_speed: float = _p(
@@ -242,3 +262,9 @@ class SimParams(_Validated):
     def slope(self) -> float:
         """Slope [rad]."""
         return math.radians(self.slope_deg)
+
+
+PRECISE_SIM = SimParams(time_step=1e-3, solver_iterations=150)
+"""The finer settings used before the default moved to 2 ms / 50 iterations: the reference
+that ``benchmarks/bench_bullet.py`` compares the default against (speed and gait
+statistics side by side)."""

@@ -76,7 +76,7 @@ class JointInfo:
 class Body:
     """A loaded multibody: joint and link indices by name."""
 
-    def __init__(self, sim: "BulletSim", uid: int):
+    def __init__(self, sim: BulletSim, uid: int):
         self.sim = sim
         self.uid = uid
         c = sim.client
@@ -224,8 +224,6 @@ class BulletSim:
                 pass
             self.client = None
 
-    def __del__(self):  # pragma: no cover - best effort
-        try:
+    def __del__(self):  # pragma: no cover - best effort at interpreter exit
+        with contextlib.suppress(pybullet.error, AttributeError, TypeError):
             self.close()
-        except Exception:
-            pass

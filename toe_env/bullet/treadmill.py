@@ -7,9 +7,22 @@ with its velocity unchanged; the surface is flat everywhere under the walker, so
 standing on it sees no jump in surface velocity. ``travel`` counts the belt's unwrapped
 displacement, so positions can be expressed in the belt's own frame.
 
-Belt speed is set (``set_speed``) or, with ``match_speed``, moved a fraction of the way
-towards the walker's speed relative to the belt at each heel strike, as an operator
-keeping the walker in the middle of the treadmill would do. No Gymnasium here.
+Belt speed is set (``set_speed``) or, under the belt-speed law (:meth:`Treadmill.control`,
+``belt_mode="match"`` in :class:`~toe_env.bullet.walk.TreadmillWalk`), driven by the
+walker's position on the belt, as an auto-paced treadmill does: every
+``control_period`` the belt accelerates by
+
+    a = omega**2 * x + 2 * zeta * omega * v_f,   |a| <= max_acceleration,
+
+where x [m] is the hip's position along the treadmill (0 = its centre, + ahead), v_f
+[m/s] its velocity over the treadmill frame, low-pass filtered with time constant
+``velocity_filter_time``, omega = ``centring_frequency`` and zeta = ``centring_damping``.
+The walker's velocity over the frame is its speed over the belt minus the belt speed, so
+while the acceleration bound is not reached its position obeys
+x'' + 2 zeta omega x' + omega**2 x = (the walker's own change of speed): the belt
+takes on the walker's mean speed and brings it back to the centre, without ever
+accelerating faster than ``max_acceleration`` (a real treadmill motor's limit) or
+running faster than ``max_speed``. No Gymnasium here.
 """
 
 from __future__ import annotations
@@ -40,6 +53,7 @@ class Treadmill:
         self.travel = 0.0
         self.wraps = 0
         self._offset = 0.0
+        self._v_filtered = 0.0
         self.reset(0.0)
 
     def reset(self, speed: float) -> None:
@@ -79,12 +93,22 @@ class Treadmill:
         """x of a world point in the belt's frame (the frame moving with the surface) [m]."""
         return world_x + self.travel
 
-    def match(self, walker_speed: float, walker_x: float, gain: float = 0.1,
-              centre_gain: float = 0.05, step_time: float = 0.3) -> None:
-        """Move the belt speed towards the walker's speed relative to the belt, with a small
-        correction that brings the walker back to x = 0 (called once per heel strike)."""
-        if not math.isfinite(walker_speed) or not math.isfinite(walker_x):
-            return
-        target = walker_speed + centre_gain * walker_x / max(step_time, 0.05)
-        new = self.speed + gain * (target - self.speed)
-        self.set_speed(float(min(max(new, -2.0), 2.0)))
+    def start_control(self, hip_vx: float) -> None:
+        """Start the belt-speed law from the hip's velocity over the treadmill [m/s]."""
+        self._v_filtered = float(hip_vx)
+
+    def control(self, hip_x: float, hip_vx: float) -> None:
+        """One update of the belt-speed law (call every ``control_period`` seconds) from the
+        hip's position [m] and velocity [m/s] along the treadmill frame's x."""
+        p = self.params
+        t = p.control_period
+        if not math.isfinite(hip_x) or not math.isfinite(hip_vx):
+            return  # the walk is diverging; the fall check ends it
+        if p.velocity_filter_time > 0:
+            self._v_filtered += min(1.0, t / p.velocity_filter_time) * (hip_vx - self._v_filtered)
+        else:
+            self._v_filtered = hip_vx
+        w, z = p.centring_frequency, p.centring_damping
+        a = w * w * hip_x + 2.0 * z * w * self._v_filtered
+        a = min(max(a, -p.max_acceleration), p.max_acceleration)
+        self.set_speed(min(max(self.speed + a * t, -p.max_speed), p.max_speed))

@@ -27,11 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toe_env.bullet.params import SimParams, TreadmillParams, BulletWalkerParams
+from toe_env.bullet.params import BulletWalkerParams, SimParams, TreadmillParams
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.treadmill import Treadmill
 from toe_env.bullet.urdf_gen import treadmill_urdf
-from toe_env.bullet.walker import SIDE_NAMES, LaunchState, BulletWalker
+from toe_env.bullet.walker import SIDE_NAMES, BulletWalker, LaunchState
 
 OTHER = {"left": "right", "right": "left"}
 
@@ -65,8 +65,8 @@ class TreadmillWalk:
     Parameters
     ----------
     walker, treadmill, sim: parameter dataclasses.
-    belt_mode: ``"fixed"`` (speed as set) or ``"match"`` (moved towards the walker's
-        speed at each strike).
+    belt_mode: ``"fixed"`` (speed as set) or ``"match"`` (the belt-speed law of
+        :meth:`Treadmill.control` keeps the walker near the treadmill's centre).
     gui: open the PyBullet GUI.
     max_step_time: a fall is declared if no heel strike comes within this [s].
     min_step_time: strikes closer than this after the previous one are ignored [s].
@@ -103,6 +103,8 @@ class TreadmillWalk:
         self.walker = BulletWalker(self.sim, self._walker_params)
         self.params = self.walker.params
         self.dt = self.sim.params.time_step
+        # physics steps between two belt-law updates and fall checks (10 ms by default)
+        self.check_every = max(1, round(self.treadmill.params.control_period / self.dt))
         self._link_kind = self.walker.link_kind
         self._link_names = self.walker.body.link_names
 
@@ -147,7 +149,7 @@ class TreadmillWalk:
         self._t_strike = 0.0
         self._air_time = {s: 0.0 for s in SIDE_NAMES}
         self._prev_print = self.foot_x(st)
-        self._speeds: list[float] = []
+        self.treadmill.start_control(self.sim.get_base_velocity(w.uid)[0][0])
 
     def command_swing_pins(self, toe: float, arch: float) -> None:
         """Set the heights [m] of the swing foot's pins (they move only in the air)."""
@@ -172,23 +174,27 @@ class TreadmillWalk:
         its left end up); pitch is the mean pitch of the two thighs (+ when the feet are
         behind the hip): the axle itself spins freely on its bearings.
         """
+        w = self.walker
+        (roll, pitch, yaw), yax = self._angles()
+        _, ang = self.sim.get_base_velocity(w.uid)
+        rates = [float(np.dot(self.sim.get_link_state(w.uid, w.thigh[s], computeLinkVelocity=1)[7], yax))
+                 for s in SIDE_NAMES]
+        return np.array([roll, pitch, yaw]), np.array([ang[0], (rates[0] + rates[1]) / 2, ang[2]])
+
+    def _angles(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """((roll, pitch, yaw) [rad], the hip axle's direction in the world) as in
+        :meth:`body_angles`, without the rates (what the fall check needs)."""
         c = self.sim.client
         w = self.walker
-        _, orn = self.sim.get_base_pose(w.uid)
-        _, ang = self.sim.get_base_velocity(w.uid)
-        r = np.array(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        yax = r[:, 1]
+        m = c.getMatrixFromQuaternion(self.sim.get_base_pose(w.uid)[1])  # row-major 3 x 3
+        yax = (m[1], m[4], m[7])
         roll = math.asin(max(-1.0, min(1.0, yax[2])))
         yaw = math.atan2(-yax[0], yax[1])
-        pitches, rates = [], []
+        pitches = []
         for s in SIDE_NAMES:
-            st = self.sim.get_link_state(w.uid, w.thigh[s], computeLinkVelocity=1)
-            rt = np.array(c.getMatrixFromQuaternion(st[5])).reshape(3, 3)
-            d = -rt[:, 2]
-            pitches.append(math.atan2(-d[0], -d[2]))
-            rates.append(float(np.dot(st[7], yax)))
-        return (np.array([roll, float(np.mean(pitches)), yaw]),
-                np.array([ang[0], float(np.mean(rates)), ang[2]]))
+            mt = c.getMatrixFromQuaternion(self.sim.get_link_state(w.uid, w.thigh[s])[5])
+            pitches.append(math.atan2(mt[2], mt[8]))  # of the thigh's -z axis
+        return (roll, (pitches[0] + pitches[1]) / 2, yaw), yax
 
     def joint_states(self) -> tuple[np.ndarray, np.ndarray]:
         """Angles [rad] and rates [rad/s] of (left hip, right hip, left knee, right knee)."""
@@ -231,7 +237,7 @@ class TreadmillWalk:
             return "left the belt at the side"
         if pos[2] < self.hip_min * self.params.leg_length:
             return "hip too low"
-        (roll, pitch, _), _ = self.body_angles()
+        (roll, pitch, _), _ = self._angles()
         if abs(roll) > self.max_roll:
             return "body rolled too far"
         if abs(pitch) > self.max_pitch:
@@ -259,7 +265,7 @@ class TreadmillWalk:
             self.time += self.dt
             n += 1
             tm.update()
-            if observer is not None and observe_every > 0 and int(round(self.time / self.dt)) % observe_every == 0:
+            if observer is not None and observe_every > 0 and round(self.time / self.dt) % observe_every == 0:
                 observer()
             touch, pins, other = self._contacts()
             pins_touched |= pins
@@ -284,12 +290,21 @@ class TreadmillWalk:
                 if x_sw > x_st:
                     return self._strike(sw, t0, pins_touched, scuffs)
                 scuffs += 1
-            if n % 10 == 0:
+            if n % self.check_every == 0:
+                if self.belt_mode == "match":
+                    self._control_belt()
                 reason = self._check_fall()
                 if reason is not None:
                     return self._fall(reason, t0, pins_touched, scuffs)
             if self.time - t0 > self.max_step_time:
                 return self._fall(f"no heel strike within {self.max_step_time:g} s", t0, pins_touched, scuffs)
+
+    def _control_belt(self) -> None:
+        """One update of the belt-speed law from the hip's position and velocity."""
+        uid = self.walker.uid
+        x = self.sim.get_base_pose(uid)[0][0]
+        vx = self.sim.get_base_velocity(uid)[0][0]
+        self.treadmill.control(x, vx)
 
     def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:
         x = self.foot_x(side)
@@ -302,11 +317,6 @@ class TreadmillWalk:
         self.stance = side
         self._release_knee[old] = True
         self.steps += 1
-        self._speeds.append(speed)
-        if self.belt_mode == "match":
-            pos, _ = self.sim.get_base_pose(self.walker.uid)
-            mean = float(np.mean(self._speeds[-4:]))
-            self.treadmill.match(mean, pos[0], step_time=dt)
         return BulletStepResult("heel_strike", side, dt, length, speed, tuple(sorted(pins)), None,
                           self.time, scuffs)
 
