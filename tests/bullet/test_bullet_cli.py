@@ -1,51 +1,117 @@
-"""The simulate CLI pieces, through a small parser with the shared flags."""
+"""``toe-walker simulate --model bullet``, through the project's own parser."""
 
-import argparse
-import io
 import json
 
 import pytest
+from PIL import Image
 
-from toe_env.bullet.cli import add_bullet_arguments, run_simulate
+from toe_env.cli import main
 
 pytestmark = pytest.mark.bullet
 
 
-def parser():
-    p = argparse.ArgumentParser()
-    # the shared flags, as the project's own CLI defines them
-    p.add_argument("--slope-deg", type=float, default=5.5)
-    p.add_argument("--steps", type=int, default=20)
-    p.add_argument("--toe-height", default=None)
-    p.add_argument("--arch-height", default=None)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", action="store_true")
-    return add_bullet_arguments(p)
+def simulate(capsys, *flags):
+    """(exit code, stdout, stderr) of ``toe-walker simulate --model bullet FLAGS``."""
+    try:
+        rc = main(["simulate", "--model", "bullet", *flags])
+    except SystemExit as exc:  # refused by the parser
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
 
 
-def test_simulate_prints_strikes_and_writes_gif(tmp_path):
+def test_text_walk_prints_strikes(capsys):
+    rc, out, _ = simulate(capsys, "--steps", "3")
+    assert rc == 0
+    assert out.count("stance=") == 3 and "walked 3 steps" in out
+
+
+def test_json_is_one_document(capsys):
+    rc, out, _ = simulate(capsys, "--steps", "3", "--json")
+    assert rc == 0
+    doc = json.loads(out)  # the whole output, not JSON Lines
+    assert doc["steps"] == 3 and doc["end"] == "step_limit"
+    assert [r["step"] for r in doc["records"]] == [1, 2, 3]
+
+
+def test_zero_steps_means_zero(capsys):
+    rc, out, _ = simulate(capsys, "--steps", "0", "--json")
+    assert rc == 0
+    doc = json.loads(out)
+    assert doc["steps"] == 0 and doc["records"] == []
+
+
+@pytest.mark.parametrize("flags,slope_deg", [(("--slope-deg", "0"), 0.0),
+                                             (("--slope-rad", "0.05"), 2.8647889756541165),
+                                             ((), 5.5)])
+def test_slope_flags_are_the_simulated_slope(capsys, flags, slope_deg):
+    rc, out, _ = simulate(capsys, "--steps", "0", "--json", *flags)
+    assert rc == 0
+    assert json.loads(out)["slope_deg"] == pytest.approx(slope_deg, abs=1e-12)
+
+
+@pytest.mark.parametrize("flags,name", [(("--param", "k=0.3"), "--param"), (("--planar",), "--planar"),
+                                        (("--state", "0", "0", "0", "0", "0", "0"), "--state"),
+                                        (("--plot", "x.png"), "--plot")])
+def test_analytic_flags_are_refused(capsys, flags, name):
+    rc, out, err = simulate(capsys, *flags)
+    assert rc == 2 and out == ""
+    assert name in err and len(err.strip().splitlines()) == 1
+
+
+def test_bullet_flags_are_refused_by_the_analytic_model(capsys):
+    rc = main(["simulate", "--video", "walk.gif"])
+    _, err = capsys.readouterr()
+    assert rc == 2 and "--video" in err
+
+
+@pytest.mark.parametrize("flags,name", [(("--video-fps", "0"), "--video-fps"),
+                                        (("--video-fps", "-1"), "--video-fps"),
+                                        (("--video-size", "0", "0"), "--video-size"),
+                                        (("--video", "walk.avi"), "--video"),
+                                        (("--belt-speed", "fast"), "--belt-speed"),
+                                        (("--launches", "0"), "--launches")])
+def test_bad_bullet_flags_refused_by_the_parser_in_one_line(capsys, flags, name):
+    rc, out, err = simulate(capsys, *flags)
+    assert rc == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0]
+
+
+def test_bad_pin_height(capsys):
+    rc, _, err = simulate(capsys, "--toe-height", "0.5")
+    assert rc == 2 and "toe-height" in err and "travel" in err
+
+
+def test_gif_has_the_frame_delay_of_its_fps(capsys, tmp_path):
     video = tmp_path / "walk.gif"
-    args = parser().parse_args(["--steps", "3", "--video", str(video), "--video-fps", "10",
-                                "--video-size", "80", "60"])
-    out = io.StringIO()
-    assert run_simulate(args, out) == 0
-    text = out.getvalue()
-    assert text.count("stance=") == 3
-    assert "walked 3 steps" in text
-    assert video.stat().st_size > 1000
+    rc, out, _ = simulate(capsys, "--steps", "1", "--video", str(video), "--video-fps", "10",
+                          "--video-size", "48", "32")
+    assert rc == 0
+    with Image.open(video) as im:
+        assert im.n_frames > 3
+        assert im.size == (96, 32)  # side and front views side by side
+        delays = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            delays.append(im.info["duration"])
+    assert set(delays) == {100}  # ms: 10 frames per simulated second, played in real time
 
 
-def test_simulate_json_and_retracted_pins():
-    args = parser().parse_args(["--steps", "5", "--json", "--toe-height", "none",
-                                "--arch-height", "none"])
-    out = io.StringIO()
-    assert run_simulate(args, out) == 0
-    recs = [json.loads(line) for line in out.getvalue().splitlines()]
-    assert recs[-1]["event"] == "fall" and recs[-1]["fall_reason"]
+def test_launches_json(capsys):
+    rc, out, _ = simulate(capsys, "--launches", "2", "--steps", "2", "--json")
+    assert rc == 0
+    doc = json.loads(out)
+    for name in ("pins", "retracted"):
+        walks = doc[name]["walks"]
+        assert len(walks) == 2
+        assert all(set(w) == {"steps", "end"} and 0 <= w["steps"] <= 2 for w in walks)
+        assert all(w["end"] == "step_limit" for w in walks if w["steps"] == 2)
+        assert doc[name]["median_steps"] == sorted(w["steps"] for w in walks)[0] / 2 + sorted(
+            w["steps"] for w in walks)[1] / 2
+    assert doc["settings"]["seed"] == 0 and doc["settings"]["launches"] == 2
 
 
-def test_bad_heights_and_belt_speed(capsys):
-    assert run_simulate(parser().parse_args(["--toe-height", "0.5"])) == 2
-    assert "travel" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        parser().parse_args(["--belt-speed", "fast"])
+def test_launches_and_video_do_not_go_together(capsys, tmp_path):
+    rc, _, err = simulate(capsys, "--launches", "2", "--video", str(tmp_path / "w.gif"))
+    assert rc == 2 and "--launches" in err

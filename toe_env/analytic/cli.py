@@ -133,6 +133,15 @@ def cmd_simulate(args) -> int:
     if args.model == "bullet":
         from toe_env.bullet.cli import run_simulate
         return run_simulate(args)
+    try:
+        from toe_env.bullet.cli import bullet_flags_given
+    except ImportError:
+        given = []
+    else:
+        given = bullet_flags_given(args)
+    if given:
+        print(f"error: {', '.join(given)} applies to --model bullet only", file=sys.stderr)
+        return 2
     if args.steps < 1:
         print("error: --steps must be at least 1", file=sys.stderr)
         return 2

@@ -16,12 +16,13 @@ No Gymnasium here.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from toe_env.bullet.params import ParameterError, BulletWalkerParams
+from toe_env.bullet.params import BulletWalkerParams, ParameterError
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.urdf_gen import SIDES, foot_geometry, walker_urdf
 
@@ -67,6 +68,54 @@ class LaunchState:
                 raise ParameterError(
                     f"LaunchState.{f.name} = {v!r} is outside its valid range [{lo}, {hi}]"
                     f" {f.metadata['unit']}")
+
+
+@dataclass(frozen=True)
+class LaunchNoise:
+    """How far a hand launch misses the intended :class:`LaunchState`: independent
+    Gaussian errors with these standard deviations, clipped to the state's valid ranges.
+
+    The defaults are those of a careful hand launch: the legs are set to within about
+    0.6 deg (0.01 rad) and the knee to about 1 deg, and the push that starts the walker
+    falling forward and rocking sideways is right to within 0.1 rad/s (a few per cent of
+    the tuned pitch rate); the swing leg and knee, swung by the release, to within
+    0.2 rad/s.
+    """
+
+    angle: float = _lp(0.01, "rad", 0.0, 0.2, "stance and swing leg pitch, roll")
+    knee: float = _lp(0.02, "rad", 0.0, 0.3, "swing knee flexion")
+    rate: float = _lp(0.1, "rad/s", 0.0, 2.0, "pitch and roll rates")
+    swing_rate: float = _lp(0.2, "rad/s", 0.0, 4.0, "swing thigh and swing knee rates")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            lo, hi = f.metadata["range"]
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+                raise ParameterError(
+                    f"LaunchNoise.{f.name} = {v!r} is outside its valid range [{lo}, {hi}]"
+                    f" {f.metadata['unit']}")
+
+    def sample(self, base: LaunchState, rng: np.random.Generator) -> LaunchState:
+        """One noisy launch around ``base``, drawn from ``rng`` (always 8 normal draws)."""
+        sd = {"stance_angle": self.angle, "swing_angle": self.angle, "roll": self.angle,
+              "swing_knee": self.knee, "pitch_rate": self.rate, "roll_rate": self.rate,
+              "swing_rate": self.swing_rate, "swing_knee_rate": self.swing_rate}
+        draws = rng.standard_normal(len(sd))
+        ranges = {f.name: f.metadata["range"] for f in fields(LaunchState) if f.name != "stance"}
+        changes = {}
+        for (name, s), z in zip(sd.items(), draws):
+            lo, hi = ranges[name]
+            changes[name] = float(min(max(getattr(base, name) + s * z, lo), hi))
+        return dataclasses.replace(base, **changes)
+
+    def launches(self, base: LaunchState, n: int, seed: int) -> list[LaunchState]:
+        """``n`` noisy launches around ``base``; the same ``seed`` gives the same list, and
+        the first k of a longer list are the list of k."""
+        if n < 0:
+            raise ValueError(f"the number of launches must be >= 0, got {n}")
+        rng = np.random.default_rng(seed)
+        return [self.sample(base, rng) for _ in range(n)]
 
 
 def _rx(a: float) -> np.ndarray:

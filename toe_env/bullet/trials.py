@@ -1,0 +1,56 @@
+"""Walks from many launches: the measure of how robust a passive walk is.
+
+:func:`walk_trials` walks one :class:`~toe_env.bullet.walk.TreadmillWalk` from each of a
+list of launch states with fixed pin heights (the same on both feet, every step, as set by
+hand in the seed paper) and reports, per launch, the heel strikes made and how the walk
+ended: the fall code of :attr:`BulletStepResult.fall_reason`, or ``"step_limit"``.
+The world is rebuilt before every launch, so a launch's walk does not depend on the ones
+before it. No Gymnasium here.
+"""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import dataclass
+
+from toe_env.bullet.walk import TreadmillWalk
+from toe_env.bullet.walker import LaunchState
+
+STEP_LIMIT = "step_limit"
+
+
+@dataclass(frozen=True)
+class WalkOutcome:
+    steps: int
+    """Heel strikes before the end."""
+    end: str
+    """Fall code, or ``"step_limit"``."""
+    time: float
+    """Simulated time of the walk [s]."""
+
+    def as_dict(self) -> dict:
+        return {"steps": self.steps, "end": self.end}
+
+
+def walk_once(walk: TreadmillWalk, launch: LaunchState, pins: tuple[float, float] | None,
+              max_steps: int, belt_speed: float) -> WalkOutcome:
+    """Walk from ``launch`` until a fall or ``max_steps`` heel strikes; ``pins`` (toe,
+    arch) heights [m] on both feet, ``None`` for retracted."""
+    walk.rebuild()
+    walk.reset(launch, belt_speed=belt_speed, stance_pins=pins, swing_pins=pins)
+    results = walk.walk(max_steps)
+    steps = sum(r.event == "heel_strike" for r in results)
+    end = results[-1].fall_reason if results and results[-1].event == "fall" else STEP_LIMIT
+    return WalkOutcome(steps, str(end), walk.time)
+
+
+def walk_trials(walk: TreadmillWalk, launches: list[LaunchState], pins: tuple[float, float] | None,
+                max_steps: int, belt_speed: float) -> list[WalkOutcome]:
+    """:func:`walk_once` from each launch in turn."""
+    return [walk_once(walk, ls, pins, max_steps, belt_speed) for ls in launches]
+
+
+def summary(outcomes: list[WalkOutcome]) -> dict:
+    """``{"walks": [{"steps", "end"}, ...], "median_steps": M}`` (M = 0 for no walks)."""
+    return {"walks": [o.as_dict() for o in outcomes],
+            "median_steps": statistics.median([o.steps for o in outcomes]) if outcomes else 0}
