@@ -27,5 +27,9 @@ TUNED_PINS: tuple[float, float] = (0.004963901091705247, 0.0)
 touches once the foot has pitched forward about 0.21 rad; the arch pin is fully down
 (the foot stands flat across its outer edge)."""
 
+TUNED_ANGLES: tuple[float, float] = (0.21, 0.157)
+"""Foot angles [rad] (pitch for the toe pin, outward roll for the arch pin) at which the
+pins of :data:`TUNED_PINS` touch the belt: the coordinates the tuning searches in."""
+
 TUNED_BELT_SPEED: float = 0.2
 """Initial belt speed [m/s]; with belt matching on, it then follows the walker."""

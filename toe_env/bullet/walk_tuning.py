@@ -1,14 +1,23 @@
-"""Systematic search for a walker geometry, launch state and pin heights that walk.
+"""Search for a walker geometry, launch state and fixed pin heights that walk robustly.
 
-Random search over a box of parameters, then a local search (coordinate perturbations
-with shrinking steps) around the best. Each trial walks on a stationary belt (a constant
-speed belt is an inertial frame, so the gait is the same; see the tests) that is long
-enough not to be left, and scores the number of heel strikes before a fall, up to
-``--steps``. Results go to a JSON-lines file, one trial a line, best last.
+The objective is robustness, not one launch: a candidate walks from ``--launches`` noisy
+hand launches around its launch state (:class:`~toe_env.bullet.walker.LaunchNoise`, the
+stated hand-launch errors) on the real 1.6 m treadmill under the belt-speed law, with
+the same pin heights on both feet every step, and scores the median number of heel
+strikes (capped at ``--steps``) plus a tenth of the mean as a tie-breaker. The optimiser
+is CMA-ES (the ``cma`` package) over the box :data:`SPACE`, scaled to [0, 1] per
+coordinate; each generation draws new launches from a seed derived from ``--seed``, so
+a run is reproducible and no candidate is tuned to a fixed handful of launches.
 
-Run (2 workers, about 10 minutes)::
+Candidates outside the paper's size (200 mm wide, within 170-230 mm) or with invalid
+parameters score -1. Results go to a JSON-lines file, one generation a line (its best
+candidate and the distribution's mean), then a final line with the best candidate seen
+and the final mean. A generation's best is a lucky draw of launches as much as a good
+candidate: re-walk the final mean and the best with more launches before choosing.
 
-    python -m toe_env.bullet.walk_tuning --trials 400 --local 300 --out tune.jsonl
+Run (one extra worker process; about 40 minutes on one free core)::
+
+    python -m toe_env.bullet.walk_tuning --seed 0 --budget 2400 --out tune.jsonl
 
 This is a tool for the developer, not used by the env.
 """
@@ -19,15 +28,23 @@ import argparse
 import json
 import math
 import multiprocessing as mp
+import statistics
 import sys
+import time
 
 import numpy as np
 
-from toe_env.bullet.params import ParameterError, SimParams, TreadmillParams, BulletWalkerParams
+from toe_env.bullet.params import (
+    BulletWalkerParams,
+    ParameterError,
+    SimParams,
+    TreadmillParams,
+)
+from toe_env.bullet.trials import walk_trials
 from toe_env.bullet.walk import TreadmillWalk
-from toe_env.bullet.walker import LaunchState
+from toe_env.bullet.walker import LaunchNoise, LaunchState
 
-# name -> (group, low, high)
+# name -> (group, low, high); "walker" fields are those where the paper is silent.
 SPACE: dict[str, tuple[str, float, float]] = {
     "hip_half_width": ("walker", 0.035, 0.08),
     "sole_radius": ("walker", 0.06, 0.3),
@@ -40,7 +57,7 @@ SPACE: dict[str, tuple[str, float, float]] = {
     "thigh_mass": ("walker", 0.03, 0.2),
     "shank_mass": ("walker", 0.02, 0.15),
     "stance_angle": ("launch", -0.3, -0.03),
-    "swing_angle": ("launch", 0.03, 0.3),
+    "swing_angle": ("launch", 0.0, 0.3),
     "swing_knee": ("launch", 0.0, 0.7),
     "roll": ("launch", -0.12, 0.12),
     "pitch_rate": ("launch", 0.2, 2.5),
@@ -49,7 +66,11 @@ SPACE: dict[str, tuple[str, float, float]] = {
     "swing_knee_rate": ("launch", -1.0, 4.0),
     "toe_angle": ("pins", 0.02, 0.3),
     "arch_angle": ("pins", 0.02, 0.3),
+    "belt_speed": ("belt", 0.0, 0.5),
 }
+NAMES = list(SPACE)
+WIDTH_RANGE = (0.17, 0.23)
+"""Overall width [m] a candidate must keep: the paper's 200 mm, give or take 30 mm."""
 
 
 def pin_height(radius: float, offset: float, angle: float) -> float:
@@ -66,109 +87,121 @@ def pins_for(wp: BulletWalkerParams, toe_angle: float, arch_angle: float) -> tup
             min(pin_height(wp.sole_radius, wp.arch_y, arch_angle), wp.arch_travel))
 
 
-def split(x: dict[str, float]) -> tuple[dict, dict, tuple[float, float]]:
-    walker = {k: v for k, v in x.items() if k in SPACE and SPACE[k][0] == "walker"}
-    launch = {k: v for k, v in x.items() if k in SPACE and SPACE[k][0] == "launch"}
-    return walker, launch, (x.get("toe_angle", 1.0), x.get("arch_angle", 1.0))
+def split(x: dict[str, float], base: dict | None = None):
+    """A point of :data:`SPACE` -> (walker params, launch state, pin heights, belt speed);
+    raises :class:`ParameterError` for an invalid or out-of-size candidate."""
+    walker = {**(base or {}), **{k: v for k, v in x.items() if SPACE[k][0] == "walker"}}
+    launch = {k: v for k, v in x.items() if SPACE[k][0] == "launch"}
+    wp = BulletWalkerParams(**walker)
+    if not WIDTH_RANGE[0] <= wp.width <= WIDTH_RANGE[1]:
+        raise ParameterError(f"width {wp.width:.3f} m is outside {WIDTH_RANGE} m")
+    return wp, LaunchState(**launch), pins_for(wp, x["toe_angle"], x["arch_angle"]), x["belt_speed"]
 
 
-def evaluate(x: dict[str, float], steps: int = 20, slope_deg: float = 5.5,
-             retracted: bool = False, base: dict | None = None) -> dict:
-    """Walk once; return the trial record (x, steps made, time, fall reason)."""
-    walker, launch, angles = split(x)
-    walker = {**(base or {}), **walker}
+def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_deg: float = 5.5,
+             retracted: bool = False, noise: LaunchNoise | None = None) -> dict:
+    """Walk ``launches`` noisy launches of candidate ``x``; the trial record."""
     try:
-        wp = BulletWalkerParams(**walker)
-        ls = LaunchState(**launch)
-        pins = pins_for(wp, *angles)
+        wp, ls, pins, belt = split(x)
     except ParameterError as exc:
-        return {"x": x, "steps": -1, "time": 0.0, "reason": str(exc)}
-    tp = TreadmillParams(length=20.0, wrap_distance=5.0)
-    walk = TreadmillWalk(wp, tp, SimParams(slope_deg=slope_deg))
+        return {"x": x, "score": -1.0, "steps": [], "reason": str(exc)}
+    walk = TreadmillWalk(wp, TreadmillParams(), SimParams(slope_deg=slope_deg), belt_mode="match")
     try:
-        p = None if retracted else pins
-        walk.reset(ls, belt_speed=0.0, stance_pins=p, swing_pins=p)
-        if not retracted:
-            walk.command_swing_pins(*pins)
-        n = 0
-        reason = None
-        for _ in range(steps):
-            r = walk.step()
-            if r.event == "fall":
-                reason = r.fall_reason
-                break
-            n += 1
-            walk.command_swing_pins(*(pins if not retracted else (wp.toe_travel, wp.arch_travel)))
-        return {"x": x, "steps": n, "time": round(walk.time, 4), "reason": reason,
-                "pins": [round(pins[0], 5), round(pins[1], 5)]}
+        out = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed),
+                          None if retracted else pins, steps, belt)
     finally:
         walk.close()
+    n = [o.steps for o in out]
+    return {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n), "steps": n,
+            "ends": [o.end for o in out], "pins": [round(p, 6) for p in pins]}
 
 
-def score(rec: dict) -> float:
-    """Steps with the pins (capped), plus what the pins add over retracted pins."""
-    s = min(rec["steps"], 30) + min(rec["time"], 10.0) * 0.01
-    if "retracted" in rec:
-        s += 0.5 * max(0, min(rec["steps"], 30) - rec["retracted"])
-    return s
+def to_unit(x: dict[str, float]) -> np.ndarray:
+    return np.array([(x[k] - SPACE[k][1]) / (SPACE[k][2] - SPACE[k][1]) for k in NAMES])
 
 
-def _sample(rng: np.random.Generator) -> dict[str, float]:
-    return {k: float(rng.uniform(lo, hi)) for k, (_, lo, hi) in SPACE.items()}
+def from_unit(u) -> dict[str, float]:
+    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    return {k: float(SPACE[k][1] + ui * (SPACE[k][2] - SPACE[k][1])) for k, ui in zip(NAMES, u)}
 
 
+def current() -> dict[str, float]:
+    """The point of :data:`SPACE` of today's defaults and :mod:`toe_env.bullet.tuned`."""
+    from toe_env.bullet.tuned import TUNED_ANGLES, TUNED_BELT_SPEED, TUNED_LAUNCH
 
-def _perturb(x: dict[str, float], rng: np.random.Generator, scale: float) -> dict[str, float]:
-    y = dict(x)
-    keys = rng.choice(list(SPACE), size=int(rng.integers(1, 4)), replace=False)
-    for k in keys:
-        _, lo, hi = SPACE[k]
-        y[k] = float(np.clip(y[k] + rng.normal(0, scale * (hi - lo)), lo, hi))
-    return y
+    wp = BulletWalkerParams()
+    x = {k: float(getattr(wp, k)) for k in NAMES if SPACE[k][0] == "walker"}
+    x.update({k: float(getattr(TUNED_LAUNCH, k)) for k in NAMES if SPACE[k][0] == "launch"})
+    x.update(toe_angle=TUNED_ANGLES[0], arch_angle=TUNED_ANGLES[1], belt_speed=TUNED_BELT_SPEED)
+    return {k: float(min(max(v, SPACE[k][1]), SPACE[k][2])) for k, v in x.items()}
 
 
 def _eval_star(args):
-    rec = evaluate(*args)
-    if rec["steps"] >= 10:
-        rec["retracted"] = evaluate(*args, retracted=True)["steps"]
-    return rec
+    return evaluate(*args)
 
 
 def main(argv: list[str] | None = None) -> int:
+    import cma
+
     ap = argparse.ArgumentParser(prog="python -m toe_env.bullet.walk_tuning", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--trials", type=int, default=200, help="random trials")
-    ap.add_argument("--local", type=int, default=200, help="local-search trials")
-    ap.add_argument("--steps", type=int, default=20, help="heel strikes to aim for")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--launches", type=int, default=4, help="noisy launches per candidate")
+    ap.add_argument("--steps", type=int, default=60, help="heel strikes a walk is capped at")
+    ap.add_argument("--popsize", type=int, default=8, help="CMA-ES population size")
+    ap.add_argument("--sigma", type=float, default=0.1, help="CMA-ES initial step (unit box)")
+    ap.add_argument("--budget", type=float, default=2400.0, help="wall-time budget [s]")
+    ap.add_argument("--workers", type=int, default=1, choices=(0, 1),
+                    help="extra worker processes (0 or 1)")
     ap.add_argument("--slope", type=float, default=5.5, help="slope [deg]")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--start", type=str, default=None, help="JSON file of a start point x")
+    ap.add_argument("--start", type=str, default=None,
+                    help="JSON file of a start point x (default: today's tuned walk)")
     ap.add_argument("--out", type=str, default="tune.jsonl")
     args = ap.parse_args(argv)
-    rng = np.random.default_rng(args.seed)
+    for flag in ("launches", "steps", "popsize"):
+        if getattr(args, flag) < 1:
+            ap.error(f"--{flag} must be >= 1")
+    x0 = current()
+    if args.start:
+        with open(args.start) as f:
+            x0 = {**x0, **json.load(f)}
+    es = cma.CMAEvolutionStrategy(to_unit(x0), args.sigma,
+                                  {"popsize": args.popsize, "bounds": [0, 1], "seed": args.seed + 1,
+                                   "verbose": -9})
+    seeds = np.random.SeedSequence(args.seed)
     best = None
-    with mp.get_context("spawn").Pool(args.workers) as pool, open(args.out, "a") as fh:
-        def run(batch):
-            nonlocal best
-            for rec in pool.map(_eval_star, [(x, args.steps, args.slope) for x in batch]):
-                fh.write(json.dumps(rec) + "\n")
-                if best is None or score(rec) > score(best):
-                    best = rec
-                    sys.stdout.write(f"best {rec['steps']} steps (retracted {rec.get('retracted')}),"
-                                     f" {rec['time']} s: {rec['reason']}\n")
-                    sys.stdout.flush()
-            fh.flush()
-
-        if args.start:
-            with open(args.start) as f:
-                run([json.load(f)])
-        for i in range(0, args.trials, 20):
-            run([_sample(rng) for _ in range(min(20, args.trials - i))])
-        scale = 0.15
-        for i in range(0, args.local, 10):
-            run([_perturb(best["x"], rng, scale) for _ in range(10)])
-            scale = max(0.01, scale * 0.97)
+    t_end = time.monotonic() + args.budget
+    pool = mp.get_context("spawn").Pool(args.workers) if args.workers else None
+    try:
+        with open(args.out, "a") as fh:
+            gen = 0
+            while time.monotonic() < t_end and not es.stop():
+                gen += 1
+                seed = int(seeds.spawn(1)[0].generate_state(1)[0])
+                us = es.ask()
+                jobs = [(from_unit(u), args.launches, args.steps, seed, args.slope) for u in us]
+                if pool is not None:  # half in the worker, half here
+                    half = len(jobs) // 2
+                    pending = pool.map_async(_eval_star, jobs[:half])
+                    recs = [evaluate(*j) for j in jobs[half:]]
+                    recs = pending.get() + recs
+                else:
+                    recs = [evaluate(*j) for j in jobs]
+                es.tell(us, [-r["score"] for r in recs])
+                top = max(recs, key=lambda r: r["score"])
+                fh.write(json.dumps({"generation": gen, "seed": seed, **top,
+                                     "mean": from_unit(es.mean)}) + "\n")
+                fh.flush()
+                if best is None or top["score"] > best["score"]:
+                    best = top
+                sys.stdout.write(f"gen {gen}: best {top['score']:.1f} {top['steps']}"
+                                 f" (overall {best['score']:.1f})\n")
+                sys.stdout.flush()
+            fh.write(json.dumps({"best": best, "mean": from_unit(es.mean)}) + "\n")
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
     sys.stdout.write(json.dumps(best) + "\n")
     return 0
 
