@@ -1,25 +1,24 @@
-"""Simulated seconds per wall second of the PyBullet walker at three levels, in one run.
+"""Speed of the PyBullet walker at today's settings against the finer ones, side by side.
 
-- ``bare physics``: ``stepSimulation`` and the belt's wrap check only, from the tuned
-  launch state (no contact reading; the walker soon stops walking, so this is a rough
-  floor of the physics cost);
-- ``walking layer``: ``TreadmillWalk.step`` -- the simulator layer's step-to-step map
-  (physics plus the contacts read every physics step for heel strikes, knee latches, pin
-  holds and fall checks);
-- ``env``: ``TreadmillWalker-v0`` steps with the tuned pins as the action (the walking
-  layer plus the env's action mapping, observation, reward and info).
+Both settings walk the same noisy hand launches around the tuned launch
+(:class:`~toe_env.bullet.walker.LaunchNoise`, ``--seed``) with the tuned pins on the 1.6 m
+treadmill under the belt-speed law, through the walking layer
+(``TreadmillWalk.step``: physics, contacts, events, belt law, fall checks):
 
-The walking layer and the env run the same walk (tuned launch and pins, belt matched to
-the walker), so their ratio is the env's overhead; because run-to-run timing here varies
-more than that overhead, the env's runs also time the walking layer's ``step`` inside
-them, and the share of the env's step time spent outside it is printed as the overhead
-proper. The walking layer against the bare physics is the cost of detecting the walking
-events. The three alternate for
-``--rounds`` rounds and the figures are medians over the rounds (this machine's timing
-varies by tens of per cent from second to second). Resets are not timed. Nothing here is
-asserted by the tests.
+- ``default``: :class:`~toe_env.bullet.params.SimParams` () -- 2 ms, 50 solver iterations;
+- ``precise``: :data:`~toe_env.bullet.params.PRECISE_SIM` -- 1 ms, 150 iterations, the
+  settings before the speed-up.
 
-    python benchmarks/bench_bullet.py [--seconds 10] [--rounds 5]
+Speed is simulated seconds per CPU second of this process (``time.process_time``: one
+core, and far less disturbed than wall time when other jobs share the machine); wall
+time is printed beside it. The two settings alternate launch by launch so that a slow
+spell of the machine hits both. Beside the speed, the gait's statistics under each
+setting -- steps per walk, and the step time, step length and speed of every step after
+the first two -- with their spread, so one can see that the faster settings keep the
+gait within its launch-to-launch noise. Resets are not timed. Nothing here is asserted
+by the tests.
+
+    python benchmarks/bench_bullet.py [--launches 10] [--steps 60] [--seed 0]
 """
 
 from __future__ import annotations
@@ -29,102 +28,71 @@ import time
 
 import numpy as np
 
+from toe_env.bullet.params import PRECISE_SIM, SimParams
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.walk import TreadmillWalk
-from toe_env.envs.treadmill_walker import TreadmillWalkerEnv
+from toe_env.bullet.walker import LaunchNoise
+
+SETTINGS = {"default": SimParams(), "precise": PRECISE_SIM}
 
 
-def bare(sim_seconds: float) -> float:
-    w = TreadmillWalk(belt_mode="match")
-    try:
-        w.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS,
-                swing_pins=TUNED_PINS)
-        n = int(sim_seconds / w.dt)
-        step, update = w.sim.step_simulation, w.treadmill.update
-        t0 = time.perf_counter()
-        for _ in range(n):
-            step()
-            update()
-        return n * w.dt / (time.perf_counter() - t0)
-    finally:
-        w.close()
+def walk_timed(walk: TreadmillWalk, launch, max_steps: int) -> tuple[list, float, float]:
+    """(step results, CPU seconds, wall seconds) of one walk from ``launch``."""
+    walk.rebuild()
+    walk.reset(launch, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS, swing_pins=TUNED_PINS)
+    c0, w0 = time.process_time(), time.perf_counter()
+    out = walk.walk(max_steps)
+    return out, time.process_time() - c0, time.perf_counter() - w0
 
 
-def walking_layer(sim_seconds: float) -> float:
-    w = TreadmillWalk(belt_mode="match")
-    try:
-        simulated, wall = 0.0, 0.0
-        while simulated < sim_seconds:
-            w.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS,
-                    swing_pins=TUNED_PINS)
-            t0 = time.perf_counter()
-            while True:
-                w.command_swing_pins(*TUNED_PINS)   # as the env does with its action
-                res = w.step()
-                simulated += res.step_time
-                if res.event == "fall" or simulated >= sim_seconds:
-                    break
-            wall += time.perf_counter() - t0
-        return simulated / wall
-    finally:
-        w.close()
-
-
-def env(sim_seconds: float, split: list | None = None) -> float:
-    """Env rate; with ``split`` (a list), also appends the fraction of the env's step time
-    spent outside the walking layer's ``step`` -- the env's own overhead, measured inside
-    one run and so free of the machine's run-to-run timing noise."""
-    e = TreadmillWalkerEnv()
-    inner = [0.0]
-    walk_step = e._walk.step
-
-    def timed_step(*a, **k):
-        t = time.perf_counter()
-        try:
-            return walk_step(*a, **k)
-        finally:
-            inner[0] += time.perf_counter() - t
-
-    e._walk.step = timed_step
-    try:
-        action = (2.0 * np.asarray(TUNED_PINS) / e._travel - 1.0).astype(np.float32)
-        simulated, wall = 0.0, 0.0
-        while simulated < sim_seconds:
-            e.reset(seed=0)
-            t0 = time.perf_counter()
-            while True:
-                _, _, term, _, info = e.step(action)
-                simulated += info["step_time"]
-                if term or simulated >= sim_seconds:
-                    break
-            wall += time.perf_counter() - t0
-        if split is not None:
-            split.append((wall - inner[0]) / inner[0])
-        return simulated / wall
-    finally:
-        e.close()
+def _stat(values: list[float], scale: float = 1.0, fmt: str = "{:.3f}") -> str:
+    if not values:
+        return "-"
+    a = np.asarray(values) * scale
+    return f"{fmt.format(a.mean())} ± {fmt.format(a.std())}"
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
-    ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (medians)")
+    ap.add_argument("--launches", type=int, default=10, help="noisy launches per setting")
+    ap.add_argument("--steps", type=int, default=60, help="steps a walk is capped at")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the launches")
     args = ap.parse_args()
-    split: list[float] = []
-    rows = np.array([(bare(args.seconds), walking_layer(args.seconds), env(args.seconds, split))
-                     for _ in range(args.rounds)])
-    b, w, e = np.median(rows, axis=0)
-    overhead = np.median(rows[:, 1] / rows[:, 2] - 1.0)
-    print(f"medians over {args.rounds} rounds, simulated s per wall s:")
-    print(f"  bare physics  : {b:7.2f}")
-    print(f"  walking layer : {w:7.2f}  (event detection costs {100 * (b / w - 1):.0f} % over bare)")
-    print(f"  env           : {e:7.2f}")
-    print(f"env against the walking layer, run against run: {100 * overhead:.1f} % "
-          f"(range {100 * (rows[:, 1] / rows[:, 2] - 1).min():.1f} to "
-          f"{100 * (rows[:, 1] / rows[:, 2] - 1).max():.1f} %)")
-    print(f"env overhead inside the env's own runs (time outside the walking layer's step): "
-          f"{100 * np.median(split):.2f} % (range {100 * min(split):.2f} to "
-          f"{100 * max(split):.2f} %; target <= 10 %)")
+    launches = LaunchNoise().launches(TUNED_LAUNCH, args.launches, args.seed)
+    walks = {name: TreadmillWalk(sim=sp, belt_mode="match") for name, sp in SETTINGS.items()}
+    acc = {name: {"sim": 0.0, "cpu": 0.0, "wall": 0.0, "steps": [], "ends": [], "time": [],
+                  "length": [], "speed": []} for name in SETTINGS}
+    try:
+        for launch in launches:
+            for name, walk in walks.items():
+                out, cpu, wall = walk_timed(walk, launch, args.steps)
+                a = acc[name]
+                a["sim"] += walk.time
+                a["cpu"] += cpu
+                a["wall"] += wall
+                strikes = [r for r in out if r.event == "heel_strike"]
+                a["steps"].append(len(strikes))
+                a["ends"].append(out[-1].fall_reason if out[-1].event == "fall" else "step_limit")
+                for r in strikes[2:]:
+                    a["time"].append(r.step_time)
+                    a["length"].append(r.step_length)
+                    a["speed"].append(r.speed)
+    finally:
+        for walk in walks.values():
+            walk.close()
+    print(f"{args.launches} noisy launches (seed {args.seed}), tuned pins, belt law, at most"
+          f" {args.steps} steps")
+    print(f"{'':9s} {'sim s/CPU s':>11s} {'sim s/wall s':>12s} {'median steps':>12s}"
+          f" {'step time [s]':>15s} {'step length [mm]':>16s} {'speed [m/s]':>13s}")
+    for name, a in acc.items():
+        print(f"{name:9s} {a['sim'] / a['cpu']:11.2f} {a['sim'] / a['wall']:12.2f}"
+              f" {np.median(a['steps']):12.1f} {_stat(a['time']):>15s}"
+              f" {_stat(a['length'], 1000, '{:.1f}'):>16s} {_stat(a['speed']):>13s}")
+    for name, a in acc.items():
+        print(f"{name:9s} steps per walk: {a['steps']}")
+    d, p = acc["default"], acc["precise"]
+    print(f"speed ratio default / precise: {(d['sim'] / d['cpu']) / (p['sim'] / p['cpu']):.2f} x"
+          f" (CPU time), {(d['sim'] / d['wall']) / (p['sim'] / p['wall']):.2f} x (wall time)")
     return 0
 
 

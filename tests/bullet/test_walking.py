@@ -50,6 +50,57 @@ def test_belt_drags_a_resting_box_as_friction_predicts(slope_deg):
         sim.close()
 
 
+def test_belt_law_accelerates_at_most_max_acceleration():
+    sim = BulletSim()
+    try:
+        tm = Treadmill(sim)
+        p = tm.params
+        tm.reset(0.2)
+        tm.start_control(1.0)
+        speeds = [tm.speed]
+        for _ in range(50):  # walker far ahead and running away: beyond the bound
+            tm.control(0.7, 1.0)
+            speeds.append(tm.speed)
+        dv = np.diff(speeds)
+        assert dv == pytest.approx(p.max_acceleration * p.control_period, rel=1e-12)
+        for _ in range(2000):
+            tm.control(0.7, 1.0)
+        assert tm.speed == pytest.approx(p.max_speed)  # and the speed bound
+        # the belt's motor really runs the belt at the commanded speed
+        for _ in range(int(round(0.1 / sim.params.time_step))):
+            sim.step()
+            tm.update()
+        v = sim.get_joint_states(tm.uid, [tm.slide])[0][1]
+        assert -v == pytest.approx(tm.speed, rel=1e-3)
+    finally:
+        sim.close()
+
+
+def test_belt_law_centres_a_swaying_walker_and_takes_its_speed():
+    """A walker moving at 0.35 m/s over the belt, swaying +-0.1 m/s at 3 Hz, launched
+    0.3 m ahead of the centre on a belt at 0.1 m/s: it never leaves the 1.6 m belt, comes
+    back to the centre, and the belt ends at the walker's mean speed."""
+    sim = BulletSim()
+    try:
+        tm = Treadmill(sim)
+        p = tm.params
+        tm.reset(0.1)
+        x, t, v_mean = 0.3, 0.0, 0.35
+        worst = 0.0
+        tm.start_control(v_mean - tm.speed)
+        for _ in range(int(40 / p.control_period)):
+            v_rel = v_mean + 0.1 * np.sin(2 * np.pi * 3.0 * t)
+            x += (v_rel - tm.speed) * p.control_period
+            t += p.control_period
+            tm.control(x, v_rel - tm.speed)
+            worst = max(worst, abs(x))
+        assert worst < p.length / 2
+        assert abs(x) < 0.01
+        assert tm.speed == pytest.approx(v_mean, abs=0.03)
+    finally:
+        sim.close()
+
+
 def _walk(belt_speed, n, pins=TUNED_PINS, mode="fixed", treadmill=None):
     w = TreadmillWalk(treadmill=treadmill, belt_mode=mode)
     try:

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toe_env.bullet.params import TreadmillParams, BulletWalkerParams
+from toe_env.bullet.params import BulletWalkerParams, TreadmillParams
 
 SIDES = (("left", 1.0), ("right", -1.0))
 WALKER_FILE = "walker.urdf"
