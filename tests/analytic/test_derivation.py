@@ -3,15 +3,18 @@
 import random
 
 import numpy as np
+import pytest
 import sympy as sp
 
 from toe_env.analytic import _generated, derive
+from toe_env.analytic.paper_equations import appendix
 
 th, ph, al = derive.Q
 thd, phd, ald = derive.QD
 l, k, g, gam, px, py, pz = derive.PARAMS
 
 
+@pytest.mark.slow
 def test_generated_code_is_what_the_derivation_gives():
     """Regenerate _generated.py in memory and compare it with the checked-in file."""
     fresh = derive.generate_source()
@@ -29,7 +32,7 @@ def test_generated_code_is_what_the_derivation_gives():
 
 
 def test_heel_phase_positions_are_model_md():
-    """With the pivot at the heel, r2 and r3 are exactly MODEL.md's heel-phase positions."""
+    """With the pivot at the heel, r2 and r3 are exactly the paper's heel-phase positions (docs/model.md)."""
     kin = derive.kinematics()
     R = derive.roll(al)
     r2 = R * sp.Matrix([-l * sp.sin(th), -k, l * sp.cos(th)])
@@ -38,19 +41,6 @@ def test_heel_phase_positions_are_model_md():
     sub = {px: 0, py: 0, pz: 0}
     assert sp.simplify(kin["r2"].subs(sub) - r2) == sp.zeros(3, 1)
     assert sp.simplify(kin["r3"].subs(sub) - r3) == sp.zeros(3, 1)
-
-
-def _appendix():
-    """The paper's Appendix, transcribed as printed (y is the slope, g = 9.8 folded in)."""
-    S, C, y = sp.sin, sp.cos, gam
-    thdd = (sp.Rational(2, 10) * k * (5 * k * l * C(th) * thd**2 - 49 * k * C(y) * C(al)
-            + 5 * l**2 * S(2 * th) * ald * thd + 49 * l * S(al) * C(y) * C(th)) * S(th)
-            - sp.Rational(1, 10) * (k**2 + l**2 * C(th)**2) * (5 * l * S(2 * th) * ald**2
-            + 98 * S(y) * C(th) - 98 * S(th) * C(y) * C(al))) / (l * (k**2 + l**2) * C(th))
-    aldd = (k * l * C(th)**2 * ald**2 - k * l * ald**2 + k * l * thd**2
-            - sp.Rational(98, 10) * k * S(y) * S(th) - sp.Rational(98, 10) * k * C(y) * C(al) * C(th)
-            + 2 * l**2 * S(th) * ald * thd + sp.Rational(98, 10) * l * S(al) * C(y)) / ((k**2 + l**2) * C(th))
-    return thdd, aldd
 
 
 def _terms(expr):
@@ -92,7 +82,7 @@ def test_appendix_term_by_term():
     thdd, _, aldd = derive.accelerations_symbolic()
     sub = {px: 0, py: 0, pz: 0, g: sp.Rational(98, 10)}
     ours = {"theta": thdd.subs(sub), "alpha": aldd.subs(sub)}
-    paper_th, paper_al = _appendix()
+    paper_th, _, paper_al = (e.subs(g, sp.Rational(98, 10)) for e in appendix())
     theirs = {"theta": paper_th, "alpha": paper_al}
     found = {}
     for eq in ("theta", "alpha"):
@@ -112,6 +102,7 @@ def test_mass_matrix_is_symmetric_positive_definite():
         assert np.all(np.linalg.eigvalsh(m) > 0)
 
 
+@pytest.mark.slow
 def test_planar_limit_is_garcia():
     """k = 0, alpha = 0: theta'' = (g/l) sin(theta - gamma) and Garcia's swing equation."""
     thdd, phdd, _ = derive.accelerations_symbolic(planar=True)
