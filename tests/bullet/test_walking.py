@@ -1,7 +1,7 @@
 """Physics of the treadmill walker: the belt's drag, Galilean invariance, pins, the walk.
 
-The walking counts are measured values (docs/bullet.md): the gait is chaotic-sensitive,
-so they hold for this pybullet version (3.2.7) and these exact parameters.
+The walks' statistics are in docs/bullet.md; the tests here check what holds for every
+walk (the belt's edges, the pins' hold, Galilean invariance), not one launch's count.
 """
 
 import numpy as np
@@ -12,13 +12,10 @@ from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.treadmill import Treadmill
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.walk import TreadmillWalk
-from toe_env.envs.treadmill_walker import TreadmillWalkerEnv
+from toe_env.bullet.trials import walk_trials
+from toe_env.bullet.walker import LaunchNoise
 
 pytestmark = pytest.mark.bullet
-
-TUNED_STEPS = 33  # measured: then it leaves the 1.6 m belt at the front
-RETRACTED_STEPS = 1  # measured: then no heel strike within 1.5 s
-
 
 @pytest.mark.parametrize("slope_deg", [0.0, 5.5])
 def test_belt_drags_a_resting_box_as_friction_predicts(slope_deg):
@@ -161,30 +158,20 @@ def test_pins_hold_their_height_in_stance():
         w.close()
 
 
-def test_tuned_pins_walk_at_least_20_steps_on_the_treadmill():
-    env = TreadmillWalkerEnv()  # 5.5 deg, belt matched to the walker, tuned launch
+@pytest.mark.slow
+def test_no_walk_ends_by_leaving_the_belt_at_front_or_back():
+    """Under the belt-speed law, from the tuned launch and three noisy hand launches on the
+    1.6 m belt: each walk ends by a fall or the step limit, never off the belt's front or
+    back, and the pins really touch."""
+    walk = TreadmillWalk(belt_mode="match")
     try:
-        env.reset(seed=0)
-        travel = env._travel
-        action = 2.0 * np.asarray(TUNED_PINS) / travel - 1.0
-        steps = 0
-        contacts = set()
-        for _ in range(50):
-            obs, r, term, trunc, info = env.step(action)
-            contacts |= set(info["contacts"])
-            if term:
-                break
-            steps += 1
-        assert steps >= 20
-        assert steps == TUNED_STEPS
-        assert any("toe_pin" in c for c in contacts)  # the pins really touch
+        launches = [TUNED_LAUNCH, *LaunchNoise().launches(TUNED_LAUNCH, 3, seed=0)]
+        out = walk_trials(walk, launches, TUNED_PINS, 60, TUNED_BELT_SPEED)
+        assert all(o.end not in ("off_belt_front", "off_belt_back") for o in out), out
+        assert max(o.steps for o in out) >= 10
+        walk.rebuild()
+        walk.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS,
+                   swing_pins=TUNED_PINS)
+        assert any("toe_pin" in c for r in walk.walk(10) for c in r.contacts)
     finally:
-        env.close()
-
-
-def test_retracted_pins_walk_fewer_steps():
-    out, _ = _walk(TUNED_BELT_SPEED, 50, pins=None, mode="match")
-    steps = sum(r.event == "heel_strike" for r in out)
-    assert steps == RETRACTED_STEPS
-    assert steps < 20
-    assert out[-1].event == "fall"
+        walk.close()

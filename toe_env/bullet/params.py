@@ -94,7 +94,7 @@ class BulletWalkerParams(_Validated):
 
     # --- legs -----------------------------------------------------------------------
     hip_half_width: float = _p(
-        0.06458289889835347, "m", 0.02, 0.095,
+        0.06432206843630034, "m", 0.02, 0.095,
         "lateral distance from the walker's midline to each leg's axis (the paper gives"
         " 200 mm overall width; the feet and pins take the rest)")
     thigh_length: float = _p(0.13, "m", 0.05, 0.25, "hip axis to knee axis")
@@ -103,8 +103,8 @@ class BulletWalkerParams(_Validated):
         0.02, "m", 0.005, 0.06, "ankle to the lowest point of the sole runners, leg upright")
     hip_radius: float = _p(0.012, "m", 0.005, 0.03, "radius of the hip axle")
     leg_radius: float = _p(0.01, "m", 0.004, 0.025, "radius of thigh and shank (collision)")
-    thigh_mass: float = _p(0.048422785178309516, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
-    shank_mass: float = _p(0.049305271120832064, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
+    thigh_mass: float = _p(0.03, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
+    shank_mass: float = _p(0.02, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
     foot_mass: float = _p(0.05, "kg", 0.005, 0.5, "foot mass, centre at the ankle")
     hip_mass: float = _p(0.10, "kg", 0.01, 2.0, "mass of the hip axle without added weights")
     # --- the paper's added weights (0.45 kg each) ------------------------------------
@@ -118,11 +118,11 @@ class BulletWalkerParams(_Validated):
         metadata={"doc": "where the weights sit: 'hip' (on the axle) or 'thigh' (one per"
                   " thigh, weight_count must be 2)"})
     weight_lateral: float = _p(
-        0.10877305070939738, "m", 0.0, 0.15,
+        0.11154811839126451, "m", 0.0, 0.15,
         "lateral distance of each weight from the midline (on the hip axle; the paper"
         " does not say where the pink parts sit)")
     weight_drop: float = _p(
-        0.05688049984823416, "m", -0.05, 0.15,
+        0.08347666896085977, "m", -0.05, 0.15,
         "how far below the hip axis each weight hangs (positive down); it hangs on a"
         " rod fixed to the axle, so it raises roll inertia without a pendulum of its own")
     weight_forward: float = _p(
@@ -130,15 +130,15 @@ class BulletWalkerParams(_Validated):
     weight_radius: float = _p(0.02, "m", 0.005, 0.05, "radius of each weight (a sphere)")
     # --- feet ---------------------------------------------------------------------------
     sole_radius: float = _p(
-        0.2538397302392176, "m", 0.02, 1.0,
+        0.3, "m", 0.02, 1.0,
         "radius of the rounded arch soles (sphere caps); 'slightly rounded' in the paper")
     foot_width: float = _p(
-        0.048348830538196705, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
+        0.010752121849022918, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
     foot_inset: float = _p(
-        0.004411941263907156, "m", -0.05, 0.08,
+        0.0009257753506308378, "m", -0.05, 0.08,
         "lateral offset of the foot's centre from the leg axis towards the midline")
     foot_forward: float = _p(
-        0.01930105096535993, "m", -0.05, 0.08,
+        0.003800843736975928, "m", -0.05, 0.08,
         "forward offset of the runners' lowest point from the leg axis (McGeer's foot"
         " offset)")
     # --- pins ---------------------------------------------------------------------------
@@ -158,7 +158,7 @@ class BulletWalkerParams(_Validated):
     # --- contact ------------------------------------------------------------------------
     sole_friction: float = _p(1.0, "-", 0.0, 3.0, "friction coefficient of soles and pins")
     spinning_friction: float = _p(
-        0.021952497450429626, "m", 0.0, 0.1,
+        0.005969329580752381, "m", 0.0, 0.1,
         "torsional friction of soles (a real runner has a small contact patch)")
 
     def _check_relations(self) -> None:
@@ -206,7 +206,10 @@ class TreadmillParams(_Validated):
     """
 
     length: float = _p(1.6, "m", 0.3, 20.0, "usable belt length (walker must stay on it)")
-    width: float = _p(0.6, "m", 0.2, 5.0, "belt width")
+    width: float = _p(
+        1.0, "m", 0.2, 5.0,
+        "belt width (the paper does not say; 1 m, as the walker's heading drifts: on a"
+        " 0.6 m belt half the tuned walks from noisy launches left it at the side)")
     thickness: float = _p(0.04, "m", 0.005, 0.2, "belt thickness")
     wrap_distance: float = _p(0.5, "m", 0.05, 5.0, "belt travel between wraps")
     friction: float = _p(1.0, "-", 0.0, 3.0, "friction coefficient of the belt surface")

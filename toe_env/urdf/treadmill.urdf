@@ -11,47 +11,47 @@
     <inertial>
       <origin xyz="0 0 -0.04" rpy="0 0 0"/>
       <mass value="1"/>
-      <inertia ixx="0.030133333" ixy="0" ixz="0" iyy="0.21346667" iyz="0" izz="0.24333333"/>
+      <inertia ixx="0.083466667" ixy="0" ixz="0" iyy="0.21346667" iyz="0" izz="0.29666667"/>
     </inertial>
-    <visual><origin xyz="0 0.32 -0.02" rpy="0 0 0"/><geometry><box size="1.7 0.03 0.05"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0 -0.32 -0.02" rpy="0 0 0"/><geometry><box size="1.7 0.03 0.05"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.83 0 -0.02" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.02" length="0.6"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.83 0 -0.02" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.02" length="0.6"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 0.52 -0.02" rpy="0 0 0"/><geometry><box size="1.7 0.03 0.05"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 -0.52 -0.02" rpy="0 0 0"/><geometry><box size="1.7 0.03 0.05"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.83 0 -0.02" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.02" length="1"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.83 0 -0.02" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.02" length="1"/></geometry><material name="frame"/></visual>
   </link>
   <link name="belt">
     <inertial>
       <origin xyz="0 0 -0.02" rpy="0 0 0"/>
       <mass value="5"/>
-      <inertia ixx="0.15066667" ixy="0" ixz="0" iyy="2.8173333" iyz="0" izz="2.9666667"/>
+      <inertia ixx="0.41733333" ixy="0" ixz="0" iyy="2.8173333" iyz="0" izz="3.2333333"/>
     </inertial>
-    <collision><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><box size="2.6 0.6 0.04"/></geometry></collision>
-    <visual><origin xyz="0 0 -0.0205" rpy="0 0 0"/><geometry><box size="2.6 0.6 0.04"/></geometry><material name="belt"/></visual>
-    <visual><origin xyz="-1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.576 0.0004"/></geometry><material name="frame"/></visual>
+    <collision><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><box size="2.6 1 0.04"/></geometry></collision>
+    <visual><origin xyz="0 0 -0.0205" rpy="0 0 0"/><geometry><box size="2.6 1 0.04"/></geometry><material name="belt"/></visual>
+    <visual><origin xyz="-1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
   </link>
   <joint name="belt_slide" type="prismatic">
     <parent link="frame"/>
