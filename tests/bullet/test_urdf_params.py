@@ -5,9 +5,9 @@ import math
 import pytest
 
 from toe_env.bullet import urdf_gen
-from toe_env.bullet.params import ParameterError, SimParams, TreadmillParams, BulletWalkerParams
+from toe_env.bullet.params import BulletWalkerParams, ParameterError, SimParams, TreadmillParams
 from toe_env.bullet.sim import BulletSim, URDFNotFoundError, urdf_path
-from toe_env.bullet.walker import LaunchState, BulletWalker
+from toe_env.bullet.walker import BulletWalker, LaunchState
 
 pytestmark = pytest.mark.bullet
 
@@ -77,7 +77,8 @@ def test_bodies_and_joints_by_name_and_inertia_from_file():
         p = w.params
         m = sim.client.getDynamicsInfo(w.uid, -1)[0]
         assert m == pytest.approx(p.hip_mass + p.weight_count * p.weight_mass)
-        total = sum(sim.client.getDynamicsInfo(w.uid, i)[0] for i in range(-1, sim.client.getNumJoints(w.uid)))
+        n_links = sim.client.getNumJoints(w.uid)
+        total = sum(sim.client.getDynamicsInfo(w.uid, i)[0] for i in range(-1, n_links))
         assert total == pytest.approx(p.total_mass)
         # passive joints: motors off and no damping, so in free fall (no gravity) a hip
         # set spinning keeps spinning

@@ -7,12 +7,12 @@ walk (the belt's edges, the pins' hold, Galilean invariance), not one launch's c
 import numpy as np
 import pytest
 
-from toe_env.bullet.params import SimParams, TreadmillParams
+from toe_env.bullet.params import PRECISE_SIM, SimParams, TreadmillParams
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.treadmill import Treadmill
+from toe_env.bullet.trials import walk_trials
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.walk import TreadmillWalk
-from toe_env.bullet.trials import walk_trials
 from toe_env.bullet.walker import LaunchNoise
 
 pytestmark = pytest.mark.bullet
@@ -122,14 +122,19 @@ def test_moving_belt_matches_fixed_slope_seen_from_the_belt():
     moving, _ = _walk(0.3, 6, treadmill=tp)
     fixed, _ = _walk(0.0, 6, treadmill=tp)
     assert all(r.event == "heel_strike" for r in moving + fixed)
-    for a, b in zip(moving, fixed):
+    for a, b in zip(moving, fixed, strict=True):
         assert a.stance == b.stance
         assert a.step_time == pytest.approx(b.step_time, rel=0.02)
         assert a.step_length == pytest.approx(b.step_length, abs=3e-3)
 
 
-def test_pins_hold_their_height_in_stance():
-    w = TreadmillWalk(belt_mode="fixed")
+@pytest.mark.parametrize("sim,tolerance", [(SimParams(), 5e-4), (PRECISE_SIM, 1e-4)],
+                         ids=["default", "precise"])
+def test_pins_hold_their_height_in_stance(sim, tolerance):
+    """A held pin drifts less than 0.5 mm over a stance at the default 2 ms / 50 solver
+    iterations (measured 0.36 mm), less than 0.1 mm at 1 ms / 150 (the cost of the speed-up,
+    docs/bullet.md)."""
+    w = TreadmillWalk(sim=sim, belt_mode="fixed")
     try:
         w.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS, swing_pins=TUNED_PINS)
         worst = 0.0
@@ -139,7 +144,7 @@ def test_pins_hold_their_height_in_stance():
             st = w.stance
             held = None
 
-            def watch():
+            def watch(st=st):
                 nonlocal worst, held, samples
                 if not w._touch[st]:
                     held = None  # in the air (stance foot rocking up): pins may move
@@ -153,7 +158,7 @@ def test_pins_hold_their_height_in_stance():
             r = w.step(watch, 1)
             assert r.event == "heel_strike"
         assert samples > 500
-        assert worst < 1e-4  # 0.1 mm
+        assert worst < tolerance
     finally:
         w.close()
 

@@ -214,7 +214,8 @@ def _run_launches(s: dict, out) -> int:
         walk.close()
     doc["settings"] = {"slope_deg": slope, "max_steps": s["steps"], "seed": s["seed"],
                        "launches": s["launches"], "belt": s["belt"], "pin_heights": list(pins),
-                       "launch_noise": {k: getattr(noise, k) for k in ("angle", "knee", "rate", "swing_rate")}}
+                       "launch_noise": {k: getattr(noise, k)
+                                        for k in ("angle", "knee", "rate", "swing_rate")}}
     if s["json"]:
         out.write(json.dumps(doc) + "\n")
         return 0

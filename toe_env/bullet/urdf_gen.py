@@ -176,7 +176,8 @@ def walker_urdf(p: BulletWalkerParams) -> str:
             wpos = [(p.weight_forward, s * p.weight_lateral, -p.weight_drop) for s in (1, -1)]
         else:
             ys = (p.weight_lateral, p.weight_lateral * 0.5)
-            wpos = [(p.weight_forward, s * y, -p.weight_drop) for s in (1, -1) for y in ys[: p.weight_count // 2]]
+            wpos = [(p.weight_forward, s * y, -p.weight_drop)
+                    for s in (1, -1) for y in ys[: p.weight_count // 2]]
             if p.weight_count == 3:
                 wpos.append((p.weight_forward, 0.0, -p.weight_drop))
         for w in wpos:

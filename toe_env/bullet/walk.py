@@ -299,20 +299,21 @@ class TreadmillWalk:
                     return self._strike(sw, t0, pins_touched, scuffs)
                 scuffs += 1
             if n % self.check_every == 0:
-                if self.belt_mode == "match":
-                    self._control_belt()
-                reason = self._check_fall()
+                reason = self._tick()
                 if reason is not None:
                     return self._fall(reason, t0, pins_touched, scuffs)
             if self.time - t0 > self.max_step_time:
                 return self._fall("no_heel_strike", t0, pins_touched, scuffs)
 
-    def _control_belt(self) -> None:
-        """One update of the belt-speed law from the hip's position and velocity."""
-        uid = self.walker.uid
-        x = self.sim.get_base_pose(uid)[0][0]
-        vx = self.sim.get_base_velocity(uid)[0][0]
-        self.treadmill.control(x, vx)
+    def _tick(self) -> str | None:
+        """Every ``check_every`` physics steps: one update of the belt-speed law (from the
+        hip's position and velocity) when it is on, then the fall check (its code)."""
+        if self.belt_mode == "match":
+            uid = self.walker.uid
+            x = self.sim.get_base_pose(uid)[0][0]
+            vx = self.sim.get_base_velocity(uid)[0][0]
+            self.treadmill.control(x, vx)
+        return self._check_fall()
 
     def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:
         x = self.foot_x(side)

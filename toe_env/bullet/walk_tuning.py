@@ -122,7 +122,7 @@ def to_unit(x: dict[str, float]) -> np.ndarray:
 
 def from_unit(u) -> dict[str, float]:
     u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
-    return {k: float(SPACE[k][1] + ui * (SPACE[k][2] - SPACE[k][1])) for k, ui in zip(NAMES, u)}
+    return {k: float(SPACE[k][1] + ui * (SPACE[k][2] - SPACE[k][1])) for k, ui in zip(NAMES, u, strict=True)}
 
 
 def current() -> dict[str, float]:

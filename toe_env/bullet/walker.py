@@ -104,7 +104,7 @@ class LaunchNoise:
         draws = rng.standard_normal(len(sd))
         ranges = {f.name: f.metadata["range"] for f in fields(LaunchState) if f.name != "stance"}
         changes = {}
-        for (name, s), z in zip(sd.items(), draws):
+        for (name, s), z in zip(sd.items(), draws, strict=True):
             lo, hi = ranges[name]
             changes[name] = float(min(max(getattr(base, name) + s * z, lo), hi))
         return dataclasses.replace(base, **changes)
@@ -148,11 +148,13 @@ class BulletWalker:
     ``pin_targets[side]`` holds the commanded (toe, arch) heights [m] of each foot.
     """
 
-    def __init__(self, sim: BulletSim, params: BulletWalkerParams | None = None, use_package_file: bool = True):
+    def __init__(self, sim: BulletSim, params: BulletWalkerParams | None = None,
+                 use_package_file: bool = True):
         self.sim = sim
         self.params = params or BulletWalkerParams()
         self.params.validate()
-        text = None if (use_package_file and self.params == BulletWalkerParams()) else walker_urdf(self.params)
+        packaged = use_package_file and self.params == BulletWalkerParams()
+        text = None if packaged else walker_urdf(self.params)
         self.body = sim.load("walker.urdf", text=text)
         self.uid = self.body.uid
         b = self.body
@@ -261,7 +263,7 @@ class BulletWalker:
         sp = self.sim.params
         held = self.pin_heights(side)
         self.pin_hold[side] = held
-        for kind, h in zip(PINS, held):
+        for kind, h in zip(PINS, held, strict=True):
             c.setJointMotorControl2(self.uid, self.pin[side][kind], c.POSITION_CONTROL,
                                     targetPosition=h, targetVelocity=0.0, positionGain=1.0,
                                     velocityGain=1.0, maxVelocity=sp.pin_speed, force=sp.pin_force)
