@@ -245,12 +245,12 @@ class SimParams(_Validated):
 
     time_step: float = _p(
         2e-3, "s", 1e-4, 5e-3,
-        "physics step; 2 ms (240 Hz, 4.2 ms, is too coarse for heel and knee impacts; the"
-        " gait's statistics at 2 ms agree with 1 ms, see docs/bullet.md)")
+        "physics step; 2 ms with 50 solver iterations is 3 times faster than 1 ms with 150"
+        " (PRECISE_SIM); step times, lengths and speeds agree within their spread, held pins"
+        " drift more and the walk tuned at 2 ms walks shorter at 1 ms (docs/bullet.md);"
+        " 240 Hz (4.2 ms) is too coarse for heel and knee impacts")
     solver_iterations: int = _p(
-        50, "-", 10, 1000,
-        "constraint solver iterations per step (150 before; 50 keeps the gait's statistics,"
-        " see docs/bullet.md)")
+        50, "-", 10, 1000, "constraint solver iterations per step (150 before, see time_step)")
     gravity: float = _p(9.81, "m/s^2", 0.1, 30.0, "gravitational acceleration")
     slope_deg: float = _p(5.5, "deg", -5.0, 15.0, "treadmill inclination (paper: 5.5 deg)")
     pin_speed: float = _p(
