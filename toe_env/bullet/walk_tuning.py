@@ -19,6 +19,10 @@ Run (one extra worker process; about 40 minutes on one free core)::
 
     python -m toe_env.bullet.walk_tuning --seed 0 --budget 2400 --out tune.jsonl
 
+Generation k of a run depends only on the seed and the options, not on the machine: the
+wall-time budget decides only where a run stops, ``--generations`` stops it at a given
+generation, so a run is repeated exactly by giving its number of generations.
+
 This is a tool for the developer, not used by the env.
 """
 
@@ -150,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--popsize", type=int, default=8, help="CMA-ES population size")
     ap.add_argument("--sigma", type=float, default=0.1, help="CMA-ES initial step (unit box)")
     ap.add_argument("--budget", type=float, default=2400.0, help="wall-time budget [s]")
+    ap.add_argument("--generations", type=int, default=None,
+                    help="stop after this many generations (for an exact rerun; default: none)")
     ap.add_argument("--workers", type=int, default=1, choices=(0, 1),
                     help="extra worker processes (0 or 1)")
     ap.add_argument("--slope", type=float, default=5.5, help="slope [deg]")
@@ -175,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with open(args.out, "a") as fh:
             gen = 0
-            while time.monotonic() < t_end and not es.stop():
+            while time.monotonic() < t_end and not es.stop() and (
+                    args.generations is None or gen < args.generations):
                 gen += 1
                 seed = int(seeds.spawn(1)[0].generate_state(1)[0])
                 us = es.ask()
