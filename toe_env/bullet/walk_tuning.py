@@ -103,8 +103,11 @@ def split(x: dict[str, float], base: dict | None = None):
 
 
 def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_deg: float = 5.5,
-             retracted: bool = False, noise: LaunchNoise | None = None) -> dict:
-    """Walk ``launches`` noisy launches of candidate ``x``; the trial record."""
+             retracted: bool = False, noise: LaunchNoise | None = None,
+             retracted_weight: float = 0.0) -> dict:
+    """Walk ``launches`` noisy launches of candidate ``x``; the trial record. With
+    ``retracted_weight`` w > 0 the same launches are also walked with the pins retracted
+    and the score loses w times their median."""
     try:
         wp, ls, pins, belt = split(x)
     except ParameterError as exc:
@@ -113,11 +116,17 @@ def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_de
     try:
         out = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed),
                           None if retracted else pins, steps, belt)
+        n = [o.steps for o in out]
+        rec = {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n), "steps": n,
+               "ends": [o.end for o in out], "pins": [round(p, 6) for p in pins]}
+        if retracted_weight > 0 and not retracted:
+            back = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed), None,
+                               steps, belt)
+            rec["retracted"] = [o.steps for o in back]
+            rec["score"] -= retracted_weight * statistics.median(rec["retracted"])
+        return rec
     finally:
         walk.close()
-    n = [o.steps for o in out]
-    return {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n), "steps": n,
-            "ends": [o.end for o in out], "pins": [round(p, 6) for p in pins]}
 
 
 def to_unit(x: dict[str, float]) -> np.ndarray:
@@ -159,6 +168,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=1, choices=(0, 1),
                     help="extra worker processes (0 or 1)")
     ap.add_argument("--slope", type=float, default=5.5, help="slope [deg]")
+    ap.add_argument("--retracted-weight", type=float, default=0.0,
+                    help="also walk each candidate's launches with the pins retracted and"
+                         " subtract this times their median from the score (default 0)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--start", type=str, default=None,
                     help="JSON file of a start point x (default: today's tuned walk)")
@@ -186,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
                 gen += 1
                 seed = int(seeds.spawn(1)[0].generate_state(1)[0])
                 us = es.ask()
-                jobs = [(from_unit(u), args.launches, args.steps, seed, args.slope) for u in us]
+                jobs = [(from_unit(u), args.launches, args.steps, seed, args.slope, False, None,
+                         args.retracted_weight) for u in us]
                 if pool is not None:  # half in the worker, half here
                     half = len(jobs) // 2
                     pending = pool.map_async(_eval_star, jobs[:half])
