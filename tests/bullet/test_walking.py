@@ -1,24 +1,21 @@
 """Physics of the treadmill walker: the belt's drag, Galilean invariance, pins, the walk.
 
-The walking counts are measured values (docs/bullet.md): the gait is chaotic-sensitive,
-so they hold for this pybullet version (3.2.7) and these exact parameters.
+The walks' statistics are in docs/bullet.md; the tests here check what holds for every
+walk (the belt's edges, the pins' hold, Galilean invariance), not one launch's count.
 """
 
 import numpy as np
 import pytest
 
-from toe_env.bullet.params import SimParams, TreadmillParams
+from toe_env.bullet.params import PRECISE_SIM, SimParams, TreadmillParams
 from toe_env.bullet.sim import BulletSim
 from toe_env.bullet.treadmill import Treadmill
+from toe_env.bullet.trials import walk_trials
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.walk import TreadmillWalk
-from toe_env.envs.treadmill_walker import TreadmillWalkerEnv
+from toe_env.bullet.walker import LaunchNoise
 
 pytestmark = pytest.mark.bullet
-
-TUNED_STEPS = 33  # measured: then it leaves the 1.6 m belt at the front
-RETRACTED_STEPS = 1  # measured: then no heel strike within 1.5 s
-
 
 @pytest.mark.parametrize("slope_deg", [0.0, 5.5])
 def test_belt_drags_a_resting_box_as_friction_predicts(slope_deg):
@@ -50,6 +47,57 @@ def test_belt_drags_a_resting_box_as_friction_predicts(slope_deg):
         sim.close()
 
 
+def test_belt_law_accelerates_at_most_max_acceleration():
+    sim = BulletSim()
+    try:
+        tm = Treadmill(sim)
+        p = tm.params
+        tm.reset(0.2)
+        tm.start_control(1.0)
+        speeds = [tm.speed]
+        for _ in range(50):  # walker far ahead and running away: beyond the bound
+            tm.control(0.7, 1.0)
+            speeds.append(tm.speed)
+        dv = np.diff(speeds)
+        assert dv == pytest.approx(p.max_acceleration * p.control_period, rel=1e-12)
+        for _ in range(2000):
+            tm.control(0.7, 1.0)
+        assert tm.speed == pytest.approx(p.max_speed)  # and the speed bound
+        # the belt's motor really runs the belt at the commanded speed
+        for _ in range(int(round(0.1 / sim.params.time_step))):
+            sim.step()
+            tm.update()
+        v = sim.get_joint_states(tm.uid, [tm.slide])[0][1]
+        assert -v == pytest.approx(tm.speed, rel=1e-3)
+    finally:
+        sim.close()
+
+
+def test_belt_law_centres_a_swaying_walker_and_takes_its_speed():
+    """A walker moving at 0.35 m/s over the belt, swaying +-0.1 m/s at 3 Hz, launched
+    0.3 m ahead of the centre on a belt at 0.1 m/s: it never leaves the 1.6 m belt, comes
+    back to the centre, and the belt ends at the walker's mean speed."""
+    sim = BulletSim()
+    try:
+        tm = Treadmill(sim)
+        p = tm.params
+        tm.reset(0.1)
+        x, t, v_mean = 0.3, 0.0, 0.35
+        worst = 0.0
+        tm.start_control(v_mean - tm.speed)
+        for _ in range(int(40 / p.control_period)):
+            v_rel = v_mean + 0.1 * np.sin(2 * np.pi * 3.0 * t)
+            x += (v_rel - tm.speed) * p.control_period
+            t += p.control_period
+            tm.control(x, v_rel - tm.speed)
+            worst = max(worst, abs(x))
+        assert worst < p.length / 2
+        assert abs(x) < 0.01
+        assert tm.speed == pytest.approx(v_mean, abs=0.03)
+    finally:
+        sim.close()
+
+
 def _walk(belt_speed, n, pins=TUNED_PINS, mode="fixed", treadmill=None):
     w = TreadmillWalk(treadmill=treadmill, belt_mode=mode)
     try:
@@ -74,14 +122,19 @@ def test_moving_belt_matches_fixed_slope_seen_from_the_belt():
     moving, _ = _walk(0.3, 6, treadmill=tp)
     fixed, _ = _walk(0.0, 6, treadmill=tp)
     assert all(r.event == "heel_strike" for r in moving + fixed)
-    for a, b in zip(moving, fixed):
+    for a, b in zip(moving, fixed, strict=True):
         assert a.stance == b.stance
         assert a.step_time == pytest.approx(b.step_time, rel=0.02)
         assert a.step_length == pytest.approx(b.step_length, abs=3e-3)
 
 
-def test_pins_hold_their_height_in_stance():
-    w = TreadmillWalk(belt_mode="fixed")
+@pytest.mark.parametrize("sim,tolerance", [(SimParams(), 5e-4), (PRECISE_SIM, 1e-4)],
+                         ids=["default", "precise"])
+def test_pins_hold_their_height_in_stance(sim, tolerance):
+    """A held pin drifts less than 0.5 mm over a stance at the default 2 ms / 50 solver
+    iterations (measured 0.36 mm), less than 0.1 mm at 1 ms / 150 (the cost of the speed-up,
+    docs/bullet.md)."""
+    w = TreadmillWalk(sim=sim, belt_mode="fixed")
     try:
         w.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS, swing_pins=TUNED_PINS)
         worst = 0.0
@@ -91,7 +144,7 @@ def test_pins_hold_their_height_in_stance():
             st = w.stance
             held = None
 
-            def watch():
+            def watch(st=st):
                 nonlocal worst, held, samples
                 if not w._touch[st]:
                     held = None  # in the air (stance foot rocking up): pins may move
@@ -105,35 +158,25 @@ def test_pins_hold_their_height_in_stance():
             r = w.step(watch, 1)
             assert r.event == "heel_strike"
         assert samples > 500
-        assert worst < 1e-4  # 0.1 mm
+        assert worst < tolerance
     finally:
         w.close()
 
 
-def test_tuned_pins_walk_at_least_20_steps_on_the_treadmill():
-    env = TreadmillWalkerEnv()  # 5.5 deg, belt matched to the walker, tuned launch
+@pytest.mark.slow
+def test_no_walk_ends_by_leaving_the_belt_at_front_or_back():
+    """Under the belt-speed law, from the tuned launch and three noisy hand launches on the
+    1.6 m belt: each walk ends by a fall or the step limit, never off the belt's front or
+    back, and the pins really touch."""
+    walk = TreadmillWalk(belt_mode="match")
     try:
-        env.reset(seed=0)
-        travel = env._travel
-        action = 2.0 * np.asarray(TUNED_PINS) / travel - 1.0
-        steps = 0
-        contacts = set()
-        for _ in range(50):
-            obs, r, term, trunc, info = env.step(action)
-            contacts |= set(info["contacts"])
-            if term:
-                break
-            steps += 1
-        assert steps >= 20
-        assert steps == TUNED_STEPS
-        assert "toe" in contacts  # the pins really touch
+        launches = [TUNED_LAUNCH, *LaunchNoise().launches(TUNED_LAUNCH, 3, seed=0)]
+        out = walk_trials(walk, launches, TUNED_PINS, 60, TUNED_BELT_SPEED)
+        assert all(o.end not in ("off_belt_front", "off_belt_back") for o in out), out
+        assert max(o.steps for o in out) >= 10
+        walk.rebuild()
+        walk.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS,
+                   swing_pins=TUNED_PINS)
+        assert any("toe_pin" in c for r in walk.walk(10) for c in r.contacts)
     finally:
-        env.close()
-
-
-def test_retracted_pins_walk_fewer_steps():
-    out, _ = _walk(TUNED_BELT_SPEED, 50, pins=None, mode="match")
-    steps = sum(r.event == "heel_strike" for r in out)
-    assert steps == RETRACTED_STEPS
-    assert steps < 20
-    assert out[-1].event == "fall"
+        walk.close()

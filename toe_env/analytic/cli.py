@@ -203,6 +203,15 @@ def cmd_simulate(args) -> int:
         from toe_env.bullet.cli import run_simulate
         return run_simulate(args)
     try:
+        from toe_env.bullet.cli import bullet_flags_given
+    except ImportError:
+        given = []
+    else:
+        given = bullet_flags_given(args)
+    if given:
+        print(f"error: {', '.join(given)} applies to --model bullet only", file=sys.stderr)
+        return 2
+    try:
         params, walker, heights = _setup(args)
         if args.dynamics == "paper":
             from .paper_equations import PaperWalker

@@ -18,12 +18,12 @@ here is a documented choice (see ``docs/bullet.md``).
 
 from __future__ import annotations
 
-from toe_env.errors import ParameterError
-
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 from typing import Any
+
+from toe_env.errors import ParameterError
 
 
 def _p(default: Any, unit: str, lo: float | None, hi: float | None, doc: str) -> Any:
@@ -94,7 +94,7 @@ class BulletWalkerParams(_Validated):
 
     # --- legs -----------------------------------------------------------------------
     hip_half_width: float = _p(
-        0.06458289889835347, "m", 0.02, 0.095,
+        0.06432206843630034, "m", 0.02, 0.095,
         "lateral distance from the walker's midline to each leg's axis (the paper gives"
         " 200 mm overall width; the feet and pins take the rest)")
     thigh_length: float = _p(0.13, "m", 0.05, 0.25, "hip axis to knee axis")
@@ -103,8 +103,8 @@ class BulletWalkerParams(_Validated):
         0.02, "m", 0.005, 0.06, "ankle to the lowest point of the sole runners, leg upright")
     hip_radius: float = _p(0.012, "m", 0.005, 0.03, "radius of the hip axle")
     leg_radius: float = _p(0.01, "m", 0.004, 0.025, "radius of thigh and shank (collision)")
-    thigh_mass: float = _p(0.048422785178309516, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
-    shank_mass: float = _p(0.049305271120832064, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
+    thigh_mass: float = _p(0.03, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
+    shank_mass: float = _p(0.02, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
     foot_mass: float = _p(0.05, "kg", 0.005, 0.5, "foot mass, centre at the ankle")
     hip_mass: float = _p(0.10, "kg", 0.01, 2.0, "mass of the hip axle without added weights")
     # --- the paper's added weights (0.45 kg each) ------------------------------------
@@ -118,11 +118,11 @@ class BulletWalkerParams(_Validated):
         metadata={"doc": "where the weights sit: 'hip' (on the axle) or 'thigh' (one per"
                   " thigh, weight_count must be 2)"})
     weight_lateral: float = _p(
-        0.10877305070939738, "m", 0.0, 0.15,
+        0.11154811839126451, "m", 0.0, 0.15,
         "lateral distance of each weight from the midline (on the hip axle; the paper"
         " does not say where the pink parts sit)")
     weight_drop: float = _p(
-        0.05688049984823416, "m", -0.05, 0.15,
+        0.08347666896085977, "m", -0.05, 0.15,
         "how far below the hip axis each weight hangs (positive down); it hangs on a"
         " rod fixed to the axle, so it raises roll inertia without a pendulum of its own")
     weight_forward: float = _p(
@@ -130,15 +130,15 @@ class BulletWalkerParams(_Validated):
     weight_radius: float = _p(0.02, "m", 0.005, 0.05, "radius of each weight (a sphere)")
     # --- feet ---------------------------------------------------------------------------
     sole_radius: float = _p(
-        0.2538397302392176, "m", 0.02, 1.0,
+        0.3, "m", 0.02, 1.0,
         "radius of the rounded arch soles (sphere caps); 'slightly rounded' in the paper")
     foot_width: float = _p(
-        0.048348830538196705, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
+        0.010752121849022918, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
     foot_inset: float = _p(
-        0.004411941263907156, "m", -0.05, 0.08,
+        0.0009257753506308378, "m", -0.05, 0.08,
         "lateral offset of the foot's centre from the leg axis towards the midline")
     foot_forward: float = _p(
-        0.01930105096535993, "m", -0.05, 0.08,
+        0.003800843736975928, "m", -0.05, 0.08,
         "forward offset of the runners' lowest point from the leg axis (McGeer's foot"
         " offset)")
     # --- pins ---------------------------------------------------------------------------
@@ -158,7 +158,7 @@ class BulletWalkerParams(_Validated):
     # --- contact ------------------------------------------------------------------------
     sole_friction: float = _p(1.0, "-", 0.0, 3.0, "friction coefficient of soles and pins")
     spinning_friction: float = _p(
-        0.021952497450429626, "m", 0.0, 0.1,
+        0.005969329580752381, "m", 0.0, 0.1,
         "torsional friction of soles (a real runner has a small contact patch)")
 
     def _check_relations(self) -> None:
@@ -206,13 +206,32 @@ class TreadmillParams(_Validated):
     """
 
     length: float = _p(1.6, "m", 0.3, 20.0, "usable belt length (walker must stay on it)")
-    width: float = _p(0.6, "m", 0.2, 5.0, "belt width")
+    width: float = _p(
+        1.0, "m", 0.2, 5.0,
+        "belt width (the paper does not say; 1 m, as the walker's heading drifts: on a"
+        " 0.6 m belt half the tuned walks from noisy launches left it at the side)")
     thickness: float = _p(0.04, "m", 0.005, 0.2, "belt thickness")
     wrap_distance: float = _p(0.5, "m", 0.05, 5.0, "belt travel between wraps")
     friction: float = _p(1.0, "-", 0.0, 3.0, "friction coefficient of the belt surface")
     belt_mass: float = _p(5.0, "kg", 0.1, 100.0, "belt mass (moved by a velocity motor)")
     max_drive_force: float = _p(
         1.0e4, "N", 1.0, 1.0e6, "force limit of the belt's velocity motor")
+    # --- the belt-speed law (belt_mode="match"; see Treadmill.control) ----------------------
+    centring_frequency: float = _p(
+        0.6, "rad/s", 0.05, 5.0,
+        "natural frequency of the walker's position on the belt under the belt-speed law"
+        " (an excursion settles in a few seconds, over many steps)")
+    centring_damping: float = _p(1.0, "-", 0.1, 5.0, "damping ratio of that position loop")
+    velocity_filter_time: float = _p(
+        0.3, "s", 0.0, 2.0,
+        "time constant of the low-pass filter on the hip's velocity that the law uses (about"
+        " one step, so the law sees the walking speed, not the sway within a step)")
+    max_acceleration: float = _p(
+        0.5, "m/s^2", 0.01, 10.0,
+        "bound on the belt's acceleration (a treadmill motor's rate limit; consumer"
+        " treadmills accelerate at roughly 0.1-1 m/s^2)")
+    max_speed: float = _p(2.0, "m/s", 0.1, 5.0, "bound on the belt's speed under the law")
+    control_period: float = _p(0.01, "s", 1e-3, 0.1, "update period of the belt-speed law (100 Hz)")
 
     @property
     def box_length(self) -> float:
@@ -225,9 +244,13 @@ class SimParams(_Validated):
     """Physics settings (see docs/bullet.md for why each value)."""
 
     time_step: float = _p(
-        1e-3, "s", 1e-4, 5e-3,
-        "physics step; 1 ms or finer: 240 Hz is too coarse for heel and knee impacts")
-    solver_iterations: int = _p(150, "-", 10, 1000, "constraint solver iterations per step")
+        2e-3, "s", 1e-4, 5e-3,
+        "physics step; 2 ms with 50 solver iterations is 3 times faster than 1 ms with 150"
+        " (PRECISE_SIM); step times, lengths and speeds agree within their spread, held pins"
+        " drift more and the walk tuned at 2 ms walks shorter at 1 ms (docs/bullet.md);"
+        " 240 Hz (4.2 ms) is too coarse for heel and knee impacts")
+    solver_iterations: int = _p(
+        50, "-", 10, 1000, "constraint solver iterations per step (150 before, see time_step)")
     gravity: float = _p(9.81, "m/s^2", 0.1, 30.0, "gravitational acceleration")
     slope_deg: float = _p(5.5, "deg", -5.0, 15.0, "treadmill inclination (paper: 5.5 deg)")
     pin_speed: float = _p(
@@ -242,3 +265,9 @@ class SimParams(_Validated):
     def slope(self) -> float:
         """Slope [rad]."""
         return math.radians(self.slope_deg)
+
+
+PRECISE_SIM = SimParams(time_step=1e-3, solver_iterations=150)
+"""The finer settings used before the default moved to 2 ms / 50 iterations: the reference
+that ``benchmarks/bench_bullet.py`` compares the default against (speed and gait
+statistics side by side)."""
