@@ -28,7 +28,7 @@ BAD = {
         "--toe-height": [["-0.1"], ["x"], ["0.5"]],
         "--arch-height": [["-1"], ["2"], ["inf"]],
         "--param": [["k=abc"], ["zz=1"], ["l=-1"], ["k"], ["g=nan"]],
-        "--steps": [["0"], ["1.5"], ["x"], ["-3"]],
+        "--steps": [["1.5"], ["x"], ["-3"]],
         "--state": [["nan", "0", "0", "0", "0", "0"], ["0", "0", "0"], ["2", "0", "0", "0", "0", "0"]],
         "--plot": [["/nonexistent-dir/x.png"], ["x.xyz"], ["DIR"], ["FILE/x.png"]],
         "--seed": [["-1"], ["x"]],
@@ -214,3 +214,12 @@ def test_analyze_json_files_have_no_bare_nan_and_json_prints_one_document(tmp_pa
     assert math.isfinite(found["max_multiplier"])
     assert grid["summary"] == data["summary"]
     assert doc["lqr"] is None
+
+
+@pytest.mark.parametrize("model", ["analytic", "bullet"])
+def test_simulate_zero_steps_means_zero(model, capsys):
+    """--steps 0 simulates no step (it once meant 20 on the PyBullet walker)."""
+    assert main(["simulate", "--model", model, "--steps", "0", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    steps = doc["steps_completed"] if model == "analytic" else doc["steps"]
+    assert steps == 0, doc

@@ -137,9 +137,9 @@ def register(sub) -> None:
                           "paper's Appendix and transition rules as printed (docs/model.md "
                           "compares them; no lateral arch) (default: %(default)s)")
     _add_common(sim, simulate=True)
-    sim.add_argument("--steps", type=int_in(1), default=2, metavar="N",
-                     help="walking steps to simulate, at most; the walk ends earlier at a fall "
-                          "(integer >= 1, default: %(default)s)")
+    sim.add_argument("--steps", type=int_in(0), default=2, metavar="N",
+                     help="walking steps to simulate, at most; the walk ends earlier at a fall; "
+                          "0 simulates none (integer >= 0, default: %(default)s)")
     sim.add_argument("--state", type=finite_float, nargs=6, default=None, metavar=STATE_NAMES,
                      help="initial post-strike state [rad, rad, rad, rad/s, rad/s, rad/s]; "
                           "analytic only (default: the paper's, docs/model.md)")
