@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -69,9 +70,9 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
     coarse = coarse_points()
     evaluate(coarse, f"tune {env_id}: coarse grid")
     toe_step = (toe_r[1] - toe_r[0]) / max(n_coarse - 1, 1)
-    arch_step = ((arch_r[1] - arch_r[0]) / max(n_coarse - 4, 1)) if has_arch else 0.0
+    arch_step = ((arch_r[1] - arch_r[0]) / max(n_coarse - 4, 1)) if arch_r is not None else 0.0
     bins = cset.bins
-    masks = {"global": np.ones(len(cset), bool)}
+    masks: dict[str | int, np.ndarray] = {"global": np.ones(len(cset), bool)}
     for b in bins:
         masks[b] = np.array([c.bin == b for c in cset.conditions])
 
@@ -83,11 +84,11 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
                 best, best_val = p, v
         return best, best_val
 
-    results = {}
+    results: dict[str | int, dict[str, Any]] = {}
     for key, mask in masks.items():
         p0, _ = best_of(mask, coarse)
         toes = np.clip(p0[0] + np.linspace(-0.5, 0.5, n_fine) * toe_step, *toe_r)
-        if has_arch:
+        if arch_r is not None:
             arches = np.clip(p0[1] + np.linspace(-0.5, 0.5, n_fine) * arch_step, *arch_r)
         else:
             arches = [None]

@@ -125,7 +125,7 @@ class FixedHeights:
         self.name = name or (f"fixed(toe={format_height(self.toe)}, "
                              f"arch={format_height(self.arch)})")
         self._action: np.ndarray | None = None
-        self._env_key = None
+        self._env_key: int | None = None
 
     def reset(self, env) -> None:
         key = id(env.unwrapped)

@@ -58,6 +58,8 @@ def make_base(base, env_id: str | None, runs_root: str | Path = "runs"):
         return base
     if base not in NAMED_POLICIES:
         raise ValueError(f"unknown residual base {base!r}; known: {', '.join(NAMED_POLICIES)}")
+    if env_id is None:
+        raise ValueError(f"residual base {base!r} needs the env id (this env has no spec)")
     return NAMED_POLICIES[base].make(env_id, Path(runs_root))
 
 

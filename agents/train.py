@@ -53,7 +53,7 @@ import zipfile
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import yaml
 
@@ -195,13 +195,14 @@ def _expr_value(node: ast.AST, text: str, what: str) -> Any:
     if (isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd))
             and isinstance(node.operand, ast.Constant)
             and type(node.operand.value) in (int, float)):
-        return -node.operand.value if isinstance(node.op, ast.USub) else node.operand.value
+        number = cast(float, node.operand.value)
+        return -number if isinstance(node.op, ast.USub) else number
     if isinstance(node, ast.List):
         return [value(e) for e in node.elts]
     if isinstance(node, ast.Tuple):
         return tuple(value(e) for e in node.elts)
     if isinstance(node, ast.Dict) and None not in node.keys:
-        return {value(k): value(v) for k, v in zip(node.keys, node.values)}
+        return {value(k): value(v) for k, v in zip(node.keys, node.values, strict=True) if k is not None}
     if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict"
             and not node.args and all(k.arg is not None for k in node.keywords)):
         return {k.arg: value(k.value) for k in node.keywords}
@@ -229,16 +230,9 @@ class Prepared:
     model_kwargs: dict
 
 
-def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
-    """Turn a raw hyperparameter dict into SB3 constructor kwargs (rl-zoo3's rules)."""
-    hp = dict(hp)
-    for key in ("n_timesteps", "policy"):
-        if key not in hp:
-            raise KeyError(f"hyperparameters lack {key!r}")
-    n_timesteps = int(float(hp.pop("n_timesteps")))
-    n_envs = int(hp.pop("n_envs", 1))
-    policy = hp.pop("policy")
-    normalize = hp.pop("normalize", False)
+def _normalize_kwargs(normalize, gamma) -> dict | None:
+    """VecNormalize kwargs from the ``normalize`` hyperparameter (a bool, a dict or its
+    text), with the algorithm's ``gamma`` when there is one; None for no normalisation."""
     norm_kwargs: dict | None
     if isinstance(normalize, str):
         norm_kwargs = dict(parse_expr(normalize, "hyperparameter normalize"))
@@ -248,8 +242,36 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
         norm_kwargs = {}
     else:
         norm_kwargs = None
-    if norm_kwargs is not None and "gamma" in hp:
-        norm_kwargs["gamma"] = float(hp["gamma"])
+    if norm_kwargs is not None and gamma is not None:
+        norm_kwargs["gamma"] = float(gamma)
+    return norm_kwargs
+
+
+def _action_noise(noise_type: str, noise_std: float, n_actions: int):
+    """The SB3 action noise named by ``noise_type`` ("normal" or "ornstein-uhlenbeck"),
+    zero-mean with ``noise_std`` per action dimension."""
+    import numpy as np
+    from stable_baselines3.common.noise import (
+        NormalActionNoise,
+        OrnsteinUhlenbeckActionNoise,
+    )
+
+    cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
+    if noise_type.strip() not in cls:
+        raise ValueError(f"unknown noise_type {noise_type!r}")
+    return cls[noise_type.strip()](mean=np.zeros(n_actions), sigma=noise_std * np.ones(n_actions))
+
+
+def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
+    """Turn a raw hyperparameter dict into SB3 constructor kwargs (rl-zoo3's rules)."""
+    hp = dict(hp)
+    for key in ("n_timesteps", "policy"):
+        if key not in hp:
+            raise KeyError(f"hyperparameters lack {key!r}")
+    n_timesteps = int(float(hp.pop("n_timesteps")))
+    n_envs = int(hp.pop("n_envs", 1))
+    policy = hp.pop("policy")
+    norm_kwargs = _normalize_kwargs(hp.pop("normalize", False), hp.get("gamma"))
     env_kwargs = hp.pop("env_kwargs", {}) or {}
     if isinstance(env_kwargs, str):
         env_kwargs = parse_expr(env_kwargs, "hyperparameter env_kwargs")
@@ -266,17 +288,7 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
     noise_type = hp.pop("noise_type", None)
     noise_std = float(hp.pop("noise_std", 0.1))
     if noise_type:
-        import numpy as np
-        from stable_baselines3.common.noise import (
-            NormalActionNoise,
-            OrnsteinUhlenbeckActionNoise,
-        )
-
-        cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
-        if noise_type.strip() not in cls:
-            raise ValueError(f"unknown noise_type {noise_type!r}")
-        hp["action_noise"] = cls[noise_type.strip()](mean=np.zeros(n_actions),
-                                                    sigma=noise_std * np.ones(n_actions))
+        hp["action_noise"] = _action_noise(noise_type, noise_std, n_actions)
     for key in ("frame_stack", "env_wrapper", "callback", "vec_env_wrapper", "monitor_kwargs"):
         if key in hp:
             raise ValueError(f"hyperparameter {key!r} is not supported by toe-walker train "
@@ -647,8 +659,11 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     import toe_env  # noqa: F401
 
     probe = gym.make(env_id)
-    n_actions = int(probe.action_space.shape[0])
+    shape = probe.action_space.shape
     probe.close()
+    if not shape:
+        raise ValueError(f"{env_id}: the action space has no shape (a Box is needed)")
+    n_actions = int(shape[0])
     prep = prepare(cfg["hyperparams"], algo, n_actions)
     total = int(cfg["n_timesteps"])
     every = cfg.get("checkpoint_freq") or max(total // 10, 1)

@@ -132,7 +132,7 @@ def _cases() -> list[tuple[str, str, list[str]]]:
         for action in parser._actions:
             if not action.option_strings or action.nargs == 0:
                 continue    # positionals (none so far), -h and on/off switches
-            flag = " ".join([*GROUP_BASE.get(group_of.get(id(action)), []),
+            flag = " ".join([*GROUP_BASE.get(group_of.get(id(action), ""), []),
                              max(action.option_strings, key=len)])
             cases += [(command, flag, values) for values in _bad_values(action)]
     return cases

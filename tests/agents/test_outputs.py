@@ -17,6 +17,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -191,7 +192,7 @@ def test_results_are_written_atomically(tmp_path, monkeypatch):
 # --------------------------------------------------------------------------------------
 # The integrity of saved models.
 
-RUN = {"n_timesteps": 1024, "n_envs": 2, "checkpoint_freq": 512}
+RUN: dict[str, Any] = {"n_timesteps": 1024, "n_envs": 2, "checkpoint_freq": 512}
 
 
 @pytest.fixture(scope="module")

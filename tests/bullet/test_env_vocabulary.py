@@ -47,7 +47,7 @@ def test_reward_parts_are_the_shared_ones_and_add_up(mode):
         parts = {k: v for k, v in info.items() if k.startswith("reward_")}
         assert set(parts) == names
         assert reward == pytest.approx(sum(parts.values()))
-    for reward, _, info in walked:
+    for _reward, _, info in walked:
         assert info["reward_alive"] == 1.0 and info["reward_fall"] == 0.0
         if mode == "speed":
             assert info["reward_speed"] == pytest.approx(-3.0 * abs(info["speed"] - 0.1))
@@ -86,7 +86,7 @@ def test_slope_property_is_the_belts_slope_in_rad():
             assert info["slope"] == env.slope
             seen.add(env.slope)
         assert len(seen) == 3  # drawn per episode
-        env.reset(options={"slope_deg": 3.0})
+        env.reset(options={"slope": math.radians(3.0)})
         assert env.slope == pytest.approx(math.radians(3.0))
         assert env.step(ACTION)[4]["slope"] == pytest.approx(math.radians(3.0))
     finally:
@@ -135,7 +135,7 @@ def test_per_slope_heights_see_the_treadmills_real_slope():
     env = gym.make("TreadmillWalker-v0")
     try:
         for slope_deg, toe in ((2.0, 0.002), (5.5, 0.008), (8.0, 0.008)):
-            obs, info = env.reset(seed=0, options={"slope_deg": slope_deg})
+            obs, info = env.reset(seed=0, options={"slope": math.radians(slope_deg)})
             policy.reset(env)
             np.testing.assert_array_equal(policy.act(obs, info),
                                           heights_to_action(env, toe, 0.0))

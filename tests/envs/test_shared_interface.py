@@ -11,7 +11,8 @@ import pytest
 
 from agents.policies import SlopeScheduledHeights
 
-BINS = [(-0.1, 0.008, 0.005, 0.004), (0.008, 0.3, 0.015, 0.012)]  # [rad, rad, m, m]
+BINS: list[tuple[float, float, float | None, float | None]] = [  # [rad, rad, m, m]
+    (-0.1, 0.008, 0.005, 0.004), (0.008, 0.3, 0.015, 0.012)]
 
 
 def _schedule_action(env, slope_option: dict) -> np.ndarray:

@@ -13,7 +13,7 @@ import math
 import numbers
 import os
 import sys
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -307,7 +307,8 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
       ``observation_structure`` shared with the analytic env.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
+    observation_space: spaces.Box
 
     def __init__(self, render_mode: str | None = None, slope_deg: float = 5.5,
                  belt_speed: float | None = None, reward: str = "steps",
