@@ -1,11 +1,8 @@
 """Files that runs write and share: atomic writes, one lock per run directory, and a check
 that an output folder can be written before any work starts.
 
-Atomic writes (:func:`atomic_write`): the data goes to a temporary file in the same folder
-(``.NAME.PID.tmp.EXT``: hidden, so no glob of results picks it up), which is fsynced and
-then renamed over the final name with ``os.replace``; the folder is fsynced after. A reader
-sees the old file or the whole new one, never a truncated one, whatever ends the writer; a
-killed write leaves only its temporary file, which :func:`remove_stale_temporaries` clears.
+Atomic writes (:func:`atomic_write`, :func:`write_text_atomic`, ...) live in
+:mod:`toe_env.fileio`, the physics layer's writers use them too; they are re-exported here.
 
 Locks (:class:`RunLock`): ``fcntl.flock`` on ``<folder>.lock`` beside the folder (beside,
 not inside: a run dir may be deleted and made again while its lock is held). The lock file
@@ -21,12 +18,16 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import re
 import socket
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
+
+from toe_env.fileio import (  # noqa: F401  (re-exported: agents' writers import them from here)
+    atomic_write,
+    remove_stale_temporaries,
+    temporary_path,
+    write_text_atomic,
+)
 
 
 class OutputPathError(ValueError):
@@ -35,64 +36,6 @@ class OutputPathError(ValueError):
 
 class RunLockedError(ValueError):
     """A run directory held by another live process; the message names the holder."""
-
-
-# --------------------------------------------------------------------------------------
-# Atomic writes.
-
-_TEMPORARY = re.compile(r"\..+\.\d+\.tmp(\.[^.]+)?")
-
-
-def temporary_path(path: str | Path) -> Path:
-    """The temporary file beside ``path`` that :func:`atomic_write` writes first
-    (``dir/.NAME.PID.tmp.EXT``, keeping the extension, which SB3's savers look at)."""
-    path = Path(path)
-    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-
-
-@contextmanager
-def atomic_write(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path`` to write the file to; when the block ends
-    without an error, that file replaces ``path`` in one rename. On an error the temporary
-    file is removed and ``path`` is left as it was."""
-    path = Path(path)
-    tmp = temporary_path(path)
-    try:
-        yield tmp
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
-
-
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through :func:`atomic_write`."""
-    with atomic_write(path) as tmp:
-        tmp.write_text(text)
-
-
-def remove_stale_temporaries(folder: str | Path) -> list[Path]:
-    """Delete the temporary files that killed :func:`atomic_write` calls left in ``folder``
-    (call it only while holding the folder's :class:`RunLock`: a live writer's temporary
-    file looks the same). Returns what was deleted."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        return []
-    stale = [p for p in folder.iterdir() if _TEMPORARY.fullmatch(p.name) and p.is_file()]
-    for p in stale:
-        p.unlink(missing_ok=True)
-    return stale
-
-
-def _fsync_dir(folder: Path) -> None:
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 # --------------------------------------------------------------------------------------

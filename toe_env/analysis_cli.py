@@ -28,6 +28,7 @@ import numpy as np
 from toe_env import jsonio
 from toe_env.analytic.params import AnalyticWalkerParams
 from toe_env.cli_types import format_height, int_in, output_dir, params_field
+from toe_env.fileio import write_text_atomic
 
 
 def _slopes(text: str) -> list[float]:
@@ -208,7 +209,7 @@ def run(args) -> int:
             print(f"error: LQR experiment failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             return 1
         out.mkdir(parents=True, exist_ok=True)
-        (out / "lqr.json").write_text(jsonio.dumps(res, indent=1) + "\n")
+        write_text_atomic(out / "lqr.json", jsonio.dumps(res, indent=1) + "\n")
         say(*_lqr_lines(res))
         plots = [] if args.no_plots else [str(plot_controller(res, out, "analysis_lqr"))]
         say(*(f"  wrote {p}" for p in plots))

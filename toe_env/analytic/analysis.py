@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import jsonio
+from ..fileio import atomic_write, savefig_atomic, write_text_atomic
 from .control import (
     ControlError,
     MidStanceLQR,
@@ -431,13 +432,13 @@ def write_tables(rows: Sequence[GridRow], out_dir: str | Path, stem: str,
     out.mkdir(parents=True, exist_ok=True)
     csv_path, json_path = out / f"{stem}.csv", out / f"{stem}.json"
     dicts = [r.csv_row() for r in rows]
-    with open(csv_path, "w", newline="") as f:
+    with atomic_write(csv_path) as tmp, open(tmp, "w", newline="") as f:
         fields = list(dicts[0].keys()) if dicts else list(GridRow.__dataclass_fields__)
         w = csv.DictWriter(f, fieldnames=fields)
         w.writeheader()
         w.writerows(dicts)
     data = {"summary": summary(rows), "rows": [asdict(r) for r in rows], **(extra or {})}
-    json_path.write_text(jsonio.dumps(data, indent=1) + "\n")
+    write_text_atomic(json_path, jsonio.dumps(data, indent=1) + "\n")
     return csv_path, json_path
 
 
@@ -504,7 +505,7 @@ def plot_maps(rows: Sequence[GridRow], out_dir: str | Path, stem: str) -> list[P
                  + ": the least unstable gait found at each point (black contour: multiplier 1)")
     fig.tight_layout()
     p = out / f"{stem}_map.png"
-    fig.savefig(p, dpi=100)
+    savefig_atomic(fig, p, dpi=100)
     plt.close(fig)
     paths.append(p)
 
@@ -542,7 +543,7 @@ def plot_maps(rows: Sequence[GridRow], out_dir: str | Path, stem: str) -> list[P
     axes[1].set_title("heights that make the gait most stable")
     fig.tight_layout()
     p = out / f"{stem}_vs_slope.png"
-    fig.savefig(p, dpi=110)
+    savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
     return paths
@@ -722,7 +723,7 @@ def plot_controller(result: dict, out_dir: str | Path, stem: str) -> Path:
     fig.tight_layout()
     p = Path(out_dir) / f"{stem}.png"
     p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=110)
+    savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
 

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from ..fileio import savefig_atomic
 from . import dynamics as dyn
 from .integrator import rotate_foot_vector
 
@@ -112,5 +113,5 @@ def plot_walk(walker, walk, path: str) -> None:
     fig.suptitle(f"slope {math.degrees(walker.slope):.2f} deg; {walk.n_steps} step(s), {end}; "
                  f"contacts per step: {contacts_text([s.contacts for s in walk.steps])}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    savefig_atomic(fig, path, dpi=110)
     plt.close(fig)

@@ -1,0 +1,50 @@
+"""The analysis layer's result files are written atomically (toe_env/fileio.py): a write
+cut short before its rename leaves the previous file whole, and no temporary file."""
+
+import os
+
+import pytest
+
+from toe_env.analytic import PAPER_INITIAL_STATE, PAPER_TOE, AnalyticWalker
+from toe_env.analytic.analysis import GridRow, write_tables
+from toe_env.analytic.plotting import plot_walk
+
+
+class Killed(BaseException):
+    """Stands for the process dying half-way through a write."""
+
+
+@pytest.fixture
+def kill_at_rename(monkeypatch):
+    """From now on, a write dies where an atomic write renames its temporary file."""
+    def replace(src, dst):
+        raise Killed
+    return lambda: monkeypatch.setattr(os, "replace", replace)
+
+
+def _rows(toe):
+    return [GridRow(model="planar", k=0.0, slope=s, toe=toe, arch=None, found=False)
+            for s in (0.006, 0.009)]
+
+
+def test_tables_cut_short_keep_the_old_ones(tmp_path, kill_at_rename):
+    csv_p, json_p = write_tables(_rows(None), tmp_path, "gaits")
+    before = csv_p.read_text(), json_p.read_text()
+    kill_at_rename()
+    with pytest.raises(Killed):
+        write_tables(_rows(0.03), tmp_path, "gaits")
+    assert (csv_p.read_text(), json_p.read_text()) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gaits.csv", "gaits.json"]
+
+
+def test_walk_plot_cut_short_keeps_the_old_one(tmp_path, kill_at_rename):
+    walker = AnalyticWalker()
+    walk = walker.walk(PAPER_INITIAL_STATE, PAPER_TOE, 1, record=True)
+    png = tmp_path / "walk.png"
+    plot_walk(walker, walk, str(png))
+    before = png.read_bytes()
+    kill_at_rename()
+    with pytest.raises(Killed):
+        plot_walk(walker, walk, str(png))
+    assert png.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["walk.png"]
