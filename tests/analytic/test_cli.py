@@ -1,6 +1,7 @@
 """The ``toe-walker simulate`` and ``gait`` commands."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -81,3 +82,23 @@ def test_console_script_runs():
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert "heel_strike" in out.stdout
+
+
+def test_simulate_json_writes_a_nan_as_null(capsys, monkeypatch):
+    from toe_env.cli import main
+
+    walk_once = AnalyticWalker.walk
+
+    def walk_with_a_nan(self, *args, **kwargs):
+        walk = walk_once(self, *args, **kwargs)
+        walk.steps[0].energy_lost = math.nan
+        return walk
+
+    monkeypatch.setattr(AnalyticWalker, "walk", walk_with_a_nan)
+    assert main(["simulate", "--json", "--steps", "1"]) == 0
+
+    def no_constants(name):
+        raise AssertionError(f"{name} is not JSON")
+
+    out = json.loads(capsys.readouterr().out, parse_constant=no_constants)
+    assert out["energy_lost_J"] == [None]

@@ -4,12 +4,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
 import numpy as np
 
+from toe_env import jsonio
 from toe_env.cli_types import (
     finite_float,
     format_height,
@@ -229,7 +229,7 @@ def cmd_simulate(args) -> int:
                "step_length_m": [s.step_length for s in walk.steps if not s.fell],
                "events": rows}
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(jsonio.dumps(summary, indent=2))
     else:
         print(f"{args.dynamics} dynamics, slope {math.degrees(walker.slope):.3f} deg, "
               f"toe {format_height(heights.toe)}, arch {format_height(heights.arch)}")
@@ -266,16 +266,16 @@ def cmd_gait(args) -> int:
         reason = (f"Newton converged from none of {search.n_starts} starts "
                   f"(seed {search.seed})")
         if args.json:
-            print(json.dumps({"found": False, "reason": reason, **where,
-                              "search": search.as_dict()}, indent=2))
+            print(jsonio.dumps({"found": False, "reason": reason, **where,
+                                "search": search.as_dict()}, indent=2))
         else:
             print(f"no periodic gait found: {reason}")
         return 1
     gaits = [g.as_dict(params) for g in search.gaits]
     if args.json:
         # the least unstable gait's fields at the top level, every gait under "gaits"
-        print(json.dumps({"found": True, **where, **gaits[0], "n_gaits": len(gaits),
-                          "gaits": gaits, "search": search.as_dict()}, indent=2))
+        print(jsonio.dumps({"found": True, **where, **gaits[0], "n_gaits": len(gaits),
+                            "gaits": gaits, "search": search.as_dict()}, indent=2))
         return 0
     print(f"{len(gaits)} periodic gait(s) at slope {walker.slope:.6g} rad "
           f"({'planar' if params.planar else f'3D, k = {params.k:g} m'}), "
