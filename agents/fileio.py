@@ -76,10 +76,13 @@ class RunLock:
     """An exclusive lock on the folder ``path`` for this process (see the module
     docstring); a context manager. ``acquire`` refuses at once, with
     :class:`RunLockedError` naming the holder, when another live process holds it.
-    Re-entrant within one process."""
+    Re-entrant within one process. With ``flag`` (the option that named the folder, e.g.
+    ``"--run-dir"``), a lock file that cannot be created (a read-only parent) is an
+    :class:`OutputPathError` naming ``flag``, the folder and the lock file, not an OSError."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, flag: str | None = None):
         self.path = Path(path)
+        self.flag = flag
         where = Path(os.path.abspath(self.path))     # "." and "run/" have a name too
         self.lock_file = where.with_name(where.name + ".lock")
 
@@ -95,12 +98,18 @@ class RunLock:
         return self.lock_file.parent.resolve() / self.lock_file.name
 
     def acquire(self) -> None:
-        self.lock_file.parent.mkdir(parents=True, exist_ok=True)
-        key = self._key()
-        if key in _held:
-            _held[key][1] += 1
-            return
-        fd = os.open(self.lock_file, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            self.lock_file.parent.mkdir(parents=True, exist_ok=True)
+            key = self._key()
+            if key in _held:
+                _held[key][1] += 1
+                return
+            fd = os.open(self.lock_file, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            if self.flag is None:
+                raise
+            raise OutputPathError(f"{self.flag} {self.path}: cannot create its lock file "
+                                  f"{self.lock_file} ({exc.strerror or exc})") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

@@ -582,11 +582,12 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     if isinstance(env_kwargs, str):
         env_kwargs = parse_expr(env_kwargs, "hyperparameter env_kwargs")
     check_env_config(env_id, env_kwargs, res_cfg)
+    flag = "--run-dir" if run_dir else "--runs-root"
     if run_dir:
-        run_dir = check_writable_dir(run_dir, "--run-dir")
+        run_dir = check_writable_dir(run_dir, flag)
     else:
-        run_dir = next_run_dir(check_writable_dir(Path(log_dir), "--runs-root"), algo, env_id)
-    with RunLock(run_dir):
+        run_dir = next_run_dir(check_writable_dir(Path(log_dir), flag), algo, env_id)
+    with RunLock(run_dir, flag):
         if (run_dir / "config.yml").exists():
             raise RunDirError(f"run dir {run_dir} already holds a run; use --resume {run_dir} "
                               "or another --run-dir")
@@ -613,7 +614,7 @@ def resume(run_dir: str | Path, *, progress: bool = True, verbose: int = 0,
     if not run_dir.is_dir():
         raise RunDirError(f"run dir {run_dir} does not exist")
     check_writable_dir(run_dir, "--resume")
-    with RunLock(run_dir):
+    with RunLock(run_dir, "--resume"):
         cfg = read_run_config(run_dir)
         total = int(cfg["n_timesteps"])
         if n_timesteps is not None and int(n_timesteps) != total:

@@ -259,6 +259,28 @@ def test_read_only_run_dir_is_named(tmp_path, capsys):
         ro.chmod(0o700)
 
 
+def test_run_dir_whose_parent_is_read_only_is_named(tmp_path, monkeypatch, capsys):
+    """The lock file goes beside the run folder: a parent that refuses it (faked here, as
+    root ignores modes) is a one-line error naming --run-dir and the lock file."""
+    from agents import fileio
+
+    rd = tmp_path / "run"
+    rd.mkdir()    # an existing, writable folder
+    open_file = fileio.os.open
+
+    def refuse_lock_files(path, *args, **kwargs):
+        if str(path).endswith(".lock"):
+            raise PermissionError(13, "Permission denied", str(path))
+        return open_file(path, *args, **kwargs)
+
+    monkeypatch.setattr(fileio.os, "open", refuse_lock_files)
+    assert main(_train_args(rd)) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "--run-dir" in err and "run.lock" in err and "Permission denied" in err
+    assert not (rd / "config.yml").exists()
+
+
 def test_check_writable_dir(tmp_path):
     from agents.fileio import OutputPathError, check_writable_dir
 
