@@ -113,15 +113,18 @@ def test_train_cli_at_mid_stance(tmp_path):
     assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
 
 
+def _refused_train(capsys, run_dir, *args: str) -> str:
+    """stderr of ``toe-walker train`` (ars on ENV) with ``args``, which must exit with 2."""
+    assert main(["train", "--env", ENV, "--algo", "ars", *args, "--run-dir", str(run_dir),
+                 "--no-progress"]) == 2
+    return capsys.readouterr().err
+
+
 def test_train_cli_names_a_bad_env_kwarg(tmp_path, capsys):
-    assert main(["train", "--env", ENV, "--algo", "ars", "--n-timesteps", "100",
-                 "--env-kwargs", "decision=heel", "--run-dir", str(tmp_path / "a"),
-                 "--no-progress"]) == 2
-    assert "decision must be one of" in capsys.readouterr().err
-    assert main(["train", "--env", ENV, "--algo", "ars", "--n-timesteps", "100",
-                 "--env-kwargs", "no_such_arg=1", "--run-dir", str(tmp_path / "b"),
-                 "--no-progress"]) == 2
-    assert "no_such_arg" in capsys.readouterr().err
+    assert "decision must be one of" in _refused_train(
+        capsys, tmp_path / "a", "--n-timesteps", "100", "--env-kwargs", "decision=heel")
+    assert "no_such_arg" in _refused_train(
+        capsys, tmp_path / "b", "--n-timesteps", "100", "--env-kwargs", "no_such_arg=1")
     assert not (tmp_path / "b" / "config.yml").exists()
 
 
@@ -222,14 +225,10 @@ def test_train_residual_lqr_and_evaluate_it(tmp_path):
 
 
 def test_train_cli_refuses_a_bad_residual(tmp_path, capsys):
-    assert main(["train", "--env", ENV, "--algo", "ars", "--residual", "lqr",
-                 "--residual-scale", "5", "--run-dir", str(tmp_path / "r"),
-                 "--no-progress"]) == 2
-    assert "residual scale" in capsys.readouterr().err
-    assert main(["train", "--env", ENV, "--algo", "ars", "--residual", "lqr",
-                 "--env-kwargs", "decision=mid_stance", "--run-dir", str(tmp_path / "m"),
-                 "--no-progress"]) == 2
-    assert "decision" in capsys.readouterr().err
+    assert "residual scale" in _refused_train(
+        capsys, tmp_path / "r", "--residual", "lqr", "--residual-scale", "5")
+    assert "decision" in _refused_train(
+        capsys, tmp_path / "m", "--residual", "lqr", "--env-kwargs", "decision=mid_stance")
 
 
 # --------------------------------------------------------------------------------------

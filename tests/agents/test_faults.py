@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import pickle
-import shutil
 import signal
 import subprocess
 import sys
@@ -95,13 +94,6 @@ def _cut(path: Path) -> None:
 def complete_run(tmp_path_factory) -> Path:
     rd = tmp_path_factory.mktemp("faults") / "complete"
     train(ENV, "ppo", run_dir=rd, progress=False, **RUN)
-    return rd
-
-
-@pytest.fixture
-def run_copy(complete_run, tmp_path) -> Path:
-    rd = tmp_path / "run"
-    shutil.copytree(complete_run, rd)
     return rd
 
 

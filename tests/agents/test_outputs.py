@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -199,13 +198,6 @@ RUN: dict[str, Any] = {"n_timesteps": 1024, "n_envs": 2, "checkpoint_freq": 512}
 def complete_run(tmp_path_factory) -> Path:
     rd = tmp_path_factory.mktemp("outputs") / "complete"
     train(ENV, "ppo", run_dir=rd, progress=False, **RUN)
-    return rd
-
-
-@pytest.fixture
-def run_copy(complete_run, tmp_path) -> Path:
-    rd = tmp_path / "run"
-    shutil.copytree(complete_run, rd)
     return rd
 
 

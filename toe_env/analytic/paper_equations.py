@@ -41,6 +41,7 @@ toe contact when the toe line lies on the slope (the leg pitched forward by
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -387,15 +388,8 @@ class PaperWalker:
         stopping at a fall."""
         if not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
             raise ParameterError(f"n_steps must be a non-negative integer, got {n_steps!r}")
-        walk = Walk(initial_state=validate_state(state, self.params))
-        y = walk.initial_state
-        for _ in range(n_steps):
-            res = self.step(y, heights, record=record)
-            walk.steps.append(res)
-            if res.fell:
-                break
-            y = res.state
-        return walk
+        return Walk.run(lambda y, h: self.step(y, h, record=record),
+                        validate_state(state, self.params), itertools.repeat(heights, n_steps))
 
     @staticmethod
     def _package(y, mu: float) -> np.ndarray:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import cast
 
@@ -246,6 +246,21 @@ class Walk:
     def fall_reason(self) -> str | None:
         return self.steps[-1].fall_reason if self.fell else None
 
+    @classmethod
+    def run(cls, step: Callable[[np.ndarray, FootHeights], AnalyticStepResult],
+            initial_state: np.ndarray, heights: Iterable[FootHeights]) -> Walk:
+        """Step from ``initial_state`` (a validated state) with ``step(state, heights)``,
+        once per item of ``heights``, stopping at the first fall. Both walkers' ``walk``."""
+        walk = cls(initial_state=initial_state)
+        y = initial_state
+        for h in heights:
+            res = step(y, h)
+            walk.steps.append(res)
+            if res.fell:
+                break
+            y = res.state
+        return walk
+
 
 class AnalyticWalker:
     """The analytic walker on a slope.
@@ -353,15 +368,8 @@ class AnalyticWalker:
             seq = list(heights)
             if len(seq) < n_steps:
                 raise ParameterError(f"heights has {len(seq)} entries for {n_steps} steps")
-        walk = Walk(initial_state=validate_state(state, self.params))
-        y = walk.initial_state
-        for h in itertools.islice(seq, n_steps):
-            res = self.step(y, h, record=record)
-            walk.steps.append(res)
-            if res.fell:
-                break
-            y = res.state
-        return walk
+        return Walk.run(lambda y, h: self.step(y, h, record=record),
+                        validate_state(state, self.params), itertools.islice(seq, n_steps))
 
     def energy(self, state, pivot=(0.0, 0.0, 0.0), pivot_world=(0.0, 0.0, 0.0)) -> float:
         """Mechanical energy [J] with the given pivot (foot frame) and its position."""
