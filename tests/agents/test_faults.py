@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import pickle
-import shutil
 import signal
 import subprocess
 import sys
@@ -95,13 +94,6 @@ def _cut(path: Path) -> None:
 def complete_run(tmp_path_factory) -> Path:
     rd = tmp_path_factory.mktemp("faults") / "complete"
     train(ENV, "ppo", run_dir=rd, progress=False, **RUN)
-    return rd
-
-
-@pytest.fixture
-def run_copy(complete_run, tmp_path) -> Path:
-    rd = tmp_path / "run"
-    shutil.copytree(complete_run, rd)
     return rd
 
 
@@ -257,6 +249,28 @@ def test_read_only_run_dir_is_named(tmp_path, capsys):
         assert "cannot write" in capsys.readouterr().err
     finally:
         ro.chmod(0o700)
+
+
+def test_run_dir_whose_parent_is_read_only_is_named(tmp_path, monkeypatch, capsys):
+    """The lock file goes beside the run folder: a parent that refuses it (faked here, as
+    root ignores modes) is a one-line error naming --run-dir and the lock file."""
+    from agents import fileio
+
+    rd = tmp_path / "run"
+    rd.mkdir()    # an existing, writable folder
+    open_file = fileio.os.open
+
+    def refuse_lock_files(path, *args, **kwargs):
+        if str(path).endswith(".lock"):
+            raise PermissionError(13, "Permission denied", str(path))
+        return open_file(path, *args, **kwargs)
+
+    monkeypatch.setattr(fileio.os, "open", refuse_lock_files)
+    assert main(_train_args(rd)) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "--run-dir" in err and "run.lock" in err and "Permission denied" in err
+    assert not (rd / "config.yml").exists()
 
 
 def test_check_writable_dir(tmp_path):

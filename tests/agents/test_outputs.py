@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -191,20 +191,13 @@ def test_results_are_written_atomically(tmp_path, monkeypatch):
 # --------------------------------------------------------------------------------------
 # The integrity of saved models.
 
-RUN = {"n_timesteps": 1024, "n_envs": 2, "checkpoint_freq": 512}
+RUN: dict[str, Any] = {"n_timesteps": 1024, "n_envs": 2, "checkpoint_freq": 512}
 
 
 @pytest.fixture(scope="module")
 def complete_run(tmp_path_factory) -> Path:
     rd = tmp_path_factory.mktemp("outputs") / "complete"
     train(ENV, "ppo", run_dir=rd, progress=False, **RUN)
-    return rd
-
-
-@pytest.fixture
-def run_copy(complete_run, tmp_path) -> Path:
-    rd = tmp_path / "run"
-    shutil.copytree(complete_run, rd)
     return rd
 
 
