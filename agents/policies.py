@@ -69,10 +69,15 @@ def height_ranges(env) -> tuple[tuple[float, float], tuple[float, float] | None]
 def heights_to_action(env, toe: float | None, arch: float | None) -> np.ndarray:
     """The action that sets (toe, arch) [m] on the next landing foot.
 
-    The envs' documented linear map (-1 -> low end of the range, +1 -> high end).
+    The envs' documented linear map (-1 -> low end of the range, +1 -> high end), or the
+    env's own inverse where it has one (``ToeWalkerEnv.action_for_heights``: its
+    ``action_mode="relative"`` is a correction around the gait's heights).
     """
     toe_r, arch_r = height_ranges(env)
     toe, arch = physical_heights(env, toe, arch)
+    inverse = getattr(env.unwrapped, "action_for_heights", None)
+    if inverse is not None:
+        return inverse(toe, arch)
 
     def lin(h, r):
         return 2.0 * (h - r[0]) / (r[1] - r[0]) - 1.0

@@ -26,11 +26,22 @@ __version__ = "0.1.0"
 _ANALYTIC = "toe_env.envs.toe_walker:ToeWalkerEnv"
 _BULLET = "toe_env.envs.treadmill_walker:TreadmillWalkerEnv"
 
+#: The 3D ids' task (docs/env.md, "The 3D task"): episodes start 1e-3 (rad, rad/s) off the
+#: 3D toe gait of the drawn slope (a precomputed gait family: no search at reset), with
+#: rare small pushes; the action is a correction around the gait's heights (0 = the
+#: paper's toe, +-1 = +-7.5 mm) and the observation the scaled deviation from the gait.
+#: The paper's walker (k = 0.5 m) is kept: its gait's unstable multiplier (about 2.1) makes
+#: fixed heights fall within about 10 steps while the heights control it (an LQR walks on).
+#: ``initial_state="paper"``, ``action_mode="absolute"``, ``observation="absolute"`` give
+#: the paper's Fig. 8-9 start and the absolute forms.
+_TASK_3D = {"model": "3d", "initial_state": "gait", "init_noise": 0.001, "push_prob": 0.05,
+            "push_std": 0.002, "action_mode": "relative", "observation": "deviation"}
+
 _SPECS: tuple[tuple[str, str, int, dict], ...] = (
     # 3D walker, toe and lateral arch both set by the action (the project's extension).
-    ("ToeWalker-v0", _ANALYTIC, 100, {"model": "3d", "use_arch": True}),
+    ("ToeWalker-v0", _ANALYTIC, 1000, {**_TASK_3D, "use_arch": True}),
     # The paper's own configuration: toe only, arch retracted.
-    ("ToeWalkerToeOnly-v0", _ANALYTIC, 100, {"model": "3d", "use_arch": False}),
+    ("ToeWalkerToeOnly-v0", _ANALYTIC, 1000, {**_TASK_3D, "use_arch": False}),
     # Sagittal (planar) limit: k = 0, no roll, toe only.
     ("ToeWalkerPlanar-v0", _ANALYTIC, 100, {"model": "planar", "use_arch": False}),
     # The kneed treadmill walker in PyBullet (section V of the paper).
@@ -47,4 +58,4 @@ for _id, _entry, _steps, _kwargs in _SPECS:
     if _id not in registry:
         register(id=_id, entry_point=_entry, max_episode_steps=_steps, kwargs=_kwargs)
 
-__all__ = ["ENV_IDS", "ANALYTIC_ENV_IDS", "BULLET_ENV_IDS", "__version__"]
+__all__ = ["ANALYTIC_ENV_IDS", "BULLET_ENV_IDS", "ENV_IDS", "__version__"]

@@ -58,7 +58,9 @@ def check_episode(env, seed, actions, slope):
                         min_size=1, max_size=8))
 def test_3d_episodes_never_raise(seed, use_arch, params, slope, push_prob, push_std, noise,
                                  actions):
+    # (random walkers have no known gait: the absolute observation)
     env = gym.make("ToeWalker-v0" if use_arch else "ToeWalkerToeOnly-v0", params=params,
+                   observation="absolute",
                    push_prob=push_prob, push_std=push_std, init_noise=noise,
                    initial_state="paper")
     n = env.action_space.shape[0]

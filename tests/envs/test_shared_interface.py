@@ -22,7 +22,9 @@ def _schedule_action(env, slope_option: dict) -> np.ndarray:
 
 
 def test_per_slope_heights_follow_the_analytic_envs_slope():
-    env = gym.make("toe_env:ToeWalkerToeOnly-v0")
+    # (slopes outside the 3D gait family's range: the deviation observation needs a gait
+    # there, so the absolute one)
+    env = gym.make("toe_env:ToeWalkerToeOnly-v0", observation="absolute")
     low = _schedule_action(env, {"slope": 0.005})
     high = _schedule_action(env, {"slope": 0.02})
     policy = SlopeScheduledHeights(BINS)

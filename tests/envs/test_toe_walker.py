@@ -67,8 +67,8 @@ def test_spaces(env_id):
     assert np.all(np.isfinite(env.observation_space.high))
     obs, _ = env.reset(seed=0)
     assert obs.dtype == np.float32
-    assert obs[-1] == pytest.approx(u.slope, rel=1e-6)
-    assert env.spec.max_episode_steps == 100
+    assert u.physical_observation(obs)[-1] == pytest.approx(u.slope, rel=1e-6)
+    assert env.spec.max_episode_steps == (100 if env_id == "ToeWalkerPlanar-v0" else 1000)
     env.close()
 
 
@@ -116,7 +116,8 @@ def test_wrong_shape_action_raises(bad):
 
 
 def test_out_of_range_action_clipped():
-    env = gym.make("ToeWalker-v0")
+    env = gym.make("ToeWalker-v0", action_mode="absolute", observation="absolute",
+                   initial_state="paper")
     env.reset(seed=0)
     obs, _, term, _, info = env.step(np.array([5.0, -7.0], np.float32))
     assert not term  # the first step from the paper's state always completes
@@ -227,8 +228,8 @@ def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
 @pytest.mark.parametrize("env_id", ["ToeWalkerPlanar-v0", "ToeWalker-v0"])
 def test_drawn_slope_is_numpys_uniform_draw(env_id):
     """The reset draws its slope as np_random.uniform(*slope_range) would, to the bit,
-    and leaves the random state where uniform would."""
-    env = gym.make(env_id)
+    and leaves the random state where uniform would (no start noise drawn)."""
+    env = gym.make(env_id, init_noise=0.0)
     lo, hi = env.unwrapped.slope_range
     rng = np.random.default_rng(11)
     for _ in range(20):
@@ -237,20 +238,8 @@ def test_drawn_slope_is_numpys_uniform_draw(env_id):
     assert env.unwrapped.np_random.random() == rng.random()
 
 
-def test_3d_gait_initial_state_falls_back_cleanly():
-    env = gym.make("ToeWalkerToeOnly-v0", initial_state="gait")
-    obs, info = env.reset(seed=0)
-    assert info["initial_state_source"] in ("gait", "paper_fallback")
-    if info["initial_state_source"] == "paper_fallback":
-        np.testing.assert_allclose(obs[:6], np.float32(PAPER_INITIAL_STATE))
-    before = gait_module.cached_gait.cache_info()
-    env.reset(seed=0)  # second time from the cache
-    after = gait_module.cached_gait.cache_info()
-    assert (after.hits, after.misses) == (before.hits + 1, before.misses)
-
-
 def test_reset_options_set_exactly():
-    env = gym.make("ToeWalker-v0", init_noise=0.1)
+    env = gym.make("ToeWalker-v0", init_noise=0.1, observation="absolute")
     state = np.array([0.3, 0.6, 0.01, -1.0, -0.5, 0.2])
     obs, info = env.reset(seed=0, options={"slope": 0.02, "state": state,
                                            "heights": {"toe": 0.05, "arch": 0.01}})
@@ -301,8 +290,9 @@ def test_constructor_validated(kwargs, match):
         ToeWalkerEnv(**kwargs)
 
 
-def test_default_start_is_the_papers():
-    env = gym.make("ToeWalkerToeOnly-v0")
+def test_paper_start_is_the_papers():
+    env = gym.make("ToeWalkerToeOnly-v0", initial_state="paper", init_noise=0.0,
+                   observation="absolute")
     obs, info = env.reset(seed=0)
     np.testing.assert_allclose(obs[:6], np.float32(PAPER_INITIAL_STATE))
     assert info["toe_height"] == pytest.approx(PAPER_TOE_HEIGHT)

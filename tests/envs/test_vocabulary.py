@@ -76,8 +76,9 @@ def test_observation_structure_names_the_entries(env_id, names):
     assert list(st) == names and set(st) <= set(OBS_UNITS)
     covered = np.concatenate([np.arange(obs.size)[s] for s in st.values()])
     assert covered.tolist() == list(range(obs.size))
-    assert obs[st["slope"]][0] == pytest.approx(u.slope, rel=1e-6)
-    assert obs[st["toe_height"]][0] == pytest.approx(info["toe_height"], rel=1e-6)
+    phys = u.physical_observation(obs)  # (the 3D ids observe the deviation from the gait)
+    assert phys[st["slope"]][0] == pytest.approx(u.slope, rel=1e-6)
+    assert phys[st["toe_height"]][0] == pytest.approx(info["toe_height"], rel=1e-6)
     assert u.slope == info["slope"]
     lo, hi = u.slope_range
     assert lo <= u.slope <= hi

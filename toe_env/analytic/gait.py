@@ -355,6 +355,9 @@ class GaitFamily:
         n_nodes: interpolation nodes (Chebyshev points of the second kind, ends included).
         tol: Newton's tolerance at the nodes (:func:`find_gait`).
         check_tol: the check's tolerance at the midpoints.
+        guess: a full post-strike state (6,) [rad, rad/s] where Newton at the first (lowest)
+            node starts, e.g. a 3D gait that Garcia's estimate does not reach (a
+            :func:`search_gaits` result); None: Garcia's estimate.
 
     Attributes:
         nodes: the slopes of the nodes [rad], ascending.
@@ -363,7 +366,7 @@ class GaitFamily:
 
     def __init__(self, params: AnalyticWalkerParams, heights: FootHeights,
                  slopes: tuple[float, float], n_nodes: int = 16, tol: float = 1e-10,
-                 check_tol: float = 1e-9):
+                 check_tol: float = 1e-9, guess=None):
         lo, hi = (float(v) for v in slopes)
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ValueError(f"slopes must be finite with lowest < highest, got {slopes!r}")
@@ -378,7 +381,11 @@ class GaitFamily:
         self.nodes = self._mid + self._half * t
         walker = AnalyticWalker(params, float(self.nodes[0]))  # moved to each slope in turn
         self._idx = reduced_index(walker)
-        xs, guess = [], None
+        xs = []
+        if guess is not None:
+            guess = np.asarray(guess, dtype=float)
+            if guess.shape != (6,) or not np.all(np.isfinite(guess)):
+                raise ValueError(f"guess must be a finite full state of shape (6,), got {guess!r}")
         for slope in self.nodes:
             walker.set_slope(slope)
             try:  # from the neighbour's gait, else from Garcia's estimate
@@ -468,3 +475,29 @@ def gait_state(params: AnalyticWalkerParams, heights: FootHeights, slope: float,
                 return family.state(slope)
     gait = cached_gait(params, heights, slope)
     return None if gait is None else gait.state.copy()
+
+
+@functools.lru_cache(maxsize=16)
+def cached_family_from(params: AnalyticWalkerParams, heights: FootHeights, lo: float,
+                       hi: float, guess: tuple[float, ...] | None = None,
+                       n_starts: int = 64, seed: int = 0) -> GaitFamily | None:
+    """The :class:`GaitFamily` of ``params`` and ``heights`` over ``[lo, hi]`` [rad] for a
+    walker whose gait Garcia's estimate does not reach (the 3D walker): Newton at the
+    lowest slope starts from ``guess`` (a full post-strike state, rad and rad/s, e.g. a
+    known gait at a nearby slope); if there is none or no family follows from it, from each
+    gait :func:`search_gaits` finds at ``lo`` (``n_starts`` starts, ``seed``), least
+    unstable first, until one gives a family. Made once per process (the 16 latest are
+    kept); None if none does. Kept apart from :func:`cached_family`, whose callers rely on
+    Garcia's start."""
+    starts = [] if guess is None else [np.asarray(guess, dtype=float)]
+    for attempt in range(2):
+        if attempt == 1:  # the guess gave no family: search the lowest slope
+            found = search_gaits(AnalyticWalker(params, lo), heights, n_starts=n_starts,
+                                 seed=seed)
+            starts = [g.state for g in found.gaits]
+        for y0 in starts:
+            try:
+                return GaitFamily(params, heights, (lo, hi), guess=y0)
+            except _SEARCH_ERRORS:
+                continue
+    return None

@@ -30,13 +30,38 @@ from toe_env.analytic import (
     validate_state,
 )
 from toe_env.analytic import dynamics as dyn
-from toe_env.analytic.gait import PLANAR_IDX, gait_state
+from toe_env.analytic.gait import (
+    PLANAR_IDX,
+    cached_family,
+    cached_family_from,
+    gait_state,
+)
 
 from .vocabulary import RewardMode, StepRecord, make_reward
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
 INITIAL_STATES = ("paper", "gait")
+ACTION_MODES = ("absolute", "relative")
+OBSERVATIONS = ("absolute", "deviation")
+
+#: Half-range [m] of a relative action (``action_mode="relative"``): action 0 is the
+#: nominal height, +-1 is +-7.5 mm around it (clipped to the pin's physical range).
+DEFAULT_RELATIVE_RANGE = 0.0075
+#: Scales of the deviation observation (``observation="deviation"``): angles [rad] and
+#: rates [rad/s] of the state and the slope [rad] are divided by ``state_scale``, the
+#: stance heights [m] by ``height_scale``.
+DEFAULT_STATE_SCALE = 0.01
+DEFAULT_HEIGHT_SCALE = 0.001
+
+#: A 3D gait of the default walker (k = 0.5 m) on the paper's slope, 1.5 degrees, with the
+#: paper's toe (0.00894 m) and no arch: post-strike (theta, phi, alpha, theta_dot,
+#: phi_dot, alpha_dot) [rad, rad/s], found by ``toe-walker gait --slope-deg 1.5
+#: --toe-height 0.00894 --arch-height none`` (pivots heel -> toe, largest multiplier 2.07:
+#: unstable). Newton's start for the 3D gait families (``gait.cached_family_from``), which
+#: Garcia's estimate does not reach; walkers it does not lead to get the multi-start search.
+GAIT_GUESS_3D = (-0.12191766712474525, 0.03191354128937971, 0.017392279486039153,
+                 -0.15340484561255607, -0.06088128203141526, 0.40207431287516854)
 
 #: Default slope ranges [rad]: 1.25 to 1.75 degrees around the paper's 1.5 degrees for the
 #: 3D walker; Garcia's stable range for the planar one.
@@ -84,9 +109,10 @@ def _pixels(name: str, value) -> int:
     return int(value)
 
 
-def _scaled_height(u: float, lo: float, half: float) -> float:
-    """An action value ``u`` clipped to [-1, 1] and rescaled to ``lo + half * (u + 1)`` [m]."""
-    return lo + half * (min(max(u, -1.0), 1.0) + 1.0)
+def _scaled_height(u: float, base: float, gain: float, lo: float, hi: float) -> float:
+    """An action value ``u`` clipped to [-1, 1] and mapped to ``base + gain * u`` [m],
+    clipped to the pin's range [lo, hi] [m]."""
+    return min(max(base + gain * min(max(u, -1.0), 1.0), lo), hi)
 
 
 class ToeWalkerEnv(gym.Env, EzPickle):
@@ -322,6 +348,11 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         rate_bound: float | None = None,
         retracted: tuple[str, ...] = (),
         decision: str = "strike",
+        action_mode: str = "absolute",
+        relative_range: float = DEFAULT_RELATIVE_RANGE,
+        observation: str = "absolute",
+        state_scale: float = DEFAULT_STATE_SCALE,
+        height_scale: float = DEFAULT_HEIGHT_SCALE,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 360,
@@ -334,6 +365,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             tracking_weight=tracking_weight, target_speed=target_speed,
             speed_weight=speed_weight, push_prob=push_prob, push_std=push_std,
             rate_bound=rate_bound, retracted=retracted, decision=decision,
+            action_mode=action_mode, relative_range=relative_range, observation=observation,
+            state_scale=state_scale, height_scale=height_scale,
             render_mode=render_mode, width=width, height=height)
         if model not in MODELS:
             raise ValueError(f"model must be one of {MODELS}, got {model!r}")
@@ -411,6 +444,30 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             else:
                 init_heights = {"toe": PAPER_TOE_HEIGHT}
         self.init_heights = self._parse_heights(init_heights, "init_heights")
+        #: The heights [m] of the gait family (every stance of its gaits): the first stance
+        #: foot's, ``init_heights``; action 0 of ``action_mode="relative"``.
+        self.nominal_heights: FootHeights = self.init_heights
+
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+        self.action_mode = action_mode
+        self.relative_range = _number("relative_range", relative_range, "m")
+        if not self.relative_range > 0.0:
+            raise ValueError(f"relative_range must be > 0 m, got {relative_range!r}")
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+        self.observation = observation
+        self.state_scale = _number("state_scale", state_scale, "rad")
+        self.height_scale = _number("height_scale", height_scale, "m")
+        for name, v in (("state_scale", self.state_scale), ("height_scale", self.height_scale)):
+            if not v > 0.0:
+                raise ValueError(f"{name} must be > 0, got {v!r}")
+        for pin, out in (("toe", self._toe_out), ("arch", self._arch_out)):
+            if not out and getattr(self.nominal_heights, pin) is None and (
+                    action_mode == "relative" or observation == "deviation"):
+                raise ValueError(f"action_mode='relative' and observation='deviation' need a "
+                                 f"nominal {pin} height: init_heights['{pin}'] is None "
+                                 f"(retract it with retracted=('{pin}',) instead)")
 
         #: The reward mode (:mod:`toe_env.envs.vocabulary`): ``parts(step)`` by name.
         self.reward_mode: RewardMode = make_reward(
@@ -445,8 +502,26 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.observe_slope:
             low.append(-SLOPE_LIMIT)
             high.append(SLOPE_LIMIT)
-        self.observation_space = spaces.Box(np.array(low, dtype=np.float32),
-                                            np.array(high, dtype=np.float32), dtype=np.float32)
+        low, high = np.array(low), np.array(high)
+        # Deviation observation: (absolute entry - reference) / scale, the reference being
+        # the gait's state, the nominal heights and the middle of the slope range.
+        n_state = len(self._idx)
+        self._deviation = observation == "deviation"
+        self._obs_scale = np.full(low.size, self.state_scale)
+        self._obs_scale[n_state:n_state + (2 if self.use_arch else 1)] = self.height_scale
+        self._obs_ref = np.zeros(low.size)
+        self._obs_ref[n_state] = self._shown(self.nominal_heights.toe, self._toe_range)
+        if self.use_arch:
+            self._obs_ref[n_state + 1] = self._shown(self.nominal_heights.arch,
+                                                     self._arch_range)
+        if self.observe_slope:
+            self._obs_ref[-1] = 0.5 * (lo + hi)
+        self._abs_low, self._abs_high = low[:n_state], high[:n_state]
+        if self._deviation:
+            span = (high - low) / self._obs_scale  # covers any clipped entry's deviation
+            low, high = -span, span
+        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32),
+                                            dtype=np.float32)
         names = [STATE_NAMES[i] for i in self._idx] + ["toe_height"]
         if self.use_arch:
             names.append("arch_height")
@@ -456,14 +531,20 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             name: slice(i, i + 1) for i, name in enumerate(names)}
         """Observation entry name -> its slice of the observation (units: ``OBS_UNITS``)."""
         # Per-step constants: the observed state entries' bounds, the action's scaling.
-        self._n_state = n_state = len(self._idx)
-        self._state_low = self.observation_space.low[:n_state].astype(np.float64)
-        self._state_high = self.observation_space.high[:n_state].astype(np.float64)
+        self._n_state = n_state
+        self._state_low = self._abs_low.astype(np.float32).astype(np.float64)
+        self._state_high = self._abs_high.astype(np.float32).astype(np.float64)
         self._act_shape = self.action_space.shape
-        self._toe_lo = self._toe_range[0]
-        self._toe_half = 0.5 * (self._toe_range[1] - self._toe_range[0])
-        self._arch_lo = self._arch_range[0]
-        self._arch_half = 0.5 * (self._arch_range[1] - self._arch_range[0])
+        # Action entry u -> height clip(base + gain * clip(u, -1, 1), range) [m], per pin:
+        # absolute: base the middle of the range, gain its half-width; relative: base the
+        # nominal height, gain relative_range.
+        self._pin_maps = []
+        for pin, r in (("toe", self._toe_range), ("arch", self._arch_range)):
+            if self.action_mode == "relative" and getattr(self.nominal_heights, pin) is not None:
+                base, gain = getattr(self.nominal_heights, pin), self.relative_range
+            else:
+                base, gain = 0.5 * (r[0] + r[1]), 0.5 * (r[1] - r[0])
+            self._pin_maps.append((base, gain, r[0], r[1]))
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
@@ -487,6 +568,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._last_start = None
         self._last_heights = None
         self._pending = None
+        self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
 
     @property
     def slope(self) -> float:
@@ -565,10 +647,20 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         vals = [float(v) for v in a.tolist()]  # (Python floats, whatever the dtype)
         if not all(math.isfinite(v) for v in vals):
             raise self._action_error(a)
-        toe = None if self._toe_out else _scaled_height(vals[0], self._toe_lo, self._toe_half)
-        arch = None if self._arch_out else _scaled_height(vals[1], self._arch_lo,
-                                                          self._arch_half)
+        toe = None if self._toe_out else _scaled_height(vals[0], *self._pin_maps[0])
+        arch = None if self._arch_out else _scaled_height(vals[1], *self._pin_maps[1])
         return FootHeights(toe, arch)
+
+    def action_for_heights(self, toe: float | None, arch: float | None = None) -> np.ndarray:
+        """The action (float32, the action space's shape) that sets ``toe`` (and ``arch``)
+        [m] on the next landing foot under this env's ``action_mode``: the inverse of the
+        action's map, clipped to [-1, 1] (heights beyond the action's reach give its
+        nearest end). ``None`` means the top of the pin's range."""
+        vals = []
+        for h, (base, gain, lo, hi) in zip((toe, arch)[:self._act_shape[0]], self._pin_maps):
+            h = hi if h is None else _number("height", h, "m")
+            vals.append((h - base) / gain)
+        return np.clip(np.asarray(vals, dtype=np.float32), -1.0, 1.0)
 
     def _action_error(self, a: np.ndarray) -> ValueError:
         if a.shape != self._act_shape:
@@ -580,26 +672,73 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                               f"got dtype {a.dtype}")
         return ValueError(f"action must be finite real numbers, got {a.tolist()}")
 
-    def _gait_state(self, slope: float, heights: FootHeights) -> np.ndarray | None:
-        """The post-strike state of the periodic gait at ``slope`` [rad] on ``heights`` (a
-        new array), or None if none was found (``toe_env.analytic.gait.gait_state``: the
-        slope range's gait family where it has one, else Newton at this slope)."""
-        return gait_state(self.params, heights, slope, self.slope_range)
+    def gait_family(self, heights: FootHeights | None = None):
+        """The ``toe_env.analytic.gait.GaitFamily`` of this env's walker on ``heights``
+        (default ``nominal_heights``) over ``slope_range``, made once per process, or None
+        where it cannot be made. Planar: Newton from Garcia's estimate
+        (``gait.cached_family``); 3D: from :data:`GAIT_GUESS_3D`, else the multi-start
+        search (``gait.cached_family_from``)."""
+        h = self.nominal_heights if heights is None else heights
+        lo, hi = self.slope_range
+        if not lo < hi:
+            return None
+        if self.planar:
+            return cached_family(self.params, h, lo, hi)
+        return cached_family_from(self.params, h, lo, hi, GAIT_GUESS_3D)
+
+    def periodic_gait(self, slope: float | None = None,
+                      heights: FootHeights | None = None) -> np.ndarray | None:
+        """The post-strike state (6,) [rad, rad/s] of the periodic gait at ``slope`` [rad]
+        (default: the episode's) on ``heights`` on every stance (default
+        ``nominal_heights``), a new array, or None if none was found: the env's gait family
+        within ``slope_range`` (no search), else Newton at this slope
+        (``toe_env.analytic.gait.gait_state``, cached)."""
+        slope = self._slope if slope is None else float(slope)
+        heights = self.nominal_heights if heights is None else heights
+        family = self.gait_family(heights)
+        if family is not None and family.lo <= slope <= family.hi:
+            return family.state(slope)
+        return gait_state(self.params, heights, slope)
+
+    @staticmethod
+    def _shown(h: float | None, r: tuple[float, float]) -> float:
+        """A height as observed [m]: a retracted pin (None) shows as the top of its range."""
+        return r[1] if h is None else h
 
     def _obs(self, state: np.ndarray) -> np.ndarray:
         """Observation from a finite state (6,) and the stance foot's heights now: the
         observed state entries clipped to their bounds, the heights (a retracted pin shows
-        as the top of its range) and the slope."""
-        obs = np.empty(self._obs_len, np.float32)
+        as the top of its range) and the slope; with ``observation="deviation"``, each
+        minus its reference and divided by its scale."""
+        obs = np.empty(self._obs_len)
         n = self._n_state
         obs[:n] = np.minimum(np.maximum(state[self._idx], self._state_low), self._state_high)
         h = self._heights
-        obs[n] = self._toe_range[1] if h.toe is None else h.toe
+        obs[n] = self._shown(h.toe, self._toe_range)
         if self.use_arch:
-            obs[n + 1] = self._arch_range[1] if h.arch is None else h.arch
+            obs[n + 1] = self._shown(h.arch, self._arch_range)
         if self.observe_slope:
             obs[-1] = self._slope
-        return obs
+        if self._deviation:
+            obs -= self._obs_ref
+            obs /= self._obs_scale
+        return obs.astype(np.float32)
+
+    def physical_observation(self, obs) -> np.ndarray:
+        """An observation of this env in absolute units (float64, the same entries,
+        ``observation_structure`` and ``OBS_UNITS``): the inverse of the deviation form's
+        scaling (about the current episode's reference), a copy of an absolute one."""
+        o = np.asarray(obs, dtype=float).reshape(-1)
+        if o.shape != (self._obs_len,):
+            raise ValueError(f"obs must have {self._obs_len} entries, got shape {o.shape}")
+        return o * self._obs_scale + self._obs_ref if self._deviation else o.copy()
+
+    @property
+    def reference_state(self) -> np.ndarray | None:
+        """With ``observation="deviation"``, the episode's gait (6,) the deviation is
+        measured from: its post-strike state [rad, rad/s] (its mid-stance state with
+        ``decision="mid_stance"``); None with ``observation="absolute"``."""
+        return None if self._reference is None else self._reference.copy()
 
     def _push(self) -> tuple[float, float]:
         """Maybe push the hip (``dynamics.apply_hip_push``); returns the hip velocity
@@ -629,13 +768,14 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             heights = self.init_heights
         self._heights = heights
 
-        self._target = self._gait_state(slope, heights) if self._tracks_gait else None
+        self._target = self.periodic_gait(slope, heights) if self._tracks_gait else None
+        self._reference = self._episode_reference(slope)
         if state is not None:
             source = "options"
         else:
             source = self.initial_state
             if source == "gait":
-                state = self._gait_state(slope, heights)
+                state = self.periodic_gait(slope, heights)
                 if state is None:
                     source = "paper_fallback"
             if state is None:
@@ -656,6 +796,28 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self._human:
             self.render()
         return self._obs(state), info
+
+    def _episode_reference(self, slope: float) -> np.ndarray | None:
+        """With ``observation="deviation"``: the gait of the episode's slope on the nominal
+        heights (post-strike, or at mid-stance for ``decision="mid_stance"`` where the gait
+        has one), set as the
+        observation's reference state; ``ValueError`` if no gait exists (the deviation
+        would be undefined). None otherwise."""
+        if not self._deviation:
+            return None
+        ref = self.periodic_gait(slope, self.nominal_heights)
+        if ref is not None and self._mid:
+            # (a gait whose stance starts with theta < 0 has no mid-stance: the env then
+            # observes the post-strike state, see _simulate_to_decision, and so does this)
+            mid = self._walker.step(ref, self.nominal_heights).mid_state
+            if mid is not None and np.isfinite(mid).all():
+                ref = mid
+        if ref is None:
+            raise ValueError(f"observation='deviation': no gait of {self.params} on "
+                             f"{self.nominal_heights} at slope {slope!r} rad to measure "
+                             "the deviation from; use observation='absolute'")
+        self._obs_ref[:self._n_state] = ref[self._idx]
+        return ref
 
     def _reset_options(self, options: dict):
         """The validated (slope [rad], heights, state) of ``reset``'s options, None for
