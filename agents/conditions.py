@@ -30,9 +30,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 #: The embedded default of the main job (``toe-walker compare``): the planar analytic
-#: walker. On the registered 3D envs (k = 0.5 m) every policy falls in its second step
-#: (docs/compare/ToeWalker-v0-quick), so a comparison there cannot tell policies apart;
-#: ``--env`` picks any other id.
+#: walker; ``--env`` picks any other id (the 3D ids start on their gait, docs/env.md).
 DEFAULT_ENV = "ToeWalkerPlanar-v0"
 
 EVAL_SEED_BASE = 1_000_000
@@ -49,11 +47,12 @@ into the next bin's seeds."""
 #: Disturbances of the held-out and tuning sets (env constructor kwargs) per env id; only
 #: the kwargs the env accepts are used (:func:`supported_kwargs`). Sizes were picked so that
 #: the best fixed heights walk a part, not all, of the 100-step limit (planar) -- see
-#: docs/agents.md. The 3D walker (k = 0.5 m) falls in its second step whatever the
-#: heights (its docstring says so), so its sizes matter little.
+#: docs/agents.md. The 3D ids: those they are registered with (toe_env/__init__.py), 1e-3
+#: off their gait and rare 2 mm/s pushes: the paper's toe then walks about 8 steps, the
+#: LQR about 100 (docs/env.md, "The 3D task").
 DISTURBANCES: dict[str, dict] = {
-    "ToeWalker-v0": {"init_noise": 0.01, "push_prob": 0.05, "push_std": 0.05},
-    "ToeWalkerToeOnly-v0": {"init_noise": 0.01, "push_prob": 0.05, "push_std": 0.05},
+    "ToeWalker-v0": {"init_noise": 0.001, "push_prob": 0.05, "push_std": 0.002},
+    "ToeWalkerToeOnly-v0": {"init_noise": 0.001, "push_prob": 0.05, "push_std": 0.002},
     "ToeWalkerPlanar-v0": {"init_noise": 0.005, "push_prob": 0.1, "push_std": 0.02},
     "TreadmillWalker-v0": {"launch_noise": 0.05},
 }

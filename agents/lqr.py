@@ -7,9 +7,11 @@ arch height; cached per slope), and builds the LQR on the delayed-action step ma
 heel strike ``act(obs, info)`` reads the post-strike state and the stance foot's heights
 from the observation and returns the env action for the swing foot's heights.
 
-It needs a gait to linearise about: with the paper's k = 0.5 m (the registered 3D envs'
-default) none is known, and ``reset`` raises :class:`agents.policies.PolicyError`; make
-the env with e.g. ``params={"k": 0.1}`` and ``slope_range=(0.009, 0.009)``.
+On the 3D envs it linearises about the env's own gait (``ToeWalkerEnv.periodic_gait``:
+the 3D toe gait family of the registered ids, k = 0.5 m) on the env's nominal heights,
+controlling the toe; where the env has no gait at the slope it falls back to
+continuation in k from Garcia's gait, and ``reset`` raises
+:class:`agents.policies.PolicyError` if that fails too.
 """
 
 from __future__ import annotations
@@ -99,7 +101,17 @@ class LQRPolicy:
             return self._cache[key], planar, use_arch
         heights = FootHeights(toe=self.toe, arch=arch)
         walker = AnalyticWalker(params, slope)
+        family_gait = None if planar else u.periodic_gait(slope)  # the env's 3D gait family
         try:
+            if family_gait is not None:
+                # about the env's own gait (its nominal heights; the inputs default to
+                # the toe: the nominal arch of the family does not touch)
+                heights = u.nominal_heights
+                inputs = self.inputs or ("toe",)
+                ctrl = StepToStepLQR(walker, family_gait, heights, inputs, Q=self.Q,
+                                     R=self.R, name=self.name)
+                self._cache[key] = ctrl
+                return ctrl, planar, use_arch
             if planar:
                 heights, g = _planar_nominal(walker, self.toe, self.toe_candidates)
             else:
@@ -129,7 +141,8 @@ class LQRPolicy:
     def act(self, obs, info) -> np.ndarray:
         if self.controller is None:
             raise RuntimeError("call reset(env) before act()")
-        o = np.asarray(obs, dtype=float).reshape(-1)
+        # (in absolute units whatever the env's observation form)
+        o = self._env.unwrapped.physical_observation(obs)
         state = o[self._state_idx]
         use_arch = self._arch_idx is not None
         stance = {"toe": float(o[self._toe_idx]),

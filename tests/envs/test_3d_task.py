@@ -179,3 +179,14 @@ def test_deviation_without_a_gait_is_a_clear_error():
     env = gym.make("ToeWalkerToeOnly-v0", slope_range=(-0.05, -0.05))  # uphill: no passive gait
     with pytest.raises(ValueError, match="observation='deviation'"):
         env.reset(seed=0)
+
+
+def test_a_retracted_toe_starts_on_the_same_gait():
+    """The "no toe" baseline (``retracted=("toe",)``) starts from the same gait start as
+    the env with the toe: the family is that of the nominal heights."""
+    a = gym.make("ToeWalkerToeOnly-v0")
+    b = gym.make("ToeWalkerToeOnly-v0", retracted=("toe",))
+    oa, _ = a.reset(seed=4)
+    ob, ib = b.reset(seed=4)
+    assert ib["initial_state_source"] == "gait" and ib["toe_height"] is None
+    np.testing.assert_array_equal(oa[:6], ob[:6])  # the state's deviation from the gait

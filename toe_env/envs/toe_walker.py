@@ -444,9 +444,11 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             else:
                 init_heights = {"toe": PAPER_TOE_HEIGHT}
         self.init_heights = self._parse_heights(init_heights, "init_heights")
-        #: The heights [m] of the gait family (every stance of its gaits): the first stance
-        #: foot's, ``init_heights``; action 0 of ``action_mode="relative"``.
-        self.nominal_heights: FootHeights = self.init_heights
+        #: The heights [m] of the gait family (every stance of its gaits): ``init_heights``
+        #: before any ``retracted`` pin is taken off, so that an env with a retracted pin
+        #: starts on the same gait as its twin without; action 0 of ``action_mode="relative"``.
+        self.nominal_heights: FootHeights = self._parse_heights(init_heights, "init_heights",
+                                                                retract=False)
 
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
@@ -510,10 +512,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._obs_scale = np.full(low.size, self.state_scale)
         self._obs_scale[n_state:n_state + (2 if self.use_arch else 1)] = self.height_scale
         self._obs_ref = np.zeros(low.size)
-        self._obs_ref[n_state] = self._shown(self.nominal_heights.toe, self._toe_range)
-        if self.use_arch:
-            self._obs_ref[n_state + 1] = self._shown(self.nominal_heights.arch,
-                                                     self._arch_range)
+        self._obs_ref[n_state] = self._shown(self.init_heights.toe, self._toe_range)
+        if self.use_arch:  # (a retracted pin reads 0)
+            self._obs_ref[n_state + 1] = self._shown(self.init_heights.arch, self._arch_range)
         if self.observe_slope:
             self._obs_ref[-1] = 0.5 * (lo + hi)
         self._abs_low, self._abs_high = low[:n_state], high[:n_state]
@@ -599,8 +600,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             raise ValueError(f"params.planar = {params.planar} does not match model={self.model!r}")
         return params
 
-    def _parse_heights(self, heights, where: str) -> FootHeights:
-        """Validate stance-foot heights [m] against the action's physical ranges."""
+    def _parse_heights(self, heights, where: str, retract: bool = True) -> FootHeights:
+        """Validate stance-foot heights [m] against the action's physical ranges; a
+        retracted pin's height becomes None unless ``retract`` is False."""
         if isinstance(heights, FootHeights):
             toe, arch = heights.toe, heights.arch
         elif isinstance(heights, dict):
@@ -634,8 +636,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             if not (math.isfinite(v) and lo <= v <= hi):
                 raise ValueError(f"{where}: {name} height {value!r} m must be finite and in "
                                  f"[{lo}, {hi}] m, or None (retracted)")
-        return FootHeights(toe=None if toe is None or self._toe_out else float(toe),
-                           arch=None if arch is None or self._arch_out else float(arch))
+        toe_out, arch_out = (self._toe_out, self._arch_out) if retract else (False, not self.use_arch)
+        return FootHeights(toe=None if toe is None or toe_out else float(toe),
+                           arch=None if arch is None or arch_out else float(arch))
 
     def _heights_from_action(self, action) -> FootHeights:
         """The swing foot's new heights [m] from an action: each value clipped to [-1, 1]
@@ -764,8 +767,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             self._walker = AnalyticWalker(self.params, slope)
         elif self._walker.slope != slope:
             self._walker.set_slope(slope)
+        gait_heights = heights  # the heights the start's gait walks on
         if heights is None:
-            heights = self.init_heights
+            heights, gait_heights = self.init_heights, self.nominal_heights
         self._heights = heights
 
         self._target = self.periodic_gait(slope, heights) if self._tracks_gait else None
@@ -775,7 +779,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         else:
             source = self.initial_state
             if source == "gait":
-                state = self.periodic_gait(slope, heights)
+                state = self.periodic_gait(slope, gait_heights)
                 if state is None:
                     source = "paper_fallback"
             if state is None:
