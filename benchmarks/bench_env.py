@@ -29,16 +29,21 @@ Scenarios:
 - ``planar-random``: ``ToeWalkerPlanar-v0`` on the same gait with seeded uniform random
   actions in [-1, 1], as in training: the toe height changes every step, the toe touches
   on some steps, and an episode ends at a fall (about every 4 steps) or the step limit.
-- ``3d-paper``: ``ToeWalkerToeOnly-v0`` from the paper's initial state with the paper's
-  toe; the walker falls in its second step, so a reset comes every two steps (a worst
-  case for the env's share: half the env calls are resets, and half the steps are short
-  falling steps).
+- ``3d-paper``: ``ToeWalkerToeOnly-v0`` from the paper's initial state
+  (``initial_state="paper"``, absolute action and observation, no noise or pushes) with
+  the paper's toe; the walker falls in its second step, so a reset comes every two steps
+  (a worst case for the env's share: half the env calls are resets, and half the steps
+  are short falling steps).
+- ``3d-gait``: ``ToeWalkerToeOnly-v0`` on its default gait start with no noise and no
+  pushes, relative action 0 (the paper's toe): the gait is unstable (multiplier about
+  2.1), so round-off grows into a fall after a few tens of steps; every reset draws a new
+  slope and reads its gait off the precomputed family (no Newton).
 - ``planar-default``: ``ToeWalkerPlanar-v0`` with its registered defaults, as training
   sees it: every reset draws a new slope from ``slope_range`` and starts on that slope's
   gait; seeded uniform random actions (a fall about every 4 steps).
 - ``3d-default``: ``ToeWalker-v0`` with its registered defaults (a new slope every reset,
-  the paper's start; toe and arch from seeded uniform random actions); it falls in its
-  second step.
+  1e-3 off its gait, rare pushes) and relative action 0 (the paper's toe, the mid-range
+  arch): episodes of about 9 steps.
 
 The step map's inputs are recorded from the env's own run (same seeds, so the same
 slopes), with one ``AnalyticWalker`` per slope made beforehand.
@@ -64,16 +69,21 @@ from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.simulator import contact_offsets
 
-SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "planar-default", "3d-default")
+SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "3d-gait", "planar-default",
+             "3d-default")
 
 
 def scenario(name: str, n: int):
     """The env, its reset options and the ``n`` actions of the scenario."""
-    if name.endswith("-default"):  # registered defaults: a new slope at every reset
-        env = gym.make("ToeWalkerPlanar-v0" if name.startswith("planar") else "ToeWalker-v0")
+    if name == "planar-default":  # registered defaults: a new slope at every reset
+        env = gym.make("ToeWalkerPlanar-v0")
         rng = np.random.default_rng(0)
         return env, None, list(rng.uniform(-1.0, 1.0, (n, *env.action_space.shape))
                                 .astype(np.float32))
+    if name in ("3d-default", "3d-gait"):  # a new slope and its gait at every reset
+        env = gym.make("ToeWalker-v0") if name == "3d-default" else \
+            gym.make("ToeWalkerToeOnly-v0", init_noise=0.0, push_prob=0.0)
+        return env, None, list(np.zeros((n, *env.action_space.shape), np.float32))
     if name.startswith("planar"):
         env = gym.make("ToeWalkerPlanar-v0")
         options = {"slope": 0.009}
@@ -82,7 +92,8 @@ def scenario(name: str, n: int):
         else:
             actions = np.random.default_rng(0).uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
     else:
-        env = gym.make("ToeWalkerToeOnly-v0")
+        env = gym.make("ToeWalkerToeOnly-v0", initial_state="paper", init_noise=0.0,
+                       push_prob=0.0, action_mode="absolute", observation="absolute")
         options = {"slope": env.unwrapped.slope_range[0]}
         lo, hi = env.unwrapped.params.toe_height_range()
         actions = np.full((n, 1), 2 * (PAPER_TOE_HEIGHT - lo) / (hi - lo) - 1.0, np.float32)

@@ -140,14 +140,17 @@ class ToeWalkerEnv(gym.Env, EzPickle):
 
     | id                    | model    | action           | note                         |
     |-----------------------|----------|------------------|------------------------------|
-    | `ToeWalker-v0`        | `"3d"`   | toe, arch        | the project's extension      |
-    | `ToeWalkerToeOnly-v0` | `"3d"`   | toe (arch off)   | the paper's configuration    |
+    | `ToeWalker-v0`        | `"3d"`   | toe, arch (relative) | the project's extension  |
+    | `ToeWalkerToeOnly-v0` | `"3d"`   | toe (relative; arch off) | the paper's configuration |
     | `ToeWalkerPlanar-v0`  | `"planar"` | toe            | sagittal limit (Garcia 1998) |
 
-    The 3D walker with ``k = 0.5`` m is laterally very unstable (Kuo's lateral
-    instability): from the paper's initial state it falls in its second step with any
-    fixed heights, so surviving steps is a real control problem. The planar walker starts
-    on Garcia's stable period-one gait by default.
+    The registered 3D ids start 1e-3 off the 3D toe gait of the paper's walker (``k =
+    0.5`` m, the paper's toe; unstable, multiplier about 2.1): fixed heights fall within
+    about ten steps, while the heights control the gait (``docs/env.md``, "The 3D task");
+    they act by ``action_mode="relative"`` and observe ``observation="deviation"``. From
+    the paper's initial state (``initial_state="paper"``) the walker falls in its second
+    step with any fixed heights. The planar walker starts on Garcia's stable period-one
+    gait by default.
 
     ## Action Space
 
@@ -162,8 +165,12 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     | 1   | arch height of the swing foot (``use_arch``) | -1 | 1  | ``[0, 0.5 w]`` = [0, 0.05]  |
 
     (The ranges are ``AnalyticWalkerParams.toe_height_range()`` / ``arch_height_range()``; the
-    numbers are for the default parameters. Without ``use_arch`` the arch is retracted and
-    never touches; the planar model has no arch.) A toe of height ``h_t`` touches once the
+    numbers are for the default parameters.) With ``action_mode="relative"`` (the 3D ids)
+    an entry is instead a correction around the pin's nominal height (``nominal_heights``,
+    the gait family's): ``h = nominal + a * relative_range`` (default 0.0075 m; action 0 =
+    the paper's toe), clipped to the same ranges. ``action_for_heights(toe, arch)`` gives
+    the action of given heights under either map. (Without ``use_arch`` the arch is
+    retracted and never touches; the planar model has no arch.) A toe of height ``h_t`` touches once the
     foot has pitched forward by ``asin(h_t / l_fx)``: low toes engage early in the stance,
     toes near the top of the range are out of reach of the usual gaits.
 
@@ -195,6 +202,13 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     present) to their slices of the observation, and the module's ``OBS_UNITS`` gives
     their units. ``env.unwrapped.slope`` is the episode's slope [rad].
 
+    With ``observation="deviation"`` (the 3D ids) every entry is ``(value - reference) /
+    scale``: the state minus the episode's gait (``reference_state``) over
+    ``state_scale`` (0.01 rad, rad/s), the stance heights minus ``nominal_heights`` over
+    ``height_scale`` (0.001 m; a retracted pin reads 0), the slope minus the middle of
+    ``slope_range`` over ``state_scale``; the bounds are the absolute bounds' span over
+    the scale. ``physical_observation(obs)`` converts back to the table's units.
+
     ## Rewards
 
     Chosen by ``reward`` and returned by parts in ``info`` (``info["reward_<part>"]``;
@@ -220,11 +234,12 @@ class ToeWalkerEnv(gym.Env, EzPickle):
 
     The slope is drawn uniformly from ``slope_range``. The walker state is the paper's
     initial state (theta, phi, alpha, theta_dot, phi_dot, alpha_dot) = (pi/6, pi/3, 0,
-    -1.79, -1.79, 1.1) (``initial_state="paper"``, the default for the 3D model) or the
-    period-one gait for the slope and the initial heights (``"gait"``, default for the
-    planar model). For slopes within ``slope_range`` the gait comes from
+    -1.79, -1.79, 1.1) (``initial_state="paper"``, the class default for the 3D model) or
+    the period-one gait for the slope and the nominal heights (``"gait"``, default for the
+    planar model and in the registered 3D ids; with ``options["heights"]``, those). For slopes within ``slope_range`` the gait comes from
     ``toe_env.analytic.gait.GaitFamily``: Newton's gaits at 16 slopes of the range,
-    interpolated in the slope and checked to be fixed points to 1e-9 rad and rad/s, made
+    interpolated in the slope and checked to be fixed points to 1e-9 rad and rad/s (3D:
+    Newton from :data:`GAIT_GUESS_3D`, else the multi-start search), made
     once per process and heights, so a reset draws a new slope without a search; for other
     slopes (``options``), or where the family cannot be made, ``find_gait`` at that
     slope, cached per slope and heights. When no gait is found, the paper's state is used
@@ -279,8 +294,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
       ``info["fall_reason"]`` names it: ``"hip_low"``, ``"theta_limit"``,
       ``"alpha_limit"``, ``"no_heel_strike"``, ``"integration_failure"`` or
       ``"non_finite_state"`` (codes of ``vocabulary.FALL_CODES``).
-    - Truncation: only by the registered step limit (``max_episode_steps=100`` through
-      Gymnasium's ``TimeLimit``); the env itself never truncates.
+    - Truncation: only by the registered step limit (``max_episode_steps``: 1,000 for the
+      3D ids, 100 planar, through Gymnasium's ``TimeLimit``); the env itself never
+      truncates.
 
     ## Info
 
@@ -317,12 +333,18 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     | `rate_bound`    | `None`                    | observation bound on rates, default 20 sqrt(g/l) [rad/s] |
     | `retracted`     | `()`                      | pins retracted whatever the action: `"toe"`, `"arch"` |
     | `decision`      | `"strike"`                | where the action is taken: `"strike"` or `"mid_stance"` |
+    | `action_mode`   | `"absolute"`              | `"absolute"` or `"relative"` (3D ids) |
+    | `relative_range` | `0.0075`                 | [m] half-range of a relative action |
+    | `observation`   | `"absolute"`              | `"absolute"` or `"deviation"` (3D ids) |
+    | `state_scale`   | `0.01`                    | [rad, rad/s] scale of the deviation's state and slope |
+    | `height_scale`  | `0.001`                   | [m] scale of the deviation's heights |
     | `render_mode`   | `None`                    | `"rgb_array"` or `"human"` |
     | `width`, `height` | `640`, `360`            | frame size [px] |
 
     ## Version History
 
-    - v0: first version.
+    - v0: first version; the 3D ids then start on their gait, with relative actions,
+      deviation observations and a 1,000-step limit (the absolute forms are options).
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
