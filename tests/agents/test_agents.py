@@ -244,12 +244,13 @@ def test_rl_zoo3_trains_with_shipped_conf(tmp_path):
 
 @pytest.mark.parametrize("env_id", ["ToeWalker-v0", "ToeWalkerPlanar-v0", "TreadmillWalker-v0"])
 def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
-    """A fixed-height policy's action lands on the heights it asked for, on every env."""
+    """A fixed-height policy's action lands on the heights it asked for, on every env
+    (the 3D id in its absolute action form here; the relative one below)."""
     import gymnasium as gym
 
     from agents.policies import FixedHeights
 
-    env = gym.make(env_id)
+    env = gym.make(env_id, **({"action_mode": "absolute"} if env_id == "ToeWalker-v0" else {}))
     try:
         env.reset(seed=0)
         (tlo, thi), arch_r = env.unwrapped.height_ranges()
@@ -266,6 +267,29 @@ def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
         env.close()
 
 
+def test_fixed_heights_land_under_the_relative_action():
+    """On the 3D ids' relative action, a fixed-height policy's action is the correction
+    that lands on its heights (the env's own inverse map)."""
+    import gymnasium as gym
+
+    from agents.policies import FixedHeights
+
+    env = gym.make("ToeWalker-v0", push_prob=0.0)
+    u = env.unwrapped
+    assert u.action_mode == "relative"
+    env.reset(seed=0)
+    toe, arch = u.nominal_heights.toe + 0.003, u.nominal_heights.arch - 0.002
+    pol = FixedHeights(toe, arch)
+    pol.reset(env)
+    a = pol.act(None, {})
+    np.testing.assert_allclose(a, [0.003 / u.relative_range, -0.002 / u.relative_range],
+                               atol=1e-6)
+    _, _, term, _, info = env.step(a)
+    assert not term
+    assert info["toe_height"] == pytest.approx(toe, abs=1e-9)
+    assert info["arch_height"] == pytest.approx(arch, abs=1e-9)
+
+
 def test_versions_record_the_compiled_stack():
     """Runs and reports record what the compiled physics was built with: another numba or
     LLVM can round the last bits differently, and training amplifies that."""
@@ -279,3 +303,30 @@ def test_versions_record_the_compiled_stack():
     assert (v["numba"], v["llvmlite"], v["scipy"]) == (numba.__version__, llvmlite.__version__,
                                                        scipy.__version__)
     assert v["git_dirty"] in (True, False, None)
+
+
+def test_lqr_walks_twice_as_far_as_the_paper_toe_on_the_3d_task():
+    """The LQR about the env's own 3D gait family (strike decision) walks at least twice
+    as far as the fixed paper toe from the same starts (the held-out disturbances)."""
+    import gymnasium as gym
+
+    from agents.lqr import LQRPolicy
+
+    env = gym.make("ToeWalkerToeOnly-v0")
+    lqr = LQRPolicy()
+
+    def walk(policy, seed):
+        obs, info = env.reset(seed=seed)
+        if policy is not None:
+            policy.reset(env)
+        for n in range(300):
+            a = np.zeros(1, np.float32) if policy is None else policy.act(obs, info)
+            obs, _, term, trunc, info = env.step(a)
+            if term or trunc:
+                return n
+        return 300
+
+    paper = [walk(None, s) for s in range(6)]
+    ctrl = [walk(lqr, s) for s in range(6)]
+    assert lqr.controller.closed_loop_multipliers()[0].__abs__() < 1.0
+    assert np.mean(ctrl) >= 2 * np.mean(paper) > 0
