@@ -19,13 +19,18 @@ default: &ppo_default
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5)"
 
+# 3D ids (start on their unstable toe gait, relative action, deviation observation):
+# a correction of +-7.5 mm is coarse next to the few mm the gait needs, so exploration is
+# narrow here too (log_std_init = -2.0).
 ToeWalker-v0:
   <<: *ppo_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *ppo_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 # Planar walker: the toe heights that help form a narrow band (about 20-28 mm; below it the
 # walker falls in two steps), so exploration must be narrow: with log_std_init = -0.5 PPO

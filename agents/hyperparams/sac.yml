@@ -17,11 +17,11 @@ default: &sac_default
 
 ToeWalker-v0:
   <<: *sac_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *sac_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerPlanar-v0:
   <<: *sac_default
