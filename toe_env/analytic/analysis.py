@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import json
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -31,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..jsonio import numpy_default
+from .. import jsonio
 from .control import (
     ControlError,
     MidStanceLQR,
@@ -411,7 +410,7 @@ def write_tables(rows: Sequence[GridRow], out_dir: str | Path, stem: str,
         w.writeheader()
         w.writerows(dicts)
     data = {"summary": summary(rows), "rows": [asdict(r) for r in rows], **(extra or {})}
-    json_path.write_text(json.dumps(data, indent=1, default=numpy_default) + "\n")
+    json_path.write_text(jsonio.dumps(data, indent=1) + "\n")
     return csv_path, json_path
 
 
