@@ -394,6 +394,16 @@ def _plot_example(out: Path, example: dict) -> None:
     plt.close(fig)
 
 
+def _step_limit(env_id: str) -> str:
+    """The registered step limit of ``env_id`` (``max_episode_steps``), as text."""
+    import gymnasium as gym
+
+    import toe_env  # noqa: F401  (registers the ids)
+
+    limit = gym.spec(env_id).max_episode_steps
+    return "none" if limit is None else f"{limit:,}"
+
+
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
                   timings: dict, reused) -> None:
     rows = doc["summary"]
@@ -402,7 +412,8 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
              "", "Made by:", "", "```", command_line(), "```", "",
              (f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes, "
               f"seeds from 1_000_000, env kwargs {kwargs}); see agents/conditions.py. "
-              "Steps walked = completed heel strikes; limit 100."), "",
+              "Steps walked = completed heel strikes; limit "
+              f"{_step_limit(doc['env_id'])}."), "",
              "## All slopes", "", format_table(rows, "all"), "## Per slope bin", ""]
     for b in cset.bins:
         lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
