@@ -20,15 +20,20 @@ default: &ppo_default
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5)"
 
 # 3D ids (start on their unstable toe gait, relative action, deviation observation):
-# a correction of +-7.5 mm is coarse next to the few mm the gait needs, so exploration is
-# narrow here too (log_std_init = -2.0).
+# exploration is narrow here too (log_std_init = -2.0), and the observation is not
+# normalised: it is already scaled, and the falling step's deviation (hundreds) would
+# dominate VecNormalize's running variance and squash the small deviations the policy
+# must see (with norm_obs PPO stayed at ~10 steps for 150k steps; without, 101 steps of
+# ep_len_mean at 80k: docs/env.md, "The 3D task").
 ToeWalker-v0:
   <<: *ppo_default
+  normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *ppo_default
+  normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
