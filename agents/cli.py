@@ -19,14 +19,16 @@ from .argtypes import comma_list, int_in, positive_int, training_seed
 
 def _guard(fn):
     """Run a subcommand; errors found past the parser (a missing file, a run dir that is
-    not one) end in one line on stderr and exit code 2."""
+    not one, an optional dependency not installed) end in one line on stderr and exit
+    code 2."""
     def run(args) -> int:
         from .policies import PolicyError
         from .train import RunDirError
 
         try:
             return int(fn(args) or 0)
-        except (ValueError, KeyError, FileNotFoundError, PolicyError, RunDirError) as exc:
+        except (ValueError, KeyError, FileNotFoundError, ImportError, PolicyError,
+                RunDirError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             print(f"toe-walker {args.command}: error: {msg}", file=sys.stderr)
             return 2
@@ -44,7 +46,7 @@ def _stdout_for_json(json_out: bool):
 
 
 def _train(args) -> int:
-    from .train import resume, train
+    from .train import parse_env_kwargs, resume, train
 
     if args.resume:
         res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps,
@@ -53,7 +55,9 @@ def _train(args) -> int:
         res = train(args.env, args.algo, run_dir=args.run_dir, log_dir=args.runs_root,
                     n_timesteps=args.n_timesteps, seed=args.seed, n_envs=args.n_envs,
                     conf_file=args.conf_file, checkpoint_freq=args.checkpoint_freq,
-                    progress=not args.no_progress, vec_env=args.vec_env)
+                    progress=not args.no_progress, vec_env=args.vec_env,
+                    extra_env_kwargs=parse_env_kwargs(args.env_kwargs),
+                    residual=args.residual, residual_scale=args.residual_scale)
     print(f"run dir {res.run_dir}: {res.num_timesteps} timesteps ({res.seconds:.0f} s)")
     return 0
 
@@ -64,7 +68,8 @@ def _tune(args) -> int:
 
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)
     doc = tune_heights(args.env, n_coarse=args.n_coarse, n_fine=args.n_fine,
-                       n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out)
+                       n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out,
+                       out_flag="--out" if args.out else "--runs-root")
     print(summary_line(doc))
     print(f"written {out}")
     return 0
@@ -73,16 +78,18 @@ def _tune(args) -> int:
 def _evaluate(args) -> int:
     from .conditions import evaluation_set
     from .evaluate import format_table, run_policy, write_results
+    from .fileio import check_writable_dir
     from .jsonfiles import to_json
     from .policies import load_policy
 
+    out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
+    check_writable_dir(out, "--out" if args.out else "--runs-root")  # before the work
     with _stdout_for_json(args.json):
         cset = evaluation_set(args.env, n_per_bin=args.n_per_bin)
         policies = [load_policy(spec, args.env, runs_root=args.runs_root)
                     for spec in args.policy]
         episodes = [e for pol in policies
                     for e in run_policy(args.env, pol, cset, progress=not args.no_progress)]
-        out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
         doc = write_results(out, episodes, cset, [p.as_dict() for p in policies])
     if args.json:
         print(to_json({"out": str(out), **doc}))
@@ -94,18 +101,21 @@ def _evaluate(args) -> int:
 
 def _compare(args) -> int:
     from .compare import compare
+    from .executor import make_executor
     from .jsonfiles import to_json
 
-    with _stdout_for_json(args.json):
+    with _stdout_for_json(args.json), make_executor(args.ray, args.workers) as executor:
         res = compare(args.env, args.budget, args.algos, out=args.out, seed=args.seed,
                       progress=not args.no_progress, runs_root=args.runs_root,
-                      fresh=args.fresh)
+                      fresh=args.fresh, n_seeds=args.seeds, executor=executor)
     if args.json:
-        print(to_json({k: v for k, v in res.items() if k != "table"}))
+        print(to_json({k: v for k, v in res.items() if k not in ("table", "aggregate_table")}))
         return 0
     print()
-    print(f"{args.env}, {args.budget} budget, all slopes:")
+    print(f"{args.env}, {args.budget} budget, all slopes (each seed its own row):")
     print(res["table"])
+    print("Across training seeds:")
+    print(res["aggregate_table"])
     print(res["verdict"])
     print(f"report: {res['out']}/README.md")
     return 0
@@ -140,17 +150,18 @@ def register(subparsers) -> None:
     from .compare import BUDGETS
     from .conditions import MAX_PER_BIN
     from .policies import NAMED_POLICIES
-    from .train import ALGO_NAMES
+    from .train import ALGO_NAMES, ALGO_SPECS
 
     common = [common_flags()]
     per_bin = int_in(1, MAX_PER_BIN)
 
     p = subparsers.add_parser(
-        "train", parents=common, help="train an SB3 agent (PPO/SAC/TD3)",
+        "train", parents=common, help=f"train an SB3 agent ({'/'.join(ALGO_NAMES)})",
         description="Train a Stable-Baselines3 agent from the shipped rl-zoo3-style YAML "
                     "hyperparameters (agents/hyperparams) into a resumable run directory.")
+    algos = "; ".join(f"{s.name}: {s.summary}" for s in ALGO_SPECS.values())
     p.add_argument("--algo", default="ppo", choices=ALGO_NAMES,
-                   help="learning algorithm (default %(default)s)")
+                   help=f"learning algorithm, {algos} (default %(default)s)")
     p.add_argument("--n-timesteps", type=positive_int, default=None, metavar="N",
                    help="env steps (= walking steps) to train for (default: the YAML's "
                         "n_timesteps)")
@@ -168,6 +179,16 @@ def register(subparsers) -> None:
     p.add_argument("--vec-env", default="dummy", choices=("dummy", "subproc"),
                    help="vector env: all envs in this process (dummy) or one process "
                         "each (subproc) (default %(default)s)")
+    p.add_argument("--env-kwargs", nargs="+", default=None, metavar="KEY=VALUE",
+                   help="env arguments over the YAML's env_kwargs, values read as YAML, "
+                        "e.g. decision=mid_stance to act at mid-stance (default: none)")
+    p.add_argument("--residual", default=None, choices=tuple(NAMED_POLICIES), metavar="BASE",
+                   help="learn a correction added to this policy's action (residual "
+                        f"policy learning), one of {', '.join(NAMED_POLICIES)} (default: "
+                        "none)")
+    p.add_argument("--residual-scale", type=float, default=None, metavar="S",
+                   help="with --residual: largest correction in action units, in (0, 2] "
+                        "(default 0.2)")
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
                    help="continue a cut-off run from its latest checkpoint (default: "
                         "start a new run)")
@@ -230,7 +251,20 @@ def register(subparsers) -> None:
                         "RUNS/compare/ENV-BUDGET (default: reuse it, and resume a "
                         "cut-off one)")
     p.add_argument("--seed", type=training_seed, default=0,
-                   help="training seed, an integer >= 0 outside the held-out and tuning "
-                        "seed ranges (default %(default)s)")
+                   help="first training seed, an integer >= 0 outside the held-out and "
+                        "tuning seed ranges; the seeds are SEED, SEED+1, ... "
+                        "(default %(default)s)")
+    p.add_argument("--seeds", type=positive_int, default=None, metavar="N",
+                   help="training seeds per algorithm (default: the budget's: "
+                        + ", ".join(f"{k} {v['seeds']}" for k, v in BUDGETS.items()) + ")")
+    p.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                   help="local worker processes for the training and evaluation jobs; 1 "
+                        "runs them in this process (default: one per core); with --ray "
+                        "local, the CPUs of the local Ray instance")
+    p.add_argument("--ray", default=None, metavar="ADDRESS",
+                   help="run the jobs on Ray: 'local' starts a Ray instance on this "
+                        "machine, an address ('auto', 'ray://HOST:10001') joins a running "
+                        "cluster; needs pip install \".[ray]\" (docs/ray.md) (default: "
+                        "local worker processes, no Ray)")
     _json_flag(p)
     p.set_defaults(func=_guard(_compare))

@@ -60,7 +60,15 @@ BELT_SPEED_LIMIT = 5.0
 MAX_FRAME_SIZE = 4096
 #: Longest ``max_step_time`` [s].
 MAX_STEP_TIME_LIMIT = 60.0
-RESET_OPTIONS = ("launch", "slope_deg", "belt_speed", "pins")
+#: Belt slopes the simulation accepts [rad] (the reset option ``"slope"``).
+SLOPE_RANGE: tuple[float, float] = (math.radians(SLOPE_RANGE_DEG[0]),
+                                    math.radians(SLOPE_RANGE_DEG[1]))
+#: ``reset(options=...)`` keys; ``"slope"`` is in rad, as in the analytic env (the
+#: constructor's ``slope_deg`` stays in degrees, the unit of ``SimParams.slope_deg``).
+RESET_OPTIONS = ("launch", "slope", "belt_speed", "pins")
+#: The pin kinds ``info["contacts"]`` names, the analytic env's vocabulary (the walker's
+#: links are ``<side>_toe_pin`` and ``<side>_arch_pin``; ``info["contact_pins"]`` keeps those).
+CONTACT_KINDS: tuple[str, ...] = ("toe", "arch")
 #: Reward modes of :mod:`toe_env.envs.vocabulary` this env offers (``"gait_tracking"``
 #: needs a target gait, which the PyBullet walker has none of).
 REWARD_MODES = ("steps", "speed")
@@ -84,6 +92,13 @@ def _number(name: str, value: Any, lo: float, hi: float, unit: str = "",
         raise ValueError(f"{name} = {value!r} must be a finite number in {interval}"
                          f"{' ' + unit if unit else ''}")
     return v
+
+
+def contact_kinds(pins) -> tuple[str, ...]:
+    """The kinds of :data:`CONTACT_KINDS` among the pin links ``pins`` (e.g.
+    ``("right_toe_pin", "left_toe_pin")`` -> ``("toe",)``), in that order."""
+    touched = {name.rsplit("_", 2)[-2] for name in pins}
+    return tuple(k for k in CONTACT_KINDS if k in touched)
 
 
 def _frame_size(name: str, value: Any) -> int:
@@ -176,7 +191,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     | Num | Action | Min | Max | Unit after rescaling |
     |-----|--------|-----|-----|----------------------|
     | 0 | toe pin height above the sole plane | -1 (0 m) | 1 (``toe_travel``, 0.02 m, retracted) | m |
-    | 1 | lateral-arch pin height above the sole plane | -1 (0 m) | 1 (``arch_travel``, 0.02 m, retracted) | m |
+    | 1 | arch pin height above the sole plane | -1 (0 m) | 1 (``arch_travel``, 0.02 m, retracted) | m |
 
     ## Observation Space
 
@@ -195,7 +210,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     | 2 | yaw of the hip axle (heading) | -pi | pi | rad |
     | 3-5 | roll, pitch, yaw rates | -50 | 50 | rad/s |
     | 6-8 | hip velocity relative to the belt surface (x, y, z) | -10 | 10 | m/s |
-    | 9-10 | left, right hip joint angle (thigh relative to axle; the axle spins freely, so only their difference is physical) | -hip_range | hip_range | rad |
+    | 9-10 | left, right hip joint angle (thigh relative to axle; see below) | -hip_range | hip_range | rad |
     | 11-12 | left, right knee flexion | 0 | knee_max_flex | rad |
     | 13-16 | left, right hip rate; left, right knee rate | -100 | 100 | rad/s |
     | 17-18 | stance foot's toe and arch pin heights | 0 | travel | m |
@@ -203,7 +218,8 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     | 21 | stance foot: +1 left, -1 right | -1 | 1 | - |
     | 22 | slope of the belt | -5 deg = -0.0873 | 15 deg = 0.2618 | rad |
 
-    (The slope's bounds are the range of ``SimParams.slope_deg``, :data:`SLOPE_RANGE_DEG`.)
+    (The axle spins freely, so only the difference of the two hip angles is physical. The
+    slope's bounds are the range of ``SimParams.slope_deg``, :data:`SLOPE_RANGE_DEG`.)
 
     ## Rewards
 
@@ -221,9 +237,10 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     the left foot, rotating rigidly about its contact, pins at the tuned heights, plus
     optional randomisation (``launch_noise``: each rate scaled by ``1 + U(-n, n)``, each
     angle shifted by ``U(-n, n) * 0.05`` rad). ``reset(options=...)`` sets things
-    exactly: ``{"launch": LaunchState | dict, "slope_deg": float, "belt_speed": float,
+    exactly: ``{"launch": LaunchState | dict, "slope": float [rad], "belt_speed": float,
     "pins": (toe, arch) [m] or None for retracted}``, each checked like the
-    constructor's arguments (``ValueError`` naming the option).
+    constructor's arguments (``ValueError`` naming the option). ``"slope"`` is in rad
+    and within :data:`SLOPE_RANGE`, the same option and unit as the analytic env's.
 
     ## Episode End
 
@@ -252,7 +269,10 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
 
     ``step_time`` [s], ``step_length`` [m] (between footprints, along the belt), ``speed``
     [m/s] (relative to the belt), ``toe_height``/``arch_height`` [m] now on the stance foot,
-    ``contacts`` (tuple of str: pins that touched this step), ``fall_reason`` (str or None),
+    ``contacts`` (tuple of the pin kinds that touched the belt this step, a subset of
+    ``("toe", "arch")`` in that order, either foot: the analytic env's vocabulary),
+    ``contact_pins`` (the same contacts by link, e.g. ``("left_toe_pin",)``, sorted),
+    ``fall_reason`` (str or None),
     ``stance`` ("left"/"right"), ``belt_speed`` [m/s], ``scuffs``, ``time`` [s], ``slope``
     [rad], and the ``reward_<part>`` terms.
 
@@ -265,13 +285,15 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     |---|---|---|
     | ``render_mode`` | None | "rgb_array" (tiny renderer, camera following the walker) or "human" (GUI) |
     | ``slope_deg`` | 5.5 | belt inclination [deg], in [-5, 15] |
-    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: start at the tuned speed (0.2 m/s) and match the walker |
+    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: tuned 0.2 m/s, then match the walker |
     | ``reward`` | "steps" | "steps" or "speed" |
     | ``target_speed``, ``speed_weight`` | 0.25, 1.0 | for ``reward="speed"`` [m/s], [1/(m/s)]; finite |
     | ``fall_penalty`` | 0.0 | subtracted at a fall (``reward_fall``); finite |
-    | ``launch``, ``launch_pins`` | tuned | starting state (``LaunchState`` or a dict of its fields) and its pin heights (toe, arch) [m] within the travel, or None (retracted) |
-    | ``walker_params``, ``treadmill_params``, ``sim_params`` | defaults | dataclasses of :mod:`toe_env.bullet.params` (or dicts of their fields) |
-    | ``slope_range_deg`` | 0 | slope drawn from slope_deg + U(-r, r) at reset [deg]; slope_deg +- r within [-5, 15] |
+    | ``launch``, ``launch_pins`` | tuned | start state (``LaunchState`` or a dict of its fields); |
+    | | | its pin heights (toe, arch) [m] within the travel, or None (retracted) |
+    | ``walker_params``, ``treadmill_params``, ``sim_params`` | defaults | |
+    | | | dataclasses of :mod:`toe_env.bullet.params` (or dicts of their fields) |
+    | ``slope_range_deg`` | 0 | slope drawn from slope_deg + U(-r, r) [deg]; slope_deg +- r in [-5, 15] |
     | ``belt_speed_range`` | 0 | belt speed drawn from belt_speed + U(-r, r) [m/s]; within [-5, 5] |
     | ``mass_range`` | 0 | hip mass (with the added weights) scaled by 1 + U(-r, r); r in [0, 0.9] |
     | ``friction_range`` | 0 | sole friction scaled by 1 + U(-r, r); r in [0, 1] |
@@ -418,14 +440,15 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         info = {
             "step_time": 0.0, "step_length": 0.0, "speed": 0.0,
             "toe_height": float(toe), "arch_height": float(arch),
-            "contacts": (), "fall_reason": None, "stance": w.stance,
+            "contacts": (), "contact_pins": (), "fall_reason": None, "stance": w.stance,
             "belt_speed": float(w.treadmill.speed), "scuffs": 0, "time": float(w.time),
             "slope": self.slope,
         }
         if res is not None:
             info.update(step_time=float(res.step_time), step_length=float(res.step_length),
-                        speed=float(res.speed), contacts=res.contacts, fall_reason=res.fall_reason,
-                        scuffs=int(res.scuffs))
+                        speed=float(res.speed), contacts=contact_kinds(res.contacts),
+                        contact_pins=tuple(sorted(res.contacts)),
+                        fall_reason=res.fall_reason, scuffs=int(res.scuffs))
         return info
 
     def _uniform(self, r: float) -> float:
@@ -436,14 +459,17 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
             raise RuntimeError(f"{what}: {_CLOSED}")
 
     def _reset_options(self, options: dict) -> dict:
-        """``reset``'s options checked: launch as a LaunchState, slope_deg [deg],
+        """``reset``'s options checked: launch as a LaunchState, slope [rad],
         belt_speed [m/s], pins (toe, arch) [m] or None."""
         if not isinstance(options, dict):
             raise TypeError(f"reset options must be a dict, got {type(options).__name__}"
                             f" {options!r}")
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
         if unknown:
-            raise ValueError(f"unknown reset options {unknown}; known: {', '.join(RESET_OPTIONS)}")
+            hint = (" (the slope option is 'slope' in rad, as in the analytic env)"
+                    if "slope_deg" in unknown else "")
+            raise ValueError(f"unknown reset options {unknown}; known: "
+                             f"{', '.join(RESET_OPTIONS)}{hint}")
         out = {}
         if "launch" in options:
             if options["launch"] is None:
@@ -451,9 +477,9 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
                                 " got None (leave the key out for the env's launch)")
             out["launch"] = _dataclass_arg("options['launch']", LaunchState, options["launch"],
                                            None)
-        if "slope_deg" in options:
-            out["slope_deg"] = _number("options['slope_deg']", options["slope_deg"],
-                                       *SLOPE_RANGE_DEG, "deg")
+        if "slope" in options:
+            out["slope_deg"] = math.degrees(_number("options['slope']", options["slope"],
+                                                    *SLOPE_RANGE, "rad"))
         if "belt_speed" in options:
             out["belt_speed"] = _number("options['belt_speed']", options["belt_speed"],
                                         -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")

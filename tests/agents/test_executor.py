@@ -1,0 +1,189 @@
+"""agents/executor.py: the same jobs give the same results, in job order, on every executor."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.executor import (
+    ExecutorError,
+    LocalExecutor,
+    SerialExecutor,
+    make_executor,
+)
+
+
+def _train_tiny_net(seed: int) -> tuple[int, int, list[float]]:
+    """A small seeded torch training run: its weights depend on the seed, on the job
+    running alone and on float summation order, so a job run differently shows."""
+    import torch
+
+    torch.manual_seed(seed)
+    net = torch.nn.Sequential(torch.nn.Linear(8, 32), torch.nn.Tanh(), torch.nn.Linear(32, 1))
+    opt = torch.optim.Adam(net.parameters(), lr=1e-2)
+    x = torch.randn(256, 8)
+    y = torch.sin(x.sum(dim=1, keepdim=True))
+    for _ in range(20):
+        opt.zero_grad()
+        loss = ((net(x) - y) ** 2).mean()
+        loss.backward()
+        opt.step()
+    weights = torch.cat([p.detach().flatten() for p in net.parameters()]).numpy()
+    return seed, torch.get_num_threads(), weights.astype(float).tolist()
+
+
+def _fail_on_three(i: int) -> int:
+    if i == 3:
+        raise ValueError("three is bad")
+    return i
+
+
+JOBS = [5, 1, 4, 2, 3, 0]
+
+
+@pytest.fixture(scope="module")
+def serial_results():
+    return SerialExecutor().map(_train_tiny_net, JOBS, progress=False)
+
+
+def test_serial_results_are_in_job_order_and_seed_dependent(serial_results):
+    assert [r[0] for r in serial_results] == JOBS
+    assert all(r[1] == 1 for r in serial_results)  # one torch thread inside every job
+    w = [np.array(r[2]) for r in serial_results]
+    assert not np.array_equal(w[0], w[1])
+
+
+def test_serial_executor_restores_the_callers_thread_count():
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        SerialExecutor().map(_train_tiny_net, [0], progress=False)
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+
+
+def test_local_executor_matches_serial(serial_results):
+    with LocalExecutor(workers=2) as ex:
+        results = ex.map(_train_tiny_net, JOBS, progress=False)
+        assert ex.map(_train_tiny_net, [], progress=False) == []
+    assert results == serial_results
+
+
+def test_ray_executor_matches_serial(serial_results):
+    ray = pytest.importorskip("ray")
+    from ray import cloudpickle
+
+    from agents.executor import RayExecutor
+
+    # This test module is not importable in Ray's workers: send its functions by value.
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    try:
+        with RayExecutor("local", workers=2) as ex:
+            results = ex.map(_train_tiny_net, JOBS, progress=False)
+            with pytest.raises(ValueError, match="three is bad") as err:
+                ex.map(_fail_on_three, [0, 1, 2, 3], progress=False)
+            assert "in job 3 of the executor's map: 3" in "".join(err.value.__notes__)
+        assert not ray.is_initialized()
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert results == serial_results
+
+
+@pytest.mark.parametrize("ex", [SerialExecutor, lambda: LocalExecutor(workers=2)])
+def test_a_failing_job_raises_its_own_exception_noted_with_the_job(ex):
+    with ex() as e, pytest.raises(ValueError, match="three is bad") as err:
+        e.map(_fail_on_three, [0, 1, 2, 3, 4], progress=False)
+    assert "in job 3 of the executor's map: 3" in "".join(err.value.__notes__)
+
+
+def test_make_executor_picks_by_flags():
+    assert isinstance(make_executor(None, 1), SerialExecutor)
+    ex = make_executor(None, 3)
+    assert isinstance(ex, LocalExecutor) and ex.workers == 3
+    for bad in (0, -2, 1.5, True, "2"):
+        with pytest.raises(ExecutorError, match="--workers must be a positive integer"):
+            make_executor(None, bad)
+    with pytest.raises(ExecutorError, match="start_method"):
+        LocalExecutor(2, start_method="fork")
+
+
+def test_missing_ray_names_the_install_command(monkeypatch):
+    from agents.executor import RayExecutor
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` raise ImportError
+    with pytest.raises(ImportError, match=r'pip install "\.\[ray\]"'):
+        RayExecutor("local")
+
+
+def _figures(out) -> dict:
+    """What a comparison reports: the per-policy, per-bin summary, the statistics across
+    seeds and every episode."""
+    import json
+
+    return {"summary": json.loads((out / "summary.json").read_text())["summary"],
+            "aggregate": json.loads((out / "aggregate.json").read_text()),
+            "episodes": (out / "episodes.csv").read_text()}
+
+
+@pytest.mark.slow
+def test_compare_gives_the_same_figures_in_this_process_and_on_ray(tmp_path):
+    """`compare --budget tiny --seeds 2`: serial (--workers 1) and on a local Ray instance,
+    from scratch each, write the same summary, statistics across seeds and episodes."""
+    pytest.importorskip("ray")
+    from toe_env.cli import main
+
+    args = ["compare", "--env", "ToeWalkerPlanar-v0", "--budget", "tiny", "--seeds", "2",
+            "--no-progress"]
+    serial, on_ray = tmp_path / "serial", tmp_path / "ray"
+    assert main([*args, "--workers", "1", "--runs-root", str(serial / "runs"),
+                 "--out", str(serial / "report")]) == 0
+    assert main([*args, "--ray", "local", "--workers", "2", "--runs-root",
+                 str(on_ray / "runs"), "--out", str(on_ray / "report")]) == 0
+    a, b = _figures(serial / "report"), _figures(on_ray / "report")
+    assert {r["policy"] for r in a["summary"]} >= {"PPO seed 0 (2048 steps)",
+                                                    "PPO seed 1 (2048 steps)"}
+    assert [r["policy"] for r in a["aggregate"]["rows"]][-1] == "PPO (2 seeds)"
+    assert a == b
+
+
+def test_compare_flags_for_the_executor_are_checked(monkeypatch, capsys, tmp_path):
+    from toe_env.cli import main
+
+    base = ["compare", "--budget", "tiny", "--no-progress", "--runs-root", str(tmp_path)]
+    for bad in (["--workers", "0"], ["--seeds", "0"], ["--seeds", "x"]):
+        with pytest.raises(SystemExit) as exit_:
+            main([*base, *bad])
+        assert exit_.value.code == 2
+        assert bad[0] in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "ray", None)  # Ray not installed
+    assert main([*base, "--ray", "local"]) == 2
+    assert 'pip install ".[ray]"' in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # refused before anything ran
+
+
+@pytest.mark.slow
+def test_compare_json_from_worker_processes_is_one_document(tmp_path):
+    """With --json, stdout holds the JSON document alone, also when the jobs run in worker
+    processes (whose stdout is the terminal's, not the parent's redirected one)."""
+    import json
+    import os
+    import subprocess
+
+    repo = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(repo), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.run(
+        [sys.executable, "-m", "toe_env.cli", "compare", "--env", "ToeWalkerPlanar-v0",
+         "--budget", "tiny", "--workers", "2", "--no-progress", "--json",
+         "--runs-root", str(tmp_path / "runs"), "--out", str(tmp_path / "report")],
+        capture_output=True, text=True, env=env, timeout=900, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    doc = json.loads(proc.stdout)
+    assert doc["aggregate"][-1]["policy"] == "PPO (1 seed)"
+    assert "[compare] training PPO seed 0" in proc.stderr
