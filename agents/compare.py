@@ -598,6 +598,16 @@ def _save_figure(fig, path: Path) -> None:
         plt.close(fig)
 
 
+def _step_limit(env_id: str) -> str:
+    """The registered step limit of ``env_id`` (``max_episode_steps``), as text."""
+    import gymnasium as gym
+
+    import toe_env  # noqa: F401  (registers the ids)
+
+    limit = gym.spec(env_id).max_episode_steps
+    return "none" if limit is None else f"{limit:,}"
+
+
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
                   timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
@@ -606,7 +616,8 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
              "", "Made by:", "", "```", command_line(), "```", "",
              (f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes, "
               f"seeds from 1_000_000, env kwargs {kwargs}); see agents/conditions.py. "
-              "Steps walked = completed heel strikes; limit 100."), "",
+              "Steps walked = completed heel strikes; limit "
+              f"{_step_limit(doc['env_id'])}."), "",
              "## Across training seeds", "",
              ("Agarwal et al. (2021), with rliable (agents/aggregate.py): per policy, the "
               "interquartile mean (IQM) of its mean steps per slope bin over all its runs "
