@@ -87,8 +87,9 @@ def test_limits_themselves_are_accepted():
     ({"pins": (0.5, 0.0)}, r"options\['pins'\]\[0\]"),
     ({"pins": (0.0, -1.0)}, r"options\['pins'\]\[1\]"),
     ({"pins": (0.0, NAN)}, r"options\['pins'\]\[1\]"),
-    ({"slope_deg": 20.0}, "slope_deg"),
-    ({"slope_deg": NAN}, "slope_deg"),
+    ({"slope": 0.35}, "slope"),  # 20 deg: outside [-5, 15] deg
+    ({"slope": NAN}, "slope"),
+    ({"slope_deg": 3.0}, "slope_deg"),  # the reset option is 'slope' [rad]
     ({"belt_speed": INF}, "belt_speed"),
     ({"belt_speed": 9.0}, "belt_speed"),
     ({"launch": {"roll": 3.0}}, "launch.*roll"),
@@ -110,7 +111,8 @@ def test_reset_options_within_limits_are_used():
             env.reset(seed=0, options="slope_deg")
         with pytest.raises(TypeError, match="launch"):
             env.reset(seed=0, options={"launch": 1.0})
-        _, info = env.reset(seed=0, options={"pins": None, "slope_deg": 3.0, "belt_speed": 0.1})
+        _, info = env.reset(seed=0, options={"pins": None, "slope": math.radians(3.0),
+                                             "belt_speed": 0.1})
         assert env.slope == pytest.approx(math.radians(3.0))
         assert info["belt_speed"] == pytest.approx(0.1)
         assert info["toe_height"] == pytest.approx(env.height_ranges()[0][1], abs=1e-6)
