@@ -117,7 +117,7 @@ class BulletSim:
         self.params.validate()
         self.gui = gui
         with _quiet_stdout():  # pybullet's C code prints "argv[0]=" on connect
-            self.client: BulletClient | None = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
+            self._client: BulletClient | None = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
         self.client_id = self.client._client
         c = self.client
         if gui:
@@ -211,18 +211,25 @@ class BulletSim:
 
     # ---- closing ------------------------------------------------------------------
     @property
+    def client(self) -> BulletClient:
+        """The live physics client; raises RuntimeError after :meth:`close`."""
+        if self._client is None:
+            raise RuntimeError("the simulator is closed")
+        return self._client
+
+    @property
     def connected(self) -> bool:
-        return self.client is not None
+        return self._client is not None
 
     def close(self) -> None:
         """Disconnect the client; safe to call twice."""
-        if self.client is not None:
+        client, self._client = self._client, None
+        if client is not None:
             try:
-                if self.client._client >= 0:
-                    self.client.disconnect()
+                if client._client >= 0:
+                    client.disconnect()
             except pybullet.error:  # already gone (e.g. GUI window closed)
                 pass
-            self.client = None
 
     def __del__(self):  # pragma: no cover - best effort at interpreter exit
         with contextlib.suppress(pybullet.error, AttributeError, TypeError):
