@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
@@ -103,7 +104,7 @@ class LaunchNoise:
               "swing_rate": self.swing_rate, "swing_knee_rate": self.swing_rate}
         draws = rng.standard_normal(len(sd))
         ranges = {f.name: f.metadata["range"] for f in fields(LaunchState) if f.name != "stance"}
-        changes = {}
+        changes: dict[str, Any] = {}  # float values; Any as LaunchState also has stance: str
         for (name, s), z in zip(sd.items(), draws, strict=True):
             lo, hi = ranges[name]
             changes[name] = float(min(max(getattr(base, name) + s * z, lo), hi))
@@ -180,12 +181,16 @@ class BulletWalker:
             self.link_kind[idx] = (side, kind)
         self.passive_joints = [self.hip[s] for s in SIDE_NAMES] + [self.knee[s] for s in SIDE_NAMES]
         self.all_joints = self.passive_joints + [self.pin[s][k] for s in SIDE_NAMES for k in PINS]
-        self.base_com_local = np.array(sim.client.getDynamicsInfo(self.uid, -1)[3])
+        info = sim.client.getDynamicsInfo(self.uid, -1)
+        self.base_com_local = np.array(info[3])
+        # the hip link's unscaled mass [kg] and inertia diagonal [kg m^2]
+        self._base_mass: tuple[float, tuple[float, float, float]] = (info[0], tuple(info[2]))
         self._setup_dynamics()
         self.knee_locked = {s: False for s in SIDE_NAMES}
         self.pin_targets = {s: {"toe_pin": self.params.toe_travel, "arch_pin": self.params.arch_travel}
                             for s in SIDE_NAMES}
-        self.pin_hold = {s: None for s in SIDE_NAMES}  # None: moving; else held heights
+        # None: moving; else the held (toe, arch) heights [m]
+        self.pin_hold: dict[str, tuple[float, float] | None] = {s: None for s in SIDE_NAMES}
 
     # ---- set-up --------------------------------------------------------------------
     def _setup_dynamics(self, friction_scale: float = 1.0) -> None:
@@ -210,9 +215,7 @@ class BulletWalker:
     def set_masses(self, scale_weights: float = 1.0) -> None:
         """Scale the hip link's mass and inertia (it carries the added weights)."""
         c = self.sim.client
-        info = c.getDynamicsInfo(self.uid, -1)
-        m0, i0 = self._base_mass if hasattr(self, "_base_mass") else (info[0], info[2])
-        self._base_mass = (m0, i0)
+        m0, i0 = self._base_mass
         c.changeDynamics(self.uid, -1, mass=m0 * scale_weights,
                          localInertiaDiagonal=[x * scale_weights for x in i0])
 
