@@ -148,8 +148,12 @@ def _settings(args: argparse.Namespace) -> dict:
     slope_deg, slope_rad = getattr(args, "slope_deg", None), getattr(args, "slope_rad", None)
     if slope_deg is not None and slope_rad is not None:
         raise ValueError("give --slope-deg or --slope-rad, not both")
-    slope = 5.5 if slope_deg is None and slope_rad is None else (
-        float(slope_deg) if slope_deg is not None else math.degrees(slope_rad))
+    if slope_deg is not None:
+        slope = float(slope_deg)
+    elif slope_rad is not None:
+        slope = math.degrees(slope_rad)
+    else:
+        slope = 5.5
     steps = getattr(args, "steps", None)
     steps = 20 if steps is None else int(steps)
     if steps < 0:

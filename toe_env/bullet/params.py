@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, TypeVar
 
 from toe_env.errors import ParameterError
 
@@ -29,6 +29,9 @@ from toe_env.errors import ParameterError
 def _p(default: Any, unit: str, lo: float | None, hi: float | None, doc: str) -> Any:
     """A dataclass field with unit, valid range [lo, hi] and a description."""
     return field(default=default, metadata={"unit": unit, "range": (lo, hi), "doc": doc})
+
+
+_V = TypeVar("_V", bound="_Validated")
 
 
 class _Validated:
@@ -64,9 +67,10 @@ class _Validated:
     def __post_init__(self) -> None:
         self.validate()
 
-    def replace(self, **changes: Any):
+    def replace(self: _V, **changes: Any) -> _V:
         """A copy with some fields changed (validated)."""
-        return dataclasses.replace(self, **changes)
+        this: Any = self  # a dataclass subclass; this base class is not one itself
+        return dataclasses.replace(this, **changes)
 
     @classmethod
     def describe(cls) -> str:

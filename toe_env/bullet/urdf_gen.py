@@ -72,8 +72,8 @@ def _box(m: float, sx: float, sy: float, sz: float) -> np.ndarray:
 
 def _combine(parts: list[tuple[float, np.ndarray, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
     """Combine (mass, centre, inertia-about-centre) parts into one rigid body."""
-    mass = sum(m for m, _, _ in parts)
-    com = sum(m * np.asarray(c) for m, c, _ in parts) / mass
+    mass = float(sum(m for m, _, _ in parts))
+    com = np.asarray(sum(m * np.asarray(c) for m, c, _ in parts)) / mass
     inertia = np.zeros((3, 3))
     for m, c, i in parts:
         d = np.asarray(c) - com

@@ -35,6 +35,7 @@ import multiprocessing as mp
 import statistics
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -95,7 +96,7 @@ def split(x: dict[str, float], base: dict | None = None):
     """A point of :data:`SPACE` -> (walker params, launch state, pin heights, belt speed);
     raises :class:`ParameterError` for an invalid or out-of-size candidate."""
     walker = {**(base or {}), **{k: v for k, v in x.items() if SPACE[k][0] == "walker"}}
-    launch = {k: v for k, v in x.items() if SPACE[k][0] == "launch"}
+    launch: dict[str, Any] = {k: v for k, v in x.items() if SPACE[k][0] == "launch"}
     wp = BulletWalkerParams(**walker)
     if not WIDTH_RANGE[0] <= wp.width <= WIDTH_RANGE[1]:
         raise ParameterError(f"width {wp.width:.3f} m is outside {WIDTH_RANGE} m")
@@ -117,7 +118,7 @@ def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_de
         out = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed),
                           None if retracted else pins, steps, belt)
         n = [o.steps for o in out]
-        rec = {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n), "steps": n,
+        rec: dict[str, Any] = {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n), "steps": n,
                "ends": [o.end for o in out], "pins": [round(p, 6) for p in pins]}
         if retracted_weight > 0 and not retracted:
             back = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed), None,
