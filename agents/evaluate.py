@@ -116,7 +116,7 @@ def rollout(env, policy, condition: Condition, record: bool = False,
         action = policy.act(obs, info)
         obs, reward, terminated, truncated, info = env.step(action)
         n += 1
-        if record:
+        if traj is not None:
             traj.append({"step": n, "action": np.asarray(action).tolist(),
                          "obs": np.asarray(obs).tolist(), "reward": float(reward),
                          "terminated": bool(terminated),
@@ -170,7 +170,7 @@ def run_policy(env_id: str, policy, cset: ConditionSet, progress: bool = False,
             env.close()
 
 
-def bootstrap_ci(x: Sequence[float], n_boot: int = N_BOOTSTRAP, seed: int = BOOTSTRAP_SEED,
+def bootstrap_ci(x: Sequence[float] | np.ndarray, n_boot: int = N_BOOTSTRAP, seed: int = BOOTSTRAP_SEED,
                  level: float = 0.95) -> tuple[float, float]:
     """Percentile bootstrap CI of the mean, with a seeded Generator."""
     a = np.asarray(x, dtype=float)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import Any
 
 import numpy as np
 
@@ -60,8 +61,11 @@ def main() -> int:
     args = ap.parse_args()
     launches = LaunchNoise().launches(TUNED_LAUNCH, args.launches, args.seed)
     walks = {name: TreadmillWalk(sim=sp, belt_mode="match") for name, sp in SETTINGS.items()}
-    acc = {name: {"sim": 0.0, "cpu": 0.0, "wall": 0.0, "steps": [], "ends": [], "time": [],
-                  "length": [], "speed": []} for name in SETTINGS}
+    acc: dict[str, dict[str, Any]] = {
+        name: {"sim": 0.0, "cpu": 0.0, "wall": 0.0, "steps": [], "ends": [], "time": [],
+               "length": [], "speed": []}
+        for name in SETTINGS
+    }
     try:
         for launch in launches:
             for name, walk in walks.items():
