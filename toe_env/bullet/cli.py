@@ -22,6 +22,7 @@ import math
 import sys
 
 from toe_env.bullet.params import BulletWalkerParams, ParameterError, SimParams
+from toe_env.cli_types import output_file
 
 # pybullet (behind toe_env.bullet.walk and .tuned) is imported only when a bullet walk
 # runs: importing it prints a banner on stdout, which would spoil the analytic commands'
@@ -63,10 +64,15 @@ def _belt_speed(text: str) -> float | str:
     return v
 
 
+_video_file = output_file(VIDEO_EXTENSIONS)
+
+
 def _video(text: str) -> str:
-    if not text.lower().endswith(VIDEO_EXTENSIONS):
-        raise ValueError(f"{text!r}: the file name must end in {' or '.join(VIDEO_EXTENSIONS)}")
-    return text
+    """A writable .gif or .mp4 path: the checks of ``--plot`` (its directory exists, ...)."""
+    try:
+        return str(_video_file(text))
+    except argparse.ArgumentTypeError as exc:
+        raise ValueError(str(exc)) from None
 
 
 def _fps(text: str) -> float:
@@ -97,7 +103,7 @@ def _action(convert):
 def add_bullet_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the PyBullet-only flags to ``parser`` (the shared ones are not re-added)."""
     g = parser.add_argument_group("PyBullet walker")
-    g.add_argument("--video", metavar="FILE", default=None, action=_action(_video),
+    g.add_argument("--video", metavar="FILE.gif", default=None, action=_action(_video),
                    help="write a video of the walk, side and front views (.gif; .mp4 needs"
                         " imageio-ffmpeg)")
     g.add_argument("--belt-speed", default=None, metavar="M_PER_S", action=_action(_belt_speed),
