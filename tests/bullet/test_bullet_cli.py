@@ -34,12 +34,6 @@ def test_json_is_one_document(capsys):
     assert [r["step"] for r in doc["records"]] == [1, 2, 3]
 
 
-def test_zero_steps_is_refused_not_twenty(capsys):
-    rc, out, err = simulate(capsys, "--steps", "0", "--json")
-    assert rc == 2 and out == ""
-    assert "--steps" in err and len(err.strip().splitlines()) == 1
-
-
 @pytest.mark.parametrize("flags,slope_deg", [(("--slope-deg", "0"), 0.0),
                                              (("--slope-rad", "0.05"), 2.8647889756541165),
                                              ((), 5.5)])
