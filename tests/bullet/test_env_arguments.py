@@ -110,7 +110,8 @@ def test_reset_options_within_limits_are_used():
             env.reset(seed=0, options="slope_deg")
         with pytest.raises(TypeError, match="launch"):
             env.reset(seed=0, options={"launch": 1.0})
-        _, info = env.reset(seed=0, options={"pins": None, "slope_deg": 3.0, "belt_speed": 0.1})
+        _, info = env.reset(seed=0, options={"pins": None, "slope": math.radians(3.0),
+                                                  "belt_speed": 0.1})
         assert env.slope == pytest.approx(math.radians(3.0))
         assert info["belt_speed"] == pytest.approx(0.1)
         assert info["toe_height"] == pytest.approx(env.height_ranges()[0][1], abs=1e-6)
