@@ -74,6 +74,7 @@ INPUT_PATHS = {"resume", "conf_file"}
 SPECIAL = {
     "param": [["nosuch=1"], ["k=abc"], ["k=nan"], ["k=-1"]],
     "policy": [["no-such-policy"], [FILE]],
+    "belt_speed": [["nan"], ["9"], ["fast"]],  # m/s in [-5, 5] or 'match': -1 is valid
 }
 #: Whole numbers: negative (a count, a seed); the syntax ("abc", "1.5") is argparse's own
 #: int check, the same for every flag. Real numbers: not finite, and far out of range.
