@@ -143,21 +143,21 @@ def probabilities_of_improvement(scores: Mapping[str, np.ndarray], baseline: str
     return {k: Estimate(float(point[k]), *map(float, np.ravel(ci[k]))) for k in pairs}
 
 
-def performance_profiles(scores: Mapping[str, np.ndarray], taus: Sequence[float], *,
+def performance_profiles(scores: Mapping[str, np.ndarray], taus: Sequence[float] | np.ndarray, *,
                          reps: int = DEFAULT_REPS, seed: int = 0, confidence: float = 0.95):
     """Score distributions: for each policy, the fraction of its (run, task) scores above
     each tau in ``taus`` (same unit as the scores), and the bootstrap CI band.
     Returns ``(profiles, cis)``: dicts of arrays of shape (len(taus),) and (2, len(taus))."""
     library, _ = _rliable()
     scores = check_scores(scores)
-    taus = np.asarray(taus, dtype=float)
-    if taus.ndim != 1 or taus.size < 2 or not np.all(np.isfinite(taus)):
+    thresholds = np.asarray(taus, dtype=float)
+    if thresholds.ndim != 1 or thresholds.size < 2 or not np.all(np.isfinite(thresholds)):
         raise ValueError(f"taus must be at least two finite thresholds, got {taus!r}")
     # rliable's own profile function (score_distributions) through the interval estimate
     # that create_performance_profile makes, here under a seed.
     with _seeded(seed):
         return library.get_interval_estimates(
-            scores, lambda x: library.score_distributions(x, taus), reps=_check_reps(reps),
+            scores, lambda x: library.score_distributions(x, thresholds), reps=_check_reps(reps),
             confidence_interval_size=confidence)
 
 
