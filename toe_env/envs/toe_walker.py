@@ -236,7 +236,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     initial state (theta, phi, alpha, theta_dot, phi_dot, alpha_dot) = (pi/6, pi/3, 0,
     -1.79, -1.79, 1.1) (``initial_state="paper"``, the class default for the 3D model) or
     the period-one gait for the slope and the nominal heights (``"gait"``, default for the
-    planar model and in the registered 3D ids; with ``options["heights"]``, those). For slopes within ``slope_range`` the gait comes from
+    planar model and in the registered 3D ids; with ``options["heights"]``, those). For
+    slopes within ``slope_range`` the gait comes from
     ``toe_env.analytic.gait.GaitFamily``: Newton's gaits at 16 slopes of the range,
     interpolated in the slope and checked to be fixed points to 1e-9 rad and rad/s (3D:
     Newton from :data:`GAIT_GUESS_3D`, else the multi-start search), made
@@ -317,7 +318,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     |-----------------|---------------------------|-------------|
     | `model`         | `"3d"`                    | `"3d"` or `"planar"` (sagittal, k = 0, no roll) |
     | `use_arch`      | `True`                    | arch height in the action (3D only) |
-    | `params`        | `None`                    | `AnalyticWalkerParams` or a dict of its fields (planar: on top of `AnalyticWalkerParams.planar_garcia()`) |
+    | `params`        | `None`                    | `AnalyticWalkerParams` or a dict of its fields (1) |
     | `slope_range`   | 1.25-1.75 deg / (0.004, 0.012) rad | slope drawn at reset [rad] |
     | `initial_state` | `"paper"` / `"gait"`      | start state, see above |
     | `init_noise`    | `0.0`                     | std of the start state's noise (rad, rad/s) |
@@ -340,6 +341,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     | `height_scale`  | `0.001`                   | [m] scale of the deviation's heights |
     | `render_mode`   | `None`                    | `"rgb_array"` or `"human"` |
     | `width`, `height` | `640`, `360`            | frame size [px] |
+
+    (1) For the planar model a dict's fields go on top of
+    `AnalyticWalkerParams.planar_garcia()`.
 
     ## Version History
 
@@ -390,6 +394,33 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             action_mode=action_mode, relative_range=relative_range, observation=observation,
             state_scale=state_scale, height_scale=height_scale,
             render_mode=render_mode, width=width, height=height)
+        self._check_physics(model, use_arch, params, observe_slope)
+        self._check_slope_range(slope_range)
+        self._check_start(initial_state, init_noise)
+        self._check_pins(retracted, decision, init_heights)
+        self._check_forms(action_mode, relative_range, observation, state_scale, height_scale)
+        self._check_reward(reward, fall_penalty, tracking_weight, target_speed, speed_weight,
+                           push_prob, push_std)
+        self._check_rate_bound(rate_bound)
+        self._make_spaces(observation)
+        self._check_render(render_mode, decision, width, height)
+
+        # Episode state.
+        self._walker: AnalyticWalker | None = None  # the env's own: moved to each slope
+        self._slope = 0.5 * (self.slope_range[0] + self.slope_range[1])
+        self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
+        self._heights = self.init_heights  # on the stance foot
+        self._target: np.ndarray | None = None  # the gait tracked (its post-strike state)
+        self._fallen = True  # no episode yet: step() needs a reset() first
+        self._last_result = None
+        self._last_start = None
+        self._last_heights = None
+        self._pending = None
+        self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
+
+    def _check_physics(self, model: str, use_arch: bool, params: AnalyticWalkerParams | dict | None,
+                       observe_slope: bool) -> None:
+        """The model, its parameters and the observed entries' flags (``__init__``)."""
         if model not in MODELS:
             raise ValueError(f"model must be one of {MODELS}, got {model!r}")
         self.model = model
@@ -398,6 +429,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self.params = self._make_params(params)
         self.observe_slope = _flag("observe_slope", observe_slope)
 
+    def _check_slope_range(self, slope_range: tuple[float, float] | None) -> None:
+        """``slope_range`` [rad] (``__init__``)."""
         if slope_range is None:
             lo, hi = DEFAULT_SLOPE_RANGE_PLANAR if self.planar else DEFAULT_SLOPE_RANGE_3D
         else:
@@ -412,6 +445,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                              f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
         self.slope_range = (lo, hi)
 
+    def _check_start(self, initial_state: str | None, init_noise: float | Any) -> None:
+        """The start state and its noise [rad, rad/s] (``__init__``)."""
         if initial_state is None:
             initial_state = "gait" if self.planar else "paper"
         if initial_state not in INITIAL_STATES:
@@ -439,6 +474,10 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.planar:
             self._paper_state[[2, 5]] = 0.0
 
+    def _check_pins(self, retracted: tuple[str, ...], decision: str,
+                    init_heights: dict | None) -> None:
+        """The pins: their ranges, retracted pins, the decision point and the start
+        heights [m] (``__init__``)."""
         self._toe_range = self.params.toe_height_range()
         self._arch_range = self.params.arch_height_range()
         if isinstance(retracted, str):
@@ -472,6 +511,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self.nominal_heights: FootHeights = self._parse_heights(init_heights, "init_heights",
                                                                 retract=False)
 
+    def _check_forms(self, action_mode: str, relative_range: float, observation: str,
+                     state_scale: float, height_scale: float) -> None:
+        """The action and observation forms and their scales [m, rad] (``__init__``)."""
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
         self.action_mode = action_mode
@@ -493,6 +535,10 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                                  f"nominal {pin} height: init_heights['{pin}'] is None "
                                  f"(retract it with retracted=('{pin}',) instead)")
 
+    def _check_reward(self, reward: str, fall_penalty: float, tracking_weight: float,
+                      target_speed: float, speed_weight: float, push_prob: float,
+                      push_std: float) -> None:
+        """The reward mode and the pushes [m/s] (``__init__``)."""
         #: The reward mode (:mod:`toe_env.envs.vocabulary`): ``parts(step)`` by name.
         self.reward_mode: RewardMode = make_reward(
             reward, fall_penalty=fall_penalty, tracking_weight=tracking_weight,
@@ -505,12 +551,17 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.push_std < 0.0:
             raise ValueError(f"push_std must be >= 0 m/s, got {push_std!r}")
 
+    def _check_rate_bound(self, rate_bound: float | None) -> None:
+        """The observed rates' bound [rad/s] (``__init__``)."""
         self._time_unit = math.sqrt(self.params.l / self.params.g)
         self.rate_bound = _number("rate_bound", rate_bound, "rad/s") \
             if rate_bound is not None else 20.0 / self._time_unit
         if not self.rate_bound > 0:
             raise ValueError(f"rate_bound must be finite and > 0 rad/s, got {rate_bound!r}")
 
+    def _make_spaces(self, observation: str) -> None:
+        """The action and observation spaces, the observation's names and reference, and
+        the action's per-pin maps (``__init__``)."""
         # Spaces.
         n_act = 2 if self.use_arch else 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
@@ -538,7 +589,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.use_arch:  # (a retracted pin reads 0)
             self._obs_ref[n_state + 1] = self._shown(self.init_heights.arch, self._arch_range)
         if self.observe_slope:
-            self._obs_ref[-1] = 0.5 * (lo + hi)
+            self._obs_ref[-1] = 0.5 * (self.slope_range[0] + self.slope_range[1])
         self._abs_low, self._abs_high = low[:n_state], high[:n_state]
         if self._deviation:
             span = (high - low) / self._obs_scale  # covers any clipped entry's deviation
@@ -569,6 +620,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                 base, gain = 0.5 * (r[0] + r[1]), 0.5 * (r[1] - r[0])
             self._pin_maps.append((base, gain, r[0], r[1]))
 
+    def _check_render(self, render_mode: str | None, decision: str, width: int,
+                      height: int) -> None:
+        """The render mode and frame size [px] and the per-step flags (``__init__``)."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
@@ -579,19 +633,6 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._human = render_mode == "human"
         self.width, self.height = _pixels("width", width), _pixels("height", height)
         self._renderer = None
-
-        # Episode state.
-        self._walker: AnalyticWalker | None = None  # the env's own: moved to each slope
-        self._slope = 0.5 * (lo + hi)
-        self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
-        self._heights = self.init_heights  # on the stance foot
-        self._target: np.ndarray | None = None  # the gait tracked (its post-strike state)
-        self._fallen = True  # no episode yet: step() needs a reset() first
-        self._last_result = None
-        self._last_start = None
-        self._last_heights = None
-        self._pending = None
-        self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
 
     @property
     def slope(self) -> float:
@@ -682,7 +723,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         action's map, clipped to [-1, 1] (heights beyond the action's reach give its
         nearest end). ``None`` means the top of the pin's range."""
         vals = []
-        for h, (base, gain, lo, hi) in zip((toe, arch)[:self._act_shape[0]], self._pin_maps):
+        # (the arch's map is there even when the action has no arch entry)
+        for h, (base, gain, _lo, hi) in zip((toe, arch)[:self._act_shape[0]], self._pin_maps,
+                                            strict=False):
             h = hi if h is None else _number("height", h, "m")
             vals.append((h - base) / gain)
         return np.clip(np.asarray(vals, dtype=np.float32), -1.0, 1.0)
@@ -982,7 +1025,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             hip = np.array([walker_points(tr.y[i], walker.par, tr.pivot[i], tr.pivot_world[i],
                                           offsets)["hip"]
                             for i in range(0, len(tr.t), max(1, len(tr.t) // 60))])
-            title = (f"step: {res.duration:.2f} s, {'fell: ' + str(res.fall_reason) if res.fell else 'walking'}"
+            outcome = "fell: " + str(res.fall_reason) if res.fell else "walking"
+            title = (f"step: {res.duration:.2f} s, {outcome}"
                      f", contacts {','.join(res.contacts) or '-'}")
         else:
             start = self._last_start if self._last_start is not None else self._state
