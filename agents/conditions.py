@@ -207,7 +207,8 @@ def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS)
                             seed=EVAL_SEED_BASE + b * 1000 + i, bin=b)
                   for b in range(n_bins) for i in range(n_per_bin))
     return ConditionSet("heldout", env_id, conds,
-                        supported_kwargs(env_id, DISTURBANCES.get(env_id, {})), tuple(float(e) for e in edges))
+                        supported_kwargs(env_id, DISTURBANCES.get(env_id, {})),
+                        tuple(float(e) for e in edges))
 
 
 def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int = N_SLOPE_BINS) -> ConditionSet:
@@ -225,7 +226,8 @@ def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int = N_SLOPE_BINS) -> C
             conds.append(Condition(slope=float(centre + offset),
                                    seed=TUNE_SEED_BASE + b * 1000 + i, bin=b))
     return ConditionSet("tuning", env_id, tuple(conds),
-                        supported_kwargs(env_id, DISTURBANCES.get(env_id, {})), tuple(float(e) for e in edges))
+                        supported_kwargs(env_id, DISTURBANCES.get(env_id, {})),
+                        tuple(float(e) for e in edges))
 
 
 def training_env_kwargs(env_id: str) -> dict:

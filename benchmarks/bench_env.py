@@ -117,7 +117,7 @@ def paired_loop(env, options, actions, calls) -> tuple[float, float]:
     clock = time.perf_counter
     env.reset(seed=0, options=options)
     t_env = t_kernel = 0.0
-    for action, args in zip(actions, calls):
+    for action, args in zip(actions, calls, strict=True):  # one step-map call per action
         t0 = clock()
         _, _, term, trunc, _ = env.step(action)
         if term or trunc:

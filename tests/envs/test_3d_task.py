@@ -26,7 +26,7 @@ def test_family_is_a_fixed_point_at_the_interpolation_midpoints():
     assert fam is not None and len(fam.nodes) == 16
     assert (fam.lo, fam.hi) == u.slope_range
     walker = AnalyticWalker(u.params, fam.lo)
-    for a, b in zip(fam.nodes[:-1], fam.nodes[1:]):
+    for a, b in zip(fam.nodes[:-1], fam.nodes[1:], strict=True):
         slope = 0.5 * (a + b)
         x = fam.state(slope)
         walker.set_slope(slope)

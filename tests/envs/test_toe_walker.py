@@ -88,9 +88,9 @@ def test_same_seed_same_run_and_different_seeds_differ(env_id):
     b = run(gym.make(env_id, **kwargs), actions, seed=7)
     c = run(gym.make(env_id, **kwargs), actions, seed=8)
     assert len(a) == len(b)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         assert len(x) == len(y)
-        for u, v in zip(x, y):
+        for u, v in zip(x, y, strict=True):
             if isinstance(u, np.ndarray):
                 np.testing.assert_array_equal(u, v)
             else:
