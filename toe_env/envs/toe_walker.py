@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -23,6 +23,7 @@ from gymnasium.utils import EzPickle
 from toe_env.analytic import (
     PAPER_INITIAL_STATE,
     PAPER_TOE_HEIGHT,
+    AnalyticStepResult,
     AnalyticWalker,
     AnalyticWalkerParams,
     FootHeights,
@@ -103,10 +104,11 @@ def _flag(name: str, value) -> bool:
 
 def _pixels(name: str, value) -> int:
     """A frame size: ``ValueError`` naming ``name`` unless it is a whole number > 0."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
-            or not (math.isfinite(value) and value > 0 and float(value).is_integer()):
+    v = float(value) if isinstance(value, numbers.Real) and not isinstance(
+        value, (bool, np.bool_)) else math.nan
+    if not (math.isfinite(v) and v > 0 and v.is_integer()):
         raise ValueError(f"{name} must be a whole number of pixels > 0, got {value!r}")
-    return int(value)
+    return int(v)
 
 
 def _scaled_height(u: float, base: float, gain: float, lo: float, hi: float) -> float:
@@ -351,7 +353,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
       deviation observations and a 1,000-step limit (the absolute forms are options).
     """
 
-    metadata: ClassVar[dict] = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
     """One frame per walking step; a step takes about 1 s of simulated time."""
 
     def __init__(
@@ -412,10 +414,12 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._heights = self.init_heights  # on the stance foot
         self._target: np.ndarray | None = None  # the gait tracked (its post-strike state)
         self._fallen = True  # no episode yet: step() needs a reset() first
-        self._last_result = None
-        self._last_start = None
-        self._last_heights = None
-        self._pending = None
+        # (kept for render() only when recording)
+        self._last_result: AnalyticStepResult | None = None
+        self._last_start: np.ndarray | None = None
+        self._last_heights: FootHeights | None = None
+        # (mid-stance decisions: the stance simulated past the decision point)
+        self._pending: AnalyticStepResult | None = None
         self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
 
     def _check_physics(self, model: str, use_arch: bool, params: AnalyticWalkerParams | dict | None,
@@ -567,17 +571,17 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         state_lo = np.array([-0.5 * math.pi, -math.pi, -0.5 * math.pi,
                              -self.rate_bound, -self.rate_bound, -self.rate_bound])
-        low = list(state_lo[self._idx])
-        high = list(-state_lo[self._idx])
-        low.append(self._toe_range[0])
-        high.append(self._toe_range[1])
+        lows = list(state_lo[self._idx])
+        highs = list(-state_lo[self._idx])
+        lows.append(self._toe_range[0])
+        highs.append(self._toe_range[1])
         if self.use_arch:
-            low.append(self._arch_range[0])
-            high.append(self._arch_range[1])
+            lows.append(self._arch_range[0])
+            highs.append(self._arch_range[1])
         if self.observe_slope:
-            low.append(-SLOPE_LIMIT)
-            high.append(SLOPE_LIMIT)
-        low, high = np.array(low), np.array(high)
+            lows.append(-SLOPE_LIMIT)
+            highs.append(SLOPE_LIMIT)
+        low, high = np.array(lows), np.array(highs)
         # Deviation observation: (absolute entry - reference) / scale, the reference being
         # the gait's state, the nominal heights and the middle of the slope range.
         n_state = len(self._idx)
@@ -608,7 +612,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._n_state = n_state
         self._state_low = self._abs_low.astype(np.float32).astype(np.float64)
         self._state_high = self._abs_high.astype(np.float32).astype(np.float64)
-        self._act_shape = self.action_space.shape
+        self._act_shape = (n_act,)  # the action space's shape
         # Action entry u -> height clip(base + gain * clip(u, -1, 1), range) [m], per pin:
         # absolute: base the middle of the range, gain its half-width; relative: base the
         # nominal height, gain relative_range.
@@ -628,7 +632,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self._record = render_mode is not None  # keep each step's trajectory for render()
-        self._obs_len = self.observation_space.shape[0]
+        self._obs_len = len(self.observation_structure)  # one entry per name
         self._mid = decision == "mid_stance"
         self._human = render_mode == "human"
         self.width, self.height = _pixels("width", width), _pixels("height", height)
@@ -816,6 +820,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         dv = self.np_random.normal(0.0, self.push_std, size=2)
         if self.planar:
             dv[1] = 0.0
+        assert self._walker is not None  # (pushes happen in step(), after reset() made it)
         new = dyn.apply_hip_push(self._state, self._walker.par, float(dv[0]), float(dv[1]))
         if np.isfinite(new).all():
             self._state = new
@@ -878,6 +883,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if ref is not None and self._mid:
             # (a gait whose stance starts with theta < 0 has no mid-stance: the env then
             # observes the post-strike state, see _simulate_to_decision, and so does this)
+            assert self._walker is not None  # (reset() moved it to this slope)
             mid = self._walker.step(ref, self.nominal_heights).mid_state
             if mid is not None and np.isfinite(mid).all():
                 ref = mid
@@ -924,6 +930,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         keep it pending, and return the state at its mid-stance (theta through zero, the
         swing foot in the air). A stance that falls before mid-stance returns its start
         state; the next ``step`` then reports the fall whatever the action."""
+        assert self._walker is not None  # (called from reset() and step(), after the walker)
         res = self._walker.step(self._state, self._heights, record=self._record)
         self._pending = res
         if res.mid_state is not None and math.isfinite(float(res.mid_state.sum())):
