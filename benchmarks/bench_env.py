@@ -59,15 +59,19 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from typing import cast
+from unittest import mock
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker
 from toe_env.analytic import simulator as sim
 from toe_env.analytic.integrator import OUT_SIZE, no_record, walk_step
 from toe_env.analytic.simulator import contact_offsets
+from toe_env.envs.toe_walker import ToeWalkerEnv
 
 SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "3d-gait", "planar-default",
              "3d-default")
@@ -78,12 +82,13 @@ def scenario(name: str, n: int):
     if name == "planar-default":  # registered defaults: a new slope at every reset
         env = gym.make("ToeWalkerPlanar-v0")
         rng = np.random.default_rng(0)
-        return env, None, list(rng.uniform(-1.0, 1.0, (n, *env.action_space.shape))
-                                .astype(np.float32))
+        shape = cast(spaces.Box, env.action_space).shape
+        return env, None, list(rng.uniform(-1.0, 1.0, (n, *shape)).astype(np.float32))
     if name in ("3d-default", "3d-gait"):  # a new slope and its gait at every reset
         env = gym.make("ToeWalker-v0") if name == "3d-default" else \
             gym.make("ToeWalkerToeOnly-v0", init_noise=0.0, push_prob=0.0)
-        return env, None, list(np.zeros((n, *env.action_space.shape), np.float32))
+        shape = cast(spaces.Box, env.action_space).shape
+        return env, None, list(np.zeros((n, *shape), np.float32))
     if name.startswith("planar"):
         env = gym.make("ToeWalkerPlanar-v0")
         options = {"slope": 0.009}
@@ -94,8 +99,9 @@ def scenario(name: str, n: int):
     else:
         env = gym.make("ToeWalkerToeOnly-v0", initial_state="paper", init_noise=0.0,
                        push_prob=0.0, action_mode="absolute", observation="absolute")
-        options = {"slope": env.unwrapped.slope_range[0]}
-        lo, hi = env.unwrapped.params.toe_height_range()
+        u = cast(ToeWalkerEnv, env.unwrapped)
+        options = {"slope": u.slope_range[0]}
+        lo, hi = u.params.toe_height_range()
         actions = np.full((n, 1), 2 * (PAPER_TOE_HEIGHT - lo) / (hi - lo) - 1.0, np.float32)
     return env, options, list(actions)
 
@@ -180,14 +186,11 @@ def breakdown(n: int, repeats: int) -> None:
     walk_step(*calls[0])
     stored_out = calls[0][-1].copy()
     walker, state, heights = seq[0]
-    sim.walk_step = lambda *a: a[-1].__setitem__(slice(None), stored_out)
-    try:
+    with mock.patch.object(sim, "walk_step", lambda *a: a[-1].__setitem__(slice(None), stored_out)):
         rows["AnalyticWalker.step Python layer"] = [
             _per_call(lambda: walker.step(state, heights), n) for _ in range(repeats)]
         rows["env's Python (gym.make)"] = [
             env_loop(env, options, actions) / n for _ in range(repeats)]
-    finally:
-        sim.walk_step = walk_step
     env.close()
     print("planar-gait, per step:")
     for key, vals in rows.items():

@@ -32,6 +32,7 @@ import os
 import tempfile
 import time
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -41,6 +42,7 @@ ENV = "ToeWalkerPlanar-v0"
 def env_only_rate(algo: str, n_envs: int | None, n_steps: int, seed: int = 0) -> float:
     """Env steps/s of the vector env ``algo``'s training uses, stepped with random actions."""
     import gymnasium as gym
+    from gymnasium import spaces
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -48,7 +50,7 @@ def env_only_rate(algo: str, n_envs: int | None, n_steps: int, seed: int = 0) ->
     from agents.train import load_hyperparams, prepare
 
     probe = gym.make(ENV)
-    n_actions = int(probe.action_space.shape[0])
+    n_actions = int(cast(spaces.Box, probe.action_space).shape[0])
     probe.close()
     hp = load_hyperparams(algo, ENV)
     if n_envs is not None:
