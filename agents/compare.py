@@ -49,6 +49,7 @@ from .fileio import OutputPathError, RunLock, atomic_write, check_writable_dir
 from .hand_tuning import summary_line, tune_heights
 from .jsonfiles import write_json, write_output
 from .policies import (
+    Policy,
     PolicyError,
     SB3Policy,
     format_height,
@@ -243,7 +244,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
 # Stage 3: evaluate.
 
 def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
-           cset: ConditionSet) -> list[tuple[str, object]]:
+           cset: ConditionSet) -> list[tuple[str, Policy]]:
     """The compared policies, in report order, each with its :func:`load_policy` spec
     (what an evaluation job in another process rebuilds it from): no toe, the paper's toe,
     the hand-tuned heights of ``out`` (global, per slope), the LQR controller when it can
@@ -517,6 +518,9 @@ def _plot_profiles(out: Path, doc: dict) -> None:
     from .aggregate import plot_performance_profiles
 
     limit = gym.spec(doc["env_id"]).max_episode_steps
+    if limit is None:  # (the profile's thresholds run up to the episode's step limit)
+        raise ValueError(f"env {doc['env_id']!r} has no max_episode_steps to plot the "
+                         f"performance profiles up to")
     plot_performance_profiles(
         seed_scores(doc), out / PROFILE_PLOT, max_score=limit,
         reps=budget_of(doc["budget"])["bootstrap_reps"],

@@ -166,6 +166,8 @@ def supported_kwargs(env_id: str, wanted: dict) -> dict:
         import importlib
 
         entry = getattr(importlib.import_module(mod), attr)
+    if not callable(entry):  # (an id without an entry point)
+        return {}
     try:
         params = inspect.signature(entry).parameters
     except (TypeError, ValueError):
