@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -23,6 +23,7 @@ from gymnasium.utils import EzPickle
 from toe_env.analytic import (
     PAPER_INITIAL_STATE,
     PAPER_TOE_HEIGHT,
+    AnalyticStepResult,
     AnalyticWalker,
     AnalyticWalkerParams,
     FootHeights,
@@ -103,10 +104,11 @@ def _flag(name: str, value) -> bool:
 
 def _pixels(name: str, value) -> int:
     """A frame size: ``ValueError`` naming ``name`` unless it is a whole number > 0."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) \
-            or not (math.isfinite(value) and value > 0 and float(value).is_integer()):
+    v = float(value) if isinstance(value, numbers.Real) and not isinstance(
+        value, (bool, np.bool_)) else math.nan
+    if not (math.isfinite(v) and v > 0 and v.is_integer()):
         raise ValueError(f"{name} must be a whole number of pixels > 0, got {value!r}")
-    return int(value)
+    return int(v)
 
 
 def _scaled_height(u: float, base: float, gain: float, lo: float, hi: float) -> float:
@@ -236,7 +238,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     initial state (theta, phi, alpha, theta_dot, phi_dot, alpha_dot) = (pi/6, pi/3, 0,
     -1.79, -1.79, 1.1) (``initial_state="paper"``, the class default for the 3D model) or
     the period-one gait for the slope and the nominal heights (``"gait"``, default for the
-    planar model and in the registered 3D ids; with ``options["heights"]``, those). For slopes within ``slope_range`` the gait comes from
+    planar model and in the registered 3D ids; with ``options["heights"]``, those). For
+    slopes within ``slope_range`` the gait comes from
     ``toe_env.analytic.gait.GaitFamily``: Newton's gaits at 16 slopes of the range,
     interpolated in the slope and checked to be fixed points to 1e-9 rad and rad/s (3D:
     Newton from :data:`GAIT_GUESS_3D`, else the multi-start search), made
@@ -317,7 +320,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     |-----------------|---------------------------|-------------|
     | `model`         | `"3d"`                    | `"3d"` or `"planar"` (sagittal, k = 0, no roll) |
     | `use_arch`      | `True`                    | arch height in the action (3D only) |
-    | `params`        | `None`                    | `AnalyticWalkerParams` or a dict of its fields (planar: on top of `AnalyticWalkerParams.planar_garcia()`) |
+    | `params`        | `None`                    | `AnalyticWalkerParams` or a dict of its fields (1) |
     | `slope_range`   | 1.25-1.75 deg / (0.004, 0.012) rad | slope drawn at reset [rad] |
     | `initial_state` | `"paper"` / `"gait"`      | start state, see above |
     | `init_noise`    | `0.0`                     | std of the start state's noise (rad, rad/s) |
@@ -341,13 +344,16 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     | `render_mode`   | `None`                    | `"rgb_array"` or `"human"` |
     | `width`, `height` | `640`, `360`            | frame size [px] |
 
+    (1) For the planar model a dict's fields go on top of
+    `AnalyticWalkerParams.planar_garcia()`.
+
     ## Version History
 
     - v0: first version; the 3D ids then start on their gait, with relative actions,
       deviation observations and a 1,000-step limit (the absolute forms are options).
     """
 
-    metadata: ClassVar[dict] = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 1}
     """One frame per walking step; a step takes about 1 s of simulated time."""
 
     def __init__(
@@ -390,6 +396,35 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             action_mode=action_mode, relative_range=relative_range, observation=observation,
             state_scale=state_scale, height_scale=height_scale,
             render_mode=render_mode, width=width, height=height)
+        self._check_physics(model, use_arch, params, observe_slope)
+        self._check_slope_range(slope_range)
+        self._check_start(initial_state, init_noise)
+        self._check_pins(retracted, decision, init_heights)
+        self._check_forms(action_mode, relative_range, observation, state_scale, height_scale)
+        self._check_reward(reward, fall_penalty, tracking_weight, target_speed, speed_weight,
+                           push_prob, push_std)
+        self._check_rate_bound(rate_bound)
+        self._make_spaces(observation)
+        self._check_render(render_mode, decision, width, height)
+
+        # Episode state.
+        self._walker: AnalyticWalker | None = None  # the env's own: moved to each slope
+        self._slope = 0.5 * (self.slope_range[0] + self.slope_range[1])
+        self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
+        self._heights = self.init_heights  # on the stance foot
+        self._target: np.ndarray | None = None  # the gait tracked (its post-strike state)
+        self._fallen = True  # no episode yet: step() needs a reset() first
+        # (kept for render() only when recording)
+        self._last_result: AnalyticStepResult | None = None
+        self._last_start: np.ndarray | None = None
+        self._last_heights: FootHeights | None = None
+        # (mid-stance decisions: the stance simulated past the decision point)
+        self._pending: AnalyticStepResult | None = None
+        self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
+
+    def _check_physics(self, model: str, use_arch: bool, params: AnalyticWalkerParams | dict | None,
+                       observe_slope: bool) -> None:
+        """The model, its parameters and the observed entries' flags (``__init__``)."""
         if model not in MODELS:
             raise ValueError(f"model must be one of {MODELS}, got {model!r}")
         self.model = model
@@ -398,6 +433,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self.params = self._make_params(params)
         self.observe_slope = _flag("observe_slope", observe_slope)
 
+    def _check_slope_range(self, slope_range: tuple[float, float] | None) -> None:
+        """``slope_range`` [rad] (``__init__``)."""
         if slope_range is None:
             lo, hi = DEFAULT_SLOPE_RANGE_PLANAR if self.planar else DEFAULT_SLOPE_RANGE_3D
         else:
@@ -412,6 +449,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                              f"within (-{SLOPE_LIMIT}, {SLOPE_LIMIT})")
         self.slope_range = (lo, hi)
 
+    def _check_start(self, initial_state: str | None, init_noise: float | Any) -> None:
+        """The start state and its noise [rad, rad/s] (``__init__``)."""
         if initial_state is None:
             initial_state = "gait" if self.planar else "paper"
         if initial_state not in INITIAL_STATES:
@@ -439,6 +478,10 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.planar:
             self._paper_state[[2, 5]] = 0.0
 
+    def _check_pins(self, retracted: tuple[str, ...], decision: str,
+                    init_heights: dict | None) -> None:
+        """The pins: their ranges, retracted pins, the decision point and the start
+        heights [m] (``__init__``)."""
         self._toe_range = self.params.toe_height_range()
         self._arch_range = self.params.arch_height_range()
         if isinstance(retracted, str):
@@ -472,6 +515,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self.nominal_heights: FootHeights = self._parse_heights(init_heights, "init_heights",
                                                                 retract=False)
 
+    def _check_forms(self, action_mode: str, relative_range: float, observation: str,
+                     state_scale: float, height_scale: float) -> None:
+        """The action and observation forms and their scales [m, rad] (``__init__``)."""
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
         self.action_mode = action_mode
@@ -493,6 +539,10 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                                  f"nominal {pin} height: init_heights['{pin}'] is None "
                                  f"(retract it with retracted=('{pin}',) instead)")
 
+    def _check_reward(self, reward: str, fall_penalty: float, tracking_weight: float,
+                      target_speed: float, speed_weight: float, push_prob: float,
+                      push_std: float) -> None:
+        """The reward mode and the pushes [m/s] (``__init__``)."""
         #: The reward mode (:mod:`toe_env.envs.vocabulary`): ``parts(step)`` by name.
         self.reward_mode: RewardMode = make_reward(
             reward, fall_penalty=fall_penalty, tracking_weight=tracking_weight,
@@ -505,28 +555,33 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.push_std < 0.0:
             raise ValueError(f"push_std must be >= 0 m/s, got {push_std!r}")
 
+    def _check_rate_bound(self, rate_bound: float | None) -> None:
+        """The observed rates' bound [rad/s] (``__init__``)."""
         self._time_unit = math.sqrt(self.params.l / self.params.g)
         self.rate_bound = _number("rate_bound", rate_bound, "rad/s") \
             if rate_bound is not None else 20.0 / self._time_unit
         if not self.rate_bound > 0:
             raise ValueError(f"rate_bound must be finite and > 0 rad/s, got {rate_bound!r}")
 
+    def _make_spaces(self, observation: str) -> None:
+        """The action and observation spaces, the observation's names and reference, and
+        the action's per-pin maps (``__init__``)."""
         # Spaces.
         n_act = 2 if self.use_arch else 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
         state_lo = np.array([-0.5 * math.pi, -math.pi, -0.5 * math.pi,
                              -self.rate_bound, -self.rate_bound, -self.rate_bound])
-        low = list(state_lo[self._idx])
-        high = list(-state_lo[self._idx])
-        low.append(self._toe_range[0])
-        high.append(self._toe_range[1])
+        lows = list(state_lo[self._idx])
+        highs = list(-state_lo[self._idx])
+        lows.append(self._toe_range[0])
+        highs.append(self._toe_range[1])
         if self.use_arch:
-            low.append(self._arch_range[0])
-            high.append(self._arch_range[1])
+            lows.append(self._arch_range[0])
+            highs.append(self._arch_range[1])
         if self.observe_slope:
-            low.append(-SLOPE_LIMIT)
-            high.append(SLOPE_LIMIT)
-        low, high = np.array(low), np.array(high)
+            lows.append(-SLOPE_LIMIT)
+            highs.append(SLOPE_LIMIT)
+        low, high = np.array(lows), np.array(highs)
         # Deviation observation: (absolute entry - reference) / scale, the reference being
         # the gait's state, the nominal heights and the middle of the slope range.
         n_state = len(self._idx)
@@ -538,7 +593,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.use_arch:  # (a retracted pin reads 0)
             self._obs_ref[n_state + 1] = self._shown(self.init_heights.arch, self._arch_range)
         if self.observe_slope:
-            self._obs_ref[-1] = 0.5 * (lo + hi)
+            self._obs_ref[-1] = 0.5 * (self.slope_range[0] + self.slope_range[1])
         self._abs_low, self._abs_high = low[:n_state], high[:n_state]
         if self._deviation:
             span = (high - low) / self._obs_scale  # covers any clipped entry's deviation
@@ -557,7 +612,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._n_state = n_state
         self._state_low = self._abs_low.astype(np.float32).astype(np.float64)
         self._state_high = self._abs_high.astype(np.float32).astype(np.float64)
-        self._act_shape = self.action_space.shape
+        self._act_shape = (n_act,)  # the action space's shape
         # Action entry u -> height clip(base + gain * clip(u, -1, 1), range) [m], per pin:
         # absolute: base the middle of the range, gain its half-width; relative: base the
         # nominal height, gain relative_range.
@@ -569,29 +624,19 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                 base, gain = 0.5 * (r[0] + r[1]), 0.5 * (r[1] - r[0])
             self._pin_maps.append((base, gain, r[0], r[1]))
 
+    def _check_render(self, render_mode: str | None, decision: str, width: int,
+                      height: int) -> None:
+        """The render mode and frame size [px] and the per-step flags (``__init__``)."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self._record = render_mode is not None  # keep each step's trajectory for render()
-        self._obs_len = self.observation_space.shape[0]
+        self._obs_len = len(self.observation_structure)  # one entry per name
         self._mid = decision == "mid_stance"
         self._human = render_mode == "human"
         self.width, self.height = _pixels("width", width), _pixels("height", height)
         self._renderer = None
-
-        # Episode state.
-        self._walker: AnalyticWalker | None = None  # the env's own: moved to each slope
-        self._slope = 0.5 * (lo + hi)
-        self._state = np.asarray(PAPER_INITIAL_STATE, dtype=float)
-        self._heights = self.init_heights  # on the stance foot
-        self._target: np.ndarray | None = None  # the gait tracked (its post-strike state)
-        self._fallen = True  # no episode yet: step() needs a reset() first
-        self._last_result = None
-        self._last_start = None
-        self._last_heights = None
-        self._pending = None
-        self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
 
     @property
     def slope(self) -> float:
@@ -682,7 +727,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         action's map, clipped to [-1, 1] (heights beyond the action's reach give its
         nearest end). ``None`` means the top of the pin's range."""
         vals = []
-        for h, (base, gain, lo, hi) in zip((toe, arch)[:self._act_shape[0]], self._pin_maps):
+        # (the arch's map is there even when the action has no arch entry)
+        for h, (base, gain, _lo, hi) in zip((toe, arch)[:self._act_shape[0]], self._pin_maps,
+                                            strict=False):
             h = hi if h is None else _number("height", h, "m")
             vals.append((h - base) / gain)
         return np.clip(np.asarray(vals, dtype=np.float32), -1.0, 1.0)
@@ -773,6 +820,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         dv = self.np_random.normal(0.0, self.push_std, size=2)
         if self.planar:
             dv[1] = 0.0
+        assert self._walker is not None  # (pushes happen in step(), after reset() made it)
         new = dyn.apply_hip_push(self._state, self._walker.par, float(dv[0]), float(dv[1]))
         if np.isfinite(new).all():
             self._state = new
@@ -835,6 +883,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if ref is not None and self._mid:
             # (a gait whose stance starts with theta < 0 has no mid-stance: the env then
             # observes the post-strike state, see _simulate_to_decision, and so does this)
+            assert self._walker is not None  # (reset() moved it to this slope)
             mid = self._walker.step(ref, self.nominal_heights).mid_state
             if mid is not None and np.isfinite(mid).all():
                 ref = mid
@@ -881,6 +930,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         keep it pending, and return the state at its mid-stance (theta through zero, the
         swing foot in the air). A stance that falls before mid-stance returns its start
         state; the next ``step`` then reports the fall whatever the action."""
+        assert self._walker is not None  # (called from reset() and step(), after the walker)
         res = self._walker.step(self._state, self._heights, record=self._record)
         self._pending = res
         if res.mid_state is not None and math.isfinite(float(res.mid_state.sum())):
@@ -982,7 +1032,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             hip = np.array([walker_points(tr.y[i], walker.par, tr.pivot[i], tr.pivot_world[i],
                                           offsets)["hip"]
                             for i in range(0, len(tr.t), max(1, len(tr.t) // 60))])
-            title = (f"step: {res.duration:.2f} s, {'fell: ' + str(res.fall_reason) if res.fell else 'walking'}"
+            outcome = "fell: " + str(res.fall_reason) if res.fell else "walking"
+            title = (f"step: {res.duration:.2f} s, {outcome}"
                      f", contacts {','.join(res.contacts) or '-'}")
         else:
             start = self._last_start if self._last_start is not None else self._state
