@@ -21,11 +21,13 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from toe_env.envs.toe_walker import STATE_NAMES
+from toe_env.envs.toe_walker import STATE_NAMES, ToeWalkerEnv
 
 from .policies import PolicyError, heights_to_action
 
 if TYPE_CHECKING:  # the analytic package is imported when a controller is built
+    import gymnasium as gym
+
     from toe_env.analytic.control import StepToStepLQR
 
 #: Nominal toe heights [m] tried for the planar walker at each slope: the gait whose toe
@@ -82,7 +84,7 @@ class LQRPolicy:
         self.name = name
         self._cache: dict = {}
         self.controller: StepToStepLQR | None = None
-        self._env = None
+        self._env: gym.Env | None = None  # set by reset(env)
         self._state_idx: np.ndarray | None = None  # observation entries of the state
         self._toe_idx = 0
         self._arch_idx: int | None = None
@@ -144,10 +146,10 @@ class LQRPolicy:
         self._arch_idx = st["arch_height"].start if use_arch else None
 
     def act(self, obs, info) -> np.ndarray:
-        if self.controller is None:
+        if self.controller is None or self._env is None:
             raise RuntimeError("call reset(env) before act()")
         # (in absolute units whatever the env's observation form)
-        o = self._env.unwrapped.physical_observation(obs)
+        o = cast(ToeWalkerEnv, self._env.unwrapped).physical_observation(obs)
         state = o[self._state_idx]
         use_arch = self._arch_idx is not None
         stance = {"toe": float(o[self._toe_idx]),

@@ -249,8 +249,11 @@ def test_rl_zoo3_optimize_runs_on_shipped_conf(tmp_path, algo):
 
 
 def test_residual_lqr_without_a_gait_is_refused_before_a_run_dir(tmp_path, capsys):
-    # the 3D env with the paper's k = 0.5 m: the LQR has no gait to linearise about
+    # the paper's 3D walker (k = 0.5 m) without a toe: no gait family and no gait by
+    # continuation, so the LQR has no gait to linearise about (with the toe it has one)
     assert main(["train", "--env", "ToeWalkerToeOnly-v0", "--algo", "ars", "--residual", "lqr",
+                 "--env-kwargs", "init_heights={toe: null, arch: null}", "observation=absolute",
+                 "action_mode=absolute", "initial_state=paper",
                  "--run-dir", str(tmp_path / "r"), "--no-progress"]) == 2
     assert "LQR" in capsys.readouterr().err
     assert not (tmp_path / "r" / "config.yml").exists()
