@@ -157,7 +157,7 @@ def test_bad_command_line_is_one_line_on_stderr(argv, paths, capsys):
     _assert_one_line_error(code, err, elapsed, argv)
 
 
-@pytest.mark.parametrize("argv", [["simulate", "--steps", "0"],
+@pytest.mark.parametrize("argv", [["simulate", "--steps", "-1"],
                                   ["analyze", "--out", "/dev/null/x"]])
 def test_bad_input_in_a_real_process_prints_no_traceback(argv):
     out = subprocess.run([sys.executable, "-m", "toe_env.cli", *argv], capture_output=True,

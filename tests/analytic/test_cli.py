@@ -48,7 +48,7 @@ def test_simulate_planar_with_state(capsys):
     (["simulate", "--param", "k=abc"], "expected a number"),
     (["simulate", "--param", "zz=1"], "NAME=VALUE"),
     (["simulate", "--param", "l=-1"], "l = -1.0 m is outside"),
-    (["simulate", "--steps", "0"], "argument --steps: expected an integer >= 1"),
+    (["simulate", "--steps", "-1"], "argument --steps: expected an integer >= 0"),
     (["simulate", "--state", "nan", "0", "0", "0", "0", "0"], "expected a finite number"),
     (["gait", "--planar"], "--slope-rad is required"),
 ])
