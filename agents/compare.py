@@ -678,12 +678,8 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     out = Path(out) if out is not None else default_out(env_id, budget, runs_root)
     check_writable_dir(out, out_flag)
     check_writable_dir(comparison_root(env_id, budget, runs_root), "--runs-root")
-    lock = RunLock(out)
-    try:
-        lock.acquire()
-    except OSError as exc:  # the lock file goes beside the folder, in its parent
-        raise OutputPathError(f"{out_flag} {out}: cannot create its lock file "
-                              f"{lock.lock_file} ({exc.strerror or exc})") from None
+    lock = RunLock(out, out_flag)  # (an OutputPathError naming out_flag if it cannot lock)
+    lock.acquire()
     try:
         return _compare(env_id, budget, algos, out, seed, progress, runs_root, fresh,
                         n_seeds, executor)
