@@ -43,9 +43,11 @@ from pathlib import Path
 
 import numpy as np
 
+from toe_env.fileio import savefig_atomic
+
 from .conditions import DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
 from .evaluate import format_table, make_env, rollout, run_policy, write_results
-from .fileio import OutputPathError, RunLock, atomic_write, check_writable_dir
+from .fileio import OutputPathError, RunLock, check_writable_dir
 from .hand_tuning import summary_line, tune_heights
 from .jsonfiles import write_json, write_output
 from .policies import (
@@ -594,8 +596,7 @@ def _save_figure(fig, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     try:
-        with atomic_write(path) as tmp:
-            fig.savefig(tmp, dpi=120)
+        savefig_atomic(fig, path, dpi=120)
     except OSError as exc:
         raise OutputPathError(f"could not write {path} ({exc.strerror or exc})") from None
     finally:
