@@ -46,8 +46,8 @@ into the next bin's seeds."""
 
 #: Disturbances of the held-out and tuning sets (env constructor kwargs) per env id; only
 #: the kwargs the env accepts are used (:func:`supported_kwargs`). Sizes were picked so that
-#: the best fixed heights walk a part, not all, of the 100-step limit (planar) -- see
-#: docs/agents.md. The 3D ids: those they are registered with (toe_env/__init__.py), 1e-3
+#: the best fixed heights walked a part, not all, of the planar id's former 100-step limit
+#: (about 50 steps; the limit is now 1,000, the sizes are kept) -- see docs/agents.md. The 3D ids: those they are registered with (toe_env/__init__.py), 1e-3
 #: off their gait and rare 2 mm/s pushes: the paper's toe then walks about 8 steps, the
 #: LQR about 100 (docs/env.md, "The 3D task").
 DISTURBANCES: dict[str, dict] = {

@@ -25,7 +25,7 @@ The process is single-threaded (the compiled step takes one core).
 Scenarios:
 
 - ``planar-gait``: ``ToeWalkerPlanar-v0`` on Garcia's gait at slope 0.009 rad, toe out of
-  reach (action +1): every step is a full walking step, truncation every 100 steps.
+  reach (action +1): every step is a full walking step, truncation every 1,000 steps.
 - ``planar-random``: ``ToeWalkerPlanar-v0`` on the same gait with seeded uniform random
   actions in [-1, 1], as in training: the toe height changes every step, the toe touches
   on some steps, and an episode ends at a fall (about every 4 steps) or the step limit.

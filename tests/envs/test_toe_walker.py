@@ -68,7 +68,7 @@ def test_spaces(env_id):
     obs, _ = env.reset(seed=0)
     assert obs.dtype == np.float32
     assert u.physical_observation(obs)[-1] == pytest.approx(u.slope, rel=1e-6)
-    assert env.spec.max_episode_steps == (100 if env_id == "ToeWalkerPlanar-v0" else 1000)
+    assert env.spec.max_episode_steps == 1000
     env.close()
 
 

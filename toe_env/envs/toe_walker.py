@@ -297,8 +297,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
       ``info["fall_reason"]`` names it: ``"hip_low"``, ``"theta_limit"``,
       ``"alpha_limit"``, ``"no_heel_strike"``, ``"integration_failure"`` or
       ``"non_finite_state"`` (codes of ``vocabulary.FALL_CODES``).
-    - Truncation: only by the registered step limit (``max_episode_steps``: 1,000 for the
-      3D ids, 100 planar, through Gymnasium's ``TimeLimit``); the env itself never
+    - Truncation: only by the registered step limit (``max_episode_steps``: 1,000 for every
+      analytic id, through Gymnasium's ``TimeLimit``); the env itself never
       truncates.
 
     ## Info
