@@ -197,7 +197,7 @@ def test_planar_gait_walks_until_truncation():
         assert not term
         if trunc:
             break
-    assert n == 100
+    assert n == env.spec.max_episode_steps == 1000
     np.testing.assert_allclose(obs, obs0, atol=1e-5)  # the gait is periodic
     # Without TimeLimit the env keeps going.
     raw = env.unwrapped

@@ -38,13 +38,14 @@ from toe_env.analytic.gait import (
     gait_state,
 )
 
+from .course import CoursePlan, SlopeCourse
 from .vocabulary import RewardMode, StepRecord, make_reward
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
 INITIAL_STATES = ("paper", "gait")
 ACTION_MODES = ("absolute", "relative")
-OBSERVATIONS = ("absolute", "deviation")
+OBSERVATIONS = ("absolute", "deviation", "sensed")
 
 #: Half-range [m] of a relative action (``action_mode="relative"``): action 0 is the
 #: nominal height, +-1 is +-7.5 mm around it (clipped to the pin's physical range).
@@ -81,9 +82,16 @@ OBS_UNITS: dict[str, str] = {
     "theta": "rad", "phi": "rad", "alpha": "rad",
     "theta_dot": "rad/s", "phi_dot": "rad/s", "alpha_dot": "rad/s",
     "toe_height": "m", "arch_height": "m", "slope": "rad",
+    "leg_pitch": "rad", "hip_angle": "rad", "leg_roll": "rad",
+    "leg_pitch_rate": "rad/s", "hip_rate": "rad/s", "leg_roll_rate": "rad/s",
 }
 #: The walker state entries in observation order (the planar model has no alpha ones).
 STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
+#: What a robot's own sensors give in their place (``observation="sensed"``), same order:
+#: the stance leg's IMU angles to gravity, the hip encoder, the stance leg's gyro rates and
+#: the hip encoder's rate (the planar model has no roll ones).
+SENSED_NAMES = ("leg_pitch", "hip_angle", "leg_roll", "leg_pitch_rate", "hip_rate",
+                "leg_roll_rate")
 
 
 def _number(name: str, value, unit: str) -> float:
@@ -211,6 +219,23 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     ``slope_range`` over ``state_scale``; the bounds are the absolute bounds' span over
     the scale. ``physical_observation(obs)`` converts back to the table's units.
 
+    With ``observation="sensed"`` the state entries are what the robot's own sensors
+    read (``sensed_state``; docs/env.md, "What a robot senses"), in the same places:
+
+    | Observation (sensed)                                           | Bounds        | Unit  |
+    |----------------------------------------------------------------|---------------|-------|
+    | ``leg_pitch``: IMU, stance leg to the vertical (1)             | +-(pi/2+0.5)  | rad   |
+    | ``hip_angle``: hip encoder, ``phi``                            | +-pi          | rad   |
+    | ``leg_roll``: IMU, leg out of the sagittal plane (2), 3D only  | +-pi/2        | rad   |
+    | ``leg_pitch_rate``: gyro, ``theta_dot``                        | +-R           | rad/s |
+    | ``hip_rate``: hip encoder, ``phi_dot``                         | +-R           | rad/s |
+    | ``leg_roll_rate``: gyro, ``alpha_dot`` (3D only)               | +-R           | rad/s |
+
+    followed by the heights the robot set and, only with ``observe_slope``, the slope.
+    (1) The leg axis (foot to hip) in the sagittal plane, + = hip uphill; planar:
+    ``theta - slope``. (2) ``asin(sin(alpha) cos(theta))``, + = hip toward the stance
+    foot's side.
+
     ## Rewards
 
     Chosen by ``reward`` and returned by parts in ``info`` (``info["reward_<part>"]``;
@@ -234,7 +259,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
 
     ## Starting State
 
-    The slope is drawn uniformly from ``slope_range``. The walker state is the paper's
+    The slope is drawn uniformly from ``slope_range``; with ``slope_course`` it then
+    changes along the episode (below). The walker state is the paper's
     initial state (theta, phi, alpha, theta_dot, phi_dot, alpha_dot) = (pi/6, pi/3, 0,
     -1.79, -1.79, 1.1) (``initial_state="paper"``, the class default for the 3D model) or
     the period-one gait for the slope and the nominal heights (``"gait"``, default for the
@@ -267,6 +293,17 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     the action: the baseline "no toe at all". ``init_heights`` and ``options["heights"]``
     also take ``None`` for a retracted pin. A retracted pin shows in the observation as
     the top of its range and as ``None`` in ``info``.
+
+    ## Slope course
+
+    ``slope_course`` (a :class:`~toe_env.envs.course.SlopeCourse`, a dict of its fields or
+    ``"piecewise:N"`` / ``"sinusoid:PERIOD[:AMPLITUDE]"``; planar model only): the slope
+    changes at heel strikes, piecewise-constant over segments of N stances (each new one
+    drawn uniformly from ``slope_range``) or along a sinusoid in the stance index, drawn
+    from the env's ``np_random``. At a change the walker's pose and velocities are kept
+    in the world: ``theta`` becomes ``theta + (new - old)``, ``phi`` and the rates are
+    kept, so its energy is continuous (docs/env.md, "Slope courses"). ``info["slope"]``,
+    ``env.unwrapped.slope`` and the observed slope are the slope of the stance that starts.
 
     ## Decision point
 
@@ -307,7 +344,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     ``speed`` [m/s], ``energy_lost`` [J], ``contacts`` (tuple, subset of "toe", "arch",
     in order), ``toe_height`` / ``arch_height`` [m] now on the stance foot (``None`` when
     retracted), ``n_nonlift`` (pivot switches where the old pivot would not lift),
-    ``slope`` [rad], ``fall_reason`` (``None`` while walking), ``push`` [m/s], the
+    ``slope`` [rad] (of the stance that starts), ``fall_reason`` (``None`` while walking), ``push`` [m/s], the
     ``reward_<part>`` entries and ``target_gait``.
 
     ## Arguments
@@ -322,6 +359,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     | `use_arch`      | `True`                    | arch height in the action (3D only) |
     | `params`        | `None`                    | `AnalyticWalkerParams` or a dict of its fields (1) |
     | `slope_range`   | 1.25-1.75 deg / (0.004, 0.012) rad | slope drawn at reset [rad] |
+    | `slope_course`  | `None`                    | the slope along the episode (planar), see above |
     | `initial_state` | `"paper"` / `"gait"`      | start state, see above |
     | `init_noise`    | `0.0`                     | std of the start state's noise (rad, rad/s) |
     | `init_heights`  | see above                 | `{"toe": m, "arch": m}` on the first stance foot |
@@ -338,7 +376,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     | `decision`      | `"strike"`                | where the action is taken: `"strike"` or `"mid_stance"` |
     | `action_mode`   | `"absolute"`              | `"absolute"` or `"relative"` (3D ids) |
     | `relative_range` | `0.0075`                 | [m] half-range of a relative action |
-    | `observation`   | `"absolute"`              | `"absolute"` or `"deviation"` (3D ids) |
+    | `observation`   | `"absolute"`              | `"absolute"`, `"deviation"` (3D ids) or `"sensed"` |
     | `state_scale`   | `0.01`                    | [rad, rad/s] scale of the deviation's state and slope |
     | `height_scale`  | `0.001`                   | [m] scale of the deviation's heights |
     | `render_mode`   | `None`                    | `"rgb_array"` or `"human"` |
@@ -362,6 +400,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         use_arch: bool = True,
         params: AnalyticWalkerParams | dict | None = None,
         slope_range: tuple[float, float] | None = None,
+        slope_course: SlopeCourse | dict | str | None = None,
         initial_state: str | None = None,
         init_noise: float | Any = 0.0,
         init_heights: dict | None = None,
@@ -388,7 +427,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         # Pickles as its constructor arguments: a copy is a new env (reset it).
         EzPickle.__init__(
             self, model=model, use_arch=use_arch, params=params, slope_range=slope_range,
-            initial_state=initial_state, init_noise=init_noise, init_heights=init_heights,
+            slope_course=slope_course, initial_state=initial_state, init_noise=init_noise,
+            init_heights=init_heights,
             observe_slope=observe_slope, reward=reward, fall_penalty=fall_penalty,
             tracking_weight=tracking_weight, target_speed=target_speed,
             speed_weight=speed_weight, push_prob=push_prob, push_std=push_std,
@@ -404,6 +444,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._check_reward(reward, fall_penalty, tracking_weight, target_speed, speed_weight,
                            push_prob, push_std)
         self._check_rate_bound(rate_bound)
+        self._check_course(slope_course)
         self._make_spaces(observation)
         self._check_render(render_mode, decision, width, height)
 
@@ -421,6 +462,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         # (mid-stance decisions: the stance simulated past the decision point)
         self._pending: AnalyticStepResult | None = None
         self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
+        # (slope courses: the episode's plan and the index of the stance now walked)
+        self._plan: CoursePlan | None = None
+        self._stance = 0
 
     def _check_physics(self, model: str, use_arch: bool, params: AnalyticWalkerParams | dict | None,
                        observe_slope: bool) -> None:
@@ -555,6 +599,23 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self.push_std < 0.0:
             raise ValueError(f"push_std must be >= 0 m/s, got {push_std!r}")
 
+    def _check_course(self, slope_course) -> None:
+        """The slope course (``__init__``; docs/env.md, "Slope courses")."""
+        #: The :class:`~toe_env.envs.course.SlopeCourse` the slope follows along an episode,
+        #: or None (one slope per episode).
+        self.slope_course: SlopeCourse | None = SlopeCourse.parse(slope_course)
+        if self.slope_course is None:
+            return
+        if not self.planar:
+            raise ValueError("slope_course needs model='planar': in the 3D model the roll "
+                             "R(alpha) sits between the slope and the pitch, so a slope change "
+                             "cannot keep the walker's pose by re-expressing its angles")
+        if self.observation == "deviation" or self._tracks_gait:
+            raise ValueError("slope_course cannot be combined with observation='deviation' or "
+                             "reward='gait_tracking': both refer to the gait of one slope per "
+                             "episode")
+        self.slope_course.check_range(self.slope_range)
+
     def _check_rate_bound(self, rate_bound: float | None) -> None:
         """The observed rates' bound [rad/s] (``__init__``)."""
         self._time_unit = math.sqrt(self.params.l / self.params.g)
@@ -569,7 +630,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         # Spaces.
         n_act = 2 if self.use_arch else 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
-        state_lo = np.array([-0.5 * math.pi, -math.pi, -0.5 * math.pi,
+        # (sensed: the stance leg's pitch to gravity is theta minus the slope)
+        pitch = 0.5 * math.pi + (SLOPE_LIMIT if observation == "sensed" else 0.0)
+        state_lo = np.array([-pitch, -math.pi, -0.5 * math.pi,
                              -self.rate_bound, -self.rate_bound, -self.rate_bound])
         lows = list(state_lo[self._idx])
         highs = list(-state_lo[self._idx])
@@ -600,7 +663,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             low, high = -span, span
         self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32),
                                             dtype=np.float32)
-        names = [STATE_NAMES[i] for i in self._idx] + ["toe_height"]
+        self._sensed = observation == "sensed"
+        names = [(SENSED_NAMES if self._sensed else STATE_NAMES)[i] for i in self._idx]
+        names.append("toe_height")
         if self.use_arch:
             names.append("arch_height")
         if self.observe_slope:
@@ -640,7 +705,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
 
     @property
     def slope(self) -> float:
-        """The current episode's slope [rad] (before the first reset: the middle of
+        """The slope [rad] under the current stance foot: the episode's, or with a
+        ``slope_course`` the current stance's (before the first reset: the middle of
         ``slope_range``)."""
         return self._slope
 
@@ -784,6 +850,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         minus its reference and divided by its scale."""
         obs = np.empty(self._obs_len)
         n = self._n_state
+        if self._sensed:
+            state = self.sensed_state(state)
         obs[:n] = np.minimum(np.maximum(state[self._idx], self._state_low), self._state_high)
         h = self._heights
         obs[n] = self._shown(h.toe, self._toe_range)
@@ -795,6 +863,28 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             obs -= self._obs_ref
             obs /= self._obs_scale
         return obs.astype(np.float32)
+
+    def sensed_state(self, state) -> np.ndarray:
+        """What the robot's sensors read (6,) for a walker state (6,) [rad, rad/s] on the
+        current slope, in :data:`SENSED_NAMES` order (``observation="sensed"``):
+
+        - ``leg_pitch`` [rad]: the stance leg's axis (foot to hip) to the vertical, in the
+          sagittal plane, + = hip uphill of the foot: ``atan2(-d_x, d_z)`` of the axis ``d``
+          in the world frame; planar: ``theta - slope``.
+        - ``hip_angle`` [rad]: ``phi``, the angle between the legs (hip encoder).
+        - ``leg_roll`` [rad]: the leg axis out of the sagittal plane, + = hip to the side of
+          the stance foot: ``asin(d_y) = asin(sin(alpha) cos(theta))``.
+        - ``leg_pitch_rate``, ``hip_rate``, ``leg_roll_rate`` [rad/s]: ``theta_dot`` (the
+          stance leg's gyro about its axle), ``phi_dot`` (hip encoder), ``alpha_dot``.
+        """
+        th, ph, al = float(state[0]), float(state[1]), float(state[2])
+        g = self._slope
+        dx, dy, dz = -math.sin(th), math.sin(al) * math.cos(th), math.cos(al) * math.cos(th)
+        # (slope frame -> world frame: a rotation by the slope about the lateral axis)
+        wx = dx * math.cos(g) + dz * math.sin(g)
+        wz = -dx * math.sin(g) + dz * math.cos(g)
+        return np.array([math.atan2(-wx, wz), ph, math.asin(max(-1.0, min(1.0, dy))),
+                         state[3], state[4], state[5]], dtype=float)
 
     def physical_observation(self, obs) -> np.ndarray:
         """An observation of this env in absolute units (float64, the same entries,
@@ -833,6 +923,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if slope is None:
             slope = float(self.np_random.uniform(*self.slope_range))
         self._slope = slope
+        self._stance = 0
+        self._plan = None if self.slope_course is None else \
+            self.slope_course.plan(slope, self.slope_range, self.np_random)
         if self._walker is None:
             self._walker = AnalyticWalker(self.params, slope)
         elif self._walker.slope != slope:
@@ -965,6 +1058,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         obs = None
         if heel:
             self._heights = new_heights
+            if self._plan is not None:
+                self._follow_course()
             length = res.step_length
             if duration > 0.0:
                 speed = length / duration
@@ -999,6 +1094,21 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         if self._human:
             self.render()
         return obs, sum(parts.values()), terminated, False, info
+
+    def _follow_course(self) -> None:
+        """Slope courses, at a heel strike: put the walker on the slope of the stance that
+        starts now. The walker's pose and velocities are kept in the world: ``theta`` is
+        re-expressed in the new slope's frame (``theta += new - old``; ``phi`` and the rates
+        are kept), so its energy is continuous (docs/env.md, "Slope courses")."""
+        assert self._plan is not None and self._walker is not None  # (step(), after reset())
+        self._stance += 1
+        new = self._plan.slope(self._stance)
+        if new != self._slope:
+            state = self._state.copy()
+            state[0] += new - self._slope
+            self._state = state
+            self._walker.set_slope(new)
+            self._slope = new
 
     def _tracking_error(self) -> float | None:
         """The squared distance of the state to the target gait's (angles in rad, rates in
