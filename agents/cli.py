@@ -85,7 +85,7 @@ def _evaluate(args) -> int:
     out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
     check_writable_dir(out, "--out" if args.out else "--runs-root")  # before the work
     with _stdout_for_json(args.json):
-        cset = evaluation_set(args.env, n_per_bin=args.n_per_bin)
+        cset = evaluation_set(args.env, n_per_bin=args.n_per_bin, course=args.course)
         policies = [load_policy(spec, args.env, runs_root=args.runs_root)
                     for spec in args.policy]
         episodes = [e for pol in policies
@@ -227,6 +227,10 @@ def register(subparsers) -> None:
     p.add_argument("--n-per-bin", type=per_bin, default=20, metavar="N",
                    help=f"held-out episodes per slope bin, 1 to {MAX_PER_BIN} "
                         "(default %(default)s)")
+    p.add_argument("--course", action="store_true",
+                   help="the held-out course instead: the same episodes with the slope "
+                        "changing along each one (agents.conditions.COURSES; planar id "
+                        "only; default: one slope per episode)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output folder (default RUNS/eval/ENV)")
     _json_flag(p)

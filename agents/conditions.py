@@ -16,6 +16,11 @@ Seed bases (documented, disjoint):
   seeds ``seed .. seed + n_envs - 1`` and then the envs' own continuing random streams;
   :func:`check_training_seed` refuses training seeds inside the two ranges above.
 
+The held-out course (``evaluation_set(env_id, course=True)``, ``toe-walker evaluate
+--course``): the held-out set's episodes (same slopes, seeds and disturbances) with the
+slope changing along each episode, the env kwargs of :data:`COURSES` added: the condition's
+slope is then the slope of the first segment (docs/env.md, "Slope courses").
+
 Slopes: the evaluation set sits at the centres of :data:`N_SLOPE_BINS` equal bins across
 the env's slope range; the tuning set sits at a quarter bin on either side of each centre,
 so no tuning slope is an evaluation slope. Training draws slopes continuously from the
@@ -47,7 +52,8 @@ into the next bin's seeds."""
 #: Disturbances of the held-out and tuning sets (env constructor kwargs) per env id; only
 #: the kwargs the env accepts are used (:func:`supported_kwargs`). Sizes were picked so that
 #: the best fixed heights walked a part, not all, of the planar id's former 100-step limit
-#: (about 50 steps; the limit is now 1,000, the sizes are kept) -- see docs/agents.md. The 3D ids: those they are registered with (toe_env/__init__.py), 1e-3
+#: (about 50 steps; the limit is now 1,000, the sizes are kept) -- see docs/agents.md. The
+#: 3D ids: those they are registered with (toe_env/__init__.py), 1e-3
 #: off their gait and rare 2 mm/s pushes: the paper's toe then walks about 8 steps, the
 #: LQR about 100 (docs/env.md, "The 3D task").
 DISTURBANCES: dict[str, dict] = {
@@ -55,6 +61,15 @@ DISTURBANCES: dict[str, dict] = {
     "ToeWalkerToeOnly-v0": {"init_noise": 0.001, "push_prob": 0.05, "push_std": 0.002},
     "ToeWalkerPlanar-v0": {"init_noise": 0.005, "push_prob": 0.1, "push_std": 0.02},
     "TreadmillWalker-v0": {"launch_noise": 0.05},
+}
+
+#: The held-out course per env id (env kwargs added to :data:`DISTURBANCES`' for
+#: ``evaluation_set(..., course=True)``): the planar walker's slope changes every 10 steps,
+#: each new segment's slope drawn uniformly from the env's slope range, so that one fixed
+#: height cannot suit a whole walk (the best fixed heights walk about 50 steps on the plain
+#: held-out set). Only the planar model takes a course (docs/env.md, "Slope courses").
+COURSES: dict[str, dict] = {
+    "ToeWalkerPlanar-v0": {"slope_course": {"kind": "piecewise", "segment_steps": 10}},
 }
 
 #: Slope ranges [rad] for envs whose own default range should not be used (none so far:
@@ -196,20 +211,28 @@ def check_env_id(env_id: str) -> None:
                          f"{', '.join(toe_env.ENV_IDS)}")
 
 
-def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS) -> ConditionSet:
+def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS,
+                   course: bool = False) -> ConditionSet:
     """The held-out set: ``n_per_bin`` seeds at each bin centre, seeds from EVAL_SEED_BASE.
 
     Seeds are ``EVAL_SEED_BASE + bin * 1000 + i`` so that a larger ``n_per_bin`` extends
-    each bin without changing the episodes already in it.
+    each bin without changing the episodes already in it. With ``course``, the held-out
+    course (set name ``"course"``): the same episodes with the slope course of
+    :data:`COURSES` (``ValueError`` for an env id without one).
     """
     check_env_id(env_id)
     _check_per_bin(n_per_bin)
+    if course and env_id not in COURSES:
+        raise ValueError(f"no held-out course for {env_id!r}; ids with one: "
+                         f"{', '.join(COURSES)}")
     edges = bin_edges(env_id, n_bins)
     conds = tuple(Condition(slope=float(0.5 * (edges[b] + edges[b + 1])),
                             seed=EVAL_SEED_BASE + b * 1000 + i, bin=b)
                   for b in range(n_bins) for i in range(n_per_bin))
-    return ConditionSet("heldout", env_id, conds,
-                        supported_kwargs(env_id, DISTURBANCES.get(env_id, {})),
+    kwargs = supported_kwargs(env_id, DISTURBANCES.get(env_id, {}))
+    if course:
+        kwargs.update(COURSES[env_id])
+    return ConditionSet("course" if course else "heldout", env_id, conds, kwargs,
                         tuple(float(e) for e in edges))
 
 

@@ -203,6 +203,11 @@ class SlopeScheduledHeights:
                          for lo, hi, t, a in self.bins]}
 
 
+#: Training env arguments that change an agent's interface (its observation, its action's
+#: meaning or when it acts); :class:`SB3Policy` evaluates on an env made with them.
+INTERFACE_KWARGS = ("decision", "observation", "observe_slope", "action_mode")
+
+
 class SB3Policy:
     """A trained SB3 agent from a run directory (``model.zip`` + ``vecnormalize.pkl``).
 
@@ -258,13 +263,20 @@ class SB3Policy:
         self.model = ALGOS[self.algo].load(str(model_path), device="cpu")
         #: The run's frozen VecNormalize, or None for a run trained without normalisation.
         self.vec_normalize = None
+        train_kwargs = cfg["hyperparams"].get("env_kwargs") or {}
+        if not isinstance(train_kwargs, dict):
+            train_kwargs = {}
+        #: The training env's arguments that shape what the agent sees and when it acts
+        #: (:data:`INTERFACE_KWARGS`): the evaluation env is made with them too.
+        self.interface_kwargs = {k: train_kwargs[k] for k in INTERFACE_KWARGS
+                                 if k in train_kwargs}
         if vn_path.exists():
-            self.vec_normalize = _load_vec_normalize(vn_path, self.env_id)
+            self.vec_normalize = _load_vec_normalize(vn_path, self.env_id,
+                                                     self.interface_kwargs)
         self.deterministic = deterministic
         self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
         #: Where the agent was trained to act (the env's ``decision``), None for the default.
-        train_kwargs = cfg["hyperparams"].get("env_kwargs") or {}
-        self.decision = train_kwargs.get("decision") if isinstance(train_kwargs, dict) else None
+        self.decision = self.interface_kwargs.get("decision")
 
     def reset(self, env) -> None:
         pass
@@ -277,22 +289,23 @@ class SB3Policy:
         return np.asarray(action, dtype=np.float32)
 
     def env_kwargs(self, env_id: str) -> dict:
-        return {"decision": self.decision} if self.decision else {}
+        return dict(self.interface_kwargs)
 
     def as_dict(self) -> dict:
         return {"kind": "sb3", "name": self.name, "algo": self.algo,
                 "run_dir": str(self.run_dir), "num_timesteps": int(self.model.num_timesteps)}
 
 
-def _load_vec_normalize(path: Path, env_id: str):
-    """SB3's ``VecNormalize.load`` on a one-env stand-in of ``env_id`` (it checks the
-    spaces against the saved ones); frozen, observations only."""
+def _load_vec_normalize(path: Path, env_id: str, env_kwargs: dict | None = None):
+    """SB3's ``VecNormalize.load`` on a one-env stand-in of ``env_id`` made with
+    ``env_kwargs`` (it checks the spaces against the saved ones); frozen, observations
+    only."""
     import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     import toe_env  # noqa: F401  (registers the ids)
 
-    venv = DummyVecEnv([lambda: gym.make(env_id)])
+    venv = DummyVecEnv([lambda: gym.make(env_id, **(env_kwargs or {}))])
     try:
         vn = VecNormalize.load(str(path), venv)
     finally:
