@@ -109,3 +109,23 @@ def test_bounds_hold_on_falls_and_walks():
 def test_bad_observation_names_choices():
     with pytest.raises(ValueError, match="observation must be one of"):
         gym.make(PLANAR, observation="imu")
+
+
+def test_agent_trained_sensed_without_slope_evaluates_on_its_own_observation(tmp_path):
+    """A PPO run trained on the sensed observation without the slope (5 entries, with
+    VecNormalize) loads and is evaluated on an env with that observation, on the held-out
+    course: its VecNormalize checks the spaces against such an env, not the id's default."""
+    from agents.conditions import evaluation_set
+    from agents.evaluate import run_policy
+    from agents.policies import SB3Policy
+    from agents.train import train
+
+    run = tmp_path / "ppo"
+    train(PLANAR, "ppo", run_dir=run, n_timesteps=64, n_envs=1, progress=False,
+          extra_env_kwargs={"observation": "sensed", "observe_slope": False,
+                            "slope_course": "piecewise:3"})
+    pol = SB3Policy(run)
+    assert pol.vec_normalize is not None
+    assert pol.env_kwargs(PLANAR) == {"observation": "sensed", "observe_slope": False}
+    eps = run_policy(PLANAR, pol, evaluation_set(PLANAR, n_per_bin=1, course=True))
+    assert len(eps) == 5 and all(e.steps >= 0 for e in eps)
