@@ -151,3 +151,19 @@ def test_heldout_course_set():
         assert s[10] != s[9]
     assert all(lo <= x <= hi for x in s)
     env.close()
+
+
+def test_evaluate_cli_course(tmp_path):
+    """``toe-walker evaluate --course`` runs the held-out course and says so in its
+    summary; without --course, the plain held-out set."""
+    import json
+
+    from toe_env.cli import main
+
+    for flag, name in (([], "heldout"), (["--course"], "course")):
+        out = tmp_path / name
+        assert main(["evaluate", "--env", ENV, "--policy", "none", "--n-per-bin", "1",
+                     "--no-progress", "--out", str(out), *flag]) == 0
+        doc = json.loads((out / "summary.json").read_text())
+        assert doc["condition_set"]["name"] == name
+        assert ("slope_course" in doc["condition_set"]["env_kwargs"]) == bool(flag)
