@@ -161,7 +161,8 @@ class SlopeScheduledHeights:
     """Hand-tuned heights per slope bin: ``bins`` is a list of (lo, hi, toe, arch) [rad, m].
 
     Reads the slope from ``env.unwrapped.slope`` at reset, as a person who tunes the pins
-    for the slope in front of them would."""
+    for the slope in front of them would, and again from ``info["slope"]`` at each step:
+    on a slope course (docs/env.md) it switches to the bin of the slope that starts."""
 
     def __init__(self, bins: list[tuple[float, float, float | None, float | None]],
                  name: str = "hand-tuned per slope"):
@@ -171,6 +172,8 @@ class SlopeScheduledHeights:
         self.name = name
         self._fixed = [FixedHeights(t, a) for _, _, t, a in self.bins]
         self._current: FixedHeights | None = None
+        self._env = None
+        self._slope = math.nan
 
     def _index(self, slope: float) -> int:
         for i, (lo, hi, _, _) in enumerate(self.bins):
@@ -183,13 +186,19 @@ class SlopeScheduledHeights:
 
     def reset(self, env) -> None:
         u = env.unwrapped
-        slope = float(u.slope)  # (both envs; a missing slope must not read as 0)
-        self._current = self.pick(slope)
+        self._env = env
+        self._slope = float(u.slope)  # (both envs; a missing slope must not read as 0)
+        self._current = self.pick(self._slope)
         self._current.reset(env)
 
     def act(self, obs, info) -> np.ndarray:
         if self._current is None:
             raise RuntimeError("call reset(env) before act()")
+        slope = info.get("slope")
+        if slope is not None and float(slope) != self._slope:  # (a slope course moved on)
+            self._slope = float(slope)
+            self._current = self.pick(self._slope)
+            self._current.reset(self._env)
         return self._current.act(obs, info)
 
     def env_kwargs(self, env_id: str) -> dict:

@@ -167,3 +167,28 @@ def test_evaluate_cli_course(tmp_path):
         doc = json.loads((out / "summary.json").read_text())
         assert doc["condition_set"]["name"] == name
         assert ("slope_course" in doc["condition_set"]["env_kwargs"]) == bool(flag)
+
+
+def test_per_slope_heights_follow_the_course():
+    """The hand-tuned-per-slope baseline switches bins when the course's slope does (it
+    reads info["slope"] each step), and keeps one bin without a course."""
+    from agents.policies import SlopeScheduledHeights
+
+    pol = SlopeScheduledHeights([(0.004, 0.008, 0.02, None), (0.008, 0.0121, 0.03, None)])
+    for course, switches in (("piecewise:2", True), (None, False)):
+        env = gym.make(ENV, slope_course=course)
+        obs, info = env.reset(seed=4, options={"slope": 0.005})
+        pol.reset(env)
+        acts, slopes = [], []
+        for _ in range(12):
+            a = pol.act(obs, info)
+            acts.append(float(a[0]))
+            slopes.append(info["slope"])
+            obs, _, term, _, info = env.step(a)
+            if term:
+                break
+        want = [env.unwrapped.action_for_heights(0.02 if s < 0.008 else 0.03)[0]
+                for s in slopes]
+        assert acts == pytest.approx(want)
+        assert (len(set(acts)) > 1) == switches
+        env.close()
