@@ -42,8 +42,8 @@ _SPECS: tuple[tuple[str, str, int, dict], ...] = (
     ("ToeWalker-v0", _ANALYTIC, 1000, {**_TASK_3D, "use_arch": True}),
     # The paper's own configuration: toe only, arch retracted.
     ("ToeWalkerToeOnly-v0", _ANALYTIC, 1000, {**_TASK_3D, "use_arch": False}),
-    # Sagittal (planar) limit: k = 0, no roll, toe only. 1,000 steps: the best fixed
-    # heights walk about 50 on the held-out set, so twice that can be measured.
+    # Sagittal (planar) limit: k = 0, no roll, toe only. 1,000 steps (was 100, where the
+    # best fixed heights walked about 50 of it), so twice them can be measured.
     ("ToeWalkerPlanar-v0", _ANALYTIC, 1000, {"model": "planar", "use_arch": False}),
     # The kneed treadmill walker in PyBullet (section V of the paper).
     ("TreadmillWalker-v0", _BULLET, 50, {}),
