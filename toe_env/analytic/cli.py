@@ -148,8 +148,9 @@ def register(sub) -> None:
                      help="also draw Fig. 9-style traces and a Fig. 8-style 3D stick diagram "
                           "into FILE (.png, .pdf, .svg, ...); analytic only (default: no plot)")
     sim.add_argument("--seed", type=int_in(0), default=0,
-                     help="random seed (integer >= 0, default: %(default)s); both walks are "
-                          "deterministic and draw no random numbers today")
+                     help="random seed (integer >= 0, default: %(default)s): with --model bullet "
+                          "--launches N it draws the N noisy hand launches; a single walk of "
+                          "either model is deterministic and draws no random numbers")
     try:
         from toe_env.bullet.cli import add_bullet_arguments
     except ImportError:

@@ -180,7 +180,11 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
 
     One env step is one walking step, from one heel strike to the next (detected from
     contacts). The belt really moves and drags the feet by friction; by default its speed
-    is matched slowly to the walker's, as an operator keeps a walker in the middle.
+    follows the walker's position on the treadmill (the belt-speed law of
+    :meth:`toe_env.bullet.treadmill.Treadmill.control`, as an auto-paced treadmill): every
+    10 ms the belt accelerates in proportion to the hip's distance from the treadmill's
+    centre plus its filtered speed over the treadmill, bounded to 0.5 m/s^2, so the walker
+    is brought back to the centre over a few seconds (docs/bullet.md, "Belt-speed law").
 
     ## Action Space
 
@@ -285,7 +289,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     |---|---|---|
     | ``render_mode`` | None | "rgb_array" (tiny renderer, camera following the walker) or "human" (GUI) |
     | ``slope_deg`` | 5.5 | belt inclination [deg], in [-5, 15] |
-    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: tuned 0.2 m/s, then match the walker |
+    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: tuned start speed, then the belt law |
     | ``reward`` | "steps" | "steps" or "speed" |
     | ``target_speed``, ``speed_weight`` | 0.25, 1.0 | for ``reward="speed"`` [m/s], [1/(m/s)]; finite |
     | ``fall_penalty`` | 0.0 | subtracted at a fall (``reward_fall``); finite |
