@@ -86,10 +86,28 @@ FIXED_KINDS = ("fixed", "slope_schedule")
 AGENT_KINDS = ("sb3",)
 
 
-def budget_of(budget: str) -> dict:
+#: Budget entries that differ for one env id, merged over :data:`BUDGETS` (``timesteps``
+#: entry by entry). TreadmillWalker-v0: one env step is one walking step of the PyBullet
+#: walker, about 50 env steps per second of one core (not ~1,000), and its slope is fixed,
+#: so its five slope bins are one slope: the quick budget is cut to end within 10 minutes
+#: on 2 cores (docs/bullet.md, "The comparison").
+ENV_BUDGETS: dict[str, dict[str, dict]] = {
+    "TreadmillWalker-v0": {
+        "quick": {"timesteps": {"ppo": 3_072}, "eval_per_bin": 4, "tune_per_bin": 1,
+                  "n_coarse": 5, "n_fine": 2},
+        "long": {"timesteps": {"ppo": 20_480}, "eval_per_bin": 10, "tune_per_bin": 2,
+                 "n_coarse": 7, "n_fine": 3},
+    },
+}
+
+
+def budget_of(budget: str, env_id: str | None = None) -> dict:
+    """The entries of ``budget``, with those of :data:`ENV_BUDGETS` for ``env_id`` over them."""
     if budget not in BUDGETS:
         raise ValueError(f"unknown budget {budget!r}; known: {', '.join(BUDGETS)}")
-    return BUDGETS[budget]
+    over = ENV_BUDGETS.get(str(env_id), {}).get(budget, {})
+    return {**BUDGETS[budget], **over,
+            "timesteps": {**BUDGETS[budget]["timesteps"], **over.get("timesteps", {})}}
 
 
 def comparison_root(env_id: str, budget: str, runs_root: str | Path = "runs") -> Path:
@@ -111,7 +129,7 @@ def _say(msg: str) -> None:
 
 def tune(env_id: str, budget: str, out: str | Path, progress: bool = True) -> dict:
     """Hand-tune fixed heights on the tuning set; writes and returns ``out/TUNED_FILE``."""
-    b = budget_of(budget)
+    b = budget_of(budget, env_id)
     _say(f"{env_id}, budget {budget}: tuning fixed heights")
     doc = tune_heights(env_id, n_coarse=b["n_coarse"], n_fine=b["n_fine"],
                        n_per_bin=b["tune_per_bin"], progress=progress,
@@ -187,7 +205,7 @@ def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path
     process). Returns the runs by :func:`run_name`, in (algo, seed) order."""
     from .executor import SerialExecutor
 
-    b = budget_of(budget)
+    b = budget_of(budget, env_id)
     seeds = training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)
     root = comparison_root(env_id, budget, runs_root)
     executor = executor if executor is not None else SerialExecutor()
@@ -306,7 +324,7 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     summary document."""
     from .executor import SerialExecutor
 
-    b = budget_of(budget)
+    b = budget_of(budget, env_id)
     out = Path(out)
     run_dirs = {k: Path(rd) for k, rd in (run_dirs or {}).items()}
     executor = executor if executor is not None else SerialExecutor()
@@ -424,7 +442,7 @@ def aggregate_across_seeds(doc: dict) -> dict:
     best_fixed, _ = best_policies(doc["summary"], doc["policies"])
     scores = seed_scores(doc)
     agents = [k for k in scores if k not in {m["name"] for m in doc["policies"]}]
-    reps = budget_of(doc["budget"])["bootstrap_reps"]
+    reps = budget_of(doc["budget"], doc["env_id"])["bootstrap_reps"]
     return {"score": "mean steps walked per slope bin (one column per bin, one row per "
                      "training seed; fixed heights and LQR: one run)",
             "baseline": best_fixed, "bootstrap": {"reps": reps, "seed": 0, "level": 0.95,
@@ -525,7 +543,7 @@ def _plot_profiles(out: Path, doc: dict) -> None:
                          f"performance profiles up to")
     plot_performance_profiles(
         seed_scores(doc), out / PROFILE_PLOT, max_score=limit,
-        reps=budget_of(doc["budget"])["bootstrap_reps"],
+        reps=budget_of(doc["budget"], doc["env_id"])["bootstrap_reps"],
         title=f"{doc['env_id']}: runs x slope bins, 95 % bootstrap bands")
 
 
@@ -673,7 +691,7 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     report folder is locked (:class:`agents.fileio.RunLock`) for all four stages, so a
     second compare on the same ``out`` is refused (``RunLockedError``) before it
     rewrites a file of the first."""
-    b = budget_of(budget)
+    b = budget_of(budget, env_id)
     training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)  # checked before tuning
     out_flag = "--out" if out is not None else "--runs-root"
     out = Path(out) if out is not None else default_out(env_id, budget, runs_root)

@@ -1,0 +1,41 @@
+"""The comparison's budget entries for the treadmill walker (agents.compare.ENV_BUDGETS)."""
+
+import pytest
+
+from agents.compare import BUDGETS, ENV_BUDGETS, budget_of
+from agents.train import ALGO_NAMES
+
+
+def test_env_budget_entries_override_the_budget_and_keep_the_rest():
+    quick = budget_of("quick", "TreadmillWalker-v0")
+    over = ENV_BUDGETS["TreadmillWalker-v0"]["quick"]
+    assert set(quick) == set(BUDGETS["quick"])
+    assert set(quick["timesteps"]) == set(ALGO_NAMES)
+    for key, value in over.items():
+        if key != "timesteps":
+            assert quick[key] == value, key
+    for algo in ALGO_NAMES:
+        assert quick["timesteps"][algo] == over["timesteps"].get(
+            algo, BUDGETS["quick"]["timesteps"][algo]), algo
+    # the overrides are smaller than the budget they replace (the walker is ~20x slower)
+    assert quick["timesteps"]["ppo"] < BUDGETS["quick"]["timesteps"]["ppo"]
+    assert quick["eval_per_bin"] < BUDGETS["quick"]["eval_per_bin"]
+
+
+def test_other_ids_and_no_id_get_the_budget_itself():
+    for budget in BUDGETS:
+        assert budget_of(budget) == BUDGETS[budget]
+        assert budget_of(budget, "ToeWalkerPlanar-v0") == BUDGETS[budget]
+
+
+def test_env_budget_entries_name_known_budgets_and_keys():
+    for env_id, budgets in ENV_BUDGETS.items():
+        for budget, over in budgets.items():
+            assert budget in BUDGETS, (env_id, budget)
+            assert set(over) <= set(BUDGETS[budget]), (env_id, budget)
+            assert set(over.get("timesteps", {})) <= set(ALGO_NAMES), (env_id, budget)
+
+
+def test_unknown_budget_is_refused_by_name():
+    with pytest.raises(ValueError, match="'huge'"):
+        budget_of("huge", "TreadmillWalker-v0")
