@@ -258,7 +258,7 @@ def _run_one(s: dict, out) -> int:
             every = max(1, round(1.0 / (fps * walk.dt)))
 
             def observer():
-                frames.append(_frame(walk, size))
+                frames.append(frame(walk, size))
 
             observer()
         if not s["json"]:
@@ -300,7 +300,7 @@ def _run_one(s: dict, out) -> int:
     return 0
 
 
-def _frame(walk, size: tuple[int, int]):
+def frame(walk, size: tuple[int, int]):
     """Side view (from the walker's right) beside a front view, looking at the hip."""
     import numpy as np
 

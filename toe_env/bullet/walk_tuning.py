@@ -52,26 +52,26 @@ from toe_env.bullet.walker import LaunchNoise, LaunchState
 # name -> (group, low, high); "walker" fields are those where the paper is silent.
 SPACE: dict[str, tuple[str, float, float]] = {
     "hip_half_width": ("walker", 0.035, 0.08),
-    "sole_radius": ("walker", 0.06, 0.3),
+    "sole_radius": ("walker", 0.06, 0.45),
     "spinning_friction": ("walker", 0.001, 0.03),
     "foot_width": ("walker", 0.01, 0.08),
     "foot_inset": ("walker", 0.0, 0.04),
     "foot_forward": ("walker", -0.01, 0.03),
     "weight_drop": ("walker", 0.0, 0.12),
     "weight_lateral": ("walker", 0.02, 0.12),
-    "thigh_mass": ("walker", 0.03, 0.2),
-    "shank_mass": ("walker", 0.02, 0.15),
-    "stance_angle": ("launch", -0.3, -0.03),
+    "thigh_mass": ("walker", 0.01, 0.2),
+    "shank_mass": ("walker", 0.01, 0.15),
+    "stance_angle": ("launch", -0.45, -0.03),
     "swing_angle": ("launch", 0.0, 0.3),
     "swing_knee": ("launch", 0.0, 0.7),
-    "roll": ("launch", -0.12, 0.12),
+    "roll": ("launch", -0.2, 0.2),
     "pitch_rate": ("launch", 0.2, 2.5),
     "roll_rate": ("launch", -1.5, 1.5),
     "swing_rate": ("launch", -4.0, 1.0),
     "swing_knee_rate": ("launch", -1.0, 4.0),
     "toe_angle": ("pins", 0.02, 0.3),
     "arch_angle": ("pins", 0.02, 0.3),
-    "belt_speed": ("belt", 0.0, 0.5),
+    "belt_speed": ("belt", 0.0, 0.8),
 }
 NAMES = list(SPACE)
 WIDTH_RANGE = (0.17, 0.23)

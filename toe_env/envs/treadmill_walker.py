@@ -13,6 +13,7 @@ import math
 import numbers
 import os
 import sys
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -410,11 +411,23 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
             name: slice(i, i + 1) for i, name in enumerate(OBS_NAMES)}
         """Which slice of the observation is which entry of :data:`OBS_NAMES` (units in
         :data:`OBS_UNITS`)."""
+        self.frame_observer: Callable[[], None] | None = None
+        """Called every :attr:`frame_every` physics steps inside :meth:`step` (e.g. to grab
+        video frames within a walking step, see :func:`toe_env.bullet.cli.frame`); None:
+        not called."""
+        self.frame_every: int = 0
+        """Physics steps between two calls of :attr:`frame_observer` (0: never)."""
         # Why step() cannot step now, or None while an episode runs.
         self._step_error: str | None = _NEED_RESET
         self._closed = False
 
     # ---- public state ------------------------------------------------------------------
+    @property
+    def walk(self) -> TreadmillWalk:
+        """The simulated walk (its PyBullet world), for views and measurements; step the
+        env, not this."""
+        return self._walk
+
     @property
     def slope(self) -> float:
         """Slope of the belt [rad]: the current episode's (drawn at reset), or before the
@@ -545,7 +558,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         heights = self._action_heights(action)
         w = self._walk
         w.command_swing_pins(float(heights[0]), float(heights[1]))
-        res = w.step()
+        res = w.step(self.frame_observer, self.frame_every)
         obs, finite = self._obs()
         info = self._info(res)
         terminated = res.event == "fall"
