@@ -40,6 +40,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -105,9 +106,9 @@ def budget_of(budget: str, env_id: str | None = None) -> dict:
     """The entries of ``budget``, with those of :data:`ENV_BUDGETS` for ``env_id`` over them."""
     if budget not in BUDGETS:
         raise ValueError(f"unknown budget {budget!r}; known: {', '.join(BUDGETS)}")
-    over = ENV_BUDGETS.get(str(env_id), {}).get(budget, {})
-    return {**BUDGETS[budget], **over,
-            "timesteps": {**BUDGETS[budget]["timesteps"], **over.get("timesteps", {})}}
+    base: dict[str, Any] = BUDGETS[budget]
+    over: dict[str, Any] = ENV_BUDGETS.get(str(env_id), {}).get(budget, {})
+    return {**base, **over, "timesteps": {**base["timesteps"], **over.get("timesteps", {})}}
 
 
 def comparison_root(env_id: str, budget: str, runs_root: str | Path = "runs") -> Path:
