@@ -95,7 +95,7 @@ AGENT_KINDS = ("sb3",)
 ENV_BUDGETS: dict[str, dict[str, dict]] = {
     "TreadmillWalker-v0": {
         "quick": {"timesteps": {"ppo": 3_072}, "eval_per_bin": 4, "tune_per_bin": 1,
-                  "n_coarse": 5, "n_fine": 2},
+                  "n_coarse": 4, "n_fine": 1},
         "long": {"timesteps": {"ppo": 20_480}, "eval_per_bin": 10, "tune_per_bin": 2,
                  "n_coarse": 7, "n_fine": 3},
     },

@@ -98,7 +98,7 @@ class BulletWalkerParams(_Validated):
 
     # --- legs -----------------------------------------------------------------------
     hip_half_width: float = _p(
-        0.06432206843630034, "m", 0.02, 0.095,
+        0.06509627328013534, "m", 0.02, 0.095,
         "lateral distance from the walker's midline to each leg's axis (the paper gives"
         " 200 mm overall width; the feet and pins take the rest)")
     thigh_length: float = _p(0.13, "m", 0.05, 0.25, "hip axis to knee axis")
@@ -107,8 +107,8 @@ class BulletWalkerParams(_Validated):
         0.02, "m", 0.005, 0.06, "ankle to the lowest point of the sole runners, leg upright")
     hip_radius: float = _p(0.012, "m", 0.005, 0.03, "radius of the hip axle")
     leg_radius: float = _p(0.01, "m", 0.004, 0.025, "radius of thigh and shank (collision)")
-    thigh_mass: float = _p(0.03, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
-    shank_mass: float = _p(0.02, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
+    thigh_mass: float = _p(0.01, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
+    shank_mass: float = _p(0.01, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
     foot_mass: float = _p(0.05, "kg", 0.005, 0.5, "foot mass, centre at the ankle")
     hip_mass: float = _p(0.10, "kg", 0.01, 2.0, "mass of the hip axle without added weights")
     # --- the paper's added weights (0.45 kg each) ------------------------------------
@@ -122,11 +122,11 @@ class BulletWalkerParams(_Validated):
         metadata={"doc": "where the weights sit: 'hip' (on the axle) or 'thigh' (one per"
                   " thigh, weight_count must be 2)"})
     weight_lateral: float = _p(
-        0.11154811839126451, "m", 0.0, 0.15,
+        0.12, "m", 0.0, 0.15,
         "lateral distance of each weight from the midline (on the hip axle; the paper"
         " does not say where the pink parts sit)")
     weight_drop: float = _p(
-        0.08347666896085977, "m", -0.05, 0.15,
+        0.05592133861591878, "m", -0.05, 0.15,
         "how far below the hip axis each weight hangs (positive down); it hangs on a"
         " rod fixed to the axle, so it raises roll inertia without a pendulum of its own")
     weight_forward: float = _p(
@@ -134,15 +134,15 @@ class BulletWalkerParams(_Validated):
     weight_radius: float = _p(0.02, "m", 0.005, 0.05, "radius of each weight (a sphere)")
     # --- feet ---------------------------------------------------------------------------
     sole_radius: float = _p(
-        0.3, "m", 0.02, 1.0,
+        0.42205873085458306, "m", 0.02, 1.0,
         "radius of the rounded arch soles (sphere caps); 'slightly rounded' in the paper")
     foot_width: float = _p(
-        0.010752121849022918, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
+        0.01, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
     foot_inset: float = _p(
-        0.0009257753506308378, "m", -0.05, 0.08,
+        0.003504432799833166, "m", -0.05, 0.08,
         "lateral offset of the foot's centre from the leg axis towards the midline")
     foot_forward: float = _p(
-        0.003800843736975928, "m", -0.05, 0.08,
+        -0.005547573789833464, "m", -0.05, 0.08,
         "forward offset of the runners' lowest point from the leg axis (McGeer's foot"
         " offset)")
     # --- pins ---------------------------------------------------------------------------
@@ -162,7 +162,7 @@ class BulletWalkerParams(_Validated):
     # --- contact ------------------------------------------------------------------------
     sole_friction: float = _p(1.0, "-", 0.0, 3.0, "friction coefficient of soles and pins")
     spinning_friction: float = _p(
-        0.005969329580752381, "m", 0.0, 0.1,
+        0.003064892376894968, "m", 0.0, 0.1,
         "torsional friction of soles (a real runner has a small contact patch)")
 
     def _check_relations(self) -> None:

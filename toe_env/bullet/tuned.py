@@ -4,8 +4,9 @@
 The walker geometry that goes with them is the default :class:`BulletWalkerParams` (the
 checked-in URDF), the physics the default :class:`SimParams` (2 ms, 50 iterations).
 ``docs/bullet.md`` gives the measured walks from noisy launches and the commands that
-reproduce them. Several values sit on the search box's bounds (stance_angle, roll,
-belt speed): the search would have gone further.
+reproduce them. Some values sit on the search box's bounds (the weights' lateral
+distance 0.12 m, the thigh and shank masses at their 0.01 kg minimum, the runners 10 mm
+apart).
 """
 
 from __future__ import annotations
@@ -14,25 +15,28 @@ from toe_env.bullet.walker import LaunchState
 
 TUNED_LAUNCH = LaunchState(
     stance="left",
-    stance_angle=-0.3,
-    swing_angle=0.06599101235065627,
-    swing_knee=0.044471493191198225,
-    roll=-0.12,
-    pitch_rate=0.8684515686442233,
-    roll_rate=1.1114436638780765,
-    swing_rate=-0.2743082965431456,
-    swing_knee_rate=1.0313783069861877,
+    stance_angle=-0.22607050559735667,
+    swing_angle=0.14118411055455113,
+    swing_knee=0.03833176474434147,
+    roll=-0.1327098571486902,
+    pitch_rate=1.022027395102162,
+    roll_rate=0.6713182451798385,
+    swing_rate=-2.020475569895392,
+    swing_knee_rate=0.9019096964329416,
 )
 """Launch state of the tuned walk (left foot in stance, in the belt's frame)."""
 
-TUNED_PINS: tuple[float, float] = (0.0035021118620942593, 0.0)
+TUNED_PINS: tuple[float, float] = (0.0010216784351516628, 0.0)
 """(toe, arch) pin heights [m] of the tuned walk, the same on both feet: the toe pin
-touches once the foot has pitched forward about 0.23 rad; the arch pin is fully down
-(flush with the sole plane: it touches once the foot has rolled outward about 0.13 rad)."""
+touches once the foot has pitched forward about 0.21 rad; the arch pin is fully down
+(flush with the sole plane: it touches once the foot has rolled outward 2 atan(arch_y /
+sole_radius) = 0.095 rad; the search asked for 0.22 rad, which would need a pin below
+the sole plane)."""
 
-TUNED_ANGLES: tuple[float, float] = (0.23453779632446134, 0.2059224730624598)
+TUNED_ANGLES: tuple[float, float] = (0.21381907366479816, 0.21794384877339854)
 """Foot angles [rad] (pitch for the toe pin, outward roll for the arch pin) at which the
-pins of :data:`TUNED_PINS` touch the belt: the coordinates the tuning searches in."""
+pins of :data:`TUNED_PINS` would touch the belt: the coordinates the tuning searches in
+(a pin that would have to sit below the sole plane is flush instead, as the arch pin)."""
 
-TUNED_BELT_SPEED: float = 0.5
+TUNED_BELT_SPEED: float = 0.3175929299094158
 """Initial belt speed [m/s]; under the belt-speed law it then follows the walker."""
