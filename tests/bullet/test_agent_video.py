@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import toe_env  # noqa: F401
-from toe_env.bullet.agent_video import record
+from agents.bullet_video import record
 
 pytestmark = pytest.mark.bullet
 

@@ -8,7 +8,7 @@ second, played in real time (GIF delay 1000 / fps ms).
 
 Run (a developer tool; the policy spec is any of ``toe-walker evaluate --policy``)::
 
-    python -m toe_env.bullet.agent_video --policy RUN_DIR --seed 1000000 --out agent.gif
+    python -m agents.bullet_video --policy RUN_DIR --seed 1000000 --out agent.gif
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     from agents.policies import load_policy
     from toe_env.bullet.cli import write_video
 
-    ap = argparse.ArgumentParser(prog="python -m toe_env.bullet.agent_video", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m agents.bullet_video", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", required=True, help="a policy spec (as toe-walker evaluate --policy)")
     ap.add_argument("--env", default="TreadmillWalker-v0")
