@@ -13,6 +13,7 @@ import math
 import numbers
 import os
 import sys
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -180,7 +181,11 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
 
     One env step is one walking step, from one heel strike to the next (detected from
     contacts). The belt really moves and drags the feet by friction; by default its speed
-    is matched slowly to the walker's, as an operator keeps a walker in the middle.
+    follows the walker's position on the treadmill (the belt-speed law of
+    :meth:`toe_env.bullet.treadmill.Treadmill.control`, as an auto-paced treadmill): every
+    10 ms the belt accelerates in proportion to the hip's distance from the treadmill's
+    centre plus its filtered speed over the treadmill, bounded to 0.5 m/s^2, so the walker
+    is brought back to the centre over a few seconds (docs/bullet.md, "Belt-speed law").
 
     ## Action Space
 
@@ -285,7 +290,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     |---|---|---|
     | ``render_mode`` | None | "rgb_array" (tiny renderer, camera following the walker) or "human" (GUI) |
     | ``slope_deg`` | 5.5 | belt inclination [deg], in [-5, 15] |
-    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: tuned 0.2 m/s, then match the walker |
+    | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: tuned start speed, then the belt law |
     | ``reward`` | "steps" | "steps" or "speed" |
     | ``target_speed``, ``speed_weight`` | 0.25, 1.0 | for ``reward="speed"`` [m/s], [1/(m/s)]; finite |
     | ``fall_penalty`` | 0.0 | subtracted at a fall (``reward_fall``); finite |
@@ -406,11 +411,23 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
             name: slice(i, i + 1) for i, name in enumerate(OBS_NAMES)}
         """Which slice of the observation is which entry of :data:`OBS_NAMES` (units in
         :data:`OBS_UNITS`)."""
+        self.frame_observer: Callable[[], None] | None = None
+        """Called every :attr:`frame_every` physics steps inside :meth:`step` (e.g. to grab
+        video frames within a walking step, see :func:`toe_env.bullet.cli.frame`); None:
+        not called."""
+        self.frame_every: int = 0
+        """Physics steps between two calls of :attr:`frame_observer` (0: never)."""
         # Why step() cannot step now, or None while an episode runs.
         self._step_error: str | None = _NEED_RESET
         self._closed = False
 
     # ---- public state ------------------------------------------------------------------
+    @property
+    def walk(self) -> TreadmillWalk:
+        """The simulated walk (its PyBullet world), for views and measurements; step the
+        env, not this."""
+        return self._walk
+
     @property
     def slope(self) -> float:
         """Slope of the belt [rad]: the current episode's (drawn at reset), or before the
@@ -541,7 +558,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         heights = self._action_heights(action)
         w = self._walk
         w.command_swing_pins(float(heights[0]), float(heights[1]))
-        res = w.step()
+        res = w.step(self.frame_observer, self.frame_every)
         obs, finite = self._obs()
         info = self._info(res)
         terminated = res.event == "fall"
