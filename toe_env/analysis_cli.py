@@ -28,6 +28,7 @@ import numpy as np
 from toe_env import jsonio
 from toe_env.analytic.params import AnalyticWalkerParams
 from toe_env.cli_types import format_height, int_in, output_dir, params_field
+from toe_env.executor import ExecutorError, add_executor_flags, make_executor
 from toe_env.fileio import write_text_atomic
 
 
@@ -141,10 +142,24 @@ def register(subparsers) -> None:
     p.add_argument("--no-plots", action="store_true", help="tables only (default: plots too)")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bars on stderr (default: progress bars)")
+    add_executor_flags(p, "the grid's independent jobs (multi-start searches, basin "
+                          "estimates)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    try:  # a bad --workers or --ray, or Ray missing: before any work
+        executor = make_executor(args.ray, args.workers)
+    except (ExecutorError, ImportError, ValueError, ConnectionError) as exc:
+        where = "" if args.ray is None else f"--ray {args.ray}: "
+        print(f"error: {where}{exc}", file=sys.stderr)
+        return 2
+    with executor:
+        return _run(args, executor)
+
+
+def _run(args, executor) -> int:
+    """:func:`run` with the executor of the grids' independent jobs."""
     from toe_env.analytic.analysis import (
         DEFAULT_BASIN_SIZES,
         ControllerSetup,
@@ -174,10 +189,12 @@ def run(args) -> int:
         d = DEFAULTS[model]
         try:
             rows = analyze_grid(model, args.slopes or _default_slopes(model),
-                                args.toe_heights or d["toes"], args.arch_heights or d["arches"],
-                                k=args.k, basin_sizes=sizes, basin_trials=args.basin_trials,
+                                args.toe_heights or d["toes"],
+                                args.arch_heights or d["arches"], k=args.k,
+                                basin_sizes=sizes, basin_trials=args.basin_trials,
                                 basin_steps=args.basin_steps, seed=args.seed,
-                                progress=not args.no_progress, n_starts=args.starts)
+                                progress=not args.no_progress, n_starts=args.starts,
+                                executor=executor)
         except (ValueError, ParameterError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

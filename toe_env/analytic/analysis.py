@@ -216,18 +216,24 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
                  params: AnalyticWalkerParams | None = None,
                  basin_sizes: Sequence[float] = DEFAULT_BASIN_SIZES, basin_trials: int = 4,
                  basin_steps: int = 50, seed: int = 0, progress: bool = True,
-                 n_starts: int = 64) -> list[GridRow]:
+                 n_starts: int = 64, executor=None) -> list[GridRow]:
     """Gaits and their stability over slopes x toe heights x arch heights.
 
-    At every grid point :func:`~toe_env.analytic.gait.search_gaits` runs Newton from the
-    gaits already found at the neighbouring points (continuation in slope, toe and arch),
-    in 3D from Garcia's gait continued in k from k = 0 (:func:`k_continuation`, with the
-    point's toe), with the arch from the arch-free gait of its slope and toe
-    (:func:`arch_continuation`), and from ``n_starts`` seeded multi-start guesses; a second
-    pass, in reverse order, runs Newton from the neighbours found later (continuation the
-    other way). A row reports the least unstable of the distinct gaits found there
-    (``n_gaits`` counts them; ``gaits`` lists each one's state, largest multiplier, step
-    length and pivots).
+    At every grid point :func:`~toe_env.analytic.gait.search_gaits` runs Newton from
+    ``n_starts`` seeded multi-start guesses and, in 3D, from Garcia's gait continued in k
+    from k = 0 (:func:`k_continuation`, with the point's toe); then a pass over the grid
+    runs Newton from the gaits found at the neighbouring points (continuation in slope, toe
+    and arch), with the arch also from the arch-free gait of its slope and toe
+    (:func:`arch_continuation`); a second pass, in reverse order, runs Newton from the
+    neighbours found later (continuation the other way). A row reports the least unstable
+    of the distinct gaits found there (``n_gaits`` counts them; ``gaits`` lists each one's
+    state, largest multiplier, step length and pivots).
+
+    The multi-start searches (one job per slope and toe) and the basin estimates (one job
+    per row with a gait) are independent jobs of ``executor`` (:mod:`toe_env.executor`;
+    default: one after the other in this process); the two continuation passes, where each
+    point starts from its neighbours, run in this process. The same arguments give the
+    same rows on every executor.
 
     Args:
         model: "planar" (Garcia's limit, k = 0, no arch) or "3d".
@@ -242,41 +248,114 @@ def analyze_grid(model: str, slopes: Sequence[float], toes: Sequence[float | Non
             it walks ``basin_steps`` steps). ``basin_trials = 0`` skips it.
         seed: seed of the multi-start sample and of the perturbations (the same draws at
             every grid point).
-        progress: tqdm bar over the grid points (both passes).
+        progress: tqdm bars over the jobs and the grid points.
         n_starts: multi-start guesses per grid point (``sample_guesses``).
+        executor: a :mod:`toe_env.executor` executor (``SerialExecutor``,
+            ``LocalExecutor``, ``RayExecutor``) for the independent jobs.
     """
+    from ..executor import SerialExecutor
+
+    executor = executor if executor is not None else SerialExecutor()
     planar, params, slope_list, toe_list, arch_list = _grid_axes(model, slopes, toes, arches, k,
                                                                  params, n_starts)
     order = [(i, j, m) for i in range(len(slope_list)) for j in range(len(toe_list))
              for m in range(len(arch_list))]
+    what = f"analyze {model} (k = {params.k:g} m)"
+    starts = executor.map(_start_gaits, [
+        StartJob(params, planar, slope_list[i], toe_list[j], tuple(arch_list), n_starts, seed)
+        for i in range(len(slope_list)) for j in range(len(toe_list))],
+        desc=f"{what}: multi-start", progress=progress)
+    start_of = {(i, j): s for (i, j), s in zip(
+        itertools.product(range(len(slope_list)), range(len(toe_list))), starts, strict=True)}
     walker = AnalyticWalker(params, slope_list[0])  # moved to each slope in turn
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=2 * len(order), desc=f"analyze {model} (k = {params.k:g} m)",
-                   unit="point")
-    found = _search_grid(walker, planar, slope_list, toe_list, arch_list, order, n_starts, seed,
-                         bar)
+        bar = tqdm(total=2 * len(order), desc=f"{what}: continuation", unit="point",
+                   leave=False)
+    found = _search_grid(walker, planar, slope_list, toe_list, arch_list, order, start_of, bar)
     if bar is not None:
         bar.close()
 
+    basin_keys = [key for key in order if found[key]] if basin_trials > 0 else []
+    basins = executor.map(_basin, [
+        BasinJob(params, slope_list[i], found[i, j, m][0].state,
+                 _heights(toe_list[j], arch_list[m], planar), tuple(basin_sizes),
+                 basin_trials, basin_steps, seed)
+        for i, j, m in basin_keys], desc=f"{what}: basins", progress=progress)
+    basin_of = dict(zip(basin_keys, basins, strict=True))
     rows: list[GridRow] = []
     for key in order:
         i, j, m = key
         row = GridRow(model=model, k=params.k, slope=slope_list[i], toe=toe_list[j],
                       arch=None if planar else arch_list[m], found=bool(found[key]))
         if found[key]:
-            walker.set_slope(slope_list[i])
-            heights = _heights(toe_list[j], arch_list[m], planar)
-            tol = None
-            if basin_trials > 0:
-                tol = tolerated_perturbation(walker, found[key][0].state, heights, None,
-                                             basin_sizes, n_trials=basin_trials,
-                                             n_steps=basin_steps, seed=seed)
-            _fill(row, found[key], tol)
+            _fill(row, found[key], basin_of.get(key))
         rows.append(row)
     return rows
+
+
+@dataclass(frozen=True)
+class StartJob:
+    """The independent searches of one slope [rad] and toe [m or None], for an executor:
+    the multi-start search at each arch [m or None] and, in 3D, Garcia's gait followed in
+    k (picklable: plain values only)."""
+
+    params: AnalyticWalkerParams
+    planar: bool
+    slope: float
+    toe: float | None
+    arches: tuple[float | None, ...]
+    n_starts: int
+    seed: int
+
+
+@dataclass
+class StartGaits:
+    """What one :class:`StartJob` found: the gaits of each arch's multi-start search (in
+    the job's arch order) and the state of the k-continued gait ([] if it folds, or
+    planar)."""
+
+    by_arch: list[list[Gait]]
+    from_k0: list[np.ndarray]
+
+
+def _start_gaits(job: StartJob) -> StartGaits:
+    """Run one :class:`StartJob` (in whichever process the executor picked)."""
+    walker = AnalyticWalker(job.params, job.slope)
+    by_arch = [search_gaits(walker, _heights(job.toe, arch, job.planar), n_starts=job.n_starts,
+                            seed=job.seed).gaits for arch in job.arches]
+    from_k0: list[np.ndarray] = []
+    if not job.planar:
+        try:
+            from_k0 = [k_continuation(job.params, job.slope,
+                                      FootHeights(toe=job.toe, arch=None)).state]
+        except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
+            pass
+    return StartGaits(by_arch, from_k0)
+
+
+@dataclass(frozen=True)
+class BasinJob:
+    """The basin estimate of one gait (state, slope [rad], heights [m]), for an executor
+    (:func:`toe_env.analytic.control.tolerated_perturbation` with fixed heights)."""
+
+    params: AnalyticWalkerParams
+    slope: float
+    state: np.ndarray
+    heights: FootHeights
+    sizes: tuple[float, ...]
+    n_trials: int
+    n_steps: int
+    seed: int
+
+
+def _basin(job: BasinJob):
+    """Run one :class:`BasinJob`; its ``ToleranceResult``."""
+    walker = AnalyticWalker(job.params, job.slope)
+    return tolerated_perturbation(walker, job.state, job.heights, None, job.sizes,
+                                  n_trials=job.n_trials, n_steps=job.n_steps, seed=job.seed)
 
 
 def _grid_axes(model: str, slopes: Sequence[float], toes: Sequence[float | None],
@@ -314,44 +393,31 @@ def _grid_axes(model: str, slopes: Sequence[float], toes: Sequence[float | None]
 
 def _search_grid(walker: AnalyticWalker, planar: bool, slopes: list[float],
                  toes: list[float | None], arches: list[float | None],
-                 order: list[tuple[int, int, int]], n_starts: int, seed: int,
+                 order: list[tuple[int, int, int]], start_of: dict[tuple[int, int], StartGaits],
                  bar) -> dict[tuple[int, int, int], list[Gait]]:
-    """:func:`analyze_grid`'s two passes over the grid points ``order``: the distinct gaits
-    found at each, least unstable first (``bar`` is updated once per point and pass)."""
-    params = walker.params
+    """:func:`analyze_grid`'s two continuation passes over the grid points ``order``,
+    starting from the independent searches ``start_of[slope index, toe index]``: the
+    distinct gaits found at each point, least unstable first (``bar`` is updated once per
+    point and pass)."""
     shape = (len(slopes), len(toes), len(arches))
-    found: dict[tuple[int, int, int], list[Gait]] = {}
-    k_start: dict[tuple[int, int], list] = {}  # continuation in k, per (slope, toe)
-
-    def from_k0(i: int, j: int) -> list:
-        """Garcia's gait at k = 0 followed in k up to this walker's k with this toe
-        (:func:`k_continuation`); [] where it folds before (3D only)."""
-        if planar:
-            return []
-        if (i, j) not in k_start:
-            try:
-                k_start[i, j] = [k_continuation(params, slopes[i],
-                                                FootHeights(toe=toes[j], arch=None)).state]
-            except (GaitNotFound, ParameterError, np.linalg.LinAlgError):
-                k_start[i, j] = []
-        return k_start[i, j]
-
-    for side, starts, keys in ((-1, n_starts, order), (+1, 0, order[::-1])):
+    found: dict[tuple[int, int, int], list[Gait]] = {
+        key: merge_gaits(start_of[key[:2]].by_arch[key[2]]) for key in order}
+    for side, keys in ((-1, order), (+1, order[::-1])):
         for key in keys:
             i, j, m = key
             walker.set_slope(slopes[i])
             heights = _heights(toes[j], arches[m], planar)
             guesses = [g.state for nb in _neighbours(key, shape, side) for g in found.get(nb, ())]
             if side < 0:
-                guesses += from_k0(i, j)
+                guesses += start_of[i, j].from_k0
                 arch = arches[m]
                 if arch is not None and None in arches:  # arch lowered onto the gait
                     for base in found.get((i, j, arches.index(None)), ()):
                         g = arch_continuation(walker, toes[j], arch, base)
                         if g is not None:
                             guesses.append(g.state)
-            res = search_gaits(walker, heights, n_starts=starts, seed=seed, guesses=guesses)
-            found[key] = merge_gaits(found.get(key, []) + res.gaits)
+            res = search_gaits(walker, heights, n_starts=0, guesses=guesses)
+            found[key] = merge_gaits(found[key] + res.gaits)
             if bar is not None:
                 bar.update(1)
     return found
