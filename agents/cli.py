@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from .argtypes import comma_list, int_in, positive_int, training_seed
+from .executor import add_executor_flags
 
 
 def _guard(fn):
@@ -63,13 +64,15 @@ def _train(args) -> int:
 
 
 def _tune(args) -> int:
+    from .executor import make_executor
     from .hand_tuning import summary_line, tune_heights
     from .policies import default_hand_tuned_path
 
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)
-    doc = tune_heights(args.env, n_coarse=args.n_coarse, n_fine=args.n_fine,
-                       n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out,
-                       out_flag="--out" if args.out else "--runs-root")
+    with make_executor(args.ray, args.workers) as executor:
+        doc = tune_heights(args.env, n_coarse=args.n_coarse, n_fine=args.n_fine,
+                           n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out,
+                           out_flag="--out" if args.out else "--runs-root", executor=executor)
     print(summary_line(doc))
     print(f"written {out}")
     return 0
@@ -214,6 +217,7 @@ def register(subparsers) -> None:
     p.add_argument("--n-per-bin", type=per_bin, default=8, metavar="N",
                    help=f"tuning episodes per slope bin, 1 to {MAX_PER_BIN} "
                         "(default %(default)s)")
+    add_executor_flags(p, "the heights tried (one job each)")
     p.set_defaults(func=_guard(_tune))
 
     names = ", ".join(NAMED_POLICIES)
@@ -257,14 +261,6 @@ def register(subparsers) -> None:
     p.add_argument("--seeds", type=positive_int, default=None, metavar="N",
                    help="training seeds per algorithm (default: the budget's: "
                         + ", ".join(f"{k} {v['seeds']}" for k, v in BUDGETS.items()) + ")")
-    p.add_argument("--workers", type=positive_int, default=None, metavar="N",
-                   help="local worker processes for the training and evaluation jobs; 1 "
-                        "runs them in this process (default: one per core); with --ray "
-                        "local, the CPUs of the local Ray instance")
-    p.add_argument("--ray", default=None, metavar="ADDRESS",
-                   help="run the jobs on Ray: 'local' starts a Ray instance on this "
-                        "machine, an address ('auto', 'ray://HOST:10001') joins a running "
-                        "cluster; needs pip install \".[ray]\" (docs/ray.md) (default: "
-                        "local worker processes, no Ray)")
+    add_executor_flags(p, "the tuning, training and evaluation jobs")
     _json_flag(p)
     p.set_defaults(func=_guard(_compare))

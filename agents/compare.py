@@ -109,13 +109,15 @@ def _say(msg: str) -> None:
 # --------------------------------------------------------------------------------------
 # Stage 1: tune.
 
-def tune(env_id: str, budget: str, out: str | Path, progress: bool = True) -> dict:
-    """Hand-tune fixed heights on the tuning set; writes and returns ``out/TUNED_FILE``."""
+def tune(env_id: str, budget: str, out: str | Path, progress: bool = True,
+         executor=None) -> dict:
+    """Hand-tune fixed heights on the tuning set (each height a job of ``executor``,
+    default this process); writes and returns ``out/TUNED_FILE``."""
     b = budget_of(budget)
     _say(f"{env_id}, budget {budget}: tuning fixed heights")
     doc = tune_heights(env_id, n_coarse=b["n_coarse"], n_fine=b["n_fine"],
                        n_per_bin=b["tune_per_bin"], progress=progress,
-                       out=Path(out) / TUNED_FILE)
+                       out=Path(out) / TUNED_FILE, executor=executor)
     _say(summary_line(doc))
     return doc
 
@@ -694,7 +696,7 @@ def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bo
     timings: dict[str, float] = {}
 
     t = time.time()
-    tune(env_id, budget, out, progress)
+    tune(env_id, budget, out, progress, executor)
     timings["tune"] = time.time() - t
     t = time.time()
     # each job locks its run dir while it trains (in its own process)

@@ -6,6 +6,10 @@ over all tuning conditions (``global``) and once per slope bin (``per_slope``: a
 who retunes for each slope). The tuning set (:func:`agents.conditions.tuning_set`) shares
 no seed and no slope with the held-out evaluation set.
 
+Each height tried is one job of an executor (:mod:`toe_env.executor`: this process, local
+worker processes, or Ray; ``tune-heights --workers N --ray ADDRESS``), which walks it over
+every tuning episode; the same tuning set gives the same heights on every executor.
+
 Ties (common: steps are integers and many heights never touch) go to the height found
 first in grid order, i.e. the lowest toe, then the lowest arch. Output: a JSON file with
 ``kind = "hand_tuned_heights"`` that :func:`agents.policies.load_heights_json` reads.
@@ -14,12 +18,13 @@ first in grid order, i.e. the lowest toe, then the lowest arch. Output: a JSON f
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .conditions import tuning_set
+from .conditions import Condition, tuning_set
 from .evaluate import make_env, rollout
 from .fileio import OutputPathError, check_writable_dir
 from .jsonfiles import write_json
@@ -30,12 +35,39 @@ def _grid(lo: float, hi: float, n: int) -> np.ndarray:
     return np.linspace(lo, hi, n) if n > 1 else np.array([0.5 * (lo + hi)])
 
 
+@dataclass(frozen=True)
+class HeightsJob:
+    """One fixed (toe, arch) [m; None: retracted] walked over the tuning episodes
+    ``conditions``, for an executor (picklable: plain values only)."""
+
+    env_id: str
+    env_kwargs: dict
+    toe: float | None
+    arch: float | None
+    conditions: tuple[Condition, ...]
+
+
+def score_heights(job: HeightsJob) -> np.ndarray:
+    """Steps walked on each of ``job.conditions`` with the job's fixed heights (in
+    whichever process the executor picked; one env for all of them)."""
+    env = make_env(job.env_id, job.env_kwargs)
+    try:
+        pol = FixedHeights(job.toe, job.arch)
+        return np.array([rollout(env, pol, c).steps for c in job.conditions], dtype=float)
+    finally:
+        env.close()
+
+
 def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int = 8,
                  progress: bool = True, out: str | Path | None = None,
-                 out_flag: str = "out") -> dict:
+                 out_flag: str = "out", executor=None) -> dict:
     """Search fixed heights; returns (and writes to ``out``) the tune-heights document.
     ``out`` is checked before the search starts (:func:`check_output_file`; its error
-    names ``out_flag``, e.g. ``"--out"``), and written atomically at the end."""
+    names ``out_flag``, e.g. ``"--out"``), and written atomically at the end. Each height
+    tried is a :class:`HeightsJob` of ``executor`` (default: this process)."""
+    from .executor import SerialExecutor
+
+    executor = executor if executor is not None else SerialExecutor()
     if out is not None:
         out = check_output_file(out, out_flag)
     t0 = time.time()
@@ -46,21 +78,17 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
     has_arch = arch_r is not None
     scores: dict[tuple, np.ndarray] = {}
 
-    def evaluate(points, desc):
-        """Steps walked on every tuning episode by each new (toe, arch) of ``points``;
-        the progress bar counts episodes (heights x tuning conditions)."""
-        from tqdm.auto import tqdm
+    env.close()
+    conditions = tuple(cset.conditions)
 
+    def evaluate(points, desc):
+        """Steps walked on every tuning episode by each new (toe, arch) of ``points``
+        (one executor job per height; the progress bar counts heights)."""
         todo = [p for p in points if p not in scores]
-        with tqdm(total=len(todo) * len(cset), desc=desc, unit="ep", leave=False,
-                  disable=not (progress and todo)) as bar:
-            for toe, arch in todo:
-                pol = FixedHeights(toe, arch)
-                steps = []
-                for c in cset.conditions:
-                    steps.append(rollout(env, pol, c).steps)
-                    bar.update()
-                scores[(toe, arch)] = np.array(steps, dtype=float)
+        steps = executor.map(score_heights, [HeightsJob(env_id, dict(cset.env_kwargs), toe, arch,
+                                                        conditions) for toe, arch in todo],
+                             desc=desc, progress=progress)
+        scores.update(zip(todo, steps, strict=True))
 
     def coarse_points():
         toes = _grid(*toe_r, n_coarse)
@@ -98,7 +126,6 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
         p, v = best_of(mask, coarse + [q for q in fine if q not in coarse])
         results[key] = {"toe": p[0], "arch": p[1], "mean_steps": v,
                         "median_steps": float(np.median(scores[p][mask]))}
-    env.close()
     doc = {
         "kind": "hand_tuned_heights",
         "env_id": env_id,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -187,3 +188,77 @@ def test_compare_json_from_worker_processes_is_one_document(tmp_path):
     doc = json.loads(proc.stdout)
     assert doc["aggregate"][-1]["policy"] == "PPO (1 seed)"
     assert "[compare] training PPO seed 0" in proc.stderr
+
+
+# --------------------------------------------------------------------------------------
+# The hand-tuning grid goes through the same executor.
+
+TUNE: dict[str, Any] = dict(env_id="ToeWalkerPlanar-v0", n_coarse=3, n_fine=2, n_per_bin=1, progress=False)
+
+
+def _tuned(doc: dict) -> dict:
+    """A tune-heights document without its wall time."""
+    return {k: v for k, v in doc.items() if k != "seconds"}
+
+
+@pytest.fixture(scope="module")
+def tuned_serially() -> dict:
+    from agents.hand_tuning import tune_heights
+
+    return _tuned(tune_heights(**TUNE, executor=SerialExecutor()))
+
+
+def test_tuning_tries_every_height_as_one_job_of_the_executor(tuned_serially):
+    from agents.hand_tuning import tune_heights
+
+    class Counting(SerialExecutor):
+        jobs: list = []
+
+        def map(self, fn, jobs, **kw):
+            jobs = list(jobs)
+            self.jobs += jobs
+            return super().map(fn, jobs, **kw)
+
+    ex = Counting()
+    assert _tuned(tune_heights(**TUNE, executor=ex)) == tuned_serially
+    assert len(ex.jobs) == tuned_serially["n_heights_tried"]
+    assert len({(j.toe, j.arch) for j in ex.jobs}) == len(ex.jobs)  # each height once
+    assert all(len(j.conditions) == tuned_serially["tuning_set"]["n_conditions"]
+               for j in ex.jobs)
+
+
+@pytest.mark.slow
+def test_tuning_gives_the_same_heights_with_local_workers(tuned_serially):
+    from agents.hand_tuning import tune_heights
+
+    with LocalExecutor(workers=2) as ex:
+        assert _tuned(tune_heights(**TUNE, executor=ex)) == tuned_serially
+
+
+@pytest.mark.slow
+def test_tuning_gives_the_same_heights_on_ray(tuned_serially):
+    pytest.importorskip("ray")
+    from agents.executor import RayExecutor
+    from agents.hand_tuning import tune_heights
+
+    with RayExecutor("local", workers=2) as ex:
+        assert _tuned(tune_heights(**TUNE, executor=ex)) == tuned_serially
+
+
+@pytest.mark.slow
+def test_tune_heights_command_takes_the_executor_flags(tmp_path, capsys):
+    import json
+
+    from toe_env.cli import main
+
+    base = ["tune-heights", "--env", "ToeWalkerPlanar-v0", "--n-coarse", "3", "--n-fine", "2",
+            "--n-per-bin", "1", "--no-progress"]
+    docs = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"w{workers}.json"
+        assert main([*base, "--workers", workers, "--out", str(out)]) == 0
+        docs.append(_tuned(json.loads(out.read_text())))
+    assert docs[0] == docs[1]
+    with pytest.raises(SystemExit) as exit_:
+        main([*base, "--workers", "0", "--out", str(tmp_path / "x.json")])
+    assert exit_.value.code == 2 and "--workers" in capsys.readouterr().err

@@ -53,6 +53,7 @@ def test_independent_jobs_go_through_the_executor(serial_maps):
     assert ex.maps == [("_start_gaits", 3 * 2), ("_basin", n_found)]
 
 
+@pytest.mark.slow
 def test_local_workers_give_the_same_maps(serial_maps):
     with LocalExecutor(workers=2) as ex:
         assert _maps(analyze_grid(**GRID, executor=ex)) == serial_maps
@@ -67,6 +68,7 @@ def test_ray_gives_the_same_maps(serial_maps):
         assert _maps(analyze_grid(**GRID, executor=ex)) == serial_maps
 
 
+@pytest.mark.slow
 def test_analyze_command_takes_the_executor_flags(tmp_path, capsys):
     from toe_env.cli import main
 
