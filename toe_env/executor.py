@@ -286,7 +286,7 @@ def add_executor_flags(parser: argparse.ArgumentParser, jobs: str) -> None:
     from .cli_types import int_in
 
     parser.add_argument("--workers", type=int_in(1), default=None, metavar="N",
-                        help=f"local worker processes for {jobs}; 1 runs them in this "
+                        help=f"local worker processes for {jobs}, an integer >= 1; 1 runs them in this "
                              "process (default: one per core); with --ray local, the CPUs "
                              "of the local Ray instance")
     parser.add_argument("--ray", default=None, metavar="ADDRESS",
