@@ -57,6 +57,8 @@ BAD = {
         "--lqr-trials": [["0"]],
         "--starts": [["-1"], ["2.5"]],
         "--out": [["FILE"], ["FILE/sub"]],
+        "--workers": [["0"], ["x"]],
+        "--ray": [[""]],
     },
 }
 # Given with each case, so that the value under test is the only bad one (gait needs a slope).
