@@ -46,6 +46,7 @@ def _stdout_for_json(json_out: bool):
 
 
 def _train(args) -> int:
+    from .curriculum import DisturbanceCurriculum
     from .train import parse_env_kwargs, resume, train
 
     if args.resume:
@@ -57,7 +58,8 @@ def _train(args) -> int:
                     conf_file=args.conf_file, checkpoint_freq=args.checkpoint_freq,
                     progress=not args.no_progress, vec_env=args.vec_env,
                     extra_env_kwargs=parse_env_kwargs(args.env_kwargs),
-                    residual=args.residual, residual_scale=args.residual_scale)
+                    residual=args.residual, residual_scale=args.residual_scale,
+                    curriculum=DisturbanceCurriculum() if args.curriculum else None)
     print(f"run dir {res.run_dir}: {res.num_timesteps} timesteps ({res.seconds:.0f} s)")
     return 0
 
@@ -189,6 +191,10 @@ def register(subparsers) -> None:
     p.add_argument("--residual-scale", type=float, default=None, metavar="S",
                    help="with --residual: largest correction in action units, in (0, 2] "
                         "(default 0.2)")
+    p.add_argument("--curriculum", action="store_true",
+                   help="grow the disturbances (init_noise, push_std) from a tenth of the "
+                        "held-out sizes to them over the first half of training "
+                        "(agents/curriculum.py) (default: the held-out sizes throughout)")
     p.add_argument("--resume", default=None, metavar="RUN_DIR",
                    help="continue a cut-off run from its latest checkpoint (default: "
                         "start a new run)")

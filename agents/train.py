@@ -53,7 +53,7 @@ import zipfile
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import yaml
 
@@ -65,6 +65,9 @@ from .fileio import (
     remove_stale_temporaries,
     write_text_atomic,
 )
+
+if TYPE_CHECKING:  # (imported where used: it imports gymnasium)
+    from .curriculum import DisturbanceCurriculum
 
 
 @dataclass(frozen=True)
@@ -476,9 +479,10 @@ def save_checkpoint(model, ck_dir: Path, n: int, off_policy: bool) -> None:
 
 
 def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: str,
-               residual: dict | None = None):
-    """The training vector env; with ``residual`` ({"base": name, "scale": s}) each env is
-    wrapped in :class:`agents.residual.ResidualEnv`."""
+               residual: dict | None = None, disturbance_scale: float | None = None):
+    """The training vector env. With ``disturbance_scale`` (a curriculum's scale now) each
+    env is wrapped in :class:`agents.curriculum.DisturbanceScale` at that scale; with
+    ``residual`` ({"base": name, "scale": s}) then in :class:`agents.residual.ResidualEnv`."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -487,13 +491,29 @@ def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: s
     if vec_env not in ("dummy", "subproc"):
         raise ValueError(f"unknown vec env {vec_env!r}; use dummy or subproc")
     cls = SubprocVecEnv if vec_env == "subproc" else DummyVecEnv
-    wrapper, wrapper_kwargs = None, None
+    wrapper_kwargs = {"residual": dict(residual) if residual else None,
+                      "disturbance_scale": disturbance_scale}
+    return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls,
+                        wrapper_class=_wrap_training_env, wrapper_kwargs=wrapper_kwargs)
+
+
+def _scale_at(curriculum: DisturbanceCurriculum | None, done: int, total: int) -> float | None:
+    """The curriculum's disturbance scale after ``done`` of ``total`` timesteps (None
+    without a curriculum): what the training envs are made with, before the first reset."""
+    return None if curriculum is None else curriculum.scale(done / max(total, 1))
+
+
+def _wrap_training_env(env, residual: dict | None, disturbance_scale: float | None):
+    """One training env (inside SB3's Monitor) with the wrappers of :func:`_make_venv`."""
+    if disturbance_scale is not None:
+        from .curriculum import DisturbanceScale
+
+        env = DisturbanceScale(env, disturbance_scale)
     if residual:
         from .residual import ResidualEnv
 
-        wrapper, wrapper_kwargs = ResidualEnv, dict(residual)
-    return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=cls,
-                        wrapper_class=wrapper, wrapper_kwargs=wrapper_kwargs)
+        env = ResidualEnv(env, **residual)
+    return env
 
 
 def parse_env_kwargs(items: list[str] | None) -> dict:
@@ -512,9 +532,11 @@ def parse_env_kwargs(items: list[str] | None) -> dict:
     return out
 
 
-def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None) -> None:
-    """Build the env as training will (kwargs, residual wrapper) and close it, so that an
-    env argument it does not take is a ValueError naming it, before a run dir is made.
+def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None,
+                     curriculum: DisturbanceCurriculum | None = None) -> None:
+    """Build the env as training will (kwargs, curriculum and residual wrappers) and close
+    it, so that an env argument it does not take, or an env without the disturbances a
+    ``curriculum`` scales, is a ValueError naming it, before a run dir is made.
     With ``residual`` the env is also reset once, so a base policy that cannot act on it
     (the LQR without a gait, agents/lqr.py) is refused here too."""
     import gymnasium as gym
@@ -526,6 +548,10 @@ def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None
     except TypeError as exc:
         raise ValueError(f"env kwargs {env_kwargs} do not fit {env_id}: {exc}") from None
     try:
+        if curriculum is not None:
+            from .curriculum import DisturbanceScale
+
+            DisturbanceScale(env, curriculum.start)
         if residual:
             from .residual import ResidualEnv
 
@@ -546,7 +572,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
           n_envs: int | None = None, conf_file: str | Path | None = None,
           checkpoint_freq: int | None = None, progress: bool = True, vec_env: str = "dummy",
           verbose: int = 0, extra_env_kwargs: dict | None = None,
-          residual: str | None = None, residual_scale: float | None = None) -> TrainResult:
+          residual: str | None = None, residual_scale: float | None = None,
+          curriculum: DisturbanceCurriculum | None = None) -> TrainResult:
     """Train a new run. Returns the run dir and timesteps reached. The run dir is checked
     for writing before anything starts and locked while the run trains (agents/fileio.py).
 
@@ -555,7 +582,9 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     :data:`agents.policies.NAMED_POLICIES` (``"lqr"``): the agent then learns a correction
     of at most ``residual_scale`` action units (default
     :data:`agents.residual.DEFAULT_SCALE`) added to its action (agents/residual.py); it
-    is kept in config.yml as ``residual``."""
+    is kept in config.yml as ``residual``. ``curriculum`` (``--curriculum``) grows the
+    training envs' disturbance sizes to the held-out ones over the run
+    (agents/curriculum.py); config.yml keeps it as ``curriculum``."""
     check_algo(algo)
     check_env_id(env_id)
     check_training_seed(seed)
@@ -581,7 +610,7 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     env_kwargs = raw.get("env_kwargs") or {}
     if isinstance(env_kwargs, str):
         env_kwargs = parse_expr(env_kwargs, "hyperparameter env_kwargs")
-    check_env_config(env_id, env_kwargs, res_cfg)
+    check_env_config(env_id, env_kwargs, res_cfg, curriculum)
     flag = "--run-dir" if run_dir else "--runs-root"
     if run_dir:
         run_dir = check_writable_dir(run_dir, flag)
@@ -595,6 +624,7 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
                "n_timesteps": int(float(raw["n_timesteps"])),
                "n_envs": int(raw.get("n_envs", 1)), "normalize": raw.get("normalize", False),
                "vec_env": vec_env, "checkpoint_freq": checkpoint_freq, "residual": res_cfg,
+               "curriculum": curriculum.as_dict() if curriculum is not None else None,
                "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
                "hyperparams": raw}
         write_text_atomic(run_dir / "versions.json", json.dumps(versions(), indent=2) + "\n")
@@ -670,13 +700,16 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     every = cfg.get("checkpoint_freq") or max(total // 10, 1)
     off_policy = algo in OFF_POLICY
     cls = ALGOS[algo]
+    from .curriculum import DisturbanceCurriculum, curriculum_callback
+
+    curriculum = DisturbanceCurriculum.from_config(cfg.get("curriculum"))
     t0 = time.time()
     if resume:
         complete_at = completed_timesteps(run_dir, total, prep.normalize is not None)
         if complete_at is not None:
             print(f"run {run_dir} is already complete ({complete_at} timesteps)")
             return TrainResult(run_dir, complete_at, 0.0)
-    loaded = _load_newest_checkpoint(run_dir, cls, prep, cfg) if resume else None
+    loaded = _load_newest_checkpoint(run_dir, cls, prep, cfg, curriculum) if resume else None
     if loaded is not None:
         model, ck = loaded
         done = int(model.num_timesteps)
@@ -685,7 +718,7 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
         if resume:
             print(f"no checkpoint in {run_dir}; starting it from scratch")
         venv = _make_venv(env_id, prep.n_envs, seed, prep.env_kwargs, cfg.get("vec_env", "dummy"),
-                          cfg.get("residual"))
+                          cfg.get("residual"), _scale_at(curriculum, 0, total))
         if prep.normalize is not None:
             venv = VecNormalize(venv, **prep.normalize)
         model = cls(prep.policy, venv, seed=seed, verbose=verbose, device="cpu",
@@ -694,8 +727,9 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     last_checkpoint = done if loaded is not None else None
     if total - done > 0:
         cb = _checkpoint_callback(run_dir, every, off_policy)
+        callbacks = [cb] if curriculum is None else [cb, curriculum_callback(curriculum, total)]
         try:
-            model.learn(total - done, callback=cb, progress_bar=progress,
+            model.learn(total - done, callback=callbacks, progress_bar=progress,
                         reset_num_timesteps=loaded is None, tb_log_name=algo)
         except KeyboardInterrupt:
             _write_state(run_dir, int(model.num_timesteps), complete=False)
@@ -742,7 +776,8 @@ class _CheckpointError(Exception):
 _UNREADABLE = (OSError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError)
 
 
-def _load_newest_checkpoint(run_dir: Path, cls, prep: Prepared, cfg: dict):
+def _load_newest_checkpoint(run_dir: Path, cls, prep: Prepared, cfg: dict,
+                            curriculum: DisturbanceCurriculum | None):
     """(model, checkpoint) from the newest checkpoint of ``run_dir`` whose files all load,
     each newer one that does not named on stderr with why; None when there is no
     checkpoint. Checkpoints that exist but of which none loads are an error, not a
@@ -750,7 +785,7 @@ def _load_newest_checkpoint(run_dir: Path, cls, prep: Prepared, cfg: dict):
     problems = []
     for ck in checkpoints(run_dir):
         try:
-            return _load_checkpoint(ck, cls, prep, cfg, run_dir), ck
+            return _load_checkpoint(ck, cls, prep, cfg, run_dir, curriculum), ck
         except _CheckpointError as exc:
             problems.append(str(exc))
             print(f"checkpoint {ck['model'].name} of {run_dir} is unusable ({exc}); "
@@ -760,7 +795,8 @@ def _load_newest_checkpoint(run_dir: Path, cls, prep: Prepared, cfg: dict):
     return None
 
 
-def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
+def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path,
+                     curriculum: DisturbanceCurriculum | None):
     from stable_baselines3.common.vec_env import VecNormalize
 
     problem = model_file_problem(ck["model"])
@@ -768,7 +804,8 @@ def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path):
         raise _CheckpointError(problem)
     # seeded with seed + done, so that the resumed run does not replay its first episodes
     venv = _make_venv(cfg["env_id"], prep.n_envs, int(cfg["seed"]) + ck["num_timesteps"],
-                      prep.env_kwargs, cfg.get("vec_env", "dummy"), cfg.get("residual"))
+                      prep.env_kwargs, cfg.get("vec_env", "dummy"), cfg.get("residual"),
+                      _scale_at(curriculum, ck["num_timesteps"], int(cfg["n_timesteps"])))
     path = ck["vecnormalize"]
     try:
         if prep.normalize is not None:
