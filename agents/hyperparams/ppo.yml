@@ -4,13 +4,17 @@
 #   python -m rl_zoo3.train --algo ppo --env ToeWalker-v0 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/ppo.yml
 # env_kwargs: the disturbance sizes of agents/conditions.py (the held-out set's).
+# Training speed (docs/agents.md, "Training speed"): 16 envs x 128 steps per rollout (one
+# policy forward pass per 16 env steps) and minibatches of 128 (10 epochs: 0.08 gradient
+# steps per env step, half of the 4 x 256 / 64 used before) train ~3x faster on one core
+# and learned as well on ToeWalker-v0 and ToeWalkerPlanar-v0 (measured there).
 default: &ppo_default
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
-  n_envs: 4
+  n_envs: 16
   normalize: "dict(norm_obs=True, norm_reward=False)"
-  n_steps: 256
-  batch_size: 64
+  n_steps: 128
+  batch_size: 128
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
