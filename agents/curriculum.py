@@ -91,14 +91,14 @@ class DisturbanceScale(gym.Wrapper):
 
     def __init__(self, env: gym.Env, scale: float = 1.0):
         super().__init__(env)
-        base = env.unwrapped
+        base: Any = env.unwrapped   # (a ToeWalkerEnv, checked below by its attributes)
         missing = [a for a in SCALED_ATTRS if not hasattr(base, a)]
         if missing:
             name = env.spec.id if env.spec is not None else type(base).__name__
             raise ValueError(f"a disturbance curriculum scales {', '.join(SCALED_ATTRS)}; "
                              f"{name} has no {', '.join(missing)}")
         #: The env's own sizes: ``init_noise`` (6,) [rad, rad/s] and ``push_std`` [m/s].
-        self.full_init_noise = np.array(base.init_noise, dtype=float)
+        self.full_init_noise = np.array(base.init_noise, dtype=np.float64)
         self.full_push_std = float(base.push_std)
         self.disturbance_scale = 1.0
         self.set_disturbance_scale(scale)
@@ -108,7 +108,7 @@ class DisturbanceScale(gym.Wrapper):
         s = float(scale)
         if not 0.0 <= s <= 1.0:
             raise ValueError(f"disturbance scale must lie in [0, 1], got {scale!r}")
-        base = self.env.unwrapped
+        base: Any = self.env.unwrapped
         base.init_noise = self.full_init_noise * s
         base.push_std = self.full_push_std * s
         self.disturbance_scale = s

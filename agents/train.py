@@ -66,7 +66,9 @@ from .fileio import (
     write_text_atomic,
 )
 
-if TYPE_CHECKING:  # (imported where used: it imports gymnasium)
+if TYPE_CHECKING:  # (imported where used: they take a while to import)
+    import gymnasium as gym
+
     from .curriculum import DisturbanceCurriculum
 
 
@@ -503,7 +505,8 @@ def _scale_at(curriculum: DisturbanceCurriculum | None, done: int, total: int) -
     return None if curriculum is None else curriculum.scale(done / max(total, 1))
 
 
-def _wrap_training_env(env, residual: dict | None, disturbance_scale: float | None):
+def _wrap_training_env(env: gym.Env, residual: dict | None = None,
+                       disturbance_scale: float | None = None) -> gym.Env:
     """One training env (inside SB3's Monitor) with the wrappers of :func:`_make_venv`."""
     if disturbance_scale is not None:
         from .curriculum import DisturbanceScale
