@@ -7,7 +7,9 @@
 # Training speed (docs/agents.md, "Training speed"): 16 envs x 128 steps per rollout (one
 # policy forward pass per 16 env steps) and minibatches of 128 (10 epochs: 0.08 gradient
 # steps per env step, half of the 4 x 256 / 64 used before) train ~3x faster on one core
-# and learned as well on ToeWalker-v0 and ToeWalkerPlanar-v0 (measured there).
+# and learned as well on ToeWalkerPlanar-v0 (seed 0, 150k steps). On ToeWalker-v0
+# they learned worse (seed 1: 83.5 held-out mean steps against 121.2), so the 3D ids keep
+# the settings of before (their entries below).
 default: &ppo_default
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
@@ -29,14 +31,22 @@ default: &ppo_default
 # dominate VecNormalize's running variance and squash the small deviations the policy
 # must see (with norm_obs PPO stayed at ~10 steps for 150k steps; without, 101 steps of
 # ep_len_mean at 80k: docs/env.md, "The 3D task").
+# Rollouts of 4 envs x 256 steps and minibatches of 64, not the faster default's: with
+# those PPO learned worse here (docs/agents.md, "Training speed").
 ToeWalker-v0:
   <<: *ppo_default
+  n_envs: 4
+  n_steps: 256
+  batch_size: 64
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *ppo_default
+  n_envs: 4
+  n_steps: 256
+  batch_size: 64
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
@@ -53,4 +63,5 @@ TreadmillWalker-v0:
   <<: *ppo_default
   n_envs: 2
   n_steps: 128
+  batch_size: 64
   env_kwargs: {launch_noise: 0.05}
