@@ -240,7 +240,9 @@ def test_rl_zoo3_optimize_runs_on_shipped_conf(tmp_path, algo):
     cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", ENV,
            "--gym-packages", "toe_env", "--conf-file", str(hyperparams_path(algo)),
            "-n", "1000", "--optimize", "--n-trials", "2", "--n-jobs", "1",
-           "--num-threads", "1", "--log-folder", str(tmp_path), "--seed", "1"]
+           "--num-threads", "1", "--log-folder", str(tmp_path), "--seed", "1",
+           # one env: a trial is at least one rollout of n_envs x n_steps (up to 2048)
+           "--hyperparams", "n_envs:1"]
     res = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=400,
                          env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert res.returncode == 0, res.stderr[-2000:]
