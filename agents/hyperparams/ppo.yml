@@ -7,7 +7,7 @@
 # Training speed (docs/agents.md, "Training speed"): 16 envs x 128 steps per rollout (one
 # policy forward pass per 16 env steps) and minibatches of 128 (10 epochs: 0.08 gradient
 # steps per env step, half of the 4 x 256 / 64 used before) train ~3x faster on one core
-# and learned as well on ToeWalkerPlanar-v0 (seed 0, 150k steps). On ToeWalker-v0
+# and learned as well on ToeWalkerPlanar-v0 (seeds 0 and 1, 150k steps). On ToeWalker-v0
 # they learned worse (seed 1: 83.5 held-out mean steps against 121.2), so the 3D ids keep
 # the settings of before (their entries below).
 default: &ppo_default
