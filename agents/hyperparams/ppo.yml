@@ -4,13 +4,19 @@
 #   python -m rl_zoo3.train --algo ppo --env ToeWalker-v0 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/ppo.yml
 # env_kwargs: the disturbance sizes of agents/conditions.py (the held-out set's).
+# Training speed (docs/agents.md, "Training speed"): 16 envs x 128 steps per rollout (one
+# policy forward pass per 16 env steps) and minibatches of 128 (10 epochs: 0.08 gradient
+# steps per env step, half of the 4 x 256 / 64 used before) train ~3x faster on one core
+# and learned as well on ToeWalkerPlanar-v0 (seeds 0 and 1, 150k steps). On ToeWalker-v0
+# they learned worse (seed 1: 83.5 held-out mean steps against 121.2), so the 3D ids keep
+# the settings of before (their entries below).
 default: &ppo_default
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
-  n_envs: 4
+  n_envs: 16
   normalize: "dict(norm_obs=True, norm_reward=False)"
-  n_steps: 256
-  batch_size: 64
+  n_steps: 128
+  batch_size: 128
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
@@ -25,14 +31,22 @@ default: &ppo_default
 # dominate VecNormalize's running variance and squash the small deviations the policy
 # must see (with norm_obs PPO stayed at ~10 steps for 150k steps; without, 101 steps of
 # ep_len_mean at 80k: docs/env.md, "The 3D task").
+# Rollouts of 4 envs x 256 steps and minibatches of 64, not the faster default's: with
+# those PPO learned worse here (docs/agents.md, "Training speed").
 ToeWalker-v0:
   <<: *ppo_default
+  n_envs: 4
+  n_steps: 256
+  batch_size: 64
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *ppo_default
+  n_envs: 4
+  n_steps: 256
+  batch_size: 64
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
@@ -49,4 +63,5 @@ TreadmillWalker-v0:
   <<: *ppo_default
   n_envs: 2
   n_steps: 128
+  batch_size: 64
   env_kwargs: {launch_noise: 0.05}
