@@ -84,6 +84,9 @@ PROFILE_PLOT = "performance_profile.png"
 #: Policy kinds (``as_dict()["kind"]``) that stand for fixed heights, and for trained agents.
 FIXED_KINDS = ("fixed", "slope_schedule")
 AGENT_KINDS = ("sb3",)
+#: The model-based rungs of the ladder (:data:`agents.policies.NAMED_POLICIES`): the LQR
+#: deciding at the heel strike, and at mid-stance.
+LQR_SPECS = ("lqr", "lqr-mid-stance")
 
 
 def budget_of(budget: str) -> dict:
@@ -249,14 +252,16 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
            cset: ConditionSet) -> list[tuple[str, Policy]]:
     """The compared policies, in report order, each with its :func:`load_policy` spec
     (what an evaluation job in another process rebuilds it from): no toe, the paper's toe,
-    the hand-tuned heights of ``out`` (global, per slope), the LQR controller when it can
-    be built on this env, then one SB3 agent per run dir (named by algo and seed)."""
+    the hand-tuned heights of ``out`` (global, per slope), the LQR controllers (at the
+    strike, at mid-stance) where they can be built on this env, then one SB3 agent per
+    run dir (named by algo and seed)."""
     tuned = Path(out) / TUNED_FILE
     specs = ["none", "paper", str(tuned), f"{tuned}:per-slope"]
     entries = [(spec, load_policy(spec, env_id)) for spec in specs]
-    lqr = _lqr_policy(env_id, cset)
-    if lqr is not None:
-        entries.append(("lqr", lqr))
+    for spec in LQR_SPECS:
+        lqr = _lqr_policy(env_id, cset, spec)
+        if lqr is not None:
+            entries.append((spec, lqr))
     for rd in run_dirs.values():
         with RunLock(rd):
             pol = SB3Policy(rd)
@@ -348,21 +353,21 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     return doc
 
 
-def _lqr_policy(env_id: str, cset: ConditionSet):
-    """The model-based LQR controller when it can be built on this env (it needs a
-    periodic gait to linearise about: the planar env has them; the registered 3D envs,
-    with k = 0.5 m, do not), else None with the reason printed."""
+def _lqr_policy(env_id: str, cset: ConditionSet, spec: str = "lqr"):
+    """The model-based LQR controller ``spec`` (a name of ``LQR_SPECS``) when it can be
+    built on this env (it needs a periodic gait to linearise about: the analytic envs'
+    gait families), else None with the reason printed."""
     import toe_env
 
     if env_id not in toe_env.ANALYTIC_ENV_IDS:
         return None
-    pol = load_policy("lqr", env_id)
-    env = make_env(env_id, cset.env_kwargs)
+    pol = load_policy(spec, env_id)
+    env = make_env(env_id, {**cset.env_kwargs, **pol.env_kwargs(env_id)})
     try:
         env.reset(seed=0, options=cset.conditions[0].options_for(env_id))
         pol.reset(env)
     except PolicyError as exc:
-        _say(f"no LQR controller on {env_id}: {exc}")
+        _say(f"no {spec} controller on {env_id}: {exc}")
         return None
     finally:
         env.close()

@@ -12,6 +12,12 @@ the 3D toe gait family of the registered ids, k = 0.5 m) on the env's nominal he
 controlling the toe; where the env has no gait at the slope it falls back to
 continuation in k from Garcia's gait, and ``reset`` raises
 :class:`agents.policies.PolicyError` if that fails too.
+
+:class:`MidStanceLQRPolicy` is the same with the decision at mid-stance
+(:class:`toe_env.analytic.control.MidStanceLQR`, on the env with
+``decision="mid_stance"``): it observes the state where theta falls through the env's
+``mid_stance_theta`` and sets the heights of the foot that lands at the end of that
+stance, half a step less delay.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
+from toe_env.analytic import FootHeights
 from toe_env.envs.toe_walker import STATE_NAMES, ToeWalkerEnv
 
 from .policies import PolicyError, heights_to_action
@@ -28,7 +35,8 @@ from .policies import PolicyError, heights_to_action
 if TYPE_CHECKING:  # the analytic package is imported when a controller is built
     import gymnasium as gym
 
-    from toe_env.analytic.control import StepToStepLQR
+    from toe_env.analytic import AnalyticWalker
+    from toe_env.analytic.control import MidStanceLQR, StepToStepLQR
 
 #: Nominal toe heights [m] tried for the planar walker at each slope: the gait whose toe
 #: touches every step with the smallest largest multiplier is the one linearised about
@@ -83,16 +91,24 @@ class LQRPolicy:
         self.Q, self.R = Q, R
         self.name = name
         self._cache: dict = {}
-        self.controller: StepToStepLQR | None = None
+        self.controller: StepToStepLQR | MidStanceLQR | None = None
         self._env: gym.Env | None = None  # set by reset(env)
         self._state_idx: np.ndarray | None = None  # observation entries of the state
         self._toe_idx = 0
         self._arch_idx: int | None = None
 
+    def _controller(self, env, walker: AnalyticWalker, gait_state, heights: FootHeights,
+                    inputs: tuple[str, ...]) -> StepToStepLQR | MidStanceLQR:
+        """The controller about the post-strike ``gait_state`` on ``heights`` [m]."""
+        from toe_env.analytic.control import StepToStepLQR
+
+        return StepToStepLQR(walker, gait_state, heights, inputs, Q=self.Q, R=self.R,
+                             name=self.name)
+
     def _build(self, env):
-        from toe_env.analytic import AnalyticWalker, FootHeights
+        from toe_env.analytic import AnalyticWalker
         from toe_env.analytic.analysis import arch_continuation, k_continuation
-        from toe_env.analytic.control import ControlError, StepToStepLQR
+        from toe_env.analytic.control import ControlError
         from toe_env.analytic.gait import GaitNotFound
 
         u = env.unwrapped
@@ -114,8 +130,7 @@ class LQRPolicy:
                 # the toe: the nominal arch of the family does not touch)
                 heights = u.nominal_heights
                 inputs = self.inputs or ("toe",)
-                ctrl = StepToStepLQR(walker, family_gait, heights, inputs, Q=self.Q,
-                                     R=self.R, name=self.name)
+                ctrl = self._controller(env, walker, family_gait, heights, inputs)
                 self._cache[key] = ctrl
                 return ctrl, planar, use_arch
             if planar:
@@ -126,8 +141,7 @@ class LQRPolicy:
                     g = arch_continuation(walker, self.toe, arch, g)
                     if g is None:
                         raise GaitNotFound("no gait with the arch by continuation")
-            ctrl = StepToStepLQR(walker, g.state, heights, inputs, Q=self.Q, R=self.R,
-                                 name=self.name)
+            ctrl = self._controller(env, walker, g.state, heights, inputs)
         except (GaitNotFound, ControlError, ValueError) as exc:
             raise PolicyError(f"LQR policy: no controller for k = {params.k} m, slope "
                               f"{slope:.5g} rad, heights {heights}: {exc}") from None
@@ -152,11 +166,10 @@ class LQRPolicy:
         o = cast(ToeWalkerEnv, self._env.unwrapped).physical_observation(obs)
         state = o[self._state_idx]
         use_arch = self._arch_idx is not None
-        stance = {"toe": float(o[self._toe_idx]),
-                  "arch": float(o[self._arch_idx]) if use_arch else None}
         # the arch is among the inputs only where the env has one (``_build``)
-        u = cast("list[float]", [stance[n] for n in self.controller.inputs])
-        h = self.controller.act(state, u)
+        stance = FootHeights(toe=float(o[self._toe_idx]),
+                             arch=float(o[self._arch_idx]) if use_arch else None)
+        h = self.controller.act(state, stance)
         return heights_to_action(self._env, h.toe, h.arch if use_arch else None)
 
     def env_kwargs(self, env_id: str) -> dict:
@@ -168,3 +181,34 @@ class LQRPolicy:
         if self.controller is not None:
             d["controller"] = self.controller.as_dict()
         return d
+
+
+class MidStanceLQRPolicy(LQRPolicy):
+    """Policy adapter of :class:`toe_env.analytic.control.MidStanceLQR`: the LQR with the
+    decision at mid-stance, on the env with ``decision="mid_stance"`` (``env_kwargs``),
+    linearised about the same gait as :class:`LQRPolicy` with mid-stance where the env
+    puts it (``ToeWalkerEnv.mid_stance_theta`` [rad]: on the registered ids' gait family,
+    the gait's theta halfway through its step time). Same arguments."""
+
+    def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
+                 inputs: tuple[str, ...] | None = None, Q=None, R=None,
+                 name: str = "LQR mid-stance",
+                 toe_candidates: tuple[float, ...] = PLANAR_TOE_CANDIDATES):
+        super().__init__(toe, arch, inputs, Q, R, name, toe_candidates)
+
+    def _controller(self, env, walker, gait_state, heights, inputs):
+        from toe_env.analytic.control import MidStanceLQR
+
+        u = env.unwrapped
+        if getattr(u, "decision", None) != "mid_stance":
+            raise PolicyError(f"{self.name} decides at mid-stance: make the env with "
+                              f"decision='mid_stance' (env_kwargs), got "
+                              f"decision={getattr(u, 'decision', None)!r}")
+        return MidStanceLQR(walker, gait_state, heights, inputs, Q=self.Q, R=self.R,
+                            name=self.name, theta_mid=float(u.mid_stance_theta))
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return {"decision": "mid_stance"}
+
+    def as_dict(self) -> dict:
+        return {**super().as_dict(), "kind": "lqr-mid-stance"}

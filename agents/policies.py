@@ -11,9 +11,11 @@ action in the env's Box [-1, 1].
 - :class:`SlopeScheduledHeights` -- hand-tuned heights per slope bin;
 - :class:`SB3Policy` -- a trained Stable-Baselines3 agent from a run directory, with its
   saved VecNormalize statistics applied to the observation;
-- :class:`agents.lqr.LQRPolicy` -- the model-based step-to-step controller.
+- :class:`agents.lqr.LQRPolicy` -- the model-based step-to-step controller, and
+  :class:`agents.lqr.MidStanceLQRPolicy` -- the same deciding at mid-stance.
 
-Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``) are
+Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
+``lqr-mid-stance``) are
 the entries of one registry, :data:`NAMED_POLICIES`; a new one is one
 :func:`register_policy` call. :func:`load_policy` also takes a heights JSON file or an SB3
 run directory.
@@ -399,6 +401,14 @@ def _lqr(env_id: str, runs_root: Path) -> Policy:
     from .lqr import LQRPolicy
 
     return LQRPolicy()
+
+
+@register_policy("lqr-mid-stance", "the LQR controller deciding at mid-stance, on the env "
+                 "with decision=mid_stance (agents/lqr.py)")
+def _lqr_mid_stance(env_id: str, runs_root: Path) -> Policy:
+    from .lqr import MidStanceLQRPolicy
+
+    return MidStanceLQRPolicy()
 
 
 def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:

@@ -161,7 +161,7 @@ def walker_loop(seq) -> float:
 
 def kernel_inputs(seq):
     """The compiled step map's arguments for each (walker, state, heights) of ``seq``."""
-    rec = (*no_record(), np.zeros(3), np.empty(OUT_SIZE))  # one output buffer, as the env
+    rec = (*no_record(), np.zeros(3), 0.0, np.empty(OUT_SIZE))  # one output buffer, as the env
     return [(state, w.par, contact_offsets(w.params, heights), w.rtol, w.atol, *rec)
             for w, state, heights in seq]
 

@@ -79,7 +79,7 @@ def _steps(fast: AnalyticWalker, ref: ReferenceWalker, y0, heights, off: np.ndar
 def _kernel(walker: AnalyticWalker, y0: np.ndarray, offsets: np.ndarray):
     """The compiled step map alone (toe_env.analytic.integrator.walk_step), without the
     Python layer that validates the input and builds the AnalyticStepResult."""
-    buffers = (*no_record(), np.zeros(3), np.empty(OUT_SIZE))
+    buffers = (*no_record(), np.zeros(3), 0.0, np.empty(OUT_SIZE))
     return lambda: walk_step(y0, walker.par, offsets, walker.rtol, walker.atol, *buffers)
 
 

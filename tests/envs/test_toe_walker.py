@@ -404,7 +404,8 @@ def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
     from toe_env.analytic import AnalyticWalker
     env = gym.make("ToeWalkerPlanar-v0", decision="mid_stance")
     obs, info = env.reset(seed=3)
-    assert obs[0] == pytest.approx(0.0, abs=1e-6)  # theta = 0 at mid-stance
+    theta_mid = env.unwrapped.mid_stance_theta  # the gait's theta halfway through its step
+    assert obs[0] == pytest.approx(theta_mid, abs=1e-6)
     # the same rollout by hand: the action taken at mid-stance sets the landing foot
     u = env.unwrapped
     walker = AnalyticWalker(u.params, info["slope"])
@@ -414,8 +415,8 @@ def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
     lo, hi = u.params.toe_height_range()
     total = 0
     for a in (-0.3, -0.2, 0.1, 1.0, -0.25, 0.0):
-        res = walker.step(state, heights)
-        assert obs[0] == pytest.approx(0.0, abs=1e-6)
+        res = walker.step(state, heights, theta_mid=theta_mid)
+        assert obs[0] == pytest.approx(theta_mid, abs=1e-6)
         np.testing.assert_allclose(obs[:4], res.mid_state[[0, 1, 3, 4]], rtol=1e-6, atol=1e-6)
         obs, r, term, _trunc, info = env.step(np.array([a], np.float32))
         total += r

@@ -28,6 +28,7 @@ use a nominal arch height whose contact happens during the stance, or leave the 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -372,18 +373,34 @@ class StepToStepLQR:
 # --------------------------------------------------------------------------------------
 # Decisions at mid-stance.
 
+def mid_stance_theta(walker: AnalyticWalker, gait_state, heights: FootHeights) -> float:
+    """The stance angle theta [rad] of the gait from the post-strike ``gait_state`` (6,)
+    with ``heights`` on the stance foot, halfway through its step time: a mid-stance for
+    gaits whose theta never falls through 0 (the 3D toe gaits, whose stance starts with
+    the hip already ahead of the foot), and one that halves the delay between the heel
+    strike and the next landing for any gait. ``ControlError`` if the step falls."""
+    res = walker.step(gait_state, heights)
+    if res.fell:
+        raise ControlError(f"the gait's step falls ({res.fall_reason}): it has no mid-stance")
+    try:
+        return float(walker.state_at(gait_state, heights, 0.5 * res.duration)[0])
+    except ParameterError as exc:
+        raise ControlError(f"no state halfway through the gait's step: {exc}") from None
+
+
 def mid_stance_map(walker: AnalyticWalker, m: np.ndarray, stance: FootHeights,
-                   landing: FootHeights, resume: dict | None = None
+                   landing: FootHeights, resume: dict | None = None, theta_mid: float = 0.0
                    ) -> tuple[np.ndarray | None, dict, tuple, bool]:
     """Mid-stance to mid-stance: from the mid-stance state ``m`` (full 6-state) with
     ``stance`` heights on the stance foot (``resume``: its pivot and the points that
     touched before mid-stance, :meth:`AnalyticStepResult.resume_at_mid`), finish the stance, land
-    the swing foot with ``landing`` heights and run to the next mid-stance. Returns (next
-    mid-stance state or None, its ``resume``, the contacts of both halves, fell)."""
+    the swing foot with ``landing`` heights and run to the next mid-stance (theta falling
+    through ``theta_mid`` [rad]). Returns (next mid-stance state or None, its ``resume``,
+    the contacts of both halves, fell)."""
     first = walker.step(m, stance, **(resume or {}))
     if first.fell:
         return None, {}, first.contacts, True
-    second = walker.step(first.state, landing)
+    second = walker.step(first.state, landing, theta_mid=theta_mid)
     contacts = first.contacts + ("|",) + second.contacts_before_mid()
     if second.mid_state is None:
         return None, {}, contacts, True
@@ -393,18 +410,21 @@ def mid_stance_map(walker: AnalyticWalker, m: np.ndarray, stance: FootHeights,
 class MidStanceLQR:
     """The LQR step-to-step controller with the decision at mid-stance.
 
-    The observation is the state ``m`` at mid-stance (theta through zero, the swing foot
-    in the air) and the action sets the heights of the foot that lands at the end of this
-    stance: half a step less delay than :class:`StepToStepLQR`. The map is
-    ``m+ = G(m, u, a)`` with ``u`` the stance foot's heights (they act after mid-stance:
-    a toe touches at theta <= 0) and ``a`` the landing foot's, so on ``z = (m, u)``:
+    The observation is the state ``m`` at mid-stance (theta falling through
+    ``theta_mid`` [rad], the swing foot in the air) and the action sets the heights of the
+    foot that lands at the end of this stance: half a step less delay than
+    :class:`StepToStepLQR`. The map is ``m+ = G(m, u, a)`` with ``u`` the stance foot's
+    heights (a pin that has not touched by mid-stance acts after it; one that has moved
+    the pivot) and ``a`` the landing foot's, so on ``z = (m, u)``:
     ``z+ = [[A, B_u], [0, 0]] z + [[B_a], [I]] a``. Same arguments and weights as
     :class:`StepToStepLQR`; ``gait_state`` is the gait's post-strike fixed point.
+    ``theta_mid`` = 0 (default) is the hip over the stance foot; a gait whose stance
+    starts with theta < 0 needs another one, e.g. :func:`mid_stance_theta`.
     """
 
     def __init__(self, walker: AnalyticWalker, gait_state, nominal: FootHeights,
                  inputs: Sequence[str] = ("toe",), Q=None, R=None, eps: float = 1e-6,
-                 name: str = "LQR (mid-stance)"):
+                 name: str = "LQR (mid-stance)", theta_mid: float = 0.0):
         self.walker = walker
         self.inputs = _check_inputs(inputs, walker)
         self.nominal = nominal
@@ -414,13 +434,17 @@ class MidStanceLQR:
         y = np.zeros(6)
         g = np.asarray(gait_state, float)
         y[idx] = g[idx] if g.shape == (6,) else g
-        res = walker.step(y, nominal)
+        self.theta_mid = float(theta_mid)
+        """Where mid-stance is: theta falling through it [rad]."""
+        res = walker.step(y, nominal, theta_mid=self.theta_mid)
         if res.fell or res.mid_state is None:
-            raise ControlError("the walker does not reach mid-stance on the nominal gait")
+            raise ControlError(f"the walker does not reach mid-stance (theta falling through "
+                               f"theta_mid = {self.theta_mid:.6g} rad) on the nominal gait "
+                               f"(its stance starts at theta = {y[0]:.6g} rad)")
         m_star = res.mid_state
         self.resume = res.resume_at_mid()
         m_next, _, contacts0, fell = mid_stance_map(walker, m_star, nominal, nominal,
-                                                    self.resume)
+                                                    self.resume, self.theta_mid)
         if fell or float(np.max(np.abs(m_next - m_star))) > 1e-6:
             raise ControlError("gait_state is not a fixed point of the mid-stance map for "
                                "these heights")
@@ -434,7 +458,7 @@ class MidStanceLQR:
             full[idx] = mm
             out, _, contacts, fell = mid_stance_map(
                 walker, full, heights_from_vector(uu, self.inputs, nominal),
-                heights_from_vector(aa, self.inputs, nominal), self.resume)
+                heights_from_vector(aa, self.inputs, nominal), self.resume, self.theta_mid)
             if fell:
                 raise ControlError("the walker falls within the finite-difference stencil")
             if contacts != contacts0:
@@ -463,8 +487,20 @@ class MidStanceLQR:
         """Eigenvalues of the linear closed loop on z, largest modulus first."""
         return multipliers(self.Az - self.Bz @ self.K)
 
+    def open_loop_multipliers(self) -> np.ndarray:
+        """Eigenvalues of the mid-stance map's ``A`` (fixed heights), largest first."""
+        return multipliers(self.A)
+
     def reset(self) -> None:
         self.n_clipped = 0
+
+    def as_dict(self) -> dict:
+        return {"kind": "lqr-mid-stance", "name": self.name, "inputs": list(self.inputs),
+                "theta_mid": self.theta_mid, "m_star": self.m_star.tolist(),
+                "u_star": self.u_star.tolist(), "K": self.K.tolist(),
+                "Q_diag": np.diag(self.Q).tolist(), "R_diag": np.diag(self.R).tolist(),
+                "open_loop_max": float(np.max(np.abs(self.open_loop_multipliers()))),
+                "closed_loop_max": float(np.max(np.abs(self.closed_loop_multipliers())))}
 
     def act(self, mid_state, stance_heights: FootHeights) -> FootHeights:
         """Heights for the foot landing at the end of this stance."""
@@ -480,19 +516,23 @@ class MidStanceLQR:
 
 def walk_policy_mid_stance(walker: AnalyticWalker, state, first_heights: FootHeights,
                            policy: Callable[[np.ndarray, FootHeights], FootHeights] | None,
-                           n_steps: int) -> tuple[int, str | None]:
+                           n_steps: int, theta_mid: float = 0.0) -> tuple[int, str | None]:
     """As :func:`walk_policy`, with ``policy(mid_stance_state, stance_heights)`` choosing
-    the landing foot's heights at each mid-stance. Returns (steps walked, fall reason)."""
+    the landing foot's heights at each mid-stance (theta falling through ``theta_mid``
+    [rad]); a stance without one ends the walk ("no_mid_stance"). Returns (steps walked,
+    fall reason)."""
     y = np.asarray(state, dtype=float)
     h = first_heights
-    res = walker.step(y, h)
+    res = walker.step(y, h, theta_mid=theta_mid)
     for i in range(n_steps):
-        if res.fell or res.mid_state is None or not np.all(np.isfinite(res.state)):
+        if res.fell or not np.all(np.isfinite(res.state)):
             return i, res.fall_reason or "non_finite"
+        if res.mid_state is None:
+            return i, "no_mid_stance"
         nxt = h if policy is None else policy(res.mid_state, h)
         y, h = res.state, nxt
         if i + 1 < n_steps:
-            res = walker.step(y, h)
+            res = walker.step(y, h, theta_mid=theta_mid)
     return n_steps, None
 
 
@@ -562,18 +602,21 @@ def tolerated_perturbation(walker: AnalyticWalker, gait_state, first_heights: Fo
                            policy_factory: Callable[[], Callable | None] | None,
                            sizes: Sequence[float], n_trials: int = 5, n_steps: int = 100,
                            seed: int = 0, stop_after_fail: bool = True,
-                           decision: str = "strike") -> ToleranceResult:
+                           decision: str = "strike", theta_mid: float = 0.0) -> ToleranceResult:
     """Walk from ``gait_state`` + :func:`perturbation` of each size (``n_trials`` seeded
     draws per size, the same directions for every policy with the same ``seed``).
 
     ``policy_factory()`` returns a fresh policy callable for each trial (or None for fixed
     heights); ``decision`` says where it decides ("strike": it gets the post-strike state;
-    "mid_stance": the mid-stance state, see :func:`walk_policy_mid_stance`). Stops at the
+    "mid_stance": the mid-stance state at ``theta_mid`` [rad], see
+    :func:`walk_policy_mid_stance`). Stops at the
     first size where a trial fails if ``stop_after_fail`` (every remaining size is then
     recorded as failing with 0 steps)."""
     if n_trials < 1 or n_steps < 1:
         raise ControlError("n_trials and n_steps must be >= 1")
-    walks = {"strike": walk_policy, "mid_stance": walk_policy_mid_stance}
+    walks: dict[str, Callable[..., tuple[int, str | None]]] = {
+        "strike": walk_policy,
+        "mid_stance": functools.partial(walk_policy_mid_stance, theta_mid=theta_mid)}
     if decision not in walks:
         raise ControlError(f"decision must be 'strike' or 'mid_stance', got {decision!r}")
     walk = walks[decision]
@@ -618,8 +661,11 @@ def walk_with_pushes(walker: AnalyticWalker, gait_state, nominal: FootHeights, c
         raise ControlError(f"decision must be 'strike' or 'mid_stance', got {decision!r}")
     y = np.asarray(gait_state, float).copy()
     h = nominal
+    theta_mid = 0.0  # (the controller's mid-stance, for decisions there)
     if controller is not None:
         controller.reset()
+        if decision == "mid_stance":
+            theta_mid = controller.theta_mid
     for i in range(n_steps):
         a = h
         if decision == "strike" and controller is not None:
@@ -627,7 +673,7 @@ def walk_with_pushes(walker: AnalyticWalker, gait_state, nominal: FootHeights, c
         y = y + perturbation(walker, push, rng)
         if abs(y[0]) >= math.pi / 2 or abs(y[2]) >= math.pi / 2:
             return i
-        res = walker.step(y, h)
+        res = walker.step(y, h, theta_mid=theta_mid)
         if res.fell or not np.all(np.isfinite(res.state)):
             return i
         if decision == "mid_stance" and controller is not None:
@@ -671,7 +717,8 @@ def lqr_policy_factory(controller: StepToStepLQR) -> Callable[[], Callable]:
 
 
 __all__ = ["INPUT_NAMES", "ControlError", "Linearization", "MidStanceLQR", "StepToStepLQR",
-           "ToleranceResult", "mid_stance_map", "push_tolerance", "walk_policy_mid_stance",
+           "ToleranceResult", "mid_stance_map", "mid_stance_theta", "push_tolerance",
+           "walk_policy_mid_stance",
            "walk_with_pushes",
            "augment", "default_weights", "dlqr", "heights_from_vector", "heights_vector",
            "linearize", "lqr_policy_factory", "perturbation", "step_map",

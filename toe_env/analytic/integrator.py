@@ -68,24 +68,24 @@ THETA = -1
 
 
 @_jit
-def _guard_at(cont, s, par, p, offsets, active, which, ytmp, gtmp):
+def _guard_at(cont, s, par, p, offsets, active, which, theta_mid, ytmp, gtmp):
     _interp(cont, s, ytmp)
     if which == THETA:
-        return ytmp[0]
+        return ytmp[0] - theta_mid
     guards(ytmp, par, p, offsets, active, gtmp)
     return gtmp[which]
 
 
 @_jit
-def _locate(cont, g0, g1, par, p, offsets, active, which, ytmp, gtmp):
+def _locate(cont, g0, g1, par, p, offsets, active, which, theta_mid, ytmp, gtmp):
     """Illinois regula falsi for the guard's zero in s in [0, 1] (g0 > 0 >= g1); the guard
-    is ``guards()[which]``, or theta for ``which == THETA``."""
+    is ``guards()[which]``, or ``theta - theta_mid`` for ``which == THETA``."""
     a, b = 0.0, 1.0
     fa, fb = g0, g1
     side = 0
     for _ in range(100):
         s = (a * fb - b * fa) / (fb - fa)
-        fs = _guard_at(cont, s, par, p, offsets, active, which, ytmp, gtmp)
+        fs = _guard_at(cont, s, par, p, offsets, active, which, theta_mid, ytmp, gtmp)
         if fs > 0.0:
             a, fa = s, fs
             if side == 1:
@@ -105,7 +105,7 @@ def _locate(cont, g0, g1, par, p, offsets, active, which, ytmp, gtmp):
 # (numba inlines nothing across a split as cheaply, and the loop is the hot path)
 @_jit
 def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,  # noqa: C901
-                    rec_t, rec_y, rec_n, rec_pivot, rec_pw, pivot_world, mid):
+                    rec_t, rec_y, rec_n, rec_pivot, rec_pw, pivot_world, theta_mid, mid):
     """Integrate from (t0, y0) with pivot p until a guard fires or t_end.
 
     Returns ``(code, t, y, h_last, n_rhs)``; code is the guard index, EV_TIMEOUT or
@@ -113,8 +113,9 @@ def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,  # n
     (``rec_n[0]`` counts them; ``rec_t.size == 0`` disables recording).
 
     ``mid`` observes mid-stance: while ``mid[0] == 0``, the first time theta falls through
-    zero (the hip passes over the stance foot) is located on the dense output and stored
-    as ``mid = (1, t, y...)``. It is an observation only; integration goes on.
+    ``theta_mid`` [rad] (0: the hip passes over the stance foot) is located on the dense
+    output and stored as ``mid = (1, t, y...)``. It is an observation only; integration
+    goes on.
     """
     y = y0.copy()
     t = t0
@@ -194,7 +195,8 @@ def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,  # n
         best = -1
         for j in range(N_GUARDS):
             if g_old[j] > 0.0 and g_new[j] <= 0.0:
-                s = _locate(cont, g_old[j], g_new[j], par, p, offsets, active, j, ytmp, gtmp)
+                s = _locate(cont, g_old[j], g_new[j], par, p, offsets, active, j, 0.0, ytmp,
+                            gtmp)
                 if j == G_HEEL:
                     _interp(cont, s, ytmp)
                     if not heel_strike_allowed(ytmp, par, p):
@@ -202,8 +204,9 @@ def integrate_phase(y0, t0, t_end, par, p, offsets, active, rtol, atol, h0,  # n
                 if s < best_s:
                     best_s = s
                     best = j
-        if mid[0] == 0.0 and y[0] > 0.0 and ynew[0] <= 0.0:
-            s_mid = _locate(cont, y[0], ynew[0], par, p, offsets, active, THETA, ytmp, gtmp)
+        if mid[0] == 0.0 and y[0] > theta_mid and ynew[0] <= theta_mid:
+            s_mid = _locate(cont, y[0] - theta_mid, ynew[0] - theta_mid, par, p, offsets,
+                            active, THETA, theta_mid, ytmp, gtmp)
             if s_mid <= best_s:
                 _interp(cont, s_mid, ytmp)
                 mid[0] = 1.0
@@ -300,7 +303,7 @@ def no_record() -> tuple:
 
 @_jit
 def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_pw, start,
-              out):
+              theta_mid, out):
     """One walking step from a post-strike state ``y0`` (stance pivot at the heel), or,
     with ``start = (pivot index, toe visited, arch visited)`` other than (0, 0, 0), the rest
     of a stance from a state in mid-stance whose pivot is the toe or arch (the positions
@@ -313,7 +316,8 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
     right-hand-side evaluations, the end state (the mirrored post-strike state on a heel
     strike, else the state at the fall), the new stance heel relative to the old one in the
     old slope frame [m] (zero at a fall: no new contact was made), the mid-stance
-    observation (see :func:`integrate_phase`) and the first MAX_EVENTS events.
+    observation (theta falling through ``theta_mid`` [rad], see :func:`integrate_phase`)
+    and the first MAX_EVENTS events.
 
     Returns the end code: G_HEEL on a heel strike, otherwise a fall code.
     """
@@ -341,7 +345,7 @@ def walk_step(y0, par, offsets, rtol, atol, rec_t, rec_y, rec_n, rec_pivot, rec_
         if code < 0:
             code, t, y, h, nr = integrate_phase(y, t, t_max, par, p, offsets, active, rtol,
                                                 atol, h, rec_t, rec_y, rec_n, rec_pivot,
-                                                rec_pw, pivot_world, mid)
+                                                rec_pw, pivot_world, theta_mid, mid)
             n_rhs += nr
         if n_ev < MAX_EVENTS:
             ev[n_ev, 0] = code

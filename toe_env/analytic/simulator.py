@@ -15,9 +15,11 @@ Example::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import math
+import numbers
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import cast
@@ -129,7 +131,9 @@ class AnalyticStepResult:
             count them).
         n_rhs: right-hand-side evaluations the integration took.
         trajectory: the dense record (:class:`Trajectory`) if it was asked for, else None.
-        mid_time: time of mid-stance, theta falling through zero [s]; None if it never came.
+        mid_time: time of mid-stance, the first time theta falls through the step's
+            ``theta_mid`` (default 0: the hip over the stance foot) [s]; None if it never
+            came.
         mid_state: state at mid-stance (the swing foot is in the air); None if it never
             came.
 
@@ -311,13 +315,20 @@ class AnalyticWalker:
 
     def step(self, state, heights: FootHeights, record: bool = False,
              max_samples: int = 20000, offsets: np.ndarray | None = None,
-             pivot: str = "heel", visited: tuple[str, ...] = ()) -> AnalyticStepResult:
+             pivot: str = "heel", visited: tuple[str, ...] = (),
+             theta_mid: float = 0.0) -> AnalyticStepResult:
         """One step from a post-strike ``state`` with ``heights`` on the stance foot.
 
         ``pivot`` and ``visited`` restart a stance part-way (e.g. from its mid-stance
         state): the point now carrying the walker ("heel", "toe" or "arch") and the points
-        that touched already (they are not revisited)."""
+        that touched already (they are not revisited). ``theta_mid`` [rad], in (-pi/2,
+        pi/2), places the mid-stance observation (``mid_time``, ``mid_state``): the first
+        time theta falls through it; 0, the default, is the hip passing over the stance
+        foot, which a stance that starts with theta < 0 never reaches."""
         y0 = validate_state(state, self.params)
+        if not (isinstance(theta_mid, numbers.Real) and abs(float(theta_mid)) < 0.5 * math.pi):
+            raise ParameterError(f"theta_mid must be a finite angle in (-pi/2, pi/2) rad, "
+                                 f"got {theta_mid!r}")
         if offsets is not None:
             off = offsets
         elif (heights.toe, heights.arch) == self._off_key:  # same heights as last step
@@ -345,13 +356,32 @@ class AnalyticWalker:
         else:
             rec = self._empty
         out = np.empty(OUT_SIZE)  # a new one per step: the result keeps views of it
-        walk_step(y0, self.par, off, self.rtol, self.atol, *rec, start, out)
+        walk_step(y0, self.par, off, self.rtol, self.atol, *rec, start, float(theta_mid), out)
         traj = None
         if record:
             n = int(rec[2][0])
             traj = Trajectory(rec[0][:n].copy(), rec[1][:n].copy(), rec[3][:n].copy(),
                               rec[4][:n].copy())
         return AnalyticStepResult._from_kernel(out, self.params.m_h, traj)
+
+    def state_at(self, state, heights: FootHeights, t: float) -> np.ndarray:
+        """The state (6,) [rad, rad/s] ``t`` seconds into the step from the post-strike
+        ``state`` with ``heights`` on the stance foot: the same compiled step, stopped at
+        ``t`` (a walker whose ``max_step_time`` is ``t``). ``ParameterError`` if the step
+        ends (heel strike or fall) before ``t``."""
+        t = float(t)
+        if not (math.isfinite(t) and 0.0 < t < self.params.max_step_time):
+            raise ParameterError(f"t = {t!r} s must lie in (0, max_step_time = "
+                                 f"{self.params.max_step_time} s)")
+        short = AnalyticWalker(dataclasses.replace(self.params, max_step_time=t), self.slope,
+                               self.rtol, self.atol)
+        res = short.step(state, heights)
+        # (stopped by the time limit; the clipped last step can end a rounding short of it)
+        if res.fall_reason not in ("no_heel_strike", "integration_failure") \
+                or abs(res.duration - t) > 1e-9:
+            raise ParameterError(f"the step ends ({res.fall_reason or 'heel strike'}) after "
+                                 f"{res.duration:.6g} s, before t = {t:.6g} s")
+        return res.state.copy()
 
     def walk(self, state, heights: FootHeights | Sequence[FootHeights], n_steps: int,
              record: bool = False) -> Walk:

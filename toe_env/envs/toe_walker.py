@@ -11,6 +11,7 @@ step. The reward modes, their part names and the fall codes are the ones both en
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 from typing import Any
@@ -31,8 +32,10 @@ from toe_env.analytic import (
     validate_state,
 )
 from toe_env.analytic import dynamics as dyn
+from toe_env.analytic.control import mid_stance_theta
 from toe_env.analytic.gait import (
     PLANAR_IDX,
+    GaitFamily,
     cached_family,
     cached_family_from,
     gait_state,
@@ -115,6 +118,18 @@ def _scaled_height(u: float, base: float, gain: float, lo: float, hi: float) -> 
     """An action value ``u`` clipped to [-1, 1] and mapped to ``base + gain * u`` [m],
     clipped to the pin's range [lo, hi] [m]."""
     return min(max(base + gain * min(max(u, -1.0), 1.0), lo), hi)
+
+
+@functools.lru_cache(maxsize=16)
+def _family_mid_thetas(family: GaitFamily) -> np.ndarray:
+    """``control.mid_stance_theta`` [rad] of the gait ``family``'s gait at each of its
+    nodes (``family.nodes``), made once per family."""
+    walker = AnalyticWalker(family.params, float(family.nodes[0]))
+    out = []
+    for slope in family.nodes:
+        walker.set_slope(float(slope))
+        out.append(mid_stance_theta(walker, family.state(float(slope)), family.heights))
+    return np.array(out)
 
 
 class ToeWalkerEnv(gym.Env, EzPickle):
@@ -273,11 +288,22 @@ class ToeWalkerEnv(gym.Env, EzPickle):
     ``decision="strike"`` (default): the observation is the post-strike state and the
     action is taken at the heel strike; it acts one whole stance later, when the foot now
     in the air lands. ``decision="mid_stance"``: the observation is the state at
-    mid-stance of the current stance (theta falling through zero; the swing foot is in
-    the air there too) and the action sets the heights of the foot that lands at the end
-    of this stance: half a step less delay. One env step still completes one heel strike
-    and ``info`` describes the step that ended at it. A fall after mid-stance ends the
-    next env step whatever its action; a fall before mid-stance ends the current one.
+    mid-stance of the current stance (the first time theta falls through
+    ``mid_stance_theta``; the swing foot is in the air there too) and the action sets the
+    heights of the foot that lands at the end of this stance: half a step less delay.
+    ``mid_stance_theta`` [rad] is set at each reset: where the env walks about a gait
+    (``initial_state="gait"`` or ``observation="deviation"``, so the registered ids), the
+    nominal gait's theta halfway through its step time (within ``slope_range``,
+    interpolated linearly in the slope between the gait family's 16 nodes), which halves
+    the delay on the gait; otherwise 0, the hip over the stance foot. (The 3D ids' gait
+    starts its stance with theta < 0 and never reaches 0: its mid-stance is about -0.14
+    rad at 1.5 degrees.) With the deviation observation the reference is the gait's
+    mid-stance state; ``reset`` raises ``ValueError`` if the gait has none. One env step
+    still completes one heel strike and ``info`` describes the step that ended at it;
+    ``info["at_mid_stance"]`` is False when the stance now observed has no mid-stance (it
+    began with theta already below ``mid_stance_theta``, far off the gait): the
+    observation is then its post-strike state. A fall after mid-stance ends the next env
+    step whatever its action; a fall before mid-stance ends the current one.
 
     ## Disturbances
 
@@ -421,6 +447,9 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         # (mid-stance decisions: the stance simulated past the decision point)
         self._pending: AnalyticStepResult | None = None
         self._reference: np.ndarray | None = None  # the episode's gait (reference_state)
+        #: Where mid-stance is in this episode (``decision="mid_stance"``): theta falling
+        #: through this stance angle [rad] (see "Decision point").
+        self.mid_stance_theta = 0.0
 
     def _check_physics(self, model: str, use_arch: bool, params: AnalyticWalkerParams | dict | None,
                        observe_slope: bool) -> None:
@@ -843,6 +872,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
         self._heights = heights
 
         self._target = self.periodic_gait(slope, heights) if self._tracks_gait else None
+        if self._mid:
+            self.mid_stance_theta = self._episode_mid_theta(slope)
         self._reference = self._episode_reference(slope)
         if state is not None:
             source = "options"
@@ -867,6 +898,7 @@ class ToeWalkerEnv(gym.Env, EzPickle):
                 "initial_state_source": source, "target_gait": self._target is not None}
         if self._mid:
             state = self._simulate_to_decision()
+            info["at_mid_stance"] = self._pending is not None and self._pending.mid_state is not None
         if self._human:
             self.render()
         return self._obs(state), info
@@ -881,18 +913,38 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             return None
         ref = self.periodic_gait(slope, self.nominal_heights)
         if ref is not None and self._mid:
-            # (a gait whose stance starts with theta < 0 has no mid-stance: the env then
-            # observes the post-strike state, see _simulate_to_decision, and so does this)
             assert self._walker is not None  # (reset() moved it to this slope)
-            mid = self._walker.step(ref, self.nominal_heights).mid_state
-            if mid is not None and np.isfinite(mid).all():
-                ref = mid
+            mid = self._walker.step(ref, self.nominal_heights,
+                                    theta_mid=self.mid_stance_theta).mid_state
+            if mid is None or not np.isfinite(mid).all():
+                raise ValueError(f"decision='mid_stance': the gait at slope {slope!r} rad "
+                                 f"never has theta falling through mid_stance_theta = "
+                                 f"{self.mid_stance_theta!r} rad (its stance starts at "
+                                 f"theta = {ref[0]!r} rad)")
+            ref = mid
         if ref is None:
             raise ValueError(f"observation='deviation': no gait of {self.params} on "
                              f"{self.nominal_heights} at slope {slope!r} rad to measure "
                              "the deviation from; use observation='absolute'")
         self._obs_ref[:self._n_state] = ref[self._idx]
         return ref
+
+    def _episode_mid_theta(self, slope: float) -> float:
+        """``mid_stance_theta`` [rad] of an episode on ``slope`` [rad]: where the env walks
+        about a gait (``initial_state="gait"`` or ``observation="deviation"``), the nominal
+        gait's theta halfway through its step time (``control.mid_stance_theta``; within
+        the gait family's slopes, interpolated linearly between its nodes), else 0 (the hip
+        over the stance foot), as also where no gait is found."""
+        if self.initial_state != "gait" and not self._deviation:
+            return 0.0
+        family = self.gait_family()
+        if family is not None and family.lo <= slope <= family.hi:
+            return float(np.interp(slope, family.nodes, _family_mid_thetas(family)))
+        gait = self.periodic_gait(slope, self.nominal_heights)
+        if gait is None:
+            return 0.0
+        assert self._walker is not None  # (reset() moved it to this slope)
+        return mid_stance_theta(self._walker, gait, self.nominal_heights)
 
     def _reset_options(self, options: dict):
         """The validated (slope [rad], heights, state) of ``reset``'s options, None for
@@ -927,11 +979,15 @@ class ToeWalkerEnv(gym.Env, EzPickle):
 
     def _simulate_to_decision(self) -> np.ndarray:
         """Mid-stance decisions: simulate the stance that starts now (its heights are set),
-        keep it pending, and return the state at its mid-stance (theta through zero, the
-        swing foot in the air). A stance that falls before mid-stance returns its start
-        state; the next ``step`` then reports the fall whatever the action."""
+        keep it pending, and return the state at its mid-stance (theta falling through
+        ``mid_stance_theta``, the swing foot in the air). A stance that falls before
+        mid-stance returns its start state; the next ``step`` then reports the fall
+        whatever the action. A stance that reaches its heel strike without a mid-stance
+        (it starts with theta already below ``mid_stance_theta``) also returns its start
+        state, and ``info["at_mid_stance"]`` is False."""
         assert self._walker is not None  # (called from reset() and step(), after the walker)
-        res = self._walker.step(self._state, self._heights, record=self._record)
+        res = self._walker.step(self._state, self._heights, record=self._record,
+                                theta_mid=self.mid_stance_theta)
         self._pending = res
         if res.mid_state is not None and math.isfinite(float(res.mid_state.sum())):
             return res.mid_state
@@ -996,6 +1052,8 @@ class ToeWalkerEnv(gym.Env, EzPickle):
             "target_gait": self._target is not None,
             **parts,
         }
+        if self._mid:  # (the observation is the next stance's state at its mid-stance)
+            info["at_mid_stance"] = bool(heel and self._pending.mid_state is not None)
         if self._human:
             self.render()
         return obs, sum(parts.values()), terminated, False, info
