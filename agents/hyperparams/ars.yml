@@ -19,13 +19,20 @@ default: &ars_default
   delta_std: 0.05
   zero_policy: true
 
+# 3D ids (start on their unstable toe gait, relative action, deviation observation): the
+# observation is not normalised, as for PPO (ppo.yml): it is already scaled, and the falling
+# step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
+# small deviations the policy must see. The linear policy on the scaled deviation is
+# still the LQR's form, u = u* + K (x - x*).
 ToeWalker-v0:
   <<: *ars_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  normalize: false
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *ars_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  normalize: false
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 # Planar walker: the toe heights that help form a narrow band (docs/agents.md), so the
 # perturbations are small.

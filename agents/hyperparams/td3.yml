@@ -15,12 +15,19 @@ default: &td3_default
   noise_std: 0.2
   policy_kwargs: "dict(net_arch=[64, 64])"
 
+# 3D ids (start on their unstable toe gait, relative action, deviation observation): the
+# observation is not normalised, as for PPO (ppo.yml): it is already scaled, and the falling
+# step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
+# small deviations the policy must see. (TD3's policy is deterministic: no log_std_init; its
+# exploration is noise_std.)
 ToeWalker-v0:
   <<: *td3_default
+  normalize: false
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *td3_default
+  normalize: false
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerPlanar-v0:

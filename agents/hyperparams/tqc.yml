@@ -21,13 +21,21 @@ default: &tqc_default
   top_quantiles_to_drop_per_net: 2
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-1.0)"
 
+# 3D ids (start on their unstable toe gait, relative action, deviation observation): the
+# observation is not normalised, as for PPO (ppo.yml): it is already scaled, and the falling
+# step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
+# small deviations the policy must see. Exploration is narrow, as for PPO (log_std_init -2.0).
 ToeWalker-v0:
   <<: *tqc_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 ToeWalkerToeOnly-v0:
   <<: *tqc_default
-  env_kwargs: {init_noise: 0.01, push_prob: 0.05, push_std: 0.05}
+  normalize: false
+  policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 # Planar walker: the useful toe band is narrow (docs/agents.md), so the initial policy
 # noise is small, as for PPO (log_std_init -2).
