@@ -192,3 +192,23 @@ def test_per_slope_heights_follow_the_course():
         assert acts == pytest.approx(want)
         assert (len(set(acts)) > 1) == switches
         env.close()
+
+
+def test_mid_stance_follows_the_course():
+    """Mid-stance decisions on a course: after a slope change, mid-stance is that of the
+    new slope's gait, as in an episode reset on that slope."""
+    env = gym.make(ENV, slope_course="piecewise:2", decision="mid_stance")
+    fresh = gym.make(ENV, decision="mid_stance")
+    env.reset(seed=5, options={"slope": 0.008})
+    changed = 0
+    for _ in range(8):
+        _, _, term, trunc, info = env.step(OUT_OF_REACH)
+        if term or trunc:
+            break
+        fresh.reset(seed=0, options={"slope": info["slope"]})
+        assert env.unwrapped.mid_stance_theta == pytest.approx(
+            fresh.unwrapped.mid_stance_theta, abs=1e-12)
+        changed += info["slope"] != 0.008
+    assert changed > 0
+    env.close()
+    fresh.close()
