@@ -228,21 +228,10 @@ def test_tuning_tries_every_height_as_one_job_of_the_executor(tuned_serially):
 
 
 @pytest.mark.slow
-def test_tuning_gives_the_same_heights_with_local_workers(tuned_serially):
+def test_tuning_gives_the_same_heights_in_parallel(tuned_serially, parallel_executor):
     from agents.hand_tuning import tune_heights
 
-    with LocalExecutor(workers=2) as ex:
-        assert _tuned(tune_heights(**TUNE, executor=ex)) == tuned_serially
-
-
-@pytest.mark.slow
-def test_tuning_gives_the_same_heights_on_ray(tuned_serially):
-    pytest.importorskip("ray")
-    from agents.executor import RayExecutor
-    from agents.hand_tuning import tune_heights
-
-    with RayExecutor("local", workers=2) as ex:
-        assert _tuned(tune_heights(**TUNE, executor=ex)) == tuned_serially
+    assert _tuned(tune_heights(**TUNE, executor=parallel_executor)) == tuned_serially
 
 
 @pytest.mark.slow

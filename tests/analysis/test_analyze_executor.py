@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 
 from toe_env.analytic.analysis import analyze_grid
-from toe_env.executor import LocalExecutor, SerialExecutor
+from toe_env.executor import SerialExecutor
 
 #: A small 3D grid with gaits and gaps, arches and the basin estimate (a few seconds).
 GRID: dict[str, Any] = dict(model="3d", slopes=[math.radians(d) for d in (1.0, 2.0, 3.0)],
@@ -54,18 +54,8 @@ def test_independent_jobs_go_through_the_executor(serial_maps):
 
 
 @pytest.mark.slow
-def test_local_workers_give_the_same_maps(serial_maps):
-    with LocalExecutor(workers=2) as ex:
-        assert _maps(analyze_grid(**GRID, executor=ex)) == serial_maps
-
-
-@pytest.mark.slow
-def test_ray_gives_the_same_maps(serial_maps):
-    pytest.importorskip("ray")
-    from toe_env.executor import RayExecutor
-
-    with RayExecutor("local", workers=2) as ex:
-        assert _maps(analyze_grid(**GRID, executor=ex)) == serial_maps
+def test_parallel_executors_give_the_same_maps(serial_maps, parallel_executor):
+    assert _maps(analyze_grid(**GRID, executor=parallel_executor)) == serial_maps
 
 
 @pytest.mark.slow
