@@ -67,7 +67,7 @@ BUDGETS = {
              "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2, "seeds": 1, "bootstrap_reps": 200},
     # bootstrap_reps: replications of the stratified bootstraps across seeds (report stage)
     # quick: the README's main job; 3 seeds (the fewest the statistics across seeds ask
-    # for), two at a time on 2 cores (PPO ~1,000 env steps/s on one core)
+    # for), two at a time on 2 cores (PPO ~2,000 env steps/s on one quiet core, docs/agents.md)
     "quick": {"timesteps": {"ppo": 150_000, "sac": 10_000, "td3": 10_000, "tqc": 10_000,
                             "crossq": 10_000, "ars": 150_000}, "eval_per_bin": 20,
               "tune_per_bin": 8, "n_coarse": 9, "n_fine": 5, "seeds": 3,
@@ -92,7 +92,7 @@ LQR_SPECS = ("lqr", "lqr-mid-stance")
 
 #: Budget entries that differ for one env id, merged over :data:`BUDGETS` (``timesteps``
 #: entry by entry). TreadmillWalker-v0: one env step is one walking step of the PyBullet
-#: walker, about 50 env steps per second of one core (not ~1,000), and its slope is fixed,
+#: walker, about 50 env steps per second of one core (not ~2,000), and its slope is fixed,
 #: so its five slope bins are one slope: the quick budget is cut to end within 10 minutes
 #: on 2 cores (docs/bullet.md, "The comparison").
 ENV_BUDGETS: dict[str, dict[str, dict]] = {
