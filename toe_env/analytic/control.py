@@ -362,12 +362,17 @@ class StepToStepLQR:
         return heights_from_vector(self.act_vector(state, stance_u), self.inputs, self.nominal)
 
     def as_dict(self) -> dict:
-        return {"kind": "lqr", "name": self.name, "inputs": list(self.inputs),
-                "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
-                "K": self.K.tolist(), "Q_diag": np.diag(self.Q).tolist(),
-                "R_diag": np.diag(self.R).tolist(),
-                "open_loop_max": float(np.max(np.abs(self.open_loop_multipliers()))),
-                "closed_loop_max": float(np.max(np.abs(self.closed_loop_multipliers())))}
+        return _controller_dict(self, "lqr", {"x_star": self.x_star.tolist()})
+
+
+def _controller_dict(ctrl: StepToStepLQR | MidStanceLQR, kind: str, fixed_point: dict) -> dict:
+    """``ctrl.as_dict()``: its ``kind``, name and inputs, its ``fixed_point`` entries, then
+    the nominal heights, the gain, the weights and the largest multipliers."""
+    return {"kind": kind, "name": ctrl.name, "inputs": list(ctrl.inputs), **fixed_point,
+            "u_star": ctrl.u_star.tolist(), "K": ctrl.K.tolist(),
+            "Q_diag": np.diag(ctrl.Q).tolist(), "R_diag": np.diag(ctrl.R).tolist(),
+            "open_loop_max": float(np.max(np.abs(ctrl.open_loop_multipliers()))),
+            "closed_loop_max": float(np.max(np.abs(ctrl.closed_loop_multipliers())))}
 
 
 # --------------------------------------------------------------------------------------
@@ -495,12 +500,8 @@ class MidStanceLQR:
         self.n_clipped = 0
 
     def as_dict(self) -> dict:
-        return {"kind": "lqr-mid-stance", "name": self.name, "inputs": list(self.inputs),
-                "theta_mid": self.theta_mid, "m_star": self.m_star.tolist(),
-                "u_star": self.u_star.tolist(), "K": self.K.tolist(),
-                "Q_diag": np.diag(self.Q).tolist(), "R_diag": np.diag(self.R).tolist(),
-                "open_loop_max": float(np.max(np.abs(self.open_loop_multipliers()))),
-                "closed_loop_max": float(np.max(np.abs(self.closed_loop_multipliers())))}
+        return _controller_dict(self, "lqr-mid-stance", {"theta_mid": self.theta_mid,
+                                                         "m_star": self.m_star.tolist()})
 
     def act(self, mid_state, stance_heights: FootHeights) -> FootHeights:
         """Heights for the foot landing at the end of this stance."""
