@@ -4,7 +4,11 @@ The objective is robustness, not one launch: a candidate walks from ``--launches
 hand launches around its launch state (:class:`~toe_env.bullet.walker.LaunchNoise`, the
 stated hand-launch errors) on the real 1.6 m treadmill under the belt-speed law, with
 the same pin heights on both feet every step, and scores the median number of heel
-strikes (capped at ``--steps``) plus a tenth of the mean as a tie-breaker. The optimiser
+strikes (capped at ``--steps``) plus a tenth of the mean as a tie-breaker; a walk that
+leaves the belt while upright counts as no walk (:func:`counted_steps`). With
+``--retracted-weight`` w the same launches are walked again with the pins retracted and
+the score loses w times their median, so that the search asks the pins to matter (a
+retracted walk that leaves the belt counts as the full cap there). The optimiser
 is CMA-ES (the ``cma`` package) over the box :data:`SPACE`, scaled to [0, 1] per
 coordinate; each generation draws new launches from a seed derived from ``--seed``, so
 a run is reproducible and no candidate is tuned to a fixed handful of launches.
@@ -57,6 +61,8 @@ SPACE: dict[str, tuple[str, float, float]] = {
     "foot_width": ("walker", 0.01, 0.08),
     "foot_inset": ("walker", 0.0, 0.04),
     "foot_forward": ("walker", -0.01, 0.03),
+    "toe_x": ("walker", 0.02, 0.12),
+    "arch_y": ("walker", 0.0, 0.06),
     "weight_drop": ("walker", 0.0, 0.12),
     "weight_lateral": ("walker", 0.02, 0.12),
     "thigh_mass": ("walker", 0.01, 0.2),
@@ -103,6 +109,20 @@ def split(x: dict[str, float], base: dict | None = None):
     return wp, LaunchState(**launch), pins_for(wp, x["toe_angle"], x["arch_angle"]), x["belt_speed"]
 
 
+OFF_BELT = ("off_belt_front", "off_belt_back", "off_belt_side")
+"""Ends of a walk that leaves the belt while upright: a real treadmill's walker cannot."""
+
+
+def counted_steps(outcomes, cap: int, longer_is_better: bool = True) -> list[int]:
+    """Heel strikes each walk counts for in the score (capped at ``cap``). A walk that
+    leaves the belt while upright (:data:`OFF_BELT`) must not happen, so it counts against
+    the candidate whichever way the score reads its walks: as 0 steps where longer walks
+    score better (the walks being tuned), as the full ``cap`` where shorter ones do (the
+    pins-retracted walks that ``retracted_weight`` subtracts)."""
+    bad = 0 if longer_is_better else cap
+    return [bad if o.end in OFF_BELT else min(o.steps, cap) for o in outcomes]
+
+
 def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_deg: float = 5.5,
              retracted: bool = False, noise: LaunchNoise | None = None,
              retracted_weight: float = 0.0) -> dict:
@@ -117,14 +137,17 @@ def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_de
     try:
         out = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed),
                           None if retracted else pins, steps, belt)
-        n = [o.steps for o in out]
-        rec: dict[str, Any] = {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n), "steps": n,
-               "ends": [o.end for o in out], "pins": [round(p, 6) for p in pins]}
+        n = counted_steps(out, steps)
+        rec: dict[str, Any] = {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n),
+                               "steps": [o.steps for o in out], "ends": [o.end for o in out],
+                               "pins": [round(p, 6) for p in pins]}
         if retracted_weight > 0 and not retracted:
             back = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed), None,
                                steps, belt)
             rec["retracted"] = [o.steps for o in back]
-            rec["score"] -= retracted_weight * statistics.median(rec["retracted"])
+            rec["retracted_ends"] = [o.end for o in back]
+            rec["score"] -= retracted_weight * statistics.median(
+                counted_steps(back, steps, longer_is_better=False))
         return rec
     finally:
         walk.close()
