@@ -1,5 +1,8 @@
 """The tuning's objective: what a candidate's walks count for in its score."""
 
+import math
+
+import numpy as np
 import pytest
 
 from toe_env.bullet import walk_tuning
@@ -49,3 +52,38 @@ def test_every_walker_coordinate_is_searched_within_its_parameter_range():
     assert {"toe_x", "arch_y", "sole_radius", "foot_width"} <= set(walker)
     for name, (_, lo, hi) in walker.items():
         assert ranges[name][0] <= lo < hi <= ranges[name][1], name
+
+
+def _clearance(radius, offset, height, a):
+    """Height [m] of a point pin above the belt once the runner has rolled by ``a``."""
+    return radius - (radius - height) * math.cos(a) - offset * math.sin(a)
+
+
+@pytest.mark.parametrize("radius,offset", [(0.42, 0.05), (0.42, 0.02), (0.12, 0.05), (0.3, 0.06)])
+@pytest.mark.parametrize("angle", [0.0, 0.01, 0.05, 0.1, 0.15, 0.21, 0.3])
+def test_a_pin_first_touches_at_its_angle_or_at_the_largest_one_it_can(radius, offset, angle):
+    """The pin clears the belt at every smaller roll and touches at the angle asked, or,
+    past asin(offset / radius), at that bound (no pin on this foot touches first later)."""
+    h = walk_tuning.pin_height(radius, offset, angle)
+    reach = math.asin(offset / radius)
+    first = min(angle, reach)
+    assert _clearance(radius, offset, h, first) == pytest.approx(0.0, abs=1e-9)
+    for a in np.linspace(0.0, first, 50)[1:-1] if first > 0 else []:
+        assert _clearance(radius, offset, h, a) > 0.0
+    assert walk_tuning.touch_angle(radius, offset, h) == pytest.approx(first, abs=1e-6)
+
+
+def test_a_pin_inside_the_runner_never_touches():
+    assert walk_tuning.touch_angle(0.42, 0.02, 0.001) == math.inf
+    assert walk_tuning.touch_angle(0.42, 0.02, 0.0) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_tuned_angles_give_the_tuned_pins():
+    """The search's start point (the tuned walk) has the heights the walk uses."""
+    from toe_env.bullet.params import BulletWalkerParams
+    from toe_env.bullet.tuned import TUNED_ANGLES, TUNED_PINS
+
+    wp = BulletWalkerParams()
+    assert walk_tuning.pins_for(wp, *TUNED_ANGLES) == pytest.approx(TUNED_PINS, abs=1e-12)
+    x = walk_tuning.current()
+    assert (x["toe_angle"], x["arch_angle"]) == TUNED_ANGLES

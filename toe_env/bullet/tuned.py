@@ -27,16 +27,18 @@ TUNED_LAUNCH = LaunchState(
 """Launch state of the tuned walk (left foot in stance, in the belt's frame)."""
 
 TUNED_PINS: tuple[float, float] = (0.0010216784351516628, 0.0)
-"""(toe, arch) pin heights [m] of the tuned walk, the same on both feet: the toe pin
-touches once the foot has pitched forward about 0.21 rad; the arch pin is fully down
-(flush with the sole plane: it touches once the foot has rolled outward 2 atan(arch_y /
-sole_radius) = 0.095 rad; the search asked for 0.22 rad, which would need a pin below
-the sole plane)."""
+"""(toe, arch) pin heights [m] of the tuned walk, the same on both feet: the toe pin, 1.0
+mm above the sole plane, first touches once the foot has pitched forward 0.023 rad; the
+arch pin is flush with the sole plane, so it touches as soon as the foot rolls outward
+(on the 0.42 m runners, a pin 50 mm ahead can be set to touch first at up to 0.119 rad,
+one 20 mm outside at up to 0.047 rad: :func:`~toe_env.bullet.walk_tuning.pin_height`)."""
 
-TUNED_ANGLES: tuple[float, float] = (0.21381907366479816, 0.21794384877339854)
-"""Foot angles [rad] (pitch for the toe pin, outward roll for the arch pin) at which the
-pins of :data:`TUNED_PINS` would touch the belt: the coordinates the tuning searches in
-(a pin that would have to sit below the sole plane is flush instead, as the arch pin)."""
+TUNED_ANGLES: tuple[float, float] = (0.022582569835890368, 0.0)
+"""Foot angles [rad] (forward pitch for the toe pin, outward roll for the arch pin) at which
+the pins of :data:`TUNED_PINS` first touch the belt: the coordinates the tuning searches in.
+(The search that found the walk asked for 0.214 and 0.218 rad, past what these pins can
+reach on this foot; its mapping then gave the heights above, which touch at these
+smaller angles.)"""
 
 TUNED_BELT_SPEED: float = 0.3175929299094158
 """Initial belt speed [m/s]; under the belt-speed law it then follows the walker."""

@@ -75,8 +75,8 @@ SPACE: dict[str, tuple[str, float, float]] = {
     "roll_rate": ("launch", -1.5, 1.5),
     "swing_rate": ("launch", -4.0, 1.0),
     "swing_knee_rate": ("launch", -1.0, 4.0),
-    "toe_angle": ("pins", 0.02, 0.3),
-    "arch_angle": ("pins", 0.02, 0.3),
+    "toe_angle": ("pins", 0.0, 0.3),
+    "arch_angle": ("pins", 0.0, 0.3),
     "belt_speed": ("belt", 0.0, 0.8),
 }
 NAMES = list(SPACE)
@@ -86,14 +86,37 @@ WIDTH_RANGE = (0.17, 0.23)
 
 def pin_height(radius: float, offset: float, angle: float) -> float:
     """Height [m] of a pin ``offset`` [m] from a runner's lowest point (sole radius
-    ``radius``) that touches the belt when the foot has turned by ``angle`` [rad]
-    towards it: solves offset * sin(a) + (radius - h) * cos(a) = radius for h."""
-    h = radius - (radius - offset * math.sin(angle)) / math.cos(angle)
-    return max(0.0, h)
+    ``radius``) that first touches the belt when the foot has rolled by ``angle`` [rad]
+    towards it (the tip taken as a point).
+
+    As the runner rolls by a, the pin's clearance is c(a) = radius - (radius - h) cos(a)
+    - offset sin(a), so the pin touches where h = radius - (radius - offset sin(a)) /
+    cos(a). That height grows with a only up to sin(a) = offset / radius, where it is
+    radius - sqrt(radius^2 - offset^2), the runner's own height at that offset: a pin on
+    this foot can be made to touch first at any angle up to asin(offset / radius), not
+    later (beyond it the same height touches first at a smaller angle, and a higher pin
+    sits inside the runner's sphere and never touches). Angles past that bound are taken
+    as the bound. A flush pin (h = 0) touches as soon as the foot rolls towards it."""
+    reach = math.asin(min(offset / radius, 1.0))
+    a = min(max(angle, 0.0), reach)
+    return max(0.0, radius - (radius - offset * math.sin(a)) / math.cos(a))
+
+
+def touch_angle(radius: float, offset: float, height: float) -> float:
+    """The inverse of :func:`pin_height`: the roll [rad] at which a pin ``height`` [m]
+    above the sole plane, ``offset`` [m] from the runner's lowest point, first touches
+    (the smaller root of c(a) = 0); ``math.inf`` if it never does."""
+    if offset >= radius or height > radius - math.sqrt(radius**2 - offset**2):
+        return math.inf
+    # (radius - h) cos(a) + offset sin(a) = radius, i.e. A cos(a - phi) = radius
+    phi = math.atan2(offset, radius - height)
+    return phi - math.acos(min(radius / math.hypot(offset, radius - height), 1.0))
 
 
 def pins_for(wp: BulletWalkerParams, toe_angle: float, arch_angle: float) -> tuple[float, float]:
-    """(toe, arch) heights [m] that make the pins touch at these foot angles [rad]."""
+    """(toe, arch) heights [m] that make the pins first touch at these foot angles [rad]
+    (pitch forward for the toe pin, outward roll for the arch pin; see :func:`pin_height`
+    for the largest angle each pin can reach), within the pins' travel."""
     return (min(pin_height(wp.sole_radius, wp.toe_x, toe_angle), wp.toe_travel),
             min(pin_height(wp.sole_radius, wp.arch_y, arch_angle), wp.arch_travel))
 
