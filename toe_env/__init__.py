@@ -45,8 +45,10 @@ _SPECS: tuple[tuple[str, str, int, dict], ...] = (
     # Sagittal (planar) limit: k = 0, no roll, toe only. 1,000 steps (was 100, where the
     # best fixed heights walked about 50 of it), so twice them can be measured.
     ("ToeWalkerPlanar-v0", _ANALYTIC, 1000, {"model": "planar", "use_arch": False}),
-    # The kneed treadmill walker in PyBullet (section V of the paper).
-    ("TreadmillWalker-v0", _BULLET, 50, {}),
+    # The kneed treadmill walker in PyBullet (section V of the paper). 300 steps: the
+    # paper's walker "continues for many steps"; the tuned pins walk most noisy launches
+    # that far (docs/bullet.md), so a limit of 50 let every policy reach it.
+    ("TreadmillWalker-v0", _BULLET, 300, {}),
 )
 
 ENV_IDS: list[str] = [spec[0] for spec in _SPECS]

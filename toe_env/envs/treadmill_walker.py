@@ -206,7 +206,8 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     normal to the belt. Read entries by name, not by index:
     ``env.unwrapped.observation_structure`` maps each name of :data:`OBS_NAMES` to its
     slice of the observation and :data:`OBS_UNITS` gives its unit;
-    ``env.unwrapped.slope`` is the episode's belt slope [rad].
+    ``env.unwrapped.slope`` is the episode's belt slope [rad] and
+    ``env.unwrapped.slope_range`` the range [rad] a reset draws it from.
 
     | Num | Observation | Min | Max | Unit |
     |-----|-------------|-----|-----|------|
@@ -257,7 +258,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     (``"off_belt_front"``, ``"off_belt_back"``, ``"off_belt_side"``), no heel strike
     within ``max_step_time`` (``"no_heel_strike"``), or the simulation gives NaN or
     infinite values (``"non_finite_state"``). Truncated only by the registered
-    ``max_episode_steps`` (50 for ``TreadmillWalker-v0``).
+    ``max_episode_steps`` (300 for ``TreadmillWalker-v0``).
 
     ## Lifecycle
 
@@ -308,8 +309,9 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
 
     ## Version History
 
-    * v0: initial version; reward parts, fall codes, ``slope`` and
-      ``observation_structure`` shared with the analytic env.
+    * v0: initial version; reward parts, fall codes, ``slope``, ``slope_range`` and
+      ``observation_structure`` shared with the analytic env. Its step limit was raised
+      from 50 to 300 steps once the tuned pins walked most noisy launches past 50.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
@@ -365,6 +367,12 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
             "launch": _number("launch_noise", launch_noise, 0.0, 1.0)}
         _span_check("slope_deg +- slope_range_deg", self.slope_deg, self.ranges["slope"],
                     lo_deg, hi_deg, "deg")
+        self.slope_range: tuple[float, float] = (
+            math.radians(self.slope_deg - self.ranges["slope"]),
+            math.radians(self.slope_deg + self.ranges["slope"]))
+        """Slopes [rad] a reset draws from: ``slope_deg`` +- ``slope_range_deg`` (one slope,
+        (s, s), by default: the slope is fixed), as the analytic env's ``slope_range``.
+        The reset option ``"slope"`` may set any slope of :data:`SLOPE_RANGE`."""
         belt0 = TUNED_BELT_SPEED if self.belt_speed is None else self.belt_speed
         _span_check("belt_speed +- belt_speed_range", belt0, self.ranges["belt"],
                     -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
