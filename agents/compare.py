@@ -25,7 +25,9 @@ in ``docs/compare/`` are written with an explicit ``--out``.
 Budgets (``--budget``): ``tiny`` (seconds; for tests and CI, says nothing about the
 policies; 1 training seed), ``quick`` (default; 3 seeds of PPO 150k steps, 20 held-out
 episodes per slope bin) and ``long`` (5 seeds of PPO 600k, SAC/TD3 100k when asked, 40 per
-bin). ``--seeds N`` overrides the budget's number of seeds.
+bin); :data:`ENV_BUDGETS` changes them for an env id. ``--seeds N`` overrides the budget's
+number of seeds. An env whose slope is fixed has one slope bin
+(:func:`agents.conditions.bin_edges`) and no "hand-tuned per slope" rung.
 """
 
 from __future__ import annotations
@@ -92,15 +94,16 @@ LQR_SPECS = ("lqr", "lqr-mid-stance")
 
 #: Budget entries that differ for one env id, merged over :data:`BUDGETS` (``timesteps``
 #: entry by entry). TreadmillWalker-v0: one env step is one walking step of the PyBullet
-#: walker, about 50 env steps per second of one core (not ~2,000), and its slope is fixed,
-#: so its five slope bins are one slope: the quick budget is cut to end within 10 minutes
-#: on 2 cores (docs/bullet.md, "The comparison").
+#: walker, about 60 env steps per second of one core (not ~2,000), an episode up to 300
+#: of them (about 5 s of a core), and its slope is fixed, so the held-out and tuning sets
+#: have one slope bin, all their episodes in it. The quick budget ends within 10 minutes
+#: on 2 free cores, the long within about 45 (docs/bullet.md, "The comparison").
 ENV_BUDGETS: dict[str, dict[str, dict]] = {
     "TreadmillWalker-v0": {
-        "quick": {"timesteps": {"ppo": 3_072}, "eval_per_bin": 4, "tune_per_bin": 1,
+        "quick": {"timesteps": {"ppo": 3_072}, "eval_per_bin": 20, "tune_per_bin": 4,
                   "n_coarse": 4, "n_fine": 1},
-        "long": {"timesteps": {"ppo": 20_480}, "eval_per_bin": 10, "tune_per_bin": 2,
-                 "n_coarse": 7, "n_fine": 3},
+        "long": {"timesteps": {"ppo": 20_480}, "eval_per_bin": 40, "tune_per_bin": 8,
+                 "n_coarse": 6, "n_fine": 3},
     },
 }
 
@@ -273,11 +276,13 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
            cset: ConditionSet) -> list[tuple[str, Policy]]:
     """The compared policies, in report order, each with its :func:`load_policy` spec
     (what an evaluation job in another process rebuilds it from): no toe, the paper's toe,
-    the hand-tuned heights of ``out`` (global, per slope), the LQR controllers (at the
-    strike, at mid-stance) where they can be built on this env, then one SB3 agent per
-    run dir (named by algo and seed)."""
+    the hand-tuned heights of ``out`` (global, and per slope where the held-out set ``cset``
+    has several slope bins: on an env whose slope is fixed there is nothing to retune
+    per slope), the LQR controllers (at the strike, at mid-stance) where they can be built
+    on this env, then one SB3 agent per run dir (named by algo and seed)."""
     tuned = Path(out) / TUNED_FILE
-    specs = ["none", "paper", str(tuned), f"{tuned}:per-slope"]
+    specs = ["none", "paper", str(tuned)] + ([f"{tuned}:per-slope"] if len(cset.bins) > 1
+                                             else [])
     entries = [(spec, load_policy(spec, env_id)) for spec in specs]
     for spec in LQR_SPECS:
         lqr = _lqr_policy(env_id, cset, spec)
@@ -567,7 +572,8 @@ def _plot_steps(out: Path, rows, cset: ConditionSet) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     names = list(dict.fromkeys(r["policy"] for r in rows))
-    dodge = 0.004 * math.degrees(cset.bin_edges[-1] - cset.bin_edges[0])
+    # (the policies side by side; 0.02 deg apart where all episodes share one slope)
+    dodge = 0.004 * math.degrees(cset.bin_edges[-1] - cset.bin_edges[0]) or 0.02
     for i, n in enumerate(names):
         rs = [r for r in rows if r["policy"] == n and r["condition"] != "all"]
         x = _floats(r["slope_deg"] for r in rs) + (i - len(names) / 2) * dodge
@@ -639,13 +645,21 @@ def _step_limit(env_id: str) -> str:
     return "none" if limit is None else f"{limit:,}"
 
 
+def _slopes_text(cset: ConditionSet) -> str:
+    """How many slopes the held-out set has, e.g. ``"5 slopes"`` or, where the env's slope
+    is fixed, ``"one slope, 5.50 deg: the env's slope is fixed"``."""
+    if cset.bin_edges[0] != cset.bin_edges[-1]:
+        return f"{len(cset.bins)} slopes"
+    return f"one slope, {cset.bin_label(cset.bins[0])}: the env's slope is fixed"
+
+
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
                   timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
     kwargs = ", ".join(f"{k}={v}" for k, v in cset.env_kwargs.items()) or "none"
     lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget)",
              "", "Made by:", "", "```", command_line(), "```", "",
-             (f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes, "
+             (f"Held-out set: {len(cset)} episodes per policy ({_slopes_text(cset)}, "
               f"seeds from 1_000_000, env kwargs {kwargs}); see agents/conditions.py. "
               "Steps walked = completed heel strikes; limit "
               f"{_step_limit(doc['env_id'])}."), "",
@@ -657,15 +671,18 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
               "fixed heights): the chance that one of its runs walks further than the "
               "baseline in a random bin (ties count half). Fixed heights and LQR are deterministic on the "
               f"held-out set: one run each. Performance profile: {PROFILE_PLOT}."), "",
-             agg_table, "## All slopes (each seed its own row)", "", format_table(rows, "all"),
-             "## Per slope bin", ""]
-    for b in cset.bins:
-        lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
+             agg_table, "## All slopes (each seed its own row)", "", format_table(rows, "all")]
+    several = len(cset.bins) > 1  # (one bin: its table is the one above)
+    if several:
+        lines += ["## Per slope bin", ""]
+        for b in cset.bins:
+            lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
     per_bin = "; ".join(f"bin {p['bin']}: toe {format_height(p['toe'])}"
                         + ("" if p["arch"] is None else f", arch {format_height(p['arch'])}")
                         for p in tuned["per_slope"])
-    lines += ["## Hand-tuned heights", "", summary_line(tuned), "", f"Per slope bin: {per_bin}",
-              "", "## Verdict", "", verdict_text, ""]
+    lines += ["## Hand-tuned heights", "", summary_line(tuned), ""]
+    lines += [f"Per slope bin: {per_bin}", ""] if several else []
+    lines += ["## Verdict", "", verdict_text, ""]
     nt = _overall(rows).get("no toe")
     if nt is not None:
         lines += [("Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "

@@ -24,7 +24,9 @@ slope is then the slope of the first segment (docs/env.md, "Slope courses").
 Slopes: the evaluation set sits at the centres of :data:`N_SLOPE_BINS` equal bins across
 the env's slope range; the tuning set sits at a quarter bin on either side of each centre,
 so no tuning slope is an evaluation slope. Training draws slopes continuously from the
-env's ``slope_range`` (a set of measure zero is shared with evaluation).
+env's ``slope_range`` (a set of measure zero is shared with evaluation). An env whose
+slope is fixed (a ``slope_range`` of width 0, e.g. ``TreadmillWalker-v0`` on its 5.5 deg
+belt) gets one bin (:func:`bin_edges`): five bins would be five copies of one slope.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ TUNE_SEED_BASE = 2_000_000
 SEED_RANGE = 100_000
 
 N_SLOPE_BINS = 5
-"""Number of slope bins of the evaluation and tuning sets."""
+"""Number of slope bins of the evaluation and tuning sets of an env that draws its slope
+from a range (one bin where the slope is fixed: :func:`bin_edges`)."""
 
 MAX_PER_BIN = 1000
 """Most episodes per slope bin: seeds are ``base + 1000 * bin + i``, so more would run
@@ -73,7 +76,7 @@ COURSES: dict[str, dict] = {
 }
 
 #: Slope ranges [rad] for envs whose own default range should not be used (none so far:
-#: the analytic env's ``slope_range`` default is read from the env).
+#: every env's ``slope_range`` default is read from the env).
 SLOPE_RANGES: dict[str, tuple[float, float]] = {}
 
 
@@ -114,8 +117,10 @@ class ConditionSet:
         return sorted({c.bin for c in self.conditions})
 
     def bin_label(self, b: int) -> str:
-        lo, hi = self.bin_edges[b], self.bin_edges[b + 1]
-        return f"{math.degrees(lo):.2f}-{math.degrees(hi):.2f} deg"
+        """The bin's slopes [deg], e.g. ``"1.25-1.35 deg"`` (``"5.50 deg"`` for a bin of one
+        slope)."""
+        lo, hi = math.degrees(self.bin_edges[b]), math.degrees(self.bin_edges[b + 1])
+        return f"{lo:.2f} deg" if hi == lo else f"{lo:.2f}-{hi:.2f} deg"
 
     def bin_slope(self, slope: float) -> int:
         """Index of the bin a slope falls in (clipped to the outer bins)."""
@@ -135,7 +140,8 @@ class ConditionSet:
 
 
 def slope_range(env_id: str) -> tuple[float, float]:
-    """The env's own default slope range [rad] (``env.unwrapped.slope_range``)."""
+    """The env's own default slope range [rad] (``env.unwrapped.slope_range``: the range
+    its reset draws the slope from; (s, s) for a fixed slope s)."""
     if env_id in SLOPE_RANGES:
         return SLOPE_RANGES[env_id]
     import gymnasium as gym
@@ -144,11 +150,8 @@ def slope_range(env_id: str) -> tuple[float, float]:
 
     env = gym.make(env_id)
     try:
-        rng = getattr(env.unwrapped, "slope_range", None)
-        if rng is None:  # an env without a slope option (PyBullet): its fixed slope
-            deg = float(getattr(env.unwrapped, "slope_deg", 5.5))
-            rng = (math.radians(deg), math.radians(deg))
-        return (float(rng[0]), float(rng[1]))
+        lo, hi = env.get_wrapper_attr("slope_range")
+        return (float(lo), float(hi))
     finally:
         env.close()
 
@@ -161,8 +164,12 @@ def slope_option_supported(env_id: str) -> bool:
     return env_id in toe_env.ENV_IDS
 
 
-def bin_edges(env_id: str, n_bins: int = N_SLOPE_BINS) -> np.ndarray:
+def bin_edges(env_id: str, n_bins: int | None = None) -> np.ndarray:
+    """The ``n_bins + 1`` edges [rad] of equal bins across the env's slope range; by
+    default :data:`N_SLOPE_BINS` bins, or one where the range has width 0 (a fixed slope)."""
     lo, hi = slope_range(env_id)
+    if n_bins is None:
+        n_bins = N_SLOPE_BINS if hi > lo else 1
     return np.linspace(lo, hi, n_bins + 1)
 
 
@@ -211,9 +218,10 @@ def check_env_id(env_id: str) -> None:
                          f"{', '.join(toe_env.ENV_IDS)}")
 
 
-def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS,
+def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int | None = None,
                    course: bool = False) -> ConditionSet:
-    """The held-out set: ``n_per_bin`` seeds at each bin centre, seeds from EVAL_SEED_BASE.
+    """The held-out set: ``n_per_bin`` seeds at each bin centre (``n_bins`` bins, default
+    those of :func:`bin_edges`), seeds from EVAL_SEED_BASE.
 
     Seeds are ``EVAL_SEED_BASE + bin * 1000 + i`` so that a larger ``n_per_bin`` extends
     each bin without changing the episodes already in it. With ``course``, the held-out
@@ -228,7 +236,7 @@ def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS,
     edges = bin_edges(env_id, n_bins)
     conds = tuple(Condition(slope=float(0.5 * (edges[b] + edges[b + 1])),
                             seed=EVAL_SEED_BASE + b * 1000 + i, bin=b)
-                  for b in range(n_bins) for i in range(n_per_bin))
+                  for b in range(len(edges) - 1) for i in range(n_per_bin))
     kwargs = supported_kwargs(env_id, DISTURBANCES.get(env_id, {}))
     if course:
         kwargs.update(COURSES[env_id])
@@ -236,15 +244,16 @@ def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int = N_SLOPE_BINS,
                         tuple(float(e) for e in edges))
 
 
-def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int = N_SLOPE_BINS) -> ConditionSet:
-    """The hand-tuning set: half the seeds a quarter bin below each centre, half above;
-    seeds from TUNE_SEED_BASE; same disturbance sizes as the held-out set."""
+def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int | None = None) -> ConditionSet:
+    """The hand-tuning set: half the seeds a quarter bin below each centre, half above
+    (``n_bins`` bins, default those of :func:`bin_edges`: one where the slope is fixed); seeds
+    from TUNE_SEED_BASE; same disturbance sizes as the held-out set."""
     check_env_id(env_id)
     _check_per_bin(n_per_bin)
     edges = bin_edges(env_id, n_bins)
     width = edges[1] - edges[0]
     conds = []
-    for b in range(n_bins):
+    for b in range(len(edges) - 1):
         centre = 0.5 * (edges[b] + edges[b + 1])
         for i in range(n_per_bin):
             offset = (-0.25 if i % 2 == 0 else 0.25) * width

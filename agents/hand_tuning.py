@@ -3,7 +3,8 @@
 It stands for a person tuning the pins by hand: try a coarse grid of heights, then refine
 around the best on a finer grid, keeping whatever walks most steps on average. Done once
 over all tuning conditions (``global``) and once per slope bin (``per_slope``: a person
-who retunes for each slope). The tuning set (:func:`agents.conditions.tuning_set`) shares
+who retunes for each slope; where the env's slope is fixed the tuning set has one bin, and
+its entry is the global heights). The tuning set (:func:`agents.conditions.tuning_set`) shares
 no seed and no slope with the held-out evaluation set.
 
 Each height tried is one job of an executor (:mod:`toe_env.executor`: this process, local
