@@ -59,6 +59,7 @@ from .policies import (
     SB3Policy,
     format_height,
     load_policy,
+    no_toe_policy,
 )
 from .train import command_line, read_run_config, train, versions
 
@@ -645,6 +646,23 @@ def _step_limit(env_id: str) -> str:
     return "none" if limit is None else f"{limit:,}"
 
 
+def no_toe_note(env_id: str, row: dict) -> str:
+    """The report's note on how "no toe" retracts its pins on ``env_id`` (in the analytic
+    env itself, the first stance included; on the treadmill by its action, from the first
+    heel strike on), with its contact counts from its summary ``row``."""
+    contacts = (f"toe contacts in its episodes: {row['toe_contacts']}, arch contacts: "
+                f"{row['arch_contacts']}")
+    if no_toe_policy().env_kwargs(env_id):
+        return ("Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "
+                f"'arch')`), the first stance included; {contacts}. Every other policy "
+                "starts from the same state with the env's default first-stance heights; "
+                "the policies differ from the first heel strike on.")
+    return ("Note: every policy, 'no toe' included, starts from the same state with the "
+            "env's launch pins on the first stance foot; from the first heel strike on 'no "
+            "toe' sets both pins to the top of their travel (retracted: out of the belt's "
+            f"reach); {contacts} (the first stances' included).")
+
+
 def _slopes_text(cset: ConditionSet) -> str:
     """How many slopes the held-out set has, e.g. ``"5 slopes"`` or, where the env's slope
     is fixed, ``"one slope, 5.50 deg: the env's slope is fixed"``."""
@@ -685,11 +703,7 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
     lines += ["## Verdict", "", verdict_text, ""]
     nt = _overall(rows).get("no toe")
     if nt is not None:
-        lines += [("Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "
-                   "'arch')`), the first stance included; toe contacts in its episodes: "
-                   f"{nt['toe_contacts']}, arch contacts: {nt['arch_contacts']}. Every other "
-                   "policy starts from the same state with the env's default first-stance "
-                   "heights; the policies differ from the first heel strike on."), ""]
+        lines += [no_toe_note(doc["env_id"], nt), ""]
     if timings:
         lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
                   + "".join(f" ({a}: a complete run of this budget in the run dir was "

@@ -3,6 +3,7 @@
 import pytest
 
 from agents.compare import BUDGETS, ENV_BUDGETS, budget_of
+from agents.conditions import evaluation_set
 from agents.train import ALGO_NAMES
 
 
@@ -17,9 +18,11 @@ def test_env_budget_entries_override_the_budget_and_keep_the_rest():
     for algo in ALGO_NAMES:
         assert quick["timesteps"][algo] == over["timesteps"].get(
             algo, BUDGETS["quick"]["timesteps"][algo]), algo
-    # the overrides are smaller than the budget they replace (the walker is ~20x slower)
+    # less training than the budget it replaces (the walker is ~30x slower), but the one
+    # slope bin (the slope is fixed) keeps at least 20 held-out episodes per policy
     assert quick["timesteps"]["ppo"] < BUDGETS["quick"]["timesteps"]["ppo"]
-    assert quick["eval_per_bin"] < BUDGETS["quick"]["eval_per_bin"]
+    held_out = evaluation_set("TreadmillWalker-v0", quick["eval_per_bin"])
+    assert held_out.bins == [0] and len(held_out) == quick["eval_per_bin"] >= 20
 
 
 def test_other_ids_and_no_id_get_the_budget_itself():
