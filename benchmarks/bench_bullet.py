@@ -15,8 +15,9 @@ time is printed beside it. The two settings alternate launch by launch so that a
 spell of the machine hits both. Beside the speed, the gait's statistics under each
 setting -- steps per walk, and the step time, step length and speed of every step after
 the first two -- with their spread, so one can see that the faster settings keep the
-gait within its launch-to-launch noise. Resets are not timed. Nothing here is asserted
-by the tests.
+gait within its launch-to-launch noise. Resets are not timed. The machine's load average
+at the start and the end is printed too (wall time means little under load). Nothing
+here is asserted by the tests.
 
     python benchmarks/bench_bullet.py [--launches 10] [--steps 60] [--seed 0]
 """
@@ -24,6 +25,7 @@ by the tests.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from typing import Any
 
@@ -46,6 +48,14 @@ def walk_timed(walk: TreadmillWalk, launch, max_steps: int) -> tuple[list, float
     return out, time.process_time() - c0, time.perf_counter() - w0
 
 
+def _load() -> str:
+    """The 1-minute load average, or "n/a" where the system has none (Windows)."""
+    try:
+        return f"{os.getloadavg()[0]:.2f}"
+    except (AttributeError, OSError):
+        return "n/a"
+
+
 def _stat(values: list[float], scale: float = 1.0, fmt: str = "{:.3f}") -> str:
     if not values:
         return "-"
@@ -59,6 +69,7 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=60, help="steps a walk is capped at")
     ap.add_argument("--seed", type=int, default=0, help="seed of the launches")
     args = ap.parse_args()
+    load_start = _load()
     launches = LaunchNoise().launches(TUNED_LAUNCH, args.launches, args.seed)
     walks = {name: TreadmillWalk(sim=sp, belt_mode="match") for name, sp in SETTINGS.items()}
     acc: dict[str, dict[str, Any]] = {
@@ -85,7 +96,8 @@ def main() -> int:
         for walk in walks.values():
             walk.close()
     print(f"{args.launches} noisy launches (seed {args.seed}), tuned pins, belt law, at most"
-          f" {args.steps} steps")
+          f" {args.steps} steps; load average (1 min) {load_start} at the start, {_load()} at"
+          f" the end, on {os.cpu_count()} cores")
     print(f"{'':9s} {'sim s/CPU s':>11s} {'sim s/wall s':>12s} {'median steps':>12s}"
           f" {'step time [s]':>15s} {'step length [mm]':>16s} {'speed [m/s]':>13s}")
     for name, a in acc.items():
