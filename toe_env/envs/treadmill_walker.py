@@ -250,15 +250,18 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
 
     ## Episode End
 
-    Terminated (a fall; ``info["fall_reason"]`` is its code of
-    :data:`toe_env.envs.vocabulary.FALL_CODES`): a link other than a sole or a pin
+    Terminated (a fall, or the walker leaving the belt; ``info["fall_reason"]`` is its
+    code of :data:`toe_env.envs.vocabulary.FALL_CODES`): a link other than a sole or a pin
     touches the belt (``"body_contact"``), the hip drops below 0.6 leg lengths
     (``"hip_low"``), the axle rolls more than 0.7 rad (``"body_roll"``) or the legs' mean
     pitch passes 1.2 rad (``"body_pitch"``), the hip leaves the belt
     (``"off_belt_front"``, ``"off_belt_back"``, ``"off_belt_side"``), no heel strike
     within ``max_step_time`` (``"no_heel_strike"``), or the simulation gives NaN or
-    infinite values (``"non_finite_state"``). Truncated only by the registered
-    ``max_episode_steps`` (300 for ``TreadmillWalker-v0``).
+    infinite values (``"non_finite_state"``). The hip's place on the belt is checked before
+    the fall thresholds, at every update of the belt-speed law (``control_period``, 10 ms),
+    so an ``"off_belt_*"`` code names a walker that left the belt while upright (no
+    threshold crossed at the checks before); the other codes end a walk on the belt.
+    Truncated only by the registered ``max_episode_steps`` (300 for ``TreadmillWalker-v0``).
 
     ## Lifecycle
 
