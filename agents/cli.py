@@ -112,7 +112,8 @@ def _compare(args) -> int:
     with _stdout_for_json(args.json), make_executor(args.ray, args.workers) as executor:
         res = compare(args.env, args.budget, args.algos, out=args.out, seed=args.seed,
                       progress=not args.no_progress, runs_root=args.runs_root,
-                      fresh=args.fresh, n_seeds=args.seeds, executor=executor)
+                      fresh=args.fresh, n_seeds=args.seeds, executor=executor,
+                      course=args.course)
     if args.json:
         print(to_json({k: v for k, v in res.items() if k not in ("table", "aggregate_table")}))
         return 0
@@ -271,6 +272,10 @@ def register(subparsers) -> None:
     p.add_argument("--seeds", type=positive_int, default=None, metavar="N",
                    help="training seeds per algorithm (default: the budget's: "
                         + ", ".join(f"{k} {v['seeds']}" for k, v in BUDGETS.items()) + ")")
+    p.add_argument("--course", action="store_true",
+                   help="evaluate every policy on the held-out course instead (as "
+                        "evaluate --course; planar id only; default report folder "
+                        "RUNS/compare/ENV-BUDGET/report-course)")
     add_executor_flags(p, "the tuning, training and evaluation jobs")
     _json_flag(p)
     p.set_defaults(func=_guard(_compare))

@@ -26,6 +26,12 @@ Budgets (``--budget``): ``tiny`` (seconds; for tests and CI, says nothing about 
 policies; 1 training seed), ``quick`` (default; 3 seeds of PPO 150k steps, 20 held-out
 episodes per slope bin) and ``long`` (5 seeds of PPO 600k, SAC/TD3 100k when asked, 40 per
 bin). ``--seeds N`` overrides the budget's number of seeds.
+
+``--course``: every policy is evaluated on the held-out course instead (the same episodes
+with the slope changing along each one: ``evaluation_set(..., course=True)``,
+agents/conditions.py ``COURSES``; planar id only). Tuning and training are unchanged (the
+same runs serve both tasks); the report goes to ``RUNS/compare/ENV-BUDGET/report-course``
+by default and its title says the course.
 """
 
 from __future__ import annotations
@@ -46,7 +52,7 @@ import numpy as np
 
 from toe_env.fileio import savefig_atomic
 
-from .conditions import DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
+from .conditions import COURSES, DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
 from .evaluate import format_table, make_env, rollout, run_policy, write_results
 from .fileio import OutputPathError, RunLock, check_writable_dir
 from .hand_tuning import summary_line, tune_heights
@@ -119,9 +125,19 @@ def comparison_root(env_id: str, budget: str, runs_root: str | Path = "runs") ->
     return Path(runs_root) / "compare" / f"{env_id}-{budget}"
 
 
-def default_out(env_id: str, budget: str, runs_root: str | Path = "runs") -> Path:
-    """The report folder when none is given: ``RUNS/compare/ENV-BUDGET/report``."""
-    return comparison_root(env_id, budget, runs_root) / "report"
+def default_out(env_id: str, budget: str, runs_root: str | Path = "runs",
+                course: bool = False) -> Path:
+    """The report folder when none is given: ``RUNS/compare/ENV-BUDGET/report``
+    (``report-course`` with ``course``)."""
+    return comparison_root(env_id, budget, runs_root) / ("report-course" if course else "report")
+
+
+def check_course(env_id: str, course: bool) -> None:
+    """Refuse ``--course`` (a :class:`ValueError` naming it) for an env id without a
+    held-out course in :data:`agents.conditions.COURSES`."""
+    if course and env_id not in COURSES:
+        raise ValueError(f"--course: no held-out course for {env_id!r} (only "
+                         f"{', '.join(COURSES)} takes a slope course); drop --course")
 
 
 def _say(msg: str) -> None:
@@ -324,10 +340,10 @@ def _shards(env_id: str, entries, cset: ConditionSet, workers: int) -> list[Eval
 
 def evaluate_all(env_id: str, budget: str, out: str | Path,
                  run_dirs: dict[str, str | Path] | None = None, progress: bool = True,
-                 executor=None) -> dict:
-    """Every policy of :func:`lineup` on the budget's held-out set (as shards on
-    ``executor``, default this process), plus example trajectories of the best fixed
-    heights and the best agent run; writes the files of
+                 executor=None, course: bool = False) -> dict:
+    """Every policy of :func:`lineup` on the budget's held-out set (the held-out course
+    with ``course``; as shards on ``executor``, default this process), plus example
+    trajectories of the best fixed heights and the best agent run; writes the files of
     :func:`agents.evaluate.write_results` and ``EXAMPLE_FILE`` in ``out``; returns the
     summary document."""
     from .executor import SerialExecutor
@@ -336,11 +352,11 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     out = Path(out)
     run_dirs = {k: Path(rd) for k, rd in (run_dirs or {}).items()}
     executor = executor if executor is not None else SerialExecutor()
-    cset = evaluation_set(env_id, n_per_bin=b["eval_per_bin"])
+    cset = evaluation_set(env_id, n_per_bin=b["eval_per_bin"], course=course)
     entries = lineup(env_id, out, run_dirs, cset)
     policies = [pol for _, pol in entries]
     shards = _shards(env_id, entries, cset, executor.workers)
-    _say(f"evaluating {len(policies)} policies on {len(cset)} held-out episodes "
+    _say(f"evaluating {len(policies)} policies on {len(cset)} {cset.name} episodes "
          f"({len(shards)} jobs)")
     episodes = [e for eps in executor.map(evaluate_shard, shards, desc="evaluate",
                                           progress=progress) for e in eps]
@@ -643,11 +659,16 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
                   timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
     kwargs = ", ".join(f"{k}={v}" for k, v in cset.env_kwargs.items()) or "none"
-    lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget)",
+    on_course = cset.name == "course"
+    held_out = (f"Held-out course: {len(cset)} episodes per policy ({len(cset.bins)} start "
+                "slopes, the slope changing along each episode: docs/env.md, \"Slope "
+                "courses\"; a slope bin is that of the start slope" if on_course else
+                f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes")
+    lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget"
+             + (", held-out slope course)" if on_course else ")"),
              "", "Made by:", "", "```", command_line(), "```", "",
-             (f"Held-out set: {len(cset)} episodes per policy ({len(cset.bins)} slopes, "
-              f"seeds from 1_000_000, env kwargs {kwargs}); see agents/conditions.py. "
-              "Steps walked = completed heel strikes; limit "
+             (f"{held_out}, seeds from 1_000_000, env kwargs {kwargs}); see "
+              "agents/conditions.py. Steps walked = completed heel strikes; limit "
               f"{_step_limit(doc['env_id'])}."), "",
              "## Across training seeds", "",
              ("Agarwal et al. (2021), with rliable (agents/aggregate.py): per policy, the "
@@ -688,34 +709,38 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
 def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
             out: str | Path | None = None, seed: int = 0, progress: bool = True,
             runs_root: str | Path = "runs", fresh: bool = False, n_seeds: int | None = None,
-            executor=None) -> dict:
+            executor=None, course: bool = False) -> dict:
     """The four stages in order; ``out`` defaults to :func:`default_out`; ``n_seeds``
     training seeds per algorithm (default the budget's), the training runs and evaluation
-    shards on ``executor`` (default: this process). Returns the summary rows, the timings
-    [s], the best fixed heights and agent run, and the report.
+    shards on ``executor`` (default: this process); ``course``: evaluate on the held-out
+    course. Returns the summary rows, the timings [s], the best fixed heights and agent
+    run, and the report.
 
-    Before any work: the seeds, the report folder and the training folder are checked
-    (:class:`agents.fileio.OutputPathError` naming ``--out`` or ``--runs-root``), and the
+    Before any work: the course (:func:`check_course`), the seeds, the report folder and
+    the training folder are checked (:class:`agents.fileio.OutputPathError` naming
+    ``--out`` or ``--runs-root``), and the
     report folder is locked (:class:`agents.fileio.RunLock`) for all four stages, so a
     second compare on the same ``out`` is refused (``RunLockedError``) before it
     rewrites a file of the first."""
     b = budget_of(budget, env_id)
+    check_course(env_id, course)
     training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)  # checked before tuning
     out_flag = "--out" if out is not None else "--runs-root"
-    out = Path(out) if out is not None else default_out(env_id, budget, runs_root)
+    out = Path(out) if out is not None else default_out(env_id, budget, runs_root, course)
     check_writable_dir(out, out_flag)
     check_writable_dir(comparison_root(env_id, budget, runs_root), "--runs-root")
     lock = RunLock(out, out_flag)  # (an OutputPathError naming out_flag if it cannot lock)
     lock.acquire()
     try:
         return _compare(env_id, budget, algos, out, seed, progress, runs_root, fresh,
-                        n_seeds, executor)
+                        n_seeds, executor, course)
     finally:
         lock.release()
 
 
 def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bool,
-             runs_root: str | Path, fresh: bool, n_seeds: int | None, executor) -> dict:
+             runs_root: str | Path, fresh: bool, n_seeds: int | None, executor,
+             course: bool = False) -> dict:
     t0 = time.time()
     timings: dict[str, float] = {}
 
@@ -734,7 +759,7 @@ def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bo
             locks.enter_context(RunLock(r.run_dir))
         t = time.time()
         doc = evaluate_all(env_id, budget, out, {k: r.run_dir for k, r in runs.items()},
-                           progress, executor)
+                           progress, executor, course)
         timings["evaluate"] = time.time() - t
     timings["total"] = time.time() - t0
     rep = report(out, timings, reused=[k for k, r in runs.items() if r.reused])
