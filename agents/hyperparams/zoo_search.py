@@ -1,22 +1,42 @@
-"""rl-zoo3's training entry point with a PPO sampler that also searches ``log_std_init``.
+"""rl-zoo3's training entry point with PPO samplers fitted to the toe_env walkers.
 
-``python -m agents.hyperparams.zoo_search ARGS`` is ``python -m rl_zoo3.train ARGS`` with one
-change: under ``--optimize --algo ppo``, each trial draws ``policy_kwargs.log_std_init``
-(the initial log standard deviation of PPO's Gaussian policy, in action units of the
-[-1, 1] action box) uniformly from [-3, 0] on top of rl-zoo3's own PPO sampler. rl-zoo3's
+``python -m agents.hyperparams.zoo_search ARGS`` is ``python -m rl_zoo3.train ARGS`` with
+one change: under ``--optimize --algo ppo``, each trial draws its PPO hyperparameters from
+:func:`sampler_for` the ``--env`` id:
+
+- ``ToeWalkerPlanar-v0``: :func:`sample_ppo_planar`, a search of the few hyperparameters
+  that matter on the planar walker (discount, exploration, step size, epochs, entropy
+  bonus, a small network) around the yml entry's fast 16 x 128 rollouts, which it keeps;
+- every other id: :func:`sample_ppo_params`, rl-zoo3's own PPO sampler plus
+  ``policy_kwargs.log_std_init``.
+
+Both draw ``log_std_init`` (the initial log standard deviation of PPO's Gaussian policy,
+in action units of the [-1, 1] action box) from :data:`LOG_STD_INIT_RANGE`: rl-zoo3's
 sampler replaces ``policy_kwargs`` as a whole, so without this every trial would explore
 with ``log_std_init = 0`` (a standard deviation of one action unit), while the useful toe
 band on these walkers is found only with narrow exploration (``log_std_init = -2``;
-docs/agents.md). Every other argument, the trials table (``report_*.csv``) and the
-saved runs are rl-zoo3's.
+docs/agents.md). Every other argument, the trials table (``report_*.csv``) and the saved
+runs are rl-zoo3's.
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
+from collections.abc import Callable
 from typing import Any
 
 #: Range of the searched initial log standard deviation of the PPO policy.
 LOG_STD_INIT_RANGE = (-3.0, 0.0)
+
+#: The planar search's ranges. ``gamma`` up to 0.999: a held-out episode lasts up to 1,000
+#: steps, and the yml's 0.99 looks about 100 steps ahead; the networks are small (the
+#: observation has a few entries and a trial must stay fast).
+PLANAR_GAMMA_RANGE = (0.95, 0.999)
+PLANAR_LEARNING_RATE_RANGE = (1e-4, 3e-3)
+PLANAR_ENT_COEF_RANGE = (1e-8, 1e-2)
+PLANAR_N_EPOCHS = (5, 10, 20)
+PLANAR_NET_ARCH = {"tiny": [64], "small": [64, 64], "narrow": [32, 32]}
 
 
 def sample_ppo_params(trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
@@ -30,14 +50,57 @@ def sample_ppo_params(trial, n_actions: int, n_envs: int, additional_args: dict)
     return params
 
 
+def sample_ppo_planar(trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+    """The planar walker's PPO sample: ``gamma`` (searched as ``one_minus_gamma``, log
+    scale, from :data:`PLANAR_GAMMA_RANGE`), ``learning_rate`` and ``ent_coef`` (log
+    scale), ``n_epochs``, the network (``net_arch``, one size for the policy and the value
+    function, tanh as SB3's default) and ``log_std_init``. The rest (``n_steps``,
+    ``batch_size``, ``gae_lambda``, ``clip_range``, normalisation, env kwargs) stays the
+    yml entry's, so every trial trains as fast as the shipped entry."""
+    lo, hi = PLANAR_GAMMA_RANGE
+    one_minus_gamma = trial.suggest_float("one_minus_gamma", 1.0 - hi, 1.0 - lo, log=True)
+    trial.set_user_attr("gamma", 1.0 - one_minus_gamma)
+    net = trial.suggest_categorical("net_arch", list(PLANAR_NET_ARCH))
+    return {
+        "gamma": 1.0 - one_minus_gamma,
+        "learning_rate": trial.suggest_float("learning_rate", *PLANAR_LEARNING_RATE_RANGE,
+                                             log=True),
+        "ent_coef": trial.suggest_float("ent_coef", *PLANAR_ENT_COEF_RANGE, log=True),
+        "n_epochs": trial.suggest_categorical("n_epochs", list(PLANAR_N_EPOCHS)),
+        "policy_kwargs": {
+            "net_arch": {"pi": list(PLANAR_NET_ARCH[net]), "vf": list(PLANAR_NET_ARCH[net])},
+            "log_std_init": trial.suggest_float("log_std_init", *LOG_STD_INIT_RANGE),
+        },
+    }
+
+
+#: Env ids with a PPO sampler of their own; the others use :func:`sample_ppo_params`.
+PPO_SAMPLERS: dict[str, Callable[..., dict[str, Any]]] = {
+    "ToeWalkerPlanar-v0": sample_ppo_planar,
+}
+
+
+def sampler_for(env_id: str) -> Callable[..., dict[str, Any]]:
+    """The PPO sampler of ``env_id``: its entry of :data:`PPO_SAMPLERS`, else
+    :func:`sample_ppo_params`."""
+    return PPO_SAMPLERS.get(env_id, sample_ppo_params)
+
+
+def env_of(argv: list[str]) -> str:
+    """The ``--env`` value of rl-zoo3's command line ``argv`` (its default when absent)."""
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--env", default="CartPole-v1")  # rl_zoo3.train's default
+    return str(parser.parse_known_args(argv)[0].env)
+
+
 def main() -> None:
-    """Run ``rl_zoo3.train.train()`` (it reads ``sys.argv``) with :func:`sample_ppo_params`
-    as rl-zoo3's PPO sampler."""
+    """Run ``rl_zoo3.train.train()`` (it reads ``sys.argv``) with the ``--env`` id's
+    :func:`sampler_for` as rl-zoo3's PPO sampler."""
     from rl_zoo3 import hyperparams_opt
     from rl_zoo3.train import train
 
     # exp_manager looks the sampler up in this dict at each trial (it imports the dict itself)
-    hyperparams_opt.HYPERPARAMS_SAMPLER["ppo"] = sample_ppo_params
+    hyperparams_opt.HYPERPARAMS_SAMPLER["ppo"] = sampler_for(env_of(sys.argv[1:]))
     train()
 
 

@@ -1,4 +1,4 @@
-"""agents/hyperparams/zoo_search.py: rl-zoo3's PPO sampler plus ``log_std_init``."""
+"""agents/hyperparams/zoo_search.py: the PPO samplers handed to rl-zoo3's Optuna path."""
 
 from __future__ import annotations
 
@@ -8,22 +8,78 @@ optuna = pytest.importorskip("optuna")
 pytest.importorskip("rl_zoo3")
 
 
+def _samples(sampler, n=30):
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    out = []
+    for _ in range(n):
+        trial = study.ask()
+        out.append((trial, sampler(trial, 2, 16, {})))
+        study.tell(trial, 0.0)
+    return out
+
+
 def test_the_ppo_sample_keeps_rl_zoo3s_and_adds_log_std_init():
     from agents.hyperparams.zoo_search import LOG_STD_INIT_RANGE, sample_ppo_params
 
-    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     seen = []
-    for _ in range(20):
-        trial = study.ask()
-        params = sample_ppo_params(trial, 2, 4, {})
+    for trial, params in _samples(sample_ppo_params, 20):
         kw = params["policy_kwargs"]
         assert set(kw) == {"net_arch", "activation_fn", "log_std_init"}
         assert LOG_STD_INIT_RANGE[0] <= kw["log_std_init"] <= LOG_STD_INIT_RANGE[1]
         assert kw["log_std_init"] == trial.params["log_std_init"]  # recorded in the study
         assert {"n_steps", "batch_size", "gamma", "learning_rate"} <= set(params)
         seen.append(kw["log_std_init"])
-        study.tell(trial, 0.0)
     assert min(seen) < -2.0 and max(seen) > -1.0  # the range is searched, not one value
+
+
+def test_the_planar_sample_searches_its_ranges_and_keeps_the_yml_rollouts():
+    from agents.hyperparams import zoo_search as zs
+
+    samples = _samples(zs.sample_ppo_planar)
+    for trial, params in samples:
+        # the rollout shape and the rest stay the yml entry's: not in the sample
+        assert set(params) == {"gamma", "learning_rate", "ent_coef", "n_epochs",
+                               "policy_kwargs"}
+        assert zs.PLANAR_GAMMA_RANGE[0] <= params["gamma"] <= zs.PLANAR_GAMMA_RANGE[1]
+        assert params["gamma"] == pytest.approx(1.0 - trial.params["one_minus_gamma"])
+        assert trial.user_attrs["gamma"] == params["gamma"]
+        lo, hi = zs.PLANAR_LEARNING_RATE_RANGE
+        assert lo <= params["learning_rate"] <= hi
+        lo, hi = zs.PLANAR_ENT_COEF_RANGE
+        assert lo <= params["ent_coef"] <= hi
+        assert params["n_epochs"] in zs.PLANAR_N_EPOCHS
+        kw = params["policy_kwargs"]
+        assert set(kw) == {"net_arch", "log_std_init"}
+        layers = zs.PLANAR_NET_ARCH[trial.params["net_arch"]]
+        assert kw["net_arch"] == {"pi": layers, "vf": layers}
+        assert kw["log_std_init"] == trial.params["log_std_init"]
+    gammas = [p["gamma"] for _, p in samples]
+    assert min(gammas) < 0.97 and max(gammas) > 0.99  # up towards 0.999, not one value
+    assert len({t.params["net_arch"] for t, _ in samples}) == len(zs.PLANAR_NET_ARCH)
+
+
+def test_the_planar_sample_takes_the_shipped_entry_as_an_enqueued_trial():
+    """The reference trial of the search README: its fixed params give the yml's values."""
+    from agents.hyperparams.zoo_search import sample_ppo_planar
+
+    study = optuna.create_study()
+    study.enqueue_trial({"one_minus_gamma": 0.01, "net_arch": "small", "learning_rate": 3e-4,
+                         "ent_coef": 1e-8, "n_epochs": 10, "log_std_init": -2.0})
+    params = sample_ppo_planar(study.ask(), 2, 16, {})
+    assert params["gamma"] == pytest.approx(0.99)
+    assert params["learning_rate"] == 3e-4 and params["n_epochs"] == 10
+    assert params["policy_kwargs"] == {"net_arch": {"pi": [64, 64], "vf": [64, 64]},
+                                       "log_std_init": -2.0}
+
+
+def test_main_picks_the_sampler_of_the_env_on_the_command_line():
+    from agents.hyperparams import zoo_search as zs
+
+    assert zs.env_of(["--algo", "ppo", "--env", "ToeWalkerPlanar-v0", "-n", "10"]) \
+        == "ToeWalkerPlanar-v0"
+    assert zs.env_of(["--algo", "ppo"]) == "CartPole-v1"  # rl_zoo3.train's default
+    assert zs.sampler_for("ToeWalkerPlanar-v0") is zs.sample_ppo_planar
+    assert zs.sampler_for("ToeWalker-v0") is zs.sample_ppo_params
 
 
 def test_rl_zoo3_looks_the_sampler_up_in_the_dict_that_main_replaces():
