@@ -12,10 +12,12 @@ action in the env's Box [-1, 1].
 - :class:`SB3Policy` -- a trained Stable-Baselines3 agent from a run directory, with its
   saved VecNormalize statistics applied to the observation;
 - :class:`agents.lqr.LQRPolicy` -- the model-based step-to-step controller, and
-  :class:`agents.lqr.MidStanceLQRPolicy` -- the same deciding at mid-stance.
+  :class:`agents.lqr.MidStanceLQRPolicy` -- the same deciding at mid-stance;
+- :class:`agents.mpc.ModelPredictiveHeights` -- heights picked by rollouts of the exact
+  model at each heel strike (the headroom of any height policy).
 
 Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
-``lqr-mid-stance``) are
+``lqr-mid-stance``, ``mpc``) are
 the entries of one registry, :data:`NAMED_POLICIES`; a new one is one
 :func:`register_policy` call. :func:`load_policy` also takes a heights JSON file or an SB3
 run directory.
@@ -431,6 +433,17 @@ def _lqr_mid_stance(env_id: str, runs_root: Path) -> Policy:
     from .lqr import MidStanceLQRPolicy
 
     return MidStanceLQRPolicy()
+
+
+@register_policy("mpc", "model-predictive heights: at each heel strike, the toe of a grid whose "
+                 "rollout of the exact model (no pushes, later steps at the per-slope "
+                 "hand-tuned heights) survives and ends nearest their gait (agents/mpc.py)")
+def _mpc(env_id: str, runs_root: Path) -> Policy:
+    from .mpc import ModelPredictiveHeights
+
+    reference = load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
+    assert isinstance(reference, SlopeScheduledHeights)  # (per_slope=True)
+    return ModelPredictiveHeights(reference=reference)
 
 
 def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:

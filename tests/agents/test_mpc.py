@@ -1,0 +1,167 @@
+"""The model-predictive height policy (agents/mpc.py) on the planar walker."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents import conditions as C
+from agents import evaluate as E
+from agents import policies as P
+from agents.mpc import ModelPredictiveHeights
+from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker, FootHeights
+
+ENV = "ToeWalkerPlanar-v0"
+SLOPE = 0.0048   # the held-out set's shallowest bin centre [rad]
+GOOD_TOE = 0.022  # a toe on which the walker keeps walking there (docs/agents.md)
+
+
+def _episode(env, pol, seed, n):
+    obs, info = env.reset(seed=seed, options={"slope": SLOPE})
+    pol.reset(env)
+    actions, steps = [], 0
+    for _ in range(n):
+        a = pol.act(obs, info)
+        actions.append(float(a[0]))
+        obs, _, term, trunc, info = env.step(a)
+        if term or trunc:
+            break
+        steps += 1
+    return steps, actions
+
+
+def test_a_single_candidate_walks_as_those_fixed_heights():
+    """With one candidate the policy is that fixed height: the same actions, the same
+    walk (its rollouts change nothing in the env)."""
+    kwargs = C.DISTURBANCES[ENV]
+    env = gym.make(ENV, **kwargs)
+    mpc = _episode(env, ModelPredictiveHeights(candidates=(GOOD_TOE,)), 1_000_003, 60)
+    fixed = _episode(env, P.FixedHeights(GOOD_TOE), 1_000_003, 60)
+    assert mpc == fixed
+
+
+def test_it_refuses_the_height_whose_rollout_falls():
+    """Candidates: the paper's toe (the walker falls within two steps on it) and a
+    good toe. Every rollout of the paper's toe falls, so the good toe is picked at every
+    step, and the walk goes on."""
+    env = gym.make(ENV)
+    pol = ModelPredictiveHeights(candidates=(PAPER_TOE_HEIGHT, GOOD_TOE), horizon=3)
+    obs, info = env.reset(seed=0, options={"slope": SLOPE})
+    pol.reset(env)
+    good = P.heights_to_action(env, GOOD_TOE, None)
+    for _ in range(30):
+        a = pol.act(obs, info)
+        (_, paper_done, _), (good_whole, good_done, good_dist) = pol.last_scores
+        assert paper_done < 3 == good_done and good_whole == 1 and np.isfinite(good_dist)
+        assert np.array_equal(a, good)
+        obs, _, term, trunc, info = env.step(a)
+        assert not term
+    # and the paper's toe as a fixed height does fall there within a few steps
+    walker = AnalyticWalker(env.unwrapped.params, SLOPE)
+    state = np.zeros(6)
+    o = env.unwrapped.physical_observation(obs)
+    state[[0, 1, 3, 4]] = o[:4]
+    assert walker.walk(state, FootHeights(toe=PAPER_TOE_HEIGHT, arch=None), 5).fell
+
+
+def test_rollouts_predict_the_env_without_pushes():
+    """The policy's model is the env's: the unpushed rollout of the chosen toe reaches
+    the state the env then reports (to the observation's float32 rounding)."""
+    env = gym.make(ENV, init_noise=0.005)
+    pol = ModelPredictiveHeights(candidates=(0.02, GOOD_TOE, 0.03), horizon=2)
+    obs, info = env.reset(seed=4, options={"slope": SLOPE})
+    pol.reset(env)
+    walker = AnalyticWalker(env.unwrapped.params, SLOPE)
+    for _ in range(5):
+        o = env.unwrapped.physical_observation(obs)
+        state = np.zeros(6)
+        state[[0, 1, 3, 4]] = o[:4]
+        predicted = walker.step(state, FootHeights(toe=float(o[4]), arch=None)).state
+        a = pol.act(obs, info)
+        obs, _, term, _, info = env.step(a)
+        assert not term
+        seen = env.unwrapped.physical_observation(obs)
+        assert np.allclose(seen[:4], predicted[[0, 1, 3, 4]], atol=1e-5)
+
+
+def test_the_settled_gait_of_the_hand_tuned_toe_is_period_two():
+    """Where the toe helps at shallow slopes its gait alternates (period two): the
+    distance the policy ranks by is to that cycle, found by walking."""
+    env = gym.make(ENV)
+    env.reset(seed=0, options={"slope": SLOPE})
+    pol = ModelPredictiveHeights(candidates=(0.0206,))
+    pol.reset(env)
+    start = env.unwrapped.periodic_gait(SLOPE, FootHeights(toe=0.06, arch=None))
+    cycle = pol.settled_cycle(SLOPE, FootHeights(toe=0.0206, arch=None), start)
+    assert cycle is not None and cycle.shape == (2, 6)
+    walker = AnalyticWalker(env.unwrapped.params, SLOPE)
+    h = FootHeights(toe=0.0206, arch=None)
+    once = walker.step(cycle[0], h).state
+    assert np.allclose(walker.step(once, h).state, cycle[0], atol=1e-8)
+    assert not np.allclose(once, cycle[0], atol=1e-3)
+
+
+def test_ties_go_to_the_reference_height():
+    """Toes out of reach of the gait (never touching) give the same rollout: the scores
+    tie, and the policy picks the candidate nearest the reference's toe."""
+    env = gym.make(ENV)
+    cands = (0.05, 0.055, 0.06)
+    obs, info = env.reset(seed=0, options={"slope": SLOPE})
+    pol = ModelPredictiveHeights(candidates=cands, reference=P.FixedHeights(0.055))
+    pol.reset(env)
+    a = pol.act(obs, info)
+    assert len(set(pol.last_scores)) == 1
+    assert np.array_equal(a, P.heights_to_action(env, 0.055, None))
+
+
+def test_named_mpc_reads_the_hand_tuned_file(tmp_path):
+    d = tmp_path / "tune" / ENV
+    d.mkdir(parents=True)
+    (d / "heights.json").write_text(json.dumps({
+        "kind": "hand_tuned_heights", "global": {"toe": 0.021, "arch": None},
+        "per_slope": [{"slope_lo": 0.004, "slope_hi": 0.008, "toe": 0.021, "arch": None},
+                      {"slope_lo": 0.008, "slope_hi": 0.012, "toe": 0.05, "arch": None}]}))
+    pol = P.load_policy("mpc", ENV, tmp_path)
+    assert isinstance(pol, ModelPredictiveHeights)
+    assert isinstance(pol.reference, P.SlopeScheduledHeights)
+    assert pol.as_dict()["kind"] == "mpc"
+    with pytest.raises(P.PolicyError, match="no hand-tuned heights"):
+        P.load_policy("mpc", ENV, tmp_path / "elsewhere")
+
+
+def test_evaluates_on_a_small_held_out_set(tmp_path):
+    cset = C.evaluation_set(ENV, n_per_bin=1)
+    pol = ModelPredictiveHeights(horizon=3)
+    eps = E.run_policy(ENV, pol, cset)
+    assert len(eps) == 5 and all(e.steps >= 1 for e in eps)
+    assert all(np.isfinite(e.mean_toe) for e in eps)
+    # deterministic: the same episodes again
+    assert [e.steps for e in eps] == [e.steps for e in E.run_policy(ENV, pol, cset)]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"candidates": ()}, "at least one candidate"),
+    ({"candidates": (0.02, float("nan"))}, "finite non-negative"),
+    ({"horizon": 1}, "horizon must be an integer >= 2"),
+    ({"reference": 0.02}, "reference must be fixed or per-slope heights"),
+])
+def test_bad_arguments_are_named(kwargs, match):
+    with pytest.raises(P.PolicyError, match=match):
+        ModelPredictiveHeights(**kwargs)
+
+
+def test_it_refuses_envs_it_cannot_model():
+    pol = ModelPredictiveHeights()
+    for env, match in ((gym.make("ToeWalkerToeOnly-v0"), "planar analytic walker"),
+                       (gym.make(ENV, decision="mid_stance"), "decides at heel strikes"),
+                       (gym.make(ENV, observation="sensed"), "reads the walker state")):
+        env.reset(seed=0)
+        with pytest.raises(P.PolicyError, match=match):
+            pol.reset(env)
+    env = gym.make(ENV)
+    env.reset(seed=0)
+    with pytest.raises(P.PolicyError, match="outside the env's range"):
+        ModelPredictiveHeights(candidates=(0.02, 0.07)).reset(env)
