@@ -54,10 +54,13 @@ ToeWalkerToeOnly-v0:
 # Planar walker: the toe heights that help form a narrow band (about 20-28 mm; below it the
 # walker falls in two steps), so exploration must be narrow: with log_std_init = -0.5 PPO
 # settles on a toe out of reach ("no toe"); with -2.0 it finds the band (docs/agents.md).
+# It decides at mid-stance (decision: mid_stance, half a step less delay): at 150k steps,
+# seeds 0 and 1, held-out IQM 96.2 [91.0, 101.9] against 48.5 [45.0, 53.8] for 3 seeds
+# deciding at the heel strike (docs/agents.md, "Agents closer to the headroom").
 ToeWalkerPlanar-v0:
   <<: *ppo_default
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
+  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02, decision: mid_stance}
 
 TreadmillWalker-v0:
   <<: *ppo_default
