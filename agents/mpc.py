@@ -1,36 +1,43 @@
-"""A model-predictive height policy: how far could any height policy walk?
+"""A model-predictive height policy: how far could a height policy walk?
 
 :class:`ModelPredictiveHeights` knows the exact model (the env's own walker parameters
 and slope, stepped by :class:`toe_env.analytic.AnalyticWalker`, the same compiled step the
-env takes) and, at each heel strike, tries every height of a grid: it rolls the model
-ahead ``horizon`` steps with no pushes and keeps the height whose rollout survives the
-most steps and, among those, ends nearest its gait's fixed point. It sees what the agents
-see (the post-strike state, the stance foot's heights, the slope), but not the pushes to
-come. It is not a controller a robot could run in real time on a microcontroller; it
-bounds what a height policy can reach under the held-out disturbances (docs/agents.md,
-"Headroom").
+env takes) and, at each heel strike, tries every toe height of a grid (and the
+reference's own): it rolls the model ahead ``horizon`` steps and keeps the toe whose
+rollouts survive best and, among equals, end nearest the gait the reference settles on.
+It sees what the agents see (the post-strike state, the stance foot's heights, the
+slope), but not the pushes to come. It is a probe of the task's headroom, not a
+controller for a robot (docs/agents.md, "Headroom").
 
 The rollout of a candidate toe height ``c`` [m], from the post-strike state ``s_k`` with
 the stance heights ``h_k`` already set (the action acts one stance later):
 
-1. ``s_{k+1} = step(s_k, h_k)``: the stance under way (the same for every candidate);
+1. ``s_{k+1} = step(push(s_k), h_k)``: the stance under way, the same for every
+   candidate; ``push`` is none (the unpushed rollout) or one of the push scenarios
+   (``push_sigmas``: a forward hip push of that many times the env's ``push_std``, as the
+   env applies it at the heel strike, :func:`toe_env.analytic.dynamics.apply_hip_push`);
 2. ``s_{k+2} = step(s_{k+1}, c)``: the foot now in the air lands with ``c``;
-3. ``horizon - 2`` more steps with ``c`` on every stance.
+3. ``horizon - 2`` more steps at the later heights: the reference's at the slope
+   (``reference``, e.g. the per-slope hand-tuned heights), or ``c`` without one.
 
-Score: (completed steps of the rollout, minus the distance of its last post-strike
-state to the period-one gait of ``c`` at the slope), compared lexicographically; the
-distance is that of the env's gait tracking (angles in rad, rates in the time unit
-``sqrt(l / g)``, the planar components). A candidate whose gait does not exist scores
-``-inf`` on the distance (its rollout's survival still counts). When the stance under
-way falls whatever the choice, the policy returns the grid's middle height (the step
-ends in the fall anyway).
+Score, compared lexicographically: (rollouts that complete the horizon, completed steps
+over all rollouts, minus the distance of the unpushed rollout's last post-strike state
+to the gait that the later heights settle on). The distance is that of the env's gait
+tracking (angles in rad, rates in the time unit ``sqrt(l / g)``); the gait is the
+period-one or period-two cycle the walk at the later heights settles on
+(:meth:`ModelPredictiveHeights.settled_cycle`: where the toe helps at shallow slopes
+the hand-tuned toe's gait alternates, period two), ``-inf`` where it falls or does not
+settle. Ties go to the candidate nearest the reference's toe. When every rollout falls
+in the stance under way, the reference's toe (or the grid's middle one) is returned: the
+step ends in the fall whatever the choice.
 
-On a slope course the model assumes the current slope for the whole horizon (no
-preview of the next segment).
+On a slope course the model assumes the current slope for the whole horizon (no preview
+of the next segment). Planar model only (``ToeWalkerPlanar-v0``): its toe is the one
+height of the action.
 
-Planar model only (``ToeWalkerPlanar-v0``): its toe is the one height of the action.
-The gaits come from :func:`toe_env.analytic.gait.gait_state`, cached per (slope,
-height) for the policy's life; every call after the first at a slope is a lookup.
+Cost: ``(1 + len(push_sigmas)) * (1 + n_candidates * (horizon - 1))`` analytic steps per
+decision (about 40 with the defaults, a few ms), plus the settling walks, once per
+(slope, later toe).
 """
 
 from __future__ import annotations
@@ -58,12 +65,15 @@ from .policies import (
 DEFAULT_CANDIDATES = (0.016, 0.018, 0.020, 0.022, 0.024, 0.026, 0.028, 0.032, 0.036,
                       0.042, 0.048, 0.054, 0.06)
 
-#: Most steps walked to find the gait a walk settles on (:meth:`ModelPredictiveHeights.settled_cycle`).
+#: Steps of the default rollout (the stance under way, the candidate's and two more).
+DEFAULT_HORIZON = 4
+
+#: Most steps walked to find the gait a walk settles on
+#: (:meth:`ModelPredictiveHeights.settled_cycle`).
 SETTLE_STEPS = 2000
 
-#: Steps of the default rollout (the stance under way, the candidate's landing and
-#: ``horizon - 2`` more).
-DEFAULT_HORIZON = 4
+#: Score of a decision: (rollouts completing the horizon, completed steps, -distance).
+Score = tuple[int, int, float]
 
 
 class ModelPredictiveHeights:
@@ -71,16 +81,19 @@ class ModelPredictiveHeights:
 
     Args:
         candidates: toe heights [m] tried at each decision (at least one; each within the
-            env's toe range, checked at ``reset``).
+            env's toe range, checked at ``reset``), besides the reference's toe.
         horizon: steps of each rollout, at least 2 (the stance under way and the
             candidate's).
         reference: the heights of the rollout's later steps: a
-            :class:`~agents.policies.SlopeScheduledHeights` (the bin of the slope) or a
-            :class:`~agents.policies.FixedHeights`; None: the candidate's own height.
+            :class:`~agents.policies.SlopeScheduledHeights` (its bin of the slope) or a
+            :class:`~agents.policies.FixedHeights`; None: each candidate's own toe.
+        push_sigmas: the push scenarios besides the unpushed rollout, each a forward hip
+            push on the stance under way of that many times the env's ``push_std``
+            (negative: backward); default none (no pushes foreseen).
         name: shown in the reports.
 
-    After ``act``, ``last_scores`` holds each candidate's score of the decision just
-    taken (a list in the order of ``candidates``).
+    After ``act``, ``last_candidates`` and ``last_scores`` hold the toes [m] tried at
+    the decision just taken and their scores, in the same order.
     """
 
     def __init__(self, candidates: Sequence[float] = DEFAULT_CANDIDATES,
@@ -100,29 +113,30 @@ class ModelPredictiveHeights:
                                                                 FixedHeights)):
             raise PolicyError(f"reference must be fixed or per-slope heights (or None), "
                               f"got {type(reference).__name__}")
-        #: The candidate toe heights [m].
+        for k in push_sigmas:
+            if not (isinstance(k, (int, float)) and math.isfinite(k) and k != 0):
+                raise PolicyError(f"push_sigmas must be finite non-zero multiples of the "
+                                  f"env's push_std, got {k!r}")
+        #: The candidate toe heights [m] of the grid.
         self.candidates = tuple(float(c) for c in cands)
         #: Steps of each rollout.
         self.horizon = horizon
         #: The later steps' heights (None: each candidate's own).
         self.reference = reference
-        #: Pushes of the scenarios besides the unpushed one, in multiples of the env's
-        #: ``push_std``, on the stance under way.
-        self.push_sigmas = tuple(float(k) for k in push_sigmas if k != 0.0)
+        #: Push scenarios on the stance under way, in multiples of the env's push_std.
+        self.push_sigmas = tuple(float(k) for k in push_sigmas)
         self.name = name
-        self._pushes: tuple[float, ...] = (0.0,)
-        self._heights = [FootHeights(toe=c, arch=None) for c in self.candidates]
-        self._fallback = self.candidates[len(self.candidates) // 2]
         self._env: ToeWalkerEnv | None = None
         self._walker: AnalyticWalker | None = None
-        self._gaits: dict[tuple[float, float | None], np.ndarray | None] = {}
-        self._offs: dict[float | None, np.ndarray] = {}
-        self._actions: list[np.ndarray] = []
+        self._cycles: dict[tuple[float, float], np.ndarray | None] = {}
+        self._offs: dict[float, np.ndarray] = {}
+        self._pushes: tuple[float, ...] = (0.0,)
         self._weights = np.ones(6)
         self._state_idx: list[tuple[int, slice]] = []
         self._toe_idx = 0
         self._top = 0.0
-        self.last_scores: list[tuple[int, int, float]] = []
+        self.last_candidates: tuple[float, ...] = ()
+        self.last_scores: list[Score] = []
 
     def reset(self, env) -> None:
         u = env.unwrapped
@@ -144,12 +158,10 @@ class ModelPredictiveHeights:
         self._top = hi
         if self._walker is None or self._walker.params != u.params:
             self._walker = AnalyticWalker(u.params, u.slope)
-            self._gaits.clear()
+            self._cycles.clear()
             self._offs.clear()
         elif self._walker.slope != u.slope:
             self._walker.set_slope(u.slope)
-        if self._env is None or self._env.unwrapped is not u:
-            self._actions = [heights_to_action(env, c, None) for c in self.candidates]
         self._env = env
         p = u.params
         # the tracking distance's units: rates in the time unit sqrt(l / g)
@@ -159,38 +171,45 @@ class ModelPredictiveHeights:
         self._state_idx = [(i, st[n]) for i, n in enumerate(STATE_NAMES) if n in st]
         self._toe_idx = st["toe_height"].start
 
-    def later_heights(self, slope: float, i: int) -> FootHeights:
-        """The heights [m] of the rollout's steps after candidate ``i``'s, at ``slope``
-        [rad]: the reference's (a retracted toe is the top of the range) or the
-        candidate's."""
+    def reference_toe(self, slope: float) -> float | None:
+        """The reference's toe [m] at ``slope`` [rad] (a retracted one is the top of the
+        range), None without a reference."""
         if self.reference is None:
-            return self._heights[i]
+            return None
         fixed = self.reference.pick(slope) if isinstance(self.reference, SlopeScheduledHeights) \
             else self.reference
-        return FootHeights(toe=self._top if fixed.toe is None else fixed.toe, arch=None)
+        return self._top if fixed.toe is None else float(fixed.toe)
 
-    def _offsets(self, heights: FootHeights) -> np.ndarray:
-        """The contact offsets of ``heights`` (:meth:`AnalyticWalker.offsets`), cached per toe
-        (the rollouts switch heights at every step)."""
-        if heights.toe not in self._offs:
-            self._offs[heights.toe] = cast(AnalyticWalker, self._walker).offsets(heights)
-        return self._offs[heights.toe]
+    def candidates_at(self, slope: float) -> tuple[float, ...]:
+        """The toes [m] tried at ``slope`` [rad]: the grid and the reference's toe."""
+        ref = self.reference_toe(slope)
+        return self.candidates if ref is None or ref in self.candidates \
+            else self.candidates + (ref,)
 
-    def settled_cycle(self, slope: float, heights: FootHeights,
-                      start: np.ndarray) -> np.ndarray | None:
-        """The post-strike states, shape (1, 6) or (2, 6) [rad, rad/s], of the period-one
-        or period-two gait that the walk from ``start`` at ``slope`` [rad] with ``heights``
-        on every stance settles on (post-strike states two steps apart within 1e-9 in
-        at most :data:`SETTLE_STEPS` steps), cached per (slope, toe); None where it falls
-        or does not settle (then cached too). Where the toe helps at shallow slopes the
-        gait is a period-two one (docs/agents.md, "Headroom")."""
-        key = (slope, heights.toe)
-        if key not in self._gaits:
+    def _offsets(self, toe: float) -> np.ndarray:
+        """The contact offsets of ``toe`` [m] (:meth:`AnalyticWalker.offsets`), cached: the
+        rollouts switch heights from step to step."""
+        if toe not in self._offs:
             walker = cast(AnalyticWalker, self._walker)
+            self._offs[toe] = walker.offsets(FootHeights(toe=toe, arch=None))
+        return self._offs[toe]
+
+    def _step(self, y: np.ndarray, toe: float):
+        return cast(AnalyticWalker, self._walker).step(y, FootHeights(toe=toe, arch=None),
+                                                       offsets=self._offsets(toe))
+
+    def settled_cycle(self, slope: float, toe: float, start: np.ndarray) -> np.ndarray | None:
+        """The post-strike states, shape (1, 6) or (2, 6) [rad, rad/s], of the period-one
+        or period-two gait that the walk from ``start`` at the walker's slope ``slope``
+        [rad] with ``toe`` [m] on every stance settles on (post-strike states two steps
+        apart within 1e-9 in at most :data:`SETTLE_STEPS` steps); None where it falls or
+        does not settle. Cached per (slope, toe), failures too."""
+        key = (slope, toe)
+        if key not in self._cycles:
             found = None
             seen = [start]
             for _ in range(SETTLE_STEPS):
-                res = walker.step(seen[-1], heights)
+                res = self._step(seen[-1], toe)
                 if res.fell:
                     break
                 seen.append(res.state)
@@ -198,40 +217,36 @@ class ModelPredictiveHeights:
                     one = float(np.max(np.abs(seen[-1] - seen[-2]))) < 1e-9
                     found = np.array(seen[-1:] if one else seen[-2:])
                     break
-            self._gaits[key] = found
-        return self._gaits[key]
+            self._cycles[key] = found
+        return self._cycles[key]
 
-    def scores(self, state: np.ndarray, stance: FootHeights) -> list[tuple[int, int, float]]:
-        """Each candidate's score from the post-strike ``state`` (6,) [rad, rad/s] with
-        ``stance`` on the stance foot, on the walker's current slope: (push scenarios
-        whose rollout completes the horizon, completed steps over all scenarios,
-        -distance of the unpushed rollout's last state to the later heights' gait)."""
+    def scores(self, state: np.ndarray, stance_toe: float,
+               candidates: Sequence[float]) -> list[Score]:
+        """Each candidate toe's score (module docstring) from the post-strike ``state``
+        (6,) [rad, rad/s] with ``stance_toe`` [m] on the stance foot, on the walker's
+        current slope."""
         from toe_env.analytic.dynamics import apply_hip_push
 
         walker = cast(AnalyticWalker, self._walker)
         slope = walker.slope
-        firsts = []
-        for dv in self._pushes:
-            y0 = state if dv == 0.0 else apply_hip_push(state, walker.par, dv, 0.0)
-            firsts.append(walker.step(y0, stance))
+        ref = self.reference_toe(slope)
+        firsts = [self._step(state if dv == 0.0 else
+                             apply_hip_push(state, walker.par, dv, 0.0), stance_toe)
+                  for dv in self._pushes]
         out = []
-        for i, h in enumerate(self._heights):
-            later = self.later_heights(slope, i)
-            off, later_off = self._offsets(h), self._offsets(later)
+        for c in candidates:
+            later = c if ref is None else ref
             whole = total = 0
             dist = -math.inf
             for j, first in enumerate(firsts):
                 if first.fell:
                     continue
-                y = first.state
-                done = 1
+                y, done = first.state, 1
                 for k in range(self.horizon - 1):
-                    res = walker.step(y, h, offsets=off) if k == 0 else \
-                        walker.step(y, later, offsets=later_off)
+                    res = self._step(y, c if k == 0 else later)
                     if res.fell:
                         break
-                    y = res.state
-                    done += 1
+                    y, done = res.state, done + 1
                 total += done
                 if done == self.horizon:
                     whole += 1
@@ -253,21 +268,22 @@ class ModelPredictiveHeights:
         state = np.zeros(6)
         for i, sl in self._state_idx:
             state[i] = o[sl][0]
-        stance = FootHeights(toe=float(o[self._toe_idx]), arch=None)
-        self.last_scores = self.scores(state, stance)
-        # (ties go to the candidate nearest the later steps' height)
-        ref = self.later_heights(u.slope, 0).toe if self.reference is not None else None
-        best = max(range(len(self.candidates)),
-                   key=lambda i: (self.last_scores[i],
-                                  0.0 if ref is None else -abs(self.candidates[i] - ref)))
-        if self.last_scores[best][1] == 0:  # the stance under way falls whatever the choice
-            return heights_to_action(self._env, self._fallback, None)
-        return self._actions[best].copy()
+        cands = self.candidates_at(u.slope)
+        scores = self.scores(state, float(o[self._toe_idx]), cands)
+        self.last_candidates, self.last_scores = cands, scores
+        ref = self.reference_toe(u.slope)
+        if max(s[1] for s in scores) == 0:  # the stance under way falls whatever the choice
+            toe = ref if ref is not None else self.candidates[len(self.candidates) // 2]
+        else:
+            best = max(range(len(cands)), key=lambda i: (
+                scores[i], 0.0 if ref is None else -abs(cands[i] - ref)))
+            toe = cands[best]
+        return heights_to_action(self._env, toe, None)
 
     def env_kwargs(self, env_id: str) -> dict:
         return {}
 
     def as_dict(self) -> dict:
         return {"kind": "mpc", "name": self.name, "candidates": list(self.candidates),
-                "horizon": self.horizon,
+                "horizon": self.horizon, "push_sigmas": list(self.push_sigmas),
                 "reference": None if self.reference is None else self.reference.as_dict()}

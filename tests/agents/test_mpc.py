@@ -95,7 +95,7 @@ def test_the_settled_gait_of_the_hand_tuned_toe_is_period_two():
     pol = ModelPredictiveHeights(candidates=(0.0206,))
     pol.reset(env)
     start = env.unwrapped.periodic_gait(SLOPE, FootHeights(toe=0.06, arch=None))
-    cycle = pol.settled_cycle(SLOPE, FootHeights(toe=0.0206, arch=None), start)
+    cycle = pol.settled_cycle(SLOPE, 0.0206, start)
     assert cycle is not None and cycle.shape == (2, 6)
     walker = AnalyticWalker(env.unwrapped.params, SLOPE)
     h = FootHeights(toe=0.0206, arch=None)
