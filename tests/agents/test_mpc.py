@@ -165,3 +165,34 @@ def test_it_refuses_envs_it_cannot_model():
     env.reset(seed=0)
     with pytest.raises(P.PolicyError, match="outside the env's range"):
         ModelPredictiveHeights(candidates=(0.02, 0.07)).reset(env)
+
+
+# --------------------------------------------------------------------------------------
+# agents/headroom.py: falls by steps since the last push.
+
+def test_lag_labels():
+    from agents.headroom import lag_label
+
+    assert [lag_label(x) for x in (None, 0, 1, 2, 3, 40)] == \
+        ["no push", "0", "1", "2", ">=3", ">=3"]
+    with pytest.raises(ValueError, match=">= 0"):
+        lag_label(-1)
+
+
+def test_fall_lags_count_every_episode_as_evaluate_walks_it():
+    from agents.headroom import LAG_LABELS, fall_lags
+
+    cset = C.evaluation_set(ENV, n_per_bin=2)
+    pol = P.FixedHeights(0.0206)
+    lags, walked = fall_lags(ENV, pol, cset)
+    assert sum(lags[x] for x in LAG_LABELS) == len(cset) == len(walked)
+    assert walked == [e.steps for e in E.run_policy(ENV, pol, cset)]
+    # the held-out pushes (10 % of the steps) come before most of these falls
+    assert lags["no push"] < len(cset)
+
+
+def test_headroom_cli_names_a_bad_policy(capsys):
+    from agents.headroom import main
+
+    assert main(["--policy", "nope", "--n-per-bin", "1"]) == 2
+    assert "--policy nope" in capsys.readouterr().err

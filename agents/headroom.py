@@ -1,0 +1,104 @@
+"""Which falls could a height policy have reacted to? Falls on the held-out set, by the
+number of steps between the last push and the fall.
+
+A policy deciding at the heel strike sets the heights of the foot that lands next; the
+env pushes the hip just after the decision (docs/env.md, "Disturbances"). A push at the
+start of stance k therefore meets heights chosen before it (those of stance k, chosen at
+strike k - 1, and those of stance k + 1, chosen at strike k, before the push): the first
+heights that can answer it are those of stance k + 2. A fall in the pushed stance (lag
+0) or in the next one (lag 1) came before any answer of a strike policy; only heights
+that were robust in advance could have avoided it. A policy deciding at mid-stance
+(``decision="mid_stance"``) sees the pushed stance before it sets the heights of stance
+k + 1: for it only lag 0 is out of reach.
+
+``python -m agents.headroom --policy hand-tuned-per-slope --runs-root RUNS`` prints, per
+policy, the held-out mean steps and the count of falls by lag: ``0``, ``1``, ``2``,
+``>=3`` steps after the last push, ``no push`` (a fall before any push: the start's
+noise) and ``limit`` (episodes that reached the step limit). Each episode is the same as
+in ``toe-walker evaluate`` (same conditions, same policy calls).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter
+from collections.abc import Sequence
+from pathlib import Path
+
+from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
+from .evaluate import make_env
+from .policies import Policy, load_policy
+
+#: The columns of the table, in order.
+LAG_LABELS = ("0", "1", "2", ">=3", "no push", "limit")
+
+
+def lag_label(steps_since_push: int | None) -> str:
+    """The table's column of a fall ``steps_since_push`` steps after the last push
+    (None: no push came before it)."""
+    if steps_since_push is None:
+        return "no push"
+    if steps_since_push < 0:
+        raise ValueError(f"steps since the last push must be >= 0, got {steps_since_push}")
+    return str(steps_since_push) if steps_since_push < 3 else ">=3"
+
+
+def fall_lags(env_id: str, policy: Policy, cset: ConditionSet) -> tuple[Counter, list[int]]:
+    """(falls counted by :func:`lag_label` plus ``"limit"``, steps walked per episode) of
+    ``policy`` on every condition of ``cset``, in order."""
+    env = make_env(env_id, {**cset.env_kwargs, **policy.env_kwargs(env_id)})
+    lags: Counter = Counter()
+    walked = []
+    try:
+        for c in cset.conditions:
+            obs, info = env.reset(seed=int(c.seed), options=c.options_for(env_id))
+            policy.reset(env)
+            last_push: int | None = None
+            k = 0
+            while True:
+                obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
+                if any(v != 0.0 for v in info["push"]):
+                    last_push = k
+                if terminated:
+                    lags[lag_label(None if last_push is None else k - last_push)] += 1
+                    break
+                k += 1
+                if truncated:
+                    lags["limit"] += 1
+                    break
+            walked.append(k)
+    finally:
+        env.close()
+    return lags, walked
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m agents.headroom", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--env", default=DEFAULT_ENV, help=f"env id (default {DEFAULT_ENV})")
+    ap.add_argument("--policy", action="append", required=True,
+                    help="a policy spec as for `toe-walker evaluate --policy`; repeatable")
+    ap.add_argument("--n-per-bin", type=int, default=20,
+                    help="held-out episodes per slope bin (default 20)")
+    ap.add_argument("--runs-root", default="runs", help="where named policies find their "
+                    "files (default runs)")
+    args = ap.parse_args(argv)
+    cset = evaluation_set(args.env, n_per_bin=args.n_per_bin)
+    print("| policy | mean steps | " + " | ".join(f"falls {x}" if x != "limit" else x
+                                                  for x in LAG_LABELS) + " |")
+    print("|---|---:|" + "---:|" * len(LAG_LABELS))
+    for spec in args.policy:
+        try:
+            pol = load_policy(spec, args.env, Path(args.runs_root))
+        except ValueError as exc:
+            print(f"--policy {spec}: {exc}", file=sys.stderr)
+            return 2
+        lags, walked = fall_lags(args.env, pol, cset)
+        mean = sum(walked) / len(walked)
+        print(f"| {pol.name} | {mean:.1f} | " + " | ".join(str(lags[x]) for x in LAG_LABELS)
+              + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
