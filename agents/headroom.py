@@ -11,6 +11,10 @@ that were robust in advance could have avoided it. A policy deciding at mid-stan
 (``decision="mid_stance"``) sees the pushed stance before it sets the heights of stance
 k + 1: for it only lag 0 is out of reach.
 
+:func:`push_margin` is the other half: the largest single push, forward or backward, that
+the walker stands from a gait on a fixed toe (``python -m agents.headroom --margins
+--slope RAD --toe M ...``).
+
 ``python -m agents.headroom --policy hand-tuned-per-slope --runs-root RUNS`` prints, per
 policy, the held-out mean steps and the count of falls by lag: ``0``, ``1``, ``2``,
 ``>=3`` steps after the last push, ``no push`` (a fall before any push: the start's
@@ -73,16 +77,61 @@ def fall_lags(env_id: str, policy: Policy, cset: ConditionSet) -> tuple[Counter,
     return lags, walked
 
 
+def push_margin(slope: float, toe: float | None, direction: int, steps: int = 30,
+                tol: float = 1e-4, params=None) -> float | None:
+    """The largest forward (``direction`` +1) or backward (-1) hip push [m/s], to
+    ``tol``, after which the planar walker on ``toe`` [m] (None: retracted) at ``slope``
+    [rad], pushed at the heel strike of its period-one gait (``gait.gait_state``),
+    walks ``steps`` more steps (bisection in [0, 0.3] m/s; the push as the env applies it,
+    ``dynamics.apply_hip_push``). None where that gait is not found or falls unpushed."""
+    from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams, FootHeights
+    from toe_env.analytic.dynamics import apply_hip_push
+    from toe_env.analytic.gait import gait_state
+
+    if direction not in (-1, 1):
+        raise ValueError(f"direction must be +1 (forward) or -1 (backward), got {direction!r}")
+    p = params if params is not None else AnalyticWalkerParams.planar_garcia()
+    h = FootHeights(toe=toe, arch=None)
+    gait = gait_state(p, h, slope)
+    if gait is None:
+        return None
+    walker = AnalyticWalker(p, slope)
+
+    def stands(dv: float) -> bool:
+        return not walker.walk(apply_hip_push(gait, walker.par, dv, 0.0), h, steps).fell
+
+    if not stands(0.0):
+        return None
+    lo, hi = 0.0, 0.3
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stands(direction * mid) else (lo, mid)
+    return lo
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m agents.headroom", description=__doc__.split("\n\n")[0])
     ap.add_argument("--env", default=DEFAULT_ENV, help=f"env id (default {DEFAULT_ENV})")
-    ap.add_argument("--policy", action="append", required=True,
+    ap.add_argument("--policy", action="append", default=[],
                     help="a policy spec as for `toe-walker evaluate --policy`; repeatable")
     ap.add_argument("--n-per-bin", type=int, default=20,
                     help="held-out episodes per slope bin (default 20)")
     ap.add_argument("--runs-root", default="runs", help="where named policies find their "
                     "files (default runs)")
+    ap.add_argument("--margins", action="store_true",
+                    help="print push margins (push_margin) instead, for each --toe at --slope")
+    ap.add_argument("--slope", type=float, action="append", help="--margins: slope [rad]")
+    ap.add_argument("--toe", type=float, action="append", help="--margins: toe [m]")
     args = ap.parse_args(argv)
+    if args.margins:
+        print("| slope [rad] | toe [mm] | backward [m/s] | forward [m/s] |\n|---|---|---|---|")
+        for slope in args.slope or ():
+            for toe in args.toe or ():
+                back, fwd = (push_margin(slope, toe, d) for d in (-1, 1))
+                print(f"| {slope:g} | {toe * 1000:g} | "
+                      + " | ".join("no gait" if m is None else f"{m:.3f}" for m in (back, fwd))
+                      + " |")
+        return 0
     cset = evaluation_set(args.env, n_per_bin=args.n_per_bin)
     print("| policy | mean steps | " + " | ".join(f"falls {x}" if x != "limit" else x
                                                   for x in LAG_LABELS) + " |")

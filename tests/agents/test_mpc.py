@@ -196,3 +196,22 @@ def test_headroom_cli_names_a_bad_policy(capsys):
 
     assert main(["--policy", "nope", "--n-per-bin", "1"]) == 2
     assert "--policy nope" in capsys.readouterr().err
+
+
+def test_push_margins_bracket_what_the_walker_stands():
+    from agents.headroom import push_margin
+    from toe_env.analytic import AnalyticWalkerParams
+    from toe_env.analytic.dynamics import apply_hip_push
+    from toe_env.analytic.gait import gait_state
+
+    back = push_margin(SLOPE, GOOD_TOE, -1, tol=1e-3)
+    fwd = push_margin(SLOPE, GOOD_TOE, 1, tol=1e-3)
+    assert back is not None and fwd is not None and 0.0 < fwd < back < 0.3
+    p = AnalyticWalkerParams.planar_garcia()
+    h = FootHeights(toe=GOOD_TOE, arch=None)
+    gait = gait_state(p, h, SLOPE)
+    w = AnalyticWalker(p, SLOPE)
+    assert not w.walk(apply_hip_push(gait, w.par, fwd, 0.0), h, 30).fell
+    assert w.walk(apply_hip_push(gait, w.par, fwd + 2e-3, 0.0), h, 30).fell
+    with pytest.raises(ValueError, match="direction"):
+        push_margin(SLOPE, GOOD_TOE, 0)
