@@ -20,7 +20,10 @@ Used by ``toe-walker train --residual lqr`` (agents/train.py builds every traini
 with this wrapper) and by rl-zoo3 through the hyperparameter
 ``env_wrapper: [{agents.residual.ResidualEnv: {base: lqr}}]``.
 
-The base policies act at heel strikes: the wrapper refuses ``decision="mid_stance"``.
+A base acts where it was made to decide: the wrapper refuses an env whose ``decision``
+differs from the base's (``lqr`` at the heel strike, ``lqr-mid-stance`` at mid-stance),
+except for fixed heights (``hand-tuned``, ``hand-tuned-per-slope``, ...), whose action
+does not depend on the state and so fits either decision point.
 
 :class:`ResidualPolicy` is the trained result as a policy for the evaluator: the base
 policy's action plus the agent's correction, by the same :func:`corrected` as in training
@@ -70,6 +73,22 @@ def check_scale(scale) -> float:
     return float(scale)
 
 
+def check_decision(base, env: gym.Env, env_id: str | None) -> None:
+    """A ValueError unless ``base`` can act where ``env`` decides: fixed heights (one
+    height per slope whatever the state) act anywhere; any other base acts where its own
+    ``env_kwargs`` put the decision (the heel strike by default)."""
+    from .policies import FixedHeights, SlopeScheduledHeights
+
+    decision = getattr(env.unwrapped, "decision", "strike")
+    if isinstance(base, (FixedHeights, SlopeScheduledHeights)):
+        return
+    wanted = base.env_kwargs(env_id or "").get("decision", "strike")
+    if decision != wanted:
+        raise ValueError(f"a residual agent corrects its base policy where the base acts; "
+                         f"{getattr(base, 'name', base)!r} decides at decision={wanted!r}, "
+                         f"the env's decision is {decision!r} (use decision={wanted})")
+
+
 class ResidualEnv(gym.Wrapper):
     """The env with actions that correct a base policy's action (module docstring).
 
@@ -85,12 +104,9 @@ class ResidualEnv(gym.Wrapper):
                  runs_root: str | Path = "runs"):
         super().__init__(env)
         self.scale = check_scale(scale)
-        decision = getattr(env.unwrapped, "decision", "strike")
-        if decision != "strike":
-            raise ValueError(f"a residual agent corrects a base policy that acts at heel "
-                             f"strikes; the env's decision is {decision!r} (use "
-                             "decision=strike)")
-        base = make_base(base, env.spec.id if env.spec is not None else None, runs_root)
+        env_id = env.spec.id if env.spec is not None else None
+        base = make_base(base, env_id, runs_root)
+        check_decision(base, env, env_id)
         box = env.action_space
         if not (isinstance(box, gym.spaces.Box) and np.all(box.low == -1.0)
                 and np.all(box.high == 1.0)):

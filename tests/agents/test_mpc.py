@@ -215,3 +215,30 @@ def test_push_margins_bracket_what_the_walker_stands():
     assert w.walk(apply_hip_push(gait, w.par, fwd + 2e-3, 0.0), h, 30).fell
     with pytest.raises(ValueError, match="direction"):
         push_margin(SLOPE, GOOD_TOE, 0)
+
+
+# --------------------------------------------------------------------------------------
+# Residual agents on fixed heights decide anywhere (agents/residual.py).
+
+def test_residual_on_fixed_heights_works_at_mid_stance():
+    """Fixed heights do not read the state: a residual agent on them may decide at
+    mid-stance, and a zero correction walks exactly as the fixed heights there."""
+    from agents.residual import ResidualEnv
+
+    base = P.FixedHeights(GOOD_TOE)
+    plain = gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV])
+    res = ResidualEnv(gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV]), base=base)
+    obs, info = plain.reset(seed=1_000_007, options={"slope": SLOPE})
+    base.reset(plain)
+    r_obs, _ = res.reset(seed=1_000_007, options={"slope": SLOPE})
+    assert np.array_equal(obs, r_obs)
+    for _ in range(40):
+        obs, _, term, trunc, info = plain.step(base.act(obs, info))
+        r_obs, _, r_term, _, _ = res.step(np.zeros(1, dtype=np.float32))
+        assert np.array_equal(obs, r_obs) and term == r_term
+        if term:
+            break
+    with pytest.raises(ValueError, match="decides at decision='strike'"):
+        ResidualEnv(gym.make(ENV, decision="mid_stance"), base="lqr")
+    with pytest.raises(ValueError, match="decides at decision='mid_stance'"):
+        ResidualEnv(gym.make(ENV), base="lqr-mid-stance")
