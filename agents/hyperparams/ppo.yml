@@ -56,7 +56,7 @@ ToeWalkerToeOnly-v0:
 # settles on a toe out of reach ("no toe"); with -2.0 it finds the band (docs/agents.md).
 # It decides at mid-stance (decision: mid_stance, half a step less delay): at 150k steps,
 # seeds 0 and 1, held-out IQM 96.2 [91.0, 101.9] against 48.5 [45.0, 53.8] for 3 seeds
-# deciding at the heel strike (docs/agents.md, "Agents closer to the headroom").
+# deciding at the heel strike (docs/agents.md, "Headroom on the planar default").
 ToeWalkerPlanar-v0:
   <<: *ppo_default
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
