@@ -94,13 +94,14 @@ def test_curriculum_run_is_evaluated_on_the_unchanged_held_out_set(tmp_path):
                  "--curriculum", "--run-dir", str(rd), "--no-progress"]) == 0
     cfg = yaml.safe_load((rd / "config.yml").read_text())
     assert cfg["curriculum"] == {"start": 0.1, "ramp": 0.5}
-    assert cfg["hyperparams"]["env_kwargs"] == HELD_OUT   # the full sizes; scaled in training only
+    # the full sizes (scaled in training only), and the planar YAML's mid-stance decision
+    assert cfg["hyperparams"]["env_kwargs"] == {**HELD_OUT, "decision": "mid_stance"}
     policy = P.load_policy(str(rd), ENV)
-    assert policy.env_kwargs(ENV) == {}
+    assert policy.env_kwargs(ENV) == {"decision": "mid_stance"}
     cset = C.evaluation_set(ENV, n_per_bin=2)
     assert cset.env_kwargs == HELD_OUT
     episodes = E.run_policy(ENV, policy, cset)
-    env = gym.make(ENV, **HELD_OUT)
+    env = gym.make(ENV, **HELD_OUT, decision="mid_stance")
     again = [E.rollout(env, P.load_policy(str(rd), ENV), c) for c in cset.conditions]
     assert [e.steps for e in episodes] == [e.steps for e in again]
     assert [e.speed for e in episodes] == [e.speed for e in again]
