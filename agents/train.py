@@ -585,7 +585,9 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     :data:`agents.policies.NAMED_POLICIES` (``"lqr"``): the agent then learns a correction
     of at most ``residual_scale`` action units (default
     :data:`agents.residual.DEFAULT_SCALE`) added to its action (agents/residual.py); it
-    is kept in config.yml as ``residual``. ``curriculum`` (``--curriculum``) grows the
+    is kept in config.yml as ``residual``, with the runs root (``log_dir``, ``--runs-root``)
+    its base reads its files from (``RUNS/tune/ENV/heights.json`` for the hand-tuned bases).
+    ``curriculum`` (``--curriculum``) grows the
     training envs' disturbance sizes to the held-out ones over the run
     (agents/curriculum.py); config.yml keeps it as ``curriculum``."""
     check_algo(algo)
@@ -606,8 +608,10 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     if residual is not None:
         from .residual import DEFAULT_SCALE
 
+        # (runs_root: where a base such as the hand-tuned heights finds its file)
         res_cfg = {"base": residual,
-                   "scale": float(DEFAULT_SCALE if residual_scale is None else residual_scale)}
+                   "scale": float(DEFAULT_SCALE if residual_scale is None else residual_scale),
+                   "runs_root": str(log_dir)}
     elif residual_scale is not None:
         raise ValueError("--residual-scale needs --residual")
     env_kwargs = raw.get("env_kwargs") or {}

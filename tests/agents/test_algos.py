@@ -4,9 +4,11 @@ residual-on-LQR env and rl-zoo3's Optuna path, on tiny budgets (planar env)."""
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -212,7 +214,7 @@ def test_train_residual_lqr_and_evaluate_it(tmp_path):
     assert main(["train", "--env", ENV, "--algo", "ars", "--n-timesteps", "200",
                  "--residual", "lqr", "--residual-scale", "0.1", "--run-dir", str(run),
                  "--no-progress"]) == 0
-    assert read_run_config(run)["residual"] == {"base": "lqr", "scale": 0.1}
+    assert read_run_config(run)["residual"] == {"base": "lqr", "scale": 0.1, "runs_root": "runs"}
     # evaluated as the LQR plus the agent's correction, not as absolute heights
     pol = P.load_policy(str(run), ENV)
     assert isinstance(pol, ResidualPolicy) and pol.scale == 0.1
@@ -222,6 +224,22 @@ def test_train_residual_lqr_and_evaluate_it(tmp_path):
     pol.reset(env)
     base = pol.base.act(obs, info)
     assert np.all(np.abs(pol.act(obs, info) - base) <= 0.1 + 1e-6)
+
+
+def test_train_residual_on_hand_tuned_heights_reads_them_from_runs_root(tmp_path, monkeypatch):
+    # the base's heights are under --runs-root, not under ./runs of the working directory
+    root = tmp_path / "elsewhere"
+    heights = root / "tune" / ENV / "heights.json"
+    heights.parent.mkdir(parents=True)
+    shutil.copy(Path(toe_env.__file__).parents[1] / "docs" / "compare"
+                / "ToeWalkerPlanar-v0-quick" / "hand_tuned_heights.json", heights)
+    monkeypatch.chdir(tmp_path)
+    run = tmp_path / "res"
+    assert main(["train", "--env", ENV, "--algo", "ars", "--n-timesteps", "200",
+                 "--residual", "hand-tuned-per-slope", "--runs-root", str(root),
+                 "--run-dir", str(run), "--no-progress"]) == 0
+    assert read_run_config(run)["residual"]["runs_root"] == str(root)
+    assert not (tmp_path / "runs").exists()
 
 
 def test_train_cli_refuses_a_bad_residual(tmp_path, capsys):
