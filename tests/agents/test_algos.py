@@ -231,7 +231,8 @@ def test_train_residual_on_hand_tuned_heights_reads_them_from_runs_root(tmp_path
     root = tmp_path / "elsewhere"
     heights = root / "tune" / ENV / "heights.json"
     heights.parent.mkdir(parents=True)
-    shutil.copy(Path(toe_env.__file__).parents[1] / "docs" / "compare"
+    # (the committed report's heights; the repo's, not the installed package's)
+    shutil.copy(Path(__file__).resolve().parents[2] / "docs" / "compare"
                 / "ToeWalkerPlanar-v0-quick" / "hand_tuned_heights.json", heights)
     monkeypatch.chdir(tmp_path)
     run = tmp_path / "res"
