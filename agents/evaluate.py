@@ -18,7 +18,7 @@ import csv
 import io
 import math
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -96,8 +96,10 @@ def _num(x, default=float("nan")) -> float:
 
 
 def rollout(env, policy, condition: Condition, record: bool = False,
-            max_steps: int | None = None) -> Episode:
-    """One episode of ``policy`` under ``condition`` on an already made ``env``."""
+            max_steps: int | None = None,
+            on_step: Callable[[int, dict], None] | None = None) -> Episode:
+    """One episode of ``policy`` under ``condition`` on an already made ``env``.
+    ``on_step(n, info)``, if given, sees each env step's ``info`` (``n`` counts from 1)."""
     env_id = env.spec.id if env.spec is not None else ""
     # Every policy starts from the same state with the env's default first-stance heights
     # (the start state of the planar walker is the gait for those heights): the policies
@@ -116,6 +118,8 @@ def rollout(env, policy, condition: Condition, record: bool = False,
         action = policy.act(obs, info)
         obs, reward, terminated, truncated, info = env.step(action)
         n += 1
+        if on_step is not None:
+            on_step(n, info)
         if traj is not None:
             traj.append({"step": n, "action": np.asarray(action).tolist(),
                          "obs": np.asarray(obs).tolist(), "reward": float(reward),

@@ -31,7 +31,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
-from .evaluate import make_env
+from .evaluate import make_env, rollout
 from .policies import Policy, load_policy
 
 #: The columns of the table, in order.
@@ -54,24 +54,22 @@ def fall_lags(env_id: str, policy: Policy, cset: ConditionSet) -> tuple[Counter,
     env = make_env(env_id, {**cset.env_kwargs, **policy.env_kwargs(env_id)})
     lags: Counter = Counter()
     walked = []
+    last_push: list[int | None] = [None]  # (the step of the episode's last push)
+
+    def note_push(n: int, info: dict) -> None:
+        if any(v != 0.0 for v in info["push"]):
+            last_push[0] = n
+
     try:
         for c in cset.conditions:
-            obs, info = env.reset(seed=int(c.seed), options=c.options_for(env_id))
-            policy.reset(env)
-            last_push: int | None = None
-            k = 0
-            while True:
-                obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
-                if any(v != 0.0 for v in info["push"]):
-                    last_push = k
-                if terminated:
-                    lags[lag_label(None if last_push is None else k - last_push)] += 1
-                    break
-                k += 1
-                if truncated:
-                    lags["limit"] += 1
-                    break
-            walked.append(k)
+            last_push[0] = None
+            ep = rollout(env, policy, c, on_step=note_push)
+            if ep.reached_limit:
+                lags["limit"] += 1
+            else:
+                lp = last_push[0]
+                lags[lag_label(None if lp is None else ep.steps + 1 - lp)] += 1
+            walked.append(ep.steps)
     finally:
         env.close()
     return lags, walked
