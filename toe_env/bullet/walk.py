@@ -42,6 +42,10 @@ FALL_REASONS: tuple[str, ...] = (
     "off_belt_side", "no_heel_strike", "non_finite_state",
 )
 
+#: The codes of :data:`FALL_REASONS` that end a walk by leaving the belt, checked before
+#: the fall thresholds: the walker left the belt while upright.
+OFF_BELT_REASONS: tuple[str, ...] = tuple(r for r in FALL_REASONS if r.startswith("off_belt_"))
+
 
 @dataclass(frozen=True)
 class BulletStepResult:

@@ -50,7 +50,7 @@ from toe_env.bullet.params import (
     TreadmillParams,
 )
 from toe_env.bullet.trials import walk_trials
-from toe_env.bullet.walk import TreadmillWalk
+from toe_env.bullet.walk import OFF_BELT_REASONS, TreadmillWalk
 from toe_env.bullet.walker import LaunchNoise, LaunchState
 
 # name -> (group, low, high); "walker" fields are those where the paper is silent.
@@ -132,18 +132,15 @@ def split(x: dict[str, float], base: dict | None = None):
     return wp, LaunchState(**launch), pins_for(wp, x["toe_angle"], x["arch_angle"]), x["belt_speed"]
 
 
-OFF_BELT = ("off_belt_front", "off_belt_back", "off_belt_side")
-"""Ends of a walk that leaves the belt while upright: a real treadmill's walker cannot."""
-
-
 def counted_steps(outcomes, cap: int, longer_is_better: bool = True) -> list[int]:
     """Heel strikes each walk counts for in the score (capped at ``cap``). A walk that
-    leaves the belt while upright (:data:`OFF_BELT`) must not happen, so it counts against
-    the candidate whichever way the score reads its walks: as 0 steps where longer walks
-    score better (the walks being tuned), as the full ``cap`` where shorter ones do (the
-    pins-retracted walks that ``retracted_weight`` subtracts)."""
+    leaves the belt while upright (:data:`~toe_env.bullet.walk.OFF_BELT_REASONS`) must
+    not happen, so it counts against the candidate whichever way the score reads its
+    walks: as 0 steps where longer walks score better (the walks being tuned), as the full
+    ``cap`` where shorter ones do (the pins-retracted walks that ``retracted_weight``
+    subtracts)."""
     bad = 0 if longer_is_better else cap
-    return [bad if o.end in OFF_BELT else min(o.steps, cap) for o in outcomes]
+    return [bad if o.end in OFF_BELT_REASONS else min(o.steps, cap) for o in outcomes]
 
 
 def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_deg: float = 5.5,
