@@ -551,14 +551,10 @@ def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None
     except TypeError as exc:
         raise ValueError(f"env kwargs {env_kwargs} do not fit {env_id}: {exc}") from None
     try:
-        if curriculum is not None:
-            from .curriculum import DisturbanceScale
-
-            DisturbanceScale(env, curriculum.start)
+        wrapped = _wrap_training_env(env, residual,
+                                     None if curriculum is None else curriculum.start)
         if residual:
-            from .residual import ResidualEnv
-
-            ResidualEnv(env, **residual).reset(seed=0)
+            wrapped.reset(seed=0)
     finally:
         env.close()
 
