@@ -19,3 +19,15 @@ def parallel_executor(request):
         ex = LocalExecutor(workers=2)
     with ex:
         yield ex
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _sb3_logs_in_pytest_tmp(tmp_path_factory):
+    """Models built without a log folder (``tensorboard_log=None``, rl-zoo3's trials) make
+    Stable-Baselines3 create an ``SB3-<date>`` folder in the system's temporary directory
+    on every ``learn()``; point it at pytest's own temporary tree instead, so a test run
+    leaves nothing behind."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3_logs")))
+    yield
+    mp.undo()
