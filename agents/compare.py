@@ -67,6 +67,7 @@ from .policies import (
     load_policy,
     no_toe_policy,
 )
+from .residual import ResidualPolicy
 from .train import command_line, read_run_config, train, versions
 
 BUDGETS = {
@@ -93,10 +94,35 @@ AGGREGATE_FILE = "aggregate.json"
 PROFILE_PLOT = "performance_profile.png"
 #: Policy kinds (``as_dict()["kind"]``) that stand for fixed heights, and for trained agents.
 FIXED_KINDS = ("fixed", "slope_schedule")
-AGENT_KINDS = ("sb3",)
+AGENT_KINDS = ("sb3", "residual")
 #: The model-based rungs of the ladder (:data:`agents.policies.NAMED_POLICIES`): the LQR
 #: deciding at the heel strike, and at mid-stance.
 LQR_SPECS = ("lqr", "lqr-mid-stance")
+
+
+@dataclass(frozen=True)
+class ResidualRung:
+    """A residual rung (agents/residual.py): ``algo`` learns a correction of at most
+    ``scale`` action units [-1, 1 = the ends of a pin's range] added to the fixed heights
+    ``base``, deciding at ``decision`` (the env's ``decision`` argument). ``base`` is a
+    residual base spec, set by the comparison from its tuning stage
+    (:func:`residual_base`)."""
+
+    algo: str
+    decision: str
+    scale: float
+    base: str | None = None
+
+
+#: The residual rung of an env id's comparison, trained with the same seeds and
+#: timesteps as ``algo``'s plain runs when ``algo`` is among the compared algorithms.
+#: ToeWalkerPlanar-v0: PPO at the heel strike, scale 0.2 (agents.residual.DEFAULT_SCALE):
+#: on the per-slope heights, 2 seeds at the quick budget, held-out IQM 132.7 at the strike
+#: against 107.9 at mid-stance (docs/agents.md, "Headroom on the planar default"). The 3D
+#: ids and the treadmill have none (their reports are unchanged).
+RESIDUAL_RUNGS: dict[str, ResidualRung] = {
+    "ToeWalkerPlanar-v0": ResidualRung("ppo", decision="strike", scale=0.2),
+}
 
 
 #: Budget entries that differ for one env id, merged over :data:`BUDGETS` (``timesteps``
@@ -177,11 +203,35 @@ class TrainedRun:
     num_timesteps: int
     seconds: float
     reused: bool
+    residual: bool = False
 
 
-def run_name(algo: str, seed: int) -> str:
-    """The folder name of one training run under :func:`comparison_root`."""
-    return f"{algo}_seed{seed}"
+def run_name(algo: str, seed: int, residual: bool = False) -> str:
+    """The folder name of one training run under :func:`comparison_root`
+    (``ppo_seed0``; ``ppo_residual_seed0`` for the residual rung's)."""
+    return f"{algo}{'_residual' if residual else ''}_seed{seed}"
+
+
+def residual_base(out: str | Path) -> str:
+    """The residual rung's base: the hand-tuned heights in ``out/TUNED_FILE``, global
+    (``FILE``) or per slope (``FILE:per-slope``), whichever walked further on the tuning
+    set (never the held-out set): the global heights' mean steps there against the mean
+    of the per-slope heights' bin means (every bin has the same number of tuning
+    episodes); a tie goes to the global heights. A :class:`agents.policies.PolicyError`
+    naming the file if it lacks those scores."""
+    path = Path(out) / TUNED_FILE
+    from .policies import load_heights_json
+
+    load_heights_json(path)  # (a PolicyError naming the file if it is not one)
+    doc = json.loads(path.read_text())
+    try:
+        glob = float(doc["global"]["mean_steps"])
+        per_bin = [float(b["mean_steps"]) for b in doc["per_slope"]]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise PolicyError(f"tuned heights {path} lack the tuning-set scores "
+                          f"(mean_steps): {exc}") from None
+    per_slope = bool(per_bin) and sum(per_bin) / len(per_bin) > glob
+    return f"{path.resolve()}{':per-slope' if per_slope else ''}"
 
 
 def training_seeds(seed: int, n_seeds: int) -> list[int]:
@@ -206,6 +256,7 @@ class TrainJob:
     n_timesteps: int
     progress: bool
     fresh: bool
+    residual: ResidualRung | None = None
 
 
 def train_one(job: TrainJob) -> TrainedRun:
@@ -216,20 +267,25 @@ def train_one(job: TrainJob) -> TrainedRun:
     # past the parent's redirection of everything but the JSON document (--json)
     with contextlib.redirect_stdout(sys.stderr), RunLock(job.run_dir):
         res, reused = _train_or_reuse(job.env_id, job.algo, job.run_dir, job.n_timesteps,
-                                      job.seed, job.progress, job.fresh)
+                                      job.seed, job.progress, job.fresh, job.residual)
     return TrainedRun(job.algo, job.seed, job.run_dir, int(res.num_timesteps),
-                      time.time() - t, reused)
+                      time.time() - t, reused, job.residual is not None)
 
 
 def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path = "runs",
                  seed: int = 0, progress: bool = True, fresh: bool = False,
-                 n_seeds: int | None = None, executor=None) -> dict[str, TrainedRun]:
+                 n_seeds: int | None = None, executor=None,
+                 residual: ResidualRung | None = None) -> dict[str, TrainedRun]:
     """Train each of ``algos`` with each of ``training_seeds(seed, n_seeds)`` (default the
     budget's number of seeds) for the budget's timesteps into
     ``comparison_root(...)/<algo>_seed<S>`` (reusing or resuming what is there unless
-    ``fresh``), the runs as jobs of ``executor`` (default: one after the other in this
-    process). Returns the runs by :func:`run_name`, in (algo, seed) order."""
+    ``fresh``), and the ``residual`` rung (its ``base`` set) with the same seeds and its
+    algorithm's timesteps into ``<algo>_residual_seed<S>``; the runs as jobs of
+    ``executor`` (default: one after the other in this process). Returns the runs by
+    :func:`run_name`, in (algo, seed) order, the residual rung's last. A residual base
+    that cannot be built is a ValueError naming it, before any training."""
     from .executor import SerialExecutor
+    from .residual import make_base
 
     b = budget_of(budget, env_id)
     seeds = training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)
@@ -239,23 +295,32 @@ def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path
     bars = progress and executor.workers == 1
     jobs = [TrainJob(env_id, algo, s, root / run_name(algo, s), b["timesteps"][algo], bars,
                      fresh) for algo in algos for s in seeds]
-    _say(f"training {len(jobs)} runs ({', '.join(a.upper() for a in algos)} x seeds "
+    names = [a.upper() for a in algos]
+    if residual is not None:
+        if residual.base is None:
+            raise ValueError("the residual rung needs its base (residual_base)")
+        make_base(residual.base, env_id)  # (a bad base: its error, before any training)
+        jobs += [TrainJob(env_id, residual.algo, s, root / run_name(residual.algo, s, True),
+                          b["timesteps"][residual.algo], bars, fresh, residual) for s in seeds]
+        names.append(f"{residual.algo.upper()} residual")
+    _say(f"training {len(jobs)} runs ({', '.join(names)} x seeds "
          f"{', '.join(map(str, seeds))}) on {executor!r}")
     runs = executor.map(train_one, jobs, desc="train", progress=progress)
-    return {run_name(r.algo, r.seed): r for r in runs}
+    return {run_name(r.algo, r.seed, r.residual): r for r in runs}
 
 
-def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool):
-    """Train ``algo`` into ``rd``; unless ``fresh``, a complete run of the same env, algo,
-    seed, budget and package version there is reused, and a cut-off one is resumed, so a
-    comparison that was interrupted loses no training. Returns (result, reused)."""
+def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool,
+                    residual: ResidualRung | None = None):
+    """Train ``algo`` into ``rd`` (as the ``residual`` rung if given); unless ``fresh``, a
+    complete run of the same env, algo, seed, budget, residual base heights and scale and
+    package version there is reused, and a cut-off one is resumed, so a comparison that
+    was interrupted loses no training. Returns (result, reused)."""
     from toe_env import __version__
 
     from .train import (
         RunDirError,
         TrainResult,
         completed_timesteps,
-        load_hyperparams,
         read_run_config,
         resume,
     )
@@ -266,24 +331,60 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
             made_by = json.loads((rd / "versions.json").read_text()).get("toe_env")
         except (RunDirError, OSError, ValueError):
             cfg, made_by = {}, None
-        wanted = {**load_hyperparams(algo, env_id), "n_timesteps": n}
+        wanted = _hyperparams(algo, env_id, n, residual)
         same = (cfg.get("env_id") == env_id and cfg.get("algo") == algo
                 and int(cfg.get("seed", -1)) == seed and int(cfg.get("n_timesteps", -1)) == n
-                and cfg.get("hyperparams") == wanted and made_by == __version__)
+                and cfg.get("hyperparams") == wanted and made_by == __version__
+                and _same_residual(rd, cfg.get("residual"), residual))
         # complete = state.json says so and the final files read whole (a damaged
         # model.zip is written again from the newest intact checkpoint by the resume)
         done = completed_timesteps(rd, n, bool(cfg.get("normalize"))) if same else None
+        what = f"{algo.upper()}{' residual' if residual is not None else ''} seed {seed}"
         if done is not None:
-            _say(f"reusing the complete {algo.upper()} seed {seed} run in {rd} "
-                 f"({done} steps; --fresh retrains)")
+            _say(f"reusing the complete {what} run in {rd} ({done} steps; --fresh retrains)")
             return TrainResult(rd, done, 0.0), True
         if same:
-            _say(f"resuming the cut-off {algo.upper()} seed {seed} run in {rd}")
+            _say(f"resuming the cut-off {what} run in {rd}")
             return resume(rd, progress=progress), False
     if (rd / "config.yml").exists():
         shutil.rmtree(rd)
-    _say(f"training {algo.upper()} seed {seed} for {n} timesteps")
-    return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress), False
+    if residual is None:
+        _say(f"training {algo.upper()} seed {seed} for {n} timesteps")
+        return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed,
+                     progress=progress), False
+    _say(f"training {algo.upper()} residual seed {seed} for {n} timesteps on {residual.base}")
+    return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress,
+                 extra_env_kwargs={"decision": residual.decision}, residual=residual.base,
+                 residual_scale=residual.scale), False
+
+
+def _hyperparams(algo: str, env_id: str, n: int, residual: ResidualRung | None) -> dict:
+    """The hyperparameters :func:`agents.train.train` keeps in config.yml for this run."""
+    from .train import load_hyperparams
+
+    raw = {**load_hyperparams(algo, env_id), "n_timesteps": n}
+    if residual is not None:
+        raw["env_kwargs"] = {**(raw.get("env_kwargs") or {}), "decision": residual.decision}
+    return raw
+
+
+def _same_residual(rd: Path, cfg_residual: dict | None, residual: ResidualRung | None) -> bool:
+    """Whether a run dir's config.yml ``residual`` entry is the rung ``residual`` (both
+    None for a plain run): the same scale, and base heights that equal those of the rung's
+    base file (the run dir keeps a copy, agents.residual.BASE_FILE)."""
+    from .residual import BASE_FILE, heights_file_spec, make_base
+
+    if residual is None or cfg_residual is None:
+        return residual is None and cfg_residual is None
+    spec = heights_file_spec(str(residual.base))
+    if spec is None or cfg_residual.get("scale") != residual.scale:
+        return False
+    kept = BASE_FILE + (":per-slope" if spec[1] else "")
+    try:
+        return (cfg_residual.get("base") == kept and make_base(kept, None, rd).as_dict()
+                == make_base(str(residual.base), None).as_dict())
+    except (PolicyError, OSError):
+        return False
 
 
 # --------------------------------------------------------------------------------------
@@ -307,9 +408,12 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
             entries.append((spec, lqr))
     for rd in run_dirs.values():
         with RunLock(rd):
-            pol = SB3Policy(rd)
+            pol = load_policy(str(rd), env_id)
         seed = int(read_run_config(rd)["seed"])
-        pol.name = f"{pol.algo.upper()} seed {seed} ({pol.model.num_timesteps} steps)"
+        agent = pol.agent if isinstance(pol, ResidualPolicy) else pol
+        assert isinstance(agent, SB3Policy)  # (a run dir)
+        kind = " residual" if isinstance(pol, ResidualPolicy) else ""
+        pol.name = f"{agent.algo.upper()}{kind} seed {seed} ({agent.model.num_timesteps} steps)"
         entries.append((str(rd), pol))
     return entries
 
@@ -369,10 +473,10 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     meta = [p.as_dict() for p in policies]
     for m in meta:
         if m["kind"] in AGENT_KINDS:
-            m["seed"] = int(read_run_config(m["run_dir"])["seed"])
+            m["seed"] = int(read_run_config(_agent(m)["run_dir"])["seed"])
     doc = write_results(out, episodes, cset, meta,
                         extra={"budget": budget,
-                               "algos": list(dict.fromkeys(m["algo"] for m in meta
+                               "algos": list(dict.fromkeys(_agent(m)["algo"] for m in meta
                                                            if m["kind"] in AGENT_KINDS)),
                                "run_dirs": {k: str(rd) for k, rd in run_dirs.items()},
                                "versions": versions()})
@@ -451,16 +555,35 @@ def seed_scores(doc: dict) -> dict[str, np.ndarray]:
 
     scores = {m["name"]: np.array([vector(m["name"])]) for m in meta
               if m["kind"] not in AGENT_KINDS}
-    algos = list(dict.fromkeys(m["algo"] for m in meta if m["kind"] in AGENT_KINDS))
-    for algo in algos:
-        names = [m["name"] for m in meta if m["kind"] in AGENT_KINDS and m["algo"] == algo]
-        scores[agent_group(algo, len(names))] = np.array([vector(n) for n in names])
+    for label, names in agent_runs(meta).items():
+        scores[agent_group(label, len(names))] = np.array([vector(n) for n in names])
     return scores
 
 
-def agent_group(algo: str, n_seeds: int) -> str:
-    """The name of an algorithm's seeds taken together, e.g. ``"PPO (3 seeds)"``."""
-    return f"{algo.upper()} ({n_seeds} seed{'s' if n_seeds != 1 else ''})"
+def _agent(m: dict) -> dict:
+    """The trained agent's entry of a policy's metadata (a residual run's is nested)."""
+    return m["agent"] if m["kind"] == "residual" else m
+
+
+def agent_label(m: dict) -> str:
+    """What an agent run's seeds are grouped under: its algorithm, ``"PPO"``, or for a
+    residual run ``"PPO residual on <base>"``."""
+    algo = _agent(m)["algo"].upper()
+    return f"{algo} residual on {m['base']['name']}" if m["kind"] == "residual" else algo
+
+
+def agent_runs(meta) -> dict[str, list[str]]:
+    """The agent runs' names by :func:`agent_label`, in report order."""
+    runs: dict[str, list[str]] = {}
+    for m in meta:
+        if m["kind"] in AGENT_KINDS:
+            runs.setdefault(agent_label(m), []).append(m["name"])
+    return runs
+
+
+def agent_group(label: str, n_seeds: int) -> str:
+    """The name of an agent's seeds taken together, e.g. ``"PPO (3 seeds)"``."""
+    return f"{label} ({n_seeds} seed{'s' if n_seeds != 1 else ''})"
 
 
 def aggregate_across_seeds(doc: dict) -> dict:
@@ -492,12 +615,11 @@ def verdict(rows, policies_meta, aggregate_rows) -> str:
     fixed_text = (f"best fixed heights {best_fixed}: IQM over slope bins "
                   f"{_num(agg[best_fixed]['iqm'])} steps (held-out mean "
                   f"{_num(f['mean_steps'])} [{_num(f['ci_low'])}, {_num(f['ci_high'])}])")
-    algos = list(dict.fromkeys(m["algo"] for m in policies_meta if m["kind"] in AGENT_KINDS))
-    if not algos:
+    runs = agent_runs(policies_meta)
+    if not runs:
         return f"No agent was trained; {fixed_text}."
-    groups = [agent_group(a, sum(1 for m in policies_meta if m.get("algo") == a
-                                 and m["kind"] in AGENT_KINDS)) for a in algos]
-    best = max(groups, key=lambda g: agg[g]["iqm"])
+    label, best = max(((lb, agent_group(lb, len(n))) for lb, n in runs.items()),
+                      key=lambda g: agg[g[1]]["iqm"])
     a, fixed_iqm = agg[best], agg[best_fixed]["iqm"]
     ratio = a["iqm"] / fixed_iqm if fixed_iqm > 0 else math.inf
     above = a["iqm_ci_low"] > fixed_iqm
@@ -507,7 +629,7 @@ def verdict(rows, policies_meta, aggregate_rows) -> str:
              if one_seed else "")
             + f"Best agent {best}: IQM {_num(a['iqm'])} steps [{_num(a['iqm_ci_low'])}, "
             f"{_num(a['iqm_ci_high'])}] over seeds and slope bins; {fixed_text}. "
-            f"P({best.split(' ')[0]} run > {best_fixed}) = {_num(a['p_improve'], '.2f')} "
+            f"P({label} run > {best_fixed}) = {_num(a['p_improve'], '.2f')} "
             f"[{_num(a['p_ci_low'], '.2f')}, {_num(a['p_ci_high'], '.2f')}]. "
             f"Ratio of IQMs {ratio:.2f}; the agent's IQM CI is "
             f"{'above' if above else 'not above'} the fixed heights' IQM. "
@@ -780,8 +902,13 @@ def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bo
     timings["tune"] = time.time() - t
     t = time.time()
     # each job locks its run dir while it trains (in its own process)
+    rung = RESIDUAL_RUNGS.get(env_id)
+    if rung is not None and rung.algo in algos:
+        rung = dataclasses.replace(rung, base=residual_base(out))
+    else:
+        rung = None
     runs = train_agents(env_id, budget, algos, runs_root, seed, progress, fresh, n_seeds,
-                        executor)
+                        executor, rung)
     timings["train"] = time.time() - t
     with contextlib.ExitStack() as locks:
         # the run dirs stay locked while their models are evaluated: no other process may

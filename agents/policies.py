@@ -462,9 +462,11 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
 
         residual = read_run_config(path).get("residual")
         if residual:   # trained with --residual: its action corrects the base's
-            from .residual import ResidualPolicy
+            from .residual import ResidualPolicy, heights_file_spec
 
-            return ResidualPolicy(pol, residual["base"], residual["scale"], env_id, runs_root)
+            # (a heights-file base was copied into the run dir by train)
+            root = path if heights_file_spec(residual["base"]) else runs_root
+            return ResidualPolicy(pol, residual["base"], residual["scale"], env_id, root)
         return pol
     if path.suffix == ".json":
         return load_heights_json(path, per_slope=per_slope)

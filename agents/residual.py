@@ -13,7 +13,10 @@ of each pin's height range); ``scale`` bounds the correction, e.g. ``scale = 0.2
 toe at most 10 % of its height range from the LQR's choice.
 
 The base is any named policy of :data:`agents.policies.NAMED_POLICIES` (``lqr``,
-``hand-tuned``, ...), reset with the env after every ``env.reset`` as the evaluator does.
+``hand-tuned``, ...) or the heights of a tune-heights file (``FILE.json[:per-slope]``:
+``toe-walker compare`` trains its residual rung on the heights its tuning stage wrote;
+``train`` keeps a copy in the run dir, :data:`BASE_FILE`), reset with the env after every
+``env.reset`` as the evaluator does.
 The observation is the env's own. ``info`` gains ``base_action`` and ``applied_action``.
 
 Used by ``toe-walker train --residual lqr`` (agents/train.py builds every training env
@@ -52,15 +55,34 @@ def corrected(base_action: np.ndarray, correction, scale: float) -> np.ndarray:
     return np.clip(base + np.float32(scale) * np.clip(a, -1.0, 1.0), -1.0, 1.0)
 
 
+#: Where a run dir keeps a residual base given as a heights file (``train`` copies it
+#: there, so the run reloads with the heights it was trained on).
+BASE_FILE = "residual_base.json"
+
+
+def heights_file_spec(base: str) -> tuple[str, bool] | None:
+    """``(file, per_slope)`` when ``base`` names a tune-heights JSON file (``FILE.json`` or
+    ``FILE.json:per-slope``), else None."""
+    per_slope = base.endswith(":per-slope")
+    file = base[: -len(":per-slope")] if per_slope else base
+    return (file, per_slope) if file.endswith(".json") else None
+
+
 def make_base(base, env_id: str | None, runs_root: str | Path = "runs"):
-    """The base policy: ``base`` itself, or the named policy of
-    :data:`agents.policies.NAMED_POLICIES` (a ValueError naming the known ones)."""
-    from .policies import NAMED_POLICIES
+    """The base policy: ``base`` itself, the named policy of
+    :data:`agents.policies.NAMED_POLICIES`, or the heights of a tune-heights JSON file
+    (``FILE.json``, ``FILE.json:per-slope`` for its per-slope schedule; a relative FILE is
+    read from ``runs_root``). Anything else is a ValueError naming the known bases."""
+    from .policies import NAMED_POLICIES, load_heights_json
 
     if not isinstance(base, str):
         return base
+    spec = heights_file_spec(base)
+    if spec is not None:
+        return load_heights_json(Path(runs_root) / spec[0], per_slope=spec[1])
     if base not in NAMED_POLICIES:
-        raise ValueError(f"unknown residual base {base!r}; known: {', '.join(NAMED_POLICIES)}")
+        raise ValueError(f"unknown residual base {base!r}; known: {', '.join(NAMED_POLICIES)}, "
+                         "or a tune-heights file FILE.json[:per-slope]")
     if env_id is None:
         raise ValueError(f"residual base {base!r} needs the env id (this env has no spec)")
     return NAMED_POLICIES[base].make(env_id, Path(runs_root))

@@ -578,7 +578,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
 
     ``extra_env_kwargs`` (``--env-kwargs``) override the YAML's ``env_kwargs``, e.g.
     ``{"decision": "mid_stance"}``. ``residual`` (``--residual``) names a base policy of
-    :data:`agents.policies.NAMED_POLICIES` (``"lqr"``): the agent then learns a correction
+    :data:`agents.policies.NAMED_POLICIES` (``"lqr"``) or a tune-heights file
+    ``FILE.json[:per-slope]`` (copied into the run dir): the agent then learns a correction
     of at most ``residual_scale`` action units (default
     :data:`agents.residual.DEFAULT_SCALE`) added to its action (agents/residual.py); it
     is kept in config.yml as ``residual``, with the runs root (``log_dir``, ``--runs-root``)
@@ -623,6 +624,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
         if (run_dir / "config.yml").exists():
             raise RunDirError(f"run dir {run_dir} already holds a run; use --resume {run_dir} "
                               "or another --run-dir")
+        if res_cfg is not None:
+            res_cfg = _keep_base_file(res_cfg, run_dir)
         cfg = {"algo": algo, "env_id": env_id, "seed": int(seed),
                "n_timesteps": int(float(raw["n_timesteps"])),
                "n_envs": int(raw.get("n_envs", 1)), "normalize": raw.get("normalize", False),
@@ -635,6 +638,22 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
         # config.yml last: its presence marks a run dir
         write_text_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
         return _learn(run_dir, cfg, resume=False, progress=progress, verbose=verbose)
+
+
+def _keep_base_file(res_cfg: dict, run_dir: Path) -> dict:
+    """A residual base given as a heights file is copied into the run dir
+    (:data:`agents.residual.BASE_FILE`), and the config then reads it from there: the run
+    keeps the heights it was trained on whatever becomes of the file later."""
+    from .residual import BASE_FILE, heights_file_spec
+
+    spec = heights_file_spec(res_cfg["base"])
+    if spec is None:
+        return res_cfg
+    file, per_slope = spec
+    text = (Path(res_cfg["runs_root"]) / file).read_text()
+    write_text_atomic(run_dir / BASE_FILE, text)
+    return {**res_cfg, "base": BASE_FILE + (":per-slope" if per_slope else ""),
+            "runs_root": str(run_dir)}
 
 
 def resume(run_dir: str | Path, *, progress: bool = True, verbose: int = 0,
