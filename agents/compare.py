@@ -7,7 +7,8 @@ Four stages, each callable alone; they hand over through files in the report fol
 1. :func:`tune` -- fixed heights searched on the tuning set -> ``out/hand_tuned_heights.json``;
 2. :func:`train_agents` -- SB3 runs, one per algorithm and training seed ->
    ``RUNS/compare/ENV-BUDGET/<algo>_seed<S>/`` (a complete run of the same budget is
-   reused, a cut-off one resumed);
+   reused, a cut-off one resumed), and the env's residual rung (:data:`RESIDUAL_RUNGS`)
+   with the same seeds -> ``<algo>_residual_seed<S>/``;
 3. :func:`evaluate_all` -- every policy on the held-out set (each fixed-height baseline
    once, each agent seed on the same episodes) -> ``out/summary.json``, ``summary.csv``,
    ``episodes.csv``, ``example_trajectories.json``;
@@ -28,6 +29,13 @@ episodes per slope bin) and ``long`` (5 seeds of PPO 600k, SAC/TD3 100k when ask
 bin); :data:`ENV_BUDGETS` changes them for an env id. ``--seeds N`` overrides the budget's
 number of seeds. An env whose slope is fixed has one slope bin
 (:func:`agents.conditions.bin_edges`) and no "hand-tuned per slope" rung.
+
+The residual rung (ToeWalkerPlanar-v0: "PPO residual on ..."): an agent that learns a
+bounded correction to fixed heights (agents/residual.py), trained when its algorithm is
+among ``algos``. Its base is the tuning stage's global or per-slope heights, whichever
+walked further on the tuning set (:func:`residual_base`; the held-out set never
+chooses); each run dir keeps a copy of those heights, so it reloads by itself and is
+retrained when a new tuning changes them.
 
 ``--course``: every policy is evaluated on the held-out course instead (the same episodes
 with the slope changing along each one: ``evaluation_set(..., course=True)``,
