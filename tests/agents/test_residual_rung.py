@@ -1,0 +1,142 @@
+"""The residual rung of ``toe-walker compare`` (agents/compare.py ``RESIDUAL_RUNGS``): a
+residual agent on the fixed heights the tuning stage found best on the tuning set."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from agents import compare as compare_mod
+from agents.compare import TUNED_FILE, ResidualRung, residual_base, train_agents
+from agents.policies import PolicyError, SlopeScheduledHeights, load_policy
+from agents.residual import BASE_FILE, ResidualPolicy
+from toe_env.cli import main
+
+ENV = "ToeWalkerPlanar-v0"
+REPO = Path(__file__).resolve().parents[2]
+QUICK_TUNED = REPO / "docs" / "compare" / f"{ENV}-quick" / TUNED_FILE
+
+
+def _tuned(tmp_path: Path, glob: float, per_bin: list[float]) -> Path:
+    """The quick report's tuned heights with the tuning-set scores replaced."""
+    doc = json.loads(QUICK_TUNED.read_text())
+    doc["global"]["mean_steps"] = glob
+    assert len(doc["per_slope"]) == len(per_bin)
+    for b, m in zip(doc["per_slope"], per_bin, strict=True):
+        b["mean_steps"] = m
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    (tmp_path / TUNED_FILE).write_text(json.dumps(doc))
+    return tmp_path
+
+
+def test_residual_base_is_the_better_heights_on_the_tuning_set(tmp_path):
+    path = (tmp_path / "a" / TUNED_FILE).resolve()
+    # the per-slope heights' bin means average 60 > 50: per slope
+    assert residual_base(_tuned(tmp_path / "a", 50.0, [20, 40, 60, 80, 100])) \
+        == f"{path}:per-slope"
+    # 49 < 50: the global heights (even if one bin beats the global mean)
+    assert residual_base(_tuned(tmp_path / "b", 50.0, [5, 10, 20, 80, 130])) \
+        == str((tmp_path / "b" / TUNED_FILE).resolve())
+    # a tie goes to the global heights
+    assert not residual_base(_tuned(tmp_path / "c", 50.0, [50] * 5)).endswith(":per-slope")
+
+
+def test_a_bad_residual_base_is_a_clear_error_before_any_training(tmp_path):
+    runs = tmp_path / "runs"
+    with pytest.raises(ValueError, match="unknown residual base 'pid'.*hand-tuned"):
+        train_agents(ENV, "tiny", runs_root=runs, progress=False,
+                     residual=ResidualRung("ppo", "strike", 0.2, base="pid"))
+    missing = tmp_path / "nowhere.json"
+    with pytest.raises(PolicyError, match=f"{missing} does not exist"):
+        train_agents(ENV, "tiny", runs_root=runs, progress=False,
+                     residual=ResidualRung("ppo", "strike", 0.2, base=f"{missing}:per-slope"))
+    assert not (runs / "compare").exists()      # nothing trained
+    # a tuned file without the tuning-set scores: named
+    doc = json.loads(QUICK_TUNED.read_text())
+    del doc["global"]["mean_steps"]
+    (tmp_path / TUNED_FILE).write_text(json.dumps(doc))
+    with pytest.raises(PolicyError, match=f"{tmp_path / TUNED_FILE} lack the tuning-set"):
+        residual_base(tmp_path)
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_the_rung_is_trained_only_with_its_algorithm(tmp_path, monkeypatch):
+    seen = {}
+
+    def stop(*args):
+        seen["rung"] = args[-1]
+        raise _Stop
+
+    monkeypatch.setattr(compare_mod, "train_agents", stop)
+    for algos, wanted in ((("ppo",), True), (("sac",), False)):
+        with pytest.raises(_Stop):
+            compare_mod.compare(ENV, "tiny", algos=algos, out=tmp_path / "rep",
+                                runs_root=tmp_path / "runs", progress=False)
+        rung = seen.pop("rung")
+        assert (rung is not None) == wanted
+        if wanted:
+            assert rung.base == residual_base(tmp_path / "rep")
+            assert (rung.algo, rung.decision) == ("ppo", "strike")
+
+
+def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
+    runs, out = tmp_path / "runs", tmp_path / "rep"
+    argv = ["compare", "--env", ENV, "--budget", "tiny", "--out", str(out),
+            "--runs-root", str(runs), "--no-progress", "--workers", "1"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    text = (out / "README.md").read_text()
+    base = residual_base(out)
+    base_name = "hand-tuned per slope" if base.endswith(":per-slope") else "hand-tuned"
+    assert f"| PPO residual on {base_name} (1 seed) | 1 |" in text
+    assert "| PPO residual seed 0 (2048 steps) |" in text
+    assert "| PPO (1 seed) | 1 |" in text                 # the plain PPO rung stays
+    doc = json.loads((out / "summary.json").read_text())
+    meta = [m for m in doc["policies"] if m["kind"] == "residual"]
+    assert len(meta) == 1 and meta[0]["seed"] == 0 and meta[0]["scale"] == 0.2
+    rd = runs / "compare" / f"{ENV}-tiny" / "ppo_residual_seed0"
+    assert meta[0]["agent"]["run_dir"] == str(rd)
+
+    # the run dir reloads by itself: its copy of the base heights, not the report's file
+    shutil.move(out / TUNED_FILE, tmp_path / "tuned.json")
+    pol = load_policy(str(rd), ENV)
+    assert isinstance(pol, ResidualPolicy) and pol.agent.decision == "strike"
+    assert pol.base.as_dict() == load_policy(
+        f"{tmp_path / 'tuned.json'}{':per-slope' if base_name != 'hand-tuned' else ''}",
+        ENV).as_dict()
+    assert isinstance(pol.base, SlopeScheduledHeights) == (base_name != "hand-tuned")
+    assert (rd / BASE_FILE).exists()
+    shutil.move(tmp_path / "tuned.json", out / TUNED_FILE)
+
+    # cut the residual run off: resumed, the plain run reused
+    (rd / "model.zip").unlink()
+    (rd / "state.json").write_text(json.dumps({"num_timesteps": 0, "complete": False}))
+    assert main(argv) == 0
+    log = capsys.readouterr().out
+    assert "resuming the cut-off PPO residual seed 0 run" in log
+    assert "reusing the complete PPO seed 0 run" in log
+    assert (rd / "model.zip").exists()
+    # the same again: reused
+    assert main(argv) == 0
+    assert "reusing the complete PPO residual seed 0 run" in capsys.readouterr().out
+    # other base heights (a retuned report): not the same run, so not reused
+    from agents.compare import RESIDUAL_RUNGS, _same_residual
+    from agents.train import read_run_config
+
+    rung = RESIDUAL_RUNGS[ENV]
+    cfg = read_run_config(rd)["residual"]
+    assert _same_residual(rd, cfg, ResidualRung(rung.algo, rung.decision, rung.scale, base))
+    tuned = json.loads((out / TUNED_FILE).read_text())
+    for b in tuned["per_slope"]:
+        b["toe"] = 0.03
+    tuned["global"]["toe"] = 0.03
+    (out / TUNED_FILE).write_text(json.dumps(tuned))
+    assert not _same_residual(rd, cfg, ResidualRung(rung.algo, rung.decision, rung.scale, base))
+    assert not _same_residual(rd, cfg, ResidualRung(rung.algo, rung.decision, 0.1,
+                                                    residual_base(out)))
