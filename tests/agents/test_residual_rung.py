@@ -118,13 +118,13 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     (rd / "model.zip").unlink()
     (rd / "state.json").write_text(json.dumps({"num_timesteps": 0, "complete": False}))
     assert main(argv) == 0
-    log = capsys.readouterr().out
+    log = capsys.readouterr().err          # (a training job's messages go to stderr)
     assert "resuming the cut-off PPO residual seed 0 run" in log
     assert "reusing the complete PPO seed 0 run" in log
     assert (rd / "model.zip").exists()
     # the same again: reused
     assert main(argv) == 0
-    assert "reusing the complete PPO residual seed 0 run" in capsys.readouterr().out
+    assert "reusing the complete PPO residual seed 0 run" in capsys.readouterr().err
     # other base heights (a retuned report): not the same run, so not reused
     from agents.compare import RESIDUAL_RUNGS, _same_residual
     from agents.train import read_run_config
