@@ -149,7 +149,9 @@ def test_compare_gives_the_same_figures_in_this_process_and_on_ray(tmp_path):
     a, b = _figures(serial / "report"), _figures(on_ray / "report")
     assert {r["policy"] for r in a["summary"]} >= {"PPO seed 0 (2048 steps)",
                                                     "PPO seed 1 (2048 steps)"}
-    assert [r["policy"] for r in a["aggregate"]["rows"]][-1] == "PPO (2 seeds)"
+    groups = [r["policy"] for r in a["aggregate"]["rows"]][-2:]  # (the residual rung last)
+    assert groups[0] == "PPO (2 seeds)" and groups[1].startswith("PPO residual on ")
+    assert groups[1].endswith(" (2 seeds)")
     assert a == b
 
 
@@ -186,7 +188,8 @@ def test_compare_json_from_worker_processes_is_one_document(tmp_path):
         capture_output=True, text=True, env=env, timeout=900, check=False)
     assert proc.returncode == 0, proc.stderr[-2000:]
     doc = json.loads(proc.stdout)
-    assert doc["aggregate"][-1]["policy"] == "PPO (1 seed)"
+    assert doc["aggregate"][-2]["policy"] == "PPO (1 seed)"  # (the residual rung last)
+    assert doc["aggregate"][-1]["policy"].startswith("PPO residual on ")
     assert "[compare] training PPO seed 0" in proc.stderr
 
 
