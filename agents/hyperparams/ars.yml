@@ -24,15 +24,23 @@ default: &ars_default
 # step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
 # small deviations the policy must see. The linear policy on the scaled deviation is
 # still the LQR's form, u = u* + K (x - x*).
+# They decide at mid-stance (decision: mid_stance), where the LQR walks 909.3 held-out
+# steps against 144.3 at the heel strike (docs/env.md): a linear policy at the strike can
+# at best represent the strike LQR, one at mid-stance the mid-stance LQR. One seed each at
+# the quick budget (150k steps, seed 0; `toe-walker train --algo ars --env ToeWalker-v0
+# --seed 0 --n-timesteps 150000 [--env-kwargs decision=mid_stance]`, then `toe-walker
+# evaluate --env ToeWalker-v0 --policy RUN --n-per-bin 20`, 100 held-out episodes): 18.7
+# [17.5, 20.1] mean steps at mid-stance, 8.6 [8.1, 9.0] at the strike (seeds 1, 2 at the
+# strike: 8.8, 10.0; the 3 mid-stance seeds: docs/compare/ToeWalker-v0-quick).
 ToeWalker-v0:
   <<: *ars_default
   normalize: false
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002, decision: mid_stance}
 
 ToeWalkerToeOnly-v0:
   <<: *ars_default
   normalize: false
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
+  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002, decision: mid_stance}
 
 # Planar walker: the toe heights that help form a narrow band (docs/agents.md), so the
 # perturbations are small.

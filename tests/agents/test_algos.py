@@ -271,12 +271,14 @@ def test_rl_zoo3_optimize_runs_on_shipped_conf(tmp_path, algo):
 
 def test_residual_lqr_without_a_gait_is_refused_before_a_run_dir(tmp_path, capsys):
     # the paper's 3D walker (k = 0.5 m) without a toe: no gait family and no gait by
-    # continuation, so the LQR has no gait to linearise about (with the toe it has one)
+    # continuation, so the LQR has no gait to linearise about (with the toe it has one);
+    # decision=strike: ars.yml's 3D entries decide at mid-stance, where the strike LQR is
+    # refused for its decision point before its gait is looked for
     assert main(["train", "--env", "ToeWalkerToeOnly-v0", "--algo", "ars", "--residual", "lqr",
                  "--env-kwargs", "init_heights={toe: null, arch: null}", "observation=absolute",
-                 "action_mode=absolute", "initial_state=paper",
+                 "action_mode=absolute", "initial_state=paper", "decision=strike",
                  "--run-dir", str(tmp_path / "r"), "--no-progress"]) == 2
-    assert "LQR" in capsys.readouterr().err
+    assert "LQR policy: no controller" in capsys.readouterr().err
     assert not (tmp_path / "r" / "config.yml").exists()
 
 
