@@ -26,12 +26,16 @@ default: &ars_default
 # still the LQR's form, u = u* + K (x - x*).
 # They decide at mid-stance (decision: mid_stance), where the LQR walks 909.3 held-out
 # steps against 144.3 at the heel strike (docs/env.md): a linear policy at the strike can
-# at best represent the strike LQR, one at mid-stance the mid-stance LQR. One seed each at
-# the quick budget (150k steps, seed 0; `toe-walker train --algo ars --env ToeWalker-v0
-# --seed 0 --n-timesteps 150000 [--env-kwargs decision=mid_stance]`, then `toe-walker
-# evaluate --env ToeWalker-v0 --policy RUN --n-per-bin 20`, 100 held-out episodes): 18.7
-# [17.5, 20.1] mean steps at mid-stance, 8.6 [8.1, 9.0] at the strike (seeds 1, 2 at the
-# strike: 8.8, 10.0; the 3 mid-stance seeds: docs/compare/ToeWalker-v0-quick).
+# at best represent the strike LQR, one at mid-stance the mid-stance LQR. At the quick
+# budget (150k steps, seeds 0-2; `toe-walker train --algo ars --env ID --seed S
+# --n-timesteps 150000 --env-kwargs decision=strike` for the entry this replaces, then
+# `toe-walker evaluate --env ID --policy RUN --n-per-bin 20`, 100 held-out episodes; at
+# mid-stance the runs of docs/compare/ID-quick), held-out mean steps per seed, and the
+# IQM over seeds x slope bins [95 % stratified-bootstrap CI]:
+#   ToeWalker-v0         strike 8.6, 8.8, 10.0: 9.1 [8.7, 9.6]; mid-stance 18.7, 13.7,
+#                        15.2: 15.7 [14.3, 17.3]
+#   ToeWalkerToeOnly-v0  strike 8.8, 11.5, 9.7: 9.9 [9.2, 10.7]; mid-stance 463.7, 94.0,
+#                        161.6: 199.3 [121.3, 330.9]
 ToeWalker-v0:
   <<: *ars_default
   normalize: false
