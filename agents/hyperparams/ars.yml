@@ -28,7 +28,8 @@ default: &ars_default
 # steps against 144.3 at the heel strike (docs/env.md): a linear policy at the strike can
 # at best represent the strike LQR, one at mid-stance the mid-stance LQR. At the quick
 # budget (150k steps, seeds 0-2; `toe-walker train --algo ars --env ID --seed S
-# --n-timesteps 150000 --env-kwargs decision=strike` for the entry this replaces, then
+# --n-timesteps 150000 --env-kwargs decision=strike` for the entry this replaces (on
+# ToeWalker-v0 without the override, on that entry itself), then
 # `toe-walker evaluate --env ID --policy RUN --n-per-bin 20`, 100 held-out episodes; at
 # mid-stance the runs of docs/compare/ID-quick), held-out mean steps per seed, and the
 # IQM over seeds x slope bins [95 % stratified-bootstrap CI]:
@@ -36,6 +37,9 @@ default: &ars_default
 #                        15.2: 15.7 [14.3, 17.3]
 #   ToeWalkerToeOnly-v0  strike 8.8, 11.5, 9.7: 9.9 [9.2, 10.7]; mid-stance 463.7, 94.0,
 #                        161.6: 199.3 [121.3, 330.9]
+# Under the long budget (600k steps, seeds 0-4, docs/compare/ToeWalker-v0-long) the
+# ToeWalker-v0 entry walks 125.0, 31.8, 816.0, 747.1, 809.1: IQM 533.7 [282.6, 753.2],
+# three seeds near the mid-stance LQR (docs/agents.md, "ARS on the 3D gait").
 ToeWalker-v0:
   <<: *ars_default
   normalize: false
