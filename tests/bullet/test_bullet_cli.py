@@ -98,7 +98,10 @@ def test_launches_json(capsys):
     for name in ("pins", "retracted"):
         walks = doc[name]["walks"]
         assert len(walks) == 2
-        assert all(set(w) == {"steps", "end"} and 0 <= w["steps"] <= 2 for w in walks)
+        assert all(set(w) == {"steps", "end", "final_yaw_deg"} and 0 <= w["steps"] <= 2
+                   for w in walks)
+        assert all(isinstance(w["final_yaw_deg"], float) and abs(w["final_yaw_deg"]) < 90
+                   for w in walks)
         assert all(w["end"] == "step_limit" for w in walks if w["steps"] == 2)
         assert doc[name]["median_steps"] == sorted(w["steps"] for w in walks)[0] / 2 + sorted(
             w["steps"] for w in walks)[1] / 2

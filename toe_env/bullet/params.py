@@ -201,12 +201,13 @@ class BulletWalkerParams(_Validated):
 
 @dataclass(frozen=True)
 class TreadmillParams(_Validated):
-    """The treadmill: a fixed frame and a belt link on a prismatic joint along x.
+    """The treadmill: a fixed frame and a belt link on a prismatic joint along x and, with
+    ``lateral_follow``, a second one along y (an omnidirectional treadmill).
 
     The belt surface is the plane z = 0. It moves at the commanded speed under velocity
     control and drags whatever rests on it by friction. It is wrapped back by
-    ``2 * wrap_distance`` whenever it has travelled ``wrap_distance``: the position jumps,
-    its velocity does not, and the surface under the walker stays flat.
+    ``2 * wrap_distance`` whenever it has travelled ``wrap_distance`` along an axis: the
+    position jumps, its velocity does not, and the surface under the walker stays flat.
     """
 
     length: float = _p(1.6, "m", 0.3, 20.0, "usable belt length (walker must stay on it)")
@@ -236,11 +237,34 @@ class TreadmillParams(_Validated):
         " treadmills accelerate at roughly 0.1-1 m/s^2)")
     max_speed: float = _p(2.0, "m/s", 0.1, 5.0, "bound on the belt's speed under the law")
     control_period: float = _p(0.01, "s", 1e-3, 0.1, "update period of the belt-speed law (100 Hz)")
+    lateral_velocity_filter_time: float = _p(
+        0.8, "s", 0.0, 5.0,
+        "time constant of the low-pass filter on the hip's lateral velocity that the law"
+        " uses along y: about a stride (two steps), the period of the lateral sway (0.3 s,"
+        " as along x, made the belt follow the sway: the tuned walk's heading then swung"
+        " +-17 deg against +-3 deg at 0.8 s, docs/bullet.md)")
+    lateral_follow: bool = field(
+        default=True,
+        metadata={"doc": "the belt also moves sideways (an omnidirectional treadmill), its"
+                  " lateral speed following the walker's lateral position by the same law and"
+                  " bounds as along x (a passive walker has no yaw restoring moment, so its"
+                  " heading drifts and on a 1-D belt it walks off the side); False: a 1-D belt"})
+
+    def _check_relations(self) -> None:
+        if not isinstance(self.lateral_follow, bool):
+            raise ParameterError(
+                f"TreadmillParams.lateral_follow must be True or False, got {self.lateral_follow!r}")
 
     @property
     def box_length(self) -> float:
         """Length of the belt box [m]: usable length plus the wrap margin both ways."""
         return self.length + 2 * self.wrap_distance
+
+    @property
+    def box_width(self) -> float:
+        """Width of the belt box [m]: the usable width, plus the wrap margin both ways when
+        the belt moves sideways."""
+        return self.width + 2 * self.wrap_distance if self.lateral_follow else self.width
 
 
 @dataclass(frozen=True)

@@ -3,13 +3,16 @@
 :func:`walk_trials` walks one :class:`~toe_env.bullet.walk.TreadmillWalk` from each of a
 list of launch states with fixed pin heights (the same on both feet, every step, as set by
 hand in the seed paper) and reports, per launch, the heel strikes made and how the walk
-ended: the fall code of :attr:`BulletStepResult.fall_reason`, or ``"step_limit"``.
+ended: the fall code of :attr:`BulletStepResult.fall_reason`, or ``"step_limit"``, and
+the walker's heading at the end (a passive walker has no yaw restoring moment, so its
+heading drifts; this keeps the drift visible).
 The world is rebuilt before every launch, so a launch's walk does not depend on the ones
 before it. No Gymnasium here.
 """
 
 from __future__ import annotations
 
+import math
 import statistics
 from dataclasses import dataclass
 
@@ -27,9 +30,13 @@ class WalkOutcome:
     """Fall code, or ``"step_limit"``."""
     time: float
     """Simulated time of the walk [s]."""
+    final_yaw_deg: float | None = None
+    """Heading of the hip axle at the end [deg] (0 = straight down the belt, + turned to
+    the walker's left); None if the physics gave no finite value."""
 
     def as_dict(self) -> dict:
-        return {"steps": self.steps, "end": self.end}
+        yaw = None if self.final_yaw_deg is None else round(self.final_yaw_deg, 2)
+        return {"steps": self.steps, "end": self.end, "final_yaw_deg": yaw}
 
 
 def walk_once(walk: TreadmillWalk, launch: LaunchState, pins: tuple[float, float] | None,
@@ -41,7 +48,8 @@ def walk_once(walk: TreadmillWalk, launch: LaunchState, pins: tuple[float, float
     results = walk.walk(max_steps)
     steps = sum(r.event == "heel_strike" for r in results)
     end = results[-1].fall_reason if results and results[-1].event == "fall" else STEP_LIMIT
-    return WalkOutcome(steps, str(end), walk.time)
+    yaw = math.degrees(float(walk.body_angles()[0][2]))
+    return WalkOutcome(steps, str(end), walk.time, yaw if math.isfinite(yaw) else None)
 
 
 def walk_trials(walk: TreadmillWalk, launches: list[LaunchState], pins: tuple[float, float] | None,
@@ -51,6 +59,7 @@ def walk_trials(walk: TreadmillWalk, launches: list[LaunchState], pins: tuple[fl
 
 
 def summary(outcomes: list[WalkOutcome]) -> dict:
-    """``{"walks": [{"steps", "end"}, ...], "median_steps": M}`` (M = 0 for no walks)."""
+    """``{"walks": [{"steps", "end", "final_yaw_deg"}, ...], "median_steps": M}`` (M = 0
+    for no walks)."""
     return {"walks": [o.as_dict() for o in outcomes],
             "median_steps": statistics.median([o.steps for o in outcomes]) if outcomes else 0}

@@ -161,7 +161,8 @@ class TreadmillWalk:
         self._t_strike = 0.0
         self._air_time = {s: 0.0 for s in SIDE_NAMES}
         self._prev_print = self.foot_x(st)
-        self.treadmill.start_control(self.sim.get_base_velocity(w.uid)[0][0])
+        vx, vy = self.sim.get_base_velocity(w.uid)[0][:2]
+        self.treadmill.start_control(vx, vy)
 
     def command_swing_pins(self, toe: float, arch: float) -> None:
         """Set the heights [m] of the swing foot's pins (they move only in the air)."""
@@ -311,12 +312,13 @@ class TreadmillWalk:
 
     def _tick(self) -> str | None:
         """Every ``check_every`` physics steps: one update of the belt-speed law (from the
-        hip's position and velocity) when it is on, then the fall check (its code)."""
+        hip's position and velocity, along x and, on a belt that moves sideways, along y)
+        when it is on, then the fall check (its code)."""
         if self.belt_mode == "match":
             uid = self.walker.uid
-            x = self.sim.get_base_pose(uid)[0][0]
-            vx = self.sim.get_base_velocity(uid)[0][0]
-            self.treadmill.control(x, vx)
+            x, y = self.sim.get_base_pose(uid)[0][:2]
+            vx, vy = self.sim.get_base_velocity(uid)[0][:2]
+            self.treadmill.control(x, vx, y, vy)
         return self._check_fall()
 
     def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:

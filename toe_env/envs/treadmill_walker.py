@@ -452,7 +452,7 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
         w = self._walk
         ang, rates = w.body_angles()
         _, _, lin, _ = w.hip_state()
-        vrel = lin + np.array([w.treadmill.speed, 0.0, 0.0])
+        vrel = lin - np.array(w.treadmill.surface_velocity())
         q, qd = w.joint_states()
         pins = w.pin_heights()
         side = 1.0 if w.stance == "left" else -1.0

@@ -18,46 +18,69 @@
     <visual><origin xyz="0.83 0 -0.02" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.02" length="1"/></geometry><material name="frame"/></visual>
     <visual><origin xyz="-0.83 0 -0.02" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.02" length="1"/></geometry><material name="frame"/></visual>
   </link>
+  <link name="belt_carriage">
+    <inertial>
+      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
+      <mass value="5"/>
+      <inertia ixx="1.6673333" ixy="0" ixz="0" iyy="2.8173333" iyz="0" izz="4.4833333"/>
+    </inertial>
+  </link>
+  <joint name="belt_slide" type="prismatic">
+    <parent link="frame"/>
+    <child link="belt_carriage"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="1" upper="-1" effort="0" velocity="100"/>
+    <dynamics damping="0" friction="0"/>
+  </joint>
   <link name="belt">
     <inertial>
       <origin xyz="0 0 -0.02" rpy="0 0 0"/>
       <mass value="5"/>
-      <inertia ixx="0.41733333" ixy="0" ixz="0" iyy="2.8173333" iyz="0" izz="3.2333333"/>
+      <inertia ixx="1.6673333" ixy="0" ixz="0" iyy="2.8173333" iyz="0" izz="4.4833333"/>
     </inertial>
-    <collision><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><box size="2.6 1 0.04"/></geometry></collision>
-    <visual><origin xyz="0 0 -0.0205" rpy="0 0 0"/><geometry><box size="2.6 1 0.04"/></geometry><material name="belt"/></visual>
-    <visual><origin xyz="-1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="-0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 0.96 0.0004"/></geometry><material name="frame"/></visual>
+    <collision><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><box size="2.6 2 0.04"/></geometry></collision>
+    <visual><origin xyz="0 0 -0.0205" rpy="0 0 0"/><geometry><box size="2.6 2 0.04"/></geometry><material name="belt"/></visual>
+    <visual><origin xyz="-1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="-0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.35 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.45 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.55 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.65 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.75 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.85 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0.95 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="1.05 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="1.15 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="1.25 0 0" rpy="0 0 0"/><geometry><box size="0.01 1.92 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 -0.875 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 -0.625 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 -0.375 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 -0.125 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 0.125 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 0.375 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 0.625 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 0.875 0" rpy="0 0 0"/><geometry><box size="2.548 0.01 0.0004"/></geometry><material name="frame"/></visual>
   </link>
-  <joint name="belt_slide" type="prismatic">
-    <parent link="frame"/>
+  <joint name="belt_slide_lateral" type="prismatic">
+    <parent link="belt_carriage"/>
     <child link="belt"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
+    <axis xyz="0 1 0"/>
     <limit lower="1" upper="-1" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
   </joint>
