@@ -69,3 +69,24 @@ def test_a_fall_on_the_belt_gets_a_fall_code_not_an_off_belt_one():
         assert abs(env.walk.hip_state()[0][1]) < env.walk.treadmill.params.width / 2
     finally:
         env.close()
+
+
+@pytest.mark.bullet
+def test_the_hip_velocity_over_the_belt_counts_the_belts_sideways_motion():
+    """The belt moves sideways too (``TreadmillParams.lateral_follow``): the observed hip
+    velocity relative to the belt surface subtracts the surface's velocity on both axes."""
+    env = TreadmillWalkerEnv()
+    try:
+        env.reset(seed=0)
+        _shift_sideways(env, 0.3)  # off the centre line: the belt's lateral law pushes back
+        for _ in range(3):
+            obs, _, terminated, _, _ = env.step(np.ones(2))
+            assert not terminated
+        tm = env.walk.treadmill
+        assert abs(tm.lateral_speed) > 0.01
+        _, _, lin, _ = env.walk.hip_state()
+        s = env.observation_structure
+        seen = [obs[s[f"v{axis}"]][0] for axis in "xyz"]
+        assert seen == pytest.approx(list(lin - np.array(tm.surface_velocity())), abs=1e-5)
+    finally:
+        env.close()

@@ -186,6 +186,8 @@ class TreadmillWalkerEnv(gym.Env, EzPickle):
     10 ms the belt accelerates in proportion to the hip's distance from the treadmill's
     centre plus its filtered speed over the treadmill, bounded to 0.5 m/s^2, so the walker
     is brought back to the centre over a few seconds (docs/bullet.md, "Belt-speed law").
+    The belt does this sideways too (an omnidirectional treadmill,
+    ``TreadmillParams.lateral_follow``), so a drifting heading does not walk it off the side.
 
     ## Action Space
 
