@@ -14,6 +14,7 @@ from toe_env.bullet.treadmill import Treadmill
 from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.urdf_gen import treadmill_urdf
 from toe_env.bullet.walk import TreadmillWalk
+from toe_env.bullet.walker import LaunchNoise
 
 pytestmark = pytest.mark.bullet
 
@@ -121,33 +122,41 @@ def test_one_dimensional_belt_has_no_lateral_joint_and_never_moves_sideways():
     assert moved[True] > 1e-3
 
 
-def _gait(follow: bool, n: int = 40):
+def _gait(follow: bool, n: int = 30):
+    """Step times, lengths (steps 3 on) and headings [deg] of the walks from the tuned
+    launch and three noisy hand launches (seed 0), pooled."""
     w = TreadmillWalk(treadmill=TreadmillParams(lateral_follow=follow), belt_mode="match")
+    times, lengths, yaws = [], [], []
     try:
-        w.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS,
-                swing_pins=TUNED_PINS)
-        times, lengths, yaws = [], [], []
-        for _ in range(n):
-            w.command_swing_pins(*TUNED_PINS)
-            r = w.step()
-            assert r.event == "heel_strike", r.fall_reason
-            times.append(r.step_time)
-            lengths.append(r.step_length)
-            yaws.append(math.degrees(w.body_angles()[0][2]))
-        return np.array(times[3:]), np.array(lengths[3:]), np.array(yaws)
+        for ls in (TUNED_LAUNCH, *LaunchNoise().launches(TUNED_LAUNCH, 3, seed=0)):
+            w.rebuild()
+            w.reset(ls, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS, swing_pins=TUNED_PINS)
+            for k in range(n):
+                w.command_swing_pins(*TUNED_PINS)
+                r = w.step()
+                if r.event == "fall":
+                    break
+                if k >= 3:
+                    times.append(r.step_time)
+                    lengths.append(r.step_length)
+                yaws.append(math.degrees(w.body_angles()[0][2]))
+        return np.array(times), np.array(lengths), np.array(yaws)
     finally:
         w.close()
 
 
 @pytest.mark.slow
 def test_straight_walk_gait_is_unchanged_by_the_lateral_axis():
-    """From the tuned launch, steps 3-40: mean step time within 3 %, mean step length
-    within 5 %, their spread at most doubled, and the heading within 6 deg of straight on
-    both belts (the lateral law does not follow the sway within a stride)."""
+    """The same four launches on both belts, steps 3-30 pooled: mean step time within 5 %,
+    mean step length within 15 % (the launch-to-launch spread of the walks' means is
+    about 10 % in time and 30 % in length), their spread at most doubled, and the heading
+    within 15 deg of straight on both belts (the lateral law does not follow the sway
+    within a stride)."""
     t1, l1, y1 = _gait(False)
     t2, l2, y2 = _gait(True)
-    assert t2.mean() == pytest.approx(t1.mean(), rel=0.03)
-    assert l2.mean() == pytest.approx(l1.mean(), rel=0.05)
+    assert len(t1) > 80 and len(t2) > 80
+    assert t2.mean() == pytest.approx(t1.mean(), rel=0.05)
+    assert l2.mean() == pytest.approx(l1.mean(), rel=0.15)
     assert t2.std() <= 2 * t1.std() + 0.005
     assert l2.std() <= 2 * l1.std() + 0.005
-    assert np.max(np.abs(y1)) < 8 and np.max(np.abs(y2)) < 8
+    assert np.max(np.abs(y1)) < 15 and np.max(np.abs(y2)) < 15

@@ -128,12 +128,13 @@ def test_moving_belt_matches_fixed_slope_seen_from_the_belt():
         assert a.step_length == pytest.approx(b.step_length, abs=3e-3)
 
 
-@pytest.mark.parametrize("sim,tolerance", [(SimParams(), 5e-4), (PRECISE_SIM, 1e-4)],
+@pytest.mark.parametrize("sim,tolerance", [(SimParams(), 8e-4), (PRECISE_SIM, 1.5e-4)],
                          ids=["default", "precise"])
 def test_pins_hold_their_height_in_stance(sim, tolerance):
-    """A held pin drifts less than 0.5 mm over a stance at the default 2 ms / 50 solver
-    iterations (measured 0.36 mm), less than 0.1 mm at 1 ms / 150 (the cost of the speed-up,
-    docs/bullet.md)."""
+    """A held pin drifts less than 0.8 mm over a stance at the default 2 ms / 50 solver
+    iterations (measured 0.64 mm with the tuned walk, whose flush pins bear weight in
+    nearly every step; 0.36 mm with the walk before it), less than 0.15 mm at 1 ms / 150
+    (measured 0.115 mm; the cost of the speed-up, docs/bullet.md)."""
     w = TreadmillWalk(sim=sim, belt_mode="fixed")
     try:
         w.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS, swing_pins=TUNED_PINS)

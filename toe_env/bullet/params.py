@@ -98,7 +98,7 @@ class BulletWalkerParams(_Validated):
 
     # --- legs -----------------------------------------------------------------------
     hip_half_width: float = _p(
-        0.06509627328013534, "m", 0.02, 0.095,
+        0.0643296069325479, "m", 0.02, 0.095,
         "lateral distance from the walker's midline to each leg's axis (the paper gives"
         " 200 mm overall width; the feet and pins take the rest)")
     thigh_length: float = _p(0.13, "m", 0.05, 0.25, "hip axis to knee axis")
@@ -107,8 +107,8 @@ class BulletWalkerParams(_Validated):
         0.02, "m", 0.005, 0.06, "ankle to the lowest point of the sole runners, leg upright")
     hip_radius: float = _p(0.012, "m", 0.005, 0.03, "radius of the hip axle")
     leg_radius: float = _p(0.01, "m", 0.004, 0.025, "radius of thigh and shank (collision)")
-    thigh_mass: float = _p(0.01, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
-    shank_mass: float = _p(0.01, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
+    thigh_mass: float = _p(0.010974154777570294, "kg", 0.01, 1.0, "thigh mass, centre at mid-thigh")
+    shank_mass: float = _p(0.015523980541135827, "kg", 0.01, 1.0, "shank mass, centre at mid-shank")
     foot_mass: float = _p(0.05, "kg", 0.005, 0.5, "foot mass, centre at the ankle")
     hip_mass: float = _p(0.10, "kg", 0.01, 2.0, "mass of the hip axle without added weights")
     # --- the paper's added weights (0.45 kg each) ------------------------------------
@@ -122,11 +122,11 @@ class BulletWalkerParams(_Validated):
         metadata={"doc": "where the weights sit: 'hip' (on the axle) or 'thigh' (one per"
                   " thigh, weight_count must be 2)"})
     weight_lateral: float = _p(
-        0.12, "m", 0.0, 0.15,
+        0.1169499384887204, "m", 0.0, 0.15,
         "lateral distance of each weight from the midline (on the hip axle; the paper"
         " does not say where the pink parts sit)")
     weight_drop: float = _p(
-        0.05592133861591878, "m", -0.05, 0.15,
+        0.06764991398136797, "m", -0.05, 0.15,
         "how far below the hip axis each weight hangs (positive down); it hangs on a"
         " rod fixed to the axle, so it raises roll inertia without a pendulum of its own")
     weight_forward: float = _p(
@@ -134,21 +134,21 @@ class BulletWalkerParams(_Validated):
     weight_radius: float = _p(0.02, "m", 0.005, 0.05, "radius of each weight (a sphere)")
     # --- feet ---------------------------------------------------------------------------
     sole_radius: float = _p(
-        0.42205873085458306, "m", 0.02, 1.0,
+        0.4437151701880832, "m", 0.02, 1.0,
         "radius of the rounded arch soles (sphere caps); 'slightly rounded' in the paper")
     foot_width: float = _p(
-        0.01, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
+        0.014135022964903071, "m", 0.0, 0.12, "lateral distance between the two sole runners of one foot")
     foot_inset: float = _p(
-        0.003504432799833166, "m", -0.05, 0.08,
+        0.0013235524788714577, "m", -0.05, 0.08,
         "lateral offset of the foot's centre from the leg axis towards the midline")
     foot_forward: float = _p(
-        -0.005547573789833464, "m", -0.05, 0.08,
+        0.00028894725336625106, "m", -0.05, 0.08,
         "forward offset of the runners' lowest point from the leg axis (McGeer's foot"
         " offset)")
     # --- pins ---------------------------------------------------------------------------
-    toe_x: float = _p(0.05, "m", 0.005, 0.15, "toe pin ahead of the runners' lowest point")
+    toe_x: float = _p(0.05331434687098642, "m", 0.005, 0.15, "toe pin ahead of the runners' lowest point")
     arch_y: float = _p(
-        0.02, "m", 0.0, 0.08, "lateral-arch pin outside the outer runner (outward, +)")
+        0.02061086642620752, "m", 0.0, 0.08, "lateral-arch pin outside the outer runner (outward, +)")
     arch_x: float = _p(0.0, "m", -0.05, 0.08, "lateral-arch pin forward of the runners")
     pin_radius: float = _p(0.003, "m", 0.001, 0.01, "radius of each pin's rounded tip")
     pin_mass: float = _p(0.005, "kg", 0.001, 0.05, "mass of each pin")
@@ -162,7 +162,7 @@ class BulletWalkerParams(_Validated):
     # --- contact ------------------------------------------------------------------------
     sole_friction: float = _p(1.0, "-", 0.0, 3.0, "friction coefficient of soles and pins")
     spinning_friction: float = _p(
-        0.003064892376894968, "m", 0.0, 0.1,
+        0.0011307395165795942, "m", 0.0, 0.1,
         "torsional friction of soles (a real runner has a small contact patch)")
 
     def _check_relations(self) -> None:
@@ -241,7 +241,7 @@ class TreadmillParams(_Validated):
         0.8, "s", 0.0, 5.0,
         "time constant of the low-pass filter on the hip's lateral velocity that the law"
         " uses along y: about a stride (two steps), the period of the lateral sway (0.3 s,"
-        " as along x, made the belt follow the sway: the tuned walk's heading then swung"
+        " as along x, made the belt follow the sway: the walk tuned before this one swung"
         " +-17 deg against +-3 deg at 0.8 s, docs/bullet.md)")
     lateral_follow: bool = field(
         default=True,

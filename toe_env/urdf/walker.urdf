@@ -9,24 +9,24 @@
   <material name="belt"><color rgba="0.12 0.13 0.15 1"/></material>
   <link name="hip">
     <inertial>
-      <origin xyz="0 0 -0.050329205" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.060884923" rpy="0 0 0"/>
       <mass value="1"/>
-      <inertia ixx="0.013530298" ixy="0" ixz="0" iyy="0.00043264765" iyz="0" izz="0.013248851"/>
+      <inertia ixx="0.013006989" ixy="0" ixz="0" iyy="0.00056308598" iyz="0" izz="0.012595103"/>
     </inertial>
-    <visual><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.15019255"/></geometry><material name="frame"/></visual>
-    <collision><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.15019255"/></geometry></collision>
-    <visual><origin xyz="0 0.12 -0.055921339" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
-    <collision><origin xyz="0 0.12 -0.055921339" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
-    <visual><origin xyz="0 0.12 -0.027960669" rpy="0 0 0"/><geometry><cylinder radius="0.003" length="0.055921339"/></geometry><material name="frame"/></visual>
-    <visual><origin xyz="0 -0.12 -0.055921339" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
-    <collision><origin xyz="0 -0.12 -0.055921339" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
-    <visual><origin xyz="0 -0.12 -0.027960669" rpy="0 0 0"/><geometry><cylinder radius="0.003" length="0.055921339"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.14865921"/></geometry><material name="frame"/></visual>
+    <collision><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.012" length="0.14865921"/></geometry></collision>
+    <visual><origin xyz="0 0.11694994 -0.067649914" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
+    <collision><origin xyz="0 0.11694994 -0.067649914" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
+    <visual><origin xyz="0 0.11694994 -0.033824957" rpy="0 0 0"/><geometry><cylinder radius="0.003" length="0.067649914"/></geometry><material name="frame"/></visual>
+    <visual><origin xyz="0 -0.11694994 -0.067649914" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry><material name="weight"/></visual>
+    <collision><origin xyz="0 -0.11694994 -0.067649914" rpy="0 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>
+    <visual><origin xyz="0 -0.11694994 -0.033824957" rpy="0 0 0"/><geometry><cylinder radius="0.003" length="0.067649914"/></geometry><material name="frame"/></visual>
   </link>
   <link name="left_thigh">
     <inertial>
       <origin xyz="0 0 -0.065" rpy="0 0 0"/>
-      <mass value="0.01"/>
-      <inertia ixx="1.4333333e-05" ixy="0" ixz="0" iyy="1.4333333e-05" iyz="0" izz="5e-07"/>
+      <mass value="0.010974155"/>
+      <inertia ixx="1.5729622e-05" ixy="0" ixz="0" iyy="1.5729622e-05" iyz="0" izz="5.4870774e-07"/>
     </inertial>
     <visual><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry></collision>
@@ -34,7 +34,7 @@
   <joint name="left_hip" type="revolute">
     <parent link="hip"/>
     <child link="left_thigh"/>
-    <origin xyz="0 0.065096273 0" rpy="0 0 0"/>
+    <origin xyz="0 0.064329607 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -42,8 +42,8 @@
   <link name="left_shank">
     <inertial>
       <origin xyz="0 0 -0.06" rpy="0 0 0"/>
-      <mass value="0.01"/>
-      <inertia ixx="1.225e-05" ixy="0" ixz="0" iyy="1.225e-05" iyz="0" izz="5e-07"/>
+      <mass value="0.015523981"/>
+      <inertia ixx="1.9016876e-05" ixy="0" ixz="0" iyy="1.9016876e-05" iyz="0" izz="7.7619903e-07"/>
     </inertial>
     <visual><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry></collision>
@@ -61,13 +61,13 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="2.0833333e-06" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="8.3333333e-06"/>
+      <inertia ixx="2.8437472e-06" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="9.0937472e-06"/>
     </inertial>
-    <collision><origin xyz="-0.0055475738 0.0014955672 0.40205873" rpy="0 0 0"/><geometry><sphere radius="0.42205873"/></geometry></collision>
-    <visual><origin xyz="-0.0055475738 0.0014955672 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <collision><origin xyz="-0.0055475738 -0.0085044328 0.40205873" rpy="0 0 0"/><geometry><sphere radius="0.42205873"/></geometry></collision>
-    <visual><origin xyz="-0.0055475738 -0.0085044328 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <visual><origin xyz="0.0044524262 -0.0035044328 -0.01" rpy="0 0 0"/><geometry><box size="0.08 0.018 0.004"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.00028894725 0.005743959 0.42371517" rpy="0 0 0"/><geometry><sphere radius="0.44371517"/></geometry></collision>
+    <visual><origin xyz="0.00028894725 0.005743959 -0.016" rpy="0 0 0"/><geometry><box size="0.083314347 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.00028894725 -0.008391064 0.42371517" rpy="0 0 0"/><geometry><sphere radius="0.44371517"/></geometry></collision>
+    <visual><origin xyz="0.00028894725 -0.008391064 -0.016" rpy="0 0 0"/><geometry><box size="0.083314347 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <visual><origin xyz="0.011946121 -0.0013235525 -0.01" rpy="0 0 0"/><geometry><box size="0.083314347 0.022135023 0.004"/></geometry><material name="sole"/></visual>
     <visual><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><cylinder radius="0.006" length="0.02"/></geometry><material name="leg"/></visual>
   </link>
   <joint name="left_ankle" type="fixed">
@@ -88,7 +88,7 @@
   <joint name="left_toe_pin" type="prismatic">
     <parent link="left_foot"/>
     <child link="left_toe_pin"/>
-    <origin xyz="0.044452426 -0.0035044328 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.053603294 -0.0013235525 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -106,7 +106,7 @@
   <joint name="left_arch_pin" type="prismatic">
     <parent link="left_foot"/>
     <child link="left_arch_pin"/>
-    <origin xyz="-0.0055475738 0.021495567 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.00028894725 0.026354825 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -114,8 +114,8 @@
   <link name="right_thigh">
     <inertial>
       <origin xyz="0 0 -0.065" rpy="0 0 0"/>
-      <mass value="0.01"/>
-      <inertia ixx="1.4333333e-05" ixy="0" ixz="0" iyy="1.4333333e-05" iyz="0" izz="5e-07"/>
+      <mass value="0.010974155"/>
+      <inertia ixx="1.5729622e-05" ixy="0" ixz="0" iyy="1.5729622e-05" iyz="0" izz="5.4870774e-07"/>
     </inertial>
     <visual><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.065" rpy="0 0 0"/><geometry><cylinder radius="0.01" length="0.11"/></geometry></collision>
@@ -123,7 +123,7 @@
   <joint name="right_hip" type="revolute">
     <parent link="hip"/>
     <child link="right_thigh"/>
-    <origin xyz="0 -0.065096273 0" rpy="0 0 0"/>
+    <origin xyz="0 -0.064329607 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -131,8 +131,8 @@
   <link name="right_shank">
     <inertial>
       <origin xyz="0 0 -0.06" rpy="0 0 0"/>
-      <mass value="0.01"/>
-      <inertia ixx="1.225e-05" ixy="0" ixz="0" iyy="1.225e-05" iyz="0" izz="5e-07"/>
+      <mass value="0.015523981"/>
+      <inertia ixx="1.9016876e-05" ixy="0" ixz="0" iyy="1.9016876e-05" iyz="0" izz="7.7619903e-07"/>
     </inertial>
     <visual><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry><material name="leg"/></visual>
     <collision><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.1"/></geometry></collision>
@@ -150,13 +150,13 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="2.0833333e-06" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="8.3333333e-06"/>
+      <inertia ixx="2.8437472e-06" ixy="0" ixz="0" iyy="7.0833333e-06" iyz="0" izz="9.0937472e-06"/>
     </inertial>
-    <collision><origin xyz="-0.0055475738 -0.0014955672 0.40205873" rpy="0 0 0"/><geometry><sphere radius="0.42205873"/></geometry></collision>
-    <visual><origin xyz="-0.0055475738 -0.0014955672 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <collision><origin xyz="-0.0055475738 0.0085044328 0.40205873" rpy="0 0 0"/><geometry><sphere radius="0.42205873"/></geometry></collision>
-    <visual><origin xyz="-0.0055475738 0.0085044328 -0.016" rpy="0 0 0"/><geometry><box size="0.08 0.006 0.008"/></geometry><material name="sole"/></visual>
-    <visual><origin xyz="0.0044524262 0.0035044328 -0.01" rpy="0 0 0"/><geometry><box size="0.08 0.018 0.004"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.00028894725 -0.005743959 0.42371517" rpy="0 0 0"/><geometry><sphere radius="0.44371517"/></geometry></collision>
+    <visual><origin xyz="0.00028894725 -0.005743959 -0.016" rpy="0 0 0"/><geometry><box size="0.083314347 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <collision><origin xyz="0.00028894725 0.008391064 0.42371517" rpy="0 0 0"/><geometry><sphere radius="0.44371517"/></geometry></collision>
+    <visual><origin xyz="0.00028894725 0.008391064 -0.016" rpy="0 0 0"/><geometry><box size="0.083314347 0.006 0.008"/></geometry><material name="sole"/></visual>
+    <visual><origin xyz="0.011946121 0.0013235525 -0.01" rpy="0 0 0"/><geometry><box size="0.083314347 0.022135023 0.004"/></geometry><material name="sole"/></visual>
     <visual><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><cylinder radius="0.006" length="0.02"/></geometry><material name="leg"/></visual>
   </link>
   <joint name="right_ankle" type="fixed">
@@ -177,7 +177,7 @@
   <joint name="right_toe_pin" type="prismatic">
     <parent link="right_foot"/>
     <child link="right_toe_pin"/>
-    <origin xyz="0.044452426 0.0035044328 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.053603294 0.0013235525 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
@@ -195,7 +195,7 @@
   <joint name="right_arch_pin" type="prismatic">
     <parent link="right_foot"/>
     <child link="right_arch_pin"/>
-    <origin xyz="-0.0055475738 -0.021495567 -0.017" rpy="0 0 0"/>
+    <origin xyz="0.00028894725 -0.026354825 -0.017" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.02" effort="0" velocity="100"/>
     <dynamics damping="0" friction="0"/>
