@@ -35,7 +35,7 @@ def _episode(env, options=None, n=3):
 def test_reward_parts_are_the_shared_ones_and_add_up(mode):
     env = TreadmillWalkerEnv(reward=mode, fall_penalty=2.0, target_speed=0.1, speed_weight=3.0)
     try:
-        steps = _episode(env, n=2) + _episode(env, {"launch": {"pitch_rate": 10.0}})
+        steps = _episode(env, n=2) + _episode(env, {"launch": {"pitch_rate": 10.0, "stance_angle": -0.5}})
     finally:
         env.close()
     names = set(REWARDS[mode].part_names)
@@ -63,7 +63,7 @@ def test_reward_mode_without_a_meaning_here_is_refused():
 def test_fall_codes_are_the_shared_snake_case_ones():
     assert set(FALL_REASONS) <= set(FALL_CODES)
     cases = [({"max_step_time": 0.05}, None, "no_heel_strike"),  # strikes count from 0.08 s
-             ({}, {"launch": {"pitch_rate": 10.0}}, "body_pitch"),
+             ({}, {"launch": {"pitch_rate": 10.0, "stance_angle": -0.5}}, "body_pitch"),
              ({"belt_speed": 3.0}, None, "off_belt_back")]
     for kwargs, options, code in cases:
         env = TreadmillWalkerEnv(**kwargs)

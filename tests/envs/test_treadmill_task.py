@@ -62,7 +62,9 @@ def test_an_upright_walker_beyond_the_belts_side_ends_off_belt_side_not_as_a_fal
 def test_a_fall_on_the_belt_gets_a_fall_code_not_an_off_belt_one():
     env = TreadmillWalkerEnv()
     try:
-        env.reset(seed=0, options={"launch": {"pitch_rate": 10.0}})  # pitched over at once
+        # pitched over at once (the tuned walk, with its light legs, survives a pitch rate of
+        # 10 rad/s alone)
+        env.reset(seed=0, options={"launch": {"pitch_rate": 10.0, "stance_angle": -0.5}})
         _, _, terminated, _, info = env.step(np.ones(2))
         assert terminated and info["fall_reason"] == "body_pitch"
         assert info["fall_reason"] not in OFF_BELT
