@@ -155,15 +155,14 @@ def evaluate(x: dict[str, float], launches: int, steps: int, seed: int, slope_de
         return {"x": x, "score": -1.0, "steps": [], "reason": str(exc)}
     walk = TreadmillWalk(wp, TreadmillParams(), SimParams(slope_deg=slope_deg), belt_mode="match")
     try:
-        out = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed),
-                          None if retracted else pins, steps, belt)
+        starts = (noise or LaunchNoise()).launches(ls, launches, seed)
+        out = walk_trials(walk, starts, None if retracted else pins, steps, belt)
         n = counted_steps(out, steps)
         rec: dict[str, Any] = {"x": x, "score": statistics.median(n) + 0.1 * statistics.mean(n),
                                "steps": [o.steps for o in out], "ends": [o.end for o in out],
                                "pins": [round(p, 6) for p in pins]}
         if retracted_weight > 0 and not retracted:
-            back = walk_trials(walk, (noise or LaunchNoise()).launches(ls, launches, seed), None,
-                               steps, belt)
+            back = walk_trials(walk, starts, None, steps, belt)
             rec["retracted"] = [o.steps for o in back]
             rec["retracted_ends"] = [o.end for o in back]
             rec["score"] -= retracted_weight * statistics.median(
