@@ -187,10 +187,6 @@ class Treadmill:
         """Set the belt speed along x [m/s]."""
         self.along.set_speed(speed, reset=reset)
 
-    def position(self) -> float:
-        """Belt joint position along x [m] (wrapped)."""
-        return self.sim.get_joint_states(self.uid, [self.slide])[0][0]
-
     def update(self) -> None:
         """Wrap the belt back on each axis where it has gone ``wrap_distance`` from its
         centre."""
