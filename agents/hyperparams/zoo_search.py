@@ -10,6 +10,11 @@ one change: under ``--optimize --algo ppo``, each trial draws its PPO hyperparam
 - every other id: :func:`sample_ppo_params`, rl-zoo3's own PPO sampler plus
   ``policy_kwargs.log_std_init``.
 
+``--ppo-sampler NAME`` (taken off the command line before rl-zoo3 reads it) picks a sampler
+of :data:`NAMED_SAMPLERS` instead: ``planar-rollouts`` (:func:`sample_ppo_planar_rollouts`)
+also searches the rollout shape, ``gae_lambda`` and a longer discount, for the planar
+walker deciding at mid-stance.
+
 Both draw ``log_std_init`` (the initial log standard deviation of PPO's Gaussian policy,
 in action units of the [-1, 1] action box) from :data:`LOG_STD_INIT_RANGE`: rl-zoo3's
 sampler replaces ``policy_kwargs`` as a whole, so without this every trial would explore
@@ -37,6 +42,19 @@ PLANAR_LEARNING_RATE_RANGE = (1e-4, 3e-3)
 PLANAR_ENT_COEF_RANGE = (1e-8, 1e-2)
 PLANAR_N_EPOCHS = (5, 10, 20)
 PLANAR_NET_ARCH = {"tiny": [64], "small": [64, 64], "narrow": [32, 32]}
+
+
+#: The ``planar-rollouts`` search's ranges (:func:`sample_ppo_planar_rollouts`): a discount
+#: from 0.99 (the yml's, about 100 steps ahead) to 0.999 (about 1,000, the held-out limit).
+ROLLOUT_GAMMA_RANGE = (0.99, 0.999)
+ROLLOUT_GAE_LAMBDA = (0.9, 0.95, 0.98, 0.99)
+ROLLOUT_N_STEPS = (64, 128, 256)  # per env; the yml's 16 envs kept
+ROLLOUT_BATCH_SIZE = (64, 128, 256, 512)
+ROLLOUT_LEARNING_RATE_RANGE = (1e-4, 2e-3)
+ROLLOUT_N_EPOCHS = (5, 10)
+ROLLOUT_NET_ARCH = {"tiny": [64], "small": [64, 64], "narrow": [32, 32],
+                    "wide": [128, 128]}
+ROLLOUT_LOG_STD_INIT_RANGE = (-3.0, -1.0)
 
 
 def sample_ppo_params(trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
@@ -74,6 +92,47 @@ def sample_ppo_planar(trial, n_actions: int, n_envs: int, additional_args: dict)
     }
 
 
+def sample_ppo_planar_rollouts(trial, n_actions: int, n_envs: int,
+                               additional_args: dict) -> dict[str, Any]:
+    """The planar walker's PPO sample with the rollout shape searched too: ``gamma``
+    (``one_minus_gamma``, log scale, :data:`ROLLOUT_GAMMA_RANGE`), ``gae_lambda``,
+    ``n_steps`` per env (the yml's ``n_envs`` kept), ``batch_size`` (at most one rollout of
+    ``n_steps * n_envs`` steps), ``learning_rate`` and ``ent_coef`` (log scale),
+    ``n_epochs``, the network (one size for the policy and the value function) and
+    ``log_std_init`` (narrower than :data:`LOG_STD_INIT_RANGE`: -1 and above found no toe
+    band in the planar search). ``clip_range``, normalisation and env kwargs stay the
+    yml entry's."""
+    lo, hi = ROLLOUT_GAMMA_RANGE
+    one_minus_gamma = trial.suggest_float("one_minus_gamma", 1.0 - hi, 1.0 - lo, log=True)
+    trial.set_user_attr("gamma", 1.0 - one_minus_gamma)
+    n_steps = trial.suggest_categorical("n_steps", list(ROLLOUT_N_STEPS))
+    batch_size = trial.suggest_categorical("batch_size", list(ROLLOUT_BATCH_SIZE))
+    batch_size = min(batch_size, n_steps * n_envs)
+    net = trial.suggest_categorical("net_arch", list(ROLLOUT_NET_ARCH))
+    return {
+        "gamma": 1.0 - one_minus_gamma,
+        "gae_lambda": trial.suggest_categorical("gae_lambda", list(ROLLOUT_GAE_LAMBDA)),
+        "n_steps": n_steps,
+        "batch_size": batch_size,
+        "learning_rate": trial.suggest_float("learning_rate", *ROLLOUT_LEARNING_RATE_RANGE,
+                                             log=True),
+        "ent_coef": trial.suggest_float("ent_coef", *PLANAR_ENT_COEF_RANGE, log=True),
+        "n_epochs": trial.suggest_categorical("n_epochs", list(ROLLOUT_N_EPOCHS)),
+        "policy_kwargs": {
+            "net_arch": {"pi": list(ROLLOUT_NET_ARCH[net]), "vf": list(ROLLOUT_NET_ARCH[net])},
+            "log_std_init": trial.suggest_float("log_std_init",
+                                                *ROLLOUT_LOG_STD_INIT_RANGE),
+        },
+    }
+
+
+#: Samplers picked by name with ``--ppo-sampler NAME`` (whatever the env id).
+NAMED_SAMPLERS: dict[str, Callable[..., dict[str, Any]]] = {
+    "planar": sample_ppo_planar,
+    "planar-rollouts": sample_ppo_planar_rollouts,
+    "zoo": sample_ppo_params,
+}
+
 #: Env ids with a PPO sampler of their own; the others use :func:`sample_ppo_params`.
 PPO_SAMPLERS: dict[str, Callable[..., dict[str, Any]]] = {
     "ToeWalkerPlanar-v0": sample_ppo_planar,
@@ -86,6 +145,17 @@ def sampler_for(env_id: str) -> Callable[..., dict[str, Any]]:
     return PPO_SAMPLERS.get(env_id, sample_ppo_params)
 
 
+def pop_sampler_name(argv: list[str]) -> tuple[str | None, list[str]]:
+    """``--ppo-sampler NAME`` (or ``--ppo-sampler=NAME``) taken out of ``argv``: ``(NAME or
+    None, the rest)``. Raises ``SystemExit`` naming the flag when NAME is missing or not a
+    key of :data:`NAMED_SAMPLERS`."""
+    parser = argparse.ArgumentParser(prog="python -m agents.hyperparams.zoo_search",
+                                     add_help=False)
+    parser.add_argument("--ppo-sampler", choices=sorted(NAMED_SAMPLERS), default=None)
+    known, rest = parser.parse_known_args(argv)
+    return known.ppo_sampler, rest
+
+
 def env_of(argv: list[str]) -> str:
     """The ``--env`` value of rl-zoo3's command line ``argv`` (its default when absent)."""
     parser = argparse.ArgumentParser(add_help=False)
@@ -94,13 +164,16 @@ def env_of(argv: list[str]) -> str:
 
 
 def main() -> None:
-    """Run ``rl_zoo3.train.train()`` (it reads ``sys.argv``) with the ``--env`` id's
-    :func:`sampler_for` as rl-zoo3's PPO sampler."""
+    """Run ``rl_zoo3.train.train()`` (it reads ``sys.argv``) with the ``--ppo-sampler``
+    named sampler, else the ``--env`` id's :func:`sampler_for`, as rl-zoo3's PPO sampler."""
     from rl_zoo3 import hyperparams_opt
     from rl_zoo3.train import train
 
+    name, rest = pop_sampler_name(sys.argv[1:])
+    sys.argv[1:] = rest
+    sampler = NAMED_SAMPLERS[name] if name is not None else sampler_for(env_of(rest))
     # exp_manager looks the sampler up in this dict at each trial (it imports the dict itself)
-    hyperparams_opt.HYPERPARAMS_SAMPLER["ppo"] = sampler_for(env_of(sys.argv[1:]))
+    hyperparams_opt.HYPERPARAMS_SAMPLER["ppo"] = sampler
     train()
 
 

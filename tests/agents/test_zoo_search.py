@@ -88,3 +88,39 @@ def test_rl_zoo3_looks_the_sampler_up_in_the_dict_that_main_replaces():
     from rl_zoo3 import exp_manager, hyperparams_opt
 
     assert exp_manager.HYPERPARAMS_SAMPLER is hyperparams_opt.HYPERPARAMS_SAMPLER
+
+
+def test_the_rollouts_sample_searches_the_rollout_shape_and_a_long_discount():
+    from agents.hyperparams import zoo_search as zs
+
+    samples = _samples(zs.sample_ppo_planar_rollouts, 40)
+    for trial, params in samples:
+        assert set(params) == {"gamma", "gae_lambda", "n_steps", "batch_size",
+                               "learning_rate", "ent_coef", "n_epochs", "policy_kwargs"}
+        assert zs.ROLLOUT_GAMMA_RANGE[0] <= params["gamma"] <= zs.ROLLOUT_GAMMA_RANGE[1]
+        assert params["gamma"] == pytest.approx(1.0 - trial.params["one_minus_gamma"])
+        assert params["gae_lambda"] in zs.ROLLOUT_GAE_LAMBDA
+        assert params["n_steps"] in zs.ROLLOUT_N_STEPS
+        assert params["batch_size"] <= params["n_steps"] * 16  # one rollout of 16 envs
+        lo, hi = zs.ROLLOUT_LOG_STD_INIT_RANGE
+        assert lo <= params["policy_kwargs"]["log_std_init"] <= hi
+        layers = zs.ROLLOUT_NET_ARCH[trial.params["net_arch"]]
+        assert params["policy_kwargs"]["net_arch"] == {"pi": layers, "vf": layers}
+    assert len({p["n_steps"] for _, p in samples}) == len(zs.ROLLOUT_N_STEPS)
+    assert len({p["gae_lambda"] for _, p in samples}) == len(zs.ROLLOUT_GAE_LAMBDA)
+    # a batch larger than one rollout is cut to the rollout (2 envs x 64 steps here)
+    study = optuna.create_study()
+    study.enqueue_trial({"n_steps": 64, "batch_size": 512})
+    assert zs.sample_ppo_planar_rollouts(study.ask(), 2, 2, {})["batch_size"] == 128
+
+
+def test_the_sampler_flag_is_taken_off_the_command_line():
+    from agents.hyperparams import zoo_search as zs
+
+    name, rest = zs.pop_sampler_name(["--algo", "ppo", "--ppo-sampler", "planar-rollouts",
+                                      "--env", "ToeWalkerPlanar-v0"])
+    assert name == "planar-rollouts"
+    assert rest == ["--algo", "ppo", "--env", "ToeWalkerPlanar-v0"]
+    assert zs.pop_sampler_name(["--algo", "ppo"]) == (None, ["--algo", "ppo"])
+    with pytest.raises(SystemExit):
+        zs.pop_sampler_name(["--ppo-sampler", "nope"])
