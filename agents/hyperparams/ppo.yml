@@ -58,9 +58,10 @@ ToeWalkerToeOnly-v0:
 # seeds 0 and 1, held-out IQM 96.2 [91.0, 101.9] against 48.5 [45.0, 53.8] for 3 seeds
 # deciding at the heel strike (docs/agents.md, "Headroom on the planar default").
 # Kept after a search at mid-stance (study ppo_ToeWalkerPlanar-v0_mid_stance, 23 trials of
-# 150k steps, agents/hyperparams/search/README.md): its two best trials (116.5 and 103.8
-# search steps, this entry 81.4) walked 91.0 and 73.1 held-out IQM over 3 seeds against
-# this entry's 93.0; gamma 0.995/0.998 and fall_penalty 100 did worse too (docs/agents.md).
+# 150k steps, agents/hyperparams/search/README.md): its two best trials (scored 116.5 and
+# 103.8 mean steps in the search, this entry 81.4) walked 91.0 and 73.1 held-out IQM over
+# 3 seeds against this entry's 93.0; gamma 0.995/0.998 and fall_penalty 100 did worse too
+# (docs/agents.md).
 ToeWalkerPlanar-v0:
   <<: *ppo_default
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
