@@ -96,6 +96,9 @@ class ModelPredictiveHeights:
     the decision just taken and their scores, in the same order.
     """
 
+    #: The env's decision point this policy acts at (``ToeWalkerEnv``'s ``decision``).
+    decision = "strike"
+
     def __init__(self, candidates: Sequence[float] = DEFAULT_CANDIDATES,
                  horizon: int = DEFAULT_HORIZON,
                  reference: SlopeScheduledHeights | FixedHeights | None = None,
@@ -147,9 +150,10 @@ class ModelPredictiveHeights:
         if u.observation == "sensed":
             raise PolicyError(f"{self.name} reads the walker state from the observation: "
                               "make the env with observation='absolute' or 'deviation'")
-        if u.decision != "strike":
-            raise PolicyError(f"{self.name} decides at heel strikes: make the env with "
-                              f"decision='strike', got {u.decision!r}")
+        if u.decision != self.decision:
+            where = "heel strikes" if self.decision == "strike" else "mid-stance"
+            raise PolicyError(f"{self.name} decides at {where}: make the env with "
+                              f"decision={self.decision!r}, got {u.decision!r}")
         lo, hi = u.height_ranges()[0]
         for c in self.candidates:
             if not lo <= c <= hi:
@@ -286,4 +290,163 @@ class ModelPredictiveHeights:
     def as_dict(self) -> dict:
         return {"kind": "mpc", "name": self.name, "candidates": list(self.candidates),
                 "horizon": self.horizon, "push_sigmas": list(self.push_sigmas),
+                "reference": None if self.reference is None else self.reference.as_dict()}
+
+
+#: Pushed scenarios per decision of :class:`RolloutHeights` by default (docs/agents.md,
+#: "A rollout planner at mid-stance": chosen on the tuning set).
+DEFAULT_ROLLOUT_PUSHES = 8
+
+#: Stances of each rollout of :class:`RolloutHeights` by default: the candidate's (the
+#: pushed one) and two at the base heights.
+DEFAULT_ROLLOUT_HORIZON = 3
+
+
+class RolloutHeights(ModelPredictiveHeights):
+    """A Monte-Carlo rollout planner at mid-stance: one step of policy improvement on the
+    reference heights (the base policy), scored by what the evaluation scores, steps
+    survived under the env's pushes.
+
+    At the mid-stance of stance ``k`` (the env's ``decision="mid_stance"``) the rest of
+    that stance is deterministic: the planner finishes it from the observed mid-stance
+    state with the stance toe ``h_k`` (the heel carrying the walker, as on the planar
+    gaits at mid-stance) to the post-strike state ``s``. The action sets the toe ``c`` of
+    stance ``k + 1``, the one that starts with the env's push, if one comes (probability
+    ``push_prob``, a forward hip push of N(0, ``push_std``) m/s just after the strike:
+    :func:`toe_env.analytic.dynamics.apply_hip_push`, as the env applies it). For each
+    candidate ``c`` the planner walks ``horizon`` stances from ``s``: stance ``k + 1`` on
+    ``c``, the later ones on the reference's toe at the slope (``c`` without a
+    reference), in ``1 + n_pushes`` scenarios: no push, and a push of each of
+    ``n_pushes`` sizes ``dv_j ~ N(0, push_std)`` at the start of stance ``k + 1``. The
+    score is the expected number of stances completed,
+
+        ``(1 - push_prob) * S_0(c) + push_prob * mean_j S_j(c)``,
+
+    the push law stratified on whether the next push comes (no later pushes are
+    foreseen: the planner answers those at the next mid-stance). The same ``dv_j`` serve
+    every candidate (common random numbers), drawn by a Generator seeded by ``seed`` and
+    the observation's bits, so a decision depends on the observation alone and an
+    evaluation is the same however its episodes are ordered or sharded. The best score
+    wins; ties go to the candidate nearest the reference's toe. When the stance under
+    way falls whatever the choice, the reference's toe (or the grid's middle one).
+
+    Cost: ``1 + n_candidates * (1 + n_pushes) * horizon`` analytic steps per decision at
+    most (rollouts stop at a fall). On a slope course the model assumes the current slope
+    for the whole horizon. Planar model only, like :class:`ModelPredictiveHeights`.
+
+    Args:
+        candidates, reference, name: as :class:`ModelPredictiveHeights`.
+        n_pushes: pushed scenarios per decision, an integer >= 1.
+        horizon: stances of each rollout from the strike, an integer >= 1 (1: the
+            candidate's stance only).
+        seed: seeds the pushes' Generator, an integer >= 0.
+
+    After ``act``, ``last_candidates`` and ``last_expected`` hold the toes [m] tried and
+    their expected stances completed, in the same order; ``last_pushes`` the push sizes
+    [m/s] of the decision (empty when the stance under way falls).
+    """
+
+    decision = "mid_stance"
+
+    def __init__(self, candidates: Sequence[float] = DEFAULT_CANDIDATES,
+                 n_pushes: int = DEFAULT_ROLLOUT_PUSHES,
+                 horizon: int = DEFAULT_ROLLOUT_HORIZON,
+                 reference: SlopeScheduledHeights | FixedHeights | None = None,
+                 seed: int = 0, name: str = "rollout planner"):
+        if not (isinstance(n_pushes, int) and not isinstance(n_pushes, bool) and n_pushes >= 1):
+            raise PolicyError(f"n_pushes must be an integer >= 1 scenarios, got {n_pushes!r}")
+        if not (isinstance(horizon, int) and not isinstance(horizon, bool) and horizon >= 1):
+            raise PolicyError(f"horizon must be an integer >= 1 stances, got {horizon!r}")
+        if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+            raise PolicyError(f"seed must be an integer >= 0, got {seed!r}")
+        super().__init__(candidates, max(horizon, 2), reference, (), name)
+        #: Stances of each rollout from the strike.
+        self.horizon = horizon
+        #: Pushed scenarios per decision.
+        self.n_pushes = n_pushes
+        #: Seed of the pushes' Generator.
+        self.seed = seed
+        self._push_prob = 0.0
+        self._push_std = 0.0
+        self.last_expected: list[float] = []
+        self.last_pushes = np.zeros(0)
+
+    def reset(self, env) -> None:
+        super().reset(env)
+        u = env.unwrapped
+        self._push_prob, self._push_std = float(u.push_prob), float(u.push_std)
+
+    def pushes(self, obs) -> np.ndarray:
+        """The ``n_pushes`` forward push sizes [m/s] of the decision at ``obs``: N(0,
+        ``push_std``) from a Generator seeded by ``seed`` and the observation's bits."""
+        bits = np.frombuffer(np.ascontiguousarray(obs, dtype=np.float32).tobytes(),
+                             dtype=np.uint32)
+        rng = np.random.default_rng([self.seed, *bits.tolist()])
+        return rng.normal(0.0, self._push_std, size=self.n_pushes)
+
+    def expected_stances(self, strike_state: np.ndarray, candidates: Sequence[float],
+                         pushes: np.ndarray) -> list[float]:
+        """Each candidate toe's score (class docstring) from the post-strike state
+        ``strike_state`` (6,) [rad, rad/s] that starts its stance, with the push sizes
+        ``pushes`` [m/s], on the walker's current slope."""
+        from toe_env.analytic.dynamics import apply_hip_push
+
+        walker = cast(AnalyticWalker, self._walker)
+        ref = self.reference_toe(walker.slope)
+        starts = [strike_state]
+        for dv in pushes:
+            y = apply_hip_push(strike_state, walker.par, float(dv), 0.0)
+            starts.append(y if np.isfinite(y).all() else strike_state)
+        p = self._push_prob if len(pushes) and self._push_std > 0.0 else 0.0
+        weights = [1.0 - p] + [p / len(pushes)] * len(pushes)
+        out = []
+        for c in candidates:
+            later = c if ref is None else ref
+            score = 0.0
+            for w, y in zip(weights, starts, strict=True):
+                if w == 0.0:
+                    continue
+                done = 0
+                for k in range(self.horizon):
+                    res = self._step(y, c if k == 0 else later)
+                    if res.fell:
+                        break
+                    y, done = res.state, done + 1
+                score += w * done
+            out.append(score)
+        return out
+
+    def act(self, obs, info) -> np.ndarray:
+        if self._env is None or self._walker is None:
+            raise RuntimeError("call reset(env) before act()")
+        u = cast(ToeWalkerEnv, self._env.unwrapped)
+        if self._walker.slope != u.slope:  # (a slope course moved on)
+            self._walker.set_slope(u.slope)
+        o = u.physical_observation(obs)
+        state = np.zeros(6)
+        for i, sl in self._state_idx:
+            state[i] = o[sl][0]
+        ref = self.reference_toe(u.slope)
+        fallback = ref if ref is not None else self.candidates[len(self.candidates) // 2]
+        # the rest of the stance under way (from its post-strike state if it has no
+        # mid-stance, info["at_mid_stance"] False: the same heel-pivot step)
+        finish = self._step(state, float(o[self._toe_idx]))
+        cands = self.candidates_at(u.slope)
+        self.last_candidates = cands
+        if finish.fell:  # the stance under way falls whatever the choice
+            self.last_expected, self.last_pushes = [], np.zeros(0)
+            return heights_to_action(self._env, fallback, None)
+        self.last_pushes = self.pushes(obs)
+        scores = self.expected_stances(finish.state, cands, self.last_pushes)
+        self.last_expected = scores
+        best = max(range(len(cands)), key=lambda i: (
+            scores[i], 0.0 if ref is None else -abs(cands[i] - ref)))
+        return heights_to_action(self._env, cands[best], None)
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return {"decision": "mid_stance"}
+
+    def as_dict(self) -> dict:
+        return {"kind": "rollout", "name": self.name, "candidates": list(self.candidates),
+                "n_pushes": self.n_pushes, "horizon": self.horizon, "seed": self.seed,
                 "reference": None if self.reference is None else self.reference.as_dict()}

@@ -1,0 +1,110 @@
+"""The Monte-Carlo rollout planner at mid-stance (agents/mpc.py, RolloutHeights)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents import conditions as C
+from agents import policies as P
+from agents.mpc import RolloutHeights
+from toe_env.analytic import FootHeights
+
+ENV = "ToeWalkerPlanar-v0"
+SLOPE = 0.0048   # the held-out set's shallowest bin centre [rad]
+TOE = 0.022      # a toe with a period-one gait there (docs/agents.md, the margins)
+
+
+def _on_the_gait(push_prob: float):
+    """An env at the mid-stance of the 22 mm toe's period-one gait at SLOPE."""
+    env = gym.make(ENV, decision="mid_stance", push_prob=push_prob, push_std=0.02)
+    gait = env.unwrapped.periodic_gait(SLOPE, FootHeights(toe=TOE, arch=None))
+    obs, info = env.reset(seed=0, options={"slope": SLOPE, "state": gait,
+                                           "heights": {"toe": TOE, "arch": None}})
+    return env, obs, info
+
+
+@pytest.mark.parametrize("push", [0.0, 0.035])
+def test_it_picks_the_toe_that_survives_a_known_push(push):
+    """Later stances on 22 mm. A forward push of 0.035 m/s at the next strike: on 22 mm
+    the walker falls in the pushed stance, on 20 mm it walks on. Without the push both
+    survive and the tie goes to the reference's 22 mm; with it the planner must pick 20
+    mm (ignoring the push it would keep 22 mm and fall)."""
+    env, obs, info = _on_the_gait(push_prob=1.0)
+    pol = RolloutHeights(candidates=(TOE, 0.020), n_pushes=1, horizon=3,
+                         reference=P.FixedHeights(TOE))
+    pol.reset(env)
+    pol.pushes = lambda obs: np.array([push])
+    a = pol.act(obs, info)
+    survives = 0.020 if push else TOE
+    assert np.array_equal(a, P.heights_to_action(env, survives, None))
+    assert pol.last_expected == ([1.0, 3.0] if push else [3.0, 3.0])
+
+
+def test_the_score_weighs_the_push_by_push_prob():
+    """Expected stances = (1 - p) * S_no_push + p * mean over the pushed scenarios."""
+    env, obs, info = _on_the_gait(push_prob=0.25)
+    pol = RolloutHeights(candidates=(TOE,), n_pushes=2, horizon=3,
+                         reference=P.FixedHeights(TOE))
+    pol.reset(env)
+    pol.pushes = lambda obs: np.array([0.035, 0.0])
+    pol.act(obs, info)
+    assert pol.last_expected == [pytest.approx(0.75 * 3 + 0.25 * (1 + 3) / 2)]
+
+
+def test_it_is_deterministic_under_a_seed():
+    """The same episode twice: the same actions; the pushes it foresees depend on the
+    seed and on the observation only."""
+    cond = C.evaluation_set(ENV, n_per_bin=1).conditions[1]
+    env = gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV])
+
+    def walk(seed):
+        pol = RolloutHeights(n_pushes=4, horizon=2, reference=P.FixedHeights(TOE), seed=seed)
+        obs, info = env.reset(seed=cond.seed, options=cond.reset_options())
+        pol.reset(env)
+        acts, pushes = [], []
+        for _ in range(12):
+            a = pol.act(obs, info)
+            acts.append(a.tolist())
+            pushes.append(pol.last_pushes.tolist())
+            obs, _, term, _, info = env.step(a)
+            if term:
+                break
+        return acts, pushes, pol
+
+    a0, p0, pol = walk(0)
+    assert walk(0)[:2] == (a0, p0)
+    assert walk(1)[1][0] != p0[0]
+    obs, _ = env.reset(seed=cond.seed, options=cond.reset_options())
+    assert np.array_equal(pol.pushes(obs), pol.pushes(obs.copy()))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"n_pushes": 0}, "n_pushes must be an integer >= 1"),
+    ({"n_pushes": 2.0}, "n_pushes must be an integer >= 1"),
+    ({"n_pushes": True}, "n_pushes must be an integer >= 1"),
+    ({"horizon": 0}, "horizon must be an integer >= 1"),
+    ({"seed": -1}, "seed must be an integer >= 0"),
+    ({"candidates": ()}, "at least one candidate"),
+    ({"candidates": (0.02, float("inf"))}, "finite non-negative"),
+    ({"reference": "hand-tuned"}, "reference must be fixed or per-slope heights"),
+])
+def test_bad_arguments_are_named(kwargs, match):
+    with pytest.raises(P.PolicyError, match=match):
+        RolloutHeights(**kwargs)
+
+
+def test_it_refuses_envs_it_cannot_model():
+    pol = RolloutHeights()
+    assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
+    for env, match in ((gym.make(ENV), "decides at mid-stance"),
+                       (gym.make(ENV, decision="mid_stance", observation="sensed"),
+                        "reads the walker state")):
+        env.reset(seed=0)
+        with pytest.raises(P.PolicyError, match=match):
+            pol.reset(env)
+    env = gym.make(ENV, decision="mid_stance")
+    env.reset(seed=0)
+    with pytest.raises(P.PolicyError, match="outside the env's range"):
+        RolloutHeights(candidates=(0.02, 0.07)).reset(env)
