@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import cast
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from agents import conditions as C
 from agents import policies as P
 from agents.mpc import RolloutHeights
 from toe_env.analytic import FootHeights
+from toe_env.envs.toe_walker import ToeWalkerEnv
 
 ENV = "ToeWalkerPlanar-v0"
 SLOPE = 0.0048   # the held-out set's shallowest bin centre [rad]
@@ -19,7 +22,7 @@ TOE = 0.022      # a toe with a period-one gait there (docs/agents.md, the margi
 def _on_the_gait(push_prob: float):
     """An env at the mid-stance of the 22 mm toe's period-one gait at SLOPE."""
     env = gym.make(ENV, decision="mid_stance", push_prob=push_prob, push_std=0.02)
-    gait = env.unwrapped.periodic_gait(SLOPE, FootHeights(toe=TOE, arch=None))
+    gait = cast(ToeWalkerEnv, env.unwrapped).periodic_gait(SLOPE, FootHeights(toe=TOE, arch=None))
     obs, info = env.reset(seed=0, options={"slope": SLOPE, "state": gait,
                                            "heights": {"toe": TOE, "arch": None}})
     return env, obs, info
