@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from statistics import NormalDist
 from typing import cast
 
 import numpy as np
@@ -317,7 +318,10 @@ class RolloutHeights(ModelPredictiveHeights):
     candidate ``c`` the planner walks ``horizon`` stances from ``s``: stance ``k + 1`` on
     ``c``, the later ones on the reference's toe at the slope (``c`` without a
     reference), in ``1 + n_pushes`` scenarios: no push, and a push of each of
-    ``n_pushes`` sizes ``dv_j ~ N(0, push_std)`` at the start of stance ``k + 1``. The
+    ``n_pushes`` sizes ``dv_j`` drawn from N(0, ``push_std``) at the start of stance
+    ``k + 1``, stratified (one in each of ``n_pushes`` equal-probability slices of the
+    law: an unbiased estimate with no more variance than as many independent draws; the
+    outcome is a step function of the push, stepping at the walker's push margins). The
     score is the expected number of stances completed,
 
         ``(1 - push_prob) * S_0(c) + push_prob * mean_j S_j(c)``,
@@ -378,11 +382,16 @@ class RolloutHeights(ModelPredictiveHeights):
 
     def pushes(self, obs) -> np.ndarray:
         """The ``n_pushes`` forward push sizes [m/s] of the decision at ``obs``: N(0,
-        ``push_std``) from a Generator seeded by ``seed`` and the observation's bits."""
+        ``push_std``), stratified (one draw in each of ``n_pushes`` equal-probability
+        slices of the law, in order), from a Generator seeded by ``seed`` and the
+        observation's bits."""
         bits = np.frombuffer(np.ascontiguousarray(obs, dtype=np.float32).tobytes(),
                              dtype=np.uint32)
         rng = np.random.default_rng([self.seed, *bits.tolist()])
-        return rng.normal(0.0, self._push_std, size=self.n_pushes)
+        u = (np.arange(self.n_pushes) + rng.random(self.n_pushes)) / self.n_pushes
+        inv = NormalDist(0.0, self._push_std).inv_cdf if self._push_std > 0.0 else None
+        return np.array([0.0 if inv is None else inv(min(max(x, 1e-12), 1 - 1e-12))
+                         for x in u])
 
     def expected_stances(self, strike_state: np.ndarray, candidates: Sequence[float],
                          pushes: np.ndarray) -> list[float]:

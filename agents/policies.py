@@ -14,10 +14,11 @@ action in the env's Box [-1, 1].
 - :class:`agents.lqr.LQRPolicy` -- the model-based step-to-step controller, and
   :class:`agents.lqr.MidStanceLQRPolicy` -- the same deciding at mid-stance;
 - :class:`agents.mpc.ModelPredictiveHeights` -- heights picked by rollouts of the exact
-  model at each heel strike (the headroom of any height policy).
+  model at each heel strike (the headroom of any height policy), and
+  :class:`agents.mpc.RolloutHeights` -- at mid-stance, by rollouts under sampled pushes.
 
 Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
-``lqr-mid-stance``, ``mpc``) are
+``lqr-mid-stance``, ``mpc``, ``rollout``) are
 the entries of one registry, :data:`NAMED_POLICIES`; a new one is one
 :func:`register_policy` call. :func:`load_policy` also takes a heights JSON file or an SB3
 run directory.
@@ -444,6 +445,17 @@ def _mpc(env_id: str, runs_root: Path) -> Policy:
     reference = load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
     assert isinstance(reference, SlopeScheduledHeights)  # (per_slope=True)
     return ModelPredictiveHeights(reference=reference)
+
+
+@register_policy("rollout", "a Monte-Carlo rollout planner at mid-stance: the toe of a grid "
+                 "whose rollouts of the exact model under sampled pushes survive longest, "
+                 "later stances at the hand-tuned heights (agents/mpc.py, RolloutHeights)")
+def _rollout(env_id: str, runs_root: Path) -> Policy:
+    from .mpc import RolloutHeights
+
+    reference = load_heights_json(_hand_tuned_file(env_id, runs_root))
+    assert isinstance(reference, FixedHeights)  # (the global heights)
+    return RolloutHeights(reference=reference)
 
 
 def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import cast
 
 import gymnasium as gym
@@ -111,3 +112,17 @@ def test_it_refuses_envs_it_cannot_model():
     env.reset(seed=0)
     with pytest.raises(P.PolicyError, match="outside the env's range"):
         RolloutHeights(candidates=(0.02, 0.07)).reset(env)
+
+
+def test_named_rollout_reads_the_global_hand_tuned_heights(tmp_path):
+    d = tmp_path / "tune" / ENV
+    d.mkdir(parents=True)
+    (d / "heights.json").write_text(json.dumps({
+        "kind": "hand_tuned_heights", "global": {"toe": 0.0225, "arch": None},
+        "per_slope": [{"slope_lo": 0.004, "slope_hi": 0.012, "toe": 0.05, "arch": None}]}))
+    pol = P.load_policy("rollout", ENV, tmp_path)
+    assert isinstance(pol, RolloutHeights)
+    assert isinstance(pol.reference, P.FixedHeights) and pol.reference.toe == 0.0225
+    assert pol.as_dict()["kind"] == "rollout"
+    with pytest.raises(P.PolicyError, match="no hand-tuned heights"):
+        P.load_policy("rollout", ENV, tmp_path / "elsewhere")
