@@ -296,11 +296,12 @@ class ModelPredictiveHeights:
 
 #: Pushed scenarios per decision of :class:`RolloutHeights` by default (docs/agents.md,
 #: "A rollout planner at mid-stance": chosen on the tuning set).
-DEFAULT_ROLLOUT_PUSHES = 8
+DEFAULT_ROLLOUT_PUSHES = 4
 
 #: Stances of each rollout of :class:`RolloutHeights` by default: the candidate's (the
-#: pushed one) and two at the base heights.
-DEFAULT_ROLLOUT_HORIZON = 3
+#: pushed one) and nine at the base heights (chosen on the tuning set with
+#: :data:`DEFAULT_ROLLOUT_PUSHES`).
+DEFAULT_ROLLOUT_HORIZON = 10
 
 
 class RolloutHeights(ModelPredictiveHeights):
