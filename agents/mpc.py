@@ -38,6 +38,10 @@ height of the action.
 Cost: ``(1 + len(push_sigmas)) * (1 + n_candidates * (horizon - 1))`` analytic steps per
 decision (about 40 with the defaults, a few ms), plus the settling walks, once per
 (slope, later toe).
+
+:class:`RolloutHeights` is its sibling at mid-stance: the same model and grid, each
+candidate scored by its expected stances survived under the env's own push law
+(docs/agents.md, "A rollout planner at mid-stance").
 """
 
 from __future__ import annotations
