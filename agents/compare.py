@@ -33,9 +33,9 @@ number of seeds. An env whose slope is fixed has one slope bin
 The residual rung (ToeWalkerPlanar-v0: "PPO residual on ..."): an agent that learns a
 bounded correction to fixed heights (agents/residual.py), trained when its algorithm is
 among ``algos``. Its base is the tuning stage's global or per-slope heights, whichever
-walked further on the tuning set (:func:`residual_base`; the held-out set never
-chooses); each run dir keeps a copy of those heights, so it reloads by itself and is
-retrained when a new tuning changes them.
+walked further on the tuning set's validation part, episodes the heights were not fitted
+on (:func:`residual_base`; the held-out set never chooses); each run dir keeps a copy of
+those heights, so it reloads by itself and is retrained when a new tuning changes them.
 
 ``--course``: every policy is evaluated on the held-out course instead (the same episodes
 with the slope changing along each one: ``evaluation_set(..., course=True)``,
@@ -65,7 +65,7 @@ from toe_env.fileio import savefig_atomic
 from .conditions import COURSES, DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
 from .evaluate import format_table, make_env, rollout, run_policy, write_results
 from .fileio import OutputPathError, RunLock, check_writable_dir
-from .hand_tuning import summary_line, tune_heights
+from .hand_tuning import better_on_validation, summary_line, tune_heights
 from .jsonfiles import write_json, write_output
 from .policies import (
     Policy,
@@ -222,23 +222,17 @@ def run_name(algo: str, seed: int, residual: bool = False) -> str:
 
 def residual_base(out: str | Path) -> str:
     """The residual rung's base: the hand-tuned heights in ``out/TUNED_FILE``, global
-    (``FILE``) or per slope (``FILE:per-slope``), whichever walked further on the tuning
-    set (never the held-out set): the global heights' mean steps there against the mean
-    of the per-slope heights' bin means (every bin has the same number of tuning
-    episodes); a tie goes to the global heights. A :class:`agents.policies.PolicyError`
-    naming the file if it lacks those scores."""
+    (``FILE``) or per slope (``FILE:per-slope``), whichever walked further on the
+    validation part of the tuning set (:func:`agents.hand_tuning.better_on_validation`:
+    neither the episodes the heights were fitted on, where the per-slope heights win by
+    construction, nor the held-out set). A :class:`agents.policies.PolicyError` naming
+    the file if it has no validation scores (written before the tuning set had a
+    validation part)."""
     path = Path(out) / TUNED_FILE
     from .policies import load_heights_json
 
     load_heights_json(path)  # (a PolicyError naming the file if it is not one)
-    doc = json.loads(path.read_text())
-    try:
-        glob = float(doc["global"]["mean_steps"])
-        per_bin = [float(b["mean_steps"]) for b in doc["per_slope"]]
-    except (KeyError, TypeError, ValueError) as exc:
-        raise PolicyError(f"tuned heights {path} lack the tuning-set scores "
-                          f"(mean_steps): {exc}") from None
-    per_slope = bool(per_bin) and sum(per_bin) / len(per_bin) > glob
+    per_slope = better_on_validation(json.loads(path.read_text()), path) == "per_slope"
     return f"{path.resolve()}{':per-slope' if per_slope else ''}"
 
 

@@ -11,7 +11,11 @@ Seed bases (documented, disjoint):
 
 - :data:`EVAL_SEED_BASE` = 1_000_000: the held-out evaluation set. Nothing else uses
   seeds in ``[EVAL_SEED_BASE, EVAL_SEED_BASE + 100_000)``.
-- :data:`TUNE_SEED_BASE` = 2_000_000: the hand-tuning set (``tune-heights``).
+- :data:`TUNE_SEED_BASE` = 2_000_000: the hand-tuning set (``tune-heights``), in two
+  disjoint parts: the fitting episodes, seeds from ``TUNE_SEED_BASE``, which the height
+  search scores, and the validation episodes, seeds from :data:`VALIDATION_SEED_BASE` =
+  2_050_000, which only choose between the heights the search found (global or per slope:
+  agents/hand_tuning.py); ``tuning_set(env_id, part=...)``.
 - Training uses the ``--seed`` given to ``train`` (default 0) for the vector env, i.e.
   seeds ``seed .. seed + n_envs - 1`` and then the envs' own continuing random streams;
   :func:`check_training_seed` refuses training seeds inside the two ranges above.
@@ -43,6 +47,11 @@ DEFAULT_ENV = "ToeWalkerPlanar-v0"
 EVAL_SEED_BASE = 1_000_000
 TUNE_SEED_BASE = 2_000_000
 SEED_RANGE = 100_000
+#: The validation part of the tuning set: inside the tuning seed range (so training seeds
+#: stay out of it), past every fitting seed (``TUNE_SEED_BASE + 1000 * bin + i``).
+VALIDATION_SEED_BASE = TUNE_SEED_BASE + SEED_RANGE // 2
+#: The parts of the tuning set (:func:`tuning_set`) and their seed bases.
+TUNING_PARTS = {"fit": TUNE_SEED_BASE, "validation": VALIDATION_SEED_BASE}
 
 N_SLOPE_BINS = 5
 """Number of slope bins of the evaluation and tuning sets of an env that draws its slope
@@ -244,12 +253,22 @@ def evaluation_set(env_id: str, n_per_bin: int = 20, n_bins: int | None = None,
                         tuple(float(e) for e in edges))
 
 
-def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int | None = None) -> ConditionSet:
-    """The hand-tuning set: half the seeds a quarter bin below each centre, half above
-    (``n_bins`` bins, default those of :func:`bin_edges`: one where the slope is fixed); seeds
-    from TUNE_SEED_BASE; same disturbance sizes as the held-out set."""
+def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int | None = None,
+               part: str = "fit") -> ConditionSet:
+    """A part of the hand-tuning set: half the seeds a quarter bin below each centre, half
+    above (``n_bins`` bins, default those of :func:`bin_edges`: one where the slope is
+    fixed); same disturbance sizes as the held-out set. ``part`` (:data:`TUNING_PARTS`):
+    ``"fit"`` (set name ``"tuning"``, seeds ``TUNE_SEED_BASE + 1000 * bin + i``), the
+    episodes the height search scores, or ``"validation"`` (set name ``"validation"``,
+    seeds from :data:`VALIDATION_SEED_BASE`), the same slopes with other seeds, which only
+    choose between the heights the search found. Neither shares a seed or a slope with the
+    held-out set."""
     check_env_id(env_id)
     _check_per_bin(n_per_bin)
+    if part not in TUNING_PARTS:
+        raise ValueError(f"unknown part {part!r} of the tuning set; known: "
+                         f"{', '.join(TUNING_PARTS)}")
+    seed_base = TUNING_PARTS[part]
     edges = bin_edges(env_id, n_bins)
     width = edges[1] - edges[0]
     conds = []
@@ -258,8 +277,8 @@ def tuning_set(env_id: str, n_per_bin: int = 8, n_bins: int | None = None) -> Co
         for i in range(n_per_bin):
             offset = (-0.25 if i % 2 == 0 else 0.25) * width
             conds.append(Condition(slope=float(centre + offset),
-                                   seed=TUNE_SEED_BASE + b * 1000 + i, bin=b))
-    return ConditionSet("tuning", env_id, tuple(conds),
+                                   seed=seed_base + b * 1000 + i, bin=b))
+    return ConditionSet("tuning" if part == "fit" else part, env_id, tuple(conds),
                         supported_kwargs(env_id, DISTURBANCES.get(env_id, {})),
                         tuple(float(e) for e in edges))
 

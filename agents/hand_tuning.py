@@ -7,6 +7,14 @@ who retunes for each slope; where the env's slope is fixed the tuning set has on
 its entry is the global heights). The tuning set (:func:`agents.conditions.tuning_set`) shares
 no seed and no slope with the held-out evaluation set.
 
+The search scores heights on the tuning set's fitting part only. Its validation part (the
+same slopes, other seeds) then walks the global and the per-slope heights once more, and
+the file records those scores and which did better there (:func:`better_on_validation`).
+That is the score to choose between the two by (``compare``'s residual rung does): on the
+fitting episodes the per-slope heights win by construction (each bin's are the best of
+the bin's own episodes, the global heights among the candidates), however little their
+lead carries over to other episodes.
+
 Each height tried is one job of an executor (:mod:`toe_env.executor`: this process, local
 worker processes, or Ray; ``tune-heights --workers N --ray ADDRESS``), which walks it over
 every tuning episode; the same tuning set gives the same heights on every executor.
@@ -25,11 +33,11 @@ from typing import Any
 
 import numpy as np
 
-from .conditions import Condition, tuning_set
+from .conditions import Condition, ConditionSet, tuning_set
 from .evaluate import make_env, rollout
 from .fileio import OutputPathError, check_writable_dir
 from .jsonfiles import write_json
-from .policies import FixedHeights, format_height, height_ranges
+from .policies import FixedHeights, PolicyError, format_height, height_ranges
 
 
 def _grid(lo: float, hi: float, n: int) -> np.ndarray:
@@ -61,11 +69,15 @@ def score_heights(job: HeightsJob) -> np.ndarray:
 
 def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int = 8,
                  progress: bool = True, out: str | Path | None = None,
-                 out_flag: str = "out", executor=None) -> dict:
-    """Search fixed heights; returns (and writes to ``out``) the tune-heights document.
-    ``out`` is checked before the search starts (:func:`check_output_file`; its error
-    names ``out_flag``, e.g. ``"--out"``), and written atomically at the end. Each height
-    tried is a :class:`HeightsJob` of ``executor`` (default: this process)."""
+                 out_flag: str = "out", executor=None,
+                 n_validation_per_bin: int | None = None) -> dict:
+    """Search fixed heights on ``n_per_bin`` fitting episodes per slope bin, then walk the
+    global and per-slope heights found on ``n_validation_per_bin`` (default
+    ``n_per_bin``) validation episodes per bin; returns (and writes to ``out``) the
+    tune-heights document. ``out`` is checked before the search starts
+    (:func:`check_output_file`; its error names ``out_flag``, e.g. ``"--out"``), and
+    written atomically at the end. Each height tried is a :class:`HeightsJob` of
+    ``executor`` (default: this process), and so is each height validated."""
     from .executor import SerialExecutor
 
     executor = executor if executor is not None else SerialExecutor()
@@ -73,6 +85,8 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
         out = check_output_file(out, out_flag)
     t0 = time.time()
     cset = tuning_set(env_id, n_per_bin=n_per_bin)
+    vset = tuning_set(env_id, n_per_bin=n_per_bin if n_validation_per_bin is None
+                      else n_validation_per_bin, part="validation")
     env = make_env(env_id, cset.env_kwargs)
     env.reset(seed=0)
     toe_r, arch_r = height_ranges(env)
@@ -127,13 +141,17 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
         p, v = best_of(mask, coarse + [q for q in fine if q not in coarse])
         results[key] = {"toe": p[0], "arch": p[1], "mean_steps": v,
                         "median_steps": float(np.median(scores[p][mask]))}
+    validation = validate(env_id, results["global"], [results[b] for b in bins], vset,
+                          executor, progress)
     doc = {
         "kind": "hand_tuned_heights",
         "env_id": env_id,
         "units": "m",
         "method": f"coarse grid {n_coarse} toe x {max(n_coarse - 3, 2) if has_arch else 1} arch, "
                   f"then a {n_fine}x{n_fine if has_arch else 1} grid around the best (half a "
-                  "coarse cell each way); objective: mean steps walked on the tuning set",
+                  "coarse cell each way); objective: mean steps walked on the tuning set's "
+                  "fitting part (tuning_set); global against per-slope heights scored on "
+                  "its validation part (validation)",
         "global": results["global"],
         "per_slope": [{"bin": b, "slope_lo": cset.bin_edges[b], "slope_hi": cset.bin_edges[b + 1],
                        **results[b]} for b in bins],
@@ -141,6 +159,7 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
                        "seeds": [c.seed for c in cset.conditions],
                        "slopes": [c.slope for c in cset.conditions],
                        "env_kwargs": cset.env_kwargs},
+        "validation": validation,
         "n_heights_tried": len(scores),
         "seconds": time.time() - t0,
         "all_scores": [{"toe": p[0], "arch": p[1], "mean_steps": float(s.mean())}
@@ -149,6 +168,52 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
     if out is not None:
         write_json(out, doc)
     return doc
+
+
+def validate(env_id: str, glob: dict, per_bin: list[dict], vset: ConditionSet, executor,
+             progress: bool = True) -> dict:
+    """The ``validation`` entry of the tune-heights document: the mean steps of the
+    ``glob`` heights (``{"toe", "arch"}`` [m]) on the validation episodes ``vset``, those
+    of each bin's heights ``per_bin[b]`` on that bin's validation episodes, their mean
+    (every bin has as many episodes), and which did better
+    (:func:`better_on_validation`). Each distinct height is one :class:`HeightsJob` of
+    ``executor``, walked over every validation episode."""
+    points = list(dict.fromkeys((h["toe"], h["arch"]) for h in [glob, *per_bin]))
+    steps = executor.map(score_heights, [HeightsJob(env_id, dict(vset.env_kwargs), toe, arch,
+                                                    tuple(vset.conditions))
+                                         for toe, arch in points],
+                         desc=f"tune {env_id}: validation", progress=progress)
+    scores = dict(zip(points, steps, strict=True))
+    bins = np.array([c.bin for c in vset.conditions])
+    bin_means = [float(scores[(h["toe"], h["arch"])][bins == b].mean())
+                 for b, h in zip(vset.bins, per_bin, strict=True)]
+    doc: dict[str, Any] = {
+        "n_conditions": len(vset), "n_per_bin": len(vset) // len(vset.bins),
+        "seeds": [c.seed for c in vset.conditions],
+        "slopes": [c.slope for c in vset.conditions],
+        "global_mean_steps": float(scores[(glob["toe"], glob["arch"])].mean()),
+        "per_slope_bin_mean_steps": bin_means,
+        "per_slope_mean_steps": float(np.mean(bin_means)),
+    }
+    doc["better"] = better_on_validation({"validation": doc}, "the validation")
+    return doc
+
+
+def better_on_validation(doc: dict, source: str | Path) -> str:
+    """Which heights of the tune-heights document ``doc`` walked further on the validation
+    part of the tuning set: ``"per_slope"`` if the mean of the per-slope heights' bin means
+    there exceeds the global heights' mean steps there, else ``"global"`` (a tie goes to
+    the global heights). A :class:`agents.policies.PolicyError` naming ``source`` (the
+    file) if ``doc`` has no validation scores (a file written before the tuning set had a
+    validation part: tune again)."""
+    try:
+        v = doc["validation"]
+        glob, per_slope = float(v["global_mean_steps"]), float(v["per_slope_mean_steps"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise PolicyError(f"tuned heights {source} have no validation scores ({exc!s}); "
+                          "tune them again (toe-walker tune-heights, or compare's tune "
+                          "stage) to choose between global and per-slope heights") from None
+    return "per_slope" if per_slope > glob else "global"
 
 
 def check_output_file(path: str | Path, flag: str) -> Path:
@@ -164,8 +229,15 @@ def check_output_file(path: str | Path, flag: str) -> Path:
 
 
 def summary_line(doc: dict) -> str:
-    """One line on the tuned global heights and what they walked on the tuning set."""
+    """One line on the tuned global heights and what they walked on the tuning set's fitting
+    part, then the global and per-slope heights' mean steps on its validation part (left
+    out for a file written before the tuning set had one)."""
     g = doc["global"]
-    return (f"hand-tuned {doc['env_id']}: toe {format_height(g['toe'])}, arch "
+    line = (f"hand-tuned {doc['env_id']}: toe {format_height(g['toe'])}, arch "
             f"{format_height(g['arch'])}: {g['mean_steps']:.1f} mean steps on the tuning set "
             f"({doc['n_heights_tried']} heights, {doc['seconds']:.0f} s)")
+    v = doc.get("validation")
+    if v is None:
+        return line
+    return (f"{line}; on its validation episodes {v['global_mean_steps']:.1f} mean steps, "
+            f"the heights per slope {v['per_slope_mean_steps']:.1f}")

@@ -224,10 +224,18 @@ def test_tuning_tries_every_height_as_one_job_of_the_executor(tuned_serially):
 
     ex = Counting()
     assert _tuned(tune_heights(**TUNE, executor=ex)) == tuned_serially
-    assert len(ex.jobs) == tuned_serially["n_heights_tried"]
-    assert len({(j.toe, j.arch) for j in ex.jobs}) == len(ex.jobs)  # each height once
+    # the search's jobs on the fitting episodes, then one per distinct height found
+    # (global, per slope) on the validation episodes
+    n = tuned_serially["n_heights_tried"]
+    search, validation = ex.jobs[:n], ex.jobs[n:]
+    assert len({(j.toe, j.arch) for j in search}) == len(search)  # each height once
     assert all(len(j.conditions) == tuned_serially["tuning_set"]["n_conditions"]
-               for j in ex.jobs)
+               for j in search)
+    found = {(h["toe"], h["arch"]) for h in [tuned_serially["global"],
+                                             *tuned_serially["per_slope"]]}
+    assert sorted(((j.toe, j.arch) for j in validation), key=str) == sorted(found, key=str)
+    assert all([c.seed for c in j.conditions] == tuned_serially["validation"]["seeds"]
+               for j in validation)
 
 
 @pytest.mark.slow

@@ -1,5 +1,6 @@
 """The residual rung of ``toe-walker compare`` (agents/compare.py ``RESIDUAL_RUNGS``): a
-residual agent on the fixed heights the tuning stage found best on the tuning set."""
+residual agent on the fixed heights that walked further on the tuning set's validation
+episodes (agents/hand_tuning.py)."""
 
 from __future__ import annotations
 
@@ -20,28 +21,52 @@ REPO = Path(__file__).resolve().parents[2]
 QUICK_TUNED = REPO / "docs" / "compare" / f"{ENV}-quick" / TUNED_FILE
 
 
-def _tuned(tmp_path: Path, glob: float, per_bin: list[float]) -> Path:
-    """The quick report's tuned heights with the tuning-set scores replaced."""
+def _tuned(tmp_path: Path, glob: float, per_bin: list[float],
+           validation: tuple[float, list[float]] | None = None) -> Path:
+    """The quick report's tuned heights with the tuning-set scores replaced: ``glob`` and
+    ``per_bin`` on the fitting episodes, ``validation`` = (global, per-bin means) on the
+    validation episodes (None: no validation entry, as in a file from before it)."""
     doc = json.loads(QUICK_TUNED.read_text())
     doc["global"]["mean_steps"] = glob
     assert len(doc["per_slope"]) == len(per_bin)
     for b, m in zip(doc["per_slope"], per_bin, strict=True):
         b["mean_steps"] = m
+    doc.pop("validation", None)
+    if validation is not None:
+        v_glob, v_bins = validation
+        doc["validation"] = {"global_mean_steps": v_glob, "per_slope_bin_mean_steps": v_bins,
+                             "per_slope_mean_steps": sum(v_bins) / len(v_bins)}
     tmp_path.mkdir(parents=True, exist_ok=True)
     (tmp_path / TUNED_FILE).write_text(json.dumps(doc))
     return tmp_path
 
 
-def test_residual_base_is_the_better_heights_on_the_tuning_set(tmp_path):
-    path = (tmp_path / "a" / TUNED_FILE).resolve()
-    # the per-slope heights' bin means average 60 > 50: per slope
-    assert residual_base(_tuned(tmp_path / "a", 50.0, [20, 40, 60, 80, 100])) \
-        == f"{path}:per-slope"
-    # 49 < 50: the global heights (even if one bin beats the global mean)
-    assert residual_base(_tuned(tmp_path / "b", 50.0, [5, 10, 20, 80, 130])) \
-        == str((tmp_path / "b" / TUNED_FILE).resolve())
+def test_residual_base_is_the_better_heights_on_the_validation_episodes(tmp_path):
+    def base(name, *args):
+        spec = residual_base(_tuned(tmp_path / name, *args))
+        assert spec.startswith(str((tmp_path / name / TUNED_FILE).resolve()))
+        return "per-slope" if spec.endswith(":per-slope") else "global"
+
+    # on the fitting episodes the per-slope heights lead (60 > 50, as they do by
+    # construction); on the validation episodes the global heights walk further: global
+    assert base("a", 50.0, [20, 40, 60, 80, 100], (70.0, [30, 40, 50, 40, 40])) == "global"
+    # the other way round: per slope (mean of the bins' validation means 60 > 55)
+    assert base("b", 50.0, [50] * 5, (55.0, [20, 40, 60, 80, 100])) == "per-slope"
+    # 49 < 50 on the validation episodes (though one bin beats the global mean): global
+    assert base("c", 40.0, [60] * 5, (50.0, [5, 10, 20, 80, 130])) == "global"
     # a tie goes to the global heights
-    assert not residual_base(_tuned(tmp_path / "c", 50.0, [50] * 5)).endswith(":per-slope")
+    assert base("d", 40.0, [60] * 5, (50.0, [50] * 5)) == "global"
+
+
+def test_a_heights_file_without_validation_scores_is_named(tmp_path):
+    # (a file written before the tuning set had a validation part, e.g. the committed
+    # reports' until they are remade)
+    out = _tuned(tmp_path, 50.0, [20, 40, 60, 80, 100])
+    with pytest.raises(PolicyError, match=f"{out / TUNED_FILE} have no validation scores"
+                                          r".*tune them again"):
+        residual_base(out)
+    # the heights themselves still load, for evaluation
+    assert isinstance(load_policy(f"{out / TUNED_FILE}:per-slope", ENV), SlopeScheduledHeights)
 
 
 def test_a_bad_residual_base_is_a_clear_error_before_any_training(tmp_path):
@@ -54,12 +79,6 @@ def test_a_bad_residual_base_is_a_clear_error_before_any_training(tmp_path):
         train_agents(ENV, "tiny", runs_root=runs, progress=False,
                      residual=ResidualRung("ppo", "strike", 0.2, base=f"{missing}:per-slope"))
     assert not (runs / "compare").exists()      # nothing trained
-    # a tuned file without the tuning-set scores: named
-    doc = json.loads(QUICK_TUNED.read_text())
-    del doc["global"]["mean_steps"]
-    (tmp_path / TUNED_FILE).write_text(json.dumps(doc))
-    with pytest.raises(PolicyError, match=f"{tmp_path / TUNED_FILE} lack the tuning-set"):
-        residual_base(tmp_path)
 
 
 class _Stop(Exception):
