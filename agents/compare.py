@@ -851,8 +851,8 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
         lines += [no_toe_note(doc["env_id"], nt), ""]
     if timings:
         lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
-                  + "".join(f" ({a}: a complete run of this budget in the run dir was "
-                            "reused, its training time is not included)" for a in reused), ""]
+                  + (f" (reused complete runs of this budget, their training time not "
+                     f"included: {', '.join(reused)})" if reused else ""), ""]
     lines += [("Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
                f"{AGGREGATE_FILE} (across seeds), {PROFILE_PLOT}, {TUNED_FILE}, "
                "steps_vs_slope.png, example_trajectories.png/json."), ""]

@@ -144,6 +144,10 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     # the same again: reused
     assert main(argv) == 0
     assert "reusing the complete PPO residual seed 0 run" in capsys.readouterr().err
+    # the report's time line names the reused runs once, in one note
+    time_line = (out / "README.md").read_text().split("## Time\n\n")[1].splitlines()[0]
+    assert time_line.endswith(" (reused complete runs of this budget, their training time "
+                              "not included: ppo_seed0, ppo_residual_seed0)"), time_line
     # other base heights (a retuned report): not the same run, so not reused
     from agents.compare import RESIDUAL_RUNGS, _same_residual
     from agents.train import read_run_config
