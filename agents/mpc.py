@@ -229,6 +229,40 @@ class ModelPredictiveHeights:
             self._cycles[key] = found
         return self._cycles[key]
 
+    def walk(self, y: np.ndarray, first_toe: float, later_toe: float,
+             n: int) -> tuple[int, np.ndarray]:
+        """Up to ``n`` stances from the post-strike state ``y`` [rad, rad/s], the first on
+        ``first_toe`` [m], the others on ``later_toe``, stopping at a fall: (stances
+        completed, the last post-strike state reached)."""
+        done = 0
+        for k in range(n):
+            res = self._step(y, first_toe if k == 0 else later_toe)
+            if res.fell:
+                break
+            y, done = res.state, done + 1
+        return done, y
+
+    def _observed(self, obs) -> tuple[ToeWalkerEnv, np.ndarray, np.ndarray]:
+        """At a decision: the env, the physical observation and the walker state (6,) it
+        holds, the model's slope moved on with the env's (a slope course)."""
+        if self._env is None or self._walker is None:
+            raise RuntimeError("call reset(env) before act()")
+        u = cast(ToeWalkerEnv, self._env.unwrapped)
+        if self._walker.slope != u.slope:  # (a slope course moved on)
+            self._walker.set_slope(u.slope)
+        o = u.physical_observation(obs)
+        state = np.zeros(6)
+        for i, sl in self._state_idx:
+            state[i] = o[sl][0]
+        return u, o, state
+
+    @staticmethod
+    def _best(cands: Sequence[float], scores: Sequence, ref: float | None) -> float:
+        """The candidate of the best score; ties to the one nearest ``ref``."""
+        best = max(range(len(cands)), key=lambda i: (
+            scores[i], 0.0 if ref is None else -abs(cands[i] - ref)))
+        return cands[best]
+
     def scores(self, state: np.ndarray, stance_toe: float,
                candidates: Sequence[float]) -> list[Score]:
         """Each candidate toe's score (module docstring) from the post-strike ``state``
@@ -250,12 +284,8 @@ class ModelPredictiveHeights:
             for j, first in enumerate(firsts):
                 if first.fell:
                     continue
-                y, done = first.state, 1
-                for k in range(self.horizon - 1):
-                    res = self._step(y, c if k == 0 else later)
-                    if res.fell:
-                        break
-                    y, done = res.state, done + 1
+                more, y = self.walk(first.state, c, later, self.horizon - 1)
+                done = 1 + more
                 total += done
                 if done == self.horizon:
                     whole += 1
@@ -268,15 +298,7 @@ class ModelPredictiveHeights:
         return out
 
     def act(self, obs, info) -> np.ndarray:
-        if self._env is None or self._walker is None:
-            raise RuntimeError("call reset(env) before act()")
-        u = cast(ToeWalkerEnv, self._env.unwrapped)
-        if self._walker.slope != u.slope:  # (a slope course moved on)
-            self._walker.set_slope(u.slope)
-        o = u.physical_observation(obs)
-        state = np.zeros(6)
-        for i, sl in self._state_idx:
-            state[i] = o[sl][0]
+        u, o, state = self._observed(obs)
         cands = self.candidates_at(u.slope)
         scores = self.scores(state, float(o[self._toe_idx]), cands)
         self.last_candidates, self.last_scores = cands, scores
@@ -284,9 +306,7 @@ class ModelPredictiveHeights:
         if max(s[1] for s in scores) == 0:  # the stance under way falls whatever the choice
             toe = ref if ref is not None else self.candidates[len(self.candidates) // 2]
         else:
-            best = max(range(len(cands)), key=lambda i: (
-                scores[i], 0.0 if ref is None else -abs(cands[i] - ref)))
-            toe = cands[best]
+            toe = self._best(cands, scores, ref)
         return heights_to_action(self._env, toe, None)
 
     def env_kwargs(self, env_id: str) -> dict:
@@ -420,26 +440,12 @@ class RolloutHeights(ModelPredictiveHeights):
             for w, y in zip(weights, starts, strict=True):
                 if w == 0.0:
                     continue
-                done = 0
-                for k in range(self.horizon):
-                    res = self._step(y, c if k == 0 else later)
-                    if res.fell:
-                        break
-                    y, done = res.state, done + 1
-                score += w * done
+                score += w * self.walk(y, c, later, self.horizon)[0]
             out.append(score)
         return out
 
     def act(self, obs, info) -> np.ndarray:
-        if self._env is None or self._walker is None:
-            raise RuntimeError("call reset(env) before act()")
-        u = cast(ToeWalkerEnv, self._env.unwrapped)
-        if self._walker.slope != u.slope:  # (a slope course moved on)
-            self._walker.set_slope(u.slope)
-        o = u.physical_observation(obs)
-        state = np.zeros(6)
-        for i, sl in self._state_idx:
-            state[i] = o[sl][0]
+        u, o, state = self._observed(obs)
         ref = self.reference_toe(u.slope)
         fallback = ref if ref is not None else self.candidates[len(self.candidates) // 2]
         # the rest of the stance under way (from its post-strike state if it has no
@@ -453,9 +459,7 @@ class RolloutHeights(ModelPredictiveHeights):
         self.last_pushes = self.pushes(obs)
         scores = self.expected_stances(finish.state, cands, self.last_pushes)
         self.last_expected = scores
-        best = max(range(len(cands)), key=lambda i: (
-            scores[i], 0.0 if ref is None else -abs(cands[i] - ref)))
-        return heights_to_action(self._env, cands[best], None)
+        return heights_to_action(self._env, self._best(cands, scores, ref), None)
 
     def env_kwargs(self, env_id: str) -> dict:
         return {"decision": "mid_stance"}
