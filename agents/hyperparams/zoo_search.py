@@ -57,6 +57,23 @@ ROLLOUT_NET_ARCH = {"tiny": [64], "small": [64, 64], "narrow": [32, 32],
 ROLLOUT_LOG_STD_INIT_RANGE = (-3.0, -1.0)
 
 
+def _suggest_gamma(trial, gamma_range: tuple[float, float]) -> float:
+    """A discount in ``gamma_range``, drawn as ``one_minus_gamma`` on a log scale (and kept
+    as the trial's ``gamma`` attribute)."""
+    lo, hi = gamma_range
+    one_minus_gamma = trial.suggest_float("one_minus_gamma", 1.0 - hi, 1.0 - lo, log=True)
+    trial.set_user_attr("gamma", 1.0 - one_minus_gamma)
+    return 1.0 - one_minus_gamma
+
+
+def _suggest_policy_kwargs(trial, net: list[int],
+                           log_std_range: tuple[float, float]) -> dict[str, Any]:
+    """``policy_kwargs``: the network ``net`` for the policy and the value function, and
+    ``log_std_init`` drawn from ``log_std_range``."""
+    return {"net_arch": {"pi": list(net), "vf": list(net)},
+            "log_std_init": trial.suggest_float("log_std_init", *log_std_range)}
+
+
 def sample_ppo_params(trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
     """rl-zoo3's PPO sample plus ``policy_kwargs["log_std_init"]`` from
     :data:`LOG_STD_INIT_RANGE`."""
@@ -75,20 +92,15 @@ def sample_ppo_planar(trial, n_actions: int, n_envs: int, additional_args: dict)
     function, tanh as SB3's default) and ``log_std_init``. The rest (``n_steps``,
     ``batch_size``, ``gae_lambda``, ``clip_range``, normalisation, env kwargs) stays the
     yml entry's, so every trial trains as fast as the shipped entry."""
-    lo, hi = PLANAR_GAMMA_RANGE
-    one_minus_gamma = trial.suggest_float("one_minus_gamma", 1.0 - hi, 1.0 - lo, log=True)
-    trial.set_user_attr("gamma", 1.0 - one_minus_gamma)
+    gamma = _suggest_gamma(trial, PLANAR_GAMMA_RANGE)
     net = trial.suggest_categorical("net_arch", list(PLANAR_NET_ARCH))
     return {
-        "gamma": 1.0 - one_minus_gamma,
+        "gamma": gamma,
         "learning_rate": trial.suggest_float("learning_rate", *PLANAR_LEARNING_RATE_RANGE,
                                              log=True),
         "ent_coef": trial.suggest_float("ent_coef", *PLANAR_ENT_COEF_RANGE, log=True),
         "n_epochs": trial.suggest_categorical("n_epochs", list(PLANAR_N_EPOCHS)),
-        "policy_kwargs": {
-            "net_arch": {"pi": list(PLANAR_NET_ARCH[net]), "vf": list(PLANAR_NET_ARCH[net])},
-            "log_std_init": trial.suggest_float("log_std_init", *LOG_STD_INIT_RANGE),
-        },
+        "policy_kwargs": _suggest_policy_kwargs(trial, PLANAR_NET_ARCH[net], LOG_STD_INIT_RANGE),
     }
 
 
@@ -102,15 +114,13 @@ def sample_ppo_planar_rollouts(trial, n_actions: int, n_envs: int,
     ``log_std_init`` (narrower than :data:`LOG_STD_INIT_RANGE`: -1 and above found no toe
     band in the planar search). ``clip_range``, normalisation and env kwargs stay the
     yml entry's."""
-    lo, hi = ROLLOUT_GAMMA_RANGE
-    one_minus_gamma = trial.suggest_float("one_minus_gamma", 1.0 - hi, 1.0 - lo, log=True)
-    trial.set_user_attr("gamma", 1.0 - one_minus_gamma)
+    gamma = _suggest_gamma(trial, ROLLOUT_GAMMA_RANGE)
     n_steps = trial.suggest_categorical("n_steps", list(ROLLOUT_N_STEPS))
     batch_size = trial.suggest_categorical("batch_size", list(ROLLOUT_BATCH_SIZE))
     batch_size = min(batch_size, n_steps * n_envs)
     net = trial.suggest_categorical("net_arch", list(ROLLOUT_NET_ARCH))
     return {
-        "gamma": 1.0 - one_minus_gamma,
+        "gamma": gamma,
         "gae_lambda": trial.suggest_categorical("gae_lambda", list(ROLLOUT_GAE_LAMBDA)),
         "n_steps": n_steps,
         "batch_size": batch_size,
@@ -118,11 +128,8 @@ def sample_ppo_planar_rollouts(trial, n_actions: int, n_envs: int,
                                              log=True),
         "ent_coef": trial.suggest_float("ent_coef", *PLANAR_ENT_COEF_RANGE, log=True),
         "n_epochs": trial.suggest_categorical("n_epochs", list(ROLLOUT_N_EPOCHS)),
-        "policy_kwargs": {
-            "net_arch": {"pi": list(ROLLOUT_NET_ARCH[net]), "vf": list(ROLLOUT_NET_ARCH[net])},
-            "log_std_init": trial.suggest_float("log_std_init",
-                                                *ROLLOUT_LOG_STD_INIT_RANGE),
-        },
+        "policy_kwargs": _suggest_policy_kwargs(trial, ROLLOUT_NET_ARCH[net],
+                                                ROLLOUT_LOG_STD_INIT_RANGE),
     }
 
 
