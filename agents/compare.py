@@ -327,6 +327,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         resume,
     )
 
+    what = f"{algo.upper()}{' residual' if residual is not None else ''} seed {seed}"
     if not fresh and (rd / "config.yml").exists():
         try:
             cfg = read_run_config(rd)
@@ -341,7 +342,6 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
         # complete = state.json says so and the final files read whole (a damaged
         # model.zip is written again from the newest intact checkpoint by the resume)
         done = completed_timesteps(rd, n, bool(cfg.get("normalize"))) if same else None
-        what = f"{algo.upper()}{' residual' if residual is not None else ''} seed {seed}"
         if done is not None:
             _say(f"reusing the complete {what} run in {rd} ({done} steps; --fresh retrains)")
             return TrainResult(rd, done, 0.0), True
@@ -350,14 +350,13 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
             return resume(rd, progress=progress), False
     if (rd / "config.yml").exists():
         shutil.rmtree(rd)
-    if residual is None:
-        _say(f"training {algo.upper()} seed {seed} for {n} timesteps")
-        return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed,
-                     progress=progress), False
-    _say(f"training {algo.upper()} residual seed {seed} for {n} timesteps on {residual.base}")
+    as_rung: dict = {} if residual is None else {
+        "extra_env_kwargs": {"decision": residual.decision}, "residual": residual.base,
+        "residual_scale": residual.scale}
+    _say(f"training {what} for {n} timesteps"
+         + ("" if residual is None else f" on {residual.base}"))
     return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress,
-                 extra_env_kwargs={"decision": residual.decision}, residual=residual.base,
-                 residual_scale=residual.scale), False
+                 **as_rung), False
 
 
 def _hyperparams(algo: str, env_id: str, n: int, residual: ResidualRung | None) -> dict:
