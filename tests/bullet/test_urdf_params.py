@@ -14,7 +14,7 @@ pytestmark = pytest.mark.bullet
 
 def test_checked_in_files_match_the_generator():
     for name, text in urdf_gen.generate().items():
-        with open(urdf_path(name) if name.endswith(".urdf") else urdf_gen.default_urdf_dir() / name) as fh:
+        with open(urdf_path(name)) as fh:
             assert fh.read() == text, f"{name} is stale: run `python -m toe_env.bullet.urdf_gen`"
     assert urdf_gen.main(["--check"]) == 0
 

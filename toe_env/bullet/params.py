@@ -3,8 +3,8 @@
 Every field carries its unit, its valid range and, where the paper (section V of the
 seed paper) is silent, why the default was chosen. :meth:`validate` rejects NaN and
 out-of-range values with a message naming the field and its range, before anything is
-built. The URDF files in ``toe_env/urdf/`` are generated from :class:`BulletWalkerParams` and
-:class:`TreadmillParams` by :mod:`toe_env.bullet.urdf_gen`.
+built. The URDF files in ``urdf/`` (installed as ``toe_env/urdf/``) are generated from
+:class:`BulletWalkerParams` and :class:`TreadmillParams` by :mod:`toe_env.bullet.urdf_gen`.
 
 Frames. The walker is described standing upright on a flat belt: x forward (walking
 direction, downhill), y to the walker's left, z up along the slope normal. The slope is

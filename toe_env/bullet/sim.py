@@ -1,7 +1,8 @@
 """The simulator layer: one PyBullet client, bodies and joints known by name.
 
 :class:`BulletSim` owns a :class:`pybullet_utils.bullet_client.BulletClient` (never the
-global client), loads URDFs from the installed data package ``toe_env.urdf`` (or from
+global client), loads URDFs from the generated files (``urdf/`` of the repository or
+``toe_env/urdf/`` of an install, :func:`toe_env.bullet.urdf_gen.urdf_dir`; or from
 text generated for non-default parameters), and exposes what the walker and treadmill
 layers need by name. ``close()`` disconnects and is safe to call more than once.
 No Gymnasium here.
@@ -10,7 +11,6 @@ No Gymnasium here.
 from __future__ import annotations
 
 import contextlib
-import importlib.resources
 import os
 import sys
 import tempfile
@@ -21,6 +21,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from toe_env.bullet.params import SimParams
+from toe_env.bullet.urdf_gen import urdf_dir
 
 
 class URDFNotFoundError(FileNotFoundError):
@@ -28,19 +29,15 @@ class URDFNotFoundError(FileNotFoundError):
 
 
 def urdf_path(name: str) -> str:
-    """Path of a URDF file shipped in ``toe_env.urdf``; a clear error if it is missing."""
-    try:
-        res = importlib.resources.files("toe_env.urdf").joinpath(name)
-    except ModuleNotFoundError as exc:  # pragma: no cover - broken install
+    """Path of the generated file ``name`` (:func:`~toe_env.bullet.urdf_gen.urdf_dir`); a
+    clear error if it is missing."""
+    path = urdf_dir() / name
+    if not path.is_file():
         raise URDFNotFoundError(
-            "the data package toe_env.urdf is not installed; reinstall with `pip install .`"
-        ) from exc
-    if not res.is_file():
-        raise URDFNotFoundError(
-            f"URDF file {name!r} not found in toe_env.urdf ({res}); regenerate it with"
-            " `python -m toe_env.bullet.urdf_gen`"
+            f"URDF file {name!r} not found in {path.parent}; regenerate it with"
+            " `python -m toe_env.bullet.urdf_gen` (in a checkout) or reinstall toe-env"
         )
-    return str(res)
+    return str(path)
 
 
 @contextlib.contextmanager
@@ -163,7 +160,7 @@ class BulletSim:
 
     # ---- loading ------------------------------------------------------------------
     def load(self, name: str, text: str | None = None, fixed_base: bool = False) -> Body:
-        """Load ``name`` from ``toe_env.urdf``, or from ``text`` when given."""
+        """Load the generated file ``name`` (:func:`urdf_path`), or ``text`` when given."""
         c = self.client
         flags = c.URDF_USE_INERTIA_FROM_FILE | c.URDF_MAINTAIN_LINK_ORDER
         if text is None:

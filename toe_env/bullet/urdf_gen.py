@@ -1,10 +1,10 @@
 """Generate the walker and treadmill URDF files from the parameter dataclasses.
 
-The files in ``toe_env/urdf/`` (the data package ``toe_env.urdf``) are the output
-of this module with default parameters, checked in; a test regenerates them and compares.
-Regenerate with::
+The files in ``urdf/`` at the top of the repository (installed as ``toe_env/urdf/``; see
+:func:`urdf_dir`) are the output of this module with default parameters, checked in; a test
+regenerates them and compares. Regenerate with::
 
-    python -m toe_env.bullet.urdf_gen            # writes toe_env/urdf/*.urdf and *.json
+    python -m toe_env.bullet.urdf_gen            # writes urdf/*.urdf and urdf/params.json
     python -m toe_env.bullet.urdf_gen --check    # exit 1 if the checked-in files differ
 
 Inertias are written explicitly (solid cylinders, spheres and boxes about their own
@@ -323,12 +323,29 @@ def generate(walker: BulletWalkerParams | None = None,
     }
 
 
-def default_urdf_dir() -> Path:
-    """Where the URDF files live: the data package ``toe_env.urdf`` (``toe_env/urdf/`` of the
-    source checkout when it runs from one, which is where regenerated files go)."""
-    import importlib.resources
+def urdf_dir() -> Path:
+    """The folder of the generated files, the checkout's or the installed copy
+    (:func:`toe_env.bullet.sim.urdf_path` says when a file is missing from it).
 
-    return Path(str(importlib.resources.files("toe_env.urdf")))
+    Two places, the checkout first:
+
+    - a source checkout (the repository on ``sys.path``, as ``python -m pytest`` runs, or an
+      editable install): ``urdf/`` at the repository's top, beside ``pyproject.toml`` and
+      the ``toe_env`` package this module was imported from;
+    - an installed wheel: ``toe_env/urdf/`` inside the package (pyproject.toml maps ``urdf/``
+      there).
+
+    The checkout wins because its ``urdf/`` is the tracked copy that goes with the code
+    running (the generator writes there and its test compares there), whereas a
+    ``toe_env/urdf/`` inside a checkout is a leftover of the old layout (``git checkout``
+    leaves its untracked ``__pycache__`` behind). A checkout is told by ``pyproject.toml``
+    beside ``urdf/``, so a stray top-level ``urdf`` folder in site-packages is never taken.
+    """
+    package = Path(__file__).resolve().parents[1]
+    root = package.parent
+    if (root / "pyproject.toml").is_file() and (root / "urdf").is_dir():
+        return root / "urdf"
+    return package / "urdf"
 
 
 def write(directory: Path | str, walker: BulletWalkerParams | None = None,
@@ -347,7 +364,7 @@ def write(directory: Path | str, walker: BulletWalkerParams | None = None,
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m toe_env.bullet.urdf_gen", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, default=default_urdf_dir(), help="output directory")
+    ap.add_argument("--out", type=Path, default=urdf_dir(), help="output directory")
     ap.add_argument("--check", action="store_true",
                     help="compare with the files in --out instead of writing; exit 1 on a difference")
     args = ap.parse_args(argv)

@@ -1,1 +1,0 @@
-"""Generated URDF files of the treadmill walker (installed as ``toe_env.urdf``)."""
