@@ -2,7 +2,8 @@
 # `default` is the fallback). One env step = one walking step. CrossQ drops the target
 # networks and batch-normalises the critics (BatchRenorm), so it trains with one gradient
 # step per env step and a higher learning rate; the critics are wider than the actor, as
-# in the CrossQ paper, but kept small for 2-3 number observations.
+# in the CrossQ paper, but kept small for the envs' short observation vectors (docs/env.md,
+# "Observation").
 # Used by `toe-walker train --algo crossq` and by
 #   python -m rl_zoo3.train --algo crossq --env ToeWalkerPlanar-v0 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/crossq.yml

@@ -4,12 +4,12 @@
 #   python -m rl_zoo3.train --algo ppo --env ToeWalker-v0 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/ppo.yml
 # env_kwargs: the disturbance sizes of agents/conditions.py (the held-out set's).
-# Training speed (docs/agents.md, "Training speed"): 16 envs x 128 steps per rollout (one
-# policy forward pass per 16 env steps) and minibatches of 128 (10 epochs: 0.08 gradient
-# steps per env step, half of the 4 x 256 / 64 used before) train ~3x faster on one core
-# and learned as well on ToeWalkerPlanar-v0 (seeds 0 and 1, 150k steps). On ToeWalker-v0
-# they learned worse (seed 1: 83.5 held-out mean steps against 121.2), so the 3D ids keep
-# the settings of before (their entries below).
+# Training speed: 16 envs x 128 steps per rollout (one policy forward pass per 16 env
+# steps) and minibatches of 128 (10 epochs: 0.08 gradient steps per env step, half of the
+# 4 x 256 / 64 used before) train faster on one core and learned as well on
+# ToeWalkerPlanar-v0. On ToeWalker-v0 they learned worse, so the 3D ids keep the settings
+# of before (their entries below). The throughputs (quiet and loaded machine) and the
+# held-out steps of both settings per seed: docs/agents.md, "Training speed".
 default: &ppo_default
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
@@ -29,8 +29,8 @@ default: &ppo_default
 # exploration is narrow here too (log_std_init = -2.0), and the observation is not
 # normalised: it is already scaled, and the falling step's deviation (hundreds) would
 # dominate VecNormalize's running variance and squash the small deviations the policy
-# must see (with norm_obs PPO stayed at ~10 steps for 150k steps; without, 101 steps of
-# ep_len_mean at 80k: docs/env.md, "The 3D task").
+# must see (with norm_obs PPO's training episodes did not lengthen in 150k steps, without
+# it they did: docs/env.md, "The 3D task", has the episode lengths).
 # Rollouts of 4 envs x 256 steps and minibatches of 64, not the faster default's: with
 # those PPO learned worse here (docs/agents.md, "Training speed").
 ToeWalker-v0:
@@ -51,17 +51,18 @@ ToeWalkerToeOnly-v0:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-# Planar walker: the toe heights that help form a narrow band (about 20-28 mm; below it the
-# walker falls in two steps), so exploration must be narrow: with log_std_init = -0.5 PPO
-# settles on a toe out of reach ("no toe"); with -2.0 it finds the band (docs/agents.md).
-# It decides at mid-stance (decision: mid_stance, half a step less delay): at 150k steps,
-# seeds 0 and 1, held-out IQM 96.2 [91.0, 101.9] against 48.5 [45.0, 53.8] for 3 seeds
-# deciding at the heel strike (docs/agents.md, "Headroom on the planar default").
-# Kept after a search at mid-stance (study ppo_ToeWalkerPlanar-v0_mid_stance, 23 trials of
-# 150k steps, agents/hyperparams/search/README.md): its two best trials (scored 116.5 and
-# 103.8 mean steps in the search, this entry 81.4) walked 91.0 and 73.1 held-out IQM over
-# 3 seeds against this entry's 93.0; gamma 0.995/0.998 and fall_penalty 100 did worse too
-# (docs/agents.md).
+# Planar walker: the toe heights that help form a narrow band (a lower toe makes the
+# walker fall within a few steps, a higher one never touches), so exploration must be
+# narrow: with log_std_init = -0.5 PPO settles on a toe out of reach ("no toe"); with -2.0
+# it finds the band (docs/agents.md, "Findings", has the band's heights).
+# It decides at mid-stance (decision: mid_stance, half a step less delay): at the quick
+# budget it walked further than deciding at the heel strike, CIs apart (docs/agents.md,
+# "Headroom on the planar default", has the IQMs).
+# Kept after a search at mid-stance (study ppo_ToeWalkerPlanar-v0_mid_stance,
+# agents/hyperparams/search/README.md; docs/agents.md, "The PPO search at mid-stance"):
+# its two best trials, checked over 3 seeds, did not walk as far as this entry; a longer
+# discount (gamma 0.995, 0.998) and a fall penalty (fall_penalty 100) did worse too
+# (docs/agents.md, "Discount and fall penalty").
 ToeWalkerPlanar-v0:
   <<: *ppo_default
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"

@@ -31,9 +31,9 @@ ToeWalkerToeOnly-v0:
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"
   env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-# At mid-stance (--env-kwargs decision=mid_stance), 50k steps, seeds 0-1: held-out IQM 89.2
-# [76.6, 105.0] against PPO's 93.0 [86.1, 101.2] at 150k, for 5x its CPU: not better, so this
-# entry still decides at the strike (docs/agents.md, "Off-policy algorithms at mid-stance").
+# Trained at mid-stance (--env-kwargs decision=mid_stance) it was not better than PPO's
+# planar entry, for several times its CPU, so this entry still decides at the strike
+# (docs/agents.md, "Off-policy algorithms at mid-stance", has the IQMs, budgets and times).
 ToeWalkerPlanar-v0:
   <<: *sac_default
   env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}

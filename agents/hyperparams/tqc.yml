@@ -39,9 +39,9 @@ ToeWalkerToeOnly-v0:
 
 # Planar walker: the useful toe band is narrow (docs/agents.md), so the initial policy
 # noise is small, as for PPO (log_std_init -2).
-# At mid-stance (--env-kwargs decision=mid_stance), 50k steps, seed 0: held-out IQM 92.4
-# against PPO's 93.0 [86.1, 101.2] at 150k, for 14x its CPU: not better, so this entry still
-# decides at the strike (docs/agents.md, "Off-policy algorithms at mid-stance").
+# Trained at mid-stance (--env-kwargs decision=mid_stance) it was not better than PPO's
+# planar entry, for many times its CPU, so this entry still decides at the strike
+# (docs/agents.md, "Off-policy algorithms at mid-stance", has the IQMs, budgets and times).
 ToeWalkerPlanar-v0:
   <<: *tqc_default
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
