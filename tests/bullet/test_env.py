@@ -176,7 +176,7 @@ def test_two_hundred_envs_leak_no_clients():
     ids = []
     for _ in range(200):
         env = TreadmillWalkerEnv()
-        cid = env._walk.sim.client_id
+        cid = env.walk.sim.client_id
         ids.append(cid)
         env.close()
         assert pybullet.getConnectionInfo(physicsClientId=cid)["isConnected"] == 0

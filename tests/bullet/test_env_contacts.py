@@ -24,7 +24,7 @@ def test_info_contacts_name_toe_and_arch_and_keep_the_side():
     env = TreadmillWalkerEnv()
     try:
         env.reset(seed=0)
-        action = 2.0 * np.asarray(TUNED_PINS) / env._travel - 1.0
+        action = 2.0 * np.asarray(TUNED_PINS) / np.asarray(env.plant.travel) - 1.0
         kinds, pins = set(), set()
         for _ in range(30):
             _, _, term, _, info = env.step(action)

@@ -69,7 +69,7 @@ def test_a_copy_made_mid_episode_refuses_to_step_until_reset(how):
         env.step(ACTION)
         clone = pickle.loads(pickle.dumps(env)) if how == "pickle" else copy.deepcopy(env)
         try:
-            assert clone._walk.sim.client_id != env._walk.sim.client_id  # its own client
+            assert clone.walk.sim.client_id != env.walk.sim.client_id  # its own client
             with pytest.raises(RuntimeError, match=r"copy .* mid-episode.*call reset\(\)"):
                 clone.step(ACTION)
             # the copy has the original's arguments and walks like a fresh env

@@ -147,7 +147,7 @@ def test_non_finite_physics_ends_the_episode_and_never_reaches_the_observation(m
     env = TreadmillWalkerEnv()
     try:
         env.reset(seed=0)
-        walk = env._walk
+        walk = env.walk
         good = walk.joint_states
         monkeypatch.setattr(walk, "joint_states",
                             lambda: tuple(np.full_like(x, np.nan) for x in good()))

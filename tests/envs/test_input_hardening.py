@@ -73,10 +73,10 @@ def test_real_action_dtypes_are_converted(render_mode, dtype):
 def test_other_action_dtypes_get_the_usual_error(render_mode, action):
     env = gym.make("ToeWalker-v0", render_mode=render_mode)
     env.reset(seed=0)
-    state = env.unwrapped._state.copy()
+    state = env.unwrapped.plant.state.copy()
     with pytest.raises(ValueError, match="action must be"):
         env.step(action)
-    np.testing.assert_array_equal(env.unwrapped._state, state)  # nothing moved
+    np.testing.assert_array_equal(env.unwrapped.plant.state, state)  # nothing moved
     env.step(np.zeros(2, np.float32))  # and the env goes on
 
 

@@ -20,13 +20,13 @@ def test_non_finite_end_state_never_reaches_the_observation():
         env = gym.make("ToeWalkerPlanar-v0", render_mode=render_mode)
         obs0, _ = env.reset(seed=0)
         u = env.unwrapped
-        start = u._state.copy()
-        u._walker.par[1] = math.nan
+        start = u.plant.state.copy()
+        u.plant.walker.par[1] = math.nan
         obs, reward, terminated, truncated, info = env.step(np.zeros(1, np.float32))
         assert terminated and not truncated and reward == 0.0
         assert info["fall_reason"] == "integration_failure"
         assert np.array_equal(obs, obs0)  # start state, heights of the stance
-        assert np.array_equal(u._state, start)
+        assert np.array_equal(u.plant.state, start)
         assert all(math.isfinite(v) for k, v in info.items() if isinstance(v, float))
 
 
@@ -54,11 +54,11 @@ def test_bad_action_changes_nothing(kwargs, bad):
     a = np.zeros(2, np.float32)
     env.step(a)
     ref.step(a)
-    state, heights = env.unwrapped._state.copy(), env.unwrapped._heights
+    state, heights = env.unwrapped.plant.state.copy(), env.unwrapped.plant.heights
     with pytest.raises(ValueError, match="finite"):
         env.step(np.array(bad, np.float32))
-    np.testing.assert_array_equal(env.unwrapped._state, state)
-    assert env.unwrapped._heights == heights
+    np.testing.assert_array_equal(env.unwrapped.plant.state, state)
+    assert env.unwrapped.plant.heights == heights
     for _ in range(5):
         x, y = env.step(a), ref.step(a)
         assert np.array_equal(x[0], y[0]) and x[1:] == y[1:]

@@ -217,8 +217,8 @@ def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
         _, info = env.reset(seed=seed)
         assert searches() == before  # (the per-slope search was not asked)
         assert info["initial_state_source"] == "gait"
-        gait = find_gait(AnalyticWalker(u.params, info["slope"]), u._heights)
-        np.testing.assert_allclose(u._state, gait.state, rtol=0, atol=1e-9)
+        gait = find_gait(AnalyticWalker(u.params, info["slope"]), u.plant.heights)
+        np.testing.assert_allclose(u.plant.state, gait.state, rtol=0, atol=1e-9)
     before = searches()
     _, info = env.reset(options={"slope": 0.003})  # outside the range: Newton at the slope
     assert info["initial_state_source"] == "gait"
@@ -317,11 +317,11 @@ def test_push_changes_rates_through_hip_jacobian():
     from toe_env.analytic import dynamics as dyn
     env = ToeWalkerEnv(push_prob=1.0, push_std=0.2)
     env.reset(seed=1)
-    before = env._state.copy()
-    dv = env._push()
-    after = env._state
+    before = env.plant.state.copy()
+    dv = env.plant.push(env.np_random)
+    after = env.plant.state
     assert after[0:3].tolist() == before[0:3].tolist() and after[4] == before[4]
-    _, J = dyn.hip_state(before, env._walker.par, np.zeros(3))
+    _, J = dyn.hip_state(before, env.plant.walker.par, np.zeros(3))
     change = J @ (after[[3, 5]] - before[[3, 5]])
     push = np.array([dv[0], dv[1], 0.0])
     np.testing.assert_allclose(J.T @ (push - change), 0.0, atol=1e-12)
@@ -409,7 +409,7 @@ def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
     # the same rollout by hand: the action taken at mid-stance sets the landing foot
     u = env.unwrapped
     walker = AnalyticWalker(u.params, info["slope"])
-    state = u._state.copy()  # the start of the stance now simulated
+    state = u.plant.state.copy()  # the start of the stance now simulated
     from toe_env.analytic import FootHeights
     heights = FootHeights(toe=info["toe_height"])
     lo, hi = u.params.toe_height_range()
