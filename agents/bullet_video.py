@@ -1,4 +1,4 @@
-"""A GIF of one policy's walk in ``TreadmillWalker-v0``, in the views of the tuned walk's GIF.
+"""A GIF of one policy's walk in ``TreadmillWalker-v1``, in the views of the tuned walk's GIF.
 
 The env runs as in the evaluation (one env step = one walking step, the policy sets the
 swing foot's pins before each); frames are grabbed inside each step through the env's
@@ -21,7 +21,7 @@ import numpy as np
 
 def record(env, policy, seed: int, max_steps: int, fps: float,
            size: tuple[int, int]) -> tuple[list[np.ndarray], int, str]:
-    """Frames of one episode of ``env`` (a ``TreadmillWalker-v0``) under ``policy`` (an
+    """Frames of one episode of ``env`` (a ``TreadmillWalker-v1``) under ``policy`` (an
     ``agents.policies.Policy``: ``reset(env)`` after the env's reset, then ``act(obs,
     info)`` every step) from ``reset(seed=seed)``: (frames, walking steps made, end)."""
     from toe_env.bullet.cli import frame
@@ -50,14 +50,13 @@ def main(argv: list[str] | None = None) -> int:
     import gymnasium as gym
 
     import toe_env  # noqa: F401  (registers the ids)
-    from agents.conditions import DISTURBANCES, supported_kwargs
     from agents.policies import load_policy
     from toe_env.bullet.cli import write_video
 
     ap = argparse.ArgumentParser(prog="python -m agents.bullet_video", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", required=True, help="a policy spec (as toe-walker evaluate --policy)")
-    ap.add_argument("--env", default="TreadmillWalker-v0")
+    ap.add_argument("--env", default="TreadmillWalker-v1")
     ap.add_argument("--seed", type=int, default=0, help="reset seed of the episode")
     ap.add_argument("--steps", type=int, default=30, help="walking steps at most")
     ap.add_argument("--fps", type=float, default=10.0, help="frames per simulated second")
@@ -67,10 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps < 1 or args.fps <= 0 or min(args.size) < 16:
         ap.error("--steps must be >= 1, --fps > 0 and --size at least 16 16")
     policy = load_policy(args.policy, args.env)
-    # the held-out set's disturbances (agents.conditions), as in the evaluation
-    kwargs = {**supported_kwargs(args.env, DISTURBANCES.get(args.env, {})),
-              **policy.env_kwargs(args.env)}
-    env = gym.make(args.env, **kwargs)
+    # the id's own task, as in the evaluation
+    env = gym.make(args.env, **policy.env_kwargs(args.env))
     try:
         frames, steps, end = record(env, policy, args.seed, args.steps, args.fps,
                                     tuple(args.size))

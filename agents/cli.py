@@ -240,7 +240,7 @@ def register(subparsers) -> None:
                         "(default %(default)s)")
     p.add_argument("--course", action="store_true",
                    help="the held-out course instead: the same episodes with the slope "
-                        "changing along each one (agents.conditions.COURSES; planar id "
+                        "changing along each one (the id's course variant; planar id "
                         "only; default: one slope per episode)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output folder (default RUNS/eval/ENV)")

@@ -30,7 +30,7 @@ bin); :data:`ENV_BUDGETS` changes them for an env id. ``--seeds N`` overrides th
 number of seeds. An env whose slope is fixed has one slope bin
 (:func:`agents.conditions.bin_edges`) and no "hand-tuned per slope" rung.
 
-The residual rung (ToeWalkerPlanar-v0: "PPO residual on ..."): an agent that learns a
+The residual rung (ToeWalkerPlanar-v1: "PPO residual on ..."): an agent that learns a
 bounded correction to fixed heights (agents/residual.py), trained when its algorithm is
 among ``algos``. Its base is the tuning stage's global or per-slope heights, whichever
 walked further on the tuning set's validation part, episodes the heights were not fitted
@@ -39,7 +39,7 @@ those heights, so it reloads by itself and is retrained when a new tuning change
 
 ``--course``: every policy is evaluated on the held-out course instead (the same episodes
 with the slope changing along each one: ``evaluation_set(..., course=True)``,
-agents/conditions.py ``COURSES``; planar id only). Tuning and training are unchanged (the
+the id's course variant, ``TaskSpec.course_id``; planar id only). Tuning and training are unchanged (the
 same runs serve both tasks); the report goes to ``RUNS/compare/ENV-BUDGET/report-course``
 by default and its title says the course.
 """
@@ -62,7 +62,7 @@ import numpy as np
 
 from toe_env.fileio import savefig_atomic
 
-from .conditions import COURSES, DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
+from .conditions import DEFAULT_ENV, ConditionSet, check_training_seed, course_id, evaluation_set
 from .evaluate import format_table, make_env, rollout, run_policy, write_results
 from .fileio import OutputPathError, RunLock, check_writable_dir
 from .hand_tuning import better_on_validation, summary_line, tune_heights
@@ -112,35 +112,33 @@ LQR_SPECS = ("lqr", "lqr-mid-stance")
 class ResidualRung:
     """A residual rung (agents/residual.py): ``algo`` learns a correction of at most
     ``scale`` action units [-1, 1 = the ends of a pin's range] added to the fixed heights
-    ``base``, deciding at ``decision`` (the env's ``decision`` argument). ``base`` is a
+    ``base``, deciding where the id decides (``TaskSpec.decision``). ``base`` is a
     residual base spec, set by the comparison from its tuning stage
     (:func:`residual_base`)."""
 
     algo: str
-    decision: str
     scale: float
     base: str | None = None
 
 
 #: The residual rung of an env id's comparison, trained with the same seeds and
-#: timesteps as ``algo``'s plain runs when ``algo`` is among the compared algorithms.
-#: ToeWalkerPlanar-v0: PPO at the heel strike, scale 0.2 (agents.residual.DEFAULT_SCALE):
-#: on the per-slope heights, 2 seeds at the quick budget, held-out IQM 132.7 at the strike
-#: against 107.9 at mid-stance (docs/agents.md, "Headroom on the planar default"). The 3D
-#: ids and the treadmill have none (their reports are unchanged).
+#: timesteps as ``algo``'s plain runs when ``algo`` is among the compared algorithms:
+#: PPO on the per-slope heights, scale 0.2 (agents.residual.DEFAULT_SCALE), on the planar
+#: ids (docs/agents.md, "Headroom on the planar default"). The 3D ids and the treadmill
+#: have none.
 RESIDUAL_RUNGS: dict[str, ResidualRung] = {
-    "ToeWalkerPlanar-v0": ResidualRung("ppo", decision="strike", scale=0.2),
+    "ToeWalkerPlanar-v1": ResidualRung("ppo", scale=0.2),
+    "ToeWalkerPlanarCourse-v1": ResidualRung("ppo", scale=0.2),
 }
 
 
 #: Budget entries that differ for one env id, merged over :data:`BUDGETS` (``timesteps``
-#: entry by entry). TreadmillWalker-v0: one env step is one walking step of the PyBullet
-#: walker, about 60 env steps per second of one core (not ~2,000), an episode up to 300
-#: of them (about 5 s of a core), and its slope is fixed, so the held-out and tuning sets
-#: have one slope bin, all their episodes in it. The quick budget ends within 10 minutes
-#: on 2 free cores, the long within about 45 (docs/bullet.md, "The comparison").
+#: entry by entry). TreadmillWalker-v1: one env step is one walking step of the PyBullet
+#: walker, far slower than a step of the analytic walker, so fewer training steps and
+#: episodes; its slope is fixed, so the held-out and tuning sets have one slope bin, all
+#: their episodes in it (docs/bullet.md, "The comparison", has the rates and wall times).
 ENV_BUDGETS: dict[str, dict[str, dict]] = {
-    "TreadmillWalker-v0": {
+    "TreadmillWalker-v1": {
         "quick": {"timesteps": {"ppo": 3_072}, "eval_per_bin": 20, "tune_per_bin": 4,
                   "n_coarse": 4, "n_fine": 1},
         "long": {"timesteps": {"ppo": 20_480}, "eval_per_bin": 40, "tune_per_bin": 8,
@@ -172,10 +170,9 @@ def default_out(env_id: str, budget: str, runs_root: str | Path = "runs",
 
 def check_course(env_id: str, course: bool) -> None:
     """Refuse ``--course`` (a :class:`ValueError` naming it) for an env id without a
-    held-out course in :data:`agents.conditions.COURSES`."""
-    if course and env_id not in COURSES:
-        raise ValueError(f"--course: no held-out course for {env_id!r} (only "
-                         f"{', '.join(COURSES)} takes a slope course); drop --course")
+    course variant (:func:`agents.conditions.course_id`)."""
+    if course:
+        course_id(env_id)
 
 
 def _say(msg: str) -> None:
@@ -351,8 +348,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
     if (rd / "config.yml").exists():
         shutil.rmtree(rd)
     as_rung: dict = {} if residual is None else {
-        "extra_env_kwargs": {"decision": residual.decision}, "residual": residual.base,
-        "residual_scale": residual.scale}
+        "residual": residual.base, "residual_scale": residual.scale}
     _say(f"training {what} for {n} timesteps"
          + ("" if residual is None else f" on {residual.base}"))
     return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress,
@@ -363,10 +359,7 @@ def _hyperparams(algo: str, env_id: str, n: int, residual: ResidualRung | None) 
     """The hyperparameters :func:`agents.train.train` keeps in config.yml for this run."""
     from .train import load_hyperparams
 
-    raw = {**load_hyperparams(algo, env_id), "n_timesteps": n}
-    if residual is not None:
-        raw["env_kwargs"] = {**(raw.get("env_kwargs") or {}), "decision": residual.decision}
-    return raw
+    return {**load_hyperparams(algo, env_id), "n_timesteps": n}
 
 
 def _same_residual(rd: Path, cfg_residual: dict | None, residual: ResidualRung | None) -> bool:
@@ -512,7 +505,7 @@ def _lqr_policy(env_id: str, cset: ConditionSet, spec: str = "lqr"):
     pol = load_policy(spec, env_id)
     env = make_env(env_id, {**cset.env_kwargs, **pol.env_kwargs(env_id)})
     try:
-        env.reset(seed=0, options=cset.conditions[0].options_for(env_id))
+        env.reset(seed=0, options=cset.conditions[0].reset_options())
         pol.reset(env)
     except PolicyError as exc:
         _say(f"no {spec} controller on {env_id}: {exc}")

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from toe_env.tasks import task
+
 from .conditions import Condition, ConditionSet, check_env_id
 from .jsonfiles import write_json, write_output
 
@@ -100,11 +102,10 @@ def rollout(env, policy, condition: Condition, record: bool = False,
             on_step: Callable[[int, dict], None] | None = None) -> Episode:
     """One episode of ``policy`` under ``condition`` on an already made ``env``.
     ``on_step(n, info)``, if given, sees each env step's ``info`` (``n`` counts from 1)."""
-    env_id = env.spec.id if env.spec is not None else ""
     # Every policy starts from the same state with the env's default first-stance heights
     # (the start state of the planar walker is the gait for those heights): the policies
     # differ only in what they choose from the first heel strike on.
-    options = condition.options_for(env_id)
+    options = condition.reset_options()
     obs, info = env.reset(seed=int(condition.seed), options=options)
     policy.reset(env)
     steps = 0
@@ -157,7 +158,13 @@ def rollout(env, policy, condition: Condition, record: bool = False,
 
 def run_policy(env_id: str, policy, cset: ConditionSet, progress: bool = False,
                env=None, desc: str | None = None) -> list[Episode]:
-    """Every condition of ``cset`` once, in order (deterministic for a given policy)."""
+    """Every condition of ``cset`` once, in order (deterministic for a given policy), on the
+    set's own id ``cset.env_id``: ``env_id`` itself, or its course variant for a course set
+    (:func:`agents.conditions.evaluation_set` with ``course``)."""
+    if env_id != cset.env_id and cset.env_id != task(env_id).course_id:
+        raise ValueError(f"the condition set {cset.name!r} is on {cset.env_id!r}, not on "
+                         f"{env_id!r} or its course")
+    env_id = cset.env_id
     extra = policy.env_kwargs(env_id)
     own = env is None or bool(extra)
     if own:

@@ -32,7 +32,7 @@ in the stance under way, the reference's toe (or the grid's middle one) is retur
 step ends in the fall whatever the choice.
 
 On a slope course the model assumes the current slope for the whole horizon (no preview
-of the next segment). Planar model only (``ToeWalkerPlanar-v0``): its toe is the one
+of the next segment). Planar model only (``ToeWalkerPlanar-v1``): its toe is the one
 height of the action.
 
 Cost: ``(1 + len(push_sigmas)) * (1 + n_candidates * (horizon - 1))`` analytic steps per
@@ -150,7 +150,7 @@ class ModelPredictiveHeights:
         u = env.unwrapped
         if not isinstance(u, ToeWalkerEnv) or not u.planar:
             raise PolicyError(f"{self.name} runs on the planar analytic walker "
-                              f"(ToeWalkerPlanar-v0), not {type(u).__name__}"
+                              f"(ToeWalkerPlanar-v1), not {type(u).__name__}"
                               + ("" if not isinstance(u, ToeWalkerEnv) else " with model='3d'"))
         if u.observation == "sensed":
             raise PolicyError(f"{self.name} reads the walker state from the observation: "

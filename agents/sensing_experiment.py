@@ -1,14 +1,14 @@
 """Agents with and without the slope observed, on the planar slope course.
 
 PPO (the shipped planar hyperparameters, agents/hyperparams/ppo.yml) is trained on
-``ToeWalkerPlanar-v0`` with the held-out course's slope course (agents/conditions.py
-``COURSES``) and the sensed observation (``observation="sensed"``, docs/env.md "What a
+``ToeWalkerPlanarCourse-v1`` (the planar walker on a slope course) with the sensed
+observation (``observation="sensed"``, docs/env.md "What a
 robot senses"), once with ``observe_slope=True`` and once with ``False``, on the same
 training seeds; every run is then evaluated on the held-out course
 (``evaluation_set(..., course=True)``). Run it from the repository::
 
     python -m agents.sensing_experiment --seeds 0,1,2 --n-timesteps 50000 \\
-        --n-per-bin 20 --out /tmp/sensing
+        --n-per-bin 20 --out runs/sensing
 
 It writes ``results.json`` (per run: mean steps with a bootstrap 95 % CI over the
 held-out episodes; per setting: the mean over seeds) in ``--out`` and prints a table.
@@ -18,6 +18,7 @@ Runs already trained in ``--out`` are reused (their config.yml marks them).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -25,30 +26,33 @@ from typing import Any
 
 import numpy as np
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 
 
 def run(seeds: list[int], n_timesteps: int, n_per_bin: int, out: Path,
         progress: bool = False) -> dict:
-    from .conditions import COURSES, evaluation_set
+    from .conditions import course_id, evaluation_set
     from .evaluate import bootstrap_ci, run_policy
     from .policies import SB3Policy
     from .train import train
 
-    cset = evaluation_set(ENV, n_per_bin=n_per_bin, course=True)
+    sensed = {"observation": "sensed"}
+    course = course_id(ENV)
     rows: list[dict[str, Any]] = []
     for observe in (True, False):
         for seed in seeds:
             rd = out / f"ppo_slope{'_observed' if observe else '_hidden'}_seed{seed}"
             t0 = time.perf_counter()
             if not (rd / "model.zip").exists():
-                train(ENV, "ppo", run_dir=rd, n_timesteps=n_timesteps, seed=seed,
+                train(course, "ppo", run_dir=rd, n_timesteps=n_timesteps, seed=seed,
                       progress=progress,
-                      extra_env_kwargs={**COURSES[ENV], "observation": "sensed",
-                                        "observe_slope": observe})
+                      extra_env_kwargs={**sensed, "observe_slope": observe})
             t_train = time.perf_counter() - t0
             pol = SB3Policy(rd, name=f"PPO, slope {'observed' if observe else 'hidden'}, "
                                      f"seed {seed}")
+            # the held-out course with this run's observation (the experiment's change)
+            cset = dataclasses.replace(evaluation_set(ENV, n_per_bin=n_per_bin, course=True),
+                                       env_kwargs={**sensed, "observe_slope": observe})
             eps = run_policy(ENV, pol, cset)
             steps = np.array([e.steps for e in eps], dtype=float)
             lo, hi = bootstrap_ci(steps)

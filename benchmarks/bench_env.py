@@ -24,24 +24,24 @@ The process is single-threaded (the compiled step takes one core).
 
 Scenarios:
 
-- ``planar-gait``: ``ToeWalkerPlanar-v0`` on Garcia's gait at slope 0.009 rad, toe out of
+- ``planar-gait``: ``ToeWalkerPlanar-v1`` on Garcia's gait at slope 0.009 rad, toe out of
   reach (action +1): every step is a full walking step, truncation every 1,000 steps.
-- ``planar-random``: ``ToeWalkerPlanar-v0`` on the same gait with seeded uniform random
+- ``planar-random``: ``ToeWalkerPlanar-v1`` on the same gait with seeded uniform random
   actions in [-1, 1], as in training: the toe height changes every step, the toe touches
   on some steps, and an episode ends at a fall (about every 4 steps) or the step limit.
-- ``3d-paper``: ``ToeWalkerToeOnly-v0`` from the paper's initial state
+- ``3d-paper``: ``ToeWalkerToeOnly-v1`` from the paper's initial state
   (``initial_state="paper"``, absolute action and observation, no noise or pushes) with
   the paper's toe; the walker falls in its second step, so a reset comes every two steps
   (a worst case for the env's share: half the env calls are resets, and half the steps
   are short falling steps).
-- ``3d-gait``: ``ToeWalkerToeOnly-v0`` on its default gait start with no noise and no
+- ``3d-gait``: ``ToeWalkerToeOnly-v1`` on its default gait start with no noise and no
   pushes, relative action 0 (the paper's toe): the gait is unstable (multiplier about
   2.1), so round-off grows into a fall after a few tens of steps; every reset draws a new
   slope and reads its gait off the precomputed family (no Newton).
-- ``planar-default``: ``ToeWalkerPlanar-v0`` with its registered defaults, as training
+- ``planar-default``: ``ToeWalkerPlanar-v1`` with its registered defaults, as training
   sees it: every reset draws a new slope from ``slope_range`` and starts on that slope's
   gait; seeded uniform random actions (a fall about every 4 steps).
-- ``3d-default``: ``ToeWalker-v0`` with its registered defaults (a new slope every reset,
+- ``3d-default``: ``ToeWalker-v1`` with its registered defaults (a new slope every reset,
   1e-3 off its gait, rare pushes) and relative action 0 (the paper's toe, the mid-range
   arch): episodes of about 9 steps.
 
@@ -80,24 +80,24 @@ SCENARIOS = ("planar-gait", "planar-random", "3d-paper", "3d-gait", "planar-defa
 def scenario(name: str, n: int):
     """The env, its reset options and the ``n`` actions of the scenario."""
     if name == "planar-default":  # registered defaults: a new slope at every reset
-        env = gym.make("ToeWalkerPlanar-v0")
+        env = gym.make("ToeWalkerPlanar-v1")
         rng = np.random.default_rng(0)
         shape = cast(spaces.Box, env.action_space).shape
         return env, None, list(rng.uniform(-1.0, 1.0, (n, *shape)).astype(np.float32))
     if name in ("3d-default", "3d-gait"):  # a new slope and its gait at every reset
-        env = gym.make("ToeWalker-v0") if name == "3d-default" else \
-            gym.make("ToeWalkerToeOnly-v0", init_noise=0.0, push_prob=0.0)
+        env = gym.make("ToeWalker-v1") if name == "3d-default" else \
+            gym.make("ToeWalkerToeOnly-v1", init_noise=0.0, push_prob=0.0)
         shape = cast(spaces.Box, env.action_space).shape
         return env, None, list(np.zeros((n, *shape), np.float32))
     if name.startswith("planar"):
-        env = gym.make("ToeWalkerPlanar-v0")
+        env = gym.make("ToeWalkerPlanar-v1")
         options = {"slope": 0.009}
         if name == "planar-gait":
             actions = np.ones((n, 1), np.float32)
         else:
             actions = np.random.default_rng(0).uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
     else:
-        env = gym.make("ToeWalkerToeOnly-v0", initial_state="paper", init_noise=0.0,
+        env = gym.make("ToeWalkerToeOnly-v1", initial_state="paper", init_noise=0.0,
                        push_prob=0.0, action_mode="absolute", observation="absolute")
         u = cast(ToeWalkerEnv, env.unwrapped)
         options = {"slope": u.slope_range[0]}

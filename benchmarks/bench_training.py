@@ -27,7 +27,7 @@ the figure to reflect training. ``--cpu N`` pins the process to one core.
 
 Usage::
 
-    python benchmarks/bench_training.py [--env ToeWalkerPlanar-v0] [--algos ppo sac td3]
+    python benchmarks/bench_training.py [--env ToeWalkerPlanar-v1] [--algos ppo sac td3]
         [--steps-ppo 16384] [--steps-off-policy 4000] [--cpu 0]
 """
 
@@ -119,8 +119,8 @@ def main(argv=None) -> None:
     from agents.train import ALGO_NAMES
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--env", default="ToeWalkerPlanar-v0",
-                    choices=("ToeWalker-v0", "ToeWalkerToeOnly-v0", "ToeWalkerPlanar-v0"),
+    ap.add_argument("--env", default="ToeWalkerPlanar-v1",
+                    choices=("ToeWalker-v1", "ToeWalkerToeOnly-v1", "ToeWalkerPlanar-v1"),
                     help="env id (default %(default)s)")
     ap.add_argument("--algos", nargs="+", default=["ppo", "sac", "td3"], choices=ALGO_NAMES)
     ap.add_argument("--steps-ppo", type=int, default=16384,

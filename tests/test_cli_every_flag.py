@@ -41,7 +41,7 @@ from toe_env.cli import build_parser
 pytestmark = pytest.mark.slow   # about 90 cases, about a minute in all
 
 REPO = Path(__file__).resolve().parents[1]
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 CASE_SECONDS = 30.0
 WORKERS = 4
 

@@ -36,16 +36,4 @@ for _task in TASKS:
         register(id=_task.id, entry_point=_task.entry_point,
                  max_episode_steps=_task.max_episode_steps, kwargs=_task.kwargs)
 
-# Transition while agents/, the YAMLs and the tests move to the -v1 ids: the -v0 ids as
-# they were registered (removed once nothing uses them).
-_TASK_3D_V0 = {"model": "3d", "initial_state": "gait", "init_noise": 0.001, "push_prob": 0.05,
-               "push_std": 0.002, "action_mode": "relative", "observation": "deviation"}
-for _id, _entry, _steps, _kwargs in (
-        ("ToeWalker-v0", ANALYTIC_ENTRY, 1000, {**_TASK_3D_V0, "use_arch": True}),
-        ("ToeWalkerToeOnly-v0", ANALYTIC_ENTRY, 1000, {**_TASK_3D_V0, "use_arch": False}),
-        ("ToeWalkerPlanar-v0", ANALYTIC_ENTRY, 1000, {"model": "planar", "use_arch": False}),
-        ("TreadmillWalker-v0", BULLET_ENTRY, 300, {})):
-    if _id not in registry:
-        register(id=_id, entry_point=_entry, max_episode_steps=_steps, kwargs=_kwargs)
-
 __all__ = ["ANALYTIC_ENV_IDS", "BULLET_ENV_IDS", "ENV_IDS", "__version__"]

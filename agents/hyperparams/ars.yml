@@ -6,7 +6,7 @@
 # exactly (docs/agents.md). Each update evaluates 2 n_delta perturbed policies for one
 # episode each (up to the id's step limit), keeps the best n_top directions.
 # Used by `toe-walker train --algo ars` and by
-#   python -m rl_zoo3.train --algo ars --env ToeWalkerPlanar-v0 --gym-packages toe_env \
+#   python -m rl_zoo3.train --algo ars --env ToeWalkerPlanar-v1 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/ars.yml
 default: &ars_default
   n_timesteps: !!float 2e5
@@ -29,28 +29,27 @@ default: &ars_default
 # task"; the "LQR mid-stance" and "LQR step-to-step" rows of docs/compare/ID-quick): a
 # linear policy at the strike can at best represent the strike LQR, one at mid-stance the
 # mid-stance LQR. Deciding at mid-stance helped ARS on both ids at the quick budget, and
-# under the long budget some ToeWalker-v0 seeds come near the mid-stance LQR while others
+# under the long budget some ToeWalker-v1 seeds come near the mid-stance LQR while others
 # stay short: the held-out steps per seed, the IQMs with their CIs and the commands are in
 # docs/agents.md, "ARS on the 3D gait" (strike against mid-stance), and in
 # docs/compare/ToeWalker-v0-quick, docs/compare/ToeWalkerToeOnly-v0-quick and
 # docs/compare/ToeWalker-v0-long.
-ToeWalker-v0:
+ToeWalker-v1:
   <<: *ars_default
   normalize: false
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002, decision: mid_stance}
 
-ToeWalkerToeOnly-v0:
+ToeWalkerToeOnly-v1:
   <<: *ars_default
   normalize: false
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002, decision: mid_stance}
 
 # Planar walker: the toe heights that help form a narrow band (docs/agents.md), so the
 # perturbations are small.
-ToeWalkerPlanar-v0:
+ToeWalkerPlanar-v1: &ars_planar
   <<: *ars_default
   delta_std: 0.02
-  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
 
-TreadmillWalker-v0:
+# The slope course of the planar walker: the planar entry.
+ToeWalkerPlanarCourse-v1: *ars_planar
+
+TreadmillWalker-v1:
   <<: *ars_default
-  env_kwargs: {launch_noise: 0.05}

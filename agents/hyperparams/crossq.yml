@@ -5,7 +5,7 @@
 # in the CrossQ paper, but kept small for the envs' short observation vectors (docs/env.md,
 # "Observation").
 # Used by `toe-walker train --algo crossq` and by
-#   python -m rl_zoo3.train --algo crossq --env ToeWalkerPlanar-v0 --gym-packages toe_env \
+#   python -m rl_zoo3.train --algo crossq --env ToeWalkerPlanar-v1 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/crossq.yml
 default: &crossq_default
   n_timesteps: !!float 5e4
@@ -27,24 +27,23 @@ default: &crossq_default
 # observation is not normalised, as for PPO (ppo.yml): it is already scaled, and the falling
 # step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
 # small deviations the policy must see. Exploration is narrow, as for PPO (log_std_init -2.0).
-ToeWalker-v0:
+ToeWalker-v1:
   <<: *crossq_default
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], qf=[256, 256]), log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-ToeWalkerToeOnly-v0:
+ToeWalkerToeOnly-v1:
   <<: *crossq_default
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], qf=[256, 256]), log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 # Planar walker: the useful toe band is narrow (docs/agents.md): small initial noise.
-ToeWalkerPlanar-v0:
+ToeWalkerPlanar-v1: &crossq_planar
   <<: *crossq_default
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], qf=[256, 256]), log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
 
-TreadmillWalker-v0:
+# The slope course of the planar walker: the planar entry.
+ToeWalkerPlanarCourse-v1: *crossq_planar
+
+TreadmillWalker-v1:
   <<: *crossq_default
-  env_kwargs: {launch_noise: 0.05}

@@ -1,13 +1,13 @@
 # PPO hyperparameters for the toe_env walkers, in rl-baselines3-zoo's format
 # (keyed by env id; `default` is the fallback). One env step = one walking step.
 # Used by `toe-walker train --algo ppo` and by
-#   python -m rl_zoo3.train --algo ppo --env ToeWalker-v0 --gym-packages toe_env \
+#   python -m rl_zoo3.train --algo ppo --env ToeWalker-v1 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/ppo.yml
 # env_kwargs: the disturbance sizes of agents/conditions.py (the held-out set's).
 # Training speed: 16 envs x 128 steps per rollout (one policy forward pass per 16 env
 # steps) and minibatches of 128 (10 epochs: 0.08 gradient steps per env step, half of the
 # 4 x 256 / 64 used before) train faster on one core and learned as well on
-# ToeWalkerPlanar-v0. On ToeWalker-v0 they learned worse, so the 3D ids keep the settings
+# ToeWalkerPlanar-v1. On ToeWalker-v1 they learned worse, so the 3D ids keep the settings
 # of before (their entries below). The throughputs (quiet and loaded machine) and the
 # held-out steps of both settings per seed: docs/agents.md, "Training speed".
 default: &ppo_default
@@ -33,23 +33,21 @@ default: &ppo_default
 # it they did: docs/env.md, "The 3D task", has the episode lengths).
 # Rollouts of 4 envs x 256 steps and minibatches of 64, not the faster default's: with
 # those PPO learned worse here (docs/agents.md, "Training speed").
-ToeWalker-v0:
+ToeWalker-v1:
   <<: *ppo_default
   n_envs: 4
   n_steps: 256
   batch_size: 64
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-ToeWalkerToeOnly-v0:
+ToeWalkerToeOnly-v1:
   <<: *ppo_default
   n_envs: 4
   n_steps: 256
   batch_size: 64
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 # Planar walker: the toe heights that help form a narrow band (a lower toe makes the
 # walker fall within a few steps, a higher one never touches), so exploration must be
@@ -63,14 +61,15 @@ ToeWalkerToeOnly-v0:
 # its two best trials, checked over 3 seeds, did not walk as far as this entry; a longer
 # discount (gamma 0.995, 0.998) and a fall penalty (fall_penalty 100) did worse too
 # (docs/agents.md, "Discount and fall penalty").
-ToeWalkerPlanar-v0:
+ToeWalkerPlanar-v1: &ppo_planar
   <<: *ppo_default
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02, decision: mid_stance}
 
-TreadmillWalker-v0:
+# The slope course of the planar walker: the planar entry.
+ToeWalkerPlanarCourse-v1: *ppo_planar
+
+TreadmillWalker-v1:
   <<: *ppo_default
   n_envs: 2
   n_steps: 128
   batch_size: 64
-  env_kwargs: {launch_noise: 0.05}

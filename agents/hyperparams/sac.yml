@@ -19,25 +19,24 @@ default: &sac_default
 # observation is not normalised, as for PPO (ppo.yml): it is already scaled, and the falling
 # step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
 # small deviations the policy must see. Exploration is narrow, as for PPO (log_std_init -2.0).
-ToeWalker-v0:
+ToeWalker-v1:
   <<: *sac_default
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-ToeWalkerToeOnly-v0:
+ToeWalkerToeOnly-v1:
   <<: *sac_default
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 # Trained at mid-stance (--env-kwargs decision=mid_stance) it was not better than PPO's
 # planar entry, for several times its CPU, so this entry still decides at the strike
 # (docs/agents.md, "Off-policy algorithms at mid-stance", has the IQMs, budgets and times).
-ToeWalkerPlanar-v0:
+ToeWalkerPlanar-v1: &sac_planar
   <<: *sac_default
-  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
 
-TreadmillWalker-v0:
+# The slope course of the planar walker: the planar entry.
+ToeWalkerPlanarCourse-v1: *sac_planar
+
+TreadmillWalker-v1:
   <<: *sac_default
-  env_kwargs: {launch_noise: 0.05}

@@ -20,20 +20,19 @@ default: &td3_default
 # step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
 # small deviations the policy must see. (TD3's policy is deterministic: no log_std_init; its
 # exploration is noise_std.)
-ToeWalker-v0:
+ToeWalker-v1:
   <<: *td3_default
   normalize: false
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-ToeWalkerToeOnly-v0:
+ToeWalkerToeOnly-v1:
   <<: *td3_default
   normalize: false
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-ToeWalkerPlanar-v0:
+ToeWalkerPlanar-v1: &td3_planar
   <<: *td3_default
-  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
 
-TreadmillWalker-v0:
+# The slope course of the planar walker: the planar entry.
+ToeWalkerPlanarCourse-v1: *td3_planar
+
+TreadmillWalker-v1:
   <<: *td3_default
-  env_kwargs: {launch_noise: 0.05}

@@ -2,7 +2,7 @@
 # is the fallback). One env step = one walking step. SAC's settings (sac.yml) plus TQC's
 # quantile critics: 2 critics x 25 quantiles, the top 2 per critic dropped from the target.
 # Used by `toe-walker train --algo tqc` and by
-#   python -m rl_zoo3.train --algo tqc --env ToeWalkerPlanar-v0 --gym-packages toe_env \
+#   python -m rl_zoo3.train --algo tqc --env ToeWalkerPlanar-v1 --gym-packages toe_env \
 #       --conf-file agents/hyperparams/tqc.yml
 default: &tqc_default
   n_timesteps: !!float 5e4
@@ -25,28 +25,27 @@ default: &tqc_default
 # observation is not normalised, as for PPO (ppo.yml): it is already scaled, and the falling
 # step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
 # small deviations the policy must see. Exploration is narrow, as for PPO (log_std_init -2.0).
-ToeWalker-v0:
+ToeWalker-v1:
   <<: *tqc_default
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
-ToeWalkerToeOnly-v0:
+ToeWalkerToeOnly-v1:
   <<: *tqc_default
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.001, push_prob: 0.05, push_std: 0.002}
 
 # Planar walker: the useful toe band is narrow (docs/agents.md), so the initial policy
 # noise is small, as for PPO (log_std_init -2).
 # Trained at mid-stance (--env-kwargs decision=mid_stance) it was not better than PPO's
 # planar entry, for many times its CPU, so this entry still decides at the strike
 # (docs/agents.md, "Off-policy algorithms at mid-stance", has the IQMs, budgets and times).
-ToeWalkerPlanar-v0:
+ToeWalkerPlanar-v1: &tqc_planar
   <<: *tqc_default
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
-  env_kwargs: {init_noise: 0.005, push_prob: 0.1, push_std: 0.02}
 
-TreadmillWalker-v0:
+# The slope course of the planar walker: the planar entry.
+ToeWalkerPlanarCourse-v1: *tqc_planar
+
+TreadmillWalker-v1:
   <<: *tqc_default
-  env_kwargs: {launch_noise: 0.05}

@@ -4,7 +4,7 @@
 one change: under ``--optimize --algo ppo``, each trial draws its PPO hyperparameters from
 :func:`sampler_for` the ``--env`` id:
 
-- ``ToeWalkerPlanar-v0``: :func:`sample_ppo_planar`, a search of the few hyperparameters
+- ``ToeWalkerPlanar-v1``: :func:`sample_ppo_planar`, a search of the few hyperparameters
   that matter on the planar walker (discount, exploration, step size, epochs, entropy
   bonus, a small network) around the yml entry's fast 16 x 128 rollouts, which it keeps;
 - every other id: :func:`sample_ppo_params`, rl-zoo3's own PPO sampler plus
@@ -142,7 +142,7 @@ NAMED_SAMPLERS: dict[str, Callable[..., dict[str, Any]]] = {
 
 #: Env ids with a PPO sampler of their own; the others use :func:`sample_ppo_params`.
 PPO_SAMPLERS: dict[str, Callable[..., dict[str, Any]]] = {
-    "ToeWalkerPlanar-v0": sample_ppo_planar,
+    "ToeWalkerPlanar-v1": sample_ppo_planar,
 }
 
 

@@ -18,7 +18,7 @@ from agents import policies as P
 from agents.train import RunDirError, latest_checkpoint, load_hyperparams, resume, train
 from toe_env.cli import main
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 
 
 def test_condition_sets_are_disjoint():
@@ -37,7 +37,7 @@ def test_condition_sets_are_disjoint():
 def test_unknown_env_id_is_named():
     with pytest.raises(ValueError, match="unknown env id 'Nope-v0'"):
         C.evaluation_set("Nope-v0")
-    with pytest.raises(ValueError, match="did you mean 'ToeWalkerPlanar-v0'"):
+    with pytest.raises(ValueError, match="did you mean 'ToeWalkerPlanar-v1'"):
         E.make_env("ToeWalkerPlanr-v0")
     with pytest.raises(SystemExit) as exc:
         main(["evaluate", "--env", "Nope-v0", "--policy", "none"])
@@ -165,7 +165,7 @@ def test_train_resume_same_timesteps_and_checkpoints_load(tmp_path):
     assert main(["evaluate", "--env", ENV, "--policy", str(run), "--n-per-bin", "1",
                  "--out", str(tmp_path / "ev"), "--no-progress"]) == 0
     with pytest.raises(P.PolicyError, match="trained on"):
-        P.load_policy(str(run), "ToeWalker-v0")
+        P.load_policy(str(run), "ToeWalker-v1")
 
 
 @pytest.mark.parametrize("algo", ["sac", "td3"])
@@ -244,7 +244,7 @@ def test_rl_zoo3_trains_with_shipped_conf(tmp_path):
     assert list(tmp_path.rglob(f"{ENV}.zip"))
 
 
-@pytest.mark.parametrize("env_id", ["ToeWalker-v0", "ToeWalkerPlanar-v0", "TreadmillWalker-v0"])
+@pytest.mark.parametrize("env_id", ["ToeWalker-v1", "ToeWalkerPlanar-v1", "TreadmillWalker-v1"])
 def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
     """A fixed-height policy's action lands on the heights it asked for, on every env
     (the 3D id in its absolute action form here; the relative one below)."""
@@ -252,7 +252,7 @@ def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
 
     from agents.policies import FixedHeights
 
-    env = gym.make(env_id, **({"action_mode": "absolute"} if env_id == "ToeWalker-v0" else {}))
+    env = gym.make(env_id, **({"action_mode": "absolute"} if env_id == "ToeWalker-v1" else {}))
     try:
         env.reset(seed=0)
         (tlo, thi), arch_r = env.unwrapped.height_ranges()
@@ -276,7 +276,7 @@ def test_fixed_heights_land_under_the_relative_action():
 
     from agents.policies import FixedHeights
 
-    env = gym.make("ToeWalker-v0", push_prob=0.0)
+    env = gym.make("ToeWalker-v1", push_prob=0.0)
     u = env.unwrapped
     assert u.action_mode == "relative"
     env.reset(seed=0)
@@ -314,7 +314,7 @@ def test_lqr_walks_twice_as_far_as_the_paper_toe_on_the_3d_task():
 
     from agents.lqr import LQRPolicy
 
-    env = gym.make("ToeWalkerToeOnly-v0")
+    env = gym.make("ToeWalkerToeOnly-v1")
     lqr = LQRPolicy()
 
     def walk(policy, seed):

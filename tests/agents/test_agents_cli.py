@@ -17,7 +17,7 @@ from agents import evaluate as E
 from agents import policies as P
 from toe_env.cli import build_parser, main
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 AGENT_COMMANDS = ("train", "tune-heights", "evaluate", "compare")
 
 

@@ -33,7 +33,7 @@ from agents.train import (
 )
 from toe_env.cli import main
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 NEW_ALGOS = ("tqc", "crossq", "ars")
 
 
@@ -274,7 +274,7 @@ def test_residual_lqr_without_a_gait_is_refused_before_a_run_dir(tmp_path, capsy
     # continuation, so the LQR has no gait to linearise about (with the toe it has one);
     # decision=strike: ars.yml's 3D entries decide at mid-stance, where the strike LQR is
     # refused for its decision point before its gait is looked for
-    assert main(["train", "--env", "ToeWalkerToeOnly-v0", "--algo", "ars", "--residual", "lqr",
+    assert main(["train", "--env", "ToeWalkerToeOnly-v1", "--algo", "ars", "--residual", "lqr",
                  "--env-kwargs", "init_heights={toe: null, arch: null}", "observation=absolute",
                  "action_mode=absolute", "initial_state=paper", "decision=strike",
                  "--run-dir", str(tmp_path / "r"), "--no-progress"]) == 2

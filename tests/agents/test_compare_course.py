@@ -6,7 +6,7 @@ import json
 
 from toe_env.cli import main
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 
 
 def test_compare_on_the_course_tiny(tmp_path, capsys):
@@ -16,10 +16,10 @@ def test_compare_on_the_course_tiny(tmp_path, capsys):
     out = runs / "compare" / f"{ENV}-tiny" / "report-course"  # the course's default folder
     doc = json.loads((out / "summary.json").read_text())
     cset = doc["condition_set"]
-    from agents.conditions import COURSES, evaluation_set
+    from agents.conditions import evaluation_set
 
-    assert cset["name"] == "course"
-    assert cset["env_kwargs"]["slope_course"] == COURSES[ENV]["slope_course"]
+    assert cset["name"] == "course" and cset["env_id"] == "ToeWalkerPlanarCourse-v1"
+    assert cset["env_kwargs"] == {}  # the course id's own task
     # the held-out course's episodes: the held-out set's seeds and start slopes
     plain = evaluation_set(ENV, n_per_bin=len(cset["conditions"]) // 5)
     assert [c["seed"] for c in cset["conditions"]] == [c.seed for c in plain.conditions]
@@ -34,8 +34,8 @@ def test_compare_refuses_a_course_on_an_id_without_one(tmp_path, capsys):
     """The 3D ids take no slope course: a one-line error naming --course, before any
     tuning or training writes a file."""
     runs = tmp_path / "runs"
-    assert main(["compare", "--env", "ToeWalker-v0", "--budget", "tiny", "--course",
+    assert main(["compare", "--env", "ToeWalker-v1", "--budget", "tiny", "--course",
                  "--runs-root", str(runs), "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert "error: --course" in err and "ToeWalker-v0" in err and ENV in err
+    assert "error: --course" in err and "ToeWalker-v1" in err and ENV in err
     assert not runs.exists() or not any(p.is_file() for p in runs.rglob("*"))

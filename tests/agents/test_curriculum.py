@@ -14,9 +14,10 @@ from agents import policies as P
 from agents.curriculum import DisturbanceCurriculum, DisturbanceScale, curriculum_callback
 from agents.train import check_env_config, train
 from toe_env.cli import main
+from toe_env.tasks import task
 
-ENV = "ToeWalkerPlanar-v0"
-HELD_OUT = C.DISTURBANCES[ENV]   # init_noise 0.005, push_prob 0.1, push_std 0.02
+ENV = "ToeWalkerPlanar-v1"
+HELD_OUT = dict(task(ENV).disturbances)   # the id's own disturbances
 
 
 def test_schedule_grows_linearly_from_start_to_one_at_ramp():

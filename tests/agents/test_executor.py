@@ -139,7 +139,7 @@ def test_compare_gives_the_same_figures_in_this_process_and_on_ray(tmp_path):
     pytest.importorskip("ray")
     from toe_env.cli import main
 
-    args = ["compare", "--env", "ToeWalkerPlanar-v0", "--budget", "tiny", "--seeds", "2",
+    args = ["compare", "--env", "ToeWalkerPlanar-v1", "--budget", "tiny", "--seeds", "2",
             "--no-progress"]
     serial, on_ray = tmp_path / "serial", tmp_path / "ray"
     assert main([*args, "--workers", "1", "--runs-root", str(serial / "runs"),
@@ -182,7 +182,7 @@ def test_compare_json_from_worker_processes_is_one_document(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [str(repo), *filter(None, [os.environ.get("PYTHONPATH")])])}
     proc = subprocess.run(
-        [sys.executable, "-m", "toe_env.cli", "compare", "--env", "ToeWalkerPlanar-v0",
+        [sys.executable, "-m", "toe_env.cli", "compare", "--env", "ToeWalkerPlanar-v1",
          "--budget", "tiny", "--workers", "2", "--no-progress", "--json",
          "--runs-root", str(tmp_path / "runs"), "--out", str(tmp_path / "report")],
         capture_output=True, text=True, env=env, timeout=900, check=False)
@@ -196,7 +196,7 @@ def test_compare_json_from_worker_processes_is_one_document(tmp_path):
 # --------------------------------------------------------------------------------------
 # The hand-tuning grid goes through the same executor.
 
-TUNE: dict[str, Any] = dict(env_id="ToeWalkerPlanar-v0", n_coarse=3, n_fine=2, n_per_bin=1, progress=False)
+TUNE: dict[str, Any] = dict(env_id="ToeWalkerPlanar-v1", n_coarse=3, n_fine=2, n_per_bin=1, progress=False)
 
 
 def _tuned(doc: dict) -> dict:
@@ -251,7 +251,7 @@ def test_tune_heights_command_takes_the_executor_flags(tmp_path, capsys):
 
     from toe_env.cli import main
 
-    base = ["tune-heights", "--env", "ToeWalkerPlanar-v0", "--n-coarse", "3", "--n-fine", "2",
+    base = ["tune-heights", "--env", "ToeWalkerPlanar-v1", "--n-coarse", "3", "--n-fine", "2",
             "--n-per-bin", "1", "--no-progress"]
     docs = []
     for workers in ("1", "2"):

@@ -26,7 +26,7 @@ import yaml
 from agents.train import prepare, resume, train
 from toe_env.cli import main
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 REPO = Path(__file__).resolve().parents[2]
 # 2 envs x 256 steps: a rollout is 512 timesteps; checkpoints at 512, 1024, 1536, 2048.
 RUN: dict[str, Any] = {"n_timesteps": 2048, "n_envs": 2, "checkpoint_freq": 512}

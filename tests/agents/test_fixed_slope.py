@@ -1,4 +1,4 @@
-"""An env whose slope is fixed (``TreadmillWalker-v0`` on its 5.5 deg belt): one held-out
+"""An env whose slope is fixed (``TreadmillWalker-v1`` on its 5.5 deg belt): one held-out
 and one tuning bin, all the episodes in it, and no "hand-tuned per slope" rung; an env
 that draws its slope from a range keeps its five bins."""
 
@@ -12,8 +12,8 @@ import pytest
 from agents import compare
 from agents import conditions as C
 
-TREADMILL = "TreadmillWalker-v0"
-PLANAR = "ToeWalkerPlanar-v0"
+TREADMILL = "TreadmillWalker-v1"
+PLANAR = "ToeWalkerPlanar-v1"
 
 
 def test_a_fixed_slope_env_has_one_held_out_bin_with_every_episode_in_it():
@@ -78,7 +78,7 @@ def test_the_report_on_a_fixed_slope_shows_one_slope(tmp_path, monkeypatch):
     per-bin tables repeating the overall one."""
     lo, hi = C.slope_range(PLANAR)
     s = 0.5 * (lo + hi)
-    monkeypatch.setitem(C.SLOPE_RANGES, PLANAR, (s, s))
+    monkeypatch.setattr(C, "slope_range", lambda env_id: (s, s))
     out = tmp_path / "report"
     tuned = compare.tune(PLANAR, "tiny", out, progress=False)
     assert len(tuned["per_slope"]) == 1

@@ -14,7 +14,7 @@ from agents import policies as P
 from agents.mpc import ModelPredictiveHeights
 from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker, FootHeights
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 SLOPE = 0.0048   # the held-out set's shallowest bin centre [rad]
 GOOD_TOE = 0.022  # a toe on which the walker keeps walking there (docs/agents.md)
 
@@ -36,7 +36,7 @@ def _episode(env, pol, seed, n):
 def test_a_single_candidate_walks_as_those_fixed_heights():
     """With one candidate the policy is that fixed height: the same actions, the same
     walk (its rollouts change nothing in the env)."""
-    kwargs = C.DISTURBANCES[ENV]
+    kwargs = {"decision": "strike"}  # (the heel-strike planner, on the id's strike variant)
     env = gym.make(ENV, **kwargs)
     mpc = _episode(env, ModelPredictiveHeights(candidates=(GOOD_TOE,)), 1_000_003, 60)
     fixed = _episode(env, P.FixedHeights(GOOD_TOE), 1_000_003, 60)
@@ -155,7 +155,7 @@ def test_bad_arguments_are_named(kwargs, match):
 
 def test_it_refuses_envs_it_cannot_model():
     pol = ModelPredictiveHeights()
-    for env, match in ((gym.make("ToeWalkerToeOnly-v0"), "planar analytic walker"),
+    for env, match in ((gym.make("ToeWalkerToeOnly-v1"), "planar analytic walker"),
                        (gym.make(ENV, decision="mid_stance"), "decides at heel strikes"),
                        (gym.make(ENV, observation="sensed"), "reads the walker state")):
         env.reset(seed=0)
@@ -226,8 +226,8 @@ def test_residual_on_fixed_heights_works_at_mid_stance():
     from agents.residual import ResidualEnv
 
     base = P.FixedHeights(GOOD_TOE)
-    plain = gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV])
-    res = ResidualEnv(gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV]), base=base)
+    plain = gym.make(ENV)
+    res = ResidualEnv(gym.make(ENV), base=base)
     obs, info = plain.reset(seed=1_000_007, options={"slope": SLOPE})
     base.reset(plain)
     r_obs, _ = res.reset(seed=1_000_007, options={"slope": SLOPE})

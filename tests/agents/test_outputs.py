@@ -29,7 +29,7 @@ from agents.policies import SB3Policy
 from agents.train import checkpoints, train
 from toe_env.cli import main
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 REPO = Path(__file__).resolve().parents[2]
 #: A folder no process can create anything in, root included (sysfs refuses mkdir).
 UNWRITABLE = Path("/sys/toe-walker-test/out")

@@ -16,7 +16,7 @@ from agents.policies import PolicyError, SlopeScheduledHeights, load_policy
 from agents.residual import BASE_FILE, ResidualPolicy
 from toe_env.cli import main
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 REPO = Path(__file__).resolve().parents[2]
 QUICK_TUNED = REPO / "docs" / "compare" / f"{ENV}-quick" / TUNED_FILE
 

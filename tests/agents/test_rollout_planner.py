@@ -15,7 +15,7 @@ from agents.mpc import RolloutHeights
 from toe_env.analytic import FootHeights
 from toe_env.envs.toe_walker import ToeWalkerEnv
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 SLOPE = 0.0048   # the held-out set's shallowest bin centre [rad]
 TOE = 0.022      # a toe with a period-one gait there (docs/agents.md, the margins)
 
@@ -61,7 +61,7 @@ def test_it_is_deterministic_under_a_seed():
     """The same episode twice: the same actions; the pushes it foresees depend on the
     seed and on the observation only."""
     cond = C.evaluation_set(ENV, n_per_bin=1).conditions[1]
-    env = gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV])
+    env = gym.make(ENV)
 
     def walk(seed):
         pol = RolloutHeights(n_pushes=4, horizon=2, reference=P.FixedHeights(TOE), seed=seed)

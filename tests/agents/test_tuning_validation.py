@@ -11,7 +11,7 @@ from agents.evaluate import run_policy
 from agents.hand_tuning import better_on_validation, summary_line, tune_heights
 from agents.policies import FixedHeights, PolicyError
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 
 
 def test_the_validation_part_shares_no_seed_with_the_fitting_part_or_the_held_out_set():

@@ -75,11 +75,11 @@ def test_the_planar_sample_takes_the_shipped_entry_as_an_enqueued_trial():
 def test_main_picks_the_sampler_of_the_env_on_the_command_line():
     from agents.hyperparams import zoo_search as zs
 
-    assert zs.env_of(["--algo", "ppo", "--env", "ToeWalkerPlanar-v0", "-n", "10"]) \
-        == "ToeWalkerPlanar-v0"
+    assert zs.env_of(["--algo", "ppo", "--env", "ToeWalkerPlanar-v1", "-n", "10"]) \
+        == "ToeWalkerPlanar-v1"
     assert zs.env_of(["--algo", "ppo"]) == "CartPole-v1"  # rl_zoo3.train's default
-    assert zs.sampler_for("ToeWalkerPlanar-v0") is zs.sample_ppo_planar
-    assert zs.sampler_for("ToeWalker-v0") is zs.sample_ppo_params
+    assert zs.sampler_for("ToeWalkerPlanar-v1") is zs.sample_ppo_planar
+    assert zs.sampler_for("ToeWalker-v1") is zs.sample_ppo_params
 
 
 def test_rl_zoo3_looks_the_sampler_up_in_the_dict_that_main_replaces():
@@ -118,9 +118,9 @@ def test_the_sampler_flag_is_taken_off_the_command_line():
     from agents.hyperparams import zoo_search as zs
 
     name, rest = zs.pop_sampler_name(["--algo", "ppo", "--ppo-sampler", "planar-rollouts",
-                                      "--env", "ToeWalkerPlanar-v0"])
+                                      "--env", "ToeWalkerPlanar-v1"])
     assert name == "planar-rollouts"
-    assert rest == ["--algo", "ppo", "--env", "ToeWalkerPlanar-v0"]
+    assert rest == ["--algo", "ppo", "--env", "ToeWalkerPlanar-v1"]
     assert zs.pop_sampler_name(["--algo", "ppo"]) == (None, ["--algo", "ppo"])
     with pytest.raises(SystemExit):
         zs.pop_sampler_name(["--ppo-sampler", "nope"])

@@ -31,9 +31,9 @@ def test_lqr_policy_walks_the_env():
     walker, g, h = setup_gait(ControllerSetup())
     # the absolute action and observation, no pushes or noise: the setting this controller
     # experiment was made for (the registered 3D ids now default to the gait-family task)
-    env = gym.make("ToeWalker-v0", params={"k": 0.1}, slope_range=(0.009, 0.009),
+    env = gym.make("ToeWalker-v1", params={"k": 0.1}, slope_range=(0.009, 0.009),
                    observation="absolute", action_mode="absolute", push_prob=0.0,
-                   init_noise=0.0)
+                   init_noise=0.0, decision="strike")
     y0 = g.state + perturbation(walker, 1e-6, np.random.default_rng(0))
     heights = {"toe": h.toe, "arch": h.arch}
     pol = LQRPolicy()
@@ -45,7 +45,7 @@ def test_lqr_policy_walks_the_env():
 def test_lqr_policy_clear_error_without_gait():
     # k = 0.5 m without a toe: no gait family and no gait by continuation (the paper
     # walker's 3D gaits need the toe; docs/analysis.md)
-    env = gym.make("ToeWalker-v0", init_heights={"toe": None, "arch": None},
+    env = gym.make("ToeWalker-v1", init_heights={"toe": None, "arch": None},
                    observation="absolute", action_mode="absolute", initial_state="paper")
     env.reset(seed=0)
     with pytest.raises(PolicyError, match="no controller"):

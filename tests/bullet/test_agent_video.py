@@ -25,7 +25,7 @@ class _Constant:
 
 
 def test_frame_observer_is_called_every_frame_every_physics_steps():
-    env = gym.make("TreadmillWalker-v0")
+    env = gym.make("TreadmillWalker-v1")
     try:
         env.reset(seed=0)
         base = env.unwrapped
@@ -45,7 +45,7 @@ def test_frame_observer_is_called_every_frame_every_physics_steps():
 
 
 def test_record_gives_side_and_front_frames_at_the_frame_rate():
-    env = gym.make("TreadmillWalker-v0")
+    env = gym.make("TreadmillWalker-v1")
     pol = _Constant([-1.0, 1.0])
     try:
         frames, steps, end = record(env, pol, seed=0, max_steps=2, fps=20.0, size=(64, 48))

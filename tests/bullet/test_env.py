@@ -14,7 +14,7 @@ from toe_env.envs.treadmill_walker import OBS_NAMES, TreadmillWalkerEnv
 
 pytestmark = pytest.mark.bullet
 
-ENV_ID = "TreadmillWalker-v0"
+ENV_ID = "TreadmillWalker-v1"
 
 
 def test_registered():

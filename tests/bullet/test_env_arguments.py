@@ -1,4 +1,4 @@
-"""TreadmillWalker-v0: every constructor argument, reset option and action is checked,
+"""TreadmillWalker-v1: every constructor argument, reset option and action is checked,
 with an error that names it, before anything reaches PyBullet or the observation."""
 
 import math

@@ -1,4 +1,4 @@
-"""TreadmillWalker-v0's lifecycle: the same errors as the analytic env before a reset and
+"""TreadmillWalker-v1's lifecycle: the same errors as the analytic env before a reset and
 after a fall, clear errors after close(), and copies (pickle, deepcopy) that never drop
 an episode silently."""
 
@@ -105,7 +105,7 @@ def test_a_copy_made_before_reset_or_after_close_is_a_fresh_env():
 
 
 def test_the_wrapped_env_pickles_through_its_constructor_arguments():
-    env = gym.make("TreadmillWalker-v0", slope_deg=6.0, walker_params={"thigh_length": 0.13})
+    env = gym.make("TreadmillWalker-v1", slope_deg=6.0, walker_params={"thigh_length": 0.13})
     try:
         state = env.unwrapped.__getstate__()
         assert state["_ezpickle_kwargs"]["slope_deg"] == 6.0

@@ -1,4 +1,4 @@
-"""TreadmillWalker-v0 speaks the analytic env's vocabulary: reward parts, fall codes, a
+"""TreadmillWalker-v1 speaks the analytic env's vocabulary: reward parts, fall codes, a
 public ``slope`` and an ``observation_structure`` that agents read instead of indices."""
 
 import math
@@ -132,7 +132,7 @@ def test_per_slope_heights_see_the_treadmills_real_slope():
     split = math.radians(4.0)
     policy = SlopeScheduledHeights([(math.radians(-5.0), split, 0.002, 0.0),
                                     (split, math.radians(15.0), 0.008, 0.0)])
-    env = gym.make("TreadmillWalker-v0")
+    env = gym.make("TreadmillWalker-v1")
     try:
         for slope_deg, toe in ((2.0, 0.002), (5.5, 0.008), (8.0, 0.008)):
             obs, info = env.reset(seed=0, options={"slope": math.radians(slope_deg)})

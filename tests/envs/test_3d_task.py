@@ -15,13 +15,13 @@ from toe_env.analytic import gait as gait_module
 from toe_env.analytic.gait import find_gait, step_map
 from toe_env.envs.toe_walker import DEFAULT_RELATIVE_RANGE
 
-IDS_3D = ["ToeWalker-v0", "ToeWalkerToeOnly-v0"]
+IDS_3D = ["ToeWalker-v1", "ToeWalkerToeOnly-v1"]
 
 
 def test_family_is_a_fixed_point_at_the_interpolation_midpoints():
     """Between the family's nodes (where it is not fitted) its state is a fixed point of
     the step map, and Newton started there stays there."""
-    u = gym.make("ToeWalkerToeOnly-v0").unwrapped
+    u = gym.make("ToeWalkerToeOnly-v1").unwrapped
     fam = u.gait_family()
     assert fam is not None and len(fam.nodes) == 16
     assert (fam.lo, fam.hi) == u.slope_range
@@ -62,7 +62,7 @@ def test_default_start_lasts_more_than_two_steps_under_the_paper_toe(env_id):
 
 def test_resets_draw_from_the_family_without_newton(monkeypatch):
     """After the family is made, resets at new slopes ask Newton nothing."""
-    env = gym.make("ToeWalker-v0")
+    env = gym.make("ToeWalker-v1")
     env.reset(seed=0)  # makes (or reads) the family
 
     def no_newton(*args, **kwargs):
@@ -101,7 +101,7 @@ def test_relative_action_zero_is_the_nominal_heights(env_id):
 
 
 def test_relative_action_is_clipped_to_the_pins_range():
-    env = gym.make("ToeWalkerToeOnly-v0", relative_range=0.05, push_prob=0.0)
+    env = gym.make("ToeWalkerToeOnly-v1", relative_range=0.05, push_prob=0.0)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([-1.0], np.float32))
     assert info["toe_height"] == env.unwrapped.params.toe_height_range()[0]
@@ -134,9 +134,9 @@ def test_deviation_observation_is_zero_at_the_fixed_point(env_id, decision):
 
 def test_absolute_forms_still_work():
     """action_mode="absolute" maps [-1, 1] over the whole range; observation="absolute"
-    is the raw state; both on the default gait start."""
-    env = gym.make("ToeWalker-v0", action_mode="absolute", observation="absolute",
-                   push_prob=0.0, init_noise=0.0)
+    is the raw state; both on the default gait start (observed at the heel strike)."""
+    env = gym.make("ToeWalker-v1", action_mode="absolute", observation="absolute",
+                   push_prob=0.0, init_noise=0.0, decision="strike")
     u = env.unwrapped
     obs, info = env.reset(seed=0)
     x = u.periodic_gait()
@@ -149,14 +149,14 @@ def test_absolute_forms_still_work():
     obs, _, term, _, info = env.step(paper)
     assert not term and info["toe_height"] == pytest.approx(PAPER_TOE_HEIGHT, abs=1e-9)
     # the same step in the relative form lands in the same state
-    rel = gym.make("ToeWalker-v0", push_prob=0.0, init_noise=0.0)
+    rel = gym.make("ToeWalker-v1", push_prob=0.0, init_noise=0.0, decision="strike")
     rel.reset(seed=0)
     obs_rel, _, _, _, _ = rel.step(np.zeros(2, np.float32))
     np.testing.assert_allclose(rel.unwrapped.physical_observation(obs_rel), obs, atol=1e-5)
 
 
 def test_paper_start_stays_available():
-    env = gym.make("ToeWalkerToeOnly-v0", initial_state="paper", init_noise=0.0)
+    env = gym.make("ToeWalkerToeOnly-v1", initial_state="paper", init_noise=0.0)
     _, info = env.reset(seed=0)
     assert info["initial_state_source"] == "paper"
 
@@ -172,11 +172,11 @@ def test_paper_start_stays_available():
 ])
 def test_bad_options_are_refused_by_name(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        gym.make("ToeWalkerToeOnly-v0", **kwargs)
+        gym.make("ToeWalkerToeOnly-v1", **kwargs)
 
 
 def test_deviation_without_a_gait_is_a_clear_error():
-    env = gym.make("ToeWalkerToeOnly-v0", slope_range=(-0.05, -0.05))  # uphill: no passive gait
+    env = gym.make("ToeWalkerToeOnly-v1", slope_range=(-0.05, -0.05))  # uphill: no passive gait
     with pytest.raises(ValueError, match="observation='deviation'"):
         env.reset(seed=0)
 
@@ -184,8 +184,8 @@ def test_deviation_without_a_gait_is_a_clear_error():
 def test_a_retracted_toe_starts_on_the_same_gait():
     """The "no toe" baseline (``retracted=("toe",)``) starts from the same gait start as
     the env with the toe: the family is that of the nominal heights."""
-    a = gym.make("ToeWalkerToeOnly-v0")
-    b = gym.make("ToeWalkerToeOnly-v0", retracted=("toe",))
+    a = gym.make("ToeWalkerToeOnly-v1", decision="strike")  # (the start state, seen at the heel strike)
+    b = gym.make("ToeWalkerToeOnly-v1", retracted=("toe",), decision="strike")
     oa, _ = a.reset(seed=4)
     ob, ib = b.reset(seed=4)
     assert ib["initial_state_source"] == "gait" and ib["toe_height"] is None

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 import toe_env  # noqa: F401
-from agents.conditions import COURSES, evaluation_set
+from agents.conditions import evaluation_set
 from toe_env.analytic import AnalyticWalker
 from toe_env.analytic.gait import PLANAR_IDX
 from toe_env.envs.course import SlopeCourse
+from toe_env.tasks import task
 
-ENV = "ToeWalkerPlanar-v0"
+ENV = "ToeWalkerPlanar-v1"
 #: Toe out of reach (the top of its range): the walker walks Garcia's passive gait.
 OUT_OF_REACH = np.array([1.0], np.float32)
 
@@ -37,7 +38,7 @@ def _slopes(env, seed: int, n: int, action=OUT_OF_REACH, options=None) -> list[f
 
 
 def test_piecewise_segments_within_range_and_seeded():
-    env = gym.make(ENV, slope_course="piecewise:4")
+    env = gym.make(ENV, slope_course="piecewise:4", decision="strike", init_noise=0.0, push_prob=0.0)
     lo, hi = env.unwrapped.slope_range
     s = _slopes(env, 7, 30, options={"slope": 0.008})
     assert len(s) > 12  # (Garcia's gait walks through a few slope changes before a fall)
@@ -53,7 +54,8 @@ def test_piecewise_segments_within_range_and_seeded():
 
 def test_sinusoid_follows_its_curve():
     period, amp = 12, 0.002
-    env = gym.make(ENV, slope_course={"kind": "sinusoid", "period": period, "amplitude": amp})
+    env = gym.make(ENV, slope_course={"kind": "sinusoid", "period": period, "amplitude": amp},
+                   decision="strike", init_noise=0.0, push_prob=0.0)
     lo, hi = env.unwrapped.slope_range
     s = np.array(_slopes(env, 3, 40, options={"slope": 0.0115}))
     assert len(s) == 41 and s[0] == 0.0115
@@ -79,7 +81,7 @@ def test_slope_change_keeps_the_pose_in_the_world():
     slope's frame: theta + (g1 - g0), phi and the rates kept; the energy (potential about
     the stance heel plus kinetic) is continuous. Keeping the slope-frame state instead
     would turn the walker about its heel and change the energy (checked as well)."""
-    env = gym.make(ENV, slope_course="piecewise:1", observation="absolute")
+    env = gym.make(ENV, slope_course="piecewise:1", observation="absolute", decision="strike")
     u = env.unwrapped
     g0 = 0.006
     obs, _ = env.reset(seed=0, options={"slope": g0})
@@ -116,7 +118,7 @@ def test_course_refused_where_it_has_no_meaning():
     with pytest.raises(ValueError, match="slope_course.*amplitude"):
         gym.make(ENV, slope_course="sinusoid:10:0.01")  # wider than the range
     with pytest.raises(ValueError, match="slope_course needs model='planar'"):
-        gym.make("ToeWalker-v0", slope_course="piecewise:5")
+        gym.make("ToeWalker-v1", slope_course="piecewise:5")
     with pytest.raises(ValueError, match="slope_course cannot"):
         gym.make(ENV, slope_course="piecewise:5", reward="gait_tracking")
 
@@ -138,11 +140,11 @@ def test_heldout_course_set():
     course = evaluation_set(ENV, n_per_bin=2, course=True)
     assert course.name == "course" and plain.name == "heldout"
     assert course.conditions == plain.conditions
-    assert course.env_kwargs == {**plain.env_kwargs, **COURSES[ENV]}
-    with pytest.raises(ValueError, match="no held-out course"):
-        evaluation_set("ToeWalker-v0", n_per_bin=1, course=True)
+    assert course.env_id == task(ENV).course_id and course.env_kwargs == plain.env_kwargs == {}
+    with pytest.raises(ValueError, match="no slope course"):
+        evaluation_set("ToeWalker-v1", n_per_bin=1, course=True)
     # the course's episodes do change slope within the env's range
-    env = gym.make(ENV, **course.env_kwargs)
+    env = gym.make(course.env_id)
     c = course.conditions[0]
     lo, hi = env.unwrapped.slope_range
     s = _slopes(env, c.seed, 200, options=c.reset_options())
@@ -166,7 +168,7 @@ def test_evaluate_cli_course(tmp_path):
                      "--no-progress", "--out", str(out), *flag]) == 0
         doc = json.loads((out / "summary.json").read_text())
         assert doc["condition_set"]["name"] == name
-        assert ("slope_course" in doc["condition_set"]["env_kwargs"]) == bool(flag)
+        assert doc["condition_set"]["env_id"] == (task(ENV).course_id if flag else ENV)
 
 
 def test_per_slope_heights_follow_the_course():

@@ -51,8 +51,8 @@ def test_a_lone_retracted_name_is_one_pin():
 @pytest.mark.parametrize("render_mode", [None, "rgb_array"])
 @pytest.mark.parametrize("dtype", [np.longdouble, np.float16, np.int8])
 def test_real_action_dtypes_are_converted(render_mode, dtype):
-    ref = gym.make("ToeWalker-v0", render_mode=render_mode)
-    env = gym.make("ToeWalker-v0", render_mode=render_mode)
+    ref = gym.make("ToeWalker-v1", render_mode=render_mode)
+    env = gym.make("ToeWalker-v1", render_mode=render_mode)
     ref.reset(seed=0)
     env.reset(seed=0)
     expected = ref.step(np.array([1.0, 0.0], np.float64))
@@ -71,7 +71,7 @@ def test_real_action_dtypes_are_converted(render_mode, dtype):
     [0.5, None],
 ])
 def test_other_action_dtypes_get_the_usual_error(render_mode, action):
-    env = gym.make("ToeWalker-v0", render_mode=render_mode)
+    env = gym.make("ToeWalker-v1", render_mode=render_mode)
     env.reset(seed=0)
     state = env.unwrapped.plant.state.copy()
     with pytest.raises(ValueError, match="action must be"):
@@ -87,6 +87,6 @@ def test_other_action_dtypes_get_the_usual_error(render_mode, action):
     ({"heights": {"toe": "low", "arch": 0.01}}, r"options\['heights'\]"),
 ])
 def test_bad_reset_option_is_named(options, match):
-    env = gym.make("ToeWalker-v0")
+    env = gym.make("ToeWalker-v1")
     with pytest.raises(ValueError, match=match):
         env.reset(options=options)

@@ -13,13 +13,13 @@ from agents.policies import load_policy
 from toe_env.analytic import AnalyticWalker
 from toe_env.analytic.control import ControlError, MidStanceLQR, mid_stance_map, mid_stance_theta
 
-ENV = "ToeWalker-v0"
+ENV = "ToeWalker-v1"
 SLOPE = math.radians(1.5)
 
 
 @pytest.fixture(scope="module")
 def gait():
-    """(walker, post-strike gait state, nominal heights) of ToeWalker-v0 at 1.5 degrees."""
+    """(walker, post-strike gait state, nominal heights) of ToeWalker-v1 at 1.5 degrees."""
     env = gym.make(ENV, decision="mid_stance").unwrapped
     state = env.periodic_gait(SLOPE)
     assert state is not None

@@ -59,7 +59,7 @@ def check_episode(env, seed, actions, slope):
 def test_3d_episodes_never_raise(seed, use_arch, params, slope, push_prob, push_std, noise,
                                  actions):
     # (random walkers have no known gait: the absolute observation)
-    env = gym.make("ToeWalker-v0" if use_arch else "ToeWalkerToeOnly-v0", params=params,
+    env = gym.make("ToeWalker-v1" if use_arch else "ToeWalkerToeOnly-v1", params=params,
                    observation="absolute",
                    push_prob=push_prob, push_std=push_std, init_noise=noise,
                    initial_state="paper")
@@ -78,6 +78,6 @@ def test_3d_episodes_never_raise(seed, use_arch, params, slope, push_prob, push_
        actions=st.lists(st.floats(-1.5, 1.5), min_size=1, max_size=12))
 def test_planar_episodes_never_raise(seed, params, slope, push_prob, push_std, initial_state,
                                      reward, actions):
-    env = gym.make("ToeWalkerPlanar-v0", params=params, push_prob=push_prob,
+    env = gym.make("ToeWalkerPlanar-v1", params=params, push_prob=push_prob,
                    push_std=push_std, initial_state=initial_state, reward=reward)
     check_episode(env, seed, [[a] for a in actions], slope)

@@ -14,14 +14,14 @@ import toe_env  # noqa: F401
 from toe_env.analytic import dynamics as dyn
 from toe_env.envs.toe_walker import OBS_UNITS
 
-PLANAR = "ToeWalkerPlanar-v0"
+PLANAR = "ToeWalkerPlanar-v1"
 
 
 @pytest.mark.parametrize("env_id, observe_slope, names", [
     (PLANAR, True, ["leg_pitch", "hip_angle", "leg_pitch_rate", "hip_rate", "toe_height",
                     "slope"]),
     (PLANAR, False, ["leg_pitch", "hip_angle", "leg_pitch_rate", "hip_rate", "toe_height"]),
-    ("ToeWalker-v0", False, ["leg_pitch", "hip_angle", "leg_roll", "leg_pitch_rate",
+    ("ToeWalker-v1", False, ["leg_pitch", "hip_angle", "leg_roll", "leg_pitch_rate",
                              "hip_rate", "leg_roll_rate", "toe_height", "arch_height"]),
 ])
 def test_entries_with_and_without_slope(env_id, observe_slope, names):
@@ -66,7 +66,7 @@ def test_planar_readings_are_the_state_seen_from_gravity():
 def test_3d_readings_match_the_leg_axis_in_the_world():
     """The 3D pitch and roll are the angles of the leg axis (foot to hip, from the
     physics' own hip kinematics with k = 0) rotated into the world frame."""
-    env = gym.make("ToeWalker-v0", observation="sensed", initial_state="paper",
+    env = gym.make("ToeWalker-v1", observation="sensed", initial_state="paper",
                    action_mode="absolute", init_noise=0.0)
     u = env.unwrapped
     rng = np.random.default_rng(1)

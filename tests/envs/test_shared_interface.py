@@ -25,7 +25,7 @@ def _schedule_action(env, slope_option: dict) -> np.ndarray:
 def test_per_slope_heights_follow_the_analytic_envs_slope():
     # (slopes outside the 3D gait family's range: the deviation observation needs a gait
     # there, so the absolute one)
-    env = gym.make("toe_env:ToeWalkerToeOnly-v0", observation="absolute")
+    env = gym.make("toe_env:ToeWalkerToeOnly-v1", observation="absolute")
     low = _schedule_action(env, {"slope": 0.005})
     high = _schedule_action(env, {"slope": 0.02})
     policy = SlopeScheduledHeights(BINS)
@@ -62,7 +62,7 @@ def _treadmill_has_slope() -> bool:
                     reason="needs pybullet and TreadmillWalkerEnv.slope (wired on the "
                            "treadmill env's branch)")
 def test_per_slope_heights_follow_the_treadmill_envs_slope():
-    env = gym.make("toe_env:TreadmillWalker-v0")
+    env = gym.make("toe_env:TreadmillWalker-v1")
     try:
         actions = {}
         for deg in (0.3, 5.5):  # 0.005 rad and 0.096 rad: one per bin

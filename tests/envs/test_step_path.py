@@ -17,7 +17,8 @@ def test_non_finite_end_state_never_reaches_the_observation():
     """A step whose end state is NaN (here: a NaN model parameter) is a fall; the
     observation shows the state the step began in, with and without recording."""
     for render_mode in (None, "rgb_array"):
-        env = gym.make("ToeWalkerPlanar-v0", render_mode=render_mode)
+        env = gym.make("ToeWalkerPlanar-v1", render_mode=render_mode, decision="strike",
+                       init_noise=0.0, push_prob=0.0)
         obs0, _ = env.reset(seed=0)
         u = env.unwrapped
         start = u.plant.state.copy()
@@ -48,7 +49,7 @@ def test_contact_offsets_geometry():
 def test_bad_action_changes_nothing(kwargs, bad):
     """A non-finite action value raises before anything moves (state, heights, the push's
     random numbers): the env then goes on exactly like one that never saw it."""
-    env, ref = gym.make("ToeWalker-v0", **kwargs), gym.make("ToeWalker-v0", **kwargs)
+    env, ref = gym.make("ToeWalker-v1", **kwargs), gym.make("ToeWalker-v1", **kwargs)
     env.reset(seed=3)
     ref.reset(seed=3)
     a = np.zeros(2, np.float32)
@@ -71,11 +72,11 @@ def test_action_types_give_the_same_step(render_mode):
     """Lists, tuples, integers, float64 and strided arrays act like the float32 action."""
     actions = [[1, 0], (1.0, 0.0), np.array([1, 0]), np.array([1, 0], np.uint8),
                np.array([1.0, 0.0]), np.array([[1.0, 9.0], [0.0, 9.0]])[:, 0]]
-    ref = gym.make("ToeWalker-v0", render_mode=render_mode)
+    ref = gym.make("ToeWalker-v1", render_mode=render_mode)
     ref.reset(seed=0)
     expected = ref.step(np.array([1.0, 0.0], np.float32))
     for action in actions:
-        env = gym.make("ToeWalker-v0", render_mode=render_mode)
+        env = gym.make("ToeWalker-v1", render_mode=render_mode)
         env.reset(seed=0)
         got = env.step(action)
         assert np.array_equal(got[0], expected[0]) and got[1:] == expected[1:], repr(action)

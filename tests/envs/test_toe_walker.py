@@ -43,7 +43,8 @@ def run(env, actions, seed):
 
 
 def test_ids_registered():
-    assert toe_env.ANALYTIC_ENV_IDS == ["ToeWalker-v0", "ToeWalkerToeOnly-v0", "ToeWalkerPlanar-v0"]
+    assert toe_env.ANALYTIC_ENV_IDS == ["ToeWalker-v1", "ToeWalkerToeOnly-v1", "ToeWalkerPlanar-v1",
+                                        "ToeWalkerPlanarCourse-v1"]
 
 
 def test_checkers_pass_without_warnings(env_id):
@@ -58,9 +59,10 @@ def test_checkers_pass_without_warnings(env_id):
 def test_spaces(env_id):
     env = gym.make(env_id)
     u = env.unwrapped
-    n_act = 2 if env_id == "ToeWalker-v0" else 1
+    n_act = 2 if env_id == "ToeWalker-v1" else 1
     assert env.action_space == gym.spaces.Box(-1, 1, (n_act,), np.float32)
-    n_obs = {"ToeWalker-v0": 9, "ToeWalkerToeOnly-v0": 8, "ToeWalkerPlanar-v0": 6}[env_id]
+    n_obs = {"ToeWalker-v1": 9, "ToeWalkerToeOnly-v1": 8, "ToeWalkerPlanar-v1": 6,
+             "ToeWalkerPlanarCourse-v1": 6}[env_id]
     assert env.observation_space.shape == (n_obs,)
     assert env.observation_space.dtype == np.float32
     assert np.all(np.isfinite(env.observation_space.low))
@@ -100,7 +102,7 @@ def test_same_seed_same_run_and_different_seeds_differ(env_id):
 
 @pytest.mark.parametrize("bad", [np.array([np.nan], np.float32), np.array([np.inf], np.float32)])
 def test_non_finite_action_raises(bad):
-    env = gym.make("ToeWalkerToeOnly-v0")
+    env = gym.make("ToeWalkerToeOnly-v1")
     env.reset(seed=0)
     with pytest.raises(ValueError, match="finite"):
         env.step(bad)
@@ -109,15 +111,15 @@ def test_non_finite_action_raises(bad):
 @pytest.mark.parametrize("bad", [np.zeros(2, np.float32), np.zeros((1, 1), np.float32), 0.0,
                                  np.zeros(3, np.float32)])
 def test_wrong_shape_action_raises(bad):
-    env = gym.make("ToeWalkerPlanar-v0")
+    env = gym.make("ToeWalkerPlanar-v1")
     env.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):
         env.step(bad)
 
 
 def test_out_of_range_action_clipped():
-    env = gym.make("ToeWalker-v0", action_mode="absolute", observation="absolute",
-                   initial_state="paper")
+    env = gym.make("ToeWalker-v1", action_mode="absolute", observation="absolute",
+                   initial_state="paper", decision="strike")
     env.reset(seed=0)
     obs, _, term, _, info = env.step(np.array([5.0, -7.0], np.float32))
     assert not term  # the first step from the paper's state always completes
@@ -129,7 +131,7 @@ def test_out_of_range_action_clipped():
 
 
 def test_action_maps_to_swing_foot_and_observation():
-    env = gym.make("ToeWalkerPlanar-v0")
+    env = gym.make("ToeWalkerPlanar-v1")
     obs, info = env.reset(seed=0)
     lo, hi = AnalyticWalkerParams.planar_garcia().toe_height_range()
     assert (lo, hi) == (0.0, pytest.approx(0.06))
@@ -156,9 +158,10 @@ def test_step_before_reset_and_after_fall():
 
 
 @pytest.mark.parametrize("reward", ["steps", "gait_tracking", "speed"])
-@pytest.mark.parametrize("env_id", ["ToeWalker-v0", "ToeWalkerPlanar-v0"])
+@pytest.mark.parametrize("env_id", ["ToeWalker-v1", "ToeWalkerPlanar-v1"])
 def test_reward_parts_add_up(env_id, reward):
-    env = gym.make(env_id, reward=reward, fall_penalty=2.5, push_prob=0.5, push_std=0.05)
+    env = gym.make(env_id, reward=reward, fall_penalty=2.5, push_prob=0.5, push_std=0.05,
+                   decision="strike", init_noise=0.0)
     rng = np.random.default_rng(0)
     env.reset(seed=3)
     for _ in range(30):
@@ -178,7 +181,8 @@ def test_reward_parts_add_up(env_id, reward):
 
 
 def test_gait_tracking_reward_on_the_gait_is_zero():
-    env = gym.make("ToeWalkerPlanar-v0", reward="gait_tracking")
+    env = gym.make("ToeWalkerPlanar-v1", reward="gait_tracking", decision="strike",
+                   init_noise=0.0, push_prob=0.0)
     _, info = env.reset(seed=0)
     assert info["target_gait"] and info["initial_state_source"] == "gait"
     _, _r, term, _, info = env.step(np.array([1.0], np.float32))
@@ -186,9 +190,9 @@ def test_gait_tracking_reward_on_the_gait_is_zero():
     assert info["reward_tracking"] == pytest.approx(0.0, abs=1e-8)
 
 
-def test_planar_gait_walks_until_truncation():
+def test_planar_gait_walks_until_truncation():  # (without the id's disturbances)
     """Garcia's stable gait, toe out of reach: the TimeLimit truncates, the env never does."""
-    env = gym.make("ToeWalkerPlanar-v0")
+    env = gym.make("ToeWalkerPlanar-v1", decision="strike", init_noise=0.0, push_prob=0.0)
     obs0, _ = env.reset(seed=0, options={"slope": 0.009})
     n = 0
     while True:
@@ -209,7 +213,7 @@ def test_planar_gait_walks_until_truncation():
 def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
     """The registered planar env starts every episode on the gait of its drawn slope,
     from the slope range's gait family: no Newton search per slope."""
-    env = gym.make("ToeWalkerPlanar-v0")
+    env = gym.make("ToeWalkerPlanar-v1", decision="strike", init_noise=0.0, push_prob=0.0)
     u = env.unwrapped
     searches = gait_module.cached_gait.cache_info
     for seed in range(4):
@@ -225,7 +229,7 @@ def test_gait_start_at_drawn_slopes_is_the_gait_without_a_search():
     assert searches().hits + searches().misses == before.hits + before.misses + 1
 
 
-@pytest.mark.parametrize("env_id", ["ToeWalkerPlanar-v0", "ToeWalker-v0"])
+@pytest.mark.parametrize("env_id", ["ToeWalkerPlanar-v1", "ToeWalker-v1"])
 def test_drawn_slope_is_numpys_uniform_draw(env_id):
     """The reset draws its slope as np_random.uniform(*slope_range) would, to the bit,
     and leaves the random state where uniform would (no start noise drawn)."""
@@ -239,13 +243,13 @@ def test_drawn_slope_is_numpys_uniform_draw(env_id):
 
 
 def test_reset_options_set_exactly():
-    env = gym.make("ToeWalker-v0", init_noise=0.1, observation="absolute")
+    env = gym.make("ToeWalker-v1", init_noise=0.1, observation="absolute", decision="strike")
     state = np.array([0.3, 0.6, 0.01, -1.0, -0.5, 0.2])
     obs, info = env.reset(seed=0, options={"slope": 0.02, "state": state,
                                            "heights": {"toe": 0.05, "arch": 0.01}})
     np.testing.assert_allclose(obs, np.float32([*state, 0.05, 0.01, 0.02]))
     assert info["slope"] == 0.02 and info["initial_state_source"] == "options"
-    planar = gym.make("ToeWalkerPlanar-v0")
+    planar = gym.make("ToeWalkerPlanar-v1", decision="strike")
     obs, _ = planar.reset(seed=0, options={"state": [0.2, 0.4, -0.6, -0.05], "heights": [0.02]})
     np.testing.assert_allclose(obs[:5], np.float32([0.2, 0.4, -0.6, -0.05, 0.02]))
 
@@ -262,13 +266,13 @@ def test_reset_options_set_exactly():
     ({"speed": 1.0}, "unknown"),
 ])
 def test_reset_options_validated(options, match):
-    env = gym.make("ToeWalker-v0")
+    env = gym.make("ToeWalker-v1")
     with pytest.raises(ValueError, match=match):
         env.reset(seed=0, options=options)
 
 
 def test_planar_state_option_rejects_roll():
-    env = gym.make("ToeWalkerPlanar-v0")
+    env = gym.make("ToeWalkerPlanar-v1")
     with pytest.raises(ValueError, match="planar"):
         env.reset(options={"state": [0.2, 0.4, 0.1, -0.6, -0.05, 0.0]})
 
@@ -291,8 +295,8 @@ def test_constructor_validated(kwargs, match):
 
 
 def test_paper_start_is_the_papers():
-    env = gym.make("ToeWalkerToeOnly-v0", initial_state="paper", init_noise=0.0,
-                   observation="absolute")
+    env = gym.make("ToeWalkerToeOnly-v1", initial_state="paper", init_noise=0.0,
+                   observation="absolute", decision="strike")
     obs, info = env.reset(seed=0)
     np.testing.assert_allclose(obs[:6], np.float32(PAPER_INITIAL_STATE))
     assert info["toe_height"] == pytest.approx(PAPER_TOE_HEIGHT)
@@ -328,7 +332,7 @@ def test_push_changes_rates_through_hip_jacobian():
     assert np.linalg.norm(change) > 0.5 * np.linalg.norm(push)
 
 
-@pytest.mark.parametrize("env_id", ["ToeWalker-v0", "ToeWalkerPlanar-v0"])
+@pytest.mark.parametrize("env_id", ["ToeWalker-v1", "ToeWalkerPlanar-v1"])
 def test_render_rgb_array(env_id):
     env = gym.make(env_id, render_mode="rgb_array", width=320, height=200)
     env.reset(seed=0)
@@ -342,7 +346,7 @@ def test_render_rgb_array(env_id):
 
 
 def test_render_human_headless():
-    env = gym.make("ToeWalkerPlanar-v0", render_mode="human")
+    env = gym.make("ToeWalkerPlanar-v1", render_mode="human")
     env.reset(seed=0)
     env.step(np.array([1.0], np.float32))
     assert env.render() is None
@@ -378,7 +382,7 @@ def test_pickle_round_trip(env_id):
 
 def test_retracted_pins_never_touch():
     """retracted=("toe", "arch") is the no-toe baseline: no contact whatever the action."""
-    env = gym.make("ToeWalkerPlanar-v0", retracted=("toe",))
+    env = gym.make("ToeWalkerPlanar-v1", retracted=("toe",))
     obs, info = env.reset(seed=1, options={"heights": {"toe": None}})
     assert info["toe_height"] is None
     hi = AnalyticWalkerParams.planar_garcia().toe_height_range()[1]
@@ -389,11 +393,11 @@ def test_retracted_pins_never_touch():
         if term or trunc:
             break
     with pytest.raises(ValueError, match="retracted"):
-        gym.make("ToeWalker-v0", retracted=("heel",))
+        gym.make("ToeWalker-v1", retracted=("heel",))
 
 
 def test_none_heights_retract_for_one_stance():
-    env = gym.make("ToeWalker-v0")
+    env = gym.make("ToeWalker-v1")
     _, info = env.reset(seed=0, options={"heights": {"toe": None, "arch": None}})
     assert info["toe_height"] is None and info["arch_height"] is None
     _, _, _, _, info = env.step(np.array([0.0, 0.0], np.float32))
@@ -402,7 +406,7 @@ def test_none_heights_retract_for_one_stance():
 
 def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
     from toe_env.analytic import AnalyticWalker
-    env = gym.make("ToeWalkerPlanar-v0", decision="mid_stance")
+    env = gym.make("ToeWalkerPlanar-v1", decision="mid_stance", init_noise=0.0, push_prob=0.0)
     obs, info = env.reset(seed=3)
     theta_mid = env.unwrapped.mid_stance_theta  # the gait's theta halfway through its step
     assert obs[0] == pytest.approx(theta_mid, abs=1e-6)
@@ -430,11 +434,11 @@ def test_mid_stance_decision_observes_mid_stance_and_counts_strikes():
 
 def test_mid_stance_decision_is_deterministic_and_checks():
     from gymnasium.utils.env_checker import check_env
-    for env_id in ("ToeWalkerPlanar-v0", "ToeWalker-v0"):
+    for env_id in ("ToeWalkerPlanar-v1", "ToeWalker-v1"):
         check_env(gym.make(env_id, decision="mid_stance").unwrapped, skip_render_check=True)
     runs = []
     for _ in range(2):
-        env = gym.make("ToeWalkerPlanar-v0", decision="mid_stance", init_noise=0.01, push_prob=0.3)
+        env = gym.make("ToeWalkerPlanar-v1", decision="mid_stance", init_noise=0.01, push_prob=0.3)
         obs, _ = env.reset(seed=7)
         seq = [obs]
         for i in range(30):
@@ -445,4 +449,4 @@ def test_mid_stance_decision_is_deterministic_and_checks():
         runs.append(np.array(seq))
     np.testing.assert_array_equal(runs[0], runs[1])
     with pytest.raises(ValueError, match="decision"):
-        gym.make("ToeWalker-v0", decision="later")
+        gym.make("ToeWalker-v1", decision="later")

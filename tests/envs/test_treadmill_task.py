@@ -1,4 +1,4 @@
-"""TreadmillWalker-v0's task: its step limit, and how a walk that leaves the belt while
+"""TreadmillWalker-v1's task: its step limit, and how a walk that leaves the belt while
 upright ends (its own code, never a fall's)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import toe_env  # noqa: F401  (registers the ids)
 from toe_env.envs.treadmill_walker import TreadmillWalkerEnv
 from toe_env.envs.vocabulary import FALL_CODES
 
-ENV_ID = "TreadmillWalker-v0"
+ENV_ID = "TreadmillWalker-v1"
 #: The ending codes that say the hip left the belt (before any fall threshold was crossed).
 OFF_BELT = ("off_belt_front", "off_belt_back", "off_belt_side")
 

@@ -17,7 +17,7 @@ import toe_env
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
 def test_make_vec(mode):
-    envs = gym.make_vec("ToeWalkerToeOnly-v0", num_envs=2, vectorization_mode=mode)
+    envs = gym.make_vec("ToeWalkerToeOnly-v1", num_envs=2, vectorization_mode=mode)
     try:
         obs, _ = envs.reset(seed=0)
         assert obs.shape == (2, 8) and obs.dtype == np.float32
@@ -32,7 +32,7 @@ def test_make_vec(mode):
 @pytest.mark.parametrize("vec_cls", [DummyVecEnv, SubprocVecEnv])
 def test_sb3_vec_envs(vec_cls):
     # "toe_env:" imports the package in each worker (forkserver/spawn start fresh).
-    venv = make_vec_env("toe_env:ToeWalker-v0", n_envs=2, seed=0, vec_env_cls=vec_cls)
+    venv = make_vec_env("toe_env:ToeWalker-v1", n_envs=2, seed=0, vec_env_cls=vec_cls)
     try:
         obs = venv.reset()
         assert obs.shape == (2, 9)
@@ -44,7 +44,7 @@ def test_sb3_vec_envs(vec_cls):
 
 
 def test_ppo_trains():
-    env = gym.make("ToeWalkerPlanar-v0")
+    env = gym.make("ToeWalkerPlanar-v1")
     model = PPO("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=1, seed=0, device="cpu")
     model.learn(total_timesteps=64)
     obs, _ = env.reset(seed=0)
@@ -54,7 +54,7 @@ def test_ppo_trains():
 
 def test_make_in_fresh_interpreter_without_import():
     code = ("import gymnasium as gym, sys\n"
-            "env = gym.make('toe_env:ToeWalker-v0')\n"
+            "env = gym.make('toe_env:ToeWalker-v1')\n"
             "obs, info = env.reset(seed=0)\n"
             "obs, r, term, trunc, info = env.step(env.action_space.sample())\n"
             "assert obs.shape == (9,)\n"

@@ -61,11 +61,11 @@ def test_make_reward_picks_its_settings_and_names_bad_input():
 
 
 @pytest.mark.parametrize("env_id, names", [
-    ("toe_env:ToeWalker-v0", ["theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot",
+    ("toe_env:ToeWalker-v1", ["theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot",
                               "toe_height", "arch_height", "slope"]),
-    ("toe_env:ToeWalkerToeOnly-v0", ["theta", "phi", "alpha", "theta_dot", "phi_dot",
+    ("toe_env:ToeWalkerToeOnly-v1", ["theta", "phi", "alpha", "theta_dot", "phi_dot",
                                      "alpha_dot", "toe_height", "slope"]),
-    ("toe_env:ToeWalkerPlanar-v0", ["theta", "phi", "theta_dot", "phi_dot", "toe_height",
+    ("toe_env:ToeWalkerPlanar-v1", ["theta", "phi", "theta_dot", "phi_dot", "toe_height",
                                     "slope"]),
 ])
 def test_observation_structure_names_the_entries(env_id, names):
@@ -88,6 +88,6 @@ def test_observation_structure_names_the_entries(env_id, names):
 
 
 def test_observation_structure_without_slope():
-    env = gym.make("toe_env:ToeWalker-v0", observe_slope=False)
+    env = gym.make("toe_env:ToeWalker-v1", observe_slope=False)
     assert "slope" not in env.unwrapped.observation_structure
     assert env.unwrapped.slope == pytest.approx(math.radians(1.5))

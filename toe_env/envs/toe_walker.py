@@ -70,9 +70,9 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
 
     | id                    | model    | action           | note                         |
     |-----------------------|----------|------------------|------------------------------|
-    | `ToeWalker-v0`        | `"3d"`   | toe, arch (relative) | the project's extension  |
-    | `ToeWalkerToeOnly-v0` | `"3d"`   | toe (relative; arch off) | the paper's configuration |
-    | `ToeWalkerPlanar-v0`  | `"planar"` | toe            | sagittal limit (Garcia 1998) |
+    | `ToeWalker-v1`        | `"3d"`   | toe, arch (relative) | the project's extension  |
+    | `ToeWalkerToeOnly-v1` | `"3d"`   | toe (relative; arch off) | the paper's configuration |
+    | `ToeWalkerPlanar-v1`  | `"planar"` | toe            | sagittal limit (Garcia 1998) |
 
     The registered 3D ids start 1e-3 off the 3D toe gait of the paper's walker (``k =
     0.5`` m, the paper's toe; unstable, multiplier about 2.1): fixed heights fall within
@@ -106,8 +106,8 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
 
     ## Observation Space
 
-    ``Box(float32)`` of shape ``(9,)`` for ``ToeWalker-v0``, ``(8,)`` for
-    ``ToeWalkerToeOnly-v0`` and ``(6,)`` for ``ToeWalkerPlanar-v0`` (one less each with
+    ``Box(float32)`` of shape ``(9,)`` for ``ToeWalker-v1``, ``(8,)`` for
+    ``ToeWalkerToeOnly-v1`` and ``(6,)`` for ``ToeWalkerPlanar-v1`` (one less each with
     ``observe_slope=False``). The walker state is the post-heel-strike state in the new
     stance leg's frame (coordinates are mirrored every step, so the stance foot is always
     on the +y side of the hip). State entries are clipped into the bounds below (heights
@@ -160,7 +160,7 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
 
     Chosen by ``reward`` and returned by parts in ``info`` (``info["reward_<part>"]``;
     their sum is the reward). The modes and part names are those of
-    :mod:`toe_env.envs.vocabulary`, shared with ``TreadmillWalker-v0``; the env's mode
+    :mod:`toe_env.envs.vocabulary`, shared with ``TreadmillWalker-v1``; the env's mode
     object is ``env.unwrapped.reward_mode``:
 
     - ``"steps"`` (default): ``reward_alive`` = 1 for each completed step.
@@ -281,7 +281,7 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     ## Arguments
 
     ```python
-    gymnasium.make("toe_env:ToeWalker-v0", reward="speed", target_speed=0.8)
+    gymnasium.make("toe_env:ToeWalker-v1", reward="speed", target_speed=0.8)
     ```
 
     | Argument        | Default                   | Description |

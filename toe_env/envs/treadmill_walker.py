@@ -136,7 +136,7 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     the fall thresholds, at every update of the belt-speed law (``control_period``, 10 ms),
     so an ``"off_belt_*"`` code names a walker that left the belt while upright (no
     threshold crossed at the checks before); the other codes end a walk on the belt.
-    Truncated only by the registered ``max_episode_steps`` (300 for ``TreadmillWalker-v0``).
+    Truncated only by the registered ``max_episode_steps`` (300 for ``TreadmillWalker-v1``).
 
     ## Lifecycle
 
