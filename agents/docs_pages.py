@@ -121,7 +121,9 @@ def docstring_sections(cls: type) -> tuple[str, dict[str, str]]:
     """(the text before the first heading, {heading: its text}) of a class docstring
     whose sections are ``## Heading`` lines, in Markdown."""
     doc = inspect.getdoc(cls) or ""
-    head, sections, name, lines = "", {}, None, []
+    head, name = "", None
+    sections: dict[str, str] = {}
+    lines: list[str] = []
     for line in doc.splitlines() + ["## "]:
         if line.startswith("## "):
             body = _md("\n".join(lines).strip())
@@ -268,7 +270,7 @@ def _argument_rows(task: TaskSpec, cls: type, doc: str, config: Any) -> list[str
     documented = argument_docs(doc)
     own = task.kwargs
     rows = ["| Argument | Value | Set by | Description |", "|---|---|---|---|"]
-    for name, p in inspect.signature(cls.__init__).parameters.items():
+    for name, p in inspect.signature(cls).parameters.items():
         if name == "self":
             continue
         if name in own:
