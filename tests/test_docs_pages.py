@@ -1,0 +1,134 @@
+"""The generated docs (agents/docs_pages.py) against what they are generated from: a spec
+page for every registered id whose spaces are gym.make(ID)'s, and the README's leaderboard
+equal to the committed reports."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import toe_env
+from agents import docs_pages
+from toe_env.tasks import TASKS
+
+ROOT = Path(__file__).resolve().parents[1]
+V1_IDS = [i for i in toe_env.ENV_IDS if i.endswith("-v1")]
+
+
+def _page(env_id: str) -> str:
+    path = ROOT / docs_pages.ENVS_DIR / f"{env_id}.md"
+    assert path.is_file(), f"no spec page for {env_id}: run `python -m agents.docs_pages`"
+    return path.read_text()
+
+
+def _section(text: str, heading: str) -> str:
+    m = re.search(rf"^## {re.escape(heading)}\n(.*?)(?=^## |\Z)", text, re.M | re.S)
+    assert m, f"no '## {heading}' section"
+    return m.group(1)
+
+
+def test_every_task_is_a_registered_v1_id():
+    assert V1_IDS, "no -v1 id registered"
+    assert sorted(t.id for t in TASKS) == sorted(V1_IDS)
+
+
+@pytest.mark.parametrize("env_id", V1_IDS)
+def test_page_has_gymnasium_sections(env_id):
+    text = _page(env_id)
+    assert text.splitlines()[2] == f"# {env_id}"
+    for heading in docs_pages.MAIN_SECTIONS:
+        _section(text, heading)
+
+
+@pytest.mark.parametrize("env_id", V1_IDS)
+def test_page_spaces_agree_with_gym_make(env_id):
+    text = _page(env_id)
+    env = gym.make(env_id)
+    try:
+        assert f"`{env.action_space}`" in _section(text, "Action Space")
+        obs = _section(text, "Observation Space")
+        assert f"`Box(low, high, {env.observation_space.shape}, float32)`" in obs
+        rows = re.findall(r"^\| (\d+) \| `(\w+)` \| [^|]* \| [^|]* \| (\S+) \| (\S+) \|$", obs, re.M)
+        structure = env.unwrapped.observation_structure
+        assert [(int(i), name) for i, name, _, _ in rows] == [
+            (sl.start, name) for name, sl in structure.items()]
+        low = np.array([float(r[2]) for r in rows])
+        high = np.array([float(r[3]) for r in rows])
+        np.testing.assert_allclose(low, env.observation_space.low, rtol=1e-5, atol=1e-9)
+        np.testing.assert_allclose(high, env.observation_space.high, rtol=1e-5, atol=1e-9)
+        # the step limit and the id's own arguments
+        assert f"truncates at {env.spec.max_episode_steps:,} steps" in text
+        args = _section(text, "Arguments")
+        for name in env.spec.kwargs:
+            assert re.search(rf"^\| `{name}` \| [^|]* \| this id \|", args, re.M), name
+    finally:
+        env.close()
+
+
+def test_generated_files_are_current():
+    """Fails when a page, docs/results.md or README.md's generated tables are missing or
+    differ from what the specs, gym.make and the reports make now."""
+    stale = docs_pages.stale_files(ROOT)
+    assert not stale, f"stale or missing: {[str(p) for p in stale]} " \
+                      "(run `python -m agents.docs_pages`)"
+
+
+def test_readme_leaderboard_agrees_with_the_reports():
+    readme = (ROOT / "README.md").read_text()
+    start, end = docs_pages.LEADERBOARD_MARKERS
+    block = readme[readme.index(start) + len(start):readme.index(end)].strip()
+    reports = docs_pages.read_reports(ROOT)
+    assert reports, "no report in docs/compare"
+    assert block == docs_pages.leaderboard_block(reports)
+    # and, independently of the generator's formatting, every rung's IQM is in its row
+    lines = block.splitlines()
+    for folder in sorted(p.parent for p in (ROOT / "docs/compare").glob("*/aggregate.json")):
+        row = next((ln for ln in lines if f"({docs_pages.REPORTS_DIR}/{folder.name}/" in ln),
+                   None)
+        assert row, f"no leaderboard row for {folder.name}"
+        for rung in json.loads((folder / "aggregate.json").read_text())["rows"]:
+            assert f"| {rung['iqm']:,.1f}" in row, (folder.name, rung["policy"])
+
+
+def test_results_page_has_every_rung_with_seeds_and_steps():
+    text = (ROOT / docs_pages.RESULTS).read_text()
+    for rep in docs_pages.read_reports(ROOT):
+        assert f"](compare/{rep.folder}/README.md)" in text
+        for rung in rep.rungs:
+            assert f"| {rung.name} | " in text
+            if rung.trained:
+                assert f"{min(rung.steps):,}" in text
+
+
+def test_readme_is_a_front_page():
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) < 150
+    for env_id in V1_IDS:
+        assert f"(docs/envs/{env_id}.md)" in readme
+
+
+def test_check_names_a_stale_or_missing_page(tmp_path, capsys):
+    shutil.copy(ROOT / "README.md", tmp_path / "README.md")
+    shutil.copytree(ROOT / docs_pages.ENVS_DIR, tmp_path / docs_pages.ENVS_DIR)
+    for agg in (ROOT / "docs/compare").glob("*/aggregate.json"):
+        dst = tmp_path / "docs/compare" / agg.parent.name
+        dst.mkdir(parents=True)
+        for name in ("aggregate.json", "summary.json", "README.md"):
+            shutil.copy(agg.parent / name, dst / name)
+    shutil.copy(ROOT / docs_pages.RESULTS, tmp_path / docs_pages.RESULTS)
+    assert docs_pages.main(["--check", "--root", str(tmp_path)]) == 0
+    page = tmp_path / docs_pages.ENVS_DIR / f"{V1_IDS[0]}.md"
+    page.write_text(page.read_text().replace("| 0 |", "| 9 |", 1))
+    (tmp_path / docs_pages.ENVS_DIR / f"{V1_IDS[-1]}.md").unlink()
+    capsys.readouterr()
+    assert docs_pages.main(["--check", "--root", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert f"{V1_IDS[0]}.md" in err and f"{V1_IDS[-1]}.md" in err
+    assert docs_pages.main(["--root", str(tmp_path)]) == 0  # rewrites them
+    assert docs_pages.main(["--check", "--root", str(tmp_path)]) == 0
