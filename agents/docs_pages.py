@@ -66,7 +66,7 @@ OBS_MEANING: dict[str, str] = {
     "alpha_dot": "rate of `alpha`",
     "toe_height": "toe height on the stance foot (a retracted toe reads the top of its range)",
     "arch_height": "arch height on the stance foot",
-    "slope": "slope of the ground under the stance foot",
+    "slope": "slope of the ground under the stance foot (on the treadmill: the belt's)",
     # analytic walker, sensed form
     "leg_pitch": "IMU: stance leg to the vertical, in the sagittal plane (+ = hip uphill)",
     "hip_angle": "hip encoder: `phi`",
@@ -602,8 +602,18 @@ def stale_files(root: Path = REPO_ROOT) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
-    root = Path(args.root)
-    if args.check:
+    """Rewrite the generated files, or with ``args.check`` name the stale ones (exit 1);
+    a source it cannot read ends in one line on stderr (exit 2)."""
+    try:
+        return _run(Path(args.root), args.check)
+    except (ValueError, KeyError, OSError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"toe-walker docs: error: {msg}", file=sys.stderr)
+        return 2
+
+
+def _run(root: Path, check: bool) -> int:
+    if check:
         stale = stale_files(root)
         for p in stale:
             print(f"stale or missing: {p} (run `python -m agents.docs_pages`)", file=sys.stderr)
@@ -617,11 +627,20 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _checkout(text: str) -> Path:
+    """``--root``: a folder holding README.md and docs/ (argparse error otherwise)."""
+    root = Path(text)
+    if not (root / README).is_file() or not (root / "docs").is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a checkout of toe_env (no README.md "
+                                         "and docs/ in it)")
+    return root
+
+
 def _add_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 naming each generated file that is missing or "
                         "stale (default: rewrite them)")
-    p.add_argument("--root", type=Path, default=REPO_ROOT, metavar="DIR",
+    p.add_argument("--root", type=_checkout, default=REPO_ROOT, metavar="DIR",
                    help="the checkout whose docs to generate (default: this one)")
 
 

@@ -132,3 +132,16 @@ def test_check_names_a_stale_or_missing_page(tmp_path, capsys):
     assert f"{V1_IDS[0]}.md" in err and f"{V1_IDS[-1]}.md" in err
     assert docs_pages.main(["--root", str(tmp_path)]) == 0  # rewrites them
     assert docs_pages.main(["--check", "--root", str(tmp_path)]) == 0
+
+
+def test_bad_sources_end_in_one_line(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        docs_pages.main(["--root", str(tmp_path / "nowhere")])
+    assert exc.value.code == 2
+    (tmp_path / "docs/compare/X-v0-quick").mkdir(parents=True)
+    (tmp_path / "docs/compare/X-v0-quick/aggregate.json").write_text("{}")
+    (tmp_path / "README.md").write_text("# no markers\n")
+    capsys.readouterr()
+    assert docs_pages.main(["--check", "--root", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "X-v0-quick" in err[0], err
