@@ -80,3 +80,19 @@ def test_known_exceptions_still_needed(prefix):
              if p.relative_to(ROOT).as_posix().startswith(prefix)
              and (t := _text(p)) is not None and MACHINE_PATH.search(t)]
     assert dirty, f"{prefix} has no machine path any more: remove it from KNOWN_EXCEPTIONS"
+
+
+def test_relative_links_resolve():
+    """Every relative Markdown link of README.md and the docs pages (docs/compare/
+    aside, as above) names a file or folder of the checkout."""
+    link = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
+    broken = []
+    for path in _committed_files():
+        rel = path.relative_to(ROOT).as_posix()
+        if path.suffix != ".md" or any(rel.startswith(p) for p in KNOWN_EXCEPTIONS):
+            continue
+        for target in link.findall(path.read_text()):
+            if "://" not in target and not target.startswith("mailto:") \
+                    and not (path.parent / target).exists():
+                broken.append(f"{rel}: {target}")
+    assert not broken, "broken links:\n" + "\n".join(broken)
