@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import inspect
 import json
+import math
 import re
 import sys
 from collections.abc import Iterable
@@ -300,6 +301,7 @@ def spec_page(task: TaskSpec) -> str:
         obs_rows, obs_note = _observation_rows(task, env)
         act_space, obs_space = env.action_space, env.observation_space
         config = env.unwrapped.config
+        slope_lo, slope_hi = (float(x) for x in env.unwrapped.slope_range)
     finally:
         env.close()
     out = [GENERATED.format(src=f"`toe_env/tasks.py` ({task.id}), `gym.make(\"{task.id}\")` "
@@ -344,6 +346,8 @@ def spec_page(task: TaskSpec) -> str:
                     "variant of the class)</summary>", "", sec[name], "", "</details>", ""]
     for name in ("Rewards", "Starting State", "Episode End"):
         out += [f"## {name}", ""]
+        if name == "Starting State":
+            out += [_slope_sentence(slope_lo, slope_hi, task.slope_bins), ""]
         if name == "Episode End":
             out += [f"This id truncates at {task.max_episode_steps:,} steps (Gymnasium's "
                     "`TimeLimit`); `terminated` means a fall.", ""]
@@ -366,6 +370,16 @@ def spec_page(task: TaskSpec) -> str:
         for name in extra:
             out += [f"<details><summary>{name}</summary>", "", sec[name], "", "</details>", ""]
     return "\n".join(out).rstrip() + "\n"
+
+
+def _slope_sentence(lo: float, hi: float, bins: int) -> str:
+    """What slopes this id's episodes start on (``env.unwrapped.slope_range`` [rad])."""
+    deg = math.degrees
+    if lo == hi:
+        return f"This id: the slope is fixed at {_num(lo)} rad ({deg(lo):.2f} deg)."
+    return (f"This id: the slope is drawn uniformly from [{_num(lo)}, {_num(hi)}] rad "
+            f"({deg(lo):.2f}-{deg(hi):.2f} deg); the held-out episodes start at the centres "
+            f"of its {bins} equal slope bins.")
 
 
 def _id_rows(tasks: Iterable[TaskSpec], link_dir: str) -> list[str]:
