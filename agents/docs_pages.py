@@ -433,7 +433,8 @@ class Rung:
 
     @property
     def trained(self) -> bool:
-        return bool(self.seeds)
+        """A rung of training runs (its seeds found in summary.json, or several runs)."""
+        return bool(self.seeds) or self.runs > 1
 
 
 @dataclass(frozen=True)
@@ -507,6 +508,8 @@ def read_reports(root: Path) -> list[Report]:
 def _seeds(r: Rung) -> str:
     if not r.trained:
         return "deterministic (1 run)"
+    if not r.seeds:  # (a report whose policy names this module cannot read)
+        return str(r.runs)
     s = sorted(r.seeds)
     contiguous = s == list(range(s[0], s[0] + len(s)))
     return f"{len(s)} ({s[0]}-{s[-1]})" if contiguous and len(s) > 2 else \
@@ -516,6 +519,8 @@ def _seeds(r: Rung) -> str:
 def _steps(r: Rung) -> str:
     if not r.trained:
         return "-"
+    if not r.steps:
+        return "not recorded"
     lo, hi = min(r.steps), max(r.steps)
     return f"{lo:,}" if lo == hi else f"{lo:,}-{hi:,}"
 
@@ -574,7 +579,7 @@ def leaderboard_block(reports: list[Report], link_dir: str = "docs/compare/") ->
     for rep in reports:
         by_col = {r.column: r for r in rep.rungs}
         trained = [r for r in rep.rungs if r.trained]
-        if trained:
+        if trained and any(r.steps for r in trained):
             steps = sorted(s for r in trained for s in r.steps)
             med = steps[len(steps) // 2]
             agents = f"{max(r.runs for r in trained)} x {round(med / 1000):,}k"

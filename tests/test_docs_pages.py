@@ -103,6 +103,7 @@ def test_results_page_has_every_rung_with_seeds_and_steps():
         for rung in rep.rungs:
             assert f"| {rung.name} | " in text
             if rung.trained:
+                assert rung.steps, f"{rep.folder}: no training steps found for {rung.name}"
                 assert f"{min(rung.steps):,}" in text
 
 
