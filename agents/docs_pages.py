@@ -27,6 +27,7 @@ Gymnasium, nothing else of :mod:`agents`.
 from __future__ import annotations
 
 import argparse
+import importlib
 import inspect
 import json
 import math
@@ -232,12 +233,14 @@ def _action_rows(task: TaskSpec, env: Any) -> list[str]:
     return rows
 
 
+def _entry_module(task: TaskSpec) -> Any:
+    """The module of the id's env class (imported by ``gym.make`` already)."""
+    return importlib.import_module(task.entry_point.split(":")[0])
+
+
 def _obs_units(task: TaskSpec) -> dict[str, str]:
-    if task.analytic:
-        from toe_env.envs.analytic_interface import OBS_UNITS
-    else:
-        from toe_env.envs.treadmill_interface import OBS_UNITS
-    return OBS_UNITS
+    """The unit of each observation entry: the env module's ``OBS_UNITS``."""
+    return _entry_module(task).OBS_UNITS
 
 
 def _observation_rows(task: TaskSpec, env: Any) -> tuple[list[str], str]:
@@ -287,8 +290,7 @@ def _argument_rows(task: TaskSpec, cls: type, doc: str, config: Any) -> list[str
 
 
 def _entry_class(task: TaskSpec) -> type:
-    module, name = task.entry_point.split(":")
-    return getattr(__import__(module, fromlist=[name]), name)
+    return getattr(_entry_module(task), task.entry_point.split(":")[1])
 
 
 def spec_page(task: TaskSpec) -> str:
