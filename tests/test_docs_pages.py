@@ -15,6 +15,7 @@ import pytest
 
 import toe_env
 from agents import docs_pages
+from toe_env.cli_types import CLIParser
 from toe_env.tasks import TASKS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -146,3 +147,15 @@ def test_bad_sources_end_in_one_line(tmp_path, capsys):
     assert docs_pages.main(["--check", "--root", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "X-v0-quick" in err[0], err
+
+
+def test_register_adds_a_docs_subcommand(capsys):
+    """What ``toe_env.cli`` gets once ``agents.docs_pages`` is among its command modules."""
+    parser = CLIParser(prog="toe-walker")
+    docs_pages.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["docs", "--check"])
+    assert args.func(args) == 0
+    with pytest.raises(SystemExit) as exc:
+        parser.parse_args(["docs", "--root", "/nonexistent-checkout"])
+    assert exc.value.code == 2
+    assert "--root" in capsys.readouterr().err
