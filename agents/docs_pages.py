@@ -201,6 +201,11 @@ def _short(v: Any) -> str | None:
 
 
 def _value(v: Any) -> str:
+    """An argument's value as the page prints it (numbers to six digits)."""
+    if isinstance(v, float) and len(repr(v)) > 10:
+        return f"`{_num(v)}`"
+    if isinstance(v, tuple) and (short := _short(v)) is not None:
+        return f"`{short}`"
     if isinstance(v, str):
         return f'`"{v}"`'
     if isinstance(v, dict):
