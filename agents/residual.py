@@ -1,7 +1,7 @@
 """Residual policy learning: an agent learns a correction on top of a base controller.
 
 :class:`ResidualEnv` wraps a toe_env env. At each decision point the base policy (by
-default the step-to-step LQR, :class:`agents.lqr.LQRPolicy`) computes its action from the
+default the step-to-step LQR, :class:`agents.policies.lqr.LQRPolicy`) computes its action from the
 observation; the agent's action ``a`` in [-1, 1] is a correction added to it::
 
     applied = clip(base_action + scale * a, -1, 1)

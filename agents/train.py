@@ -541,7 +541,7 @@ def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None
     it, so that an env argument it does not take, or an env without the disturbances a
     ``curriculum`` scales, is a ValueError naming it, before a run dir is made.
     With ``residual`` the env is also reset once, so a base policy that cannot act on it
-    (the LQR without a gait, agents/lqr.py) is refused here too."""
+    (the LQR without a gait, agents/policies/lqr.py) is refused here too."""
     import gymnasium as gym
 
     import toe_env  # noqa: F401

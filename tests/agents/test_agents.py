@@ -312,7 +312,7 @@ def test_lqr_walks_twice_as_far_as_the_paper_toe_on_the_3d_task():
     as far as the fixed paper toe from the same starts (the held-out disturbances)."""
     import gymnasium as gym
 
-    from agents.lqr import LQRPolicy
+    from agents.policies.lqr import LQRPolicy
 
     env = gym.make("ToeWalkerToeOnly-v0")
     lqr = LQRPolicy()

@@ -17,7 +17,7 @@ import yaml
 
 import toe_env
 from agents import policies as P
-from agents.lqr import LQRPolicy
+from agents.policies.lqr import LQRPolicy
 from agents.residual import ResidualEnv, ResidualPolicy
 from agents.train import (
     ALGO_NAMES,

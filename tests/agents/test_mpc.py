@@ -1,4 +1,4 @@
-"""The model-predictive height policy (agents/mpc.py) on the planar walker."""
+"""The model-predictive height policy (agents/policies/mpc.py) on the planar walker."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from agents import conditions as C
 from agents import evaluate as E
 from agents import policies as P
-from agents.mpc import ModelPredictiveHeights
+from agents.policies.mpc import ModelPredictiveHeights
 from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker, FootHeights
 
 ENV = "ToeWalkerPlanar-v0"

@@ -1,4 +1,4 @@
-"""The Monte-Carlo rollout planner at mid-stance (agents/mpc.py, RolloutHeights)."""
+"""The Monte-Carlo rollout planner at mid-stance (agents/policies/mpc.py, RolloutHeights)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 from agents import conditions as C
 from agents import policies as P
-from agents.mpc import RolloutHeights
+from agents.policies.mpc import RolloutHeights
 from toe_env.analytic import FootHeights
 from toe_env.envs.toe_walker import ToeWalkerEnv
 

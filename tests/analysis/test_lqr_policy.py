@@ -1,4 +1,4 @@
-"""The LQR controller as a policy on the Gymnasium env (agents/lqr.py)."""
+"""The LQR controller as a policy on the Gymnasium env (agents/policies/lqr.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ gym = pytest.importorskip("gymnasium")
 
 # E402: these need gymnasium, so they come after the skip above
 import toe_env  # noqa: F401, E402  (registers the envs)
-from agents.lqr import LQRPolicy  # noqa: E402
+from agents.policies.lqr import LQRPolicy  # noqa: E402
 from agents.policies import PolicyError  # noqa: E402
 from toe_env.analytic.analysis import ControllerSetup, setup_gait  # noqa: E402
 from toe_env.analytic.control import perturbation  # noqa: E402

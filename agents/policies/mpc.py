@@ -56,7 +56,7 @@ import numpy as np
 from toe_env.analytic import AnalyticWalker, FootHeights
 from toe_env.envs.toe_walker import STATE_NAMES, ToeWalkerEnv
 
-from .policies import (
+from . import (
     FixedHeights,
     PolicyError,
     SlopeScheduledHeights,

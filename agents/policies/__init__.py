@@ -11,11 +11,11 @@ action in the env's Box [-1, 1].
 - :class:`SlopeScheduledHeights` -- hand-tuned heights per slope bin;
 - :class:`SB3Policy` -- a trained Stable-Baselines3 agent from a run directory, with its
   saved VecNormalize statistics applied to the observation;
-- :class:`agents.lqr.LQRPolicy` -- the model-based step-to-step controller, and
-  :class:`agents.lqr.MidStanceLQRPolicy` -- the same deciding at mid-stance;
-- :class:`agents.mpc.ModelPredictiveHeights` -- heights picked by rollouts of the exact
+- :class:`agents.policies.lqr.LQRPolicy` -- the model-based step-to-step controller, and
+  :class:`agents.policies.lqr.MidStanceLQRPolicy` -- the same deciding at mid-stance;
+- :class:`agents.policies.mpc.ModelPredictiveHeights` -- heights picked by rollouts of the exact
   model at each heel strike (the headroom of any height policy), and
-  :class:`agents.mpc.RolloutHeights` -- at mid-stance, by rollouts under sampled pushes.
+  :class:`agents.policies.mpc.RolloutHeights` -- at mid-stance, by rollouts under sampled pushes.
 
 Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
 ``lqr-mid-stance``, ``mpc``, ``rollout``) are
@@ -238,7 +238,7 @@ class SB3Policy:
 
     def __init__(self, run_dir: str | Path, checkpoint: str | Path | None = None,
                  name: str | None = None, deterministic: bool = True):
-        from .train import ALGOS, checkpoints, read_run_config, saved_model_problem
+        from ..train import ALGOS, checkpoints, read_run_config, saved_model_problem
 
         self.run_dir = Path(run_dir)
         cfg = read_run_config(self.run_dir)
@@ -421,7 +421,7 @@ def _hand_tuned_per_slope(env_id: str, runs_root: Path) -> Policy:
     return load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
 
 
-@register_policy("lqr", "the model-based step-to-step LQR controller (agents/lqr.py)")
+@register_policy("lqr", "the model-based step-to-step LQR controller (agents/policies/lqr.py)")
 def _lqr(env_id: str, runs_root: Path) -> Policy:
     from .lqr import LQRPolicy
 
@@ -429,7 +429,7 @@ def _lqr(env_id: str, runs_root: Path) -> Policy:
 
 
 @register_policy("lqr-mid-stance", "the LQR controller deciding at mid-stance, on the env "
-                 "with decision=mid_stance (agents/lqr.py)")
+                 "with decision=mid_stance (agents/policies/lqr.py)")
 def _lqr_mid_stance(env_id: str, runs_root: Path) -> Policy:
     from .lqr import MidStanceLQRPolicy
 
@@ -438,7 +438,7 @@ def _lqr_mid_stance(env_id: str, runs_root: Path) -> Policy:
 
 @register_policy("mpc", "model-predictive heights: at each heel strike, the toe of a grid whose "
                  "rollout of the exact model (no pushes, later steps at the per-slope "
-                 "hand-tuned heights) survives and ends nearest their gait (agents/mpc.py)")
+                 "hand-tuned heights) survives and ends nearest their gait (agents/policies/mpc.py)")
 def _mpc(env_id: str, runs_root: Path) -> Policy:
     from .mpc import ModelPredictiveHeights
 
@@ -449,7 +449,7 @@ def _mpc(env_id: str, runs_root: Path) -> Policy:
 
 @register_policy("rollout", "a Monte-Carlo rollout planner at mid-stance: the toe of a grid "
                  "whose rollouts of the exact model under sampled pushes survive longest, "
-                 "later stances at the hand-tuned heights (agents/mpc.py, RolloutHeights)")
+                 "later stances at the hand-tuned heights (agents/policies/mpc.py, RolloutHeights)")
 def _rollout(env_id: str, runs_root: Path) -> Policy:
     from .mpc import RolloutHeights
 
@@ -470,11 +470,11 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
         pol = SB3Policy(path)
         if pol.env_id != env_id:
             raise PolicyError(f"run dir {path} was trained on {pol.env_id}, not {env_id}")
-        from .train import read_run_config
+        from ..train import read_run_config
 
         residual = read_run_config(path).get("residual")
         if residual:   # trained with --residual: its action corrects the base's
-            from .residual import ResidualPolicy, heights_file_spec
+            from ..residual import ResidualPolicy, heights_file_spec
 
             # (a heights-file base was copied into the run dir by train)
             root = path if heights_file_spec(residual["base"]) else runs_root
