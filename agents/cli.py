@@ -24,7 +24,7 @@ def _guard(fn):
     code 2."""
     def run(args) -> int:
         from .policies import PolicyError
-        from .train import RunDirError
+        from .rundir import RunDirError
 
         try:
             return int(fn(args) or 0)
@@ -156,7 +156,7 @@ def register(subparsers) -> None:
     from .compare import BUDGETS
     from .conditions import MAX_PER_BIN
     from .policies import NAMED_POLICIES
-    from .train import ALGO_NAMES, ALGO_SPECS
+    from .rundir import ALGO_NAMES, ALGO_SPECS
 
     common = [common_flags()]
     per_bin = int_in(1, MAX_PER_BIN)

@@ -76,7 +76,8 @@ from .policies import (
     no_toe_policy,
 )
 from .residual import ResidualPolicy
-from .train import command_line, read_run_config, train, versions
+from .rundir import RunDirError, command_line, completed_timesteps, read_run_config, versions
+from .train import TrainResult, resume, train
 
 BUDGETS = {
     # tiny: seconds, for tests and CI; too small to tell the policies apart
@@ -318,14 +319,6 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
     package version there is reused, and a cut-off one is resumed, so a comparison that
     was interrupted loses no training. Returns (result, reused)."""
     from toe_env import __version__
-
-    from .train import (
-        RunDirError,
-        TrainResult,
-        completed_timesteps,
-        read_run_config,
-        resume,
-    )
 
     what = f"{algo.upper()}{' residual' if residual is not None else ''} seed {seed}"
     if not fresh and (rd / "config.yml").exists():

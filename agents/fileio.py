@@ -29,6 +29,8 @@ from toe_env.fileio import (  # noqa: F401  (re-exported: agents' writers import
     write_text_atomic,
 )
 
+from .rundir import command_line
+
 
 class OutputPathError(ValueError):
     """An output folder that cannot be written; the message names the flag and the path."""
@@ -117,8 +119,6 @@ class RunLock:
             os.close(fd)
             raise RunLockedError(f"{self.path} is in use by {holder} (lock {self.lock_file}); "
                                  "run again when that process has ended") from None
-        from .train import command_line
-
         info = {"pid": os.getpid(), "host": socket.gethostname(),
                 "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                 "command": command_line()}

@@ -9,19 +9,8 @@ kwargs), ``policy``, ``policy_kwargs`` (an expression string, parsed by
 ``noise_type``/``noise_std`` for the off-policy algos; the same
 files work with ``python -m rl_zoo3.train --conf-file``.
 
-A run directory holds::
-
-    config.yml            algo, env id, seed, n_timesteps, n_envs, normalize, hyperparams
-    command.txt           the exact command line(s) (one line per start/resume)
-    versions.json         toe_env, SB3, torch, gymnasium, numpy versions; git commit
-    checkpoints/          model_<N>_steps.zip + vecnormalize_<N>_steps.pkl
-                          (+ replay_buffer_<N>_steps.pkl for the off-policy algos), one of them at
-                          the last timestep
-    tb/                   TensorBoard logs
-    model.zip, vecnormalize.pkl   the final model and normalisation statistics
-    state.json            num_timesteps reached, whether the run is complete
-
-and beside it ``<run dir>.lock``, the lock of the process training in it (agents/fileio.py).
+Runs go into run directories, whose format (files, algorithm table, config, checkpoints,
+provenance) is :mod:`agents.rundir`.
 
 Checkpoints are taken at the start of a rollout (after the previous update), so a resumed
 run (``--resume RUN_DIR``: latest checkpoint, ``reset_num_timesteps=False``, remaining =
@@ -29,7 +18,7 @@ total - done) collects exactly the rollouts the uninterrupted run would have, an
 the same ``num_timesteps``.
 
 Faults lose nothing that was written: every file is written atomically (temporary file,
-fsync, rename; agents/fileio.py), a checkpoint's model file last, so a kill leaves whole
+fsync, rename; toe_env/fileio.py), a checkpoint's model file last, so a kill leaves whole
 files only. A resume starts from the newest checkpoint whose files all load, naming each
 newer one that does not. A run directory is locked while a process trains in it (a
 second ``train``/``--resume``/``compare`` on it is refused with the holder named), and
@@ -40,16 +29,9 @@ its folder is checked for writing before training starts. ``--resume`` with anot
 from __future__ import annotations
 
 import ast
-import importlib.metadata
 import json
-import pickle
-import platform
-import re
-import shlex
-import subprocess
 import sys
 import time
-import zipfile
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -57,13 +39,26 @@ from typing import TYPE_CHECKING, Any, cast
 
 import yaml
 
+from toe_env.fileio import atomic_write, remove_stale_temporaries, write_text_atomic
+
 from .conditions import check_env_id, check_training_seed
-from .fileio import (
-    RunLock,
-    atomic_write,
-    check_writable_dir,
-    remove_stale_temporaries,
-    write_text_atomic,
+from .fileio import RunLock, check_writable_dir
+from .rundir import (
+    ALGOS,
+    OFF_POLICY,
+    UNREADABLE,
+    RunDirError,
+    append_command,
+    check_algo,
+    checkpoint_paths,
+    checkpoints,
+    completed_timesteps,
+    model_file_problem,
+    next_run_dir,
+    read_run_config,
+    versions,
+    write_run_config,
+    write_state,
 )
 
 if TYPE_CHECKING:  # (imported where used: they take a while to import)
@@ -71,77 +66,6 @@ if TYPE_CHECKING:  # (imported where used: they take a while to import)
 
     from .curriculum import DisturbanceCurriculum
 
-
-@dataclass(frozen=True)
-class AlgoSpec:
-    """One learning algorithm ``train`` can run: where its class lives and what its
-    checkpoints hold.
-
-    Attributes:
-        name: the ``--algo`` name (rl-zoo3's name for it too).
-        package: the distribution that provides it (named in the error when missing).
-        module, class_name: where the class is imported from.
-        replay_buffer: off-policy; checkpoints also save its replay buffer.
-        summary: one line for the CLI help.
-    """
-    name: str
-    package: str
-    module: str
-    class_name: str
-    replay_buffer: bool
-    summary: str
-
-    def load_class(self):
-        """The algorithm's class (imported here, so that the registry costs nothing)."""
-        try:
-            module = importlib.import_module(self.module)
-        except ImportError:
-            raise ImportError(f"--algo {self.name} needs {self.package}: "
-                              f"pip install {self.package}") from None
-        return getattr(module, self.class_name)
-
-
-#: Every algorithm ``toe-walker train --algo`` knows, keyed by name. A new one is one
-#: entry here and one agents/hyperparams/<name>.yml.
-ALGO_SPECS: dict[str, AlgoSpec] = {s.name: s for s in (
-    AlgoSpec("ppo", "stable-baselines3", "stable_baselines3", "PPO", False,
-             "proximal policy optimisation (on-policy)"),
-    AlgoSpec("sac", "stable-baselines3", "stable_baselines3", "SAC", True,
-             "soft actor-critic (off-policy)"),
-    AlgoSpec("td3", "stable-baselines3", "stable_baselines3", "TD3", True,
-             "twin delayed DDPG (off-policy)"),
-    AlgoSpec("tqc", "sb3-contrib", "sb3_contrib", "TQC", True,
-             "truncated quantile critics (off-policy, sample-efficient)"),
-    AlgoSpec("crossq", "sb3-contrib", "sb3_contrib", "CrossQ", True,
-             "CrossQ: SAC with batch-normalised critics, no target networks"),
-    AlgoSpec("ars", "sb3-contrib", "sb3_contrib", "ARS", False,
-             "augmented random search over linear (or MLP) policies"),
-)}
-ALGO_NAMES = tuple(ALGO_SPECS)
-
-
-def check_algo(algo: str) -> None:
-    """The one check of an algo name: a ValueError naming the known ones."""
-    if algo not in ALGO_SPECS:
-        raise ValueError(f"unknown algo {algo!r}; known: {', '.join(ALGO_NAMES)}")
-
-
-class _Algos(dict):
-    """name -> algorithm class, imported on first use."""
-
-    def __missing__(self, key):
-        check_algo(key)
-        self[key] = ALGO_SPECS[key].load_class()
-        return self[key]
-
-
-ALGOS = _Algos()
-#: The algorithms whose checkpoints include a replay buffer.
-OFF_POLICY = tuple(name for name, spec in ALGO_SPECS.items() if spec.replay_buffer)
-
-
-class RunDirError(ValueError):
-    """A run directory that is missing or incomplete; the message names what."""
 
 
 # --------------------------------------------------------------------------------------
@@ -303,127 +227,6 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
 
 # --------------------------------------------------------------------------------------
 # Run directories.
-
-def next_run_dir(log_dir: str | Path, algo: str, env_id: str) -> Path:
-    """Make ``log_dir/algo/env_id_<k>`` with the next free k (rl-zoo3's naming) and return
-    it; made here, so two trainings started together never get the same one."""
-    base = Path(log_dir) / algo
-    base.mkdir(parents=True, exist_ok=True)
-    ids = [int(m.group(1)) for p in base.iterdir()
-           if (m := re.fullmatch(re.escape(env_id) + r"_(\d+)", p.name))]
-    k = max(ids, default=0) + 1
-    while True:
-        try:
-            (base / f"{env_id}_{k}").mkdir()
-            return base / f"{env_id}_{k}"
-        except FileExistsError:
-            k += 1
-
-
-def read_run_config(run_dir: str | Path) -> dict:
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise RunDirError(f"run dir {run_dir} does not exist")
-    cfg = run_dir / "config.yml"
-    if not cfg.exists():
-        raise RunDirError(f"run dir {run_dir} has no config.yml (not a toe-walker run dir)")
-    try:
-        with open(cfg) as f:
-            data = yaml.safe_load(f)
-    except (OSError, yaml.YAMLError) as exc:
-        data = str(exc).splitlines()[0]
-    if not isinstance(data, dict) or not all(k in data for k in ("algo", "env_id", "n_timesteps")):
-        why = data if isinstance(data, str) else "it lacks algo, env_id or n_timesteps"
-        raise RunDirError(f"{cfg} is unreadable ({why}; truncated?): the run's settings are "
-                          "lost, so it cannot be resumed; train it again into another "
-                          f"--run-dir (or delete {run_dir} first)")
-    return data
-
-
-def checkpoint_paths(ck_dir: Path, n: int) -> dict:
-    """The files of checkpoint ``n`` in ``ck_dir`` (the model file marks it as written)."""
-    return {"num_timesteps": n, "model": ck_dir / f"model_{n}_steps.zip",
-            "vecnormalize": ck_dir / f"vecnormalize_{n}_steps.pkl",
-            "replay_buffer": ck_dir / f"replay_buffer_{n}_steps.pkl"}
-
-
-def checkpoints(run_dir: str | Path) -> list[dict]:
-    """The checkpoints of ``run_dir`` whose model file exists, newest first (see
-    :func:`checkpoint_paths`); whether their files read whole is checked on loading."""
-    ck = Path(run_dir) / "checkpoints"
-    if not ck.is_dir():
-        return []
-    found = [int(m.group(1)) for p in ck.iterdir()
-             if (m := re.fullmatch(r"model_(\d+)_steps\.zip", p.name))]
-    return [checkpoint_paths(ck, n) for n in sorted(found, reverse=True)]
-
-
-def latest_checkpoint(run_dir: str | Path) -> dict | None:
-    found = checkpoints(run_dir)
-    return found[0] if found else None
-
-
-def read_state(run_dir: str | Path) -> dict:
-    """``state.json`` of ``run_dir`` ({} when there is none). An unreadable one (from a
-    run cut off while writing it before state.json was written atomically) is named on
-    stderr and read as {}: the run counts as not complete, and a resume continues it
-    from its newest intact checkpoint."""
-    p = Path(run_dir) / "state.json"
-    if not p.exists():
-        return {}
-    try:
-        state = json.loads(p.read_text())
-        if not isinstance(state, dict):
-            raise TypeError("not a JSON object")
-    except (OSError, ValueError, TypeError) as exc:
-        print(f"{p} is unreadable ({exc}); taking the run as not complete: a resume "
-              "continues it from its newest intact checkpoint", file=sys.stderr)
-        return {}
-    return state
-
-
-def _write_state(run_dir: Path, n: int, complete: bool) -> None:
-    write_text_atomic(run_dir / "state.json", json.dumps(
-        {"num_timesteps": n, "complete": complete}, indent=2) + "\n")
-
-
-def versions() -> dict:
-    import gymnasium
-    import numpy
-    import stable_baselines3
-    import torch
-
-    import toe_env
-
-    out = {"toe_env": toe_env.__version__, "stable_baselines3": stable_baselines3.__version__,
-           "torch": torch.__version__, "gymnasium": gymnasium.__version__,
-           "numpy": numpy.__version__, "python": platform.python_version()}
-    # The compiled physics: another numba/LLVM can round the last bits differently, and
-    # training runs amplify that (docs/agents.md).
-    for name in ("numba", "llvmlite", "scipy"):
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    here = Path(toe_env.__file__).parent
-
-    def git(*args: str) -> str:
-        return subprocess.run(["git", *args], cwd=here, capture_output=True, text=True,
-                              timeout=5, check=False).stdout.strip()
-
-    try:
-        out["git_commit"] = git("rev-parse", "HEAD") or None
-        # uncommitted changes to the code (not to the reports a run writes)
-        out["git_dirty"] = bool(git("status", "--porcelain", "--", ":/toe_env", ":/agents",
-                                    ":/urdf")) if out["git_commit"] else None
-    except (OSError, subprocess.SubprocessError):
-        out["git_commit"] = out["git_dirty"] = None
-    return out
-
-
-def command_line() -> str:
-    argv = getattr(sys, "orig_argv", None) or [sys.executable] + sys.argv
-    return " ".join(shlex.quote(a) for a in argv)
 
 
 # --------------------------------------------------------------------------------------
@@ -634,9 +437,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
                "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
                "hyperparams": raw}
         write_text_atomic(run_dir / "versions.json", json.dumps(versions(), indent=2) + "\n")
-        _append_command(run_dir)
-        # config.yml last: its presence marks a run dir
-        write_text_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+        append_command(run_dir)
+        write_run_config(run_dir, cfg)  # last: its presence marks a run dir
         return _learn(run_dir, cfg, resume=False, progress=progress, verbose=verbose)
 
 
@@ -680,7 +482,7 @@ def resume(run_dir: str | Path, *, progress: bool = True, verbose: int = 0,
                                   f"timesteps, more than --n-timesteps {n_timesteps}")
             cfg["extended_from"] = [*cfg.get("extended_from", []), total]
             cfg["n_timesteps"] = cfg["hyperparams"]["n_timesteps"] = int(n_timesteps)
-            write_text_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+            write_run_config(run_dir, cfg)
         elif extend:
             raise RunDirError(f"--extend needs an --n-timesteps larger than the {total} "
                               f"timesteps run {run_dir} is set to")
@@ -688,14 +490,9 @@ def resume(run_dir: str | Path, *, progress: bool = True, verbose: int = 0,
         for folder in (run_dir, run_dir / "checkpoints"):
             for p in remove_stale_temporaries(folder):
                 print(f"removed {p}, left by a write that was cut off", file=sys.stderr)
-        _append_command(run_dir)
+        append_command(run_dir)
         return _learn(run_dir, cfg, resume=True, progress=progress, verbose=verbose)
 
-
-def _append_command(run_dir: Path) -> None:
-    # appended, not replaced: a line cut off by a kill loses only itself
-    with open(run_dir / "command.txt", "a") as f:
-        f.write(command_line() + "\n")
 
 
 def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int) -> TrainResult:
@@ -754,7 +551,7 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
             model.learn(total - done, callback=callbacks, progress_bar=progress,
                         reset_num_timesteps=loaded is None, tb_log_name=algo)
         except KeyboardInterrupt:
-            _write_state(run_dir, int(model.num_timesteps), complete=False)
+            write_state(run_dir, int(model.num_timesteps), complete=False)
             print(f"interrupted at {model.num_timesteps} timesteps; continue with "
                   f"`toe-walker train --resume {run_dir}` (from the last checkpoint)",
                   file=sys.stderr)
@@ -783,7 +580,7 @@ def _save_final(model, run_dir: Path, n: int) -> None:
             with atomic_write(path) as tmp:
                 vn.save(str(tmp))
         path = run_dir / "state.json"
-        _write_state(run_dir, n, complete=True)
+        write_state(run_dir, n, complete=True)
     except OSError as exc:
         raise RunDirError(f"could not write {path} ({exc}); the trained model is kept in "
                           f"checkpoint model_{n}_steps.zip: `toe-walker train --resume "
@@ -794,8 +591,6 @@ class _CheckpointError(Exception):
     """A checkpoint file that does not load; the message names it and why."""
 
 
-# What reading a cut-off or damaged file raises (SB3 reports a bad zip as ValueError).
-_UNREADABLE = (OSError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError)
 
 
 def _load_newest_checkpoint(run_dir: Path, cls, prep: Prepared, cfg: dict,
@@ -838,59 +633,9 @@ def _load_checkpoint(ck: dict, cls, prep: Prepared, cfg: dict, run_dir: Path,
         path = ck["replay_buffer"]
         if cfg["algo"] in OFF_POLICY and path.exists():
             model.load_replay_buffer(str(path))
-    except _UNREADABLE as exc:
+    except UNREADABLE as exc:
         venv.close()
         raise _CheckpointError(f"{path.name}: {exc}") from None
     return model
 
 
-def model_file_problem(path: str | Path) -> str | None:
-    """None when ``path`` reads as a whole SB3 model zip, else what is wrong with it.
-    Whole: its members ``data`` and ``policy.pth`` are there and every member's CRC
-    holds. (The members are checked too because the first half of a model zip can open
-    as a zip of its own: the torch archive stored inside it.) A missing file is a problem
-    too. The one integrity check of a saved model: resume, compare's reuse check and
-    :class:`agents.policies.SB3Policy` all use it (through :func:`saved_model_problem`)."""
-    path = Path(path)
-    try:
-        with zipfile.ZipFile(path) as z:
-            missing = {"data", "policy.pth"} - set(z.namelist())
-            bad = None if missing else z.testzip()
-    except (OSError, zipfile.BadZipFile) as exc:
-        return f"{path.name}: {exc}"
-    if missing:
-        return f"{path.name}: not a whole SB3 model file (no {', '.join(sorted(missing))})"
-    return f"{path.name}: member {bad} is damaged" if bad else None
-
-
-def saved_model_problem(model: str | Path, vecnormalize: str | Path,
-                        normalized: bool) -> str | None:
-    """None when the model file ``model`` reads whole (:func:`model_file_problem`) and,
-    for a run trained with normalisation (``normalized``), its VecNormalize file
-    ``vecnormalize`` unpickles; else what is wrong, naming the file."""
-    problem = model_file_problem(model)
-    if problem is None and normalized:
-        vecnormalize = Path(vecnormalize)
-        try:
-            with open(vecnormalize, "rb") as f:
-                pickle.load(f)
-        except _UNREADABLE as exc:
-            problem = f"{vecnormalize.name}: {exc}"
-    return problem
-
-
-def completed_timesteps(run_dir: str | Path, total: int, normalized: bool) -> int | None:
-    """The timesteps of ``run_dir`` when it is complete up to ``total``: state.json says
-    so and model.zip (and vecnormalize.pkl if ``normalized``) read whole; else None, with
-    the reason on stderr when state.json says complete but a final file is damaged."""
-    run_dir = Path(run_dir)
-    state = read_state(run_dir)
-    if not (state.get("complete") and int(state.get("num_timesteps", 0)) >= total):
-        return None
-    problem = saved_model_problem(run_dir / "model.zip", run_dir / "vecnormalize.pkl",
-                                  normalized)
-    if problem:
-        print(f"run {run_dir} is marked complete but {problem}; writing its final files "
-              "again from its newest intact checkpoint", file=sys.stderr)
-        return None
-    return int(state["num_timesteps"])

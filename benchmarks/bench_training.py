@@ -94,7 +94,8 @@ def env_only_rate(env_id: str, algo: str, conf_file: Path, n_steps: int, seed: i
 def measure(env_id: str, algo: str, n_steps: int, overrides: dict, seed: int = 0) -> dict:
     """One training run of ``n_steps`` with ``overrides`` over the shipped hyperparameters:
     n_envs, timesteps, wall seconds, train and env-only steps/s, the env's share."""
-    from agents.train import read_run_config, train
+    from agents.rundir import read_run_config
+    from agents.train import train
 
     with tempfile.TemporaryDirectory() as tmp:
         conf = _conf_file(algo, env_id, overrides, Path(tmp))
@@ -116,7 +117,7 @@ def _row(algo: str, label: str, m: dict, speedup: str) -> str:
 
 
 def main(argv=None) -> None:
-    from agents.train import ALGO_NAMES
+    from agents.rundir import ALGO_NAMES
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--env", default="ToeWalkerPlanar-v0",

@@ -41,6 +41,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..rundir import ALGOS, checkpoints, read_run_config, saved_model_problem
+
 
 class PolicyError(ValueError):
     """A policy spec or file that cannot be used; the message names the problem."""
@@ -233,13 +235,11 @@ class SB3Policy:
     checkpoint); without it, the final ``model.zip`` when it reads whole, else the newest
     checkpoint that does (a run cut off before its final files, or a damaged
     ``model.zip``; each file passed over is named on stderr). "Reads whole" is
-    :func:`agents.train.saved_model_problem`, the check resume uses. ``model_path`` is the
+    :func:`agents.rundir.saved_model_problem`, the check resume uses. ``model_path`` is the
     file loaded."""
 
     def __init__(self, run_dir: str | Path, checkpoint: str | Path | None = None,
                  name: str | None = None, deterministic: bool = True):
-        from ..train import ALGOS, checkpoints, read_run_config, saved_model_problem
-
         self.run_dir = Path(run_dir)
         cfg = read_run_config(self.run_dir)
         self.algo = cfg["algo"]
@@ -470,8 +470,6 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
         pol = SB3Policy(path)
         if pol.env_id != env_id:
             raise PolicyError(f"run dir {path} was trained on {pol.env_id}, not {env_id}")
-        from ..train import read_run_config
-
         residual = read_run_config(path).get("residual")
         if residual:   # trained with --residual: its action corrects the base's
             from ..residual import ResidualPolicy, heights_file_spec

@@ -15,7 +15,8 @@ import pytest
 from agents import conditions as C
 from agents import evaluate as E
 from agents import policies as P
-from agents.train import RunDirError, latest_checkpoint, load_hyperparams, resume, train
+from agents.rundir import RunDirError, latest_checkpoint
+from agents.train import load_hyperparams, resume, train
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v0"
@@ -299,7 +300,7 @@ def test_versions_record_the_compiled_stack():
     import numba
     import scipy
 
-    from agents.train import versions
+    from agents.rundir import versions
 
     v = versions()
     assert (v["numba"], v["llvmlite"], v["scipy"]) == (numba.__version__, llvmlite.__version__,

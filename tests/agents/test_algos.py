@@ -19,18 +19,8 @@ import toe_env
 from agents import policies as P
 from agents.policies.lqr import LQRPolicy
 from agents.residual import ResidualEnv, ResidualPolicy
-from agents.train import (
-    ALGO_NAMES,
-    ALGO_SPECS,
-    ALGOS,
-    OFF_POLICY,
-    hyperparams_path,
-    load_hyperparams,
-    parse_env_kwargs,
-    prepare,
-    read_run_config,
-    train,
-)
+from agents.rundir import ALGO_NAMES, ALGO_SPECS, ALGOS, OFF_POLICY, read_run_config
+from agents.train import hyperparams_path, load_hyperparams, parse_env_kwargs, prepare, train
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v0"
@@ -286,7 +276,7 @@ def test_every_budget_trains_every_registered_algorithm():
     """compare --algos offers every registered algorithm: each budget says how long to train
     it (a missing entry was a KeyError after tuning)."""
     from agents.compare import BUDGETS
-    from agents.train import ALGO_NAMES
+    from agents.rundir import ALGO_NAMES
 
     for name, budget in BUDGETS.items():
         assert set(budget["timesteps"]) == set(ALGO_NAMES), name

@@ -359,14 +359,14 @@ def test_shipped_hyperparameters_parse(algo):
 
 
 def test_resume_still_refuses_a_missing_run_dir(tmp_path):
-    from agents.train import RunDirError
+    from agents.rundir import RunDirError
 
     with pytest.raises(RunDirError, match="does not exist"):
         resume(tmp_path / "nowhere")
 
 
 def test_two_trainings_started_together_get_two_run_dirs(tmp_path):
-    from agents.train import next_run_dir
+    from agents.rundir import next_run_dir
 
     first, second = (next_run_dir(tmp_path, "ppo", ENV) for _ in range(2))
     assert first != second and first.is_dir() and second.is_dir()

@@ -6,7 +6,8 @@ a log_std_init, and the held-out set's disturbances (an entry may add the decisi
 import pytest
 
 from agents.conditions import DISTURBANCES
-from agents.train import ALGO_NAMES, load_hyperparams, parse_expr
+from agents.rundir import ALGO_NAMES
+from agents.train import load_hyperparams, parse_expr
 
 IDS_3D = ("ToeWalker-v0", "ToeWalkerToeOnly-v0")
 

@@ -26,7 +26,8 @@ from agents import hand_tuning
 from agents.fileio import OutputPathError
 from agents.jsonfiles import write_json
 from agents.policies import SB3Policy
-from agents.train import checkpoints, train
+from agents.rundir import checkpoints
+from agents.train import train
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v0"
@@ -236,7 +237,7 @@ def test_sb3_policy_refuses_when_no_model_reads_whole(run_copy):
 
 def test_compare_does_not_reuse_a_run_with_a_damaged_model_zip(tmp_path, capsys):
     from agents.compare import BUDGETS, _train_or_reuse
-    from agents.train import model_file_problem
+    from agents.rundir import model_file_problem
 
     rd = tmp_path / "ppo_seed0"
     n = BUDGETS["tiny"]["timesteps"]["ppo"]

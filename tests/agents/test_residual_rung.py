@@ -150,7 +150,7 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
                               "not included: ppo_seed0, ppo_residual_seed0)"), time_line
     # other base heights (a retuned report): not the same run, so not reused
     from agents.compare import RESIDUAL_RUNGS, _same_residual
-    from agents.train import read_run_config
+    from agents.rundir import read_run_config
 
     rung = RESIDUAL_RUNGS[ENV]
     cfg = read_run_config(rd)["residual"]

@@ -4,7 +4,7 @@ import pytest
 
 from agents.compare import BUDGETS, ENV_BUDGETS, budget_of
 from agents.conditions import evaluation_set
-from agents.train import ALGO_NAMES
+from agents.rundir import ALGO_NAMES
 
 
 def test_env_budget_entries_override_the_budget_and_keep_the_rest():
