@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import toe_env  # noqa: F401  (registers the ids)
     from agents.conditions import DISTURBANCES, supported_kwargs
-    from agents.policies import load_policy
+    from agents.policies.registry import load_policy
     from toe_env.bullet.cli import write_video
 
     ap = argparse.ArgumentParser(prog="python -m agents.bullet_video", description=__doc__,

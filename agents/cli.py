@@ -23,7 +23,7 @@ def _guard(fn):
     not one, an optional dependency not installed) end in one line on stderr and exit
     code 2."""
     def run(args) -> int:
-        from .policies import PolicyError
+        from .policies.base import PolicyError
         from .rundir import RunDirError
 
         try:
@@ -68,7 +68,7 @@ def _train(args) -> int:
 def _tune(args) -> int:
     from .executor import make_executor
     from .hand_tuning import summary_line, tune_heights
-    from .policies import default_hand_tuned_path
+    from .policies.fixed import default_hand_tuned_path
 
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)
     with make_executor(args.ray, args.workers) as executor:
@@ -85,7 +85,7 @@ def _evaluate(args) -> int:
     from .evaluate import format_table, run_policy, write_results
     from .fileio import check_writable_dir
     from .jsonfiles import to_json
-    from .policies import load_policy
+    from .policies.registry import load_policy
 
     out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
     check_writable_dir(out, "--out" if args.out else "--runs-root")  # before the work
@@ -155,7 +155,7 @@ def _json_flag(p) -> None:
 def register(subparsers) -> None:
     from .compare import BUDGETS
     from .conditions import MAX_PER_BIN
-    from .policies import NAMED_POLICIES
+    from .policies.registry import NAMED_POLICIES
     from .rundir import ALGO_NAMES, ALGO_SPECS
 
     common = [common_flags()]

@@ -67,17 +67,20 @@ from .evaluate import format_table, make_env, rollout, run_policy, write_results
 from .fileio import OutputPathError, RunLock, check_writable_dir
 from .hand_tuning import better_on_validation, summary_line, tune_heights
 from .jsonfiles import write_json, write_output
-from .policies import (
-    Policy,
-    PolicyError,
-    SB3Policy,
-    format_height,
-    load_policy,
-    no_toe_policy,
+from .policies.base import Policy, PolicyError, format_height
+from .policies.fixed import heights_file_spec, load_heights_json, no_toe_policy
+from .policies.registry import load_policy, make_base
+from .policies.residual import ResidualPolicy
+from .policies.sb3 import SB3Policy
+from .rundir import (
+    BASE_FILE,
+    RunDirError,
+    command_line,
+    completed_timesteps,
+    read_run_config,
+    versions,
 )
-from .residual import ResidualPolicy
-from .rundir import RunDirError, command_line, completed_timesteps, read_run_config, versions
-from .train import TrainResult, resume, train
+from .train import TrainResult, load_hyperparams, resume, train
 
 BUDGETS = {
     # tiny: seconds, for tests and CI; too small to tell the policies apart
@@ -230,8 +233,6 @@ def residual_base(out: str | Path) -> str:
     the file if it has no validation scores (written before the tuning set had a
     validation part)."""
     path = Path(out) / TUNED_FILE
-    from .policies import load_heights_json
-
     load_heights_json(path)  # (a PolicyError naming the file if it is not one)
     per_slope = better_on_validation(json.loads(path.read_text()), path) == "per_slope"
     return f"{path.resolve()}{':per-slope' if per_slope else ''}"
@@ -288,7 +289,6 @@ def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path
     :func:`run_name`, in (algo, seed) order, the residual rung's last. A residual base
     that cannot be built is a ValueError naming it, before any training."""
     from .executor import SerialExecutor
-    from .residual import make_base
 
     b = budget_of(budget, env_id)
     seeds = training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)
@@ -354,8 +354,6 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
 
 def _hyperparams(algo: str, env_id: str, n: int, residual: ResidualRung | None) -> dict:
     """The hyperparameters :func:`agents.train.train` keeps in config.yml for this run."""
-    from .train import load_hyperparams
-
     raw = {**load_hyperparams(algo, env_id), "n_timesteps": n}
     if residual is not None:
         raw["env_kwargs"] = {**(raw.get("env_kwargs") or {}), "decision": residual.decision}
@@ -366,8 +364,6 @@ def _same_residual(rd: Path, cfg_residual: dict | None, residual: ResidualRung |
     """Whether a run dir's config.yml ``residual`` entry is the rung ``residual`` (both
     None for a plain run): the same scale, and base heights that equal those of the rung's
     base file (the run dir keeps a copy, agents.residual.BASE_FILE)."""
-    from .residual import BASE_FILE, heights_file_spec, make_base
-
     if residual is None or cfg_residual is None:
         return residual is None and cfg_residual is None
     spec = heights_file_spec(str(residual.base))

@@ -37,7 +37,8 @@ from .conditions import Condition, ConditionSet, tuning_set
 from .evaluate import make_env, rollout
 from .fileio import OutputPathError, check_writable_dir
 from .jsonfiles import write_json
-from .policies import FixedHeights, PolicyError, format_height, height_ranges
+from .policies.base import PolicyError, format_height, height_ranges
+from .policies.fixed import FixedHeights
 
 
 def _grid(lo: float, hi: float, n: int) -> np.ndarray:

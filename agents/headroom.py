@@ -32,7 +32,8 @@ from pathlib import Path
 
 from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
 from .evaluate import make_env, rollout
-from .policies import Policy, load_policy
+from .policies.base import Policy
+from .policies.registry import load_policy
 
 #: The columns of the table, in order.
 LAG_LABELS = ("0", "1", "2", ">=3", "no push", "limit")

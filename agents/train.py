@@ -43,8 +43,12 @@ from toe_env.fileio import atomic_write, remove_stale_temporaries, write_text_at
 
 from .conditions import check_env_id, check_training_seed
 from .fileio import RunLock, check_writable_dir
+from .policies.fixed import heights_file_spec
+from .policies.residual import DEFAULT_SCALE
+from .residual import ResidualEnv
 from .rundir import (
     ALGOS,
+    BASE_FILE,
     OFF_POLICY,
     UNREADABLE,
     RunDirError,
@@ -316,8 +320,6 @@ def _wrap_training_env(env: gym.Env, residual: dict | None = None,
 
         env = DisturbanceScale(env, disturbance_scale)
     if residual:
-        from .residual import ResidualEnv
-
         env = ResidualEnv(env, **residual)
     return env
 
@@ -406,8 +408,6 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
         raw["env_kwargs"] = {**(raw.get("env_kwargs") or {}), **extra_env_kwargs}
     res_cfg = None
     if residual is not None:
-        from .residual import DEFAULT_SCALE
-
         # (runs_root: where a base such as the hand-tuned heights finds its file)
         res_cfg = {"base": residual,
                    "scale": float(DEFAULT_SCALE if residual_scale is None else residual_scale),
@@ -446,8 +446,6 @@ def _keep_base_file(res_cfg: dict, run_dir: Path) -> dict:
     """A residual base given as a heights file is copied into the run dir
     (:data:`agents.residual.BASE_FILE`), and the config then reads it from there: the run
     keeps the heights it was trained on whatever becomes of the file later."""
-    from .residual import BASE_FILE, heights_file_spec
-
     spec = heights_file_spec(res_cfg["base"])
     if spec is None:
         return res_cfg

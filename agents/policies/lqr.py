@@ -30,7 +30,7 @@ import numpy as np
 from toe_env.analytic import FootHeights
 from toe_env.envs.toe_walker import STATE_NAMES, ToeWalkerEnv
 
-from . import PolicyError, heights_to_action
+from .base import PolicyError, heights_to_action
 
 if TYPE_CHECKING:  # the analytic package is imported when a controller is built
     import gymnasium as gym

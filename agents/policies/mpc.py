@@ -56,13 +56,8 @@ import numpy as np
 from toe_env.analytic import AnalyticWalker, FootHeights
 from toe_env.envs.toe_walker import STATE_NAMES, ToeWalkerEnv
 
-from . import (
-    FixedHeights,
-    PolicyError,
-    SlopeScheduledHeights,
-    format_height,
-    heights_to_action,
-)
+from .base import PolicyError, format_height, heights_to_action
+from .fixed import FixedHeights, SlopeScheduledHeights
 
 #: Candidate toe heights [m] of the default grid: fine over the band where the toe helps
 #: at shallow slopes (16-30 mm; below about 15 mm the walker falls within two steps),

@@ -14,7 +14,10 @@ import pytest
 
 from agents import conditions as C
 from agents import evaluate as E
-from agents import policies as P
+from agents.policies.base import PolicyError
+from agents.policies.fixed import FixedHeights
+from agents.policies.registry import load_policy
+from agents.policies.sb3 import SB3Policy
 from agents.rundir import RunDirError, latest_checkpoint
 from agents.train import load_hyperparams, resume, train
 from toe_env.cli import main
@@ -55,16 +58,16 @@ def test_bootstrap_is_seeded():
 @pytest.mark.slow
 def test_evaluator_is_deterministic():
     cset = C.evaluation_set(ENV, n_per_bin=2)
-    pol = P.FixedHeights(0.025)
+    pol = FixedHeights(0.025)
     a = E.summarise(E.run_policy(ENV, pol, cset), cset)
-    b = E.summarise(E.run_policy(ENV, P.FixedHeights(0.025), cset), cset)
+    b = E.summarise(E.run_policy(ENV, FixedHeights(0.025), cset), cset)
     assert a == b
 
 
 def test_fixed_heights_equals_manual_rollout():
     cset = C.evaluation_set(ENV, n_per_bin=2)
     toe = 0.03
-    eps = E.run_policy(ENV, P.FixedHeights(toe), cset)
+    eps = E.run_policy(ENV, FixedHeights(toe), cset)
     env = gym.make(ENV, **cset.env_kwargs)
     lo, hi = env.unwrapped.params.toe_height_range()
     action = np.array([2 * (toe - lo) / (hi - lo) - 1], dtype=np.float32)
@@ -106,15 +109,15 @@ def test_tune_and_evaluate_commands(tmp_path):
 def test_bad_policy_file(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(P.PolicyError, match="not valid JSON"):
-        P.load_policy(str(bad), ENV)
+    with pytest.raises(PolicyError, match="not valid JSON"):
+        load_policy(str(bad), ENV)
     bad.write_text(json.dumps({"kind": "other"}))
-    with pytest.raises(P.PolicyError, match="not a tune-heights file"):
-        P.load_policy(str(bad), ENV)
-    with pytest.raises(P.PolicyError, match="does not exist"):
-        P.load_policy(str(tmp_path / "missing.json"), ENV)
-    with pytest.raises(P.PolicyError, match="no hand-tuned heights"):
-        P.load_policy("hand-tuned", ENV, runs_root=tmp_path)
+    with pytest.raises(PolicyError, match="not a tune-heights file"):
+        load_policy(str(bad), ENV)
+    with pytest.raises(PolicyError, match="does not exist"):
+        load_policy(str(tmp_path / "missing.json"), ENV)
+    with pytest.raises(PolicyError, match="no hand-tuned heights"):
+        load_policy("hand-tuned", ENV, runs_root=tmp_path)
 
 
 def test_unknown_algo_and_missing_run_dir(tmp_path):
@@ -159,14 +162,14 @@ def test_train_resume_same_timesteps_and_checkpoints_load(tmp_path):
     # Every checkpoint loads, with its VecNormalize stats, and acts.
     cset = C.evaluation_set(ENV, n_per_bin=1)
     for f in sorted(ck.glob("model_*_steps.zip")):
-        pol = P.SB3Policy(run, checkpoint=f)
+        pol = SB3Policy(run, checkpoint=f)
         assert pol.vec_normalize is not None and not pol.vec_normalize.training
         E.run_policy(ENV, pol, cset)
     # The final policy through the CLI.
     assert main(["evaluate", "--env", ENV, "--policy", str(run), "--n-per-bin", "1",
                  "--out", str(tmp_path / "ev"), "--no-progress"]) == 0
-    with pytest.raises(P.PolicyError, match="trained on"):
-        P.load_policy(str(run), "ToeWalker-v0")
+    with pytest.raises(PolicyError, match="trained on"):
+        load_policy(str(run), "ToeWalker-v0")
 
 
 @pytest.mark.parametrize("algo", ["sac", "td3"])
@@ -251,7 +254,7 @@ def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
     (the 3D id in its absolute action form here; the relative one below)."""
     import gymnasium as gym
 
-    from agents.policies import FixedHeights
+    from agents.policies.fixed import FixedHeights
 
     env = gym.make(env_id, **({"action_mode": "absolute"} if env_id == "ToeWalker-v0" else {}))
     try:
@@ -275,7 +278,7 @@ def test_fixed_heights_land_under_the_relative_action():
     that lands on its heights (the env's own inverse map)."""
     import gymnasium as gym
 
-    from agents.policies import FixedHeights
+    from agents.policies.fixed import FixedHeights
 
     env = gym.make("ToeWalker-v0", push_prob=0.0)
     u = env.unwrapped

@@ -14,7 +14,9 @@ import pytest
 
 from agents import conditions as C
 from agents import evaluate as E
-from agents import policies as P
+from agents.policies.base import Policy, PolicyError, format_height
+from agents.policies.fixed import FixedHeights, default_hand_tuned_path, no_toe_policy, paper_policy
+from agents.policies.registry import NAMED_POLICIES, load_policy, register_policy
 from toe_env.cli import build_parser, main
 
 ENV = "ToeWalkerPlanar-v0"
@@ -76,9 +78,9 @@ def test_every_flag_has_help_with_its_default_and_every_command_a_description():
 
 def test_evaluate_help_lists_every_named_policy():
     helps = " ".join(a.help for a in _agent_parsers()["evaluate"]._actions if a.help)
-    for name in P.NAMED_POLICIES:
+    for name in NAMED_POLICIES:
         assert name in helps, name
-    assert "lqr" in P.NAMED_POLICIES
+    assert "lqr" in NAMED_POLICIES
 
 
 def test_compare_writes_under_runs_only_and_prints_table_and_verdict(tmp_path, monkeypatch,
@@ -104,9 +106,9 @@ def test_compare_writes_under_runs_only_and_prints_table_and_verdict(tmp_path, m
 
 def test_json_files_and_json_output_hold_no_nan(tmp_path, capsys):
     cset = C.evaluation_set(ENV, n_per_bin=1)
-    eps = E.run_policy(ENV, P.paper_policy(), cset)
+    eps = E.run_policy(ENV, paper_policy(), cset)
     eps[0].speed = float("nan")          # as for an episode that falls at once
-    doc = E.write_results(tmp_path / "ev", eps, cset, [P.paper_policy().as_dict()])
+    doc = E.write_results(tmp_path / "ev", eps, cset, [paper_policy().as_dict()])
     assert any(isinstance(v, float) and np.isnan(v) for r in doc["summary"] for v in r.values())
     text = (tmp_path / "ev" / "summary.json").read_text()
     assert _strict_json(text)["summary"][0]["speed"] is None
@@ -121,25 +123,25 @@ def test_heights_are_printed_without_float_noise():
     env = gym.make(ENV)
     try:
         env.reset(seed=0)
-        with pytest.raises(P.PolicyError, match=r"toe height 500\.00 mm is outside"):
-            P.FixedHeights(0.5).reset(env)
+        with pytest.raises(PolicyError, match=r"toe height 500\.00 mm is outside"):
+            FixedHeights(0.5).reset(env)
     finally:
         env.close()
-    assert P.format_height(0.0089395000000001) == "8.94 mm"
-    assert P.format_height(None) == "retracted"
+    assert format_height(0.0089395000000001) == "8.94 mm"
+    assert format_height(None) == "retracted"
 
 
 def test_named_policies_come_from_one_registry_and_follow_the_protocol(tmp_path):
     from agents.hand_tuning import tune_heights
 
     tune_heights(ENV, n_coarse=2, n_fine=1, n_per_bin=1, progress=False,
-                 out=P.default_hand_tuned_path(ENV, tmp_path))
-    for name in P.NAMED_POLICIES:
-        pol = P.load_policy(name, ENV, runs_root=tmp_path)
-        assert isinstance(pol, P.Policy), name
+                 out=default_hand_tuned_path(ENV, tmp_path))
+    for name in NAMED_POLICIES:
+        pol = load_policy(name, ENV, runs_root=tmp_path)
+        assert isinstance(pol, Policy), name
         assert pol.as_dict()["name"] == pol.name
         assert isinstance(pol.env_kwargs(ENV), dict)
     with pytest.raises(ValueError, match="already registered"):
-        P.register_policy("none", "again")(lambda env_id, root: P.no_toe_policy())
-    with pytest.raises(P.PolicyError, match="neither one of none, paper"):
-        P.load_policy("nonsense", ENV)
+        register_policy("none", "again")(lambda env_id, root: no_toe_policy())
+    with pytest.raises(PolicyError, match="neither one of none, paper"):
+        load_policy("nonsense", ENV)

@@ -16,9 +16,11 @@ import pytest
 import yaml
 
 import toe_env
-from agents import policies as P
 from agents.policies.lqr import LQRPolicy
-from agents.residual import ResidualEnv, ResidualPolicy
+from agents.policies.registry import load_policy, make_base
+from agents.policies.residual import ResidualPolicy
+from agents.policies.sb3 import SB3Policy
+from agents.residual import ResidualEnv
 from agents.rundir import ALGO_NAMES, ALGO_SPECS, ALGOS, OFF_POLICY, read_run_config
 from agents.train import hyperparams_path, load_hyperparams, parse_env_kwargs, prepare, train
 from toe_env.cli import main
@@ -75,7 +77,7 @@ def test_new_algo_trains_checkpoints_and_acts(tmp_path, algo):
     if algo in OFF_POLICY:
         assert model._n_updates > 0
     # the trained model is a policy for the evaluator
-    pol = P.SB3Policy(tmp_path / algo)
+    pol = SB3Policy(tmp_path / algo)
     env = gym.make(ENV)
     obs, info = env.reset(seed=0)
     pol.reset(env)
@@ -101,7 +103,7 @@ def test_train_cli_at_mid_stance(tmp_path):
     # the YAML's other env kwargs are kept
     assert cfg["hyperparams"]["env_kwargs"]["push_std"] == 0.02
     # evaluated where it was trained to act
-    pol = P.load_policy(str(run), ENV)
+    pol = load_policy(str(run), ENV)
     assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
 
 
@@ -187,7 +189,7 @@ class _Zero:
 
 def test_residual_policy_with_zero_correction_is_the_lqr():
     env = gym.make(ENV)
-    lqr, res = LQRPolicy(), ResidualPolicy(_Zero(), "lqr", 0.2, ENV)
+    lqr, res = LQRPolicy(), ResidualPolicy(_Zero(), make_base("lqr", ENV), 0.2)
     obs, info = env.reset(seed=SEED)
     lqr.reset(env)
     res.reset(env)
@@ -206,7 +208,7 @@ def test_train_residual_lqr_and_evaluate_it(tmp_path):
                  "--no-progress"]) == 0
     assert read_run_config(run)["residual"] == {"base": "lqr", "scale": 0.1, "runs_root": "runs"}
     # evaluated as the LQR plus the agent's correction, not as absolute heights
-    pol = P.load_policy(str(run), ENV)
+    pol = load_policy(str(run), ENV)
     assert isinstance(pol, ResidualPolicy) and pol.scale == 0.1
     assert pol.as_dict()["base"]["kind"] == "lqr"
     env = gym.make(ENV)

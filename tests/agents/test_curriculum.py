@@ -10,8 +10,8 @@ import yaml
 
 from agents import conditions as C
 from agents import evaluate as E
-from agents import policies as P
 from agents.curriculum import DisturbanceCurriculum, DisturbanceScale, curriculum_callback
+from agents.policies.registry import load_policy
 from agents.train import check_env_config, train
 from toe_env.cli import main
 
@@ -96,13 +96,13 @@ def test_curriculum_run_is_evaluated_on_the_unchanged_held_out_set(tmp_path):
     assert cfg["curriculum"] == {"start": 0.1, "ramp": 0.5}
     # the full sizes (scaled in training only), and the planar YAML's mid-stance decision
     assert cfg["hyperparams"]["env_kwargs"] == {**HELD_OUT, "decision": "mid_stance"}
-    policy = P.load_policy(str(rd), ENV)
+    policy = load_policy(str(rd), ENV)
     assert policy.env_kwargs(ENV) == {"decision": "mid_stance"}
     cset = C.evaluation_set(ENV, n_per_bin=2)
     assert cset.env_kwargs == HELD_OUT
     episodes = E.run_policy(ENV, policy, cset)
     env = gym.make(ENV, **HELD_OUT, decision="mid_stance")
-    again = [E.rollout(env, P.load_policy(str(rd), ENV), c) for c in cset.conditions]
+    again = [E.rollout(env, load_policy(str(rd), ENV), c) for c in cset.conditions]
     assert [e.steps for e in episodes] == [e.steps for e in again]
     assert [e.speed for e in episodes] == [e.speed for e in again]
 

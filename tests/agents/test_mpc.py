@@ -10,8 +10,10 @@ import pytest
 
 from agents import conditions as C
 from agents import evaluate as E
-from agents import policies as P
+from agents.policies.base import PolicyError, heights_to_action
+from agents.policies.fixed import FixedHeights, SlopeScheduledHeights
 from agents.policies.mpc import ModelPredictiveHeights
+from agents.policies.registry import load_policy
 from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker, FootHeights
 
 ENV = "ToeWalkerPlanar-v0"
@@ -39,7 +41,7 @@ def test_a_single_candidate_walks_as_those_fixed_heights():
     kwargs = C.DISTURBANCES[ENV]
     env = gym.make(ENV, **kwargs)
     mpc = _episode(env, ModelPredictiveHeights(candidates=(GOOD_TOE,)), 1_000_003, 60)
-    fixed = _episode(env, P.FixedHeights(GOOD_TOE), 1_000_003, 60)
+    fixed = _episode(env, FixedHeights(GOOD_TOE), 1_000_003, 60)
     assert mpc == fixed
 
 
@@ -51,7 +53,7 @@ def test_it_refuses_the_height_whose_rollout_falls():
     pol = ModelPredictiveHeights(candidates=(PAPER_TOE_HEIGHT, GOOD_TOE), horizon=3)
     obs, info = env.reset(seed=0, options={"slope": SLOPE})
     pol.reset(env)
-    good = P.heights_to_action(env, GOOD_TOE, None)
+    good = heights_to_action(env, GOOD_TOE, None)
     for _ in range(30):
         a = pol.act(obs, info)
         (_, paper_done, _), (good_whole, good_done, good_dist) = pol.last_scores
@@ -110,11 +112,11 @@ def test_ties_go_to_the_reference_height():
     env = gym.make(ENV)
     cands = (0.05, 0.055, 0.06)
     obs, info = env.reset(seed=0, options={"slope": SLOPE})
-    pol = ModelPredictiveHeights(candidates=cands, reference=P.FixedHeights(0.055))
+    pol = ModelPredictiveHeights(candidates=cands, reference=FixedHeights(0.055))
     pol.reset(env)
     a = pol.act(obs, info)
     assert len(set(pol.last_scores)) == 1
-    assert np.array_equal(a, P.heights_to_action(env, 0.055, None))
+    assert np.array_equal(a, heights_to_action(env, 0.055, None))
 
 
 def test_named_mpc_reads_the_hand_tuned_file(tmp_path):
@@ -124,12 +126,12 @@ def test_named_mpc_reads_the_hand_tuned_file(tmp_path):
         "kind": "hand_tuned_heights", "global": {"toe": 0.021, "arch": None},
         "per_slope": [{"slope_lo": 0.004, "slope_hi": 0.008, "toe": 0.021, "arch": None},
                       {"slope_lo": 0.008, "slope_hi": 0.012, "toe": 0.05, "arch": None}]}))
-    pol = P.load_policy("mpc", ENV, tmp_path)
+    pol = load_policy("mpc", ENV, tmp_path)
     assert isinstance(pol, ModelPredictiveHeights)
-    assert isinstance(pol.reference, P.SlopeScheduledHeights)
+    assert isinstance(pol.reference, SlopeScheduledHeights)
     assert pol.as_dict()["kind"] == "mpc"
-    with pytest.raises(P.PolicyError, match="no hand-tuned heights"):
-        P.load_policy("mpc", ENV, tmp_path / "elsewhere")
+    with pytest.raises(PolicyError, match="no hand-tuned heights"):
+        load_policy("mpc", ENV, tmp_path / "elsewhere")
 
 
 def test_evaluates_on_a_small_held_out_set(tmp_path):
@@ -149,7 +151,7 @@ def test_evaluates_on_a_small_held_out_set(tmp_path):
     ({"reference": 0.02}, "reference must be fixed or per-slope heights"),
 ])
 def test_bad_arguments_are_named(kwargs, match):
-    with pytest.raises(P.PolicyError, match=match):
+    with pytest.raises(PolicyError, match=match):
         ModelPredictiveHeights(**kwargs)
 
 
@@ -159,11 +161,11 @@ def test_it_refuses_envs_it_cannot_model():
                        (gym.make(ENV, decision="mid_stance"), "decides at heel strikes"),
                        (gym.make(ENV, observation="sensed"), "reads the walker state")):
         env.reset(seed=0)
-        with pytest.raises(P.PolicyError, match=match):
+        with pytest.raises(PolicyError, match=match):
             pol.reset(env)
     env = gym.make(ENV)
     env.reset(seed=0)
-    with pytest.raises(P.PolicyError, match="outside the env's range"):
+    with pytest.raises(PolicyError, match="outside the env's range"):
         ModelPredictiveHeights(candidates=(0.02, 0.07)).reset(env)
 
 
@@ -183,7 +185,7 @@ def test_fall_lags_count_every_episode_as_evaluate_walks_it():
     from agents.headroom import LAG_LABELS, fall_lags
 
     cset = C.evaluation_set(ENV, n_per_bin=2)
-    pol = P.FixedHeights(0.0206)
+    pol = FixedHeights(0.0206)
     lags, walked = fall_lags(ENV, pol, cset)
     assert sum(lags[x] for x in LAG_LABELS) == len(cset) == len(walked)
     assert walked == [e.steps for e in E.run_policy(ENV, pol, cset)]
@@ -225,7 +227,7 @@ def test_residual_on_fixed_heights_works_at_mid_stance():
     mid-stance, and a zero correction walks exactly as the fixed heights there."""
     from agents.residual import ResidualEnv
 
-    base = P.FixedHeights(GOOD_TOE)
+    base = FixedHeights(GOOD_TOE)
     plain = gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV])
     res = ResidualEnv(gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV]), base=base)
     obs, info = plain.reset(seed=1_000_007, options={"slope": SLOPE})

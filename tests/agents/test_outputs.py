@@ -25,7 +25,7 @@ from agents import evaluate as evaluate_mod
 from agents import hand_tuning
 from agents.fileio import OutputPathError
 from agents.jsonfiles import write_json
-from agents.policies import SB3Policy
+from agents.policies.sb3 import SB3Policy
 from agents.rundir import checkpoints
 from agents.train import train
 from toe_env.cli import main
@@ -224,7 +224,7 @@ def test_sb3_policy_passes_over_damaged_checkpoints_to_the_newest_intact(run_cop
 
 
 def test_sb3_policy_refuses_when_no_model_reads_whole(run_copy):
-    from agents.policies import PolicyError
+    from agents.policies.base import PolicyError
 
     _cut(run_copy / "model.zip")
     for ck in checkpoints(run_copy):

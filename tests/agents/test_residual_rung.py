@@ -12,8 +12,11 @@ import pytest
 
 from agents import compare as compare_mod
 from agents.compare import TUNED_FILE, ResidualRung, residual_base, train_agents
-from agents.policies import PolicyError, SlopeScheduledHeights, load_policy
-from agents.residual import BASE_FILE, ResidualPolicy
+from agents.policies.base import PolicyError
+from agents.policies.fixed import SlopeScheduledHeights
+from agents.policies.registry import load_policy
+from agents.policies.residual import ResidualPolicy
+from agents.rundir import BASE_FILE
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v0"

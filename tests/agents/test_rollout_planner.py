@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 from agents import conditions as C
-from agents import policies as P
+from agents.policies.base import PolicyError, heights_to_action
+from agents.policies.fixed import FixedHeights
 from agents.policies.mpc import RolloutHeights
+from agents.policies.registry import load_policy
 from toe_env.analytic import FootHeights
 from toe_env.envs.toe_walker import ToeWalkerEnv
 
@@ -37,12 +39,12 @@ def test_it_picks_the_toe_that_survives_a_known_push(push):
     mm (ignoring the push it would keep 22 mm and fall)."""
     env, obs, info = _on_the_gait(push_prob=1.0)
     pol = RolloutHeights(candidates=(TOE, 0.020), n_pushes=1, horizon=3,
-                         reference=P.FixedHeights(TOE))
+                         reference=FixedHeights(TOE))
     pol.reset(env)
     pol.pushes = lambda obs: np.array([push])
     a = pol.act(obs, info)
     survives = 0.020 if push else TOE
-    assert np.array_equal(a, P.heights_to_action(env, survives, None))
+    assert np.array_equal(a, heights_to_action(env, survives, None))
     assert pol.last_expected == ([1.0, 3.0] if push else [3.0, 3.0])
 
 
@@ -50,7 +52,7 @@ def test_the_score_weighs_the_push_by_push_prob():
     """Expected stances = (1 - p) * S_no_push + p * mean over the pushed scenarios."""
     env, obs, info = _on_the_gait(push_prob=0.25)
     pol = RolloutHeights(candidates=(TOE,), n_pushes=2, horizon=3,
-                         reference=P.FixedHeights(TOE))
+                         reference=FixedHeights(TOE))
     pol.reset(env)
     pol.pushes = lambda obs: np.array([0.035, 0.0])
     pol.act(obs, info)
@@ -64,7 +66,7 @@ def test_it_is_deterministic_under_a_seed():
     env = gym.make(ENV, decision="mid_stance", **C.DISTURBANCES[ENV])
 
     def walk(seed):
-        pol = RolloutHeights(n_pushes=4, horizon=2, reference=P.FixedHeights(TOE), seed=seed)
+        pol = RolloutHeights(n_pushes=4, horizon=2, reference=FixedHeights(TOE), seed=seed)
         obs, info = env.reset(seed=cond.seed, options=cond.reset_options())
         pol.reset(env)
         acts, pushes = [], []
@@ -95,7 +97,7 @@ def test_it_is_deterministic_under_a_seed():
     ({"reference": "hand-tuned"}, "reference must be fixed or per-slope heights"),
 ])
 def test_bad_arguments_are_named(kwargs, match):
-    with pytest.raises(P.PolicyError, match=match):
+    with pytest.raises(PolicyError, match=match):
         RolloutHeights(**kwargs)
 
 
@@ -106,11 +108,11 @@ def test_it_refuses_envs_it_cannot_model():
                        (gym.make(ENV, decision="mid_stance", observation="sensed"),
                         "reads the walker state")):
         env.reset(seed=0)
-        with pytest.raises(P.PolicyError, match=match):
+        with pytest.raises(PolicyError, match=match):
             pol.reset(env)
     env = gym.make(ENV, decision="mid_stance")
     env.reset(seed=0)
-    with pytest.raises(P.PolicyError, match="outside the env's range"):
+    with pytest.raises(PolicyError, match="outside the env's range"):
         RolloutHeights(candidates=(0.02, 0.07)).reset(env)
 
 
@@ -120,9 +122,9 @@ def test_named_rollout_reads_the_global_hand_tuned_heights(tmp_path):
     (d / "heights.json").write_text(json.dumps({
         "kind": "hand_tuned_heights", "global": {"toe": 0.0225, "arch": None},
         "per_slope": [{"slope_lo": 0.004, "slope_hi": 0.012, "toe": 0.05, "arch": None}]}))
-    pol = P.load_policy("rollout", ENV, tmp_path)
+    pol = load_policy("rollout", ENV, tmp_path)
     assert isinstance(pol, RolloutHeights)
-    assert isinstance(pol.reference, P.FixedHeights) and pol.reference.toe == 0.0225
+    assert isinstance(pol.reference, FixedHeights) and pol.reference.toe == 0.0225
     assert pol.as_dict()["kind"] == "rollout"
-    with pytest.raises(P.PolicyError, match="no hand-tuned heights"):
-        P.load_policy("rollout", ENV, tmp_path / "elsewhere")
+    with pytest.raises(PolicyError, match="no hand-tuned heights"):
+        load_policy("rollout", ENV, tmp_path / "elsewhere")

@@ -9,7 +9,8 @@ import pytest
 from agents import conditions as C
 from agents.evaluate import run_policy
 from agents.hand_tuning import better_on_validation, summary_line, tune_heights
-from agents.policies import FixedHeights, PolicyError
+from agents.policies.base import PolicyError
+from agents.policies.fixed import FixedHeights
 
 ENV = "ToeWalkerPlanar-v0"
 

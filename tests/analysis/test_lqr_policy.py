@@ -9,7 +9,7 @@ gym = pytest.importorskip("gymnasium")
 
 # E402: these need gymnasium, so they come after the skip above
 import toe_env  # noqa: F401, E402  (registers the envs)
-from agents.policies import PolicyError  # noqa: E402
+from agents.policies.base import PolicyError  # noqa: E402
 from agents.policies.lqr import LQRPolicy  # noqa: E402
 from toe_env.analytic.analysis import ControllerSetup, setup_gait  # noqa: E402
 from toe_env.analytic.control import perturbation  # noqa: E402

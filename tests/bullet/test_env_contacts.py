@@ -9,7 +9,7 @@ import pytest
 
 from agents.conditions import Condition
 from agents.evaluate import rollout
-from agents.policies import paper_policy
+from agents.policies.fixed import paper_policy
 from toe_env.bullet.tuned import TUNED_PINS
 from toe_env.envs.treadmill_walker import SLOPE_RANGE, TreadmillWalkerEnv, contact_kinds
 

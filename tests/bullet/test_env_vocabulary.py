@@ -7,7 +7,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents.policies import SlopeScheduledHeights, heights_to_action
+from agents.policies.base import heights_to_action
+from agents.policies.fixed import SlopeScheduledHeights
 from toe_env.bullet.walk import FALL_REASONS
 from toe_env.envs.treadmill_walker import (
     OBS_NAMES,

@@ -172,7 +172,7 @@ def test_evaluate_cli_course(tmp_path):
 def test_per_slope_heights_follow_the_course():
     """The hand-tuned-per-slope baseline switches bins when the course's slope does (it
     reads info["slope"] each step), and keeps one bin without a course."""
-    from agents.policies import SlopeScheduledHeights
+    from agents.policies.fixed import SlopeScheduledHeights
 
     pol = SlopeScheduledHeights([(0.004, 0.008, 0.02, None), (0.008, 0.0121, 0.03, None)])
     for course, switches in (("piecewise:2", True), (None, False)):

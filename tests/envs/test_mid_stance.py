@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import toe_env  # noqa: F401  (registers the ids)
-from agents.policies import load_policy
+from agents.policies.registry import load_policy
 from toe_env.analytic import AnalyticWalker
 from toe_env.analytic.control import ControlError, MidStanceLQR, mid_stance_map, mid_stance_theta
 
@@ -102,7 +102,7 @@ def test_mid_stance_lqr_walks_far_longer_than_the_paper_toe():
 
 
 def test_mid_stance_lqr_needs_the_mid_stance_env():
-    from agents.policies import PolicyError
+    from agents.policies.base import PolicyError
     pol = load_policy("lqr-mid-stance", ENV)
     assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
     env = gym.make(ENV)  # decides at the strike

@@ -117,7 +117,7 @@ def test_agent_trained_sensed_without_slope_evaluates_on_its_own_observation(tmp
     course: its VecNormalize checks the spaces against such an env, not the id's default."""
     from agents.conditions import evaluation_set
     from agents.evaluate import run_policy
-    from agents.policies import SB3Policy
+    from agents.policies.sb3 import SB3Policy
     from agents.train import train
 
     run = tmp_path / "ppo"

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents.policies import SlopeScheduledHeights
+from agents.policies.fixed import SlopeScheduledHeights
 
 BINS: list[tuple[float, float, float | None, float | None]] = [  # [rad, rad, m, m]
     (-0.1, 0.008, 0.005, 0.004), (0.008, 0.3, 0.015, 0.012)]

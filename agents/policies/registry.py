@@ -1,0 +1,158 @@
+"""The named policies and the one way to load a policy from a spec.
+
+Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
+``lqr-mid-stance``, ``mpc``, ``rollout``) are the entries of one registry,
+:data:`NAMED_POLICIES`; a new one is one :func:`register_policy` call here.
+:func:`load_policy` also takes a heights JSON file or an SB3 run directory.
+
+This is the only module that imports every implementation of :mod:`agents.policies`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..rundir import read_run_config
+from .base import Policy, PolicyError
+from .fixed import (
+    FixedHeights,
+    SlopeScheduledHeights,
+    default_hand_tuned_path,
+    heights_file_spec,
+    load_heights_json,
+    no_toe_policy,
+    paper_policy,
+)
+from .lqr import LQRPolicy, MidStanceLQRPolicy
+from .mpc import ModelPredictiveHeights, RolloutHeights
+from .residual import ResidualPolicy
+from .sb3 import SB3Policy
+
+
+@dataclass(frozen=True)
+class NamedPolicy:
+    """A registry entry: ``make(env_id, runs_root)`` builds the policy."""
+
+    name: str
+    help: str
+    make: Callable[[str, Path], Policy]
+
+
+#: The policies ``--policy NAME`` knows, by name (:func:`register_policy`).
+NAMED_POLICIES: dict[str, NamedPolicy] = {}
+
+
+def register_policy(name: str, help: str):
+    """Decorator: register ``make(env_id, runs_root) -> Policy`` under ``name``."""
+    def deco(make: Callable[[str, Path], Policy]):
+        if name in NAMED_POLICIES:
+            raise ValueError(f"policy name {name!r} is already registered")
+        NAMED_POLICIES[name] = NamedPolicy(name, help, make)
+        return make
+
+    return deco
+
+
+@register_policy("none", "both pins retracted")
+def _none(env_id: str, runs_root: Path) -> Policy:
+    return no_toe_policy()
+
+
+@register_policy("paper", "the paper's toe height, 8.94 mm")
+def _paper(env_id: str, runs_root: Path) -> Policy:
+    return paper_policy()
+
+
+def _hand_tuned_file(env_id: str, runs_root: Path) -> Path:
+    p = default_hand_tuned_path(env_id, runs_root)
+    if not p.exists():
+        raise PolicyError(f"no hand-tuned heights for {env_id} at {p}; run "
+                          f"`toe-walker tune-heights --env {env_id}` first or pass the file")
+    return p
+
+
+@register_policy("hand-tuned", "the heights of `tune-heights` (RUNS/tune/ENV/heights.json)")
+def _hand_tuned(env_id: str, runs_root: Path) -> Policy:
+    return load_heights_json(_hand_tuned_file(env_id, runs_root))
+
+
+@register_policy("hand-tuned-per-slope", "the per-slope-bin heights of the same file")
+def _hand_tuned_per_slope(env_id: str, runs_root: Path) -> Policy:
+    return load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
+
+
+@register_policy("lqr", "the model-based step-to-step LQR controller (agents/policies/lqr.py)")
+def _lqr(env_id: str, runs_root: Path) -> Policy:
+    return LQRPolicy()
+
+
+@register_policy("lqr-mid-stance", "the LQR controller deciding at mid-stance, on the env "
+                 "with decision=mid_stance (agents/policies/lqr.py)")
+def _lqr_mid_stance(env_id: str, runs_root: Path) -> Policy:
+    return MidStanceLQRPolicy()
+
+
+@register_policy("mpc", "model-predictive heights: at each heel strike, the toe of a grid whose "
+                 "rollout of the exact model (no pushes, later steps at the per-slope "
+                 "hand-tuned heights) survives and ends nearest their gait (agents/policies/mpc.py)")
+def _mpc(env_id: str, runs_root: Path) -> Policy:
+    reference = load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
+    assert isinstance(reference, SlopeScheduledHeights)  # (per_slope=True)
+    return ModelPredictiveHeights(reference=reference)
+
+
+@register_policy("rollout", "a Monte-Carlo rollout planner at mid-stance: the toe of a grid "
+                 "whose rollouts of the exact model under sampled pushes survive longest, "
+                 "later stances at the hand-tuned heights (agents/policies/mpc.py, RolloutHeights)")
+def _rollout(env_id: str, runs_root: Path) -> Policy:
+    reference = load_heights_json(_hand_tuned_file(env_id, runs_root))
+    assert isinstance(reference, FixedHeights)  # (the global heights)
+    return RolloutHeights(reference=reference)
+
+
+def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:
+    """A policy from a spec: a name of :data:`NAMED_POLICIES`, a tune-heights JSON file
+    (``FILE`` or ``FILE:per-slope``), or an SB3 run directory trained on ``env_id``."""
+    s = str(spec)
+    if s in NAMED_POLICIES:
+        return NAMED_POLICIES[s].make(env_id, Path(runs_root))
+    per_slope = s.endswith(":per-slope")
+    path = Path(s[: -len(":per-slope")] if per_slope else s)
+    if path.is_dir():
+        pol = SB3Policy(path)
+        if pol.env_id != env_id:
+            raise PolicyError(f"run dir {path} was trained on {pol.env_id}, not {env_id}")
+        residual = read_run_config(path).get("residual")
+        if residual:   # trained with --residual: its action corrects the base's
+            # (a heights-file base was copied into the run dir by train)
+            root = path if heights_file_spec(residual["base"]) else runs_root
+            return ResidualPolicy(pol, make_base(residual["base"], env_id, root),
+                                  residual["scale"])
+        return pol
+    if path.suffix == ".json":
+        return load_heights_json(path, per_slope=per_slope)
+    if not path.exists():
+        raise PolicyError(f"policy {spec!r} is neither one of {', '.join(NAMED_POLICIES)} nor "
+                          "an existing run directory or heights JSON file")
+    raise PolicyError(f"policy file {path} is not a run directory or a .json heights file")
+
+
+def make_base(base, env_id: str | None, runs_root: str | Path = "runs") -> Policy:
+    """A residual agent's base policy (:mod:`agents.policies.residual`): ``base`` itself
+    (a policy object), the named policy of :data:`NAMED_POLICIES`, or the heights of a
+    tune-heights JSON file (``FILE.json``, ``FILE.json:per-slope`` for its per-slope
+    schedule; a relative FILE is read from ``runs_root``). Anything else is a ValueError
+    naming the known bases."""
+    if not isinstance(base, str):
+        return base
+    spec = heights_file_spec(base)
+    if spec is not None:
+        return load_heights_json(Path(runs_root) / spec[0], per_slope=spec[1])
+    if base not in NAMED_POLICIES:
+        raise ValueError(f"unknown residual base {base!r}; known: {', '.join(NAMED_POLICIES)}, "
+                         "or a tune-heights file FILE.json[:per-slope]")
+    if env_id is None:
+        raise ValueError(f"residual base {base!r} needs the env id (this env has no spec)")
+    return NAMED_POLICIES[base].make(env_id, Path(runs_root))

@@ -1,0 +1,124 @@
+"""A trained Stable-Baselines3 agent as a policy, loaded from its run directory
+(:mod:`agents.rundir`: the format training writes; loading does not import the trainer).
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import toe_env  # noqa: F401  (registers the ids)
+
+from ..rundir import ALGOS, checkpoints, read_run_config, saved_model_problem
+from .base import PolicyError
+
+#: Training env arguments that change an agent's interface (its observation, its action's
+#: meaning or when it acts); :class:`SB3Policy` evaluates on an env made with them.
+INTERFACE_KWARGS = ("decision", "observation", "observe_slope", "action_mode")
+
+
+class SB3Policy:
+    """A trained SB3 agent from a run directory (``model.zip`` + ``vecnormalize.pkl``).
+
+    The observation is normalised by the run's saved :class:`VecNormalize`, loaded with
+    SB3's own ``VecNormalize.load`` and frozen (``training = False``), before
+    ``model.predict(deterministic=True)``.
+
+    Which model: ``checkpoint`` picks a checkpoint file (with the matching VecNormalize
+    checkpoint); without it, the final ``model.zip`` when it reads whole, else the newest
+    checkpoint that does (a run cut off before its final files, or a damaged
+    ``model.zip``; each file passed over is named on stderr). "Reads whole" is
+    :func:`agents.rundir.saved_model_problem`, the check resume uses. ``model_path`` is the
+    file loaded."""
+
+    def __init__(self, run_dir: str | Path, checkpoint: str | Path | None = None,
+                 name: str | None = None, deterministic: bool = True):
+        self.run_dir = Path(run_dir)
+        cfg = read_run_config(self.run_dir)
+        self.algo = cfg["algo"]
+        self.env_id = cfg["env_id"]
+        normalized = bool(cfg.get("normalize"))
+        if checkpoint is not None:
+            model_path = Path(checkpoint)
+            m = re.fullmatch(r"model_(\d+)_steps\.zip", model_path.name)
+            if m is None:
+                raise PolicyError(f"checkpoint {model_path} is not a checkpoint model file "
+                                  "(model_<N>_steps.zip)")
+            candidates = [(model_path,
+                           model_path.with_name(f"vecnormalize_{m.group(1)}_steps.pkl"))]
+        else:
+            candidates = [(self.run_dir / "model.zip", self.run_dir / "vecnormalize.pkl")]
+            if not candidates[0][0].exists():
+                candidates = []
+            candidates += [(ck["model"], ck["vecnormalize"]) for ck in checkpoints(self.run_dir)]
+            if not candidates:
+                raise PolicyError(f"run dir {self.run_dir} has neither model.zip nor a "
+                                  "checkpoint")
+        problems = []
+        for model_path, vn_path in candidates:
+            problem = saved_model_problem(model_path, vn_path, normalized)
+            if problem is None:
+                break
+            problems.append(problem)
+            if len(candidates) > 1:
+                print(f"run dir {self.run_dir}: {problem}; passing over it", file=sys.stderr)
+        else:
+            raise PolicyError(f"no model of run dir {self.run_dir} reads whole: "
+                              f"{'; '.join(problems)}")
+        #: The model file loaded [path]: model.zip or a checkpoint's.
+        self.model_path = model_path
+        self.model = ALGOS[self.algo].load(str(model_path), device="cpu")
+        #: The run's frozen VecNormalize, or None for a run trained without normalisation.
+        self.vec_normalize = None
+        train_kwargs = cfg["hyperparams"].get("env_kwargs") or {}
+        if not isinstance(train_kwargs, dict):
+            train_kwargs = {}
+        #: The training env's arguments that shape what the agent sees and when it acts
+        #: (:data:`INTERFACE_KWARGS`): the evaluation env is made with them too.
+        self.interface_kwargs = {k: train_kwargs[k] for k in INTERFACE_KWARGS
+                                 if k in train_kwargs}
+        if vn_path.exists():
+            self.vec_normalize = _load_vec_normalize(vn_path, self.env_id,
+                                                     self.interface_kwargs)
+        self.deterministic = deterministic
+        self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
+        #: Where the agent was trained to act (the env's ``decision``), None for the default.
+        self.decision = self.interface_kwargs.get("decision")
+
+    def reset(self, env) -> None:
+        pass
+
+    def act(self, obs, info) -> np.ndarray:
+        obs = np.asarray(obs)
+        if self.vec_normalize is not None:
+            obs = np.asarray(self.vec_normalize.normalize_obs(obs), dtype=np.float32)
+        action, _ = self.model.predict(obs, deterministic=self.deterministic)
+        return np.asarray(action, dtype=np.float32)
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return dict(self.interface_kwargs)
+
+    def as_dict(self) -> dict:
+        return {"kind": "sb3", "name": self.name, "algo": self.algo,
+                "run_dir": str(self.run_dir), "num_timesteps": int(self.model.num_timesteps)}
+
+
+def _load_vec_normalize(path: Path, env_id: str, env_kwargs: dict | None = None):
+    """SB3's ``VecNormalize.load`` on a one-env stand-in of ``env_id`` made with
+    ``env_kwargs`` (it checks the spaces against the saved ones); frozen, observations
+    only."""
+    # (SB3 imported here: it takes seconds, and the CLI's other commands do not need it)
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    venv = DummyVecEnv([lambda: gym.make(env_id, **(env_kwargs or {}))])
+    try:
+        vn = VecNormalize.load(str(path), venv)
+    finally:
+        venv.close()  # normalize_obs needs only the statistics
+    vn.training = False
+    vn.norm_reward = False
+    return vn
