@@ -2,7 +2,7 @@
 
 The env runs as in the evaluation (one env step = one walking step, the policy sets the
 swing foot's pins before each); frames are grabbed inside each step through the env's
-:attr:`~toe_env.envs.treadmill_walker.TreadmillWalkerEnv.frame_observer`, side view
+:attr:`~toe_env.envs.treadmill_plant.TreadmillPlant.frame_observer` of its plant, side view
 beside front view (:func:`toe_env.bullet.cli.frame`), at ``--fps`` frames per simulated
 second, played in real time (GIF delay 1000 / fps ms).
 
@@ -16,7 +16,16 @@ from __future__ import annotations
 import argparse
 import sys
 
+import gymnasium as gym
 import numpy as np
+
+import toe_env  # noqa: F401  (registers the ids)
+from toe_env.bullet.cli import frame, write_video
+
+from .conditions import DISTURBANCES, supported_kwargs
+from .evaluate import policy_env_kwargs
+from .policies.base import plant_of
+from .policies.registry import load_policy
 
 
 def record(env, policy, seed: int, max_steps: int, fps: float,
@@ -24,15 +33,13 @@ def record(env, policy, seed: int, max_steps: int, fps: float,
     """Frames of one episode of ``env`` (a ``TreadmillWalker-v0``) under ``policy`` (an
     ``agents.policies.Policy``: ``reset(env)`` after the env's reset, then ``act(obs,
     info)`` every step) from ``reset(seed=seed)``: (frames, walking steps made, end)."""
-    from toe_env.bullet.cli import frame
-
-    base = env.unwrapped
+    plant = plant_of(env)
     frames: list[np.ndarray] = []
     obs, info = env.reset(seed=seed)
     policy.reset(env)
-    base.frame_every = max(1, round(1.0 / (fps * base.walk.dt)))
-    base.frame_observer = lambda: frames.append(frame(base.walk, size))
-    frames.append(frame(base.walk, size))
+    plant.frame_every = max(1, round(1.0 / (fps * plant.walk.dt)))
+    plant.frame_observer = lambda: frames.append(frame(plant.walk, size))
+    frames.append(frame(plant.walk, size))
     end, steps = "step_limit", 0
     for _ in range(max_steps):
         obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
@@ -42,18 +49,11 @@ def record(env, policy, seed: int, max_steps: int, fps: float,
         steps += 1
         if truncated:
             break
-    base.frame_observer = None
+    plant.frame_observer = None
     return frames, steps, end
 
 
 def main(argv: list[str] | None = None) -> int:
-    import gymnasium as gym
-
-    import toe_env  # noqa: F401  (registers the ids)
-    from agents.conditions import DISTURBANCES, supported_kwargs
-    from agents.policies.registry import load_policy
-    from toe_env.bullet.cli import write_video
-
     ap = argparse.ArgumentParser(prog="python -m agents.bullet_video", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", required=True, help="a policy spec (as toe-walker evaluate --policy)")
@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     policy = load_policy(args.policy, args.env)
     # the held-out set's disturbances (agents.conditions), as in the evaluation
     kwargs = {**supported_kwargs(args.env, DISTURBANCES.get(args.env, {})),
-              **policy.env_kwargs(args.env)}
+              **policy_env_kwargs(policy, args.env)}
     env = gym.make(args.env, **kwargs)
     try:
         frames, steps, end = record(env, policy, args.seed, args.steps, args.fps,

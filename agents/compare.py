@@ -60,14 +60,22 @@ from typing import Any
 
 import numpy as np
 
+import toe_env
 from toe_env.fileio import savefig_atomic
 
 from .conditions import COURSES, DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
-from .evaluate import format_table, make_env, rollout, run_policy, write_results
+from .evaluate import (
+    format_table,
+    make_env,
+    policy_env_kwargs,
+    rollout,
+    run_policy,
+    write_results,
+)
 from .fileio import OutputPathError, RunLock, check_writable_dir
 from .hand_tuning import better_on_validation, summary_line, tune_heights
 from .jsonfiles import write_json, write_output
-from .policies.base import Policy, PolicyError, format_height
+from .policies.base import Policy, PolicyError, format_height, walker_kwargs
 from .policies.fixed import heights_file_spec, load_heights_json, no_toe_policy
 from .policies.registry import load_policy, make_base
 from .policies.residual import ResidualPolicy
@@ -107,9 +115,6 @@ PROFILE_PLOT = "performance_profile.png"
 #: Policy kinds (``as_dict()["kind"]``) that stand for fixed heights, and for trained agents.
 FIXED_KINDS = ("fixed", "slope_schedule")
 AGENT_KINDS = ("sb3", "residual")
-#: The model-based rungs of the ladder (:data:`agents.policies.NAMED_POLICIES`): the LQR
-#: deciding at the heel strike, and at mid-stance.
-LQR_SPECS = ("lqr", "lqr-mid-stance")
 
 
 @dataclass(frozen=True)
@@ -392,10 +397,9 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
     specs = ["none", "paper", str(tuned)] + ([f"{tuned}:per-slope"] if len(cset.bins) > 1
                                              else [])
     entries = [(spec, load_policy(spec, env_id)) for spec in specs]
-    for spec in LQR_SPECS:
-        lqr = _lqr_policy(env_id, cset, spec)
-        if lqr is not None:
-            entries.append((spec, lqr))
+    lqr = _lqr_policy(env_id, cset)
+    if lqr is not None:
+        entries.append(("lqr", lqr))
     for rd in run_dirs.values():
         with RunLock(rd):
             pol = load_policy(str(rd), env_id)
@@ -476,12 +480,12 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     trajs, structure = {}, {}
     for name in [best_fixed] + ([best_agent] if best_agent else []):
         pol = by_name[name]
-        ex_env = make_env(env_id, {**cset.env_kwargs, **pol.env_kwargs(env_id)})
+        ex_env = make_env(env_id, {**cset.env_kwargs, **policy_env_kwargs(pol, env_id)})
         try:
             trajs[name] = rollout(ex_env, pol, example, record=True).trajectory
             # which entries of the recorded observations are what (envs that name them)
             structure = {k: [sl.start, sl.stop] for k, sl in
-                         getattr(ex_env.unwrapped, "observation_structure", {}).items()}
+                         ex_env.unwrapped.interface.observation_structure.items()}
         finally:
             ex_env.close()
     write_json(out / EXAMPLE_FILE, {"condition": {"slope": example.slope, "seed": example.seed},
@@ -490,21 +494,19 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     return doc
 
 
-def _lqr_policy(env_id: str, cset: ConditionSet, spec: str = "lqr"):
-    """The model-based LQR controller ``spec`` (a name of ``LQR_SPECS``) when it can be
-    built on this env (it needs a periodic gait to linearise about: the analytic envs'
-    gait families), else None with the reason printed."""
-    import toe_env
-
+def _lqr_policy(env_id: str, cset: ConditionSet):
+    """The model-based LQR controller (named ``lqr``) when it can be built on this env (it
+    needs a periodic gait to linearise about: the analytic envs' gait families), else
+    None with the reason printed."""
     if env_id not in toe_env.ANALYTIC_ENV_IDS:
         return None
-    pol = load_policy(spec, env_id)
-    env = make_env(env_id, {**cset.env_kwargs, **pol.env_kwargs(env_id)})
+    pol = load_policy("lqr", env_id)
+    env = make_env(env_id, cset.env_kwargs)
     try:
         env.reset(seed=0, options=cset.conditions[0].options_for(env_id))
         pol.reset(env)
     except PolicyError as exc:
-        _say(f"no {spec} controller on {env_id}: {exc}")
+        _say(f"no lqr controller on {env_id}: {exc}")
         return None
     finally:
         env.close()
@@ -780,7 +782,7 @@ def no_toe_note(env_id: str, row: dict) -> str:
     heel strike on), with its contact counts from its summary ``row``."""
     contacts = (f"toe contacts in its episodes: {row['toe_contacts']}, arch contacts: "
                 f"{row['arch_contacts']}")
-    if no_toe_policy().env_kwargs(env_id):
+    if walker_kwargs(no_toe_policy(), env_id):
         return ("Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "
                 f"'arch')`), the first stance included; {contacts}. Every other policy "
                 "starts from the same state with the env's default first-stance heights; "

@@ -149,7 +149,7 @@ class ConditionSet:
 
 
 def slope_range(env_id: str) -> tuple[float, float]:
-    """The env's own default slope range [rad] (``env.unwrapped.slope_range``: the range
+    """The env's own default slope range [rad] (its plant's ``slope_range``: the range
     its reset draws the slope from; (s, s) for a fixed slope s)."""
     if env_id in SLOPE_RANGES:
         return SLOPE_RANGES[env_id]
@@ -159,7 +159,7 @@ def slope_range(env_id: str) -> tuple[float, float]:
 
     env = gym.make(env_id)
     try:
-        lo, hi = env.get_wrapper_attr("slope_range")
+        lo, hi = env.unwrapped.plant.slope_range
         return (float(lo), float(hi))
     finally:
         env.close()

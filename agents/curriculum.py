@@ -29,7 +29,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-#: The env attributes a curriculum scales (public attributes of ``ToeWalkerEnv``).
+#: The plant attributes a curriculum scales (public, settable members of the analytic
+#: env's plant, :class:`toe_env.envs.analytic_plant.AnalyticPlant`).
 SCALED_ATTRS = ("init_noise", "push_std")
 
 
@@ -84,17 +85,19 @@ class DisturbanceScale(gym.Wrapper):
     made; :meth:`set_disturbance_scale` sets the env's sizes to ``scale`` times them.
 
     Args:
-        env: an env whose ``unwrapped`` has the attributes :data:`SCALED_ATTRS`
-            (``ToeWalkerEnv``); another is a ValueError naming it.
+        env: an env whose plant (``env.unwrapped.plant``) has the attributes
+            :data:`SCALED_ATTRS` (the analytic env's); another is a ValueError naming it.
         scale: the starting scale, in [0, 1] (default 1: the env as made).
     """
 
     def __init__(self, env: gym.Env, scale: float = 1.0):
         super().__init__(env)
-        base: Any = env.unwrapped   # (a ToeWalkerEnv, checked below by its attributes)
+        #: The env's plant, whose sizes are scaled.
+        self.plant: Any = getattr(env.unwrapped, "plant", None)  # (checked just below)
+        base = self.plant
         missing = [a for a in SCALED_ATTRS if not hasattr(base, a)]
         if missing:
-            name = env.spec.id if env.spec is not None else type(base).__name__
+            name = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
             raise ValueError(f"a disturbance curriculum scales {', '.join(SCALED_ATTRS)}; "
                              f"{name} has no {', '.join(missing)}")
         #: The env's own sizes: ``init_noise`` (6,) [rad, rad/s] and ``push_std`` [m/s].
@@ -108,9 +111,8 @@ class DisturbanceScale(gym.Wrapper):
         s = float(scale)
         if not 0.0 <= s <= 1.0:
             raise ValueError(f"disturbance scale must lie in [0, 1], got {scale!r}")
-        base: Any = self.env.unwrapped
-        base.init_noise = self.full_init_noise * s
-        base.push_std = self.full_push_std * s
+        self.plant.init_noise = self.full_init_noise * s
+        self.plant.push_std = self.full_push_std * s
         self.disturbance_scale = s
 
 

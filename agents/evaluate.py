@@ -26,6 +26,9 @@ import numpy as np
 
 from .conditions import Condition, ConditionSet, check_env_id
 from .jsonfiles import write_json, write_output
+from .policies.base import walker_kwargs
+from .policies.residual import ResidualPolicy
+from .policies.sb3 import SB3Policy
 
 BOOTSTRAP_SEED = 12345
 N_BOOTSTRAP = 2000
@@ -155,10 +158,24 @@ def rollout(env, policy, condition: Condition, record: bool = False,
                    trajectory=traj)
 
 
+def policy_env_kwargs(policy, env_id: str) -> dict:
+    """The env arguments beyond the condition set's that ``policy`` is evaluated with on
+    ``env_id``: the physically different walker a baseline needs
+    (:func:`agents.policies.base.walker_kwargs`: the no-toe baseline's retracted pins),
+    and the interface a trained agent was trained on (its run's
+    :func:`agents.rundir.trained_interface`; a residual agent's own). ``{}`` for every
+    other policy: the evaluation decides how the env is built, not the policy."""
+    agent = policy.agent if isinstance(policy, ResidualPolicy) else policy
+    trained = agent.trained_interface if isinstance(agent, SB3Policy) else {}
+    return {**walker_kwargs(policy, env_id), **trained}
+
+
 def run_policy(env_id: str, policy, cset: ConditionSet, progress: bool = False,
                env=None, desc: str | None = None) -> list[Episode]:
-    """Every condition of ``cset`` once, in order (deterministic for a given policy)."""
-    extra = policy.env_kwargs(env_id)
+    """Every condition of ``cset`` once, in order (deterministic for a given policy), on
+    ``env`` or, without one or when the policy needs other env arguments
+    (:func:`policy_env_kwargs`), on an env made with the set's and those."""
+    extra = policy_env_kwargs(policy, env_id)
     own = env is None or bool(extra)
     if own:
         env = make_env(env_id, {**cset.env_kwargs, **extra})

@@ -31,7 +31,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
-from .evaluate import make_env, rollout
+from .evaluate import make_env, policy_env_kwargs, rollout
 from .policies.base import Policy
 from .policies.registry import load_policy
 
@@ -49,10 +49,13 @@ def lag_label(steps_since_push: int | None) -> str:
     return str(steps_since_push) if steps_since_push < 3 else ">=3"
 
 
-def fall_lags(env_id: str, policy: Policy, cset: ConditionSet) -> tuple[Counter, list[int]]:
+def fall_lags(env_id: str, policy: Policy, cset: ConditionSet,
+              decision: str | None = None) -> tuple[Counter, list[int]]:
     """(falls counted by :func:`lag_label` plus ``"limit"``, steps walked per episode) of
-    ``policy`` on every condition of ``cset``, in order."""
-    env = make_env(env_id, {**cset.env_kwargs, **policy.env_kwargs(env_id)})
+    ``policy`` on every condition of ``cset``, in order, on the env deciding at
+    ``decision`` (default the id's)."""
+    where = {} if decision is None else {"decision": decision}
+    env = make_env(env_id, {**cset.env_kwargs, **where, **policy_env_kwargs(policy, env_id)})
     lags: Counter = Counter()
     walked = []
     last_push: list[int | None] = [None]  # (the step of the episode's last push)
@@ -117,6 +120,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="held-out episodes per slope bin (default 20)")
     ap.add_argument("--runs-root", default="runs", help="where named policies find their "
                     "files (default runs)")
+    ap.add_argument("--decision", choices=("strike", "mid_stance"), default=None,
+                    help="the env's decision point (default the id's; rollout needs "
+                         "mid_stance)")
     ap.add_argument("--margins", action="store_true",
                     help="print push margins (push_margin) instead, for each --toe at --slope")
     ap.add_argument("--slope", type=float, action="append", help="--margins: slope [rad]")
@@ -141,7 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ValueError as exc:
             print(f"--policy {spec}: {exc}", file=sys.stderr)
             return 2
-        lags, walked = fall_lags(args.env, pol, cset)
+        lags, walked = fall_lags(args.env, pol, cset, args.decision)
         mean = sum(walked) / len(walked)
         print(f"| {pol.name} | {mean:.1f} | " + " | ".join(str(lags[x]) for x in LAG_LABELS)
               + " |")

@@ -23,10 +23,11 @@ Used by ``toe-walker train --residual lqr`` (agents/train.py builds every traini
 with this wrapper) and by rl-zoo3 through the hyperparameter
 ``env_wrapper: [{agents.residual.ResidualEnv: {base: lqr}}]``.
 
-A base acts where it was made to decide: the wrapper refuses an env whose ``decision``
-differs from the base's (``lqr`` at the heel strike, ``lqr-mid-stance`` at mid-stance),
-except for fixed heights (``hand-tuned``, ``hand-tuned-per-slope``, ...), whose action
-does not depend on the state and so fits either decision point.
+A base acts at the env's decision point (the plant's ``decision``): ``lqr`` builds its
+controller for either, fixed heights (``hand-tuned``, ``hand-tuned-per-slope``, ...) do
+not depend on the state and fit either, and a base that acts at one only (``mpc`` at the
+heel strike, ``rollout`` at mid-stance) refuses any other at the first ``reset`` with a
+:class:`~agents.policies.base.PolicyError` naming it.
 
 :class:`agents.policies.residual.ResidualPolicy` is the trained result as a policy for
 the evaluator: the base policy's action plus the agent's correction, by the same
@@ -42,7 +43,7 @@ import gymnasium as gym
 import numpy as np
 
 from .policies.registry import make_base
-from .policies.residual import DEFAULT_SCALE, check_decision, check_scale, corrected
+from .policies.residual import DEFAULT_SCALE, check_scale, corrected
 
 
 class ResidualEnv(gym.Wrapper):
@@ -63,7 +64,6 @@ class ResidualEnv(gym.Wrapper):
         self.scale = check_scale(scale)
         env_id = env.spec.id if env.spec is not None else None
         base = make_base(base, env_id, runs_root)
-        check_decision(base, env, env_id)
         box = env.action_space
         if not (isinstance(box, gym.spaces.Box) and np.all(box.low == -1.0)
                 and np.all(box.high == 1.0)):

@@ -24,8 +24,9 @@ and beside it ``<run dir>.lock``, the lock of the process training in it (agents
 Here: the algorithm table (:data:`ALGO_SPECS`, :data:`ALGOS`, :data:`OFF_POLICY`), the
 config (:func:`read_run_config`, :func:`write_run_config`), checkpoints
 (:func:`checkpoints`), state (:func:`read_state`, :func:`write_state`), provenance
-(:func:`versions`, :func:`command_line`, :func:`append_command`) and the check that a
-saved model reads whole (:func:`saved_model_problem`).
+(:func:`versions`, :func:`command_line`, :func:`append_command`), the interface a run
+was trained on (:func:`trained_interface`) and the check that a saved model reads whole
+(:func:`saved_model_problem`).
 """
 
 from __future__ import annotations
@@ -162,6 +163,24 @@ def read_run_config(run_dir: str | Path) -> dict:
                           "lost, so it cannot be resumed; train it again into another "
                           f"--run-dir (or delete {run_dir} first)")
     return data
+
+
+#: The training env arguments that shape what a run's agent sees, what its action means
+#: and where it acts. An agent is evaluated on an env made with the same
+#: (:func:`trained_interface`): the run records the env it was trained on, the evaluation
+#: (:mod:`agents.evaluate`) builds that env; the policy itself does not say how an env is
+#: built. (Needed while a YAML's ``env_kwargs`` or ``--env-kwargs`` may still set a
+#: decision point or an observation form beside the id's own: issue 23, item 1.)
+TRAINED_INTERFACE_ARGS = ("decision", "observation", "observe_slope", "action_mode")
+
+
+def trained_interface(cfg: dict) -> dict:
+    """The :data:`TRAINED_INTERFACE_ARGS` a run was trained with (from its config,
+    :func:`read_run_config`), ``{}`` for a run trained on the id's own interface."""
+    train_kwargs = (cfg.get("hyperparams") or {}).get("env_kwargs") or {}
+    if not isinstance(train_kwargs, dict):
+        return {}
+    return {k: train_kwargs[k] for k in TRAINED_INTERFACE_ARGS if k in train_kwargs}
 
 
 def checkpoint_paths(ck_dir: Path, n: int) -> dict:

@@ -18,7 +18,7 @@ import numpy as np
 import toe_env
 from toe_env.analytic import PAPER_TOE_HEIGHT
 
-from .base import Policy, PolicyError, format_height, heights_to_action
+from .base import Policy, PolicyError, format_height, heights_to_action, plant_of
 
 
 class FixedHeights:
@@ -47,9 +47,12 @@ class FixedHeights:
             raise RuntimeError("call reset(env) before act()")
         return self._action.copy()
 
-    def env_kwargs(self, env_id: str) -> dict:
-        """Env arguments this policy needs: a retracted (``None``) pin is retracted by the
-        analytic env itself (``retracted=...``), since no action value retracts it."""
+    def walker_kwargs(self, env_id: str) -> dict:
+        """The walker this baseline needs (:class:`~agents.policies.base.NeedsOwnWalker`,
+        the one documented case): a retracted (``None``) pin is retracted by the analytic
+        env itself (``retracted=...``, the first stance included), since no action value
+        retracts it; ``{}`` on the treadmill (its action retracts a pin to the top of its
+        travel) and for heights that are all set."""
         if env_id not in toe_env.ANALYTIC_ENV_IDS:
             return {}
         retracted = tuple(n for n, h in (("toe", self.toe), ("arch", self.arch)) if h is None)
@@ -62,7 +65,7 @@ class FixedHeights:
 class SlopeScheduledHeights:
     """Hand-tuned heights per slope bin: ``bins`` is a list of (lo, hi, toe, arch) [rad, m].
 
-    Reads the slope from ``env.unwrapped.slope`` at reset, as a person who tunes the pins
+    Reads the slope from the env's plant (``plant.slope``) at reset, as a person who tunes the pins
     for the slope in front of them would, and again from ``info["slope"]`` at each step:
     on a slope course (docs/env.md) it switches to the bin of the slope that starts."""
 
@@ -87,9 +90,10 @@ class SlopeScheduledHeights:
         return self._fixed[self._index(float(slope))]
 
     def reset(self, env) -> None:
-        u = env.unwrapped
         self._env = env
-        self._slope = float(u.slope)  # (both envs; a missing slope must not read as 0)
+        # (every bin's heights are set by the action: a retracted pin in a bin is the top
+        # of its range there, :func:`~agents.policies.base.physical_heights`)
+        self._slope = float(plant_of(env).slope)  # (both plants; never read as 0)
         self._current = self.pick(self._slope)
         self._current.reset(env)
 
@@ -102,11 +106,6 @@ class SlopeScheduledHeights:
             self._current = self.pick(self._slope)
             self._current.reset(self._env)
         return self._current.act(obs, info)
-
-    def env_kwargs(self, env_id: str) -> dict:
-        """None: every bin's heights are set by the action (a retracted pin in a bin is
-        the top of its range there, :func:`physical_heights`)."""
-        return {}
 
     def as_dict(self) -> dict:
         return {"kind": "slope_schedule", "name": self.name,

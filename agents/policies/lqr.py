@@ -1,42 +1,43 @@
 """The model-based LQR step-to-step controller (:mod:`toe_env.analytic.control`) as a
-policy for the evaluator and the comparison (:class:`agents.policies.Policy`).
+policy for the evaluator and the comparison (:class:`agents.policies.base.Policy`).
 
-At ``reset(env)`` it reads the env's walker parameters, model and slope, finds the
+At ``reset(env)`` it reads the model through the env's plant (``env.unwrapped.plant``:
+walker parameters, slope, gait family, nominal heights, decision point), finds the
 period-one gait for its nominal heights (continuation in k from Garcia's gait, then in the
-arch height; cached per slope), and builds the LQR on the delayed-action step map. At each
-heel strike ``act(obs, info)`` reads the post-strike state and the stance foot's heights
-from the observation and returns the env action for the swing foot's heights.
+arch height; cached per slope), and builds the LQR on the delayed-action step map for the
+env's decision point (the plant's ``decision``):
 
-On the 3D envs it linearises about the env's own gait (``ToeWalkerEnv.periodic_gait``:
-the 3D toe gait family of the registered ids, k = 0.5 m) on the env's nominal heights,
+- ``"strike"``: :class:`toe_env.analytic.control.StepToStepLQR`, which observes the
+  post-strike state and sets the heights of the swing foot;
+- ``"mid_stance"``: :class:`toe_env.analytic.control.MidStanceLQR`, linearised about the
+  same gait, which observes the state where theta falls through the plant's
+  ``mid_stance_theta`` and sets the heights of the foot that lands at the end of that
+  stance, half a step less delay.
+
+At each decision ``act(obs, info)`` decodes the observation through the env's interface
+(``interface.decode``: the walker state and the stance foot's heights, whatever the
+observation's form) and returns the env action for the swing foot's heights.
+
+On the 3D envs it linearises about the env's own gait (``plant.periodic_gait``: the 3D
+toe gait family of the registered ids, k = 0.5 m) on the plant's nominal heights,
 controlling the toe; where the env has no gait at the slope it falls back to
 continuation in k from Garcia's gait, and ``reset`` raises
-:class:`agents.policies.PolicyError` if that fails too.
-
-:class:`MidStanceLQRPolicy` is the same with the decision at mid-stance
-(:class:`toe_env.analytic.control.MidStanceLQR`, on the env with
-``decision="mid_stance"``): it observes the state where theta falls through the env's
-``mid_stance_theta`` and sets the heights of the foot that lands at the end of that
-stance, half a step less delay.
+:class:`agents.policies.base.PolicyError` if that fails too.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from toe_env.analytic import FootHeights
-from toe_env.envs.toe_walker import STATE_NAMES, ToeWalkerEnv
+from toe_env.analytic import AnalyticWalker, FootHeights
+from toe_env.analytic.analysis import arch_continuation, k_continuation
+from toe_env.analytic.control import ControlError, MidStanceLQR, StepToStepLQR
+from toe_env.analytic.gait import GaitNotFound, find_gait
+from toe_env.envs.analytic_plant import AnalyticPlant
 
-from .base import PolicyError, heights_to_action
-
-if TYPE_CHECKING:  # the analytic package is imported when a controller is built
-    import gymnasium as gym
-
-    from toe_env.analytic import AnalyticWalker
-    from toe_env.analytic.control import MidStanceLQR, StepToStepLQR
+from .base import PolicyError, heights_to_action, interface_of, plant_of
 
 #: Nominal toe heights [m] tried for the planar walker at each slope: the gait whose toe
 #: touches every step with the smallest largest multiplier is the one linearised about
@@ -47,9 +48,6 @@ PLANAR_TOE_CANDIDATES = (0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05)
 def _planar_nominal(walker, toe, candidates):
     """(heights, gait) of the planar gait to stabilise at this slope: ``toe`` if given
     (``candidates`` empty), else the most stable toe-touching gait among ``candidates``."""
-    from toe_env.analytic import FootHeights
-    from toe_env.analytic.gait import GaitNotFound, find_gait
-
     g0 = find_gait(walker, FootHeights(toe=None, arch=None))
     best = None
     for t in (candidates or (toe,)):
@@ -66,7 +64,9 @@ def _planar_nominal(walker, toe, candidates):
 
 
 class LQRPolicy:
-    """Policy adapter of :class:`toe_env.analytic.control.StepToStepLQR`.
+    """Policy adapter of :class:`toe_env.analytic.control.StepToStepLQR` (at the heel
+    strike) and :class:`~toe_env.analytic.control.MidStanceLQR` (at mid-stance), picked
+    at ``reset`` from the env's decision point (module docstring).
 
     Args:
         toe, arch: nominal heights [m] of the gait to stabilise (``arch`` ignored, i.e.
@@ -75,6 +75,8 @@ class LQRPolicy:
             ("toe",) otherwise.
         Q, R: LQR weights (default :func:`toe_env.analytic.control.default_weights`).
         name: shown in the reports.
+        toe_candidates: the planar walker's nominal toes tried at each slope
+            (:data:`PLANAR_TOE_CANDIDATES`).
     """
 
     def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
@@ -92,88 +94,78 @@ class LQRPolicy:
         self.name = name
         self._cache: dict = {}
         self.controller: StepToStepLQR | MidStanceLQR | None = None
-        self._env: gym.Env | None = None  # set by reset(env)
-        self._state_idx: np.ndarray | None = None  # observation entries of the state
-        self._toe_idx = 0
-        self._arch_idx: int | None = None
+        self._env = None  # set by reset(env)
+        self._use_arch = False
 
-    def _controller(self, env, walker: AnalyticWalker, gait_state, heights: FootHeights,
-                    inputs: tuple[str, ...]) -> StepToStepLQR | MidStanceLQR:
-        """The controller about the post-strike ``gait_state`` on ``heights`` [m]."""
-        from toe_env.analytic.control import StepToStepLQR
-
+    def _controller(self, plant: AnalyticPlant, walker: AnalyticWalker, gait_state,
+                    heights: FootHeights, inputs: tuple[str, ...]) -> StepToStepLQR | MidStanceLQR:
+        """The controller about the post-strike ``gait_state`` on ``heights`` [m], at the
+        plant's decision point."""
+        if plant.decision == "mid_stance":
+            return MidStanceLQR(walker, gait_state, heights, inputs, Q=self.Q, R=self.R,
+                                name=self.name, theta_mid=float(plant.mid_stance_theta))
         return StepToStepLQR(walker, gait_state, heights, inputs, Q=self.Q, R=self.R,
                              name=self.name)
 
-    def _build(self, env):
-        from toe_env.analytic import AnalyticWalker
-        from toe_env.analytic.analysis import arch_continuation, k_continuation
-        from toe_env.analytic.control import ControlError
-        from toe_env.analytic.gait import GaitNotFound
-
-        u = env.unwrapped
-        params = u.params
-        slope = float(u.slope)
-        planar = bool(getattr(u, "planar", params.planar))
-        use_arch = bool(getattr(u, "use_arch", False)) and not planar
+    def _build(self, plant: AnalyticPlant) -> StepToStepLQR | MidStanceLQR:
+        params = plant.params
+        slope = float(plant.slope)
+        planar = bool(plant.planar)
+        use_arch = bool(plant.use_arch) and not planar
         arch = self.arch if use_arch else None
         inputs = self.inputs or (("toe", "arch") if use_arch and arch is not None else ("toe",))
-        key = (id(u), slope, self.toe, arch, inputs)
+        theta_mid = float(plant.mid_stance_theta) if plant.decision == "mid_stance" else None
+        key = (id(plant), slope, self.toe, arch, inputs, plant.decision, theta_mid)
         if key in self._cache:
-            return self._cache[key], planar, use_arch
+            return self._cache[key]
         heights = FootHeights(toe=self.toe, arch=arch)
         walker = AnalyticWalker(params, slope)
-        family_gait = None if planar else u.periodic_gait(slope)  # the env's 3D gait family
+        family_gait = None if planar else plant.periodic_gait(slope)  # the env's 3D gait family
         try:
             if family_gait is not None:
                 # about the env's own gait (its nominal heights; the inputs default to
                 # the toe: the nominal arch of the family does not touch)
-                heights = u.nominal_heights
+                heights = plant.nominal_heights
                 inputs = self.inputs or ("toe",)
-                ctrl = self._controller(env, walker, family_gait, heights, inputs)
-                self._cache[key] = ctrl
-                return ctrl, planar, use_arch
-            if planar:
-                heights, g = _planar_nominal(walker, self.toe, self.toe_candidates)
+                ctrl = self._controller(plant, walker, family_gait, heights, inputs)
             else:
-                g = k_continuation(params, slope, FootHeights(toe=self.toe, arch=None))
-                if arch is not None:
-                    g = arch_continuation(walker, self.toe, arch, g)
-                    if g is None:
-                        raise GaitNotFound("no gait with the arch by continuation")
-            ctrl = self._controller(env, walker, g.state, heights, inputs)
+                if planar:
+                    heights, g = _planar_nominal(walker, self.toe, self.toe_candidates)
+                else:
+                    g = k_continuation(params, slope, FootHeights(toe=self.toe, arch=None))
+                    if arch is not None:
+                        g = arch_continuation(walker, self.toe, arch, g)
+                        if g is None:
+                            raise GaitNotFound("no gait with the arch by continuation")
+                ctrl = self._controller(plant, walker, g.state, heights, inputs)
         except (GaitNotFound, ControlError, ValueError) as exc:
             raise PolicyError(f"LQR policy: no controller for k = {params.k} m, slope "
-                              f"{slope:.5g} rad, heights {heights}: {exc}") from None
+                              f"{slope:.5g} rad, heights {heights}, decision "
+                              f"{plant.decision!r}: {exc}") from None
         self._cache[key] = ctrl
-        return ctrl, planar, use_arch
+        return ctrl
 
     def reset(self, env) -> None:
-        ctrl, _, use_arch = self._build(env)
+        plant = plant_of(env)
+        if not isinstance(plant, AnalyticPlant):
+            raise PolicyError(f"{self.name} needs the analytic walker's model "
+                              f"(ToeWalker ids), not {type(plant).__name__}")
+        ctrl = self._build(plant)
         self.controller = ctrl
         ctrl.reset()
         self._env = env
-        # where the walker state and the stance heights sit in the observation
-        st = env.unwrapped.observation_structure
-        self._state_idx = np.r_[tuple(st[n] for n in STATE_NAMES if n in st)]
-        self._toe_idx = st["toe_height"].start
-        self._arch_idx = st["arch_height"].start if use_arch else None
+        self._use_arch = bool(plant.use_arch) and not plant.planar
 
     def act(self, obs, info) -> np.ndarray:
         if self.controller is None or self._env is None:
             raise RuntimeError("call reset(env) before act()")
-        # (in absolute units whatever the env's observation form)
-        o = cast(ToeWalkerEnv, self._env.unwrapped).physical_observation(obs)
-        state = o[self._state_idx]
-        use_arch = self._arch_idx is not None
+        # the walker state and the stance heights, whatever the observation's form
+        state, stance, _ = interface_of(self._env).decode(obs)
         # the arch is among the inputs only where the env has one (``_build``)
-        stance = FootHeights(toe=float(o[self._toe_idx]),
-                             arch=float(o[self._arch_idx]) if use_arch else None)
+        if not self._use_arch:
+            stance = FootHeights(toe=stance.toe, arch=None)
         h = self.controller.act(state, stance)
-        return heights_to_action(self._env, h.toe, h.arch if use_arch else None)
-
-    def env_kwargs(self, env_id: str) -> dict:
-        return {}
+        return heights_to_action(self._env, h.toe, h.arch if self._use_arch else None)
 
     def as_dict(self) -> dict:
         d = {"kind": "lqr", "name": self.name, "toe": self.toe, "arch": self.arch,
@@ -181,34 +173,3 @@ class LQRPolicy:
         if self.controller is not None:
             d["controller"] = self.controller.as_dict()
         return d
-
-
-class MidStanceLQRPolicy(LQRPolicy):
-    """Policy adapter of :class:`toe_env.analytic.control.MidStanceLQR`: the LQR with the
-    decision at mid-stance, on the env with ``decision="mid_stance"`` (``env_kwargs``),
-    linearised about the same gait as :class:`LQRPolicy` with mid-stance where the env
-    puts it (``ToeWalkerEnv.mid_stance_theta`` [rad]: on the registered ids' gait family,
-    the gait's theta halfway through its step time). Same arguments."""
-
-    def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
-                 inputs: tuple[str, ...] | None = None, Q=None, R=None,
-                 name: str = "LQR mid-stance",
-                 toe_candidates: tuple[float, ...] = PLANAR_TOE_CANDIDATES):
-        super().__init__(toe, arch, inputs, Q, R, name, toe_candidates)
-
-    def _controller(self, env, walker, gait_state, heights, inputs):
-        from toe_env.analytic.control import MidStanceLQR
-
-        u = env.unwrapped
-        if getattr(u, "decision", None) != "mid_stance":
-            raise PolicyError(f"{self.name} decides at mid-stance: make the env with "
-                              f"decision='mid_stance' (env_kwargs), got "
-                              f"decision={getattr(u, 'decision', None)!r}")
-        return MidStanceLQR(walker, gait_state, heights, inputs, Q=self.Q, R=self.R,
-                            name=self.name, theta_mid=float(u.mid_stance_theta))
-
-    def env_kwargs(self, env_id: str) -> dict:
-        return {"decision": "mid_stance"}
-
-    def as_dict(self) -> dict:
-        return {**super().as_dict(), "kind": "lqr-mid-stance"}

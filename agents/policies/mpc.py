@@ -54,9 +54,10 @@ from typing import cast
 import numpy as np
 
 from toe_env.analytic import AnalyticWalker, FootHeights
-from toe_env.envs.toe_walker import STATE_NAMES, ToeWalkerEnv
+from toe_env.analytic.dynamics import apply_hip_push
+from toe_env.envs.analytic_plant import AnalyticPlant
 
-from .base import PolicyError, format_height, heights_to_action
+from .base import PolicyError, format_height, heights_to_action, interface_of, plant_of
 from .fixed import FixedHeights, SlopeScheduledHeights
 
 #: Candidate toe heights [m] of the default grid: fine over the band where the toe helps
@@ -96,7 +97,7 @@ class ModelPredictiveHeights:
     the decision just taken and their scores, in the same order.
     """
 
-    #: The env's decision point this policy acts at (``ToeWalkerEnv``'s ``decision``).
+    #: The decision point this policy acts at (the plant's ``decision``).
     decision = "strike"
 
     def __init__(self, candidates: Sequence[float] = DEFAULT_CANDIDATES,
@@ -129,51 +130,52 @@ class ModelPredictiveHeights:
         #: Push scenarios on the stance under way, in multiples of the env's push_std.
         self.push_sigmas = tuple(float(k) for k in push_sigmas)
         self.name = name
-        self._env: ToeWalkerEnv | None = None
+        self._env = None  # set by reset(env)
+        self._plant: AnalyticPlant | None = None
         self._walker: AnalyticWalker | None = None
         self._cycles: dict[tuple[float, float], np.ndarray | None] = {}
         self._offs: dict[float, np.ndarray] = {}
         self._pushes: tuple[float, ...] = (0.0,)
         self._weights = np.ones(6)
-        self._state_idx: list[tuple[int, slice]] = []
-        self._toe_idx = 0
         self._top = 0.0
         self.last_candidates: tuple[float, ...] = ()
         self.last_scores: list[Score] = []
 
     def reset(self, env) -> None:
-        u = env.unwrapped
-        if not isinstance(u, ToeWalkerEnv) or not u.planar:
+        """Reads the model through the env's plant; a :class:`PolicyError` unless the
+        plant is the planar analytic walker deciding at :attr:`decision` and the
+        interface's observation shows the walker state (not ``"sensed"``)."""
+        plant = plant_of(env)
+        interface = interface_of(env)
+        if not isinstance(plant, AnalyticPlant) or not plant.planar:
             raise PolicyError(f"{self.name} runs on the planar analytic walker "
-                              f"(ToeWalkerPlanar-v0), not {type(u).__name__}"
-                              + ("" if not isinstance(u, ToeWalkerEnv) else " with model='3d'"))
-        if u.observation == "sensed":
+                              f"(ToeWalkerPlanar-v0), not {type(plant).__name__}"
+                              + ("" if not isinstance(plant, AnalyticPlant)
+                                 else " with model='3d'"))
+        if interface.observation == "sensed":
             raise PolicyError(f"{self.name} reads the walker state from the observation: "
-                              "make the env with observation='absolute' or 'deviation'")
-        if u.decision != self.decision:
+                              "it needs observation='absolute' or 'deviation'")
+        if plant.decision != self.decision:
             where = "heel strikes" if self.decision == "strike" else "mid-stance"
-            raise PolicyError(f"{self.name} decides at {where}: make the env with "
-                              f"decision={self.decision!r}, got {u.decision!r}")
-        lo, hi = u.height_ranges()[0]
+            raise PolicyError(f"{self.name} decides at {where} (decision="
+                              f"{self.decision!r}); the env decides at {plant.decision!r}")
+        lo, hi = interface.height_ranges()[0]
         for c in self.candidates:
             if not lo <= c <= hi:
                 raise PolicyError(f"candidate toe height {format_height(c)} is outside the "
                                   f"env's range {format_height(lo)} to {format_height(hi)}")
         self._top = hi
-        if self._walker is None or self._walker.params != u.params:
-            self._walker = AnalyticWalker(u.params, u.slope)
+        if self._walker is None or self._walker.params != plant.params:
+            self._walker = AnalyticWalker(plant.params, plant.slope)
             self._cycles.clear()
             self._offs.clear()
-        elif self._walker.slope != u.slope:
-            self._walker.set_slope(u.slope)
-        self._env = env
-        p = u.params
+        elif self._walker.slope != plant.slope:
+            self._walker.set_slope(plant.slope)
+        self._env, self._plant = env, plant
+        p = plant.params
         # the tracking distance's units: rates in the time unit sqrt(l / g)
         self._weights = np.array([1.0, 1.0, 1.0] + [math.sqrt(p.l / p.g)] * 3)
-        self._pushes = (0.0,) + tuple(k * u.push_std for k in self.push_sigmas)
-        st = u.observation_structure
-        self._state_idx = [(i, st[n]) for i, n in enumerate(STATE_NAMES) if n in st]
-        self._toe_idx = st["toe_height"].start
+        self._pushes = (0.0,) + tuple(k * plant.push_std for k in self.push_sigmas)
 
     def reference_toe(self, slope: float) -> float | None:
         """The reference's toe [m] at ``slope`` [rad] (a retracted one is the top of the
@@ -237,19 +239,17 @@ class ModelPredictiveHeights:
             y, done = res.state, done + 1
         return done, y
 
-    def _observed(self, obs) -> tuple[ToeWalkerEnv, np.ndarray, np.ndarray]:
-        """At a decision: the env, the physical observation and the walker state (6,) it
-        holds, the model's slope moved on with the env's (a slope course)."""
-        if self._env is None or self._walker is None:
+    def _observed(self, obs) -> tuple[float, np.ndarray, float]:
+        """At a decision: the slope [rad], the walker state (6,) [rad, rad/s] and the
+        stance toe [m] the observation shows (decoded by the env's interface), the
+        model's slope moved on with the plant's (a slope course)."""
+        if self._env is None or self._walker is None or self._plant is None:
             raise RuntimeError("call reset(env) before act()")
-        u = cast(ToeWalkerEnv, self._env.unwrapped)
-        if self._walker.slope != u.slope:  # (a slope course moved on)
-            self._walker.set_slope(u.slope)
-        o = u.physical_observation(obs)
-        state = np.zeros(6)
-        for i, sl in self._state_idx:
-            state[i] = o[sl][0]
-        return u, o, state
+        slope = self._plant.slope
+        if self._walker.slope != slope:  # (a slope course moved on)
+            self._walker.set_slope(slope)
+        state, stance, _ = interface_of(self._env).decode(obs)
+        return slope, state, self._top if stance.toe is None else float(stance.toe)
 
     @staticmethod
     def _best(cands: Sequence[float], scores: Sequence, ref: float | None) -> float:
@@ -293,19 +293,16 @@ class ModelPredictiveHeights:
         return out
 
     def act(self, obs, info) -> np.ndarray:
-        u, o, state = self._observed(obs)
-        cands = self.candidates_at(u.slope)
-        scores = self.scores(state, float(o[self._toe_idx]), cands)
+        slope, state, stance_toe = self._observed(obs)
+        cands = self.candidates_at(slope)
+        scores = self.scores(state, stance_toe, cands)
         self.last_candidates, self.last_scores = cands, scores
-        ref = self.reference_toe(u.slope)
+        ref = self.reference_toe(slope)
         if max(s[1] for s in scores) == 0:  # the stance under way falls whatever the choice
             toe = ref if ref is not None else self.candidates[len(self.candidates) // 2]
         else:
             toe = self._best(cands, scores, ref)
         return heights_to_action(self._env, toe, None)
-
-    def env_kwargs(self, env_id: str) -> dict:
-        return {}
 
     def as_dict(self) -> dict:
         return {"kind": "mpc", "name": self.name, "candidates": list(self.candidates),
@@ -397,8 +394,8 @@ class RolloutHeights(ModelPredictiveHeights):
 
     def reset(self, env) -> None:
         super().reset(env)
-        u = env.unwrapped
-        self._push_prob, self._push_std = float(u.push_prob), float(u.push_std)
+        plant = plant_of(env)
+        self._push_prob, self._push_std = float(plant.push_prob), float(plant.push_std)
 
     def pushes(self, obs) -> np.ndarray:
         """The ``n_pushes`` forward push sizes [m/s] of the decision at ``obs``: N(0,
@@ -418,8 +415,6 @@ class RolloutHeights(ModelPredictiveHeights):
         """Each candidate toe's score (class docstring) from the post-strike state
         ``strike_state`` (6,) [rad, rad/s] that starts its stance, with the push sizes
         ``pushes`` [m/s], on the walker's current slope."""
-        from toe_env.analytic.dynamics import apply_hip_push
-
         walker = cast(AnalyticWalker, self._walker)
         ref = self.reference_toe(walker.slope)
         starts = [strike_state]
@@ -440,13 +435,13 @@ class RolloutHeights(ModelPredictiveHeights):
         return out
 
     def act(self, obs, info) -> np.ndarray:
-        u, o, state = self._observed(obs)
-        ref = self.reference_toe(u.slope)
+        slope, state, stance_toe = self._observed(obs)
+        ref = self.reference_toe(slope)
         fallback = ref if ref is not None else self.candidates[len(self.candidates) // 2]
         # the rest of the stance under way (from its post-strike state if it has no
         # mid-stance, info["at_mid_stance"] False: the same heel-pivot step)
-        finish = self._step(state, float(o[self._toe_idx]))
-        cands = self.candidates_at(u.slope)
+        finish = self._step(state, stance_toe)
+        cands = self.candidates_at(slope)
         self.last_candidates = cands
         if finish.fell:  # the stance under way falls whatever the choice
             self.last_expected, self.last_pushes = [], np.zeros(0)
@@ -455,9 +450,6 @@ class RolloutHeights(ModelPredictiveHeights):
         scores = self.expected_stances(finish.state, cands, self.last_pushes)
         self.last_expected = scores
         return heights_to_action(self._env, self._best(cands, scores, ref), None)
-
-    def env_kwargs(self, env_id: str) -> dict:
-        return {"decision": "mid_stance"}
 
     def as_dict(self) -> dict:
         return {"kind": "rollout", "name": self.name, "candidates": list(self.candidates),

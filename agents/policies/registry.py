@@ -1,7 +1,7 @@
 """The named policies and the one way to load a policy from a spec.
 
 Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
-``lqr-mid-stance``, ``mpc``, ``rollout``) are the entries of one registry,
+``mpc``, ``rollout``) are the entries of one registry,
 :data:`NAMED_POLICIES`; a new one is one :func:`register_policy` call here.
 :func:`load_policy` also takes a heights JSON file or an SB3 run directory.
 
@@ -25,7 +25,7 @@ from .fixed import (
     no_toe_policy,
     paper_policy,
 )
-from .lqr import LQRPolicy, MidStanceLQRPolicy
+from .lqr import LQRPolicy
 from .mpc import ModelPredictiveHeights, RolloutHeights
 from .residual import ResidualPolicy
 from .sb3 import SB3Policy
@@ -83,29 +83,26 @@ def _hand_tuned_per_slope(env_id: str, runs_root: Path) -> Policy:
     return load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
 
 
-@register_policy("lqr", "the model-based step-to-step LQR controller (agents/policies/lqr.py)")
+@register_policy("lqr", "the model-based step-to-step LQR controller, at the env's decision "
+                 "point: heel strike or mid-stance (agents/policies/lqr.py)")
 def _lqr(env_id: str, runs_root: Path) -> Policy:
     return LQRPolicy()
 
 
-@register_policy("lqr-mid-stance", "the LQR controller deciding at mid-stance, on the env "
-                 "with decision=mid_stance (agents/policies/lqr.py)")
-def _lqr_mid_stance(env_id: str, runs_root: Path) -> Policy:
-    return MidStanceLQRPolicy()
-
-
-@register_policy("mpc", "model-predictive heights: at each heel strike, the toe of a grid whose "
-                 "rollout of the exact model (no pushes, later steps at the per-slope "
-                 "hand-tuned heights) survives and ends nearest their gait (agents/policies/mpc.py)")
+@register_policy("mpc", "model-predictive heights, on an env deciding at the heel strike: at "
+                 "each heel strike, the toe of a grid whose rollout of the exact model (no "
+                 "pushes, later steps at the per-slope hand-tuned heights) survives and ends "
+                 "nearest their gait (agents/policies/mpc.py)")
 def _mpc(env_id: str, runs_root: Path) -> Policy:
     reference = load_heights_json(_hand_tuned_file(env_id, runs_root), per_slope=True)
     assert isinstance(reference, SlopeScheduledHeights)  # (per_slope=True)
     return ModelPredictiveHeights(reference=reference)
 
 
-@register_policy("rollout", "a Monte-Carlo rollout planner at mid-stance: the toe of a grid "
-                 "whose rollouts of the exact model under sampled pushes survive longest, "
-                 "later stances at the hand-tuned heights (agents/policies/mpc.py, RolloutHeights)")
+@register_policy("rollout", "a Monte-Carlo rollout planner, on an env deciding at "
+                 "mid-stance: the toe of a grid whose rollouts of the exact model under "
+                 "sampled pushes survive longest, later stances at the hand-tuned heights "
+                 "(agents/policies/mpc.py, RolloutHeights)")
 def _rollout(env_id: str, runs_root: Path) -> Policy:
     reference = load_heights_json(_hand_tuned_file(env_id, runs_root))
     assert isinstance(reference, FixedHeights)  # (the global heights)

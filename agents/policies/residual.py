@@ -11,11 +11,9 @@ method is described.
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 
 from .base import Policy
-from .fixed import FixedHeights, SlopeScheduledHeights
 
 #: Default bound of the correction, in action units (a tenth of each height range per side).
 DEFAULT_SCALE = 0.2
@@ -39,20 +37,6 @@ def check_scale(scale) -> float:
     return float(scale)
 
 
-def check_decision(base, env: gym.Env, env_id: str | None) -> None:
-    """A ValueError unless ``base`` can act where ``env`` decides: fixed heights (one
-    height per slope whatever the state) act anywhere; any other base acts where its own
-    ``env_kwargs`` put the decision (the heel strike by default)."""
-    decision = getattr(env.unwrapped, "decision", "strike")
-    if isinstance(base, (FixedHeights, SlopeScheduledHeights)):
-        return
-    wanted = base.env_kwargs(env_id or "").get("decision", "strike")
-    if decision != wanted:
-        raise ValueError(f"a residual agent corrects its base policy where the base acts; "
-                         f"{getattr(base, 'name', base)!r} decides at decision={wanted!r}, "
-                         f"the env's decision is {decision!r} (use decision={wanted})")
-
-
 class ResidualPolicy:
     """A residual agent as a policy (:class:`agents.policies.base.Policy`): the base
     policy's action corrected by the agent's, as :class:`agents.residual.ResidualEnv`
@@ -73,14 +57,13 @@ class ResidualPolicy:
         self.name = f"{agent.name} on {self.base.name}"
 
     def reset(self, env) -> None:
+        """Both reset on ``env``: each raises its :class:`~agents.policies.base.PolicyError`
+        if the env cannot serve it (e.g. a base that decides elsewhere)."""
         self.base.reset(env)
         self.agent.reset(env)
 
     def act(self, obs, info) -> np.ndarray:
         return corrected(self.base.act(obs, info), self.agent.act(obs, info), self.scale)
-
-    def env_kwargs(self, env_id: str) -> dict:
-        return {**self.base.env_kwargs(env_id), **self.agent.env_kwargs(env_id)}
 
     def as_dict(self) -> dict:
         return {"kind": "residual", "name": self.name, "scale": self.scale,

@@ -13,12 +13,8 @@ import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
 
-from ..rundir import ALGOS, checkpoints, read_run_config, saved_model_problem
-from .base import PolicyError
-
-#: Training env arguments that change an agent's interface (its observation, its action's
-#: meaning or when it acts); :class:`SB3Policy` evaluates on an env made with them.
-INTERFACE_KWARGS = ("decision", "observation", "observe_slope", "action_mode")
+from ..rundir import ALGOS, checkpoints, read_run_config, saved_model_problem, trained_interface
+from .base import PolicyError, plant_of
 
 
 class SB3Policy:
@@ -74,23 +70,29 @@ class SB3Policy:
         self.model = ALGOS[self.algo].load(str(model_path), device="cpu")
         #: The run's frozen VecNormalize, or None for a run trained without normalisation.
         self.vec_normalize = None
-        train_kwargs = cfg["hyperparams"].get("env_kwargs") or {}
-        if not isinstance(train_kwargs, dict):
-            train_kwargs = {}
-        #: The training env's arguments that shape what the agent sees and when it acts
-        #: (:data:`INTERFACE_KWARGS`): the evaluation env is made with them too.
-        self.interface_kwargs = {k: train_kwargs[k] for k in INTERFACE_KWARGS
-                                 if k in train_kwargs}
+        #: The interface the agent was trained on (:func:`agents.rundir.trained_interface`:
+        #: {} for the id's own); the evaluation builds its env with it.
+        self.trained_interface = trained_interface(cfg)
         if vn_path.exists():
             self.vec_normalize = _load_vec_normalize(vn_path, self.env_id,
-                                                     self.interface_kwargs)
+                                                     self.trained_interface)
         self.deterministic = deterministic
         self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
-        #: Where the agent was trained to act (the env's ``decision``), None for the default.
-        self.decision = self.interface_kwargs.get("decision")
+        #: Where the agent was trained to act (the plant's ``decision``).
+        self.decision = str(self.trained_interface.get("decision", "strike"))
 
     def reset(self, env) -> None:
-        pass
+        """A :class:`PolicyError` unless the env serves the agent as in training: the same
+        observation space, and the same decision point (the plant's ``decision``)."""
+        space = self.model.observation_space
+        if env.observation_space.shape != space.shape:
+            raise PolicyError(f"{self.name} was trained on observations of shape "
+                              f"{space.shape}, the env gives {env.observation_space.shape} "
+                              f"(trained with {self.trained_interface or 'the id default'})")
+        decision = plant_of(env).decision
+        if decision != self.decision:
+            raise PolicyError(f"{self.name} was trained to act at decision="
+                              f"{self.decision!r}; the env decides at {decision!r}")
 
     def act(self, obs, info) -> np.ndarray:
         obs = np.asarray(obs)
@@ -98,9 +100,6 @@ class SB3Policy:
             obs = np.asarray(self.vec_normalize.normalize_obs(obs), dtype=np.float32)
         action, _ = self.model.predict(obs, deterministic=self.deterministic)
         return np.asarray(action, dtype=np.float32)
-
-    def env_kwargs(self, env_id: str) -> dict:
-        return dict(self.interface_kwargs)
 
     def as_dict(self) -> dict:
         return {"kind": "sb3", "name": self.name, "algo": self.algo,

@@ -69,7 +69,7 @@ def test_fixed_heights_equals_manual_rollout():
     toe = 0.03
     eps = E.run_policy(ENV, FixedHeights(toe), cset)
     env = gym.make(ENV, **cset.env_kwargs)
-    lo, hi = env.unwrapped.params.toe_height_range()
+    lo, hi = env.unwrapped.plant.params.toe_height_range()
     action = np.array([2 * (toe - lo) / (hi - lo) - 1], dtype=np.float32)
     for c, ep in zip(cset.conditions, eps, strict=True):
         env.reset(seed=c.seed, options={"slope": c.slope})
@@ -259,7 +259,7 @@ def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
     env = gym.make(env_id, **({"action_mode": "absolute"} if env_id == "ToeWalker-v0" else {}))
     try:
         env.reset(seed=0)
-        (tlo, thi), arch_r = env.unwrapped.height_ranges()
+        (tlo, thi), arch_r = env.unwrapped.interface.height_ranges()
         toe = tlo + 0.3 * (thi - tlo)
         arch = None if arch_r is None else arch_r[0] + 0.6 * (arch_r[1] - arch_r[0])
         pol = FixedHeights(toe, arch)
@@ -281,14 +281,15 @@ def test_fixed_heights_land_under_the_relative_action():
     from agents.policies.fixed import FixedHeights
 
     env = gym.make("ToeWalker-v0", push_prob=0.0)
-    u = env.unwrapped
-    assert u.action_mode == "relative"
+    plant, interface = env.unwrapped.plant, env.unwrapped.interface
+    assert interface.action_mode == "relative"
     env.reset(seed=0)
-    toe, arch = u.nominal_heights.toe + 0.003, u.nominal_heights.arch - 0.002
+    toe, arch = plant.nominal_heights.toe + 0.003, plant.nominal_heights.arch - 0.002
     pol = FixedHeights(toe, arch)
     pol.reset(env)
     a = pol.act(None, {})
-    np.testing.assert_allclose(a, [0.003 / u.relative_range, -0.002 / u.relative_range],
+    np.testing.assert_allclose(a, [0.003 / interface.relative_range,
+                                   -0.002 / interface.relative_range],
                                atol=1e-6)
     _, _, term, _, info = env.step(a)
     assert not term

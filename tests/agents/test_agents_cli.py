@@ -123,12 +123,13 @@ def test_heights_are_printed_without_float_noise():
     env = gym.make(ENV)
     try:
         env.reset(seed=0)
-        with pytest.raises(PolicyError, match=r"toe height 500\.00 mm is outside"):
+        with pytest.raises(PolicyError, match=r"toe height 500 mm is outside"):
             FixedHeights(0.5).reset(env)
     finally:
         env.close()
-    assert format_height(0.0089395000000001) == "8.94 mm"
-    assert format_height(None) == "retracted"
+    # (one format_height for the whole project: toe_env.cli_types')
+    assert format_height(0.0089395000000001) == "8.9395 mm"
+    assert format_height(None) == "none"
 
 
 def test_named_policies_come_from_one_registry_and_follow_the_protocol(tmp_path):
@@ -140,7 +141,7 @@ def test_named_policies_come_from_one_registry_and_follow_the_protocol(tmp_path)
         pol = load_policy(name, ENV, runs_root=tmp_path)
         assert isinstance(pol, Policy), name
         assert pol.as_dict()["name"] == pol.name
-        assert isinstance(pol.env_kwargs(ENV), dict)
+        assert not hasattr(pol, "env_kwargs")  # (policies do not say how the env is built)
     with pytest.raises(ValueError, match="already registered"):
         register_policy("none", "again")(lambda env_id, root: no_toe_policy())
     with pytest.raises(PolicyError, match="neither one of none, paper"):

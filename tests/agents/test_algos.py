@@ -16,6 +16,8 @@ import pytest
 import yaml
 
 import toe_env
+from agents.evaluate import policy_env_kwargs
+from agents.policies.base import PolicyError
 from agents.policies.lqr import LQRPolicy
 from agents.policies.registry import load_policy, make_base
 from agents.policies.residual import ResidualPolicy
@@ -104,7 +106,12 @@ def test_train_cli_at_mid_stance(tmp_path):
     assert cfg["hyperparams"]["env_kwargs"]["push_std"] == 0.02
     # evaluated where it was trained to act
     pol = load_policy(str(run), ENV)
-    assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
+    assert pol.trained_interface == {"decision": "mid_stance"}
+    assert policy_env_kwargs(pol, ENV) == {"decision": "mid_stance"}
+    env = gym.make(ENV)  # (deciding at the heel strike: not where it was trained)
+    env.reset(seed=0)
+    with pytest.raises(PolicyError, match="trained to act at decision='mid_stance'"):
+        pol.reset(env)
 
 
 def _refused_train(capsys, run_dir, *args: str) -> str:
@@ -165,8 +172,6 @@ def test_residual_action_is_a_bounded_correction():
 
 
 def test_residual_refuses_what_it_cannot_do():
-    with pytest.raises(ValueError, match="decision"):
-        ResidualEnv(gym.make(ENV, decision="mid_stance"))
     with pytest.raises(ValueError, match="unknown residual base 'pid'"):
         ResidualEnv(gym.make(ENV), base="pid")
     with pytest.raises(ValueError, match="scale"):
@@ -182,9 +187,6 @@ class _Zero:
 
     def act(self, obs, info):
         return np.zeros(1, dtype=np.float32)
-
-    def env_kwargs(self, env_id):
-        return {}
 
 
 def test_residual_policy_with_zero_correction_is_the_lqr():

@@ -51,8 +51,8 @@ def test_scaled_env_starts_and_pushes_with_the_scaled_sizes():
     third = wrapped.reset(seed=7)[0].astype(float) - quiet
     assert np.abs(full).max() > 1e-4   # the noise is there
     np.testing.assert_allclose(third, 0.3 * full, atol=1e-6)
-    assert env.unwrapped.push_std == pytest.approx(0.3 * HELD_OUT["push_std"])
-    assert env.unwrapped.push_prob == HELD_OUT["push_prob"]   # as often, only smaller
+    assert env.unwrapped.plant.push_std == pytest.approx(0.3 * HELD_OUT["push_std"])
+    assert env.unwrapped.plant.push_prob == HELD_OUT["push_prob"]   # as often, only smaller
     with pytest.raises(ValueError, match="disturbance scale"):
         wrapped.set_disturbance_scale(1.5)
     env.close()
@@ -97,7 +97,7 @@ def test_curriculum_run_is_evaluated_on_the_unchanged_held_out_set(tmp_path):
     # the full sizes (scaled in training only), and the planar YAML's mid-stance decision
     assert cfg["hyperparams"]["env_kwargs"] == {**HELD_OUT, "decision": "mid_stance"}
     policy = load_policy(str(rd), ENV)
-    assert policy.env_kwargs(ENV) == {"decision": "mid_stance"}
+    assert E.policy_env_kwargs(policy, ENV) == {"decision": "mid_stance"}
     cset = C.evaluation_set(ENV, n_per_bin=2)
     assert cset.env_kwargs == HELD_OUT
     episodes = E.run_policy(ENV, policy, cset)

@@ -44,11 +44,11 @@ def test_the_treadmill_envs_slope_range_is_the_range_its_reset_draws_from():
 
     env = TreadmillWalkerEnv(slope_deg=6.0, slope_range_deg=1.5)
     try:
-        lo, hi = env.slope_range
+        lo, hi = env.plant.slope_range
         assert (lo, hi) == (pytest.approx(math.radians(4.5)), pytest.approx(math.radians(7.5)))
         for seed in range(3):
             env.reset(seed=seed)
-            assert lo <= env.slope <= hi
+            assert lo <= env.plant.slope <= hi
     finally:
         env.close()
 

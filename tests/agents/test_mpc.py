@@ -12,7 +12,7 @@ from agents import conditions as C
 from agents import evaluate as E
 from agents.policies.base import PolicyError, heights_to_action
 from agents.policies.fixed import FixedHeights, SlopeScheduledHeights
-from agents.policies.mpc import ModelPredictiveHeights
+from agents.policies.mpc import ModelPredictiveHeights, RolloutHeights
 from agents.policies.registry import load_policy
 from toe_env.analytic import PAPER_TOE_HEIGHT, AnalyticWalker, FootHeights
 
@@ -62,10 +62,8 @@ def test_it_refuses_the_height_whose_rollout_falls():
         obs, _, term, trunc, info = env.step(a)
         assert not term
     # and the paper's toe as a fixed height does fall there within a few steps
-    walker = AnalyticWalker(env.unwrapped.params, SLOPE)
-    state = np.zeros(6)
-    o = env.unwrapped.physical_observation(obs)
-    state[[0, 1, 3, 4]] = o[:4]
+    walker = AnalyticWalker(env.unwrapped.plant.params, SLOPE)
+    state, _, _ = env.unwrapped.interface.decode(obs)
     assert walker.walk(state, FootHeights(toe=PAPER_TOE_HEIGHT, arch=None), 5).fell
 
 
@@ -76,17 +74,16 @@ def test_rollouts_predict_the_env_without_pushes():
     pol = ModelPredictiveHeights(candidates=(0.02, GOOD_TOE, 0.03), horizon=2)
     obs, info = env.reset(seed=4, options={"slope": SLOPE})
     pol.reset(env)
-    walker = AnalyticWalker(env.unwrapped.params, SLOPE)
+    walker = AnalyticWalker(env.unwrapped.plant.params, SLOPE)
+    interface = env.unwrapped.interface
     for _ in range(5):
-        o = env.unwrapped.physical_observation(obs)
-        state = np.zeros(6)
-        state[[0, 1, 3, 4]] = o[:4]
-        predicted = walker.step(state, FootHeights(toe=float(o[4]), arch=None)).state
+        state, stance, _ = interface.decode(obs)
+        predicted = walker.step(state, stance).state
         a = pol.act(obs, info)
         obs, _, term, _, info = env.step(a)
         assert not term
-        seen = env.unwrapped.physical_observation(obs)
-        assert np.allclose(seen[:4], predicted[[0, 1, 3, 4]], atol=1e-5)
+        seen, _, _ = interface.decode(obs)
+        assert np.allclose(seen, predicted, atol=1e-5)
 
 
 def test_the_settled_gait_of_the_hand_tuned_toe_is_period_two():
@@ -96,10 +93,10 @@ def test_the_settled_gait_of_the_hand_tuned_toe_is_period_two():
     env.reset(seed=0, options={"slope": SLOPE})
     pol = ModelPredictiveHeights(candidates=(0.0206,))
     pol.reset(env)
-    start = env.unwrapped.periodic_gait(SLOPE, FootHeights(toe=0.06, arch=None))
+    start = env.unwrapped.plant.periodic_gait(SLOPE, FootHeights(toe=0.06, arch=None))
     cycle = pol.settled_cycle(SLOPE, 0.0206, start)
     assert cycle is not None and cycle.shape == (2, 6)
-    walker = AnalyticWalker(env.unwrapped.params, SLOPE)
+    walker = AnalyticWalker(env.unwrapped.plant.params, SLOPE)
     h = FootHeights(toe=0.0206, arch=None)
     once = walker.step(cycle[0], h).state
     assert np.allclose(walker.step(once, h).state, cycle[0], atol=1e-8)
@@ -240,7 +237,9 @@ def test_residual_on_fixed_heights_works_at_mid_stance():
         assert np.array_equal(obs, r_obs) and term == r_term
         if term:
             break
-    with pytest.raises(ValueError, match="decides at decision='strike'"):
-        ResidualEnv(gym.make(ENV, decision="mid_stance"), base="lqr")
-    with pytest.raises(ValueError, match="decides at decision='mid_stance'"):
-        ResidualEnv(gym.make(ENV), base="lqr-mid-stance")
+    # a base that acts at one decision point only refuses the other, at reset
+    with pytest.raises(PolicyError, match="decides at heel strikes"):
+        ResidualEnv(gym.make(ENV, decision="mid_stance"),
+                    base=ModelPredictiveHeights()).reset(seed=0)
+    with pytest.raises(PolicyError, match="decides at mid-stance"):
+        ResidualEnv(gym.make(ENV), base=RolloutHeights()).reset(seed=0)

@@ -25,7 +25,7 @@ TOE = 0.022      # a toe with a period-one gait there (docs/agents.md, the margi
 def _on_the_gait(push_prob: float):
     """An env at the mid-stance of the 22 mm toe's period-one gait at SLOPE."""
     env = gym.make(ENV, decision="mid_stance", push_prob=push_prob, push_std=0.02)
-    gait = cast(ToeWalkerEnv, env.unwrapped).periodic_gait(SLOPE, FootHeights(toe=TOE, arch=None))
+    gait = cast(ToeWalkerEnv, env.unwrapped).plant.periodic_gait(SLOPE, FootHeights(toe=TOE, arch=None))
     obs, info = env.reset(seed=0, options={"slope": SLOPE, "state": gait,
                                            "heights": {"toe": TOE, "arch": None}})
     return env, obs, info
@@ -103,7 +103,6 @@ def test_bad_arguments_are_named(kwargs, match):
 
 def test_it_refuses_envs_it_cannot_model():
     pol = RolloutHeights()
-    assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
     for env, match in ((gym.make(ENV), "decides at mid-stance"),
                        (gym.make(ENV, decision="mid_stance", observation="sensed"),
                         "reads the walker state")):

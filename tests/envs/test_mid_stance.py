@@ -74,9 +74,9 @@ def test_mid_stance_lqr_refuses_a_gait_without_mid_stance(gait):
     assert np.max(np.abs(ctrl.open_loop_multipliers())) > 1.0  # the gait itself is unstable
 
 
-def _mean_steps(spec: str, seeds, limit: int) -> float:
+def _mean_steps(spec: str, seeds, limit: int, **env_kwargs) -> float:
     pol = load_policy(spec, ENV)
-    env = gym.make(ENV, push_prob=0.0, max_episode_steps=limit, **pol.env_kwargs(ENV))
+    env = gym.make(ENV, push_prob=0.0, max_episode_steps=limit, **env_kwargs)
     steps = []
     for seed in seeds:
         obs, info = env.reset(seed=seed)  # 1e-3 rad, rad/s off the gait (init_noise)
@@ -95,17 +95,26 @@ def test_mid_stance_lqr_walks_far_longer_than_the_paper_toe():
     ten times as far as the paper's fixed toe (measured: about 10 steps for the paper toe,
     the 200-step limit for the LQR on these seeds)."""
     seeds = range(6)
-    paper = _mean_steps("paper", seeds, 200)
-    mid = _mean_steps("lqr-mid-stance", seeds, 200)
+    paper = _mean_steps("paper", seeds, 200, decision="mid_stance")
+    mid = _mean_steps("lqr", seeds, 200, decision="mid_stance")
     assert paper < 20
     assert mid > 10 * paper
 
 
-def test_mid_stance_lqr_needs_the_mid_stance_env():
-    from agents.policies.base import PolicyError
-    pol = load_policy("lqr-mid-stance", ENV)
-    assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
-    env = gym.make(ENV)  # decides at the strike
-    env.reset(seed=0)
-    with pytest.raises(PolicyError, match="decision='mid_stance'"):
-        pol.reset(env)
+def test_the_lqr_policy_picks_its_controller_from_the_decision_point():
+    """One ``lqr`` policy: the mid-stance LQR on an env deciding at mid-stance (about
+    the plant's ``mid_stance_theta``), the step-to-step LQR on one deciding at the
+    strike; the policy says nothing of how the env is built."""
+    from toe_env.analytic.control import StepToStepLQR
+
+    pol = load_policy("lqr", ENV)
+    assert not hasattr(pol, "env_kwargs")
+    mid = gym.make(ENV, decision="mid_stance")
+    mid.reset(seed=0)
+    pol.reset(mid)
+    assert isinstance(pol.controller, MidStanceLQR)
+    assert pol.controller.theta_mid == mid.unwrapped.plant.mid_stance_theta
+    strike = gym.make(ENV)
+    strike.reset(seed=0)
+    pol.reset(strike)
+    assert isinstance(pol.controller, StepToStepLQR)

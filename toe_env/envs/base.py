@@ -58,6 +58,10 @@ class PlantStep:
 class Plant(Protocol):
     """The physics of an env (module docstring). ``rng`` is always the env's ``np_random``."""
 
+    #: The decision point: ``"strike"`` (the action is taken at each heel strike) or
+    #: ``"mid_stance"`` (at mid-stance of the stance before the foot lands).
+    decision: str
+
     @property
     def slope(self) -> float: ...
 

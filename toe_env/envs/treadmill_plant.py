@@ -59,8 +59,14 @@ class TreadmillPlant:
     None, ``ranges`` (the randomisation's half-widths by name), ``slope_range`` [rad],
     ``launch``, ``launch_pins`` [m], ``max_step_time`` [s]; ``walk`` (the simulated walk,
     for views and measurements: step the env, not this), ``slope`` [rad] the episode's;
-    ``travel`` (toe, arch) [m] the pins' travel; ``frame_observer`` and ``frame_every``.
+    ``travel`` (toe, arch) [m] the pins' travel; ``frame_observer`` and ``frame_every``;
+    ``decision``, the decision point (always the heel strike).
     """
+
+    #: The decision point (as :attr:`AnalyticPlant.decision
+    #: <toe_env.envs.analytic_plant.AnalyticPlant.decision>`): the action is taken at each
+    #: heel strike, for the foot that has just lifted; the treadmill has no other.
+    decision: str = "strike"
 
     def __init__(self, config: TreadmillConfig):
         c = self.config = config
