@@ -159,7 +159,7 @@ def slope_range(env_id: str) -> tuple[float, float]:
 
     env = gym.make(env_id)
     try:
-        lo, hi = env.unwrapped.plant.slope_range
+        lo, hi = env.get_wrapper_attr("plant").slope_range
         return (float(lo), float(hi))
     finally:
         env.close()

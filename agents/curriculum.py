@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -93,16 +93,15 @@ class DisturbanceScale(gym.Wrapper):
     def __init__(self, env: gym.Env, scale: float = 1.0):
         super().__init__(env)
         #: The env's plant, whose sizes are scaled.
-        self.plant: Any = getattr(env.unwrapped, "plant", None)  # (checked just below)
-        base = self.plant
-        missing = [a for a in SCALED_ATTRS if not hasattr(base, a)]
+        self.plant: Any = cast(Any, getattr(env.unwrapped, "plant", None))  # (checked below)
+        missing = [a for a in SCALED_ATTRS if not hasattr(self.plant, a)]
         if missing:
             name = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
             raise ValueError(f"a disturbance curriculum scales {', '.join(SCALED_ATTRS)}; "
                              f"{name} has no {', '.join(missing)}")
         #: The env's own sizes: ``init_noise`` (6,) [rad, rad/s] and ``push_std`` [m/s].
-        self.full_init_noise = np.array(base.init_noise, dtype=np.float64)
-        self.full_push_std = float(base.push_std)
+        self.full_init_noise = np.array(self.plant.init_noise, dtype=np.float64)
+        self.full_push_std = float(self.plant.push_std)
         self.disturbance_scale = 1.0
         self.set_disturbance_scale(scale)
 

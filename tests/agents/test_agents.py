@@ -208,7 +208,8 @@ def test_compare_reuses_a_complete_run_and_resumes_a_cut_one(tmp_path, capsys):
     cut-off run is resumed from its checkpoint."""
     import json
 
-    from agents.compare import BUDGETS, _train_or_reuse
+    from agents.compare import BUDGETS
+    from agents.compare.pipeline import _train_or_reuse
 
     rd = tmp_path / "ppo_seed0"
     n = BUDGETS["tiny"]["timesteps"]["ppo"]

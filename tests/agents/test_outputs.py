@@ -20,9 +20,9 @@ from typing import Any
 
 import pytest
 
-from agents import compare as compare_mod
 from agents import evaluate as evaluate_mod
 from agents import hand_tuning
+from agents.compare import pipeline as compare_mod
 from agents.fileio import OutputPathError
 from agents.jsonfiles import write_json
 from agents.policies.sb3 import SB3Policy
@@ -236,7 +236,8 @@ def test_sb3_policy_refuses_when_no_model_reads_whole(run_copy):
 
 
 def test_compare_does_not_reuse_a_run_with_a_damaged_model_zip(tmp_path, capsys):
-    from agents.compare import BUDGETS, _train_or_reuse
+    from agents.compare import BUDGETS
+    from agents.compare.pipeline import _train_or_reuse
     from agents.rundir import model_file_problem
 
     rd = tmp_path / "ppo_seed0"

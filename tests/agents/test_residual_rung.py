@@ -1,4 +1,4 @@
-"""The residual rung of ``toe-walker compare`` (agents/compare.py ``RESIDUAL_RUNGS``): a
+"""The residual rung of ``toe-walker compare`` (agents/compare/pipeline.py ``RESIDUAL_RUNGS``): a
 residual agent on the fixed heights that walked further on the tuning set's validation
 episodes (agents/hand_tuning.py)."""
 
@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from agents import compare as compare_mod
 from agents.compare import TUNED_FILE, ResidualRung, residual_base, train_agents
+from agents.compare import pipeline as compare_mod
 from agents.policies.base import PolicyError
 from agents.policies.fixed import SlopeScheduledHeights
 from agents.policies.registry import load_policy
@@ -152,7 +152,7 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     assert time_line.endswith(" (reused complete runs of this budget, their training time "
                               "not included: ppo_seed0, ppo_residual_seed0)"), time_line
     # other base heights (a retuned report): not the same run, so not reused
-    from agents.compare import RESIDUAL_RUNGS, _same_residual
+    from agents.compare.pipeline import RESIDUAL_RUNGS, _same_residual
     from agents.rundir import read_run_config
 
     rung = RESIDUAL_RUNGS[ENV]

@@ -1,0 +1,142 @@
+"""The comparison's report: ``README.md`` (the tables, the statistics across seeds, the
+hand-tuned heights, the verdict, the notes) and ``aggregate.json`` from the files of the
+tuning and evaluation stages, and the plots (:mod:`agents.compare.plots`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+
+import toe_env  # noqa: F401  (registers the ids)
+
+from ..aggregate import format_summary
+from ..conditions import ConditionSet
+from ..evaluate import format_table
+from ..hand_tuning import summary_line
+from ..jsonfiles import write_json, write_output
+from ..policies.base import format_height, walker_kwargs
+from ..policies.fixed import no_toe_policy
+from ..rundir import command_line
+from .budgets import AGGREGATE_FILE, EXAMPLE_FILE, PROFILE_PLOT, TUNED_FILE
+from .plots import plot_example, plot_profiles, plot_steps
+from .stats import aggregate_across_seeds, overall_rows, verdict
+
+
+@dataclass
+class Report:
+    """What :func:`report` wrote, and what the terminal shows at the end."""
+
+    out: Path
+    table: str
+    verdict: str
+    aggregate: list[dict]
+    aggregate_table: str
+
+
+def report(out: str | Path, timings: dict | None = None, reused=()) -> Report:
+    """Write ``out/README.md``, ``steps_vs_slope.png``, ``example_trajectories.png``,
+    ``AGGREGATE_FILE`` and ``PROFILE_PLOT`` from the files of :func:`tune` and
+    :func:`evaluate_all` in ``out``. ``timings`` [s] per stage and the runs that were
+    ``reused`` go into its "Time" section."""
+    out = Path(out)
+    doc = json.loads((out / "summary.json").read_text())
+    tuned = json.loads((out / TUNED_FILE).read_text())
+    example = json.loads((out / EXAMPLE_FILE).read_text())
+    cset = ConditionSet.from_dict(doc["condition_set"])
+    rows, meta = doc["summary"], doc["policies"]
+    agg = aggregate_across_seeds(doc)
+    write_json(out / AGGREGATE_FILE, agg)
+    text = verdict(rows, meta, agg["rows"])
+    plot_steps(out, rows, cset)
+    plot_example(out, example)
+    plot_profiles(out, doc)
+    agg_table = _aggregate_table(agg)
+    _write_readme(out, doc, tuned, cset, text, timings or {}, reused, agg_table)
+    return Report(out, format_table(rows, "all"), text, agg["rows"], agg_table)
+
+
+def _aggregate_table(agg: dict) -> str:
+    return format_summary(agg["rows"], agg["baseline"])
+
+
+def _step_limit(env_id: str) -> str:
+    """The registered step limit of ``env_id`` (``max_episode_steps``), as text."""
+    limit = gym.spec(env_id).max_episode_steps
+    return "none" if limit is None else f"{limit:,}"
+
+
+def no_toe_note(env_id: str, row: dict) -> str:
+    """The report's note on how "no toe" retracts its pins on ``env_id`` (in the analytic
+    env itself, the first stance included; on the treadmill by its action, from the first
+    heel strike on), with its contact counts from its summary ``row``."""
+    contacts = (f"toe contacts in its episodes: {row['toe_contacts']}, arch contacts: "
+                f"{row['arch_contacts']}")
+    if walker_kwargs(no_toe_policy(), env_id):
+        return ("Note: 'no toe' retracts both pins in the env itself (`retracted=('toe', "
+                f"'arch')`), the first stance included; {contacts}. Every other policy "
+                "starts from the same state with the env's default first-stance heights; "
+                "the policies differ from the first heel strike on.")
+    return ("Note: every policy, 'no toe' included, starts from the same state with the "
+            "env's launch pins on the first stance foot; from the first heel strike on 'no "
+            "toe' sets both pins to the top of their travel (retracted: out of the belt's "
+            f"reach); {contacts} (the first stances' included).")
+
+
+def _slopes_text(cset: ConditionSet) -> str:
+    """How many slopes the held-out set has, e.g. ``"5 slopes"`` or, where the env's slope
+    is fixed, ``"one slope, 5.50 deg: the env's slope is fixed"``."""
+    if cset.bin_edges[0] != cset.bin_edges[-1]:
+        return f"{len(cset.bins)} slopes"
+    return f"one slope, {cset.bin_label(cset.bins[0])}: the env's slope is fixed"
+
+
+def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
+                  timings: dict, reused, agg_table: str) -> None:
+    rows = doc["summary"]
+    kwargs = ", ".join(f"{k}={v}" for k, v in cset.env_kwargs.items()) or "none"
+    on_course = cset.name == "course"
+    held_out = (f"Held-out course: {len(cset)} episodes per policy ({len(cset.bins)} start "
+                "slopes, the slope changing along each episode: docs/env.md, \"Slope "
+                "courses\"; a slope bin is that of the start slope" if on_course else
+                f"Held-out set: {len(cset)} episodes per policy ({_slopes_text(cset)}")
+    lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget"
+             + (", held-out slope course)" if on_course else ")"),
+             "", "Made by:", "", "```", command_line(), "```", "",
+             (f"{held_out}, seeds from 1_000_000, env kwargs {kwargs}); see "
+              "agents/conditions.py. Steps walked = completed heel strikes; limit "
+              f"{_step_limit(doc['env_id'])}."), "",
+             "## Across training seeds", "",
+             ("Agarwal et al. (2021), with rliable (agents/aggregate.py): per policy, the "
+              "interquartile mean (IQM) of its mean steps per slope bin over all its runs "
+              "(training seeds) and bins, with a 95 % stratified-bootstrap CI (runs "
+              "resampled within each bin), and for the agents P(better than the best "
+              "fixed heights): the chance that one of its runs walks further than the "
+              "baseline in a random bin (ties count half). Fixed heights and LQR are deterministic on the "
+              f"held-out set: one run each. Performance profile: {PROFILE_PLOT}."), "",
+             agg_table, "## All slopes (each seed its own row)", "", format_table(rows, "all")]
+    several = len(cset.bins) > 1  # (one bin: its table is the one above)
+    if several:
+        lines += ["## Per slope bin", ""]
+        for b in cset.bins:
+            lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
+    per_bin = "; ".join(f"bin {p['bin']}: toe {format_height(p['toe'])}"
+                        + ("" if p["arch"] is None else f", arch {format_height(p['arch'])}")
+                        for p in tuned["per_slope"])
+    lines += ["## Hand-tuned heights", "", summary_line(tuned), ""]
+    lines += [f"Per slope bin: {per_bin}", ""] if several else []
+    lines += ["## Verdict", "", verdict_text, ""]
+    nt = overall_rows(rows).get("no toe")
+    if nt is not None:
+        lines += [no_toe_note(doc["env_id"], nt), ""]
+    if timings:
+        lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
+                  + (f" (reused complete runs of this budget, their training time not "
+                     f"included: {', '.join(reused)})" if reused else ""), ""]
+    lines += [("Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
+               f"{AGGREGATE_FILE} (across seeds), {PROFILE_PLOT}, {TUNED_FILE}, "
+               "steps_vs_slope.png, example_trajectories.png/json."), ""]
+    write_output(out / "README.md", "\n".join(lines))
