@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 
+from .conditions import check_training_seed
+
 #: Largest seed accepted: NumPy's legacy seeding (which SB3 uses) takes seeds below 2**32,
 #: and the vector env adds up to ``n_envs - 1`` to it.
 MAX_SEED = 2**31 - 1
@@ -43,7 +45,6 @@ nonneg_int = int_in(0)
 def training_seed(text: str) -> int:
     """A seed for training: in ``[0, MAX_SEED]`` and outside the evaluation and tuning
     seed ranges (:func:`agents.conditions.check_training_seed`)."""
-    from .conditions import check_training_seed
 
     v = int_in(0, MAX_SEED)(text)
     try:

@@ -3,7 +3,9 @@
 Every subcommand takes the shared flags of :func:`common_flags` (``--env``,
 ``--runs-root``, ``--no-progress``). Names are checked by argparse ``choices=``, numbers
 by the ``type=`` helpers of :mod:`agents.argtypes`, so bad input ends in argparse's
-one-line usage error (exit 2) before anything runs. Everything a subcommand writes goes
+one-line usage error (exit 2) before anything runs. The agents' own modules are imported
+inside the functions here, lazily, for start-up time (each such import says so): no cycle
+hides behind them (tests/test_import_graph.py). Everything a subcommand writes goes
 under ``--runs-root`` (default ``runs/``, ignored by git) unless ``--out`` says otherwise.
 """
 
@@ -23,6 +25,7 @@ def _guard(fn):
     not one, an optional dependency not installed) end in one line on stderr and exit
     code 2."""
     def run(args) -> int:
+        # (lazy: start-up time of the CLI, as in each subcommand below)
         from .policies.base import PolicyError
         from .rundir import RunDirError
 
@@ -47,6 +50,7 @@ def _stdout_for_json(json_out: bool):
 
 
 def _train(args) -> int:
+    # (lazy: start-up time; each subcommand imports only what it runs)
     from .curriculum import DisturbanceCurriculum
     from .train import parse_env_kwargs, resume, train
 
@@ -66,6 +70,7 @@ def _train(args) -> int:
 
 
 def _tune(args) -> int:
+    # (lazy: start-up time; each subcommand imports only what it runs)
     from .executor import make_executor
     from .hand_tuning import summary_line, tune_heights
     from .policies.fixed import default_hand_tuned_path
@@ -81,6 +86,7 @@ def _tune(args) -> int:
 
 
 def _evaluate(args) -> int:
+    # (lazy: start-up time; each subcommand imports only what it runs)
     from .conditions import evaluation_set
     from .evaluate import format_table, run_policy, write_results
     from .fileio import check_writable_dir
@@ -105,6 +111,7 @@ def _evaluate(args) -> int:
 
 
 def _compare(args) -> int:
+    # (lazy: start-up time; each subcommand imports only what it runs)
     from .compare import compare
     from .executor import make_executor
     from .jsonfiles import to_json
@@ -129,6 +136,7 @@ def _compare(args) -> int:
 
 def common_flags() -> argparse.ArgumentParser:
     """The parent parser of the flags every agents subcommand shares."""
+    # (lazy: start-up time; the parser is built only when the CLI runs)
     import toe_env
 
     from .conditions import DEFAULT_ENV
@@ -153,6 +161,7 @@ def _json_flag(p) -> None:
 
 
 def register(subparsers) -> None:
+    # (lazy: start-up time, as in the subcommands above)
     from .compare import BUDGETS
     from .conditions import MAX_PER_BIN
     from .policies.registry import NAMED_POLICIES

@@ -35,10 +35,16 @@ belt) gets one bin (:func:`bin_edges`): five bins would be five copies of one sl
 
 from __future__ import annotations
 
+import difflib
+import importlib
+import inspect
 import math
 from dataclasses import asdict, dataclass, field
 
+import gymnasium as gym
 import numpy as np
+
+import toe_env
 
 #: The embedded default of the main job (``toe-walker compare``): the planar analytic
 #: walker; ``--env`` picks any other id (the 3D ids start on their gait, docs/env.md).
@@ -153,9 +159,6 @@ def slope_range(env_id: str) -> tuple[float, float]:
     its reset draws the slope from; (s, s) for a fixed slope s)."""
     if env_id in SLOPE_RANGES:
         return SLOPE_RANGES[env_id]
-    import gymnasium as gym
-
-    import toe_env  # noqa: F401
 
     env = gym.make(env_id)
     try:
@@ -168,7 +171,6 @@ def slope_range(env_id: str) -> tuple[float, float]:
 def slope_option_supported(env_id: str) -> bool:
     """Whether ``env_id``'s reset takes the option ``"slope"`` [rad]: every registered env
     does (the analytic and the treadmill env alike)."""
-    import toe_env
 
     return env_id in toe_env.ENV_IDS
 
@@ -184,17 +186,11 @@ def bin_edges(env_id: str, n_bins: int | None = None) -> np.ndarray:
 
 def supported_kwargs(env_id: str, wanted: dict) -> dict:
     """The subset of ``wanted`` that the env's constructor accepts (by signature)."""
-    import inspect
-
-    import gymnasium as gym
-
-    import toe_env  # noqa: F401  (registers the ids)
 
     spec = gym.spec(env_id)
     entry = spec.entry_point
     if isinstance(entry, str):
         mod, _, attr = entry.partition(":")
-        import importlib
 
         entry = getattr(importlib.import_module(mod), attr)
     if not callable(entry):  # (an id without an entry point)
@@ -216,9 +212,6 @@ def _check_per_bin(n_per_bin: int) -> None:
 def check_env_id(env_id: str) -> None:
     """The one check of an env id for the agents layer: a :class:`ValueError` naming the
     known ids (and the nearest one) unless ``env_id`` is a registered toe_env id."""
-    import difflib
-
-    import toe_env
 
     if env_id not in toe_env.ENV_IDS:
         near = difflib.get_close_matches(str(env_id), toe_env.ENV_IDS, n=1)

@@ -22,7 +22,11 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
+
+import toe_env
+from toe_env.analytic import integrator
 
 from .conditions import Condition, ConditionSet, check_env_id
 from .jsonfiles import write_json, write_output
@@ -61,7 +65,6 @@ class Episode:
 def make_env(env_id: str, env_kwargs: dict | None = None):
     """``gym.make(env_id, **env_kwargs)`` after the agents' env-id check; the first time
     in a process, says so when numba has yet to compile the walker (a one-off wait)."""
-    import gymnasium as gym
 
     check_env_id(env_id)
     _announce_first_compile(env_id)
@@ -77,11 +80,9 @@ def _announce_first_compile(env_id: str) -> None:
     silence. The sign of a compiled cache is numba's index file of the step function
     (``integrator.walk_step-*.nbi``) beside the package's sources."""
     global _announced
-    import toe_env
 
     if _announced or env_id not in toe_env.ANALYTIC_ENV_IDS:
         return
-    from toe_env.analytic import integrator
 
     _announced = True
     cache = Path(integrator.__file__).parent / "__pycache__"

@@ -35,6 +35,7 @@ import numpy as np
 
 from .conditions import Condition, ConditionSet, tuning_set
 from .evaluate import make_env, rollout
+from .executor import SerialExecutor
 from .fileio import OutputPathError, check_writable_dir
 from .jsonfiles import write_json
 from .policies.base import PolicyError, format_height, height_ranges
@@ -79,7 +80,6 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
     (:func:`check_output_file`; its error names ``out_flag``, e.g. ``"--out"``), and
     written atomically at the end. Each height tried is a :class:`HeightsJob` of
     ``executor`` (default: this process), and so is each height validated."""
-    from .executor import SerialExecutor
 
     executor = executor if executor is not None else SerialExecutor()
     if out is not None:

@@ -30,6 +30,10 @@ from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
+from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams, FootHeights
+from toe_env.analytic.dynamics import apply_hip_push
+from toe_env.analytic.gait import gait_state
+
 from .conditions import DEFAULT_ENV, ConditionSet, evaluation_set
 from .evaluate import make_env, policy_env_kwargs, rollout
 from .policies.base import Policy
@@ -86,9 +90,6 @@ def push_margin(slope: float, toe: float | None, direction: int, steps: int = 30
     [rad], pushed at the heel strike of its period-one gait (``gait.gait_state``),
     walks ``steps`` more steps (bisection in [0, 0.3] m/s; the push as the env applies it,
     ``dynamics.apply_hip_push``). None where that gait is not found or falls unpushed."""
-    from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams, FootHeights
-    from toe_env.analytic.dynamics import apply_hip_push
-    from toe_env.analytic.gait import gait_state
 
     if direction not in (-1, 1):
         raise ValueError(f"direction must be +1 (forward) or -1 (backward), got {direction!r}")

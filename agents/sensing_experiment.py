@@ -25,15 +25,16 @@ from typing import Any
 
 import numpy as np
 
+from .conditions import COURSES, evaluation_set
+from .evaluate import bootstrap_ci, run_policy
+from .policies.sb3 import SB3Policy
+from .train import train
+
 ENV = "ToeWalkerPlanar-v0"
 
 
 def run(seeds: list[int], n_timesteps: int, n_per_bin: int, out: Path,
         progress: bool = False) -> dict:
-    from .conditions import COURSES, evaluation_set
-    from .evaluate import bootstrap_ci, run_policy
-    from .policies.sb3 import SB3Policy
-    from .train import train
 
     cset = evaluation_set(ENV, n_per_bin=n_per_bin, course=True)
     rows: list[dict[str, Any]] = []

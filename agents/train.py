@@ -35,13 +35,16 @@ import time
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import Any, cast
 
+import gymnasium as gym
 import yaml
 
+import toe_env  # noqa: F401  (registers the ids)
 from toe_env.fileio import atomic_write, remove_stale_temporaries, write_text_atomic
 
 from .conditions import check_env_id, check_training_seed
+from .curriculum import DisturbanceCurriculum, DisturbanceScale, curriculum_callback
 from .fileio import RunLock, check_writable_dir
 from .policies.fixed import heights_file_spec
 from .policies.residual import DEFAULT_SCALE
@@ -64,13 +67,6 @@ from .rundir import (
     write_run_config,
     write_state,
 )
-
-if TYPE_CHECKING:  # (imported where used: they take a while to import)
-    import gymnasium as gym
-
-    from .curriculum import DisturbanceCurriculum
-
-
 
 # --------------------------------------------------------------------------------------
 # Hyperparameters.
@@ -295,8 +291,6 @@ def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: s
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    import toe_env  # noqa: F401
-
     if vec_env not in ("dummy", "subproc"):
         raise ValueError(f"unknown vec env {vec_env!r}; use dummy or subproc")
     cls = SubprocVecEnv if vec_env == "subproc" else DummyVecEnv
@@ -316,7 +310,6 @@ def _wrap_training_env(env: gym.Env, residual: dict | None = None,
                        disturbance_scale: float | None = None) -> gym.Env:
     """One training env (inside SB3's Monitor) with the wrappers of :func:`_make_venv`."""
     if disturbance_scale is not None:
-        from .curriculum import DisturbanceScale
 
         env = DisturbanceScale(env, disturbance_scale)
     if residual:
@@ -347,9 +340,6 @@ def check_env_config(env_id: str, env_kwargs: dict, residual: dict | None = None
     ``curriculum`` scales, is a ValueError naming it, before a run dir is made.
     With ``residual`` the env is also reset once, so a base policy that cannot act on it
     (the LQR without a gait, agents/policies/lqr.py) is refused here too."""
-    import gymnasium as gym
-
-    import toe_env  # noqa: F401
 
     try:
         env = gym.make(env_id, **env_kwargs)
@@ -502,9 +492,6 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
 
     algo, env_id, seed = cfg["algo"], cfg["env_id"], int(cfg["seed"])
-    import gymnasium as gym
-
-    import toe_env  # noqa: F401
 
     probe = gym.make(env_id)
     shape = probe.action_space.shape
@@ -517,7 +504,6 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     every = cfg.get("checkpoint_freq") or max(total // 10, 1)
     off_policy = algo in OFF_POLICY
     cls = ALGOS[algo]
-    from .curriculum import DisturbanceCurriculum, curriculum_callback
 
     curriculum = DisturbanceCurriculum.from_config(cfg.get("curriculum"))
     t0 = time.time()

@@ -19,10 +19,10 @@ ROOT = Path(__file__).resolve().parents[1]
 TOPS = ("toe_env", "agents")
 
 
-def project_modules(root: Path = ROOT) -> dict[str, Path]:
-    """Dotted name -> source file of every module under the project's top packages."""
+def project_modules(root: Path = ROOT, tops: tuple[str, ...] = TOPS) -> dict[str, Path]:
+    """Dotted name -> source file of every module under the top packages ``tops``."""
     out = {}
-    for top in TOPS:
+    for top in tops:
         for path in sorted((root / top).rglob("*.py")):
             parts = list(path.relative_to(root).with_suffix("").parts)
             if parts[-1] == "__init__":
@@ -70,8 +70,9 @@ def imports_of(module: str, path: Path, modules: dict[str, Path]) -> dict[str, i
     return found
 
 
-def import_graph(root: Path = ROOT) -> dict[str, dict[str, int]]:
-    modules = project_modules(root)
+def import_graph(root: Path = ROOT, tops: tuple[str, ...] = TOPS) -> dict[str, dict[str, int]]:
+    """Module -> {imported project module: line of its first import}."""
+    modules = project_modules(root, tops)
     return {m: imports_of(m, p, modules) for m, p in modules.items()}
 
 
@@ -115,6 +116,42 @@ def test_the_graph_sees_the_imports_it_should():
 def test_find_cycle_names_a_cycle():
     assert find_cycle({"a": {"b": 1}, "b": {"c": 1}, "c": {"a": 1}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b": 1}, "b": {}, "c": {"a": 1}}) is None
+    assert find_cycle({"a": {"a": 1}}) == ["a", "a"]
+    assert find_cycle({}) is None
+    # a diamond is no cycle; a back edge deep down is
+    assert find_cycle({"a": {"b": 1, "c": 1}, "b": {"d": 1}, "c": {"d": 1}, "d": {}}) is None
+    assert find_cycle({"a": {"b": 1}, "b": {"c": 1}, "c": {"d": 1}, "d": {"b": 1}}) == [
+        "b", "c", "d", "b"]
+
+
+def _write(root: Path, files: dict[str, str]) -> None:
+    for name, text in files.items():
+        path = root / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+def test_a_cycle_hidden_in_a_function_import_is_found(tmp_path):
+    """A tiny synthetic project: ``pkg.a`` imports ``pkg.sub.b`` at the top (relative,
+    two levels), ``pkg.sub.b`` imports ``pkg.a`` inside a function, ``pkg.c`` under
+    ``if TYPE_CHECKING``; the graph has every edge and the cycle is named."""
+    _write(tmp_path, {
+        "pkg/__init__.py": "",
+        "pkg/a.py": "from .sub.b import f\nimport os\n",
+        "pkg/sub/__init__.py": "",
+        "pkg/sub/b.py": ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                         "    from ..c import C\n"
+                         "def f():\n    from .. import a\n    return a\n"),
+        "pkg/c.py": "import pkg.sub\nclass C: ...\n",
+    })
+    graph = import_graph(tmp_path, ("pkg",))
+    assert graph["pkg.a"] == {"pkg.sub.b": 1}
+    assert graph["pkg.sub.b"] == {"pkg.c": 3, "pkg.a": 5}
+    assert graph["pkg.c"] == {"pkg.sub": 1}
+    assert find_cycle(graph) == ["pkg.a", "pkg.sub.b", "pkg.a"]
+    # without the function's import there is none
+    (tmp_path / "pkg/sub/b.py").write_text("def f():\n    return 1\n")
+    assert find_cycle(import_graph(tmp_path, ("pkg",))) is None
 
 
 def test_no_import_cycle_among_the_project_modules():

@@ -263,7 +263,6 @@ class ModelPredictiveHeights:
         """Each candidate toe's score (module docstring) from the post-strike ``state``
         (6,) [rad, rad/s] with ``stance_toe`` [m] on the stance foot, on the walker's
         current slope."""
-        from toe_env.analytic.dynamics import apply_hip_push
 
         walker = cast(AnalyticWalker, self._walker)
         slope = walker.slope
