@@ -3,7 +3,9 @@ here, in the parser, so bad input ends in argparse's one-line usage error (exit 
 before anything is built or trained.
 
 Each helper returns the parsed value or raises :class:`argparse.ArgumentTypeError`, whose
-message argparse prints after the flag's name.
+message argparse prints after the flag's name. The generic ones (``int_in``, ``float_in``,
+...) are :mod:`toe_env.cli_types`', shared with the analysis CLI; here are the agents'
+own (``training_seed``, ``comma_list``).
 """
 
 from __future__ import annotations
@@ -11,33 +13,16 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 
+from toe_env.cli_types import int_in
+
 from .conditions import check_training_seed
 
 #: Largest seed accepted: NumPy's legacy seeding (which SB3 uses) takes seeds below 2**32,
 #: and the vector env adds up to ``n_envs - 1`` to it.
 MAX_SEED = 2**31 - 1
 
-
-def _int(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-
-
-def int_in(lo: int, hi: int | None = None) -> Callable[[str], int]:
-    """An integer in ``[lo, hi]`` (``hi`` None: no upper bound)."""
-    def parse(text: str) -> int:
-        v = _int(text)
-        if v < lo or (hi is not None and v > hi):
-            bound = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-            raise argparse.ArgumentTypeError(f"must be an integer {bound}, got {v}")
-        return v
-
-    parse.__name__ = f"int_in({lo}, {hi})"
-    return parse
-
-
+#: An integer ``>= 1`` / ``>= 0`` (:func:`toe_env.cli_types.int_in`, the project's one
+#: integer check, which the analysis CLI uses too).
 positive_int = int_in(1)
 nonneg_int = int_in(0)
 
@@ -45,7 +30,6 @@ nonneg_int = int_in(0)
 def training_seed(text: str) -> int:
     """A seed for training: in ``[0, MAX_SEED]`` and outside the evaluation and tuning
     seed ranges (:func:`agents.conditions.check_training_seed`)."""
-
     v = int_in(0, MAX_SEED)(text)
     try:
         check_training_seed(v)

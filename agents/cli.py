@@ -16,8 +16,9 @@ import contextlib
 import sys
 from pathlib import Path
 
+from toe_env.executor import add_executor_flags
+
 from .argtypes import comma_list, int_in, positive_int, training_seed
-from .executor import add_executor_flags
 
 
 def _guard(fn):
@@ -71,7 +72,8 @@ def _train(args) -> int:
 
 def _tune(args) -> int:
     # (lazy: start-up time; each subcommand imports only what it runs)
-    from .executor import make_executor
+    from toe_env.executor import make_executor
+
     from .hand_tuning import summary_line, tune_heights
     from .policies.fixed import default_hand_tuned_path
 
@@ -89,8 +91,7 @@ def _evaluate(args) -> int:
     # (lazy: start-up time; each subcommand imports only what it runs)
     from .conditions import evaluation_set
     from .evaluate import format_table, run_policy, write_results
-    from .fileio import check_writable_dir
-    from .jsonfiles import to_json
+    from .fileio import check_writable_dir, to_json
     from .policies.registry import load_policy
 
     out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
@@ -112,9 +113,10 @@ def _evaluate(args) -> int:
 
 def _compare(args) -> int:
     # (lazy: start-up time; each subcommand imports only what it runs)
+    from toe_env.executor import make_executor
+
     from .compare import compare
-    from .executor import make_executor
-    from .jsonfiles import to_json
+    from .fileio import to_json
 
     with _stdout_for_json(args.json), make_executor(args.ray, args.workers) as executor:
         res = compare(args.env, args.budget, args.algos, out=args.out, seed=args.seed,

@@ -29,7 +29,7 @@ import toe_env
 from toe_env.analytic import integrator
 
 from .conditions import Condition, ConditionSet, check_env_id
-from .jsonfiles import write_json, write_output
+from .fileio import write_json, write_output
 from .policies.base import walker_kwargs
 from .policies.residual import ResidualPolicy
 from .policies.sb3 import SB3Policy
@@ -254,7 +254,7 @@ def write_results(out_dir: str | Path, episodes: Sequence[Episode], cset: Condit
     doc = {"env_id": cset.env_id, "condition_set": cset.as_dict(), "policies": policies_meta or [],
            "bootstrap": {"n": N_BOOTSTRAP, "seed": BOOTSTRAP_SEED, "level": 0.95},
            "summary": rows, **(extra or {})}
-    # each file written whole or kept elsewhere (agents.jsonfiles.write_output)
+    # each file written whole or kept elsewhere (agents.fileio.write_output)
     if ep_rows:
         write_output(out / "episodes.csv", _csv_text(ep_rows))
     write_output(out / "summary.csv", _csv_text(flat))

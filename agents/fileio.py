@@ -1,8 +1,17 @@
-"""Files that runs write and share: atomic writes, one lock per run directory, and a check
-that an output folder can be written before any work starts.
+"""Files that runs write and share: result files (written whole, a copy kept when the
+write fails), JSON without bare NaN, one lock per run directory, and a check that an
+output folder can be written before any work starts.
 
 Atomic writes (:func:`atomic_write`, :func:`write_text_atomic`, ...) live in
 :mod:`toe_env.fileio`, the physics layer's writers use them too; they are re-exported here.
+Result files: :func:`write_output` (atomic, creating its folder; when the write fails,
+the text is kept in the system's temporary folder and :class:`OutputPathError` says
+where) and :func:`write_json`.
+
+JSON (:func:`to_json`): Python's ``json`` writes ``NaN`` and ``Infinity``, which are not
+JSON; a mean over no steps (an episode that fell at once) is NaN. :func:`to_json` is the
+agents' one JSON writer, :func:`toe_env.jsonio.dumps`: every non-finite float as
+``null``, numpy values as numbers and lists, paths as strings, anything else refused.
 
 Locks (:class:`RunLock`): ``fcntl.flock`` on ``<folder>.lock`` beside the folder (beside,
 not inside: a run dir may be deleted and made again while its lock is held). The lock file
@@ -19,9 +28,11 @@ import fcntl
 import json
 import os
 import socket
+import tempfile
 import time
 from pathlib import Path
 
+from toe_env import jsonio
 from toe_env.fileio import (  # noqa: F401  (re-exported: agents' writers import them from here)
     atomic_write,
     remove_stale_temporaries,
@@ -148,3 +159,42 @@ def _describe_holder(raw: bytes) -> str:
     except (ValueError, KeyError, TypeError):
         # taken but not yet described (the holder is between flock and write)
         return "another process"
+
+
+# --------------------------------------------------------------------------------------
+# Result files and JSON.
+
+def to_json(doc, indent: int | None = 2) -> str:
+    """One JSON document, non-finite floats as null (:func:`toe_env.jsonio.dumps`)."""
+    return jsonio.dumps(doc, indent=indent)
+
+
+def write_json(path: str | Path, doc, indent: int | None = 2) -> None:
+    """Write :func:`to_json` of ``doc`` (and a newline) to ``path`` with
+    :func:`write_output`."""
+    write_output(path, to_json(doc, indent) + "\n")
+
+
+def write_output(path: str | Path, text: str) -> None:
+    """Write a result file: atomically (:func:`write_text_atomic`: a kill
+    leaves the old file or the new one), creating its folder. When the write fails (the
+    folder vanished or turned read-only during the work), ``text`` is kept in the
+    system's temporary folder and :class:`OutputPathError` names ``path``
+    and the kept copy, so a failure at the end loses nothing that was computed."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(path, text)
+    except OSError as exc:
+        raise OutputPathError(f"could not write {path} ({exc.strerror or exc}); "
+                              f"{keep_copy(path, text)}") from None
+
+
+def keep_copy(path: str | Path, text: str) -> str:
+    """Save ``text``, meant for ``path``, in the system's temporary folder; returns the
+    sentence that says where (for an error message)."""
+    fd, kept = tempfile.mkstemp(prefix=f"toe-walker-{Path(path).stem}-",
+                                suffix=Path(path).suffix)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    return f"what was computed is kept in {kept}"

@@ -33,11 +33,11 @@ from typing import Any
 
 import numpy as np
 
+from toe_env.executor import SerialExecutor
+
 from .conditions import Condition, ConditionSet, tuning_set
 from .evaluate import make_env, rollout
-from .executor import SerialExecutor
-from .fileio import OutputPathError, check_writable_dir
-from .jsonfiles import write_json
+from .fileio import OutputPathError, check_writable_dir, write_json
 from .policies.base import PolicyError, format_height, height_ranges
 from .policies.fixed import FixedHeights
 

@@ -27,7 +27,7 @@ executor (``toe-walker analyze``, ``tune-heights``, ``compare``) declare its two
 :func:`add_executor_flags`.
 
 This module lives in ``toe_env`` (not ``agents``) so that the analysis grids of
-:mod:`toe_env.analytic` can use it; :mod:`agents.executor` imports it from here.
+:mod:`toe_env.analytic` can use it; :mod:`agents` imports it from here.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ Four stages, each callable alone; they hand over through files in the report fol
    across seeds, :mod:`agents.aggregate`) from those files, and the verdict.
 
 The training runs and the evaluation shards (one policy on a slice of the held-out set)
-are independent jobs, run through an executor (:mod:`agents.executor`: in this process,
+are independent jobs, run through an executor (:mod:`toe_env.executor`: in this process,
 local worker processes, or Ray); the same seeds give the same figures on every executor.
 
 :func:`compare` runs the four in order. By default everything goes under ``runs/``

@@ -20,13 +20,12 @@ from pathlib import Path
 import numpy as np
 
 import toe_env
+from toe_env.executor import SerialExecutor
 
 from ..conditions import COURSES, DEFAULT_ENV, ConditionSet, check_training_seed, evaluation_set
 from ..evaluate import make_env, policy_env_kwargs, rollout, run_policy, write_results
-from ..executor import SerialExecutor
-from ..fileio import RunLock, check_writable_dir
+from ..fileio import RunLock, check_writable_dir, write_json
 from ..hand_tuning import better_on_validation, summary_line, tune_heights
-from ..jsonfiles import write_json
 from ..policies.base import Policy, PolicyError
 from ..policies.fixed import heights_file_spec, load_heights_json
 from ..policies.registry import load_policy, make_base

@@ -16,8 +16,8 @@ import toe_env  # noqa: F401  (registers the ids)
 from ..aggregate import format_summary
 from ..conditions import ConditionSet
 from ..evaluate import format_table
+from ..fileio import write_json, write_output
 from ..hand_tuning import summary_line
-from ..jsonfiles import write_json, write_output
 from ..policies.base import format_height, walker_kwargs
 from ..policies.fixed import no_toe_policy
 from ..rundir import command_line

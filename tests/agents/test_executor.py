@@ -1,4 +1,5 @@
-"""agents/executor.py: the same jobs give the same results, in job order, on every executor."""
+"""toe_env/executor.py, the agents' executor: the same jobs give the same results, in job
+order, on every executor."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from agents.executor import (
+from toe_env.executor import (
     ExecutorError,
     LocalExecutor,
     SerialExecutor,
@@ -80,7 +81,7 @@ def test_ray_executor_matches_serial(serial_results):
     ray = pytest.importorskip("ray")
     from ray import cloudpickle
 
-    from agents.executor import RayExecutor
+    from toe_env.executor import RayExecutor
 
     # This test module is not importable in Ray's workers: send its functions by value.
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -115,7 +116,7 @@ def test_make_executor_picks_by_flags():
 
 
 def test_missing_ray_names_the_install_command(monkeypatch):
-    from agents.executor import RayExecutor
+    from toe_env.executor import RayExecutor
 
     monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` raise ImportError
     with pytest.raises(ImportError, match=r'pip install "\.\[ray\]"'):

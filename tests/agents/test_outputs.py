@@ -23,8 +23,7 @@ import pytest
 from agents import evaluate as evaluate_mod
 from agents import hand_tuning
 from agents.compare import pipeline as compare_mod
-from agents.fileio import OutputPathError
-from agents.jsonfiles import write_json
+from agents.fileio import OutputPathError, write_json
 from agents.policies.sb3 import SB3Policy
 from agents.rundir import checkpoints
 from agents.train import train

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from toe_env.analytic import FootHeights
+from toe_env.analytic import STATE_NAMES, FootHeights
 
 from .analytic_config import SLOPE_LIMIT, ToeWalkerConfig, number
 from .analytic_plant import AnalyticPlant
@@ -26,8 +26,8 @@ OBS_UNITS: dict[str, str] = {
     "leg_pitch": "rad", "hip_angle": "rad", "leg_roll": "rad",
     "leg_pitch_rate": "rad/s", "hip_rate": "rad/s", "leg_roll_rate": "rad/s",
 }
-#: The walker state entries in observation order (the planar model has no alpha ones).
-STATE_NAMES = ("theta", "phi", "alpha", "theta_dot", "phi_dot", "alpha_dot")
+# STATE_NAMES (toe_env.analytic.params): the walker state entries in observation order
+# (the planar model has no alpha ones); imported above, re-exported for the env module.
 #: What a robot's own sensors give in their place (``observation="sensed"``), same order:
 #: the stance leg's IMU angles to gravity, the hip encoder, the stance leg's gyro rates and
 #: the hip encoder's rate (the planar model has no roll ones).
