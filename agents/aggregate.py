@@ -122,8 +122,7 @@ def probabilities_of_improvement(scores: Mapping[str, np.ndarray], baseline: str
     """P(policy > ``baseline``) for each of ``candidates`` (default: every other policy in
     ``scores``), with a stratified bootstrap CI (each policy's runs and the baseline's
     resampled independently). rliable computes it with one Mann-Whitney U per candidate,
-    task and bootstrap sample (59 s for 6 candidates x 5 tasks x 2000 reps on a loaded
-    2-core machine), so name only the candidates wanted."""
+    task and bootstrap sample, which takes a while, so name only the candidates wanted."""
     library, metrics = _rliable()
     scores = check_scores(scores)
     for name in [baseline, *(candidates or ())]:

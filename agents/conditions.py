@@ -68,12 +68,12 @@ MAX_PER_BIN = 1000
 into the next bin's seeds."""
 
 #: Disturbances of the held-out and tuning sets (env constructor kwargs) per env id; only
-#: the kwargs the env accepts are used (:func:`supported_kwargs`). Sizes were picked so that
-#: the best fixed heights walked a part, not all, of the planar id's former 100-step limit
-#: (about 50 steps; the limit is now 1,000, the sizes are kept) -- see docs/agents.md. The
-#: 3D ids: those they are registered with (toe_env/__init__.py), 1e-3
-#: off their gait and rare 2 mm/s pushes: the paper's toe then walks about 8 steps, the
-#: LQR about 100 (docs/env.md, "The 3D task").
+#: the kwargs the env accepts are used (:func:`supported_kwargs`). The planar sizes were
+#: picked so that the best fixed heights walked a part, not all, of the planar id's former
+#: 100-step limit (the limit is now 1,000, the sizes are kept; what they walked: the
+#: planar reports of docs/compare/ and docs/agents.md). The 3D ids: those they are
+#: registered with (toe_env/__init__.py), 1e-3 off their gait and rare 2 mm/s pushes (what
+#: the paper's toe and the LQR walk under them: docs/env.md, "The 3D task").
 DISTURBANCES: dict[str, dict] = {
     "ToeWalker-v0": {"init_noise": 0.001, "push_prob": 0.05, "push_std": 0.002},
     "ToeWalkerToeOnly-v0": {"init_noise": 0.001, "push_prob": 0.05, "push_std": 0.002},
@@ -84,8 +84,9 @@ DISTURBANCES: dict[str, dict] = {
 #: The held-out course per env id (env kwargs added to :data:`DISTURBANCES`' for
 #: ``evaluation_set(..., course=True)``): the planar walker's slope changes every 10 steps,
 #: each new segment's slope drawn uniformly from the env's slope range, so that one fixed
-#: height cannot suit a whole walk (the best fixed heights walk about 50 steps on the plain
-#: held-out set). Only the planar model takes a course (docs/env.md, "Slope courses").
+#: height cannot suit a whole walk (how far they walk on it and on the plain held-out
+#: set: docs/compare/ToeWalkerPlanar-v0-course-quick and docs/env.md, "Slope courses").
+#: Only the planar model takes a course.
 COURSES: dict[str, dict] = {
     "ToeWalkerPlanar-v0": {"slope_course": {"kind": "piecewise", "segment_steps": 10}},
 }

@@ -75,8 +75,8 @@ _announced = False
 
 
 def _announce_first_compile(env_id: str) -> None:
-    """On a first run the analytic walker's physics is compiled by numba (about 20 s to
-    2 min on 2 cores) before the first step; say so on stderr instead of waiting in
+    """On a first run the analytic walker's physics is compiled by numba (a one-off wait,
+    docs/agents.md) before the first step; say so on stderr instead of waiting in
     silence. The sign of a compiled cache is numba's index file of the step function
     (``integrator.walk_step-*.nbi``) beside the package's sources."""
     global _announced

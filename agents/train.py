@@ -487,8 +487,8 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    # Small MLPs: one torch thread is several times faster than two on this 2-core machine
-    # (measured: 0.6 ms vs 3.7 ms per 64x64 Adam step), and leaves a core to the envs.
+    # Small MLPs: one torch thread is faster than two and leaves a core to the envs (the
+    # measurement: docs/agents.md, "one torch thread").
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
 
     algo, env_id, seed = cfg["algo"], cfg["env_id"], int(cfg["seed"])

@@ -36,8 +36,7 @@ of the next segment). Planar model only (``ToeWalkerPlanar-v0``): its toe is the
 height of the action.
 
 Cost: ``(1 + len(push_sigmas)) * (1 + n_candidates * (horizon - 1))`` analytic steps per
-decision (about 40 with the defaults, a few ms), plus the settling walks, once per
-(slope, later toe).
+decision (40 with the defaults), plus the settling walks, once per (slope, later toe).
 
 :class:`RolloutHeights` is its sibling at mid-stance: the same model and grid, each
 candidate scored by its expected stances survived under the env's own push law
@@ -61,8 +60,9 @@ from .base import PolicyError, format_height, heights_to_action, interface_of, p
 from .fixed import FixedHeights, SlopeScheduledHeights
 
 #: Candidate toe heights [m] of the default grid: fine over the band where the toe helps
-#: at shallow slopes (16-30 mm; below about 15 mm the walker falls within two steps),
-#: coarser up to the top of the range (0.06 m, out of reach of the usual gaits: "no toe").
+#: at shallow slopes (where that band lies and what lower toes do: docs/agents.md,
+#: "Headroom on the planar default"), coarser up to the top of the range (0.06 m, out of
+#: reach of the usual gaits: "no toe").
 DEFAULT_CANDIDATES = (0.016, 0.018, 0.020, 0.022, 0.024, 0.026, 0.028, 0.032, 0.036,
                       0.042, 0.048, 0.054, 0.06)
 
