@@ -1,5 +1,6 @@
-"""What agents read from either env: ``env.unwrapped.slope`` and
-``observation_structure``, never ``_slope`` or hand-counted observation indices."""
+"""What agents read from either env: its plant's ``slope`` and ``decision`` and its
+interface's ``observation_structure`` (``env.unwrapped.plant``, ``env.unwrapped.interface``),
+never ``_slope`` or hand-counted observation indices."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from agents.policies.base import PolicyError
 from agents.policies.fixed import SlopeScheduledHeights
 
 BINS: list[tuple[float, float, float | None, float | None]] = [  # [rad, rad, m, m]
@@ -36,8 +38,8 @@ def test_per_slope_heights_follow_the_analytic_envs_slope():
 
 
 def test_an_env_without_a_slope_is_an_error_not_slope_zero():
-    """Per-slope heights on an env that does not tell its slope must fail loudly (they
-    used to read 0.0 and pick the first bin)."""
+    """Per-slope heights on an env that does not tell its slope (no plant) must fail
+    loudly, naming it (they used to read 0.0 and pick the first bin)."""
 
     class NoSlope(gym.Env):
         observation_space = gym.spaces.Box(-1.0, 1.0, (1,))
@@ -46,8 +48,18 @@ def test_an_env_without_a_slope_is_an_error_not_slope_zero():
         def height_ranges(self):
             return (0.0, 0.06), (0.0, 0.05)
 
-    with pytest.raises(AttributeError, match="slope"):
+    with pytest.raises(PolicyError, match="no plant"):
         SlopeScheduledHeights(BINS).reset(NoSlope())
+
+
+def test_both_plants_declare_their_decision_point():
+    """``plant.decision`` is where the action is taken, on either env: the analytic
+    plant's is its argument, the treadmill's always the heel strike."""
+    for decision in ("strike", "mid_stance"):
+        env = gym.make("toe_env:ToeWalkerPlanar-v0", decision=decision)
+        assert env.unwrapped.plant.decision == decision
+    treadmill_plant = pytest.importorskip("toe_env.envs.treadmill_plant")
+    assert treadmill_plant.TreadmillPlant.decision == "strike"
 
 
 def _treadmill_has_slope() -> bool:
