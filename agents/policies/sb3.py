@@ -78,19 +78,21 @@ class SB3Policy:
                                                      self.trained_interface)
         self.deterministic = deterministic
         self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
-        #: Where the agent was trained to act (the plant's ``decision``).
-        self.decision = str(self.trained_interface.get("decision", "strike"))
+        #: Where the agent was trained to act (the plant's ``decision``), None where the
+        #: run did not set it (the id's own).
+        self.decision: str | None = self.trained_interface.get("decision")
 
     def reset(self, env) -> None:
         """A :class:`PolicyError` unless the env serves the agent as in training: the same
-        observation space, and the same decision point (the plant's ``decision``)."""
+        observation shape, and the decision point the run set, if it set one (the plant's
+        ``decision``)."""
         space = self.model.observation_space
         if env.observation_space.shape != space.shape:
             raise PolicyError(f"{self.name} was trained on observations of shape "
                               f"{space.shape}, the env gives {env.observation_space.shape} "
                               f"(trained with {self.trained_interface or 'the id default'})")
         decision = plant_of(env).decision
-        if decision != self.decision:
+        if self.decision is not None and decision != self.decision:
             raise PolicyError(f"{self.name} was trained to act at decision="
                               f"{self.decision!r}; the env decides at {decision!r}")
 
