@@ -142,9 +142,9 @@ class ModelPredictiveHeights:
         self.last_scores: list[Score] = []
 
     def reset(self, env) -> None:
-        """Reads the model through the env's plant; a :class:`PolicyError` unless the
-        plant is the planar analytic walker deciding at :attr:`decision` and the
-        interface's observation shows the walker state (not ``"sensed"``)."""
+        """Reads the model through the env's plant (its observations are decoded by the
+        env's interface, whatever their form); a :class:`PolicyError` unless the plant is
+        the planar analytic walker deciding at :attr:`decision`."""
         plant = plant_of(env)
         interface = interface_of(env)
         if not isinstance(plant, AnalyticPlant) or not plant.planar:
@@ -152,9 +152,6 @@ class ModelPredictiveHeights:
                               f"(ToeWalkerPlanar-v0), not {type(plant).__name__}"
                               + ("" if not isinstance(plant, AnalyticPlant)
                                  else " with model='3d'"))
-        if interface.observation == "sensed":
-            raise PolicyError(f"{self.name} reads the walker state from the observation: "
-                              "it needs observation='absolute' or 'deviation'")
         if plant.decision != self.decision:
             where = "heel strikes" if self.decision == "strike" else "mid-stance"
             raise PolicyError(f"{self.name} decides at {where} (decision="

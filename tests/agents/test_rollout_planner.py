@@ -103,12 +103,19 @@ def test_bad_arguments_are_named(kwargs, match):
 
 def test_it_refuses_envs_it_cannot_model():
     pol = RolloutHeights()
-    for env, match in ((gym.make(ENV), "decides at mid-stance"),
-                       (gym.make(ENV, decision="mid_stance", observation="sensed"),
-                        "reads the walker state")):
-        env.reset(seed=0)
-        with pytest.raises(PolicyError, match=match):
-            pol.reset(env)
+    env = gym.make(ENV)
+    env.reset(seed=0)
+    with pytest.raises(PolicyError, match="decides at mid-stance"):
+        pol.reset(env)
+    # the sensed observation is decoded by the env's interface: the planner serves it,
+    # with the same decision as on the absolute observation of the same episode
+    decided = []
+    for observation in ("absolute", "sensed"):
+        env = gym.make(ENV, decision="mid_stance", observation=observation)
+        obs, info = env.reset(seed=0)
+        pol.reset(env)
+        decided.append(pol.act(obs, info))
+    np.testing.assert_allclose(decided[0], decided[1], atol=1e-6)
     env = gym.make(ENV, decision="mid_stance")
     env.reset(seed=0)
     with pytest.raises(PolicyError, match="outside the env's range"):
