@@ -13,8 +13,9 @@ env's Box [-1, 1].
 
 A policy does not say how the env is built: the env is the task's (``gym.make(id)`` and
 the condition set's disturbances). The one exception is a baseline that needs a
-physically different walker, :class:`NeedsOwnWalker` (the no-toe baseline on the
-analytic envs, whose pins no action can retract: :func:`walker_kwargs`).
+physically different walker, :class:`NeedsOwnWalker` (fixed heights with a retracted
+pin on the analytic envs, the no-toe baseline's: no action can retract a pin,
+:func:`walker_kwargs`).
 
 Heights are physical, in metres; ``None`` means retracted (never touches).
 
@@ -59,10 +60,11 @@ class Policy(Protocol):
 @runtime_checkable
 class NeedsOwnWalker(Protocol):
     """A baseline that needs a physically different walker than the task's: the env
-    arguments of that walker, ``{}`` where the task's own serves it. Only the no-toe
-    baseline (:class:`agents.policies.fixed.FixedHeights` with a retracted pin) is one:
-    on the analytic envs no action value retracts a pin, so the env retracts it itself
-    (``retracted=...``), the first stance included."""
+    arguments of that walker, ``{}`` where the task's own serves it. Only fixed heights
+    with a retracted pin (:class:`agents.policies.fixed.FixedHeights`: the no-toe
+    baseline; the paper's toe, whose arch is retracted) are one: on the analytic envs no
+    action value retracts a pin, so the env retracts it itself (``retracted=...``), the
+    first stance included."""
 
     def walker_kwargs(self, env_id: str) -> dict:
         """Env constructor arguments of the walker this baseline needs on ``env_id``."""

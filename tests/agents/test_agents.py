@@ -338,3 +338,30 @@ def test_lqr_walks_twice_as_far_as_the_paper_toe_on_the_3d_task():
     ctrl = [walk(lqr, s) for s in range(6)]
     assert lqr.controller.closed_loop_multipliers()[0].__abs__() < 1.0
     assert np.mean(ctrl) >= 2 * np.mean(paper) > 0
+
+
+def test_only_retracted_pins_say_how_the_env_is_built():
+    """Policies do not build their env: the evaluator's extra env arguments are {} for
+    every policy but fixed heights with a retracted pin on the analytic envs (no toe; the
+    paper's toe, whose arch is retracted), which no action can set; a residual agent on
+    such a base trains and is evaluated on the task's own walker."""
+    from agents.policies.fixed import no_toe_policy, paper_policy
+    from agents.policies.lqr import LQRPolicy
+    from agents.policies.residual import ResidualPolicy
+
+    class Zero:
+        name = "zero"
+
+        def reset(self, env):
+            pass
+
+        def act(self, obs, info):
+            return np.zeros(1, dtype=np.float32)
+
+    assert E.policy_env_kwargs(no_toe_policy(), "ToeWalkerPlanar-v0") == {
+        "retracted": ("toe", "arch")}
+    assert E.policy_env_kwargs(paper_policy(), "ToeWalker-v0") == {"retracted": ("arch",)}
+    assert E.policy_env_kwargs(no_toe_policy(), "TreadmillWalker-v0") == {}
+    for pol in (FixedHeights(0.02, 0.01), LQRPolicy(),
+                ResidualPolicy(Zero(), no_toe_policy(), 0.2)):
+        assert E.policy_env_kwargs(pol, "ToeWalkerPlanar-v0") == {}, pol.name
