@@ -3,7 +3,9 @@
 Every subcommand takes the shared flags of :func:`common_flags` (``--env``,
 ``--runs-root``, ``--no-progress``). Names are checked by argparse ``choices=``, numbers
 by the ``type=`` helpers of :mod:`agents.argtypes`, so bad input ends in argparse's
-one-line usage error (exit 2) before anything runs. Everything a subcommand writes goes
+one-line usage error (exit 2) before anything runs. The agents' own modules are imported
+inside the functions here, lazily, for start-up time (each such import says so): no cycle
+hides behind them (tests/test_import_graph.py). Everything a subcommand writes goes
 under ``--runs-root`` (default ``runs/``, ignored by git) unless ``--out`` says otherwise.
 """
 
@@ -14,8 +16,9 @@ import contextlib
 import sys
 from pathlib import Path
 
+from toe_env.executor import add_executor_flags
+
 from .argtypes import comma_list, int_in, positive_int, training_seed
-from .executor import add_executor_flags
 
 
 def _guard(fn):
@@ -23,8 +26,9 @@ def _guard(fn):
     not one, an optional dependency not installed) end in one line on stderr and exit
     code 2."""
     def run(args) -> int:
-        from .policies import PolicyError
-        from .train import RunDirError
+        # (lazy: start-up time of the CLI, as in each subcommand below)
+        from .policies.base import PolicyError
+        from .rundir import RunDirError
 
         try:
             return int(fn(args) or 0)
@@ -47,6 +51,7 @@ def _stdout_for_json(json_out: bool):
 
 
 def _train(args) -> int:
+    # (lazy: start-up time; each subcommand imports only what it runs)
     from .curriculum import DisturbanceCurriculum
     from .train import parse_env_kwargs, resume, train
 
@@ -66,9 +71,11 @@ def _train(args) -> int:
 
 
 def _tune(args) -> int:
-    from .executor import make_executor
+    # (lazy: start-up time; each subcommand imports only what it runs)
+    from toe_env.executor import make_executor
+
     from .hand_tuning import summary_line, tune_heights
-    from .policies import default_hand_tuned_path
+    from .policies.fixed import default_hand_tuned_path
 
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)
     with make_executor(args.ray, args.workers) as executor:
@@ -81,11 +88,11 @@ def _tune(args) -> int:
 
 
 def _evaluate(args) -> int:
+    # (lazy: start-up time; each subcommand imports only what it runs)
     from .conditions import evaluation_set
     from .evaluate import format_table, run_policy, write_results
-    from .fileio import check_writable_dir
-    from .jsonfiles import to_json
-    from .policies import load_policy
+    from .fileio import check_writable_dir, to_json
+    from .policies.registry import load_policy
 
     out = Path(args.out) if args.out else Path(args.runs_root) / "eval" / args.env
     check_writable_dir(out, "--out" if args.out else "--runs-root")  # before the work
@@ -105,9 +112,11 @@ def _evaluate(args) -> int:
 
 
 def _compare(args) -> int:
+    # (lazy: start-up time; each subcommand imports only what it runs)
+    from toe_env.executor import make_executor
+
     from .compare import compare
-    from .executor import make_executor
-    from .jsonfiles import to_json
+    from .fileio import to_json
 
     with _stdout_for_json(args.json), make_executor(args.ray, args.workers) as executor:
         res = compare(args.env, args.budget, args.algos, out=args.out, seed=args.seed,
@@ -129,6 +138,7 @@ def _compare(args) -> int:
 
 def common_flags() -> argparse.ArgumentParser:
     """The parent parser of the flags every agents subcommand shares."""
+    # (lazy: start-up time; the parser is built only when the CLI runs)
     import toe_env
 
     from .conditions import DEFAULT_ENV
@@ -153,10 +163,11 @@ def _json_flag(p) -> None:
 
 
 def register(subparsers) -> None:
+    # (lazy: start-up time, as in the subcommands above)
     from .compare import BUDGETS
     from .conditions import MAX_PER_BIN
-    from .policies import NAMED_POLICIES
-    from .train import ALGO_NAMES, ALGO_SPECS
+    from .policies.registry import NAMED_POLICIES
+    from .rundir import ALGO_NAMES, ALGO_SPECS
 
     common = [common_flags()]
     per_bin = int_in(1, MAX_PER_BIN)

@@ -22,12 +22,18 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
+import toe_env
+from toe_env.analytic import integrator
 from toe_env.tasks import task
 
 from .conditions import Condition, ConditionSet, check_env_id
-from .jsonfiles import write_json, write_output
+from .fileio import write_json, write_output
+from .policies.base import walker_kwargs
+from .policies.residual import ResidualPolicy
+from .policies.sb3 import SB3Policy
 
 BOOTSTRAP_SEED = 12345
 N_BOOTSTRAP = 2000
@@ -60,7 +66,6 @@ class Episode:
 def make_env(env_id: str, env_kwargs: dict | None = None):
     """``gym.make(env_id, **env_kwargs)`` after the agents' env-id check; the first time
     in a process, says so when numba has yet to compile the walker (a one-off wait)."""
-    import gymnasium as gym
 
     check_env_id(env_id)
     _announce_first_compile(env_id)
@@ -71,16 +76,14 @@ _announced = False
 
 
 def _announce_first_compile(env_id: str) -> None:
-    """On a first run the analytic walker's physics is compiled by numba (about 20 s to
-    2 min on 2 cores) before the first step; say so on stderr instead of waiting in
+    """On a first run the analytic walker's physics is compiled by numba (a one-off wait,
+    docs/agents.md) before the first step; say so on stderr instead of waiting in
     silence. The sign of a compiled cache is numba's index file of the step function
     (``integrator.walk_step-*.nbi``) beside the package's sources."""
     global _announced
-    import toe_env
 
     if _announced or env_id not in toe_env.ANALYTIC_ENV_IDS:
         return
-    from toe_env.analytic import integrator
 
     _announced = True
     cache = Path(integrator.__file__).parent / "__pycache__"
@@ -156,16 +159,30 @@ def rollout(env, policy, condition: Condition, record: bool = False,
                    trajectory=traj)
 
 
+def policy_env_kwargs(policy, env_id: str) -> dict:
+    """The env arguments beyond the condition set's that ``policy`` is evaluated with on
+    ``env_id``: the physically different walker a baseline needs
+    (:func:`agents.policies.base.walker_kwargs`: the no-toe baseline's retracted pins),
+    and the interface a trained agent was trained on (its run's
+    :func:`agents.rundir.trained_interface`; a residual agent's own). ``{}`` for every
+    other policy: the evaluation decides how the env is built, not the policy."""
+    agent = policy.agent if isinstance(policy, ResidualPolicy) else policy
+    trained = agent.trained_interface if isinstance(agent, SB3Policy) else {}
+    return {**walker_kwargs(policy, env_id), **trained}
+
+
 def run_policy(env_id: str, policy, cset: ConditionSet, progress: bool = False,
                env=None, desc: str | None = None) -> list[Episode]:
     """Every condition of ``cset`` once, in order (deterministic for a given policy), on the
-    set's own id ``cset.env_id``: ``env_id`` itself, or its course variant for a course set
-    (:func:`agents.conditions.evaluation_set` with ``course``)."""
+    set's own id ``cset.env_id`` (``env_id`` itself, or its course variant for a course set:
+    :func:`agents.conditions.evaluation_set` with ``course``): on ``env`` or, without one or
+    when the policy needs other env arguments (:func:`policy_env_kwargs`), on an env made
+    with the set's and those."""
     if env_id != cset.env_id and cset.env_id != task(env_id).course_id:
         raise ValueError(f"the condition set {cset.name!r} is on {cset.env_id!r}, not on "
                          f"{env_id!r} or its course")
     env_id = cset.env_id
-    extra = policy.env_kwargs(env_id)
+    extra = policy_env_kwargs(policy, env_id)
     own = env is None or bool(extra)
     if own:
         env = make_env(env_id, {**cset.env_kwargs, **extra})
@@ -243,7 +260,7 @@ def write_results(out_dir: str | Path, episodes: Sequence[Episode], cset: Condit
     doc = {"env_id": cset.env_id, "condition_set": cset.as_dict(), "policies": policies_meta or [],
            "bootstrap": {"n": N_BOOTSTRAP, "seed": BOOTSTRAP_SEED, "level": 0.95},
            "summary": rows, **(extra or {})}
-    # each file written whole or kept elsewhere (agents.jsonfiles.write_output)
+    # each file written whole or kept elsewhere (agents.fileio.write_output)
     if ep_rows:
         write_output(out / "episodes.csv", _csv_text(ep_rows))
     write_output(out / "summary.csv", _csv_text(flat))

@@ -18,7 +18,6 @@ Runs already trained in ``--out`` are reused (their config.yml marks them).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import time
 from pathlib import Path
@@ -26,16 +25,16 @@ from typing import Any
 
 import numpy as np
 
+from .conditions import course_id, evaluation_set
+from .evaluate import bootstrap_ci, run_policy
+from .policies.sb3 import SB3Policy
+from .train import train
+
 ENV = "ToeWalkerPlanar-v1"
 
 
 def run(seeds: list[int], n_timesteps: int, n_per_bin: int, out: Path,
         progress: bool = False) -> dict:
-    from .conditions import course_id, evaluation_set
-    from .evaluate import bootstrap_ci, run_policy
-    from .policies import SB3Policy
-    from .train import train
-
     sensed = {"observation": "sensed"}
     course = course_id(ENV)
     rows: list[dict[str, Any]] = []
@@ -50,9 +49,8 @@ def run(seeds: list[int], n_timesteps: int, n_per_bin: int, out: Path,
             t_train = time.perf_counter() - t0
             pol = SB3Policy(rd, name=f"PPO, slope {'observed' if observe else 'hidden'}, "
                                      f"seed {seed}")
-            # the held-out course with this run's observation (the experiment's change)
-            cset = dataclasses.replace(evaluation_set(ENV, n_per_bin=n_per_bin, course=True),
-                                       env_kwargs={**sensed, "observe_slope": observe})
+            # the held-out course; the evaluator applies the run's trained observation
+            cset = evaluation_set(ENV, n_per_bin=n_per_bin, course=True)
             eps = run_policy(ENV, pol, cset)
             steps = np.array([e.steps for e in eps], dtype=float)
             lo, hi = bootstrap_ci(steps)

@@ -14,8 +14,12 @@ import pytest
 
 from agents import conditions as C
 from agents import evaluate as E
-from agents import policies as P
-from agents.train import RunDirError, latest_checkpoint, load_hyperparams, resume, train
+from agents.policies.base import PolicyError
+from agents.policies.fixed import FixedHeights
+from agents.policies.registry import load_policy
+from agents.policies.sb3 import SB3Policy
+from agents.rundir import RunDirError, latest_checkpoint
+from agents.train import load_hyperparams, resume, train
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v1"
@@ -54,18 +58,18 @@ def test_bootstrap_is_seeded():
 @pytest.mark.slow
 def test_evaluator_is_deterministic():
     cset = C.evaluation_set(ENV, n_per_bin=2)
-    pol = P.FixedHeights(0.025)
+    pol = FixedHeights(0.025)
     a = E.summarise(E.run_policy(ENV, pol, cset), cset)
-    b = E.summarise(E.run_policy(ENV, P.FixedHeights(0.025), cset), cset)
+    b = E.summarise(E.run_policy(ENV, FixedHeights(0.025), cset), cset)
     assert a == b
 
 
 def test_fixed_heights_equals_manual_rollout():
     cset = C.evaluation_set(ENV, n_per_bin=2)
     toe = 0.03
-    eps = E.run_policy(ENV, P.FixedHeights(toe), cset)
+    eps = E.run_policy(ENV, FixedHeights(toe), cset)
     env = gym.make(ENV, **cset.env_kwargs)
-    lo, hi = env.unwrapped.params.toe_height_range()
+    lo, hi = env.unwrapped.plant.params.toe_height_range()
     action = np.array([2 * (toe - lo) / (hi - lo) - 1], dtype=np.float32)
     for c, ep in zip(cset.conditions, eps, strict=True):
         env.reset(seed=c.seed, options={"slope": c.slope})
@@ -105,15 +109,15 @@ def test_tune_and_evaluate_commands(tmp_path):
 def test_bad_policy_file(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(P.PolicyError, match="not valid JSON"):
-        P.load_policy(str(bad), ENV)
+    with pytest.raises(PolicyError, match="not valid JSON"):
+        load_policy(str(bad), ENV)
     bad.write_text(json.dumps({"kind": "other"}))
-    with pytest.raises(P.PolicyError, match="not a tune-heights file"):
-        P.load_policy(str(bad), ENV)
-    with pytest.raises(P.PolicyError, match="does not exist"):
-        P.load_policy(str(tmp_path / "missing.json"), ENV)
-    with pytest.raises(P.PolicyError, match="no hand-tuned heights"):
-        P.load_policy("hand-tuned", ENV, runs_root=tmp_path)
+    with pytest.raises(PolicyError, match="not a tune-heights file"):
+        load_policy(str(bad), ENV)
+    with pytest.raises(PolicyError, match="does not exist"):
+        load_policy(str(tmp_path / "missing.json"), ENV)
+    with pytest.raises(PolicyError, match="no hand-tuned heights"):
+        load_policy("hand-tuned", ENV, runs_root=tmp_path)
 
 
 def test_unknown_algo_and_missing_run_dir(tmp_path):
@@ -158,14 +162,14 @@ def test_train_resume_same_timesteps_and_checkpoints_load(tmp_path):
     # Every checkpoint loads, with its VecNormalize stats, and acts.
     cset = C.evaluation_set(ENV, n_per_bin=1)
     for f in sorted(ck.glob("model_*_steps.zip")):
-        pol = P.SB3Policy(run, checkpoint=f)
+        pol = SB3Policy(run, checkpoint=f)
         assert pol.vec_normalize is not None and not pol.vec_normalize.training
         E.run_policy(ENV, pol, cset)
     # The final policy through the CLI.
     assert main(["evaluate", "--env", ENV, "--policy", str(run), "--n-per-bin", "1",
                  "--out", str(tmp_path / "ev"), "--no-progress"]) == 0
-    with pytest.raises(P.PolicyError, match="trained on"):
-        P.load_policy(str(run), "ToeWalker-v1")
+    with pytest.raises(PolicyError, match="trained on"):
+        load_policy(str(run), "ToeWalker-v1")
 
 
 @pytest.mark.parametrize("algo", ["sac", "td3"])
@@ -204,7 +208,8 @@ def test_compare_reuses_a_complete_run_and_resumes_a_cut_one(tmp_path, capsys):
     cut-off run is resumed from its checkpoint."""
     import json
 
-    from agents.compare import BUDGETS, _train_or_reuse
+    from agents.compare import BUDGETS
+    from agents.compare.pipeline import _train_or_reuse
 
     rd = tmp_path / "ppo_seed0"
     n = BUDGETS["tiny"]["timesteps"]["ppo"]
@@ -250,12 +255,12 @@ def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
     (the 3D id in its absolute action form here; the relative one below)."""
     import gymnasium as gym
 
-    from agents.policies import FixedHeights
+    from agents.policies.fixed import FixedHeights
 
     env = gym.make(env_id, **({"action_mode": "absolute"} if env_id == "ToeWalker-v1" else {}))
     try:
         env.reset(seed=0)
-        (tlo, thi), arch_r = env.unwrapped.height_ranges()
+        (tlo, thi), arch_r = env.unwrapped.interface.height_ranges()
         toe = tlo + 0.3 * (thi - tlo)
         arch = None if arch_r is None else arch_r[0] + 0.6 * (arch_r[1] - arch_r[0])
         pol = FixedHeights(toe, arch)
@@ -274,17 +279,18 @@ def test_fixed_heights_land_under_the_relative_action():
     that lands on its heights (the env's own inverse map)."""
     import gymnasium as gym
 
-    from agents.policies import FixedHeights
+    from agents.policies.fixed import FixedHeights
 
     env = gym.make("ToeWalker-v1", push_prob=0.0)
-    u = env.unwrapped
-    assert u.action_mode == "relative"
+    plant, interface = env.unwrapped.plant, env.unwrapped.interface
+    assert interface.action_mode == "relative"
     env.reset(seed=0)
-    toe, arch = u.nominal_heights.toe + 0.003, u.nominal_heights.arch - 0.002
+    toe, arch = plant.nominal_heights.toe + 0.003, plant.nominal_heights.arch - 0.002
     pol = FixedHeights(toe, arch)
     pol.reset(env)
     a = pol.act(None, {})
-    np.testing.assert_allclose(a, [0.003 / u.relative_range, -0.002 / u.relative_range],
+    np.testing.assert_allclose(a, [0.003 / interface.relative_range,
+                                   -0.002 / interface.relative_range],
                                atol=1e-6)
     _, _, term, _, info = env.step(a)
     assert not term
@@ -299,7 +305,7 @@ def test_versions_record_the_compiled_stack():
     import numba
     import scipy
 
-    from agents.train import versions
+    from agents.rundir import versions
 
     v = versions()
     assert (v["numba"], v["llvmlite"], v["scipy"]) == (numba.__version__, llvmlite.__version__,
@@ -312,7 +318,7 @@ def test_lqr_walks_twice_as_far_as_the_paper_toe_on_the_3d_task():
     as far as the fixed paper toe from the same starts (the held-out disturbances)."""
     import gymnasium as gym
 
-    from agents.lqr import LQRPolicy
+    from agents.policies.lqr import LQRPolicy
 
     env = gym.make("ToeWalkerToeOnly-v1")
     lqr = LQRPolicy()
@@ -332,3 +338,30 @@ def test_lqr_walks_twice_as_far_as_the_paper_toe_on_the_3d_task():
     ctrl = [walk(lqr, s) for s in range(6)]
     assert lqr.controller.closed_loop_multipliers()[0].__abs__() < 1.0
     assert np.mean(ctrl) >= 2 * np.mean(paper) > 0
+
+
+def test_only_retracted_pins_say_how_the_env_is_built():
+    """Policies do not build their env: the evaluator's extra env arguments are {} for
+    every policy but fixed heights with a retracted pin on the analytic envs (no toe; the
+    paper's toe, whose arch is retracted), which no action can set; a residual agent on
+    such a base trains and is evaluated on the task's own walker."""
+    from agents.policies.fixed import no_toe_policy, paper_policy
+    from agents.policies.lqr import LQRPolicy
+    from agents.policies.residual import ResidualPolicy
+
+    class Zero:
+        name = "zero"
+
+        def reset(self, env):
+            pass
+
+        def act(self, obs, info):
+            return np.zeros(1, dtype=np.float32)
+
+    assert E.policy_env_kwargs(no_toe_policy(), "ToeWalkerPlanar-v1") == {
+        "retracted": ("toe", "arch")}
+    assert E.policy_env_kwargs(paper_policy(), "ToeWalker-v1") == {"retracted": ("arch",)}
+    assert E.policy_env_kwargs(no_toe_policy(), "TreadmillWalker-v1") == {}
+    for pol in (FixedHeights(0.02, 0.01), LQRPolicy(),
+                ResidualPolicy(Zero(), no_toe_policy(), 0.2)):
+        assert E.policy_env_kwargs(pol, "ToeWalkerPlanar-v1") == {}, pol.name

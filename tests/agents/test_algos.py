@@ -16,21 +16,15 @@ import pytest
 import yaml
 
 import toe_env
-from agents import policies as P
-from agents.lqr import LQRPolicy
-from agents.residual import ResidualEnv, ResidualPolicy
-from agents.train import (
-    ALGO_NAMES,
-    ALGO_SPECS,
-    ALGOS,
-    OFF_POLICY,
-    hyperparams_path,
-    load_hyperparams,
-    parse_env_kwargs,
-    prepare,
-    read_run_config,
-    train,
-)
+from agents.evaluate import policy_env_kwargs
+from agents.policies.base import PolicyError
+from agents.policies.lqr import LQRPolicy
+from agents.policies.registry import load_policy, make_base
+from agents.policies.residual import ResidualPolicy
+from agents.policies.sb3 import SB3Policy
+from agents.residual import ResidualEnv
+from agents.rundir import ALGO_NAMES, ALGO_SPECS, ALGOS, OFF_POLICY, read_run_config
+from agents.train import hyperparams_path, load_hyperparams, parse_env_kwargs, prepare, train
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v1"
@@ -85,7 +79,7 @@ def test_new_algo_trains_checkpoints_and_acts(tmp_path, algo):
     if algo in OFF_POLICY:
         assert model._n_updates > 0
     # the trained model is a policy for the evaluator
-    pol = P.SB3Policy(tmp_path / algo)
+    pol = SB3Policy(tmp_path / algo)
     env = gym.make(ENV)
     obs, info = env.reset(seed=0)
     pol.reset(env)
@@ -111,8 +105,13 @@ def test_train_cli_at_mid_stance(tmp_path):
     # the YAML's other env kwargs are kept
     assert cfg["hyperparams"]["env_kwargs"]["push_std"] == 0.02
     # evaluated where it was trained to act
-    pol = P.load_policy(str(run), ENV)
-    assert pol.env_kwargs(ENV) == {"decision": "mid_stance"}
+    pol = load_policy(str(run), ENV)
+    assert pol.trained_interface == {"decision": "mid_stance"}
+    assert policy_env_kwargs(pol, ENV) == {"decision": "mid_stance"}
+    env = gym.make(ENV)  # (deciding at the heel strike: not where it was trained)
+    env.reset(seed=0)
+    with pytest.raises(PolicyError, match="trained to act at decision='mid_stance'"):
+        pol.reset(env)
 
 
 def _refused_train(capsys, run_dir, *args: str) -> str:
@@ -173,8 +172,6 @@ def test_residual_action_is_a_bounded_correction():
 
 
 def test_residual_refuses_what_it_cannot_do():
-    with pytest.raises(ValueError, match="decision"):
-        ResidualEnv(gym.make(ENV, decision="mid_stance"))
     with pytest.raises(ValueError, match="unknown residual base 'pid'"):
         ResidualEnv(gym.make(ENV), base="pid")
     with pytest.raises(ValueError, match="scale"):
@@ -191,13 +188,10 @@ class _Zero:
     def act(self, obs, info):
         return np.zeros(1, dtype=np.float32)
 
-    def env_kwargs(self, env_id):
-        return {}
-
 
 def test_residual_policy_with_zero_correction_is_the_lqr():
     env = gym.make(ENV)
-    lqr, res = LQRPolicy(), ResidualPolicy(_Zero(), "lqr", 0.2, ENV)
+    lqr, res = LQRPolicy(), ResidualPolicy(_Zero(), make_base("lqr", ENV), 0.2)
     obs, info = env.reset(seed=SEED)
     lqr.reset(env)
     res.reset(env)
@@ -216,7 +210,7 @@ def test_train_residual_lqr_and_evaluate_it(tmp_path):
                  "--no-progress"]) == 0
     assert read_run_config(run)["residual"] == {"base": "lqr", "scale": 0.1, "runs_root": "runs"}
     # evaluated as the LQR plus the agent's correction, not as absolute heights
-    pol = P.load_policy(str(run), ENV)
+    pol = load_policy(str(run), ENV)
     assert isinstance(pol, ResidualPolicy) and pol.scale == 0.1
     assert pol.as_dict()["base"]["kind"] == "lqr"
     env = gym.make(ENV)
@@ -286,7 +280,7 @@ def test_every_budget_trains_every_registered_algorithm():
     """compare --algos offers every registered algorithm: each budget says how long to train
     it (a missing entry was a KeyError after tuning)."""
     from agents.compare import BUDGETS
-    from agents.train import ALGO_NAMES
+    from agents.rundir import ALGO_NAMES
 
     for name, budget in BUDGETS.items():
         assert set(budget["timesteps"]) == set(ALGO_NAMES), name

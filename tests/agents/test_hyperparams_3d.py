@@ -6,7 +6,8 @@ included) is what every algorithm trains on."""
 
 import pytest
 
-from agents.train import ALGO_NAMES, load_hyperparams, parse_expr
+from agents.rundir import ALGO_NAMES
+from agents.train import load_hyperparams, parse_expr
 
 IDS_3D = ("ToeWalker-v1", "ToeWalkerToeOnly-v1")
 

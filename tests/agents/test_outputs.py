@@ -20,13 +20,13 @@ from typing import Any
 
 import pytest
 
-from agents import compare as compare_mod
 from agents import evaluate as evaluate_mod
 from agents import hand_tuning
-from agents.fileio import OutputPathError
-from agents.jsonfiles import write_json
-from agents.policies import SB3Policy
-from agents.train import checkpoints, train
+from agents.compare import pipeline as compare_mod
+from agents.fileio import OutputPathError, write_json
+from agents.policies.sb3 import SB3Policy
+from agents.rundir import checkpoints
+from agents.train import train
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v1"
@@ -223,7 +223,7 @@ def test_sb3_policy_passes_over_damaged_checkpoints_to_the_newest_intact(run_cop
 
 
 def test_sb3_policy_refuses_when_no_model_reads_whole(run_copy):
-    from agents.policies import PolicyError
+    from agents.policies.base import PolicyError
 
     _cut(run_copy / "model.zip")
     for ck in checkpoints(run_copy):
@@ -235,8 +235,9 @@ def test_sb3_policy_refuses_when_no_model_reads_whole(run_copy):
 
 
 def test_compare_does_not_reuse_a_run_with_a_damaged_model_zip(tmp_path, capsys):
-    from agents.compare import BUDGETS, _train_or_reuse
-    from agents.train import model_file_problem
+    from agents.compare import BUDGETS
+    from agents.compare.pipeline import _train_or_reuse
+    from agents.rundir import model_file_problem
 
     rd = tmp_path / "ppo_seed0"
     n = BUDGETS["tiny"]["timesteps"]["ppo"]

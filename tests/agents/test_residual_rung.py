@@ -1,4 +1,4 @@
-"""The residual rung of ``toe-walker compare`` (agents/compare.py ``RESIDUAL_RUNGS``): a
+"""The residual rung of ``toe-walker compare`` (agents/compare/pipeline.py ``RESIDUAL_RUNGS``): a
 residual agent on the fixed heights that walked further on the tuning set's validation
 episodes (agents/hand_tuning.py)."""
 
@@ -10,10 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from agents import compare as compare_mod
 from agents.compare import TUNED_FILE, ResidualRung, residual_base, train_agents
-from agents.policies import PolicyError, SlopeScheduledHeights, load_policy
-from agents.residual import BASE_FILE, ResidualPolicy
+from agents.compare import pipeline as compare_mod
+from agents.policies.base import PolicyError
+from agents.policies.fixed import SlopeScheduledHeights
+from agents.policies.registry import load_policy
+from agents.policies.residual import ResidualPolicy
+from agents.rundir import BASE_FILE
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v1"
@@ -149,8 +152,8 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     assert time_line.endswith(" (reused complete runs of this budget, their training time "
                               "not included: ppo_seed0, ppo_residual_seed0)"), time_line
     # other base heights (a retuned report): not the same run, so not reused
-    from agents.compare import RESIDUAL_RUNGS, _same_residual
-    from agents.train import read_run_config
+    from agents.compare.pipeline import RESIDUAL_RUNGS, _same_residual
+    from agents.rundir import read_run_config
 
     rung = RESIDUAL_RUNGS[ENV]
     cfg = read_run_config(rd)["residual"]
