@@ -90,7 +90,7 @@ def _tune(args) -> int:
 def _evaluate(args) -> int:
     # (lazy: start-up time; each subcommand imports only what it runs)
     from .conditions import evaluation_set
-    from .evaluate import format_table, run_policy, write_results
+    from .evaluate import format_table, policy_env_kwargs, run_policy, write_results
     from .fileio import check_writable_dir, to_json
     from .policies.registry import load_policy
 
@@ -102,9 +102,14 @@ def _evaluate(args) -> int:
                     for spec in args.policy]
         episodes = [e for pol in policies
                     for e in run_policy(args.env, pol, cset, progress=not args.no_progress)]
-        doc = write_results(out, episodes, cset, [p.as_dict() for p in policies])
+        # what each policy's env was made with beyond gym.make(id): the id's own task gets
+        # none (a baseline on a physically different walker, or a run's trained interface,
+        # is named here)
+        make_kwargs = {p.name: policy_env_kwargs(p, cset.env_id) for p in policies}
+        doc = write_results(out, episodes, cset, [p.as_dict() for p in policies],
+                            extra={"make_kwargs": make_kwargs})
     if args.json:
-        print(to_json({"out": str(out), **doc}))
+        print(to_json({"out": str(out), **doc, "episodes": [e.record() for e in episodes]}))
         return 0
     print(format_table(doc["summary"], "all"))
     print(f"written {out}/summary.csv, summary.json, episodes.csv")

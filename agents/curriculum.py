@@ -5,7 +5,8 @@ The analytic walker's disturbances are the start state's noise ``init_noise`` [r
 rad/s] and the pushes' size ``push_std`` [m/s] (docs/env.md); their held-out sizes are
 those of the id's task (``toe_env.tasks``). With a curriculum (``toe-walker train
 --curriculum``) every training env is wrapped in :class:`DisturbanceScale`, and
-:class:`CurriculumCallback` sets the scale ``s`` of both sizes from the training progress ``p = num_timesteps / n_timesteps`` (the run's
+:class:`CurriculumCallback` sets the scale ``s`` of both sizes from the training
+progress ``p = num_timesteps / n_timesteps`` (the run's
 total, so a resumed run continues where it was):
 
     s(p) = start + (1 - start) * min(p / ramp, 1)

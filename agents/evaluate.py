@@ -55,12 +55,22 @@ class Episode:
     toe_contacts: int = 0
     arch_contacts: int = 0
     trajectory: list[dict] | None = field(default=None, repr=False)
+    #: The ``reset`` options of the episode (``Condition.reset_options``).
+    reset_options: dict = field(default_factory=dict)
 
     def row(self) -> dict:
+        """The episode's row of episodes.csv (its reset options are its slope)."""
         d = asdict(self)
         d.pop("trajectory")
+        d.pop("reset_options")
         d["slope_deg"] = math.degrees(self.slope)
         return d
+
+    def record(self) -> dict:
+        """What a plain loop needs to walk the same episode: ``gym.make(env_id)``, then
+        ``reset(seed=seed, options=reset_options)``; and the steps it walked."""
+        return {"policy": self.policy, "seed": self.seed, "reset_options": dict(self.reset_options),
+                "steps": self.steps, "ending": self.ending}
 
 
 def make_env(env_id: str, env_kwargs: dict | None = None):
@@ -156,7 +166,7 @@ def rollout(env, policy, condition: Condition, record: bool = False,
                    bin=int(condition.bin), steps=steps, reached_limit=reached, ending=ending,
                    speed=mean(speeds), energy_per_step=mean(energies), mean_toe=mean(toes),
                    mean_arch=mean(arches), toe_contacts=n_toe, arch_contacts=n_arch,
-                   trajectory=traj)
+                   trajectory=traj, reset_options=dict(options))
 
 
 def policy_env_kwargs(policy, env_id: str) -> dict:

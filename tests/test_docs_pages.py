@@ -24,7 +24,7 @@ V1_IDS = [i for i in toe_env.ENV_IDS if i.endswith("-v1")]
 
 def _page(env_id: str) -> str:
     path = ROOT / docs_pages.ENVS_DIR / f"{env_id}.md"
-    assert path.is_file(), f"no spec page for {env_id}: run `python -m agents.docs_pages`"
+    assert path.is_file(), f"no spec page for {env_id}: run `toe-walker docs`"
     return path.read_text()
 
 
@@ -77,7 +77,7 @@ def test_generated_files_are_current():
     differ from what the specs, gym.make and the reports make now."""
     stale = docs_pages.stale_files(ROOT)
     assert not stale, f"stale or missing: {[str(p) for p in stale]} " \
-                      "(run `python -m agents.docs_pages`)"
+                      "(run `toe-walker docs`)"
 
 
 def test_readme_leaderboard_agrees_with_the_reports():

@@ -22,7 +22,7 @@ import sys
 from . import __version__
 from .cli_types import CLIParser
 
-_COMMAND_MODULES = ("toe_env.analytic.cli", "toe_env.analysis_cli", "agents.cli")
+_COMMAND_MODULES = ("toe_env.analytic.cli", "toe_env.analysis_cli", "agents.cli", "agents.docs_pages")
 
 
 def build_parser() -> argparse.ArgumentParser:

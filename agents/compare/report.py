@@ -6,12 +6,14 @@ tuning and evaluation stages, and the plots (:mod:`agents.compare.plots`).
 from __future__ import annotations
 
 import json
+import shlex
 from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 
 import toe_env  # noqa: F401  (registers the ids)
+from toe_env.tasks import TASKS
 
 from ..aggregate import format_summary
 from ..conditions import ConditionSet
@@ -20,7 +22,6 @@ from ..fileio import write_json, write_output
 from ..hand_tuning import summary_line
 from ..policies.base import format_height, walker_kwargs
 from ..policies.fixed import no_toe_policy
-from ..rundir import command_line
 from .budgets import AGGREGATE_FILE, EXAMPLE_FILE, PROFILE_PLOT, TUNED_FILE
 from .plots import plot_example, plot_profiles, plot_steps
 from .stats import aggregate_across_seeds, overall_rows, verdict
@@ -94,6 +95,30 @@ def _slopes_text(cset: ConditionSet) -> str:
     return f"one slope, {cset.bin_label(cset.bins[0])}: the env's slope is fixed"
 
 
+def made_by(doc: dict, out: Path, on_course: bool) -> str:
+    """The portable command that makes this report: ``toe-walker compare`` with the id, the
+    budget, the algorithms and seeds the report holds and its folder (relative to the
+    working folder when inside it), no machine path."""
+    env_id = doc["env_id"]
+    if on_course:  # (the course id's report is made by --course on the id it varies)
+        env_id = next(t.id for t in TASKS if t.course_id == env_id)
+    seeds = sorted({int(m["seed"]) for m in doc.get("policies", []) if "seed" in m})
+    parts = ["toe-walker", "compare", "--env", env_id, "--budget", str(doc["budget"])]
+    algos = list(doc.get("algos") or [])
+    if algos and algos != ["ppo"]:
+        parts += ["--algos", ",".join(algos)]
+    if seeds:
+        parts += ["--seeds", str(len(seeds))] + (["--seed", str(seeds[0])] if seeds[0] else [])
+    if on_course:
+        parts.append("--course")
+    where = Path(out).resolve()
+    try:
+        shown = where.relative_to(Path.cwd().resolve())
+    except ValueError:
+        shown = Path(where.name)
+    return " ".join(shlex.quote(p) for p in parts + ["--out", str(shown)])
+
+
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
                   timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
@@ -105,7 +130,7 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
                 f"Held-out set: {len(cset)} episodes per policy ({_slopes_text(cset)}")
     lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget"
              + (", held-out slope course)" if on_course else ")"),
-             "", "Made by:", "", "```", command_line(), "```", "",
+             "", "Made by:", "", "```", made_by(doc, out, on_course), "```", "",
              (f"{held_out}, seeds from 1_000_000, env kwargs {kwargs}); see "
               "agents/conditions.py. Steps walked = completed heel strikes; limit "
               f"{_step_limit(doc['env_id'])}."), "",

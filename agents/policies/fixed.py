@@ -22,13 +22,19 @@ from .base import Policy, PolicyError, format_height, heights_to_action, plant_o
 
 
 class FixedHeights:
-    """The same toe and arch heights [m] (``None`` = retracted) on every step."""
+    """The same toe and arch heights [m] (``None`` = retracted) on every step.
 
-    def __init__(self, toe: float | None, arch: float | None = None, name: str | None = None):
+    ``retract=False``: a ``None`` pin is not retracted but set to the top of its travel by
+    the action, so the policy runs on the id's own walker (the paper's toe on an id with an
+    arch: :func:`paper_policy`)."""
+
+    def __init__(self, toe: float | None, arch: float | None = None, name: str | None = None,
+                 retract: bool = True):
         for label, h in (("toe", toe), ("arch", arch)):
             if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
                 raise PolicyError(f"{label} height must be None or a finite non-negative "
                                   f"number of metres, got {h!r}")
+        self.retract = bool(retract)
         self.toe = None if toe is None else float(toe)
         self.arch = None if arch is None else float(arch)
         self.name = name or (f"fixed(toe={format_height(self.toe)}, "
@@ -53,7 +59,7 @@ class FixedHeights:
         env itself (``retracted=...``, the first stance included), since no action value
         retracts it; ``{}`` on the treadmill (its action retracts a pin to the top of its
         travel) and for heights that are all set."""
-        if env_id not in toe_env.ANALYTIC_ENV_IDS:
+        if env_id not in toe_env.ANALYTIC_ENV_IDS or not self.retract:
             return {}
         retracted = tuple(n for n, h in (("toe", self.toe), ("arch", self.arch)) if h is None)
         return {"retracted": retracted} if retracted else {}
@@ -117,7 +123,11 @@ class SlopeScheduledHeights:
 # Loading from files.
 
 def paper_policy() -> FixedHeights:
-    return FixedHeights(PAPER_TOE_HEIGHT, None, name="paper toe")
+    """The paper's toe height; the paper's walker has no arch, so on an id with one the arch
+    sits at the top of its travel (out of reach on the 3D gaits: no arch contact in the
+    held-out episodes, docs/agents.md) rather than retracted: the policy runs on the id's
+    own walker, with no env arguments."""
+    return FixedHeights(PAPER_TOE_HEIGHT, None, name="paper toe", retract=False)
 
 
 def no_toe_policy() -> FixedHeights:

@@ -342,9 +342,10 @@ def test_lqr_walks_twice_as_far_as_the_paper_toe_on_the_3d_task():
 
 def test_only_retracted_pins_say_how_the_env_is_built():
     """Policies do not build their env: the evaluator's extra env arguments are {} for
-    every policy but fixed heights with a retracted pin on the analytic envs (no toe; the
-    paper's toe, whose arch is retracted), which no action can set; a residual agent on
-    such a base trains and is evaluated on the task's own walker."""
+    every policy but fixed heights with a retracted pin on the analytic envs (no toe), which
+    no action can set; the paper's toe sets the arch to the top of its travel instead and
+    runs on the id's own walker; a residual agent on such a base trains and is evaluated on
+    the task's own walker."""
     from agents.policies.fixed import no_toe_policy, paper_policy
     from agents.policies.lqr import LQRPolicy
     from agents.policies.residual import ResidualPolicy
@@ -360,7 +361,9 @@ def test_only_retracted_pins_say_how_the_env_is_built():
 
     assert E.policy_env_kwargs(no_toe_policy(), "ToeWalkerPlanar-v1") == {
         "retracted": ("toe", "arch")}
-    assert E.policy_env_kwargs(paper_policy(), "ToeWalker-v1") == {"retracted": ("arch",)}
+    assert E.policy_env_kwargs(FixedHeights(0.01, None), "ToeWalker-v1") == {
+        "retracted": ("arch",)}
+    assert E.policy_env_kwargs(paper_policy(), "ToeWalker-v1") == {}
     assert E.policy_env_kwargs(no_toe_policy(), "TreadmillWalker-v1") == {}
     for pol in (FixedHeights(0.02, 0.01), LQRPolicy(),
                 ResidualPolicy(Zero(), no_toe_policy(), 0.2)):

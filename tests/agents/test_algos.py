@@ -95,22 +95,21 @@ def test_parse_env_kwargs():
         parse_env_kwargs(["decision"])
 
 
-def test_train_cli_at_mid_stance(tmp_path):
-    run = tmp_path / "mid"
+def test_train_cli_at_another_decision_point(tmp_path):
+    """A run trained on a variant of the id (here deciding at the heel strike, where the id
+    decides at mid-stance) records it, and is evaluated where it was trained to act."""
+    run = tmp_path / "strike"
     assert main(["train", "--env", ENV, "--algo", "ars", "--n-timesteps", "100",
-                 "--env-kwargs", "decision=mid_stance", "--run-dir", str(run),
+                 "--env-kwargs", "decision=strike", "--run-dir", str(run),
                  "--no-progress"]) == 0
     cfg = read_run_config(run)
-    assert cfg["hyperparams"]["env_kwargs"]["decision"] == "mid_stance"
-    # the YAML's other env kwargs are kept
-    assert cfg["hyperparams"]["env_kwargs"]["push_std"] == 0.02
-    # evaluated where it was trained to act
+    assert cfg["hyperparams"]["env_kwargs"] == {"decision": "strike"}
     pol = load_policy(str(run), ENV)
-    assert pol.trained_interface == {"decision": "mid_stance"}
-    assert policy_env_kwargs(pol, ENV) == {"decision": "mid_stance"}
-    env = gym.make(ENV)  # (deciding at the heel strike: not where it was trained)
+    assert pol.trained_interface == {"decision": "strike"}
+    assert policy_env_kwargs(pol, ENV) == {"decision": "strike"}
+    env = gym.make(ENV)  # (the id itself decides at mid-stance: not where it was trained)
     env.reset(seed=0)
-    with pytest.raises(PolicyError, match="trained to act at decision='mid_stance'"):
+    with pytest.raises(PolicyError, match="trained to act at decision='strike'"):
         pol.reset(env)
 
 
@@ -240,8 +239,8 @@ def test_train_residual_on_hand_tuned_heights_reads_them_from_runs_root(tmp_path
 def test_train_cli_refuses_a_bad_residual(tmp_path, capsys):
     assert "residual scale" in _refused_train(
         capsys, tmp_path / "r", "--residual", "lqr", "--residual-scale", "5")
-    assert "decision" in _refused_train(
-        capsys, tmp_path / "m", "--residual", "lqr", "--env-kwargs", "decision=mid_stance")
+    # (a base at the wrong decision point is refused at the first reset: lqr now serves
+    # both points, so tests/agents/test_mpc.py checks that refusal with the planners)
 
 
 # --------------------------------------------------------------------------------------

@@ -25,7 +25,7 @@ def test_compare_on_the_course_tiny(tmp_path, capsys):
     assert [c["seed"] for c in cset["conditions"]] == [c.seed for c in plain.conditions]
     text = (out / "README.md").read_text()
     assert text.splitlines()[0].endswith("(tiny budget, held-out slope course)")
-    assert "Held-out course:" in text and "slope_course=" in text
+    assert "Held-out course:" in text
     assert "| PPO" in text and "## Verdict" in text
     assert f"report: {out}/README.md" in capsys.readouterr().out
 

@@ -43,7 +43,7 @@ def test_bad_schedule_is_named(kwargs, word):
 def test_scaled_env_starts_and_pushes_with_the_scaled_sizes():
     """The start state's deviation from the noise-free start is ``scale`` times the full
     one (same seed), and the push size is ``scale`` times the held-out one."""
-    env = gym.make(ENV, **HELD_OUT, observation="absolute")
+    env = gym.make(ENV, observation="absolute", decision="strike")  # (the start, at the strike)
     wrapped = DisturbanceScale(env, 0.0)
     quiet = wrapped.reset(seed=7)[0].astype(float)
     wrapped.set_disturbance_scale(1.0)
@@ -95,10 +95,10 @@ def test_curriculum_run_is_evaluated_on_the_unchanged_held_out_set(tmp_path):
                  "--curriculum", "--run-dir", str(rd), "--no-progress"]) == 0
     cfg = yaml.safe_load((rd / "config.yml").read_text())
     assert cfg["curriculum"] == {"start": 0.1, "ramp": 0.5}
-    # the full sizes (scaled in training only), and the planar YAML's mid-stance decision
-    assert cfg["hyperparams"]["env_kwargs"] == {**HELD_OUT, "decision": "mid_stance"}
+    # the id's own task (the sizes are scaled in training only)
+    assert not cfg["hyperparams"].get("env_kwargs")
     policy = load_policy(str(rd), ENV)
-    assert E.policy_env_kwargs(policy, ENV) == {"decision": "mid_stance"}
+    assert E.policy_env_kwargs(policy, ENV) == {}
     cset = C.evaluation_set(ENV, n_per_bin=2)
     assert cset.env_kwargs == HELD_OUT
     episodes = E.run_policy(ENV, policy, cset)

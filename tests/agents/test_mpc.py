@@ -49,7 +49,7 @@ def test_it_refuses_the_height_whose_rollout_falls():
     """Candidates: the paper's toe (the walker falls within two steps on it) and a
     good toe. Every rollout of the paper's toe falls, so the good toe is picked at every
     step, and the walk goes on."""
-    env = gym.make(ENV)
+    env = gym.make(ENV, decision="strike")  # (the heel-strike planner)
     pol = ModelPredictiveHeights(candidates=(PAPER_TOE_HEIGHT, GOOD_TOE), horizon=3)
     obs, info = env.reset(seed=0, options={"slope": SLOPE})
     pol.reset(env)
@@ -70,7 +70,7 @@ def test_it_refuses_the_height_whose_rollout_falls():
 def test_rollouts_predict_the_env_without_pushes():
     """The policy's model is the env's: the unpushed rollout of the chosen toe reaches
     the state the env then reports (to the observation's float32 rounding)."""
-    env = gym.make(ENV, init_noise=0.005)
+    env = gym.make(ENV, init_noise=0.005, decision="strike")
     pol = ModelPredictiveHeights(candidates=(0.02, GOOD_TOE, 0.03), horizon=2)
     obs, info = env.reset(seed=4, options={"slope": SLOPE})
     pol.reset(env)
@@ -89,7 +89,7 @@ def test_rollouts_predict_the_env_without_pushes():
 def test_the_settled_gait_of_the_hand_tuned_toe_is_period_two():
     """Where the toe helps at shallow slopes its gait alternates (period two): the
     distance the policy ranks by is to that cycle, found by walking."""
-    env = gym.make(ENV)
+    env = gym.make(ENV, decision="strike")  # (the heel-strike planner)
     env.reset(seed=0, options={"slope": SLOPE})
     pol = ModelPredictiveHeights(candidates=(0.0206,))
     pol.reset(env)
@@ -106,7 +106,7 @@ def test_the_settled_gait_of_the_hand_tuned_toe_is_period_two():
 def test_ties_go_to_the_reference_height():
     """Toes out of reach of the gait (never touching) give the same rollout: the scores
     tie, and the policy picks the candidate nearest the reference's toe."""
-    env = gym.make(ENV)
+    env = gym.make(ENV, decision="strike")  # (the heel-strike planner)
     cands = (0.05, 0.055, 0.06)
     obs, info = env.reset(seed=0, options={"slope": SLOPE})
     pol = ModelPredictiveHeights(candidates=cands, reference=FixedHeights(0.055))
@@ -160,7 +160,7 @@ def test_it_refuses_envs_it_cannot_model():
         env.reset(seed=0)
         with pytest.raises(PolicyError, match=match):
             pol.reset(env)
-    env = gym.make(ENV)
+    env = gym.make(ENV, decision="strike")  # (the heel-strike planner)
     env.reset(seed=0)
     with pytest.raises(PolicyError, match="outside the env's range"):
         ModelPredictiveHeights(candidates=(0.02, 0.07)).reset(env)

@@ -103,7 +103,7 @@ def test_bad_arguments_are_named(kwargs, match):
 
 def test_it_refuses_envs_it_cannot_model():
     pol = RolloutHeights()
-    env = gym.make(ENV)
+    env = gym.make(ENV, decision="strike")
     env.reset(seed=0)
     with pytest.raises(PolicyError, match="decides at mid-stance"):
         pol.reset(env)

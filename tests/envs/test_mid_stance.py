@@ -114,7 +114,7 @@ def test_the_lqr_policy_picks_its_controller_from_the_decision_point():
     pol.reset(mid)
     assert isinstance(pol.controller, MidStanceLQR)
     assert pol.controller.theta_mid == mid.unwrapped.plant.mid_stance_theta
-    strike = gym.make(ENV)
+    strike = gym.make(ENV, decision="strike")
     strike.reset(seed=0)
     pol.reset(strike)
     assert isinstance(pol.controller, StepToStepLQR)

@@ -126,7 +126,6 @@ def test_agent_trained_sensed_without_slope_evaluates_on_its_own_observation(tmp
                             "slope_course": "piecewise:3"})
     pol = SB3Policy(run)
     assert pol.vec_normalize is not None
-    assert pol.trained_interface == {"observation": "sensed", "observe_slope": False,
-                                      "decision": "mid_stance"}   # (the planar YAML's)
+    assert pol.trained_interface == {"observation": "sensed", "observe_slope": False}
     eps = run_policy(PLANAR, pol, evaluation_set(PLANAR, n_per_bin=1, course=True))
     assert len(eps) == 5 and all(e.steps >= 0 for e in eps)
