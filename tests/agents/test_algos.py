@@ -239,9 +239,19 @@ def test_train_residual_on_hand_tuned_heights_reads_them_from_runs_root(tmp_path
 
 def test_train_cli_refuses_a_bad_residual(tmp_path, capsys):
     assert "residual scale" in _refused_train(
-        capsys, tmp_path / "r", "--residual", "lqr", "--residual-scale", "5")
-    assert "decision" in _refused_train(
-        capsys, tmp_path / "m", "--residual", "lqr", "--env-kwargs", "decision=mid_stance")
+        capsys, tmp_path / "r", "--n-timesteps", "100", "--residual", "lqr",
+        "--residual-scale", "5")
+    # a base that acts at the heel strike only (mpc), on an env deciding at mid-stance: its
+    # reset refuses it before a run dir is made (the lqr base serves either decision point)
+    root = tmp_path / "root"
+    heights = root / "tune" / ENV / "heights.json"
+    heights.parent.mkdir(parents=True)
+    shutil.copy(Path(__file__).resolve().parents[2] / "docs" / "compare"
+                / "ToeWalkerPlanar-v0-quick" / "hand_tuned_heights.json", heights)
+    assert "decides at heel strikes" in _refused_train(
+        capsys, tmp_path / "m", "--n-timesteps", "100", "--residual", "mpc", "--runs-root",
+        str(root), "--env-kwargs", "decision=mid_stance")
+    assert not (tmp_path / "m" / "config.yml").exists()
 
 
 # --------------------------------------------------------------------------------------
