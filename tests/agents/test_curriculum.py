@@ -81,7 +81,8 @@ def test_training_envs_get_the_scheduled_sizes_at_every_rollout():
     assert cb.scales == [(n, pytest.approx(cur.scale(n / total))) for n in (0, 128, 256, 384, 512)]
     assert [s for _, s in cb.scales] == sorted(s for _, s in cb.scales)
     assert venv.get_attr("disturbance_scale") == [1.0, 1.0]
-    assert venv.get_attr("push_std") == [pytest.approx(HELD_OUT["push_std"])] * 2
+    assert [p.push_std for p in venv.get_attr("plant")] == [
+        pytest.approx(HELD_OUT["push_std"])] * 2
     venv.close()
 
 

@@ -155,11 +155,14 @@ def test_bad_arguments_are_named(kwargs, match):
 def test_it_refuses_envs_it_cannot_model():
     pol = ModelPredictiveHeights()
     for env, match in ((gym.make("ToeWalkerToeOnly-v0"), "planar analytic walker"),
-                       (gym.make(ENV, decision="mid_stance"), "decides at heel strikes"),
-                       (gym.make(ENV, observation="sensed"), "reads the walker state")):
+                       (gym.make(ENV, decision="mid_stance"), "decides at heel strikes")):
         env.reset(seed=0)
         with pytest.raises(PolicyError, match=match):
             pol.reset(env)
+    # (a sensed observation is decoded by the env's interface: served)
+    env = gym.make(ENV, observation="sensed")
+    env.reset(seed=0)
+    pol.reset(env)
     env = gym.make(ENV)
     env.reset(seed=0)
     with pytest.raises(PolicyError, match="outside the env's range"):
