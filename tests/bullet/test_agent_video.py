@@ -1,4 +1,4 @@
-"""Frames within walking steps of the env (frame_observer) and the policy GIF maker."""
+"""Frames within walking steps of the env (the plant's frame_observer) and the policy GIF maker."""
 
 import gymnasium as gym
 import numpy as np
@@ -28,7 +28,7 @@ def test_frame_observer_is_called_every_frame_every_physics_steps():
     env = gym.make("TreadmillWalker-v0")
     try:
         env.reset(seed=0)
-        base = env.unwrapped
+        base = env.unwrapped.plant
         calls = []
         base.frame_every = 5
         base.frame_observer = lambda: calls.append(base.walk.time)
@@ -49,7 +49,7 @@ def test_record_gives_side_and_front_frames_at_the_frame_rate():
     pol = _Constant([-1.0, 1.0])
     try:
         frames, steps, end = record(env, pol, seed=0, max_steps=2, fps=20.0, size=(64, 48))
-        t = env.unwrapped.walk.time
+        t = env.unwrapped.plant.walk.time
     finally:
         env.close()
     assert pol.resets == 1

@@ -79,7 +79,7 @@ def test_per_slope_heights_follow_the_treadmill_envs_slope():
         actions = {}
         for deg in (0.3, 5.5):  # 0.005 rad and 0.096 rad: one per bin
             actions[deg] = _schedule_action(env, {"slope": math.radians(deg)})
-            assert env.unwrapped.slope == pytest.approx(math.radians(deg))
+            assert env.unwrapped.plant.slope == pytest.approx(math.radians(deg))
         policy = SlopeScheduledHeights(BINS)
         for deg, action in actions.items():
             fixed = policy.pick(math.radians(deg))
