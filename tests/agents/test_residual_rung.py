@@ -76,11 +76,11 @@ def test_a_bad_residual_base_is_a_clear_error_before_any_training(tmp_path):
     runs = tmp_path / "runs"
     with pytest.raises(ValueError, match="unknown residual base 'pid'.*hand-tuned"):
         train_agents(ENV, "tiny", runs_root=runs, progress=False,
-                     residual=ResidualRung("ppo", "strike", 0.2, base="pid"))
+                     residual=ResidualRung("ppo", 0.2, base="pid"))
     missing = tmp_path / "nowhere.json"
     with pytest.raises(PolicyError, match=f"{missing} does not exist"):
         train_agents(ENV, "tiny", runs_root=runs, progress=False,
-                     residual=ResidualRung("ppo", "strike", 0.2, base=f"{missing}:per-slope"))
+                     residual=ResidualRung("ppo", 0.2, base=f"{missing}:per-slope"))
     assert not (runs / "compare").exists()      # nothing trained
 
 
@@ -104,7 +104,7 @@ def test_the_rung_is_trained_only_with_its_algorithm(tmp_path, monkeypatch):
         assert (rung is not None) == wanted
         if wanted:
             assert rung.base == residual_base(tmp_path / "rep")
-            assert (rung.algo, rung.decision) == ("ppo", "strike")
+            assert rung.algo == "ppo"
 
 
 def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
@@ -128,7 +128,8 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     # the run dir reloads by itself: its copy of the base heights, not the report's file
     shutil.move(out / TUNED_FILE, tmp_path / "tuned.json")
     pol = load_policy(str(rd), ENV)
-    assert isinstance(pol, ResidualPolicy) and pol.agent.decision == "strike"
+    # (trained on the id's own decision point: nothing to apply)
+    assert isinstance(pol, ResidualPolicy) and pol.agent.trained_interface == {}
     assert pol.base.as_dict() == load_policy(
         f"{tmp_path / 'tuned.json'}{':per-slope' if base_name != 'hand-tuned' else ''}",
         ENV).as_dict()
@@ -157,12 +158,12 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
 
     rung = RESIDUAL_RUNGS[ENV]
     cfg = read_run_config(rd)["residual"]
-    assert _same_residual(rd, cfg, ResidualRung(rung.algo, rung.decision, rung.scale, base))
+    assert _same_residual(rd, cfg, ResidualRung(rung.algo, rung.scale, base))
     tuned = json.loads((out / TUNED_FILE).read_text())
     for b in tuned["per_slope"]:
         b["toe"] = 0.03
     tuned["global"]["toe"] = 0.03
     (out / TUNED_FILE).write_text(json.dumps(tuned))
-    assert not _same_residual(rd, cfg, ResidualRung(rung.algo, rung.decision, rung.scale, base))
-    assert not _same_residual(rd, cfg, ResidualRung(rung.algo, rung.decision, 0.1,
+    assert not _same_residual(rd, cfg, ResidualRung(rung.algo, rung.scale, base))
+    assert not _same_residual(rd, cfg, ResidualRung(rung.algo, 0.1,
                                                     residual_base(out)))
