@@ -54,11 +54,30 @@ def test_rgb_array_render():
     assert TreadmillWalkerEnv.metadata["render_fps"] > 0
 
 
-def test_human_mode_is_wired(monkeypatch):
+def test_human_mode_without_a_display_runs_headless_and_passes_check_env(monkeypatch):
+    """No display: the human mode makes a headless client (PyBullet's GUI would end the
+    process), its render() warns once and returns None, and Gymnasium's check_env, which
+    makes the env in every render mode, passes on every id's env."""
+    from gymnasium.utils.env_checker import check_env
+
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    with pytest.raises(RuntimeError, match="needs a display"):
-        TreadmillWalkerEnv(render_mode="human")
+    env = TreadmillWalkerEnv(render_mode="human")
+    try:
+        assert not env.config.gui
+        with pytest.warns(UserWarning, match="without a display"):
+            env.reset(seed=0)  # (the human mode renders at each reset and step)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            assert env.render() is None  # (once)
+    finally:
+        env.close()
+    for env_id in toe_env.ENV_IDS:
+        env = gym.make(env_id)
+        try:
+            check_env(env.unwrapped)
+        finally:
+            env.close()
 
 
 def rollout(seed, n=6, **kw):

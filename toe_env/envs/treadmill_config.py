@@ -6,7 +6,8 @@ argument, before a physics client exists. The rules that tie options together ar
 ``slope_deg +- slope_range_deg`` and ``belt_speed +- belt_speed_range`` must stay within
 the simulation's ranges, ``launch_noise`` must keep the launch state valid at both
 extremes, ``launch_pins`` must fit the walker's pin travel, ``sim_params.slope_deg`` is
-replaced by ``slope_deg``, and ``render_mode="human"`` needs a display.
+replaced by ``slope_deg``, and ``render_mode="human"`` opens the GUI only where there is
+a display (without one the walk runs headless).
 """
 
 from __future__ import annotations
@@ -128,7 +129,9 @@ class TreadmillConfig:
     in :class:`~toe_env.envs.treadmill_walker.TreadmillWalkerEnv`'s docs). Derived:
     ``reward_fn`` the reward mode's object; ``ranges`` the randomisation's half-widths by
     name (``"slope"`` [deg], ``"belt"`` [m/s], ``"mass"``, ``"friction"``, ``"launch"``);
-    ``slope_range`` [rad] the slopes a reset draws from; ``sim_params`` with ``slope_deg``."""
+    ``slope_range`` [rad] the slopes a reset draws from; ``sim_params`` with ``slope_deg``;
+    ``gui`` whether the PyBullet GUI opens (``render_mode="human"`` with a display: without
+    one the walk runs headless and ``render()`` shows nothing, with one warning)."""
 
     render_mode: str | None
     slope_deg: float
@@ -148,6 +151,7 @@ class TreadmillConfig:
     treadmill_params: TreadmillParams
     sim_params: SimParams
     launch_pins: tuple[float, float] | None
+    gui: bool = False
 
 
 def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float | None,
@@ -202,14 +206,14 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
     sp = dataclass_arg("sim_params", SimParams, sim_params, SimParams())
     sp = dataclasses.replace(sp, slope_deg=slope)
     pins = pin_heights_arg("launch_pins", launch_pins, (wp.toe_travel, wp.arch_travel))
-    if render_mode == "human" and sys.platform.startswith("linux") and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        # PyBullet's GUI ends the whole process when it cannot reach a display.
-        raise RuntimeError("render_mode='human' opens the PyBullet GUI and needs a display"
-                           " (DISPLAY is not set); use render_mode='rgb_array' instead")
+    # PyBullet's GUI ends the whole process when it cannot reach a display: without one the
+    # human mode runs headless (so checkers and scripts that make every render mode work on
+    # a server) and its render() says once that it shows nothing.
+    gui = render_mode == "human" and not (sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")))
     return TreadmillConfig(
         render_mode=render_mode, slope_deg=slope, belt_speed=belt, reward=reward,
         reward_fn=reward_fn, target_speed=target, speed_weight=weight, fall_penalty=penalty,
         ranges=ranges, slope_range=slope_range, max_step_time=step_time, width=frame[0],
         height=frame[1], launch=start, walker_params=wp, treadmill_params=tp, sim_params=sp,
-        launch_pins=pins)
+        launch_pins=pins, gui=gui)

@@ -10,6 +10,7 @@ launch).
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -70,6 +71,7 @@ class TreadmillPlant:
 
     def __init__(self, config: TreadmillConfig):
         c = self.config = config
+        self._warned_headless = False
         self.slope_deg, self.belt_speed, self.ranges = c.slope_deg, c.belt_speed, c.ranges
         self.slope_range: tuple[float, float] = c.slope_range
         """Slopes [rad] a reset draws from: ``slope_deg`` +- ``slope_range_deg`` (one slope,
@@ -79,7 +81,7 @@ class TreadmillPlant:
         self.max_step_time = c.max_step_time
         self.walk = TreadmillWalk(c.walker_params, c.treadmill_params, c.sim_params,
                                   belt_mode="fixed" if c.belt_speed is not None else "match",
-                                  gui=c.render_mode == "human", max_step_time=c.max_step_time)
+                                  gui=c.gui, max_step_time=c.max_step_time)
         p = self.walk.params
         self.travel: tuple[float, float] = (p.toe_travel, p.arch_travel)
         self.frame_observer: Callable[[], None] | None = None
@@ -212,12 +214,18 @@ class TreadmillPlant:
 
     # ---- drawing ---------------------------------------------------------------------
     def render(self, mode: str, width: int, height: int) -> np.ndarray | None:
-        """``"human"``: move the GUI's camera onto the walker; ``"rgb_array"``: a frame of
-        the camera following the walker."""
+        """``"human"``: move the GUI's camera onto the walker (without a display: nothing,
+        with one warning); ``"rgb_array"``: a frame of the camera following the walker."""
         w = self.walk
         pos = w.hip_state()[0]
         target = [float(pos[0]), float(pos[1]), 0.12]
         if mode == "human":
-            w.sim.client.resetDebugVisualizerCamera(0.9, 50.0, -20.0, target)
+            if self.config.gui:
+                w.sim.client.resetDebugVisualizerCamera(0.9, 50.0, -20.0, target)
+            elif not self._warned_headless:
+                self._warned_headless = True
+                warnings.warn("render_mode='human' without a display (DISPLAY is not set): "
+                              "the walk runs headless and render() shows nothing; use "
+                              "render_mode='rgb_array' for frames", stacklevel=3)
             return None
         return w.sim.render(target, width, height)

@@ -167,7 +167,7 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
 
     | argument | default | meaning |
     |---|---|---|
-    | ``render_mode`` | None | "rgb_array" (tiny renderer, camera following the walker) or "human" (GUI) |
+    | ``render_mode`` | None | "rgb_array" (a following camera) or "human" (GUI; headless without display) |
     | ``slope_deg`` | 5.5 | belt inclination [deg], in [-5, 15] |
     | ``belt_speed`` | None | fixed belt speed [m/s] in [-5, 5]; None: tuned start speed, then the belt law |
     | ``reward`` | "steps" | "steps" or "speed" |
