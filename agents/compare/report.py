@@ -122,7 +122,11 @@ def made_by(doc: dict, out: Path, on_course: bool) -> str:
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
                   timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
-    kwargs = ", ".join(f"{k}={v}" for k, v in cset.env_kwargs.items()) or "none"
+    env_id = doc["env_id"]
+    task_text = (f"`gym.make(\"toe_env:{env_id}\")`, the id's own task (toe_env/tasks.py, "
+                 f"docs/envs/{env_id}.md)")
+    if cset.env_kwargs:
+        task_text += " with " + ", ".join(f"{k}={v}" for k, v in cset.env_kwargs.items())
     on_course = cset.name == "course"
     held_out = (f"Held-out course: {len(cset)} episodes per policy ({len(cset.bins)} start "
                 "slopes, the slope changing along each episode: docs/env.md, \"Slope "
@@ -131,9 +135,9 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
     lines = [f"# Agents against hand-tuned heights: {doc['env_id']} ({doc['budget']} budget"
              + (", held-out slope course)" if on_course else ")"),
              "", "Made by:", "", "```", made_by(doc, out, on_course), "```", "",
-             (f"{held_out}, seeds from 1_000_000, env kwargs {kwargs}); see "
-              "agents/conditions.py. Steps walked = completed heel strikes; limit "
-              f"{_step_limit(doc['env_id'])}."), "",
+             (f"{held_out}, seeds from 1_000_000; see agents/conditions.py) on {task_text}. "
+              "Steps walked = completed heel strikes; limit "
+              f"{_step_limit(env_id)}."), "",
              "## Across training seeds", "",
              ("Agarwal et al. (2021), with rliable (agents/aggregate.py): per policy, the "
               "interquartile mean (IQM) of its mean steps per slope bin over all its runs "
