@@ -1,4 +1,4 @@
-"""The model-based LQR step-to-step controller (:mod:`toe_env.analytic.control`) as a
+"""The model-based LQR controller (:mod:`toe_env.analytic.control`) as a
 policy for the evaluator and the comparison (:class:`agents.policies.base.Policy`).
 
 At ``reset(env)`` it reads the model through the env's plant (``env.unwrapped.plant``:
@@ -74,14 +74,15 @@ class LQRPolicy:
         inputs: controlled heights; default ("toe", "arch") when the env has the arch,
             ("toe",) otherwise.
         Q, R: LQR weights (default :func:`toe_env.analytic.control.default_weights`).
-        name: shown in the reports.
+        name: shown in the reports ("LQR": the controller is the one of the env's decision
+            point, step-to-step at the heel strike or at mid-stance).
         toe_candidates: the planar walker's nominal toes tried at each slope
             (:data:`PLANAR_TOE_CANDIDATES`).
     """
 
     def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
                  inputs: tuple[str, ...] | None = None, Q=None, R=None,
-                 name: str = "LQR step-to-step",
+                 name: str = "LQR",
                  toe_candidates: tuple[float, ...] = PLANAR_TOE_CANDIDATES):
         for label, h in (("toe", toe), ("arch", arch)):
             if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
