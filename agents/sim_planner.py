@@ -1,0 +1,272 @@
+"""A planner that uses the PyBullet simulator itself as its model: the headroom of
+per-swing pin heights on ``TreadmillWalker-v0``.
+
+At each decision (each env step: a heel strike has just happened and the action sets the
+pins of the foot now leaving the belt) :class:`SimPlanner` saves the env's own world
+(:mod:`toe_env.bullet.snapshot`: PyBullet ``saveState`` plus the walk's Python-side
+bookkeeping), and for every candidate (toe, arch) of its grid:
+
+1. restores the saved world;
+2. commands the candidate on the swing foot and runs the walk to the next heel strike
+   (``TreadmillWalk.step``, the env's own physics step), then ``horizon - 1`` more steps
+   with the ``continuation`` heights on each new swing foot (the same for every
+   candidate; flush by default);
+3. scores the rollout: (steps completed, out of ``horizon``; then the margin, minus the
+   distance of the last completed step to the reference gait: ``|speed - ref_speed| /
+   speed_scale + ||roll_rate| - ref_roll_rate| / roll_rate_scale``, speed over the belt
+   [m/s] and the hip axle's roll rate at the strike [rad/s]: the walks of the flush pins
+   end when the lateral rocking and the forward speed die out together, docs/journal/
+   2026-12-22-treadmill-headroom.md).
+
+It keeps the best candidate (ties to the earlier one in the grid: the flush pins come
+first), restores the world and returns that candidate's action. The env then takes the
+step itself. Restore plus the same command reproduces the world bit for bit, so the
+chosen candidate's first rollout step is exactly the step the env takes.
+
+``TreadmillWalker-v0`` has no disturbance after the launch (the belt-speed law is
+deterministic), so the rollouts are exact predictions: this is an upper reference for a
+height policy of this decision point and horizon, not a controller (it reads the world).
+
+Cost per decision: ``len(candidates) * horizon`` walking steps plus one save and
+``len(candidates) + 1`` restores (measured in the journal entry).
+
+The policy protocol of :mod:`agents.policies` (``name``, ``reset(env)``, ``act(obs,
+info)``, ``env_kwargs``, ``as_dict``); imports only ``toe_env`` and numpy.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from toe_env.bullet import snapshot
+
+#: Toe pin heights [m] of the default grid. The toe pin sits 53 mm ahead of the runners'
+#: lowest point on 0.444 m runners: above R - sqrt(R^2 - d^2) = 3.2 mm it never touches
+#: (docs/bullet.md, "Pins"), so 4 mm stands for "off".
+DEFAULT_TOE = (0.0, 0.0008, 0.0016, 0.004)
+#: Arch pin heights [m] of the default grid: 21 mm outside the runner it never touches
+#: above 0.5 mm, so 0.6 mm stands for "off".
+DEFAULT_ARCH = (0.0, 0.00025, 0.0006)
+#: Steps of each rollout: the candidate's swing and landing, its stance, one more.
+DEFAULT_HORIZON = 3
+#: The reference gait (the flush pins' walk of launch seed 1_000_000, steps 10-300):
+#: speed over the belt [m/s] and |roll rate| at the strike [rad/s].
+REF_SPEED = 0.196
+REF_ROLL_RATE = 1.9
+SPEED_SCALE = 0.05
+ROLL_RATE_SCALE = 0.5
+
+
+class SimPlanner:
+    """The simulator planner of the module docstring.
+
+    Args:
+        toe, arch: candidate heights [m] of each pin; the grid is their product, toe-major.
+        horizon: walking steps of each rollout (>= 1).
+        continuation: (toe, arch) [m] on each later swing foot of a rollout.
+        name: shown in reports.
+
+    After ``act``: ``last_scores`` (one (steps, margin) per candidate, grid order),
+    ``last_choice`` (the chosen (toe, arch) [m]), ``decision_seconds`` (wall time of
+    each decision so far in the episode) and ``rollout_steps`` (walking steps simulated).
+    """
+
+    def __init__(self, toe: Sequence[float] = DEFAULT_TOE, arch: Sequence[float] = DEFAULT_ARCH,
+                 horizon: int = DEFAULT_HORIZON, continuation: tuple[float, float] = (0.0, 0.0),
+                 name: str = "sim planner"):
+        if not (isinstance(horizon, int) and horizon >= 1):
+            raise ValueError(f"horizon must be an integer >= 1 steps, got {horizon!r}")
+        for label, hs in (("toe", toe), ("arch", arch), ("continuation", continuation)):
+            if not hs or not all(isinstance(h, (int, float)) and math.isfinite(h) and h >= 0
+                                 for h in hs):
+                raise ValueError(f"{label} heights must be finite numbers >= 0 m, got {hs!r}")
+        self.candidates = [(float(t), float(a)) for t in toe for a in arch]
+        self.horizon = horizon
+        self.continuation = (float(continuation[0]), float(continuation[1]))
+        self.name = name
+        self._env = None
+        self.last_scores: list[tuple[int, float]] = []
+        self.last_choice: tuple[float, float] | None = None
+        self.decision_seconds: list[float] = []
+        self.rollout_steps = 0
+
+    # ---- the env's action <-> height map (TreadmillWalkerEnv: linear over the travel) ----
+    def _action(self, toe: float, arch: float) -> np.ndarray:
+        (t0, t1), (a0, a1) = self._ranges
+        a = [2.0 * (toe - t0) / (t1 - t0) - 1.0, 2.0 * (arch - a0) / (a1 - a0) - 1.0]
+        return np.clip(np.asarray(a, dtype=np.float32), -1.0, 1.0)
+
+    def _heights(self, action: np.ndarray) -> tuple[float, float]:
+        """The heights [m] the env sets for ``action``, computed as the env does."""
+        (t0, t1), (a0, a1) = self._ranges
+        a = np.clip(action.astype(np.float64), -1.0, 1.0)
+        return (float(t0 + (a[0] + 1.0) / 2.0 * (t1 - t0)),
+                float(a0 + (a[1] + 1.0) / 2.0 * (a1 - a0)))
+
+    # ---- policy protocol ---------------------------------------------------------------
+    def reset(self, env) -> None:
+        self._env = env
+        self._ranges = env.unwrapped.height_ranges()
+        for t, a in self.candidates + [self.continuation]:
+            (t0, t1), (a0, a1) = self._ranges
+            if not (t0 <= t <= t1 and a0 <= a <= a1):
+                raise ValueError(f"candidate ({t}, {a}) m is outside the env's pin travel "
+                                 f"{self._ranges}")
+        self.decision_seconds = []
+        self.rollout_steps = 0
+
+    def score(self, walk, heights: tuple[float, float]) -> tuple[int, float]:
+        """(steps completed, margin) of one rollout from the walk's state now."""
+        last = None
+        done = 0
+        for k in range(self.horizon):
+            walk.command_swing_pins(*(heights if k == 0 else self._cont))
+            res = walk.step()
+            self.rollout_steps += 1
+            if res.event == "fall":
+                break
+            done += 1
+            last = res
+        if last is None:
+            return 0, -math.inf
+        _, rates = walk.body_angles()
+        margin = -(abs(last.speed - REF_SPEED) / SPEED_SCALE
+                   + abs(abs(float(rates[0])) - REF_ROLL_RATE) / ROLL_RATE_SCALE)
+        return done, margin
+
+    def act(self, obs, info) -> np.ndarray:
+        if self._env is None:
+            raise RuntimeError("call reset(env) before act()")
+        t_start = time.perf_counter()
+        walk = self._env.unwrapped.walk
+        self._cont = self._heights(self._action(*self.continuation))
+        actions = [self._action(t, a) for t, a in self.candidates]
+        snap = snapshot.save(walk)
+        try:
+            scores = []
+            for act in actions:
+                scores.append(self.score(walk, self._heights(act)))
+                snapshot.restore(walk, snap)
+        finally:
+            snapshot.discard(walk, snap)
+        best = max(range(len(scores)), key=lambda i: (scores[i], -i))
+        self.last_scores = scores
+        self.last_choice = self.candidates[best]
+        self.decision_seconds.append(time.perf_counter() - t_start)
+        return actions[best].copy()
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return {}
+
+    def as_dict(self) -> dict:
+        return {"kind": "sim_planner", "name": self.name, "candidates": self.candidates,
+                "horizon": self.horizon, "continuation": list(self.continuation)}
+
+
+# ---- measurement: planner against fixed pins on held-out launches ------------------------
+
+#: Seeds of the held-out launches: ``reset(seed=HELD_OUT_SEED + i)``, as the reports.
+HELD_OUT_SEED = 1_000_000
+
+
+class FlushPins:
+    """Both pins flush (action (-1, -1), 0 mm) on every step: the hand-tuned fixed pins."""
+
+    name = "fixed flush pins"
+
+    def reset(self, env) -> None:
+        pass
+
+    def act(self, obs, info) -> np.ndarray:
+        return np.array([-1.0, -1.0], dtype=np.float32)
+
+    def env_kwargs(self, env_id: str) -> dict:
+        return {}
+
+    def as_dict(self) -> dict:
+        return {"kind": "fixed", "name": self.name, "toe": 0.0, "arch": 0.0}
+
+
+def run_episode(env, policy, seed: int, options: dict | None = None) -> dict:
+    """One episode of ``policy`` from ``env.reset(seed=seed, options=options)``: steps,
+    ending (fall code or "limit"), wall time, and the planner's choices if it has any."""
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=seed, options=options)
+    policy.reset(env)
+    steps, choices = 0, []
+    end = "limit"
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
+        if getattr(policy, "last_choice", None) is not None:
+            choices.append(policy.last_choice)
+        if terminated:
+            end = info["fall_reason"]
+            break
+        steps += 1
+        if truncated:
+            break
+    out = {"seed": seed, "steps": steps, "end": end, "seconds": time.perf_counter() - t0}
+    if choices:
+        out["choices"] = [[round(t * 1e3, 3), round(a * 1e3, 3)] for t, a in choices]
+        out["decision_seconds_mean"] = float(np.mean(policy.decision_seconds))
+        out["rollout_steps"] = policy.rollout_steps
+    return out
+
+
+def bootstrap_ci(values: Sequence[float], n_boot: int = 10_000, seed: int = 0,
+                 level: float = 0.95) -> tuple[float, float, float]:
+    """(mean, lower, upper): percentile bootstrap CI of the mean."""
+    v = np.asarray(values, dtype=float)
+    rng = np.random.default_rng(seed)
+    means = v[rng.integers(0, len(v), size=(n_boot, len(v)))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return float(v.mean()), float(lo), float(hi)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``python -m agents.sim_planner --policy planner --episodes 10 --out F.jsonl``: one
+    JSON line per episode (appended as each ends), then the mean with a bootstrap CI."""
+    import argparse
+    import json
+
+    import gymnasium as gym
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--policy", choices=("fixed", "planner"), required=True)
+    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--first", type=int, default=0, help="first episode index i (seed 1e6 + i)")
+    ap.add_argument("--horizon", type=int, default=DEFAULT_HORIZON)
+    ap.add_argument("--env-kwargs", default='{"launch_noise": 0.05}',
+                    help="JSON of the env's constructor arguments")
+    ap.add_argument("--reset-options", default=None,
+                    help="JSON of reset options applied to every episode")
+    ap.add_argument("--out", default=None, help="append the episodes here (JSON lines)")
+    args = ap.parse_args(argv)
+    env = gym.make("toe_env:TreadmillWalker-v0", **json.loads(args.env_kwargs))
+    policy = SimPlanner(horizon=args.horizon) if args.policy == "planner" else FlushPins()
+    opts = json.loads(args.reset_options) if args.reset_options else None
+    rows = []
+    try:
+        for i in range(args.first, args.first + args.episodes):
+            row = run_episode(env, policy, HELD_OUT_SEED + i, opts)
+            row.update(policy=args.policy, horizon=args.horizon, env_kwargs=args.env_kwargs)
+            rows.append(row)
+            line = json.dumps(row)
+            print(line if args.out is None else
+                  f"episode {i}: {row['steps']} steps, {row['end']}, {row['seconds']:.0f} s",
+                  flush=True)
+            if args.out:
+                with open(args.out, "a") as fh:
+                    fh.write(line + "\n")
+    finally:
+        env.close()
+    m, lo, hi = bootstrap_ci([r["steps"] for r in rows])
+    print(f"{args.policy}: mean {m:.1f} [{lo:.1f}, {hi:.1f}] steps over {len(rows)} episodes")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,107 @@
+"""Save a :class:`~toe_env.bullet.walk.TreadmillWalk` mid-walk and go back to it.
+
+A planner that uses the simulator as its own model needs to try a step, look, and undo
+it. PyBullet's ``saveState()`` / ``restoreState(stateId)`` keep the bodies' positions,
+velocities and joint states in the client's memory, but not what the walk keeps on the
+Python side, and not the motors' settings. :func:`save` takes both; :func:`restore` puts
+both back and re-sends every motor command from the restored bookkeeping:
+
+- the walk: stance side, time (``TreadmillWalk.time`` and ``BulletSim.time``), step
+  count, fall code, which feet touch, knees to release at the next lift-off, the last
+  strike's time, the feet's lift-off times, the last footprint;
+- the walker: which knees are latched (the latch motor), the pins' commanded heights and
+  held heights (the pin motors' targets);
+- the treadmill, per belt axis: speed (the belt motor's target velocity), unwrapped
+  travel, wraps, wrap offset, the belt-speed law's filtered hip velocity.
+
+The passive joints' motors (velocity control with zero force) are set once at load and
+never change, so they are not re-sent. ``tests/bullet/test_snapshot.py`` checks that a
+restore followed by the same pin commands gives the same observations bit for bit as
+the walk that was never saved (with trial steps between the save and the restore).
+
+A snapshot belongs to the client it was taken in and to the world as loaded: after
+``TreadmillWalk.rebuild()`` (every env reset) its PyBullet state id is stale; call
+:func:`discard` on snapshots that are no longer needed (each holds a copy of the world
+in the client's memory). No Gymnasium here.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+from toe_env.bullet.walk import TreadmillWalk
+from toe_env.bullet.walker import PINS, SIDE_NAMES
+
+#: TreadmillWalk attributes a snapshot keeps (plain values or small dicts).
+WALK_FIELDS = ("stance", "time", "steps", "fallen", "_touch", "_release_knee", "_t_strike",
+               "_air_time", "_prev_print")
+#: BulletWalker attributes a snapshot keeps.
+WALKER_FIELDS = ("knee_locked", "pin_targets", "pin_hold")
+#: BeltAxis attributes a snapshot keeps, per axis.
+AXIS_FIELDS = ("speed", "travel", "wraps", "_offset", "_v_filtered")
+
+
+@dataclass(frozen=True)
+class WalkSnapshot:
+    """A saved walk: PyBullet's in-memory state id plus the Python-side bookkeeping."""
+
+    state_id: int
+    """``saveState()``'s id in the walk's client."""
+    client_id: int
+    """The PyBullet client the state belongs to."""
+    walk: dict[str, Any]
+    walker: dict[str, Any]
+    axes: tuple[dict[str, Any], ...]
+    sim_time: float
+
+
+def save(walk: TreadmillWalk) -> WalkSnapshot:
+    """The walk's state now (physics and bookkeeping)."""
+    sid = walk.sim.client.saveState()
+    return WalkSnapshot(
+        state_id=sid, client_id=walk.sim.client_id,
+        walk={k: copy.deepcopy(getattr(walk, k)) for k in WALK_FIELDS},
+        walker={k: copy.deepcopy(getattr(walk.walker, k)) for k in WALKER_FIELDS},
+        axes=tuple({k: getattr(a, k) for k in AXIS_FIELDS} for a in walk.treadmill.axes),
+        sim_time=walk.sim.time)
+
+
+def restore(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
+    """Put ``walk`` back into ``snap`` (taken from the same walk, since its last rebuild)."""
+    if snap.client_id != walk.sim.client_id:
+        raise ValueError("this snapshot was taken in another PyBullet client")
+    c = walk.sim.client
+    c.restoreState(stateId=snap.state_id)
+    for k, v in snap.walk.items():
+        setattr(walk, k, copy.deepcopy(v))
+    w = walk.walker
+    for k, v in snap.walker.items():
+        setattr(w, k, copy.deepcopy(v))
+    walk.sim.time = snap.sim_time
+    sp = walk.sim.params
+    for s in SIDE_NAMES:
+        if w.knee_locked[s]:
+            w.lock_knee(s)
+        else:
+            w.unlock_knee(s)
+        held = w.pin_hold[s]
+        if held is None:
+            w._drive_pins(s)
+        else:
+            for kind, h in zip(PINS, held, strict=True):
+                c.setJointMotorControl2(w.uid, w.pin[s][kind], c.POSITION_CONTROL,
+                                        targetPosition=h, targetVelocity=0.0, positionGain=1.0,
+                                        velocityGain=1.0, maxVelocity=sp.pin_speed,
+                                        force=sp.pin_force)
+    for axis, st in zip(walk.treadmill.axes, snap.axes, strict=True):
+        for k, v in st.items():
+            setattr(axis, k, v)
+        axis.set_speed(axis.speed)  # the belt motor's target velocity
+
+
+def discard(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
+    """Free the client's copy of ``snap``'s world."""
+    if snap.client_id == walk.sim.client_id and walk.sim.connected:
+        walk.sim.client.removeState(snap.state_id)
