@@ -191,16 +191,33 @@ class FlushPins:
         return {"kind": "fixed", "name": self.name, "toe": 0.0, "arch": 0.0}
 
 
-def run_episode(env, policy, seed: int, options: dict | None = None) -> dict:
+def run_episode(env, policy, seed: int, options: dict | None = None, law=None) -> dict:
     """One episode of ``policy`` from ``env.reset(seed=seed, options=options)``: steps,
-    ending (fall code or "limit"), wall time, and the planner's choices if it has any."""
+    ending (fall code or "limit"), wall time, and the planner's choices if it has any.
+
+    ``law`` (a :class:`toe_env.bullet.disturbance.DisturbanceLaw`): after each strike a
+    disturbance drawn from ``numpy.random.default_rng(seed)`` is applied to the env's
+    world, before the policy's next decision (the same draws for every policy; the
+    observation handed to the policy is the one from before the disturbance, the
+    planner reads the world itself)."""
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed, options=options)
     policy.reset(env)
-    steps, choices = 0, []
+    rng = np.random.default_rng(seed)
+    steps, choices, applied = 0, [], 0
     end = "limit"
+    if law is not None:  # the first stance meets one too
+        v = law.draw(rng)
+        if v is not None:
+            law.apply(env.unwrapped.walk, v)
+            applied += 1
     while True:
         obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
+        if law is not None and not (terminated or truncated):
+            v = law.draw(rng)
+            if v is not None:
+                law.apply(env.unwrapped.walk, v)
+                applied += 1
         if getattr(policy, "last_choice", None) is not None:
             choices.append(policy.last_choice)
         if terminated:
@@ -209,7 +226,8 @@ def run_episode(env, policy, seed: int, options: dict | None = None) -> dict:
         steps += 1
         if truncated:
             break
-    out = {"seed": seed, "steps": steps, "end": end, "seconds": time.perf_counter() - t0}
+    out = {"seed": seed, "steps": steps, "end": end, "seconds": time.perf_counter() - t0,
+           "disturbances": applied}
     if choices:
         out["choices"] = [[round(t * 1e3, 3), round(a * 1e3, 3)] for t, a in choices]
         out["decision_seconds_mean"] = float(np.mean(policy.decision_seconds))
@@ -244,16 +262,29 @@ def main(argv: Sequence[str] | None = None) -> None:
                     help="JSON of the env's constructor arguments")
     ap.add_argument("--reset-options", default=None,
                     help="JSON of reset options applied to every episode")
+    ap.add_argument("--disturbance", default=None,
+                    help="JSON of a DisturbanceLaw, e.g. '{\"kind\": \"push_x\", \"size\": 0.05}'")
+    ap.add_argument("--toe", default=None, help="planner toe grid [m], comma-separated")
+    ap.add_argument("--arch", default=None, help="planner arch grid [m], comma-separated")
     ap.add_argument("--out", default=None, help="append the episodes here (JSON lines)")
     args = ap.parse_args(argv)
     env = gym.make("toe_env:TreadmillWalker-v0", **json.loads(args.env_kwargs))
-    policy = SimPlanner(horizon=args.horizon) if args.policy == "planner" else FlushPins()
+    grid = {k: tuple(float(x) for x in v.split(",")) for k, v in
+            (("toe", args.toe), ("arch", args.arch)) if v}
+    policy = (SimPlanner(horizon=args.horizon, **grid) if args.policy == "planner"
+              else FlushPins())
     opts = json.loads(args.reset_options) if args.reset_options else None
+    law = None
+    if args.disturbance:
+        from toe_env.bullet.disturbance import DisturbanceLaw
+
+        law = DisturbanceLaw(**json.loads(args.disturbance))
     rows = []
     try:
         for i in range(args.first, args.first + args.episodes):
-            row = run_episode(env, policy, HELD_OUT_SEED + i, opts)
-            row.update(policy=args.policy, horizon=args.horizon, env_kwargs=args.env_kwargs)
+            row = run_episode(env, policy, HELD_OUT_SEED + i, opts, law)
+            row.update(policy=args.policy, horizon=args.horizon, env_kwargs=args.env_kwargs,
+                       reset_options=args.reset_options, disturbance=args.disturbance)
             rows.append(row)
             line = json.dumps(row)
             print(line if args.out is None else

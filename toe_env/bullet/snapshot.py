@@ -11,6 +11,7 @@ both back and re-sends every motor command from the restored bookkeeping:
   strike's time, the feet's lift-off times, the last footprint;
 - the walker: which knees are latched (the latch motor), the pins' commanded heights and
   held heights (the pin motors' targets);
+- the incline (gravity's direction);
 - the treadmill, per belt axis: speed (the belt motor's target velocity), unwrapped
   travel, wraps, wrap offset, the belt-speed law's filtered hip velocity.
 
@@ -55,6 +56,8 @@ class WalkSnapshot:
     walker: dict[str, Any]
     axes: tuple[dict[str, Any], ...]
     sim_time: float
+    slope_deg: float
+    """The incline [deg] (gravity is not part of PyBullet's saved state)."""
 
 
 def save(walk: TreadmillWalk) -> WalkSnapshot:
@@ -65,7 +68,7 @@ def save(walk: TreadmillWalk) -> WalkSnapshot:
         walk={k: copy.deepcopy(getattr(walk, k)) for k in WALK_FIELDS},
         walker={k: copy.deepcopy(getattr(walk.walker, k)) for k in WALKER_FIELDS},
         axes=tuple({k: getattr(a, k) for k in AXIS_FIELDS} for a in walk.treadmill.axes),
-        sim_time=walk.sim.time)
+        sim_time=walk.sim.time, slope_deg=walk.sim.slope_deg)
 
 
 def restore(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
@@ -80,6 +83,8 @@ def restore(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
     for k, v in snap.walker.items():
         setattr(w, k, copy.deepcopy(v))
     walk.sim.time = snap.sim_time
+    if walk.sim.slope_deg != snap.slope_deg:
+        walk.sim.set_slope(snap.slope_deg)
     sp = walk.sim.params
     for s in SIDE_NAMES:
         if w.knee_locked[s]:
