@@ -1,5 +1,6 @@
 """A planner that uses the PyBullet simulator itself as its model: the headroom of
-per-swing pin heights on ``TreadmillWalker-v0``.
+per-swing pin heights on the treadmill task (``TreadmillWalker-v1`` of
+:mod:`toe_env.tasks`).
 
 At each decision (each env step: a heel strike has just happened and the action sets the
 pins of the foot now leaving the belt) :class:`SimPlanner` saves the env's own world
@@ -10,7 +11,10 @@ bookkeeping), and for every candidate (toe, arch) of its grid:
 2. commands the candidate on the swing foot and runs the walk to the next heel strike
    (``TreadmillWalk.step``, the env's own physics step), then ``horizon - 1`` more steps
    with the ``continuation`` heights on each new swing foot (the same for every
-   candidate; flush by default);
+   candidate; flush by default); with a ``law`` (a
+   :class:`toe_env.bullet.disturbance.DisturbanceLaw`), a disturbance drawn from it after
+   each rollout step, the same draws for every candidate of a decision (the planner knows
+   the law, not the draws the episode will meet);
 3. scores the rollout: (steps completed, out of ``horizon``; then the margin, minus the
    distance of the last completed step to the reference gait: ``|speed - ref_speed| /
    speed_scale + ||roll_rate| - ref_roll_rate| / roll_rate_scale``, speed over the belt
@@ -20,12 +24,15 @@ bookkeeping), and for every candidate (toe, arch) of its grid:
 
 It keeps the best candidate (ties to the earlier one in the grid: the flush pins come
 first), restores the world and returns that candidate's action. The env then takes the
-step itself. Restore plus the same command reproduces the world bit for bit, so the
-chosen candidate's first rollout step is exactly the step the env takes.
+step itself. The restore puts back every position, velocity and piece of bookkeeping
+exactly, but not all of PyBullet's contact caches (:mod:`toe_env.bullet.snapshot`), so
+the step the env takes can differ from the chosen rollout's first step by about 1e-5 in
+the state when a contact began or ended in that rollout.
 
-``TreadmillWalker-v0`` has no disturbance after the launch (the belt-speed law is
-deterministic), so the rollouts are exact predictions: this is an upper reference for a
-height policy of this decision point and horizon, not a controller (it reads the world).
+``TreadmillWalker-v1`` has no disturbance after the launch (the belt-speed law is
+deterministic), so the rollouts are near-exact predictions: this is an upper reference
+for a height policy of this decision point and horizon, not a controller (it reads the
+world).
 
 Cost per decision: ``len(candidates) * horizon`` walking steps plus one save and
 ``len(candidates) + 1`` restores (measured in the journal entry).
@@ -43,6 +50,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from toe_env.bullet import snapshot
+from toe_env.tasks import HELDOUT_SEED_BASE
 
 #: Toe pin heights [m] of the default grid. The toe pin sits 53 mm ahead of the runners'
 #: lowest point on 0.444 m runners: above R - sqrt(R^2 - d^2) = 3.2 mm it never touches
@@ -68,6 +76,9 @@ class SimPlanner:
         toe, arch: candidate heights [m] of each pin; the grid is their product, toe-major.
         horizon: walking steps of each rollout (>= 1).
         continuation: (toe, arch) [m] on each later swing foot of a rollout.
+        law: a :class:`~toe_env.bullet.disturbance.DisturbanceLaw` the rollouts meet after
+            each step (None: none); its draws come from ``numpy.random.default_rng((seed,
+            decision))``, the same for every candidate of a decision.
         name: shown in reports.
 
     After ``act``: ``last_scores`` (one (steps, margin) per candidate, grid order),
@@ -77,7 +88,7 @@ class SimPlanner:
 
     def __init__(self, toe: Sequence[float] = DEFAULT_TOE, arch: Sequence[float] = DEFAULT_ARCH,
                  horizon: int = DEFAULT_HORIZON, continuation: tuple[float, float] = (0.0, 0.0),
-                 name: str = "sim planner"):
+                 law=None, seed: int = 0, name: str = "sim planner"):
         if not (isinstance(horizon, int) and horizon >= 1):
             raise ValueError(f"horizon must be an integer >= 1 steps, got {horizon!r}")
         for label, hs in (("toe", toe), ("arch", arch), ("continuation", continuation)):
@@ -87,6 +98,9 @@ class SimPlanner:
         self.candidates = [(float(t), float(a)) for t in toe for a in arch]
         self.horizon = horizon
         self.continuation = (float(continuation[0]), float(continuation[1]))
+        self.law = law
+        self.seed = int(seed)
+        self._cont = self.continuation  # (as the env maps it: set at each act)
         self.name = name
         self._env = None
         self.last_scores: list[tuple[int, float]] = []
@@ -119,8 +133,10 @@ class SimPlanner:
         self.decision_seconds = []
         self.rollout_steps = 0
 
-    def score(self, walk, heights: tuple[float, float]) -> tuple[int, float]:
-        """(steps completed, margin) of one rollout from the walk's state now."""
+    def score(self, walk, heights: tuple[float, float],
+              draws: Sequence[float | None] = ()) -> tuple[int, float]:
+        """(steps completed, margin) of one rollout from the walk's state now;
+        ``draws[k]`` (if any) is the disturbance applied after its step k."""
         last = None
         done = 0
         for k in range(self.horizon):
@@ -131,6 +147,8 @@ class SimPlanner:
                 break
             done += 1
             last = res
+            if k < len(draws) and draws[k] is not None and k + 1 < self.horizon:
+                self.law.apply(walk, draws[k])
         if last is None:
             return 0, -math.inf
         _, rates = walk.body_angles()
@@ -145,11 +163,15 @@ class SimPlanner:
         walk = self._env.unwrapped.walk
         self._cont = self._heights(self._action(*self.continuation))
         actions = [self._action(t, a) for t, a in self.candidates]
+        draws: list[float | None] = []
+        if self.law is not None:
+            rng = np.random.default_rng((self.seed, len(self.decision_seconds)))
+            draws = [self.law.draw(rng) for _ in range(self.horizon)]
         snap = snapshot.save(walk)
         try:
             scores = []
             for act in actions:
-                scores.append(self.score(walk, self._heights(act)))
+                scores.append(self.score(walk, self._heights(act), draws))
                 snapshot.restore(walk, snap)
         finally:
             snapshot.discard(walk, snap)
@@ -164,59 +186,83 @@ class SimPlanner:
 
     def as_dict(self) -> dict:
         return {"kind": "sim_planner", "name": self.name, "candidates": self.candidates,
-                "horizon": self.horizon, "continuation": list(self.continuation)}
+                "horizon": self.horizon, "continuation": list(self.continuation),
+                "law": None if self.law is None else vars(self.law), "seed": self.seed}
 
 
 # ---- measurement: planner against fixed pins on held-out launches ------------------------
 
+#: The task measured by default (its spec in :mod:`toe_env.tasks`).
+DEFAULT_TASK = "TreadmillWalker-v1"
 #: Seeds of the held-out launches: ``reset(seed=HELD_OUT_SEED + i)``, as the reports.
-HELD_OUT_SEED = 1_000_000
+HELD_OUT_SEED = HELDOUT_SEED_BASE
 
 
-class FlushPins:
-    """Both pins flush (action (-1, -1), 0 mm) on every step: the hand-tuned fixed pins."""
+class FixedPins:
+    """The same (toe, arch) heights [m] on every swing foot; None: retracted (the top of
+    the travel). ``FixedPins(0.0, 0.0)`` is the hand-tuned flush pins, ``FixedPins(None,
+    None)`` "no toe"."""
 
-    name = "fixed flush pins"
+    def __init__(self, toe: float | None, arch: float | None, name: str):
+        self.toe, self.arch, self.name = toe, arch, name
+        self._action: np.ndarray | None = None
 
     def reset(self, env) -> None:
-        pass
+        self._action = env.unwrapped.interface.action_for_heights(self.toe, self.arch)
 
     def act(self, obs, info) -> np.ndarray:
-        return np.array([-1.0, -1.0], dtype=np.float32)
+        if self._action is None:
+            raise RuntimeError("call reset(env) before act()")
+        return self._action.copy()
 
     def env_kwargs(self, env_id: str) -> dict:
         return {}
 
     def as_dict(self) -> dict:
-        return {"kind": "fixed", "name": self.name, "toe": 0.0, "arch": 0.0}
+        return {"kind": "fixed", "name": self.name, "toe": self.toe, "arch": self.arch}
+
+
+def make_task_env(task_id: str = DEFAULT_TASK, **overrides):
+    """``gym.make`` of the task ``task_id`` of :mod:`toe_env.tasks` (its entry point,
+    keyword arguments and step limit; registered or not), ``overrides`` on top of its
+    keyword arguments."""
+    import gymnasium as gym
+    from gymnasium.envs.registration import EnvSpec
+
+    from toe_env.tasks import task
+
+    t = task(task_id)
+    spec = EnvSpec(id=t.id, entry_point=t.entry_point, max_episode_steps=t.max_episode_steps,
+                   kwargs={**t.kwargs, **overrides})
+    return gym.make(spec)
 
 
 def run_episode(env, policy, seed: int, options: dict | None = None, law=None) -> dict:
     """One episode of ``policy`` from ``env.reset(seed=seed, options=options)``: steps,
     ending (fall code or "limit"), wall time, and the planner's choices if it has any.
 
-    ``law`` (a :class:`toe_env.bullet.disturbance.DisturbanceLaw`): after each strike a
-    disturbance drawn from ``numpy.random.default_rng(seed)`` is applied to the env's
-    world, before the policy's next decision (the same draws for every policy; the
-    observation handed to the policy is the one from before the disturbance, the
-    planner reads the world itself)."""
+    ``law`` (a :class:`toe_env.bullet.disturbance.DisturbanceLaw`): after the launch and
+    after each strike a disturbance drawn from ``numpy.random.default_rng((seed, 1))`` is
+    applied to the env's world, before the policy's next decision (the same draws for
+    every policy: common random numbers; the observation handed to the policy is the one
+    from before the disturbance, the planner reads the world itself)."""
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed, options=options)
     policy.reset(env)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng((seed, 1))
     steps, choices, applied = 0, [], 0
     end = "limit"
     if law is not None:  # the first stance meets one too
         v = law.draw(rng)
         if v is not None:
-            law.apply(env.unwrapped.walk, v)
+            law.apply(env.unwrapped.plant.walk, v)
             applied += 1
     while True:
         obs, _, terminated, truncated, info = env.step(policy.act(obs, info))
         if law is not None and not (terminated or truncated):
             v = law.draw(rng)
             if v is not None:
-                law.apply(env.unwrapped.walk, v)
+                law.apply(env.unwrapped.plant.walk, v)
                 applied += 1
         if getattr(policy, "last_choice", None) is not None:
             choices.append(policy.last_choice)
@@ -247,43 +293,54 @@ def bootstrap_ci(values: Sequence[float], n_boot: int = 10_000, seed: int = 0,
 
 def main(argv: Sequence[str] | None = None) -> None:
     """``python -m agents.sim_planner --policy planner --episodes 10 --out F.jsonl``: one
-    JSON line per episode (appended as each ends), then the mean with a bootstrap CI."""
+    JSON line per episode (appended as each ends), then the mean with a bootstrap CI.
+    Episode i is ``reset(seed=HELDOUT_SEED_BASE + i)`` of the task (toe_env.tasks)."""
     import argparse
     import json
 
-    import gymnasium as gym
-
     ap = argparse.ArgumentParser(description=main.__doc__)
-    ap.add_argument("--policy", choices=("fixed", "planner"), required=True)
+    ap.add_argument("--policy", choices=("fixed", "none", "planner"), required=True,
+                    help="fixed: the tuned flush pins (0, 0) mm; none: both pins retracted"
+                         " (no toe); planner: SimPlanner")
+    ap.add_argument("--task", default=DEFAULT_TASK, help="a task id of toe_env.tasks")
     ap.add_argument("--episodes", type=int, default=10)
-    ap.add_argument("--first", type=int, default=0, help="first episode index i (seed 1e6 + i)")
+    ap.add_argument("--first", type=int, default=0, help="first episode index i")
     ap.add_argument("--horizon", type=int, default=DEFAULT_HORIZON)
-    ap.add_argument("--env-kwargs", default='{"launch_noise": 0.05}',
-                    help="JSON of the env's constructor arguments")
+    ap.add_argument("--env-kwargs", default="{}",
+                    help="JSON of env constructor arguments on top of the task's")
     ap.add_argument("--reset-options", default=None,
                     help="JSON of reset options applied to every episode")
     ap.add_argument("--disturbance", default=None,
-                    help="JSON of a DisturbanceLaw, e.g. '{\"kind\": \"push_x\", \"size\": 0.05}'")
+                    help="JSON of a DisturbanceLaw, e.g. '{\"kind\": \"push_x\", \"size\": 0.05}';"
+                         " the planner's rollouts meet the same law (their own draws)")
     ap.add_argument("--toe", default=None, help="planner toe grid [m], comma-separated")
     ap.add_argument("--arch", default=None, help="planner arch grid [m], comma-separated")
     ap.add_argument("--out", default=None, help="append the episodes here (JSON lines)")
     args = ap.parse_args(argv)
-    env = gym.make("toe_env:TreadmillWalker-v0", **json.loads(args.env_kwargs))
-    grid = {k: tuple(float(x) for x in v.split(",")) for k, v in
-            (("toe", args.toe), ("arch", args.arch)) if v}
-    policy = (SimPlanner(horizon=args.horizon, **grid) if args.policy == "planner"
-              else FlushPins())
-    opts = json.loads(args.reset_options) if args.reset_options else None
+    env = make_task_env(args.task, **json.loads(args.env_kwargs))
     law = None
     if args.disturbance:
         from toe_env.bullet.disturbance import DisturbanceLaw
 
         law = DisturbanceLaw(**json.loads(args.disturbance))
+    def grid(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
+        return tuple(float(x) for x in text.split(",")) if text else default
+
+    policies = {"fixed": lambda: FixedPins(0.0, 0.0, "fixed flush pins"),
+                "none": lambda: FixedPins(None, None, "no toe"),
+                "planner": lambda: SimPlanner(grid(args.toe, DEFAULT_TOE),
+                                              grid(args.arch, DEFAULT_ARCH),
+                                              horizon=args.horizon, law=law)}
+    policy = policies[args.policy]()
+    opts = json.loads(args.reset_options) if args.reset_options else None
     rows = []
     try:
         for i in range(args.first, args.first + args.episodes):
+            if isinstance(policy, SimPlanner):
+                policy.seed = HELD_OUT_SEED + i
             row = run_episode(env, policy, HELD_OUT_SEED + i, opts, law)
-            row.update(policy=args.policy, horizon=args.horizon, env_kwargs=args.env_kwargs,
+            row.update(policy=args.policy, task=args.task, horizon=args.horizon,
+                       grid=getattr(policy, "candidates", None), env_kwargs=args.env_kwargs,
                        reset_options=args.reset_options, disturbance=args.disturbance)
             rows.append(row)
             line = json.dumps(row)

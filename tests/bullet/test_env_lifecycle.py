@@ -1,6 +1,6 @@
 """TreadmillWalker-v0's lifecycle: the same errors as the analytic env before a reset and
-after a fall, clear errors after close(), and copies (pickle, deepcopy) that never drop
-an episode silently."""
+after a fall, clear errors after close(), and copies (pickle, deepcopy) that go on with
+the original's episode."""
 
 import copy
 import pickle
@@ -61,29 +61,54 @@ def test_render_before_reset_shows_the_launch_world():
         env.close()
 
 
+def _copy(env, how):
+    return pickle.loads(pickle.dumps(env)) if how == "pickle" else copy.deepcopy(env)
+
+
 @pytest.mark.parametrize("how", ["pickle", "deepcopy"])
-def test_a_copy_made_mid_episode_refuses_to_step_until_reset(how):
-    env = TreadmillWalkerEnv(slope_deg=5.0, reward="speed", target_speed=0.3)
+def test_a_copy_made_mid_episode_steps_on_exactly_as_the_original(how):
+    """The copy replays the episode in its own client and is then at the original's state:
+    the same observations, rewards, infos and ending, step by step, with actions that
+    change the pins (and a launch drawn from the seed)."""
+    actions = [np.array([-1.0, -0.94]), np.array([-1.0, -1.0]), np.array([-0.6, -1.0]),
+               np.array([-0.6, -1.0]), np.array([-1.0, -1.0])] * 3
+    env = gym.make("TreadmillWalker-v0", launch_noise=0.05, slope_deg=5.0, reward="speed")
     try:
-        env.reset(seed=0)
-        env.step(ACTION)
-        clone = pickle.loads(pickle.dumps(env)) if how == "pickle" else copy.deepcopy(env)
+        env.reset(seed=1_000_003)
+        for a in actions[:4]:
+            assert not env.step(a.astype(np.float32))[2]
+        clone = _copy(env, how)
         try:
-            assert clone.walk.sim.client_id != env.walk.sim.client_id  # its own client
-            with pytest.raises(RuntimeError, match=r"copy .* mid-episode.*call reset\(\)"):
-                clone.step(ACTION)
-            # the copy has the original's arguments and walks like a fresh env
-            assert (clone.slope_deg, clone.reward_mode, clone.target_speed) == (5.0, "speed", 0.3)
-            obs, _ = clone.reset(seed=0)
-            fresh = TreadmillWalkerEnv(slope_deg=5.0, reward="speed", target_speed=0.3)
-            try:
-                np.testing.assert_array_equal(obs, fresh.reset(seed=0)[0])
-                np.testing.assert_array_equal(clone.step(ACTION)[0], fresh.step(ACTION)[0])
-            finally:
-                fresh.close()
+            u, c = env.unwrapped, clone.unwrapped
+            assert c.plant.walk.sim.client_id != u.plant.walk.sim.client_id  # its own client
+            assert (c.slope_deg, c.reward_mode) == (5.0, "speed")
+            for a in actions[4:]:
+                a = a.astype(np.float32)
+                o1, r1, t1, tr1, i1 = env.step(a)
+                o2, r2, t2, tr2, i2 = clone.step(a)
+                np.testing.assert_array_equal(o1, o2)
+                assert (r1, t1, tr1) == (r2, t2, tr2)
+                assert i1 == i2
+                if t1:
+                    break
+            assert np.array_equal(u.np_random.random(3), c.np_random.random(3))
         finally:
             clone.close()
-        env.step(ACTION)  # the original's episode goes on
+    finally:
+        env.close()
+
+
+def test_a_copy_made_after_a_fall_has_fallen_too():
+    env = TreadmillWalkerEnv(max_step_time=0.05)  # no strike within 0.05 s: a fall at once
+    try:
+        env.reset(seed=0)
+        assert env.step(ACTION)[2]
+        clone = copy.deepcopy(env)
+        try:
+            with pytest.raises(RuntimeError, match="fallen"):
+                clone.step(ACTION)
+        finally:
+            clone.close()
     finally:
         env.close()
 

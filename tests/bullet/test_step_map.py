@@ -3,8 +3,15 @@ left in the state it was linearised at."""
 
 import numpy as np
 
-from toe_env.bullet.step_map import INPUT_NAMES, STATE_NAMES, analyse, linearise, read_state
-from toe_env.bullet.step_map import strike_states, tuned_walk
+from toe_env.bullet.step_map import (
+    INPUT_NAMES,
+    STATE_NAMES,
+    analyse,
+    linearise,
+    read_state,
+    strike_states,
+    tuned_walk,
+)
 
 
 def test_one_step_map_has_the_state_and_input_shapes_and_leaves_the_walk_unchanged():

@@ -352,20 +352,21 @@ def test_render_human_headless():
 
 def test_pickle_round_trip(env_id):
     """An env pickles as its constructor arguments (EzPickle): the copy is a new env with
-    the same arguments, which runs like the original from the same seed."""
+    the same arguments, which goes on with the original's episode and runs like the
+    original from the same seed."""
     env = gym.make(env_id, render_mode="rgb_array", reward="speed", target_speed=0.7,
                    push_prob=0.5)
     env.reset(seed=0)
-    env.step(env.action_space.sample())
+    fell = env.step(np.zeros(env.action_space.shape, np.float32))[2]
     env.render()
     clone = pickle.loads(pickle.dumps(env))
     u, c = env.unwrapped, clone.unwrapped
     assert isinstance(c, gym.utils.EzPickle) and c is not u
     assert c.reward_mode == u.reward_mode and c.push_prob == u.push_prob
     assert c.render_mode == "rgb_array"
-    with pytest.raises(RuntimeError, match="reset"):
-        clone.step(env.action_space.sample())  # a new env: not reset yet
     a = np.zeros(env.action_space.shape, np.float32)
+    if not fell:  # the episode goes on in the copy
+        np.testing.assert_array_equal(env.step(a)[0], clone.step(a)[0])
     o1, _ = env.reset(seed=1)
     o2, _ = clone.reset(seed=1)
     np.testing.assert_array_equal(o1, o2)

@@ -16,9 +16,20 @@ both back and re-sends every motor command from the restored bookkeeping:
   travel, wraps, wrap offset, the belt-speed law's filtered hip velocity.
 
 The passive joints' motors (velocity control with zero force) are set once at load and
-never change, so they are not re-sent. ``tests/bullet/test_snapshot.py`` checks that a
-restore followed by the same pin commands gives the same observations bit for bit as
-the walk that was never saved (with trial steps between the save and the restore).
+never change, so they are not re-sent.
+
+What a restore does not put back exactly: PyBullet's contact caches. ``restoreState``
+refreshes the contact manifolds of the pairs that touch in the world *now* and then
+overwrites those it can match from the saved state; a manifold of a contact that ended
+during the trial steps is not brought back, and a new contact's cached points are kept.
+The next physics step then starts from other warm-started contact points: after a trial
+step that lifted a foot, the walk restored at that strike (launch seed 1_000_003 of the
+treadmill task, strike 4) differs from the walk never saved by 4e-5 in its state after
+one step, 4e-3 after two, and a different walk after three. Positions, velocities, joints
+and the bookkeeping are restored exactly (``tests/bullet/test_snapshot.py``); where no
+contact began or ended between the save and the restore the walk goes on bit for bit.
+This is why a copy of the env (``copy.deepcopy``, pickle) replays its episode instead of
+restoring a saved state (:mod:`toe_env.envs.base`).
 
 A snapshot belongs to the client it was taken in and to the world as loaded: after
 ``TreadmillWalk.rebuild()`` (every env reset) its PyBullet state id is stale; call

@@ -129,7 +129,6 @@ def perturb(walk: TreadmillWalk, j: int, h: float) -> None:
     """Add ``h`` to state coordinate ``j`` of :data:`STATE_NAMES` in the world now."""
     c = walk.sim.client
     w = walk.walker
-    name = STATE_NAMES[j]
     pos, orn = (np.array(v) for v in walk.sim.get_base_pose(w.uid))
     lin, ang = (np.array(v) for v in walk.sim.get_base_velocity(w.uid))
     if j < 6:
@@ -243,7 +242,7 @@ def linearise(walk: TreadmillWalk, steps: int = 2, pins: tuple[float, float] = (
     x1r = x1.copy()
     x1r[3:6] = _log(r1 @ r0.T)  # the output's orientation relative to x0's
     return StepMap(A=a, B=b, x0=x0, x1=x1r, steps=steps, h=h, pin_step=pin_step,
-                   pins=tuple(pins), A_half=a_half)
+                   pins=(float(pins[0]), float(pins[1])), A_half=a_half)
 
 
 # ---- the tuned walk's map: a near-periodic post-strike state and its multipliers ---------
@@ -303,7 +302,7 @@ def analyse(m: StepMap, scale: np.ndarray) -> dict:
             "largest_components": [[STATE_NAMES[t], round(float(comp[t]), 3)] for t in top],
             "projection_per_mm": {n: float(abs(w[i] @ b[:, k]))
                                   for k, n in enumerate(INPUT_NAMES[:b.shape[1]])}})
-    out = {"modes": modes}
+    out: dict[str, object] = {"modes": modes}
     if m.A_half is not None:
         lam_h = np.linalg.eigvals(s @ m.A_half @ np.linalg.inv(s))
         out["abs_multipliers_half_steps"] = sorted((float(abs(x)) for x in lam_h), reverse=True)

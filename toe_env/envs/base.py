@@ -20,16 +20,33 @@ module's :class:`WalkerEnv` is the one loop over them:
 the interface observe it; ``step`` maps the action to heights (a bad action raises before
 anything moves), lets the plant walk one step, guards against a non-finite observation
 (a fall, ``"non_finite_state"``), and returns the reward's parts in ``info``.
+
+Copies go on. ``pickle`` and ``copy.deepcopy`` of an env build a new env from the
+constructor's arguments (``gymnasium.utils.EzPickle``) and, when the original has an
+episode, replay it there: the same reset (the state of ``np_random`` just before the
+plant drew the episode, and the reset's options) and the same heights step by step. Both
+plants are deterministic given those (the treadmill rebuilds its PyBullet world at every
+reset), so a copy made mid-episode is at the original's state bit for bit and steps on as
+the original does, each in its own world. Replay, not a saved physics state: PyBullet's
+``saveState``/``restoreState`` (in one client, or a ``.bullet`` file restored into
+another) puts back positions, velocities and joints exactly but not the contact caches of
+contacts that began or ended since, and a walking step of the treadmill walker then
+differs by about 1e-5 in its state, growing to a different walk within a few steps
+(docs/bullet.md, "Headroom"). A copy costs the replay's steps. What changed the world
+outside ``reset``/``step`` (a planner's trial steps and restores, a push applied to the
+physics directly, a frame observer) is not part of the episode a copy replays.
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import EzPickle
 
 from .vocabulary import RewardMode, StepRecord
 
@@ -112,6 +129,10 @@ class WalkerEnv(gym.Env):
     and the observation's decoding. Public, like :attr:`plant`."""
     width: int
     height: int
+    copied_settings: tuple[str, ...] = ()
+    """Plant attributes a copy takes over from the original before it replays the episode
+    (settable ones that a curriculum may change between episodes)."""
+    _episode: dict[str, Any] | None = None
 
     def _compose(self, plant: Any, interface: Any, reward: RewardMode) -> None:
         """Set the three parts and the spaces (the interface's)."""
@@ -124,6 +145,10 @@ class WalkerEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self.plant.check_open("reset()")
         super().reset(seed=seed)
+        self._episode = {"rng": copy.deepcopy(self.np_random.bit_generator.state),
+                         "options": copy.deepcopy(options), "heights": [],
+                         "settings": {k: copy.deepcopy(getattr(self.plant, k))
+                                      for k in self.copied_settings}}
         info = self.plant.reset(self.np_random, options)
         self.interface.start_episode()
         obs, _ = self.interface.observe()
@@ -136,6 +161,12 @@ class WalkerEnv(gym.Env):
         if error is not None:
             raise RuntimeError(error)
         heights = self.interface.heights_from_action(action)  # (a bad action moves nothing)
+        return self._step_heights(heights)
+
+    def _step_heights(self, heights: Any, render: bool = True):
+        """``step`` after the action's map: walk one step with ``heights``."""
+        if self._episode is not None:
+            self._episode["heights"].append(copy.deepcopy(heights))
         out = self.plant.step(heights, self.np_random)
         obs, finite = self.interface.observe()
         fell, completed, info = out.fell, out.completed, out.info
@@ -148,7 +179,7 @@ class WalkerEnv(gym.Env):
             fell=fell, speed=out.speed, completed=completed,
             tracking_error=out.tracking_error if completed else None))
         info.update(parts)
-        if self.render_mode == "human":
+        if render and self.render_mode == "human":
             self.render()
         return obs, float(sum(parts.values())), fell, False, info
 
@@ -162,6 +193,45 @@ class WalkerEnv(gym.Env):
 
     def close(self):
         self.plant.close()
+        self._episode = None
+
+    # ---- copies that go on (module docstring) ------------------------------------------
+    def __getstate__(self):
+        state = EzPickle.__getstate__(self)
+        if self._episode is not None and not getattr(self.plant, "closed", False):
+            state["episode"] = copy.deepcopy(self._episode)
+            state["np_random"] = copy.deepcopy(self.np_random.bit_generator.state)
+            state["settings"] = {k: copy.deepcopy(getattr(self.plant, k))
+                                 for k in self.copied_settings}
+        return state
+
+    def __setstate__(self, state):
+        EzPickle.__setstate__(self, state)
+        if state.get("episode") is not None:
+            self._replay(state["episode"])
+            for k, v in state["settings"].items():
+                setattr(self.plant, k, v)
+            self._np_random = _generator(state["np_random"])
+
+    def _replay(self, episode: dict[str, Any]) -> None:
+        """Play ``episode`` (a reset and its heights) in this env, without rendering."""
+        for k, v in episode["settings"].items():
+            setattr(self.plant, k, copy.deepcopy(v))
+        self._np_random = _generator(episode["rng"])
+        self._episode = {**episode, "heights": []}
+        self.plant.reset(self.np_random, copy.deepcopy(episode["options"]))
+        self.interface.start_episode()
+        for h in episode["heights"]:
+            if self.plant.step_error is not None:
+                raise RuntimeError(f"replaying a copied episode: {self.plant.step_error}")
+            self._step_heights(copy.deepcopy(h), render=False)
+
+
+def _generator(state: dict[str, Any]) -> np.random.Generator:
+    """A generator in the bit-generator state ``state`` (``bit_generator.state``)."""
+    bits = getattr(np.random, state["bit_generator"])()
+    bits.state = copy.deepcopy(state)
+    return np.random.Generator(bits)
 
 
 def delegate(owner: str, name: str) -> property:

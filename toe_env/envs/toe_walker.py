@@ -365,7 +365,8 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
             action_mode=action_mode, relative_range=relative_range, observation=observation,
             state_scale=state_scale, height_scale=height_scale, render_mode=render_mode,
             width=width, height=height)
-        # Pickles as its constructor arguments: a copy is a new env (reset it).
+        # Pickles as its constructor arguments; a copy made mid-episode replays the
+        # episode and goes on from the original's state (toe_env/envs/base.py).
         EzPickle.__init__(self, **kwargs)
         #: The checked settings (:class:`~toe_env.envs.analytic_config.ToeWalkerConfig`).
         self.config = make_config(**kwargs)
@@ -375,6 +376,9 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
         self.reward_mode = self.config.reward_mode
         self.render_mode = self.config.render_mode
         self.width, self.height = self.config.width, self.config.height
+
+    #: The disturbance curriculum sets these between episodes: a copy takes them over.
+    copied_settings = ("init_noise", "push_std")
 
     # Thin views of the plant's and the interface's public members, kept while agents
     # read them through ``env.unwrapped``; new code reads ``plant`` and ``interface``.

@@ -41,8 +41,6 @@ CONTACT_KINDS: tuple[str, ...] = ("toe", "arch")
 _NEED_RESET = "call reset() before step()"
 _FALLEN = "the walker has fallen (terminated=True): call reset()"
 _CLOSED = "the env is closed: make a new one (gymnasium.make) to go on"
-_COPIED = ("this env is a copy (pickle or copy.deepcopy) made mid-episode; the PyBullet"
-           " episode does not copy: call reset() on the copy before step()")
 
 
 def contact_kinds(pins) -> tuple[str, ...]:
@@ -95,8 +93,8 @@ class TreadmillPlant:
     # ---- lifecycle -------------------------------------------------------------------
     @property
     def step_error(self) -> str | None:
-        """Why ``step`` cannot run now (closed, no episode, a fall, a copy made
-        mid-episode), None while an episode runs."""
+        """Why ``step`` cannot run now (closed, no episode, a fall), None while an
+        episode runs."""
         return f"step(): {_CLOSED}" if self.closed else self._error
 
     def check_open(self, what: str) -> None:
@@ -105,11 +103,6 @@ class TreadmillPlant:
 
     def end_episode(self) -> None:
         self._error = _FALLEN
-
-    def mark_copied(self) -> None:
-        """This plant belongs to a copy of an env made mid-episode: ``step`` asks for a
-        ``reset`` (the PyBullet episode does not copy)."""
-        self._error = _COPIED
 
     def close(self) -> None:
         if not self.closed:

@@ -145,9 +145,10 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     walker has fallen (terminated=True): call reset()")``; after ``close()``, ``step``,
     ``reset`` and ``render`` raise ``RuntimeError`` ("the env is closed"). The env pickles
     (and deep-copies) through its constructor arguments (``gymnasium.utils.EzPickle``):
-    the copy has its own PyBullet client and a new world. The PyBullet episode itself does
-    not copy, so a copy made mid-episode refuses to ``step()`` (``RuntimeError`` asking
-    for ``reset()``) instead of carrying on from a state it does not have.
+    the copy has its own PyBullet client and a new world, and a copy made mid-episode
+    replays the episode there (the same reset, the same heights), so it goes on from the
+    original's state bit for bit (:mod:`toe_env.envs.base`, "Copies go on"). Changes made
+    to the physics outside ``step`` (e.g. a push through ``plant.walk``) are not replayed.
 
     ## Info
 
@@ -243,15 +244,3 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     frame_every = delegate_settable("plant", "frame_every")
     observation_structure = delegate("interface", "observation_structure")
     height_ranges = delegate("interface", "height_ranges")
-
-    # ---- pickling and copying: through the constructor's arguments (EzPickle) -----------
-    def __getstate__(self):
-        state = EzPickle.__getstate__(self)
-        # The PyBullet world does not copy; a copy made mid-episode says so at its step().
-        state["mid_episode"] = self.plant.step_error is None
-        return state
-
-    def __setstate__(self, state):
-        EzPickle.__setstate__(self, state)
-        if state.get("mid_episode"):
-            self.plant.mark_copied()
