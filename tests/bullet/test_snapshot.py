@@ -5,6 +5,7 @@ planner's episodes repeat exactly from the same seed. (A restore does not bring 
 every contact cache: the snapshot module's docstring says where that shows.)"""
 
 import copy
+import os
 
 import numpy as np
 
@@ -81,3 +82,22 @@ def test_planner_episodes_repeat_exactly_from_the_same_seed():
         finally:
             env.close()
     assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1] == runs[1][1]
+
+
+def test_fresh_restores_give_the_same_world_whatever_ran_before():
+    walk = tuned_walk()
+    try:
+        _walk(walk, [(0.0, 0.0)] * 2)
+        snap = snapshot.save(walk, fresh=True)
+        tails = []
+        for trial in ([(0.02, 0.02)] * 2, [(0.0, 0.0)], [(0.004, 0.0006)] * 3):
+            snapshot.restore(walk, snap)
+            _walk(walk, trial)
+            snapshot.restore(walk, snap)
+            tails.append(_walk(walk, [(0.0, 0.0)] * 3))
+        snapshot.discard(walk, snap)
+        assert snap.path is not None and not os.path.exists(snap.path)
+    finally:
+        walk.close()
+    assert len(tails[0]) == 3
+    assert np.array_equal(tails[0], tails[1]) and np.array_equal(tails[0], tails[2])

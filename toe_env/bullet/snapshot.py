@@ -31,6 +31,14 @@ contact began or ended between the save and the restore the walk goes on bit for
 This is why a copy of the env (``copy.deepcopy``, pickle) replays its episode instead of
 restoring a saved state (:mod:`toe_env.envs.base`).
 
+``save(walk, fresh=True)`` also writes the world to a ``.bullet`` file, and its restores
+rebuild the world (:meth:`TreadmillWalk.rebuild`: no contact cache survives) and restore
+the file into it: every such restore gives the same world whatever ran before, so trial
+walks from it repeat bit for bit (what finite differences need,
+:mod:`toe_env.bullet.step_map`). That world differs from the walk never saved by the
+contact caches, as above; and a rebuild reloads the bodies as their URDFs say, so a
+fresh snapshot is for walks without scaled masses or friction (the env's randomisation).
+
 A snapshot belongs to the client it was taken in and to the world as loaded: after
 ``TreadmillWalk.rebuild()`` (every env reset) its PyBullet state id is stale; call
 :func:`discard` on snapshots that are no longer needed (each holds a copy of the world
@@ -40,6 +48,8 @@ in the client's memory). No Gymnasium here.
 from __future__ import annotations
 
 import copy
+import os
+import tempfile
 from dataclasses import dataclass
 from typing import Any
 
@@ -60,7 +70,7 @@ class WalkSnapshot:
     """A saved walk: PyBullet's in-memory state id plus the Python-side bookkeeping."""
 
     state_id: int
-    """``saveState()``'s id in the walk's client."""
+    """``saveState()``'s id in the walk's client (-1 for a fresh snapshot)."""
     client_id: int
     """The PyBullet client the state belongs to."""
     walk: dict[str, Any]
@@ -69,17 +79,25 @@ class WalkSnapshot:
     sim_time: float
     slope_deg: float
     """The incline [deg] (gravity is not part of PyBullet's saved state)."""
+    path: str | None = None
+    """The ``.bullet`` file of a fresh snapshot (restores rebuild the world), else None."""
 
 
-def save(walk: TreadmillWalk) -> WalkSnapshot:
-    """The walk's state now (physics and bookkeeping)."""
-    sid = walk.sim.client.saveState()
+def save(walk: TreadmillWalk, fresh: bool = False) -> WalkSnapshot:
+    """The walk's state now (physics and bookkeeping); ``fresh``: restores rebuild the
+    world and load the state from a file (module docstring)."""
+    sid = -1 if fresh else walk.sim.client.saveState()
+    path = None
+    if fresh:
+        fd, path = tempfile.mkstemp(suffix=".bullet")
+        os.close(fd)
+        walk.sim.client.saveBullet(path)
     return WalkSnapshot(
         state_id=sid, client_id=walk.sim.client_id,
         walk={k: copy.deepcopy(getattr(walk, k)) for k in WALK_FIELDS},
         walker={k: copy.deepcopy(getattr(walk.walker, k)) for k in WALKER_FIELDS},
         axes=tuple({k: getattr(a, k) for k in AXIS_FIELDS} for a in walk.treadmill.axes),
-        sim_time=walk.sim.time, slope_deg=walk.sim.slope_deg)
+        sim_time=walk.sim.time, slope_deg=walk.sim.slope_deg, path=path)
 
 
 def restore(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
@@ -87,7 +105,11 @@ def restore(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
     if snap.client_id != walk.sim.client_id:
         raise ValueError("this snapshot was taken in another PyBullet client")
     c = walk.sim.client
-    c.restoreState(stateId=snap.state_id)
+    if snap.path is None:
+        c.restoreState(stateId=snap.state_id)
+    else:
+        walk.rebuild()
+        c.restoreState(fileName=snap.path)
     for k, v in snap.walk.items():
         setattr(walk, k, copy.deepcopy(v))
     w = walk.walker
@@ -118,6 +140,8 @@ def restore(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
 
 
 def discard(walk: TreadmillWalk, snap: WalkSnapshot) -> None:
-    """Free the client's copy of ``snap``'s world."""
-    if snap.client_id == walk.sim.client_id and walk.sim.connected:
+    """Free the client's copy of ``snap``'s world (and its file)."""
+    if snap.path is not None and os.path.exists(snap.path):
+        os.unlink(snap.path)
+    if snap.client_id == walk.sim.client_id and walk.sim.connected and snap.path is None:
         walk.sim.client.removeState(snap.state_id)

@@ -7,8 +7,11 @@ coordinate (or one pin command) at a time, walks ``steps`` heel strikes with the
 pin commands, and reads the state there: column j of A is (F(x0 + h_j e_j) - F(x0 - h_j
 e_j)) / (2 h_j), a central difference; column k of B is the forward difference
 (F(x0; u + d e_k) - F(x0; u)) / d, one-sided since the flush pins (0 m) sit at the bottom
-of their travel. The world is put back between perturbations with
-:mod:`toe_env.bullet.snapshot`.
+of their travel. The world is put back between perturbations with a fresh snapshot of
+:mod:`toe_env.bullet.snapshot` (the world rebuilt and the state loaded from a file), so
+every rollout starts from the same world, contact caches included: with in-memory
+restores each rollout would start from caches left by the one before, an error of about
+1e-5 after one step that the differences would divide by h.
 
 Default ``steps`` = 2 (a stride: the same foot in stance at both ends, so the state
 coordinates mean the same thing at both ends; the walk alternates sides and is not
@@ -199,7 +202,7 @@ def linearise(walk: TreadmillWalk, steps: int = 2, pins: tuple[float, float] = (
     ``h``: the state steps (default :func:`default_steps`); ``pin_step``: the forward
     step of the pin commands [m]."""
     h = default_steps() if h is None else np.asarray(h, dtype=float)
-    snap = snapshot.save(walk)
+    snap = snapshot.save(walk, fresh=True)  # (every rollout from the same world)
     r0 = _matrix(walk.sim.get_base_pose(walk.walker.uid)[1])
     x0 = read_state(walk, r0)
     nominal = [tuple(pins)] * steps
