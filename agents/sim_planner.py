@@ -291,13 +291,46 @@ def bootstrap_ci(values: Sequence[float], n_boot: int = 10_000, seed: int = 0,
     return float(v.mean()), float(lo), float(hi)
 
 
+def summarise(paths: Sequence[str]) -> list[str]:
+    """Lines comparing the JSON-line files ``paths`` (episodes of :func:`main`) on the
+    seeds they all have: each file's mean steps with its bootstrap CI, and its paired
+    ratio to the first file's mean (bootstrap over seeds, the same resampled seeds for
+    both)."""
+    import json
+
+    runs = []
+    for p in paths:
+        with open(p) as fh:
+            runs.append({r["seed"]: r["steps"] for r in map(json.loads, fh)})
+    seeds = sorted(set.intersection(*(set(r) for r in runs)))
+    base = np.array([runs[0][s] for s in seeds], dtype=float)
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(seeds), size=(10_000, len(seeds)))
+    lines = [f"{len(seeds)} common seeds ({seeds[0]}..{seeds[-1]})"]
+    for p, r in zip(paths, runs, strict=True):
+        v = np.array([r[s] for s in seeds], dtype=float)
+        m, lo, hi = bootstrap_ci(v)
+        ratios = v[idx].mean(axis=1) / np.maximum(base[idx].mean(axis=1), 1e-9)
+        rlo, rhi = np.quantile(ratios, [0.025, 0.975])
+        lines.append(f"{p}: mean {m:.1f} [{lo:.1f}, {hi:.1f}], median {np.median(v):.0f}; "
+                     f"ratio to the first {v.mean() / max(base.mean(), 1e-9):.2f} "
+                     f"[{rlo:.2f}, {rhi:.2f}]")
+    return lines
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """``python -m agents.sim_planner --policy planner --episodes 10 --out F.jsonl``: one
     JSON line per episode (appended as each ends), then the mean with a bootstrap CI.
-    Episode i is ``reset(seed=HELDOUT_SEED_BASE + i)`` of the task (toe_env.tasks)."""
+    Episode i is ``reset(seed=HELDOUT_SEED_BASE + i)`` of the task (toe_env.tasks).
+    ``python -m agents.sim_planner summarise A.jsonl B.jsonl ...``: :func:`summarise`."""
     import argparse
     import json
+    import sys
 
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["summarise"]:  # python -m agents.sim_planner summarise A.jsonl B.jsonl
+        print("\n".join(summarise(argv[1:])))
+        return
     ap = argparse.ArgumentParser(description=main.__doc__)
     ap.add_argument("--policy", choices=("fixed", "none", "planner"), required=True,
                     help="fixed: the tuned flush pins (0, 0) mm; none: both pins retracted"
