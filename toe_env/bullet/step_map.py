@@ -248,6 +248,158 @@ def linearise(walk: TreadmillWalk, steps: int = 2, pins: tuple[float, float] = (
                    pins=(float(pins[0]), float(pins[1])), A_half=a_half)
 
 
+def fit(walk: TreadmillWalk, scale: np.ndarray, n: int = 150, sigma: float = 0.1,
+        steps: int = 2, pins: tuple[float, float] = (0.0, 0.0), pin_sigma: float = 5e-4,
+        seed: int = 0) -> tuple[StepMap, dict[str, float]]:
+    """The linearised map around the walk's state now by least squares over ``n`` random
+    perturbations, instead of one coordinate at a time.
+
+    Each rollout perturbs every state coordinate j by ``sigma * scale[j] * z`` and adds
+    ``pin_sigma * |z|`` [m] to each pin command (one-sided: the flush pins sit at the
+    bottom of their travel), z standard normal from ``numpy.random.default_rng(seed)``,
+    walks ``steps`` strikes and reads the state; [A B] and an intercept are the least
+    squares fit of the outputs on the perturbations. Why: a heel strike is detected at a
+    physics step (1 ms), so the section state jumps by a step's worth of motion when a
+    perturbation moves the strike across a step boundary; central differences with small
+    steps divide that jump by the step and come out dominated by it (their A changes by
+    more than itself when the steps are halved), while a fit over perturbations of the
+    walk's own spread averages the jumps out. Rollouts that fall are left out. Returns
+    the map (``h``: ``sigma * scale``) and the fit's quality: the share of the outputs'
+    variance (scaled by ``scale``) that the fit explains, and the rollouts used."""
+    rng = np.random.default_rng(seed)
+    snap = snapshot.save(walk, fresh=True)
+    r0 = _matrix(walk.sim.get_base_pose(walk.walker.uid)[1])
+    x0 = read_state(walk, r0)
+    nominal = [tuple(pins)] * steps
+    n_in = 2 * min(steps, 2)
+    rows_x, rows_u, rows_y = [], [], []
+    try:
+        walk_from(walk, steps, nominal, np.eye(3))
+        r1 = _matrix(walk.sim.get_base_pose(walk.walker.uid)[1])
+        snapshot.restore(walk, snap)
+        x1 = walk_from(walk, steps, nominal, r1)
+        if x1 is None:
+            raise RuntimeError("the nominal rollout fell")
+        for _ in range(n):
+            dx = sigma * scale * rng.standard_normal(len(STATE_NAMES))
+            du = pin_sigma * np.abs(rng.standard_normal(n_in))
+            cmds = [list(c) for c in nominal]
+            for k in range(n_in):
+                cmds[k // 2][k % 2] += du[k]
+            snapshot.restore(walk, snap)
+            for j in range(len(STATE_NAMES)):
+                perturb(walk, j, float(dx[j]))
+            y = walk_from(walk, steps, [tuple(c) for c in cmds], r1)
+            if y is not None:
+                rows_x.append(dx)
+                rows_u.append(du)
+                rows_y.append(y - x1)
+    finally:
+        snapshot.restore(walk, snap)
+        snapshot.discard(walk, snap)
+    xm, um, ym = np.array(rows_x), np.array(rows_u), np.array(rows_y)
+    design = np.hstack([xm, um, np.ones((len(xm), 1))])
+    coef, *_ = np.linalg.lstsq(design, ym, rcond=None)
+    a, b = coef[:len(STATE_NAMES)].T, coef[len(STATE_NAMES):-1].T
+    res = (ym - design @ coef) / scale
+    tot = (ym - ym.mean(axis=0)) / scale
+    x1r = x1.copy()
+    x1r[3:6] = _log(r1 @ r0.T)
+    m = StepMap(A=a, B=b, x0=x0, x1=x1r, steps=steps, h=sigma * scale, pin_step=pin_sigma,
+                pins=(float(pins[0]), float(pins[1])))
+    return m, {"explained": float(1 - (res ** 2).sum() / (tot ** 2).sum()),
+               "rollouts": len(xm), "asked": n}
+
+
+#: The coordinates :func:`identify` keeps: the hip's position along and across the belt
+#: and its heading drift without settling (the belt law brings x back slowly), so they
+#: are left out.
+IDENTIFY_DROP = ("x", "y", "rot_z")
+
+
+def identify(n_walks: int = 20, strikes: int = 300, seed: int = 0,
+             toe: tuple[float, ...] = (0.0, 0.0008, 0.0016),
+             arch: tuple[float, ...] = (0.0, 0.00025, 0.0006), skip: int = 10) -> dict:
+    """The stride map fitted to walks instead of perturbations: ``n_walks`` walks of the
+    tuned launch, each swing foot's pins drawn from ``toe`` x ``arch`` [m] (uniformly,
+    ``numpy.random.default_rng(seed)``), up to ``strikes`` strikes; each left-stance strike
+    k past ``skip`` and the left-stance strike k + 2 give one row (x_k, the two commands
+    between, x_{k+2}) in :data:`STATE_NAMES` without :data:`IDENTIFY_DROP`. Least squares
+    x_{k+2} - m = A (x_k - m) + B u + c on the walks of even index, and the share of the
+    variance of x_{k+2} (scaled by its spread) it explains on those of odd index (out of
+    sample). What the walker itself does near its gait, with the pins' own excitation;
+    no state is set by hand. Returns A, B, the scale, both shares and the row counts."""
+    from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
+
+    keep = [i for i, n in enumerate(STATE_NAMES) if n not in IDENTIFY_DROP]
+    rng = np.random.default_rng(seed)
+    rows: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[], []]
+    walk = TreadmillWalk(belt_mode="match")
+    lengths = []
+    try:
+        for w in range(n_walks):
+            walk.rebuild()
+            walk.reset(TUNED_LAUNCH, belt_speed=TUNED_BELT_SPEED, stance_pins=TUNED_PINS,
+                       swing_pins=TUNED_PINS)
+            states, cmds, sides = [], [], []
+            for _ in range(strikes):
+                c = (float(rng.choice(toe)), float(rng.choice(arch)))
+                walk.command_swing_pins(*c)
+                if walk.step().event == "fall":
+                    break
+                states.append(read_state(walk, np.eye(3))[keep])
+                cmds.append(c)
+                sides.append(walk.stance)
+            lengths.append(len(states))
+            for k in range(skip, len(states) - 2):
+                if sides[k] == "left":
+                    rows[w % 2].append((states[k], np.array(cmds[k + 1] + cmds[k + 2]),
+                                        states[k + 2]))
+    finally:
+        walk.close()
+    fit_x, fit_u, fit_y = (np.array([r[i] for r in rows[0]]) for i in range(3))
+    m = fit_x.mean(axis=0)
+    scale = np.maximum(fit_y.std(axis=0), 1e-9)
+
+    def design(x, u):
+        return np.hstack([(x - m) / scale, u * 1e3, np.ones((len(x), 1))])
+
+    coef, *_ = np.linalg.lstsq(design(fit_x, fit_u), (fit_y - m) / scale, rcond=None)
+    n = len(keep)
+
+    def explained(part):
+        x, u, y = (np.array([r[i] for r in part]) for i in range(3))
+        res = (y - m) / scale - design(x, u) @ coef
+        tot = (y - y.mean(axis=0)) / scale
+        return float(1 - (res ** 2).sum() / (tot ** 2).sum())
+
+    return {"names": [STATE_NAMES[i] for i in keep], "A_scaled": coef[:n].T,
+            "B_scaled_per_mm": coef[n:n + 4].T, "scale": scale, "mean": m,
+            "explained_fit": explained(rows[0]),
+            "explained_held_out": explained(rows[1]) if rows[1] else float("nan"),
+            "rows": [len(rows[0]), len(rows[1])], "walk_lengths": lengths}
+
+
+def identified_modes(res: dict) -> list[dict]:
+    """Multipliers of :func:`identify`'s A (scaled state) and, per mode, its largest
+    components and the size of each pin's projection on it (left eigenvector, scaled
+    units per mm)."""
+    lam, v = np.linalg.eig(res["A_scaled"])
+    v = v / np.linalg.norm(v, axis=0)
+    w = np.linalg.inv(v)
+    names = res["names"]
+    out = []
+    for i in np.argsort(-np.abs(lam)):
+        comp = np.abs(v[:, i])
+        out.append({"abs": float(abs(lam[i])), "multiplier": [float(lam[i].real),
+                                                                float(lam[i].imag)],
+                    "largest_components": [[names[t], round(float(comp[t]), 3)]
+                                           for t in np.argsort(-comp)[:4]],
+                    "projection_per_mm": {n: float(abs(w[i] @ res["B_scaled_per_mm"][:, k]))
+                                          for k, n in enumerate(INPUT_NAMES)}})
+    return out
+
+
 # ---- the tuned walk's map: a near-periodic post-strike state and its multipliers ---------
 
 def tuned_walk(belt_mode: str = "match") -> TreadmillWalk:
@@ -330,8 +482,33 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=2, help="strikes of the map (2: a stride)")
     ap.add_argument("--pin-step", type=float, default=1e-4, help="pin forward step [m]")
     ap.add_argument("--scale-step", type=float, default=1.0, help="multiply the state steps")
+    ap.add_argument("--fit", type=int, default=0, help="fit the map over this many random "
+                    "perturbations (fit()) instead of central differences; 0: differences")
+    ap.add_argument("--sigma", type=float, default=0.1, help="--fit's perturbation size, "
+                    "in the walk's own spread of each coordinate")
+    ap.add_argument("--identify", type=int, default=0, help="fit the stride map to this "
+                    "many walks with random pins (identify()) and stop")
     ap.add_argument("--out", default=None, help="write the JSON here too")
     args = ap.parse_args(argv)
+    if args.identify:
+        import json
+
+        ident = identify(n_walks=args.identify, strikes=args.walk)
+        summary = {k: ident[k] for k in ("explained_fit", "explained_held_out", "rows",
+                                         "walk_lengths")}
+        modes = identified_modes(ident)
+        if args.out:
+            with open(args.out, "w") as fh:
+                json.dump({**summary, "modes": modes, "names": ident["names"],
+                           "A_scaled": ident["A_scaled"].tolist(),
+                           "B_scaled_per_mm": ident["B_scaled_per_mm"].tolist(),
+                           "scale": ident["scale"].tolist()}, fh, indent=1)
+        for mode in modes[:10]:
+            print(f"|lambda| {mode['abs']:.3f} ({mode['multiplier'][0]:+.3f} "
+                  f"{mode['multiplier'][1]:+.3f}i)  {mode['largest_components']}  B: "
+                  + ", ".join(f"{n} {v:.3g}" for n, v in mode["projection_per_mm"].items()))
+        print(summary)
+        return
     walk = tuned_walk()
     states = strike_states(walk, args.walk)
     walk.close()
@@ -343,15 +520,19 @@ def main(argv=None) -> None:
          else most_periodic(states, scale, args.first, args.steps))
     walk = tuned_walk()
     strike_states(walk, k + 1)
-    m = linearise(walk, steps=args.steps, h=default_steps() * args.scale_step,
-                  pin_step=args.pin_step)
+    quality: dict[str, float] = {}
+    if args.fit:
+        m, quality = fit(walk, scale, n=args.fit, sigma=args.sigma, steps=args.steps)
+    else:
+        m = linearise(walk, steps=args.steps, h=default_steps() * args.scale_step,
+                      pin_step=args.pin_step)
     walk.close()
     gap = ((m.x1 - m.x0) / scale).tolist()
     res = {"strike": k + 1, "walked": len(states), "steps": args.steps,
            "stance": "left" if (k + 1) % 2 == 0 else "right",
            "periodicity_gap_scaled": {n: round(g, 3) for n, g in zip(STATE_NAMES, gap, strict=True)},
            "scale": dict(zip(STATE_NAMES, scale.tolist(), strict=True)),
-           "h": m.h.tolist(), "pin_step": m.pin_step, **analyse(m, scale),
+           "h": m.h.tolist(), "pin_step": m.pin_step, "fit": quality, **analyse(m, scale),
            "A": m.A.tolist(), "B": m.B.tolist()}
     text = json.dumps(res, indent=1)
     if args.out:
@@ -363,6 +544,8 @@ def main(argv=None) -> None:
               f"B: {', '.join(f'{n} {v:.3g}' for n, v in mode['projection_per_mm'].items())}")
     if "relative_change_half_steps" in res:
         print(f"A with half the steps: relative change {res['relative_change_half_steps']:.3g}")
+    if quality:
+        print(f"fit: {quality}")
 
 
 if __name__ == "__main__":
