@@ -15,12 +15,15 @@ bookkeeping), and for every candidate (toe, arch) of its grid:
    :class:`toe_env.bullet.disturbance.DisturbanceLaw`), a disturbance drawn from it after
    each rollout step, the same draws for every candidate of a decision (the planner knows
    the law, not the draws the episode will meet);
-3. scores the rollout: (steps completed, out of ``horizon``; then the margin, minus the
+3. scores the rollout (``cost="gait"``, the default): (steps completed, out of
+   ``horizon``; then the margin, minus the
    distance of the last completed step to the reference gait: ``|speed - ref_speed| /
    speed_scale + ||roll_rate| - ref_roll_rate| / roll_rate_scale``, speed over the belt
    [m/s] and the hip axle's roll rate at the strike [rad/s]: the walks of the flush pins
    end when the lateral rocking and the forward speed die out together, docs/journal/
-   2026-12-22-treadmill-headroom.md).
+   2026-12-22-treadmill-headroom.md). ``cost="survival"``: steps completed only, so the
+   flush pins (first in the grid) stay unless another candidate walks further within
+   the horizon.
 
 It keeps the best candidate (ties to the earlier one in the grid: the flush pins come
 first), restores the world and returns that candidate's action. The env then takes the
@@ -76,6 +79,7 @@ class SimPlanner:
         toe, arch: candidate heights [m] of each pin; the grid is their product, toe-major.
         horizon: walking steps of each rollout (>= 1).
         continuation: (toe, arch) [m] on each later swing foot of a rollout.
+        cost: ``"gait"`` or ``"survival"`` (module docstring, item 3).
         law: a :class:`~toe_env.bullet.disturbance.DisturbanceLaw` the rollouts meet after
             each step (None: none); its draws come from ``numpy.random.default_rng((seed,
             decision))``, the same for every candidate of a decision.
@@ -88,7 +92,7 @@ class SimPlanner:
 
     def __init__(self, toe: Sequence[float] = DEFAULT_TOE, arch: Sequence[float] = DEFAULT_ARCH,
                  horizon: int = DEFAULT_HORIZON, continuation: tuple[float, float] = (0.0, 0.0),
-                 law=None, seed: int = 0, name: str = "sim planner"):
+                 law=None, seed: int = 0, cost: str = "gait", name: str = "sim planner"):
         if not (isinstance(horizon, int) and horizon >= 1):
             raise ValueError(f"horizon must be an integer >= 1 steps, got {horizon!r}")
         for label, hs in (("toe", toe), ("arch", arch), ("continuation", continuation)):
@@ -98,6 +102,9 @@ class SimPlanner:
         self.candidates = [(float(t), float(a)) for t in toe for a in arch]
         self.horizon = horizon
         self.continuation = (float(continuation[0]), float(continuation[1]))
+        if cost not in ("gait", "survival"):
+            raise ValueError(f"cost must be 'gait' or 'survival', got {cost!r}")
+        self.cost = cost
         self.law = law
         self.seed = int(seed)
         self._cont = self.continuation  # (as the env maps it: set at each act)
@@ -151,6 +158,8 @@ class SimPlanner:
                 self.law.apply(walk, draws[k])
         if last is None:
             return 0, -math.inf
+        if self.cost == "survival":
+            return done, 0.0
         _, rates = walk.body_angles()
         margin = -(abs(last.speed - REF_SPEED) / SPEED_SCALE
                    + abs(abs(float(rates[0])) - REF_ROLL_RATE) / ROLL_RATE_SCALE)
@@ -187,7 +196,8 @@ class SimPlanner:
     def as_dict(self) -> dict:
         return {"kind": "sim_planner", "name": self.name, "candidates": self.candidates,
                 "horizon": self.horizon, "continuation": list(self.continuation),
-                "law": None if self.law is None else vars(self.law), "seed": self.seed}
+                "law": None if self.law is None else vars(self.law), "seed": self.seed,
+                "cost": self.cost}
 
 
 # ---- measurement: planner against fixed pins on held-out launches ------------------------
@@ -309,7 +319,7 @@ def summarise(paths: Sequence[str]) -> list[str]:
     lines = [f"{len(seeds)} common seeds ({seeds[0]}..{seeds[-1]})"]
     for p, r in zip(paths, runs, strict=True):
         v = np.array([r[s] for s in seeds], dtype=float)
-        m, lo, hi = bootstrap_ci(v)
+        m, lo, hi = bootstrap_ci(v.tolist())
         ratios = v[idx].mean(axis=1) / np.maximum(base[idx].mean(axis=1), 1e-9)
         rlo, rhi = np.quantile(ratios, [0.025, 0.975])
         lines.append(f"{p}: mean {m:.1f} [{lo:.1f}, {hi:.1f}], median {np.median(v):.0f}; "
@@ -339,6 +349,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--first", type=int, default=0, help="first episode index i")
     ap.add_argument("--horizon", type=int, default=DEFAULT_HORIZON)
+    ap.add_argument("--cost", choices=("gait", "survival"), default="gait",
+                    help="the planner's score of a rollout (SimPlanner)")
     ap.add_argument("--env-kwargs", default="{}",
                     help="JSON of env constructor arguments on top of the task's")
     ap.add_argument("--reset-options", default=None,
@@ -363,7 +375,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                 "none": lambda: FixedPins(None, None, "no toe"),
                 "planner": lambda: SimPlanner(grid(args.toe, DEFAULT_TOE),
                                               grid(args.arch, DEFAULT_ARCH),
-                                              horizon=args.horizon, law=law)}
+                                              horizon=args.horizon, law=law,
+                                              cost=args.cost)}
     policy = policies[args.policy]()
     opts = json.loads(args.reset_options) if args.reset_options else None
     rows = []
@@ -372,7 +385,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             if isinstance(policy, SimPlanner):
                 policy.seed = HELD_OUT_SEED + i
             row = run_episode(env, policy, HELD_OUT_SEED + i, opts, law)
-            row.update(policy=args.policy, task=args.task, horizon=args.horizon,
+            row.update(policy=args.policy, task=args.task, horizon=args.horizon, cost=args.cost,
                        grid=getattr(policy, "candidates", None), env_kwargs=args.env_kwargs,
                        reset_options=args.reset_options, disturbance=args.disturbance)
             rows.append(row)
