@@ -343,8 +343,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         return
     ap = argparse.ArgumentParser(description=main.__doc__)
     ap.add_argument("--policy", choices=("fixed", "none", "planner"), required=True,
-                    help="fixed: the tuned flush pins (0, 0) mm; none: both pins retracted"
-                         " (no toe); planner: SimPlanner")
+                    help="fixed: fixed pins (--pins; the tuned flush pins by default); none:"
+                         " both pins retracted (no toe); planner: SimPlanner")
     ap.add_argument("--task", default=DEFAULT_TASK, help="a task id of toe_env.tasks")
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--first", type=int, default=0, help="first episode index i")
@@ -358,6 +358,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--disturbance", default=None,
                     help="JSON of a DisturbanceLaw, e.g. '{\"kind\": \"push_x\", \"size\": 0.05}';"
                          " the planner's rollouts meet the same law (their own draws)")
+    ap.add_argument("--pins", default="0,0", help="fixed: the (toe, arch) heights [m],"
+                    " comma-separated (default flush)")
     ap.add_argument("--toe", default=None, help="planner toe grid [m], comma-separated")
     ap.add_argument("--arch", default=None, help="planner arch grid [m], comma-separated")
     ap.add_argument("--out", default=None, help="append the episodes here (JSON lines)")
@@ -371,7 +373,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     def grid(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
         return tuple(float(x) for x in text.split(",")) if text else default
 
-    policies = {"fixed": lambda: FixedPins(0.0, 0.0, "fixed flush pins"),
+    toe_h, arch_h = (float(x) for x in args.pins.split(","))
+    policies = {"fixed": lambda: FixedPins(toe_h, arch_h, f"fixed pins {args.pins} m"),
                 "none": lambda: FixedPins(None, None, "no toe"),
                 "planner": lambda: SimPlanner(grid(args.toe, DEFAULT_TOE),
                                               grid(args.arch, DEFAULT_ARCH),
@@ -386,6 +389,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                 policy.seed = HELD_OUT_SEED + i
             row = run_episode(env, policy, HELD_OUT_SEED + i, opts, law)
             row.update(policy=args.policy, task=args.task, horizon=args.horizon, cost=args.cost,
+                       pins=args.pins if args.policy == "fixed" else None,
                        grid=getattr(policy, "candidates", None), env_kwargs=args.env_kwargs,
                        reset_options=args.reset_options, disturbance=args.disturbance)
             rows.append(row)
