@@ -360,7 +360,10 @@ def main(argv: Sequence[str] | None = None) -> None:
                          " the planner's rollouts meet the same law (their own draws)")
     ap.add_argument("--pins", default="0,0", help="fixed: the (toe, arch) heights [m],"
                     " comma-separated (default flush)")
-    ap.add_argument("--toe", default=None, help="planner toe grid [m], comma-separated")
+    ap.add_argument("--continuation", default="0,0", help="planner: the (toe, arch) [m] on"
+                    " each later swing foot of a rollout, comma-separated")
+    ap.add_argument("--toe", default=None, help="planner toe grid [m], comma-separated"
+                    " (its order is the grid's: ties go to the first)")
     ap.add_argument("--arch", default=None, help="planner arch grid [m], comma-separated")
     ap.add_argument("--out", default=None, help="append the episodes here (JSON lines)")
     args = ap.parse_args(argv)
@@ -374,12 +377,14 @@ def main(argv: Sequence[str] | None = None) -> None:
         return tuple(float(x) for x in text.split(",")) if text else default
 
     toe_h, arch_h = (float(x) for x in args.pins.split(","))
+    c_toe, c_arch = (float(x) for x in args.continuation.split(","))
+    cont = (c_toe, c_arch)
     policies = {"fixed": lambda: FixedPins(toe_h, arch_h, f"fixed pins {args.pins} m"),
                 "none": lambda: FixedPins(None, None, "no toe"),
                 "planner": lambda: SimPlanner(grid(args.toe, DEFAULT_TOE),
                                               grid(args.arch, DEFAULT_ARCH),
                                               horizon=args.horizon, law=law,
-                                              cost=args.cost)}
+                                              cost=args.cost, continuation=cont)}
     policy = policies[args.policy]()
     opts = json.loads(args.reset_options) if args.reset_options else None
     rows = []
@@ -390,6 +395,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             row = run_episode(env, policy, HELD_OUT_SEED + i, opts, law)
             row.update(policy=args.policy, task=args.task, horizon=args.horizon, cost=args.cost,
                        pins=args.pins if args.policy == "fixed" else None,
+                       continuation=args.continuation if args.policy == "planner" else None,
                        grid=getattr(policy, "candidates", None), env_kwargs=args.env_kwargs,
                        reset_options=args.reset_options, disturbance=args.disturbance)
             rows.append(row)
