@@ -16,17 +16,19 @@ bookkeeping), and for every candidate (toe, arch) of its grid:
    each rollout step, the same draws for every candidate of a decision (the planner knows
    the law, not the draws the episode will meet);
 3. scores the rollout (``cost="gait"``, the default): (steps completed, out of
-   ``horizon``; then the margin, minus the
-   distance of the last completed step to the reference gait: ``|speed - ref_speed| /
-   speed_scale + ||roll_rate| - ref_roll_rate| / roll_rate_scale``, speed over the belt
-   [m/s] and the hip axle's roll rate at the strike [rad/s]: the walks of the flush pins
-   end when the lateral rocking and the forward speed die out together, docs/journal/
-   2026-12-22-treadmill-headroom.md). ``cost="survival"``: steps completed only, so the
-   flush pins (first in the grid) stay unless another candidate walks further within
-   the horizon.
+   ``horizon``; then the margin, minus the distance of the last completed step to the
+   reference gait: ``|speed - ref_speed| / speed_scale + ||roll_rate| - ref_roll_rate| /
+   roll_rate_scale``, speed over the belt [m/s] and the hip axle's roll rate at the
+   strike [rad/s]: the walks end by coming to rest, the forward speed and the sideways
+   rocking dying out). ``cost="survival"``: steps completed only, so the first candidate
+   of the grid (the flush pins by default) stays unless another walks further within the
+   horizon.
+
+What it measured (grids, horizons, seeds and figures):
+docs/journal/2026-12-22-treadmill-headroom.md.
 
 It keeps the best candidate (ties to the earlier one in the grid: the flush pins come
-first), restores the world and returns that candidate's action. The env then takes the
+first in the default grid), restores the world and returns that candidate's action. The env then takes the
 step itself. The restore puts back every position, velocity and piece of bookkeeping
 exactly, but not all of PyBullet's contact caches (:mod:`toe_env.bullet.snapshot`), so
 the step the env takes can differ from the chosen rollout's first step by about 1e-5 in
