@@ -1,0 +1,53 @@
+"""The headroom measurement's pieces (agents/sim_planner.py, toe_env/bullet/disturbance.py):
+fixed pins map to the env's actions, the summary pairs runs on their common seeds, the
+disturbance law checks its arguments and draws the same numbers from the same seed, and
+the task env is built from its spec."""
+
+import json
+
+import numpy as np
+import pytest
+
+from agents.sim_planner import FixedPins, make_task_env, summarise
+from toe_env.bullet.disturbance import DisturbanceLaw
+from toe_env.tasks import task
+
+
+def test_fixed_pins_map_to_the_ends_of_the_action_and_the_task_env_has_its_limit():
+    env = make_task_env("TreadmillWalker-v1")
+    try:
+        assert env.spec.max_episode_steps == task("TreadmillWalker-v1").max_episode_steps
+        assert env.unwrapped.plant.ranges["launch"] == 0.05
+        flush, none = FixedPins(0.0, 0.0, "flush"), FixedPins(None, None, "no toe")
+        for p in (flush, none):
+            p.reset(env)
+        assert flush.act(None, None).tolist() == [-1.0, -1.0]
+        assert none.act(None, None).tolist() == [1.0, 1.0]
+    finally:
+        env.close()
+
+
+def test_summarise_pairs_runs_on_their_common_seeds(tmp_path):
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    a.write_text("".join(json.dumps({"seed": s, "steps": n}) + "\n"
+                         for s, n in ((1, 10), (2, 20), (3, 30))))
+    b.write_text("".join(json.dumps({"seed": s, "steps": n}) + "\n"
+                         for s, n in ((2, 40), (3, 60), (4, 1))))
+    lines = summarise([str(a), str(b)])
+    assert lines[0].startswith("2 common seeds (2..3)")
+    assert "mean 25.0" in lines[1] and "mean 50.0" in lines[2]
+    assert "ratio to the first 2.00 [2.00, 2.00]" in lines[2]
+
+
+def test_disturbance_law_checks_its_arguments_and_repeats_its_draws():
+    with pytest.raises(ValueError, match="kind"):
+        DisturbanceLaw("shove", 0.1)
+    with pytest.raises(ValueError, match="prob"):
+        DisturbanceLaw("push_y", 0.1, prob=1.5)
+    law = DisturbanceLaw("push_y", 0.03, prob=0.5)
+    runs = []
+    for _ in range(2):
+        rng = np.random.default_rng((7, 1))
+        runs.append([law.draw(rng) for _ in range(20)])
+    assert runs[0] == runs[1]
+    assert any(v is None for v in runs[0]) and any(v is not None for v in runs[0])
