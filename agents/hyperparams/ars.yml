@@ -24,14 +24,16 @@ default: &ars_default
 # step's deviation (hundreds) would dominate VecNormalize's running variance and squash the
 # small deviations the policy must see. The linear policy on the scaled deviation is
 # still the LQR's form, u = u* + K (x - x*).
-# They decide at mid-stance (decision: mid_stance), where the LQR walks much further on
-# the held-out episodes than the one deciding at the heel strike (docs/env.md, "The 3D
-# task"; the "LQR mid-stance" and "LQR step-to-step" rows of docs/compare/ID-quick): a
-# linear policy at the strike can at best represent the strike LQR, one at mid-stance the
-# mid-stance LQR. Deciding at mid-stance helped ARS on both ids at the quick budget, and
-# under the long budget some ToeWalker-v1 seeds come near the mid-stance LQR while others
-# stay short: the held-out steps per seed, the IQMs with their CIs and the commands are in
-# docs/agents.md, "ARS on the 3D gait" (strike against mid-stance), and in
+# The ids decide at mid-stance (their own decision point, toe_env/tasks.py; under -v0 this
+# entry set decision: mid_stance), where the LQR walks much further on the held-out
+# episodes than the one deciding at the heel strike (docs/env.md, "The 3D task"; the
+# "LQR mid-stance" and "LQR step-to-step" rows of the -v0 reports
+# docs/compare/ToeWalker-v0-quick and docs/compare/ToeWalkerToeOnly-v0-quick): a linear
+# policy at the strike can at best represent the strike LQR, one at mid-stance the
+# mid-stance LQR. Deciding at mid-stance helped ARS on both -v0 ids at the quick budget,
+# and under the long budget some ToeWalker-v0 seeds came near the mid-stance LQR while
+# others stayed short: the held-out steps per seed, the IQMs with their CIs and the
+# commands are in docs/journal/2026-12-16-3d-agents.md (strike against mid-stance), and in
 # docs/compare/ToeWalker-v0-quick, docs/compare/ToeWalkerToeOnly-v0-quick and
 # docs/compare/ToeWalker-v0-long.
 ToeWalker-v1:
@@ -42,8 +44,8 @@ ToeWalkerToeOnly-v1:
   <<: *ars_default
   normalize: false
 
-# Planar walker: the toe heights that help form a narrow band (docs/agents.md), so the
-# perturbations are small.
+# Planar walker: the toe heights that help form a narrow band
+# (docs/journal/2026-12-16-planar-reports.md), so the perturbations are small.
 ToeWalkerPlanar-v1: &ars_planar
   <<: *ars_default
   delta_std: 0.02

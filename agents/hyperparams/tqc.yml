@@ -37,9 +37,11 @@ ToeWalkerToeOnly-v1:
 
 # Planar walker: the useful toe band is narrow (docs/agents.md), so the initial policy
 # noise is small, as for PPO (log_std_init -2).
-# Trained at mid-stance (--env-kwargs decision=mid_stance) it was not better than PPO's
-# planar entry, for many times its CPU, so this entry still decides at the strike
-# (docs/agents.md, "Off-policy algorithms at mid-stance", has the IQMs, budgets and times).
+# On ToeWalkerPlanar-v0, trained at mid-stance (--env-kwargs decision=mid_stance), it was
+# not better than PPO's planar entry, for many times its CPU, and this entry kept deciding
+# at the strike; on ToeWalkerPlanar-v1 it decides at mid-stance, the id's own, as every
+# policy does (docs/journal/2026-12-16-planar-algorithms-and-search.md has the IQMs,
+# budgets and times).
 ToeWalkerPlanar-v1: &tqc_planar
   <<: *tqc_default
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
