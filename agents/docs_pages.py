@@ -308,7 +308,7 @@ def spec_page(task: TaskSpec) -> str:
         obs_rows, obs_note = _observation_rows(task, env)
         act_space, obs_space = env.action_space, env.observation_space
         config = env.unwrapped.config
-        slope_lo, slope_hi = (float(x) for x in env.unwrapped.slope_range)
+        slope_lo, slope_hi = (float(x) for x in env.get_wrapper_attr("plant").slope_range)
     finally:
         env.close()
     out = [GENERATED.format(src=f"`toe_env/tasks.py` ({task.id}), `gym.make(\"{task.id}\")` "
@@ -380,7 +380,7 @@ def spec_page(task: TaskSpec) -> str:
 
 
 def _slope_sentence(lo: float, hi: float, bins: int) -> str:
-    """What slopes this id's episodes start on (``env.unwrapped.slope_range`` [rad])."""
+    """What slopes this id's episodes start on (``plant.slope_range`` [rad])."""
     deg = math.degrees
     if lo == hi:
         return f"This id: the slope is fixed at {_num(lo)} rad ({deg(lo):.2f} deg)."
@@ -395,7 +395,7 @@ def _id_rows(tasks: Iterable[TaskSpec], link_dir: str) -> list[str]:
         env = _env(t)
         try:
             a, o = env.action_space.shape, env.observation_space.shape
-            names = list(env.unwrapped.observation_structure)
+            names = list(env.get_wrapper_attr("interface").observation_structure)
             pins = ["toe", "arch"][:a[0]]
             form = t.interface.get("observation", "absolute") if t.analytic else "absolute"
         finally:

@@ -133,7 +133,7 @@ class SimPlanner:
     # ---- policy protocol ---------------------------------------------------------------
     def reset(self, env) -> None:
         self._env = env
-        self._ranges = env.unwrapped.height_ranges()
+        self._ranges = env.unwrapped.interface.height_ranges()
         for t, a in self.candidates + [self.continuation]:
             (t0, t1), (a0, a1) = self._ranges
             if not (t0 <= t <= t1 and a0 <= a <= a1):
@@ -171,7 +171,7 @@ class SimPlanner:
         if self._env is None:
             raise RuntimeError("call reset(env) before act()")
         t_start = time.perf_counter()
-        walk = self._env.unwrapped.walk
+        walk = self._env.unwrapped.plant.walk
         self._cont = self._heights(self._action(*self.continuation))
         actions = [self._action(t, a) for t, a in self.candidates]
         draws: list[float | None] = []
