@@ -25,9 +25,9 @@ import math
 import numba as nb
 import numpy as np
 
-from ._cache import drop_stale_cache
+from . import _cache
 
-drop_stale_cache()  # before the first compiled function (see _cache.py)
+_cache.configure()  # the cache folder, fresh: before the first compiled function (_cache.py)
 
 from . import _generated  # noqa: E402
 from .params import AnalyticWalkerParams, ParameterError  # noqa: E402
@@ -40,7 +40,7 @@ N_PAR = 12
 # Contact-point indices.
 HEEL, TOE, ARCH = 0, 1, 2
 
-_jit = nb.njit(cache=True, nogil=True, error_model="numpy")
+_jit = nb.njit(cache=_cache.CACHE, nogil=True, error_model="numpy")
 
 eom_terms = _jit(_generated.eom_terms)
 eom_terms_planar = _jit(_generated.eom_terms_planar)
