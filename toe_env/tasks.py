@@ -52,8 +52,9 @@ class TaskSpec:
     ``decision_why`` says why it was chosen. ``slope_bins``: the held-out and tuning
     sets' number of equal slope bins across the id's slope range (1 where the slope is
     fixed). ``v0_kwargs``: the keyword arguments that turn this id into what its
-    ``-v0`` was (None: it had no ``-v0``). ``course_id``: the id of this task's slope-course variant, if it has one
-    (``toe-walker evaluate --course`` and ``compare --course`` score it).
+    ``-v0`` was (None: it had no ``-v0``). ``course_id``: the id of this task's
+    slope-course variant, if it has one (``toe-walker evaluate --course`` and ``compare
+    --course`` score it).
     """
 
     id: str

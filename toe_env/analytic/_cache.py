@@ -11,8 +11,9 @@ compiled function is defined, and only when ``NUMBA_CACHE_DIR`` is unset and the
 package's ``__pycache__`` cannot be written, this module picks a writable per-user folder
 itself (``$XDG_CACHE_HOME/toe_env/numba``, ``~/.cache/toe_env/numba``, else
 ``<tempdir>/toe_env-numba-<uid>``, a folder of this user only) and hands it to numba as
-``NUMBA_CACHE_DIR``, saying so in one line on stderr; if none can be written, the walker is
-compiled without a cache (:data:`CACHE` is False, also said on stderr).
+``NUMBA_CACHE_DIR``, saying so in one line on stderr when it makes that folder; if none
+can be written, the walker is compiled without a cache (:data:`CACHE` is False, said on
+stderr at each import: every process then compiles afresh).
 
 The folder goes both into ``os.environ`` and ``numba.config.CACHE_DIR``: numba reads
 ``config.CACHE_DIR`` when a cached function is defined, but every compilation runs
@@ -97,15 +98,16 @@ def choose_cache_dir(root: Path) -> tuple[Path | None, str | None]:
     """The folder numba will keep ``root``'s compiled functions in (``root`` is the
     ``toe_env/analytic`` folder), and the ``NUMBA_CACHE_DIR`` to set for that (None: keep
     numba's own choice). ``(None, None)``: no folder can be written, compile without a
-    cache. Changes nothing."""
+    cache. Changes no setting (it makes the fallback folder it picks)."""
     from numba.core import config
     from numba.core.caching import UserProvidedCacheLocator
 
     def subfolder(base: str | Path) -> Path:  # numba's layout under NUMBA_CACHE_DIR
         return Path(base) / UserProvidedCacheLocator.get_suitable_cache_subpath(str(root / SOURCES[0]))
 
-    if config.CACHE_DIR:  # set by the user (the environment or .numba_config.yaml)
-        return subfolder(config.CACHE_DIR), None
+    user_dir = getattr(config, "CACHE_DIR", "")  # (set by numba's config loader)
+    if user_dir:  # set by the user (the environment or .numba_config.yaml)
+        return subfolder(user_dir), None
     if _writable_dir(root / "__pycache__"):
         return root / "__pycache__", None
     for base in fallback_dirs():
@@ -120,14 +122,16 @@ def configure(root: Path | None = None) -> bool:
     Call before the first compiled function is defined."""
     global CACHE
     root = Path(__file__).resolve().parent if root is None else Path(root)
+    existed = {base for base in fallback_dirs() if base.is_dir()}
     folder, cache_dir = choose_cache_dir(root)
     if cache_dir is not None:
-        import numba
+        from numba.core import config
 
         os.environ["NUMBA_CACHE_DIR"] = cache_dir
-        numba.config.CACHE_DIR = cache_dir
-        print(f"toe_env: cannot write {root / '__pycache__'}; numba caches the compiled walker in "
-              f"{cache_dir} (set NUMBA_CACHE_DIR to choose)", file=sys.stderr)
+        setattr(config, "CACHE_DIR", cache_dir)  # noqa: B010 (numba's config sets it by name)
+        if Path(cache_dir) not in existed:  # said once, when the folder is made
+            print(f"toe_env: cannot write {root / '__pycache__'}; numba caches the compiled walker "
+                  f"in {cache_dir} (set NUMBA_CACHE_DIR to choose)", file=sys.stderr)
     elif folder is None:
         print(f"toe_env: no writable folder for numba's cache (tried {root / '__pycache__'} and "
               f"{', '.join(map(str, fallback_dirs()))}); compiling the walker without a cache "

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from . import _cache
 from .params import NO_TOE, AnalyticWalkerParams, FootHeights, ParameterError
 from .simulator import AnalyticWalker
 
@@ -332,7 +333,7 @@ def continue_gait(gait: Gait, params: AnalyticWalkerParams, heights: FootHeights
     return out
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=_cache.CACHE, nogil=True)
 def _clenshaw(coef, t, idx, out):
     """``out[idx[j]] = sum_k coef[k, j] T_k(t)`` (Chebyshev polynomials T_k, Clenshaw's
     sum)."""

@@ -14,6 +14,7 @@ import math
 import numba as nb
 import numpy as np
 
+from . import _cache
 from .dynamics import (
     ARCH,
     EV_TIMEOUT,
@@ -33,7 +34,7 @@ from .dynamics import (
     rhs,
 )
 
-_jit = nb.njit(cache=True, nogil=True, error_model="numpy")
+_jit = nb.njit(cache=_cache.CACHE, nogil=True, error_model="numpy")  # (dynamics configured it)
 
 EV_FAILURE = 7  # the integrator could not proceed (step size underflow / non-finite state)
 MAX_EVENTS = 8
