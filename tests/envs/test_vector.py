@@ -67,3 +67,18 @@ def test_make_in_fresh_interpreter_without_import():
 
 def test_every_id_listed():
     assert set(toe_env.ANALYTIC_ENV_IDS) <= set(toe_env.ENV_IDS)
+
+
+@pytest.mark.parametrize("context", ["spawn", "fork"])
+def test_nan_action_in_an_async_vector_env_reaches_the_parent_as_the_envs_error(context):
+    """Issue 27: a NaN action in a vector env. Gymnasium's AsyncVectorEnv sends the worker's
+    exception to the parent, which re-raises it: the env's ValueError naming the action
+    (SB3's SubprocVecEnv does not: its worker dies and the parent reads a bare EOFError)."""
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("toe_env:ToeWalkerPlanar-v1")] * 2,
+                                     context=context)
+    try:
+        envs.reset(seed=0)
+        with pytest.raises(ValueError, match=r"action must be finite real numbers, got \[nan\]"):
+            envs.step(np.array([[np.nan], [0.0]], dtype=np.float32))
+    finally:
+        envs.close(terminate=True)

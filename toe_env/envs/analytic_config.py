@@ -4,8 +4,9 @@
 arguments into one frozen :class:`ToeWalkerConfig`, or raises naming the argument. Every
 rule that ties two options together is here, in the order it is checked:
 
-- ``use_arch`` is ignored on the planar model (it has no arch); ``params`` must match
-  the model, and a dict of fields goes on top of the model's default walker;
+- ``use_arch`` defaults to True in 3D and False on the planar model, which has no arch:
+  ``use_arch=True`` there is refused (it was once ignored); ``params`` must match the
+  model, and a dict of fields goes on top of the model's default walker;
 - ``initial_state`` defaults to ``"gait"`` on the planar model, ``"paper"`` in 3D;
   ``init_noise`` has 6 values (or 4 planar ones; the roll ones are zeroed planar);
 - a ``retracted`` pin is off in ``init_heights`` but not in ``nominal_heights`` (the
@@ -32,14 +33,16 @@ import numpy as np
 from toe_env.analytic import (
     PAPER_INITIAL_STATE,
     PAPER_TOE_HEIGHT,
+    STATE_NAMES,
     AnalyticWalkerParams,
     FootHeights,
     ParameterError,
+    validate_state,
 )
 from toe_env.analytic.gait import PLANAR_IDX
 
 from .course import SlopeCourse
-from .vocabulary import RewardMode, make_reward
+from .vocabulary import MAX_FRAME_SIZE, RewardMode, make_reward
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
@@ -83,11 +86,13 @@ def _flag(name: str, value) -> bool:
 
 
 def _pixels(name: str, value) -> int:
-    """A frame size: ``ValueError`` naming ``name`` unless it is a whole number > 0."""
+    """A frame size: ``ValueError`` naming ``name`` unless it is a whole number of pixels
+    in [1, :data:`~toe_env.envs.vocabulary.MAX_FRAME_SIZE`] (the treadmill env's bound)."""
     v = float(value) if isinstance(value, numbers.Real) and not isinstance(
         value, (bool, np.bool_)) else math.nan
-    if not (math.isfinite(v) and v > 0 and v.is_integer()):
-        raise ValueError(f"{name} must be a whole number of pixels > 0, got {value!r}")
+    if not (math.isfinite(v) and 1 <= v <= MAX_FRAME_SIZE and v.is_integer()):
+        raise ValueError(f"{name} = {value!r} must be a whole number of pixels in "
+                         f"[1, {MAX_FRAME_SIZE}]")
     return int(v)
 
 
@@ -136,6 +141,39 @@ class ToeWalkerConfig:
     width: int
     height: int
 
+    def parse_state(self, state, where: str) -> np.ndarray:
+        """A walker state (6,) [rad, rad/s] (``options["state"]``; 4 planar values also
+        taken on the planar model), a new array; ``ValueError`` naming ``where`` and the
+        entry unless it is one the physics accepts and the observation can show: every
+        entry finite, theta and alpha in (-pi/2, pi/2), phi in [-pi, pi] (the hip angle
+        of a walker, not a number of turns), the rates within +-``rate_bound``, and the
+        planar model's roll entries 0."""
+        n = len(self.idx)
+        try:
+            st = np.asarray(state, dtype=float)
+        except (TypeError, ValueError):
+            st = np.full(1, np.nan)  # (refused just below)
+        if self.planar and st.shape == (4,):
+            full = np.zeros(6)
+            full[self.idx] = st
+            st = full
+        if st.shape != (6,):
+            names = tuple(STATE_NAMES[i] for i in self.idx)
+            raise ValueError(f"{where} must have shape ({n},) = {names} (rad, rad/s), "
+                             f"got {state!r}")
+        try:
+            st = validate_state(st, self.params).copy()
+        except ParameterError as err:
+            raise ValueError(f"{where}: {err}") from None
+        if not abs(st[1]) <= math.pi:
+            raise ValueError(f"{where}: phi (the hip angle) = {float(st[1])!r} rad must lie in "
+                             "[-pi, pi]")
+        for i in (3, 4, 5):
+            if not abs(st[i]) <= self.rate_bound:
+                raise ValueError(f"{where}: {STATE_NAMES[i]} = {float(st[i])!r} rad/s must lie "
+                                 f"within +-rate_bound = {self.rate_bound:g} rad/s")
+        return st
+
     def parse_heights(self, heights, where: str, retract: bool = True) -> FootHeights:
         """Stance-foot heights [m] (``init_heights``, ``options["heights"]``) checked
         against the pins' ranges (``ValueError`` naming ``where``); a retracted pin's
@@ -183,6 +221,17 @@ def _parse_heights(heights, where: str, use_arch: bool, toe_range: tuple[float, 
                              f"[{lo}, {hi}] m, or None (retracted)")
     return FootHeights(toe=None if toe is None or out[0] else float(toe),
                        arch=None if arch is None or out[1] else float(arch))
+
+
+def _use_arch(use_arch, planar: bool) -> bool:
+    """The rule: ``use_arch`` None is True in 3D, False on the planar model; True on the
+    planar model is refused (it has no arch)."""
+    if use_arch is None:
+        return not planar
+    if _flag("use_arch", use_arch) and planar:
+        raise ValueError("use_arch=True needs model='3d': the planar model has no arch "
+                         "(pass use_arch=False or leave it unset)")
+    return bool(use_arch)
 
 
 def _params(params, planar: bool, model: str) -> AnalyticWalkerParams:
@@ -321,7 +370,7 @@ def _scales(relative_range, state_scale, height_scale) -> tuple[float, float, fl
     return rel, number("state_scale", state_scale, "rad"), number("height_scale", height_scale, "m")
 
 
-def make_config(*, model: str, use_arch: bool, params, slope_range, slope_course,
+def make_config(*, model: str, use_arch: bool | None, params, slope_range, slope_course,
                 initial_state: str | None, init_noise: Any, init_heights: dict | None,
                 observe_slope: bool, reward: str, fall_penalty: float,
                 tracking_weight: float, target_speed: float, speed_weight: float,
@@ -333,7 +382,7 @@ def make_config(*, model: str, use_arch: bool, params, slope_range, slope_course
     of the module docstring); ``ValueError`` or ``TypeError`` naming the argument."""
     # The model and its parameters.
     planar = _choice("model", model, MODELS) == "planar"
-    use_arch = _flag("use_arch", use_arch) and not planar  # (no arch on the planar model)
+    use_arch = _use_arch(use_arch, planar)
     walker = _params(params, planar, model)
     observe_slope = _flag("observe_slope", observe_slope)
     slopes = _slope_range(slope_range, planar)

@@ -22,8 +22,6 @@ from toe_env.analytic import (
     AnalyticWalker,
     AnalyticWalkerParams,
     FootHeights,
-    ParameterError,
-    validate_state,
 )
 from toe_env.analytic import dynamics as dyn
 from toe_env.analytic.control import mid_stance_theta
@@ -46,6 +44,20 @@ NO_PUSH = (0.0, 0.0)
 RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 _NEED_RESET = "call reset() before step()"
 _FALLEN = "the walker has fallen (terminated=True): call reset()"
+
+
+def limit_passed(state: np.ndarray) -> str | None:
+    """The fall code of a new stance's start state that is past the physics' angle limits
+    (``"theta_limit"``: theta outside (-pi/2, pi/2); ``"alpha_limit"``: alpha), None if it
+    is a state the walker can step from. Far off any gait (a start with a large
+    ``init_noise``, a walker already lying on the ground) the swing leg can swing round a
+    whole turn and strike the ground with phi past 2 pi: the strike's new stance angle,
+    theta - phi, is then no stance at all. Such a heel strike is a fall, not an error."""
+    if not abs(state[0]) < 0.5 * math.pi:
+        return "theta_limit"
+    if not abs(state[2]) < 0.5 * math.pi:
+        return "alpha_limit"
+    return None
 
 
 @functools.lru_cache(maxsize=16)
@@ -258,20 +270,7 @@ class AnalyticPlant:
         if "heights" in options:
             heights = self.config.parse_heights(options["heights"], "options['heights']")
         if "state" in options:
-            idx = self.config.idx
-            try:
-                st = np.asarray(options["state"], dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"options['state'] must be {len(idx)} numbers (rad, "
-                                 f"rad/s), got {options['state']!r}") from None
-            if self.planar and st.shape == (4,):
-                full = np.zeros(6)
-                full[idx] = st
-                st = full
-            try:
-                state = validate_state(st, self.params).copy()
-            except ParameterError as err:
-                raise ValueError(f"options['state']: {err}") from None
+            state = self.config.parse_state(options["state"], "options['state']")
         return slope, heights, state
 
     def push(self, rng: np.random.Generator) -> tuple[float, float]:
@@ -326,15 +325,18 @@ class AnalyticPlant:
             self.state = res.state
         heel = finite and not res.fell  # the step ended in a heel strike
         reason = None if heel else (res.fall_reason if res.fell else "non_finite_state")
+        if heel:
+            self.heights = heights
+            if self._plan is not None:
+                self._follow_course()
+            reason = limit_passed(self.state)
+            heel = reason is None
         fell = not heel
         duration = res.duration if math.isfinite(res.duration) else 0.0
         energy = res.energy_lost if math.isfinite(res.energy_lost) else 0.0
         length = speed = 0.0
         decision = None  # (the next stance's mid-stance state)
         if heel:
-            self.heights = heights
-            if self._plan is not None:
-                self._follow_course()
             length = res.step_length
             if duration > 0.0:
                 speed = length / duration

@@ -24,6 +24,7 @@ anything moves), lets the plant walk one step, guards against a non-finite obser
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -123,6 +124,7 @@ class WalkerEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self.plant.check_open("reset()")
+        options = reset_options(options)
         super().reset(seed=seed)
         info = self.plant.reset(self.np_random, options)
         self.interface.start_episode()
@@ -162,6 +164,18 @@ class WalkerEnv(gym.Env):
 
     def close(self):
         self.plant.close()
+
+
+def reset_options(options: Any) -> dict | None:
+    """``reset``'s ``options`` as a dict (a mapping's copy), None for None; ``TypeError``
+    naming the argument for anything else (a list's entries would otherwise be read as
+    option names)."""
+    if options is None:
+        return None
+    if not isinstance(options, Mapping):
+        raise TypeError(f"reset(options=...) must be a dict of option names to values, or "
+                        f"None; got {type(options).__name__} {options!r}")
+    return dict(options)
 
 
 def delegate(owner: str, name: str) -> property:

@@ -196,16 +196,21 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     paper's state are not a planar gait either, but the start is well defined). Gaussian
     noise of standard deviation ``init_noise`` (scalar, or one value per state component
     in rad and rad/s) is added; angles are then clipped inside the physics' valid range.
-    Noise on the angles lifts or sinks the swing foot off the ground at the start.
+    Noise on the angles lifts or sinks the swing foot off the ground at the start. Any
+    ``init_noise`` is accepted: a large one (0.3 and more) starts many episodes far off
+    any gait, even lying on the ground, and they end in falls (``info["fall_reason"]``,
+    below), never in an error from ``step()``.
 
     The stance foot's heights at the start are ``init_heights`` (default: the paper's toe
     ``h_t = 0.00894`` m for the 3D model, with the arch at mid-range 0.025 m for
     ``use_arch``; the top of the toe range, 0.06 m, out of reach of Garcia's gait, for the
     planar model).
 
-    ``reset(options=...)`` accepts ``"slope"`` [rad], ``"state"`` (6 values, or 4 for the
-    planar model) and ``"heights"`` (``{"toe": m, "arch": m}`` or a sequence); these
-    replace the drawn values exactly (no noise) and are validated (``ValueError``).
+    ``reset(options=...)`` takes a dict (anything else: ``TypeError``) of ``"slope"``
+    [rad], ``"state"`` (6 values, or 4 for the planar model) and ``"heights"`` (``{"toe":
+    m, "arch": m}`` or a sequence); these replace the drawn values exactly (no noise) and
+    are validated (``ValueError`` naming the entry): a state's theta and alpha in (-pi/2,
+    pi/2), phi in [-pi, pi] and its rates within +-``rate_bound``, as observed.
 
     ## Retracted pins
 
@@ -264,7 +269,11 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
       ``max_step_time``, or an integration failure or non-finite state).
       ``info["fall_reason"]`` names it: ``"hip_low"``, ``"theta_limit"``,
       ``"alpha_limit"``, ``"no_heel_strike"``, ``"integration_failure"`` or
-      ``"non_finite_state"`` (codes of ``vocabulary.FALL_CODES``).
+      ``"non_finite_state"`` (codes of ``vocabulary.FALL_CODES``). A heel strike that
+      leaves the new stance angle outside (-pi/2, pi/2) (far off any gait, e.g. after a
+      start with a large ``init_noise``, the swing leg can swing round a whole turn
+      before it strikes) is a fall too, ``"theta_limit"`` (``"alpha_limit"`` for the
+      roll): ``analytic_plant.limit_passed``.
     - Truncation: only by the registered step limit (``max_episode_steps``: 1,000 for every
       analytic id, through Gymnasium's ``TimeLimit``); the env itself never
       truncates.
@@ -287,7 +296,7 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     | Argument        | Default                   | Description |
     |-----------------|---------------------------|-------------|
     | `model`         | `"3d"`                    | `"3d"` or `"planar"` (sagittal, k = 0, no roll) |
-    | `use_arch`      | `True`                    | arch height in the action (3D only) |
+    | `use_arch`      | `None`                    | arch height in the action: 3D only, default there (2) |
     | `params`        | `None`                    | `AnalyticWalkerParams` or a dict of its fields (1) |
     | `slope_range`   | 1.25-1.75 deg / (0.004, 0.012) rad | slope drawn at reset [rad] |
     | `slope_course`  | `None`                    | the slope along the episode (planar), see above |
@@ -314,7 +323,8 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     | `width`, `height` | `640`, `360`            | frame size [px] |
 
     (1) For the planar model a dict's fields go on top of
-    `AnalyticWalkerParams.planar_garcia()`.
+    `AnalyticWalkerParams.planar_garcia()`. (2) None: True in 3D, False on the planar model,
+    which has no arch; `use_arch=True` there raises `ValueError`.
 
     ## Version History
 
@@ -328,7 +338,7 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     def __init__(
         self,
         model: str = "3d",
-        use_arch: bool = True,
+        use_arch: bool | None = None,
         params: AnalyticWalkerParams | dict | None = None,
         slope_range: tuple[float, float] | None = None,
         slope_course: SlopeCourse | dict | str | None = None,

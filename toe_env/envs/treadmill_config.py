@@ -26,7 +26,7 @@ from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH
 from toe_env.bullet.walker import LaunchState
 from toe_env.errors import ParameterError
 
-from .vocabulary import RewardMode, make_reward
+from .vocabulary import MAX_FRAME_SIZE, RewardMode, make_reward
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -35,8 +35,6 @@ SLOPE_RANGE_DEG: tuple[float, float] = next(
     f.metadata["range"] for f in dataclasses.fields(SimParams) if f.name == "slope_deg")
 #: Belt speeds the treadmill accepts [m/s], either way (``Treadmill.set_speed``).
 BELT_SPEED_LIMIT = 5.0
-#: Largest ``rgb_array`` frame side [px].
-MAX_FRAME_SIZE = 4096
 #: Longest ``max_step_time`` [s].
 MAX_STEP_TIME_LIMIT = 60.0
 #: Belt slopes the simulation accepts [rad] (the reset option ``"slope"``).

@@ -31,6 +31,10 @@ import numbers
 from dataclasses import dataclass
 from typing import ClassVar, Protocol
 
+#: Largest ``rgb_array`` frame side [px] of either env (``width``, ``height``): a frame of
+#: 4096 x 4096 RGB pixels is 48 MiB.
+MAX_FRAME_SIZE = 4096
+
 #: Fall code -> what it means (and the env that reports it).
 FALL_DESCRIPTIONS: dict[str, str] = {
     "hip_low": "the hip dropped below its limit (analytic: half the leg length; "
