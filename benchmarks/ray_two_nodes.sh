@@ -9,10 +9,11 @@
 #   2. compare --budget tiny --seeds 2 with the local executor (--workers 2) and with
 #      --ray auto, each in its own runs root; their reports are diffed (REPORT_FILES).
 #   3. compare --ray auto again into a third runs root; once a training run has begun, the
-#      worker node is stopped (its raylet and the processes of that node, found by its own
-#      temp folder and killed by pid: `ray stop` would stop every node of the machine);
+#      worker node is stopped (its raylet and the processes of that node, found by a marker
+#      in their environment and killed by pid: `ray stop` would stop every node of the
+#      machine);
 #      then the same command is rerun on the head node alone and its report diffed with
-#      the local one. The rerun's log says which runs it reused or resumed.
+#      the local one; the files under the training runs that the rerun wrote are listed.
 #
 # Usage: benchmarks/ray_two_nodes.sh [OUT_DIR]     (default: a new folder under /tmp)
 # Environment: ENV_ID (default ToeWalkerPlanar-v1), PORT (default 6391), PYTHON.
@@ -41,14 +42,16 @@ COMPARE=(nice -n 10 "$PYTHON" -m toe_env.cli compare --env "$ENV_ID" --budget ti
 
 say() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$LOG"; }
 
-# The pids of the processes one node runs: those whose command line names its temp folder
-# (the raylet, its agents and workers are started with --temp-dir / --session-dir in it).
+# The pids of the processes one node runs: each node is started with TOE_RAY_NODE=<its temp
+# folder> in its environment, which its raylet, agents and workers inherit (their command
+# lines do not tell: Ray renames its agents "ray::DashboardAgent", "ray::RuntimeEnvAgent",
+# and these outlive the raylet, reparented to init, unless they are stopped too).
 node_pids() {
     local dir=$1 pid
     for pid in /proc/[0-9]*; do
         pid=${pid#/proc/}
         [ "$pid" = "$$" ] && continue
-        if tr '\0' ' ' < "/proc/$pid/cmdline" 2>/dev/null | grep -qF -- "$dir"; then
+        if tr '\0' '\n' < "/proc/$pid/environ" 2>/dev/null | grep -qxF -- "TOE_RAY_NODE=$dir"; then
             echo "$pid"
         fi
     done
@@ -89,10 +92,10 @@ report_diff() {  # report_diff A B: 0 if the report files are equal
 }
 
 say "repository $REPO, output $OUT, env $ENV_ID, head at $RAY_ADDRESS"
-"${RAY[@]}" start --head --port "$PORT" --num-cpus 1 --temp-dir "$HEAD_TMP" \
+TOE_RAY_NODE="$HEAD_TMP" "${RAY[@]}" start --head --port "$PORT" --num-cpus 1 --temp-dir "$HEAD_TMP" \
     --include-dashboard false --disable-usage-stats >> "$LOG" 2>&1 \
     || { say "ray start --head failed"; exit 1; }
-"${RAY[@]}" start --address "$RAY_ADDRESS" --num-cpus 1 --temp-dir "$WORKER_TMP" \
+TOE_RAY_NODE="$WORKER_TMP" "${RAY[@]}" start --address "$RAY_ADDRESS" --num-cpus 1 --temp-dir "$WORKER_TMP" \
     --disable-usage-stats >> "$LOG" 2>&1 \
     || { say "ray start --address failed"; exit 1; }
 "$PYTHON" - >> "$LOG" 2>&1 <<'EOF'
@@ -122,9 +125,8 @@ compare_pid=$!
 for _ in $(seq 600); do
     if ls -d "$OUT"/lost/compare/*/*_seed* > /dev/null 2>&1; then break; fi
     kill -0 "$compare_pid" 2>/dev/null || break
-    sleep 1
+    sleep 0.5
 done
-sleep 5
 say "runs begun: $(ls -d "$OUT"/lost/compare/*/*_seed* 2>/dev/null | xargs -r -n1 basename | tr '\n' ' ')"
 stop_node "$WORKER_TMP"
 wait "$compare_pid"
@@ -133,6 +135,7 @@ cat "$OUT/lost.log" >> "$LOG"
 say "run with the lost node: rc $rc, $((SECONDS - start)) s"
 
 say "4/4 the same command rerun (head node only)"
+touch "$OUT/before-rerun"
 start=$SECONDS
 "${COMPARE[@]}" --ray auto --runs-root "$OUT/lost" --out "$OUT/lost/report" \
     > "$OUT/rerun.log" 2>&1
@@ -140,5 +143,8 @@ rc=$?
 cat "$OUT/rerun.log" >> "$LOG"
 say "rerun: rc $rc, $((SECONDS - start)) s; what it said of the runs:"
 grep -iE "reus|resum|retrain|train" "$OUT/rerun.log" | head -20 | tee -a "$LOG"
+say "files of the training runs the rerun wrote (none: it reused them all):"
+find "$OUT"/lost/compare -path '*_seed*' -type f -newer "$OUT/before-rerun" | sort \
+    | sed "s|$OUT/||" | tee -a "$LOG"
 report_diff "$OUT/local/report" "$OUT/lost/report" && say "rerun report == local report"
 say "done; log in $LOG"

@@ -25,7 +25,7 @@ start to end; else ``FAIL`` and why. The exit status is 1 if any id failed.
 Usage::
 
     nice -n 10 python benchmarks/soak.py [--ids ID ...] [--steps 1000000]
-        [--treadmill-steps 100000] [--seed 0] [--json PATH]
+        [--treadmill-steps 100000] [--seed 0] [--max-seconds S] [--json PATH]
 
 Figures of a run: docs/env.md, "Soak".
 """
@@ -176,8 +176,9 @@ class _Run:
 
 
 def soak(env_id: str, steps: int, seed: int, reset_prob: float, samples: int,
-         rss_tol: float, progress: bool = False) -> SoakResult:
-    """Drive ``env_id`` for ``steps`` env steps (module docstring)."""
+         rss_tol: float, progress: bool = False, max_seconds: float = math.inf) -> SoakResult:
+    """Drive ``env_id`` for ``steps`` env steps (module docstring), or until
+    ``max_seconds`` of wall time have passed (the result then says so)."""
     run = _Run(env_id, seed)
     out = run.out
     every = max(1, steps // max(1, samples))
@@ -186,7 +187,8 @@ def soak(env_id: str, steps: int, seed: int, reset_prob: float, samples: int,
     run.reset()
     while out.steps < steps:
         run.step(reset_prob)
-        if out.steps % every == 0 or out.steps == steps:
+        late = time.perf_counter() - t0 > max_seconds
+        if out.steps % every == 0 or out.steps == steps or late:
             rss = rss_mib()
             out.rss_samples.append(round(rss, 2))
             if out.steps >= start_at and not out.rss_start:
@@ -195,7 +197,12 @@ def soak(env_id: str, steps: int, seed: int, reset_prob: float, samples: int,
                 rate = out.steps / (time.perf_counter() - t0)
                 print(f"  {env_id}: {out.steps} steps, {rate:.0f} steps/s, RSS {rss:.1f} MiB",
                       file=sys.stderr, flush=True)
-    return run.finish(time.perf_counter() - t0, rss_tol)
+        if late:
+            break
+    result = run.finish(time.perf_counter() - t0, rss_tol)
+    if out.steps < steps:
+        result.verdict += f" (stopped by --max-seconds after {out.steps} of {steps} steps)"
+    return result
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -212,6 +219,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--samples", type=int, default=100, help="RSS samples per id")
     ap.add_argument("--rss-tol", type=float, default=20.0,
                     help="largest RSS growth [MiB] from start to end that counts as flat")
+    ap.add_argument("--max-seconds", type=float, default=math.inf,
+                    help="stop each id's run after this many seconds of wall time")
     ap.add_argument("--progress", action="store_true", help="a line per RSS sample on stderr")
     ap.add_argument("--json", help="also write the results to this JSON file")
     args = ap.parse_args(argv)
@@ -226,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in args.ids:
         n = args.treadmill_steps if env_id in toe_env.BULLET_ENV_IDS else args.steps
         r = soak(env_id, n, args.seed, args.reset_prob, args.samples, args.rss_tol,
-                 args.progress)
+                 args.progress, args.max_seconds)
         results.append(r)
         print(f"{env_id:<26} {r.steps:>9} {r.episodes:>9} {r.seconds:>8.1f} {r.rate:>8.0f} "
               f"{r.rss_begin:>9.1f} {r.rss_start:>7.1f} {r.rss_end:>7.1f} {r.rss_max:>7.1f}  "
@@ -237,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump([{**asdict(r), "rate": r.rate} for r in results], f, indent=1)
-    return 0 if all(r.verdict == "ok" for r in results) else 1
+    return 0 if all(r.verdict.startswith("ok") for r in results) else 1
 
 
 if __name__ == "__main__":
