@@ -40,6 +40,7 @@ physics directly, a frame observer) is not part of the episode a copy replays.
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -148,6 +149,7 @@ class WalkerEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self.plant.check_open("reset()")
+        options = reset_options(options)
         super().reset(seed=seed)
         self._episode = {"rng": copy.deepcopy(self.np_random.bit_generator.state),
                          "options": copy.deepcopy(options), "heights": [],
@@ -236,6 +238,18 @@ def _generator(state: dict[str, Any]) -> np.random.Generator:
     bits = getattr(np.random, state["bit_generator"])()
     bits.state = copy.deepcopy(state)
     return np.random.Generator(bits)
+
+
+def reset_options(options: Any) -> dict | None:
+    """``reset``'s ``options`` as a dict (a mapping's copy), None for None; ``TypeError``
+    naming the argument for anything else (a list's entries would otherwise be read as
+    option names)."""
+    if options is None:
+        return None
+    if not isinstance(options, Mapping):
+        raise TypeError(f"reset(options=...) must be a dict of option names to values, or "
+                        f"None; got {type(options).__name__} {options!r}")
+    return dict(options)
 
 
 def delegate(owner: str, name: str) -> property:
