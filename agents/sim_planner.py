@@ -34,10 +34,13 @@ exactly, but not all of PyBullet's contact caches (:mod:`toe_env.bullet.snapshot
 the step the env takes can differ from the chosen rollout's first step by about 1e-5 in
 the state when a contact began or ended in that rollout.
 
-``TreadmillWalker-v1`` has no disturbance after the launch (the belt-speed law is
-deterministic), so the rollouts are near-exact predictions: this is an upper reference
-for a height policy of this decision point and horizon, not a controller (it reads the
-world).
+Without a disturbance after the launch (``gym.make("toe_env:TreadmillWalker-v1",
+lateral_push_std=0.0)``: the belt-speed law is deterministic) the rollouts are near-exact
+predictions: an upper reference for a height policy of this decision point and horizon,
+not a controller (it reads the world). ``TreadmillWalker-v1`` itself pushes the hip
+sideways after every strike (``lateral_push_std``, drawn from the env's seed): give the
+planner that law (``DisturbanceLaw("push_y", 0.03)``) for its rollouts, whose draws are
+its own, not the episode's.
 
 Cost per decision: ``len(candidates) * horizon`` walking steps plus one save and
 ``len(candidates) + 1`` restores (measured in the journal entry).

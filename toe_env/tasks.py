@@ -178,17 +178,19 @@ TASKS: tuple[TaskSpec, ...] = (
     TaskSpec(
         id="TreadmillWalker-v1", entry_point=BULLET_ENTRY, max_episode_steps=300,
         summary="the paper's kneed walker on its 5.5 degree treadmill, in PyBullet",
-        plant={}, interface={}, disturbances={"launch_noise": 0.05},
+        plant={}, interface={}, disturbances={"launch_noise": 0.05, "lateral_push_std": 0.03},
         decision="strike",
         decision_why=("the heel strike: the pins of the foot that has just lifted are "
                       "commanded then and held through its swing and next stance, as the "
                       "KHR-3's servo does"),
         version_history=(
-            "v1: the launch noise the reports score (launch_noise 0.05) is the id's own: "
-            "every seed draws its own launch (in v0 every seed gave the same launch and the "
-            "reports added the noise).",
+            "v1: each seed draws its own launch (launch_noise 0.05, which v0's reports "
+            "added outside the id; in v0 every seed gave the same launch) and a sideways hip "
+            "push after the launch and after every heel strike (lateral_push_std 0.03 m/s, "
+            "new): without the pushes the best fixed pins walk most launches to the step "
+            "limit and per-swing heights have no headroom (docs/bullet.md, 'Headroom').",
             "v0: the tuned launch without noise, 300-step limit (was 50).",),
-        v0_kwargs={"launch_noise": 0.0}, slope_bins=1),
+        v0_kwargs={"launch_noise": 0.0, "lateral_push_std": 0.0}, slope_bins=1),
 )
 
 #: The specs by id.

@@ -38,6 +38,9 @@ NAN, INF = float("nan"), float("inf")
     ({"mass_range": NAN}, "mass_range"),
     ({"friction_range": 2.0}, "friction_range"),
     ({"launch_noise": -0.1}, "launch_noise"),
+    ({"lateral_push_std": -0.01}, "lateral_push_std"),
+    ({"lateral_push_std": 2.0}, "lateral_push_std"),
+    ({"lateral_push_std": NAN}, "lateral_push_std"),
     ({"launch_pins": (0.01,)}, "launch_pins"),
     ({"launch_pins": (0.01, 0.0, 0.0)}, "launch_pins"),
     ({"launch_pins": (0.5, 0.0)}, r"launch_pins\[0\]"),
@@ -107,7 +110,7 @@ def test_bad_reset_option_is_refused_naming_it(options, name):
 def test_reset_options_within_limits_are_used():
     env = TreadmillWalkerEnv()
     try:
-        with pytest.raises(TypeError, match="reset options must be a dict"):
+        with pytest.raises(TypeError, match=r"reset\(options=\.\.\.\) must be a dict"):
             env.reset(seed=0, options="slope_deg")
         with pytest.raises(TypeError, match="launch"):
             env.reset(seed=0, options={"launch": 1.0})

@@ -41,6 +41,8 @@ MAX_STEP_TIME_LIMIT = 60.0
 #: Belt slopes the simulation accepts [rad] (the reset option ``"slope"``).
 SLOPE_RANGE: tuple[float, float] = (math.radians(SLOPE_RANGE_DEG[0]),
                                     math.radians(SLOPE_RANGE_DEG[1]))
+#: Largest ``lateral_push_std`` [m/s] (a few times the walker's own sideways speeds).
+LATERAL_PUSH_LIMIT = 1.0
 #: Reward modes of :mod:`toe_env.envs.vocabulary` this env offers (``"gait_tracking"``
 #: needs a target gait, which the PyBullet walker has none of).
 REWARD_MODES = ("steps", "speed")
@@ -127,7 +129,8 @@ class TreadmillConfig:
     in :class:`~toe_env.envs.treadmill_walker.TreadmillWalkerEnv`'s docs). Derived:
     ``reward_fn`` the reward mode's object; ``ranges`` the randomisation's half-widths by
     name (``"slope"`` [deg], ``"belt"`` [m/s], ``"mass"``, ``"friction"``, ``"launch"``);
-    ``slope_range`` [rad] the slopes a reset draws from; ``sim_params`` with ``slope_deg``;
+    ``slope_range`` [rad] the slopes a reset draws from; ``lateral_push_std`` [m/s] the
+    sideways hip pushes' standard deviation; ``sim_params`` with ``slope_deg``;
     ``gui`` whether the PyBullet GUI opens (``render_mode="human"`` with a display: without
     one the walk runs headless and ``render()`` shows nothing, with one warning)."""
 
@@ -149,6 +152,7 @@ class TreadmillConfig:
     treadmill_params: TreadmillParams
     sim_params: SimParams
     launch_pins: tuple[float, float] | None
+    lateral_push_std: float = 0.0
     gui: bool = False
 
 
@@ -156,8 +160,8 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
                 reward: str, target_speed: float, speed_weight: float, fall_penalty: float,
                 launch, launch_pins, walker_params, treadmill_params, sim_params,
                 slope_range_deg: float, belt_speed_range: float, mass_range: float,
-                friction_range: float, launch_noise: float, max_step_time: float,
-                width: int, height: int) -> TreadmillConfig:
+                friction_range: float, launch_noise: float, lateral_push_std: float,
+                max_step_time: float, width: int, height: int) -> TreadmillConfig:
     """The checked :class:`TreadmillConfig` of the env's constructor arguments (module
     docstring); ``ValueError``, ``TypeError`` or (no display) ``RuntimeError`` naming the
     argument."""
@@ -188,6 +192,7 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
     belt0 = TUNED_BELT_SPEED if belt is None else belt
     _span_check("belt_speed +- belt_speed_range", belt0, ranges["belt"],
                 -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
+    push_std = number("lateral_push_std", lateral_push_std, 0.0, LATERAL_PUSH_LIMIT, "m/s")
     step_time = number("max_step_time", max_step_time, 0.0, MAX_STEP_TIME_LIMIT, "s",
                        lo_open=True)
     frame = (_frame_size("width", width), _frame_size("height", height))
@@ -214,4 +219,4 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
         reward_fn=reward_fn, target_speed=target, speed_weight=weight, fall_penalty=penalty,
         ranges=ranges, slope_range=slope_range, max_step_time=step_time, width=frame[0],
         height=frame[1], launch=start, walker_params=wp, treadmill_params=tp, sim_params=sp,
-        launch_pins=pins, gui=gui)
+        launch_pins=pins, lateral_push_std=push_std, gui=gui)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from toe_env.bullet.disturbance import push_hip
 from toe_env.bullet.tuned import TUNED_BELT_SPEED
 from toe_env.bullet.walk import TreadmillWalk
 from toe_env.bullet.walker import LaunchState
@@ -58,7 +59,8 @@ class TreadmillPlant:
     None, ``ranges`` (the randomisation's half-widths by name), ``slope_range`` [rad],
     ``launch``, ``launch_pins`` [m], ``max_step_time`` [s]; ``walk`` (the simulated walk,
     for views and measurements: step the env, not this), ``slope`` [rad] the episode's;
-    ``travel`` (toe, arch) [m] the pins' travel; ``frame_observer`` and ``frame_every``;
+    ``travel`` (toe, arch) [m] the pins' travel; ``lateral_push_std`` [m/s] the sideways
+    hip pushes' standard deviation (0: none); ``frame_observer`` and ``frame_every``;
     ``decision``, the decision point (always the heel strike).
     """
 
@@ -77,6 +79,7 @@ class TreadmillPlant:
         The reset option ``"slope"`` may set any slope of :data:`SLOPE_RANGE`."""
         self.launch, self.launch_pins = c.launch, c.launch_pins
         self.max_step_time = c.max_step_time
+        self.lateral_push_std = c.lateral_push_std
         self.walk = TreadmillWalk(c.walker_params, c.treadmill_params, c.sim_params,
                                   belt_mode="fixed" if c.belt_speed is not None else "match",
                                   gui=c.gui, max_step_time=c.max_step_time)
@@ -139,6 +142,7 @@ class TreadmillPlant:
         belt = self.belt_speed if self.belt_speed is not None else TUNED_BELT_SPEED
         belt = opts.get("belt_speed", belt + d_belt)
         pins = opts.get("pins", self.launch_pins)
+        push = self._draw_push(rng)
         w.rebuild()
         w.sim.set_slope(slope)
         if k_mass != 1.0:
@@ -146,15 +150,27 @@ class TreadmillPlant:
         if k_fric != 1.0:
             w.walker.set_friction(k_fric)
         w.reset(launch, belt_speed=belt, stance_pins=pins, swing_pins=pins)
+        self._push(push)
         self._error = None
-        return self._info()
+        return self._info(push=push)
+
+    # ---- disturbances ----------------------------------------------------------------
+    def _draw_push(self, rng: np.random.Generator) -> float:
+        """The next sideways hip push [m/s], N(0, ``lateral_push_std``^2); 0 without
+        drawing when the std is 0 (so an env without pushes draws what it always drew)."""
+        return self.lateral_push_std * float(rng.standard_normal()) if self.lateral_push_std else 0.0
+
+    def _push(self, dvy: float) -> None:
+        """Add ``dvy`` [m/s] to the hip's velocity along y (to the walker's left): after
+        the launch and after each heel strike, so the stance just begun meets it with the
+        pins set before and the observation shows it."""
+        if dvy:
+            push_hip(self.walk, dvy=dvy)
 
     def _reset_options(self, options: dict) -> dict:
         """``reset``'s options checked: launch as a LaunchState, slope [rad],
-        belt_speed [m/s], pins (toe, arch) [m] or None."""
-        if not isinstance(options, dict):
-            raise TypeError(f"reset options must be a dict, got {type(options).__name__}"
-                            f" {options!r}")
+        belt_speed [m/s], pins (toe, arch) [m] or None (``options`` is a dict: the env's
+        ``reset`` refuses anything else, :func:`toe_env.envs.base.reset_options`)."""
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
         if unknown:
             hint = (" (the slope option is 'slope' in rad, as in the analytic env)"
@@ -184,11 +200,13 @@ class TreadmillPlant:
         w = self.walk
         w.command_swing_pins(float(heights[0]), float(heights[1]))
         res = w.step(self.frame_observer, self.frame_every)
-        info = self._info(res)
         fell = res.event == "fall"
+        push = 0.0 if fell else self._draw_push(rng)
+        self._push(push)
+        info = self._info(res, push)
         return PlantStep(fell=fell, completed=not fell, speed=info["speed"], info=info)
 
-    def _info(self, res=None) -> dict[str, Any]:
+    def _info(self, res=None, push: float = 0.0) -> dict[str, Any]:
         w = self.walk
         toe, arch = w.walker.pin_heights(w.stance)
         info = {
@@ -196,7 +214,7 @@ class TreadmillPlant:
             "toe_height": float(toe), "arch_height": float(arch),
             "contacts": (), "contact_pins": (), "fall_reason": None, "stance": w.stance,
             "belt_speed": float(w.treadmill.speed), "scuffs": 0, "time": float(w.time),
-            "slope": self.slope,
+            "slope": self.slope, "lateral_push": float(push),
         }
         if res is not None:
             info.update(step_time=float(res.step_time), step_length=float(res.step_length),

@@ -123,6 +123,18 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     constructor's arguments (``ValueError`` naming the option). ``"slope"`` is in rad
     and within :data:`SLOPE_RANGE`, the same option and unit as the analytic env's.
 
+    ## Disturbances
+
+    ``lateral_push_std`` > 0 [m/s]: right after the launch and after every heel strike the
+    hip axle gets a sideways push, ``N(0, lateral_push_std^2)`` m/s added to its velocity
+    along y (to the walker's left; the legs move with it through their joints), drawn
+    from the env's ``np_random``. It acts before the observation, which shows it, and
+    the stance just begun meets it on the pins set one decision earlier: the lean the
+    paper's pins are there to brake. ``info["lateral_push"]`` is the push [m/s] applied
+    after that step (0.0 if none). ``TreadmillWalker-v1`` has 0.03 m/s (docs/bullet.md,
+    "Headroom": with these pushes per-swing heights beat the best fixed pins, without
+    them not).
+
     ## Episode End
 
     Terminated (a fall, or the walker leaving the belt; ``info["fall_reason"]`` is its
@@ -159,7 +171,7 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     ``contact_pins`` (the same contacts by link, e.g. ``("left_toe_pin",)``, sorted),
     ``fall_reason`` (str or None),
     ``stance`` ("left"/"right"), ``belt_speed`` [m/s], ``scuffs``, ``time`` [s], ``slope``
-    [rad], and the ``reward_<part>`` terms.
+    [rad], ``lateral_push`` [m/s] (Disturbances), and the ``reward_<part>`` terms.
 
     ## Arguments
 
@@ -183,11 +195,15 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     | ``mass_range`` | 0 | hip mass (with the added weights) scaled by 1 + U(-r, r); r in [0, 0.9] |
     | ``friction_range`` | 0 | sole friction scaled by 1 + U(-r, r); r in [0, 1] |
     | ``launch_noise`` | 0 | launch state randomisation (see Starting State), in [0, 1] |
+    | ``lateral_push_std`` | 0 | sideways hip push after launch and strikes [m/s], in [0, 1] (Disturbances) |
     | ``max_step_time`` | 1.5 | a step longer than this is a fall [s], in (0, 60] |
     | ``width``, ``height`` | 320, 240 | rgb_array frame size [px], whole numbers in [1, 4096] |
 
     ## Version History
 
+    * v1: the id draws its launch (``launch_noise`` 0.05) and a sideways hip push after
+      each strike (``lateral_push_std`` 0.03 m/s) from the seed; the constructor's defaults
+      are unchanged (no randomisation), see :mod:`toe_env.tasks`.
     * v0: initial version; reward parts, fall codes, ``slope``, ``slope_range`` and
       ``observation_structure`` shared with the analytic env. Its step limit was raised
       from 50 to 300 steps once the tuned pins walked most noisy launches past 50.
@@ -206,7 +222,8 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
                  sim_params: SimParams | dict | None = None,
                  slope_range_deg: float = 0.0, belt_speed_range: float = 0.0,
                  mass_range: float = 0.0, friction_range: float = 0.0, launch_noise: float = 0.0,
-                 max_step_time: float = 1.5, width: int = 320, height: int = 240):
+                 lateral_push_std: float = 0.0, max_step_time: float = 1.5, width: int = 320,
+                 height: int = 240):
         kwargs: dict[str, Any] = dict(
             render_mode=render_mode, slope_deg=slope_deg, belt_speed=belt_speed,
             reward=reward, target_speed=target_speed, speed_weight=speed_weight,
@@ -215,7 +232,8 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
             sim_params=sim_params, slope_range_deg=slope_range_deg,
             belt_speed_range=belt_speed_range, mass_range=mass_range,
             friction_range=friction_range, launch_noise=launch_noise,
-            max_step_time=max_step_time, width=width, height=height)
+            lateral_push_std=lateral_push_std, max_step_time=max_step_time, width=width,
+            height=height)
         EzPickle.__init__(self, **kwargs)
         # Every argument is checked here, before a physics client exists.
         #: The checked settings (:class:`~toe_env.envs.treadmill_config.TreadmillConfig`).
@@ -240,6 +258,7 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     launch = delegate("plant", "launch")
     launch_pins = delegate("plant", "launch_pins")
     max_step_time = delegate("plant", "max_step_time")
+    lateral_push_std = delegate("plant", "lateral_push_std")
     frame_observer = delegate_settable("plant", "frame_observer")
     frame_every = delegate_settable("plant", "frame_every")
     observation_structure = delegate("interface", "observation_structure")
