@@ -13,7 +13,7 @@ from pathlib import Path
 import gymnasium as gym
 
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.tasks import TASKS
+from toe_env.tasks import TASKS, TASKS_BY_ID
 
 from ..aggregate import format_summary
 from ..conditions import ConditionSet
@@ -119,6 +119,16 @@ def made_by(doc: dict, out: Path, on_course: bool) -> str:
     return " ".join(shlex.quote(p) for p in parts + ["--out", str(shown)])
 
 
+def _version_lines(env_id: str) -> list[str]:
+    """The id's newest Version History entry (toe_env/tasks.py): what the task scored
+    here is, against the id's earlier versions and their reports."""
+    spec = TASKS_BY_ID.get(env_id)
+    if spec is None or not spec.version_history:
+        return []
+    return [f"Task version ({env_id}'s Version History, toe_env/tasks.py): "
+            f"{spec.version_history[0]}", ""]
+
+
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
                   timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
@@ -138,6 +148,7 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
              (f"{held_out}, seeds from 1_000_000; see agents/conditions.py) on {task_text}. "
               "Steps walked = completed heel strikes; limit "
               f"{_step_limit(env_id)}."), "",
+             *_version_lines(env_id),
              "## Across training seeds", "",
              ("Agarwal et al. (2021), with rliable (agents/aggregate.py): per policy, the "
               "interquartile mean (IQM) of its mean steps per slope bin over all its runs "
