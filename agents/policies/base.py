@@ -61,10 +61,11 @@ class Policy(Protocol):
 class NeedsOwnWalker(Protocol):
     """A baseline that needs a physically different walker than the task's: the env
     arguments of that walker, ``{}`` where the task's own serves it. Only fixed heights
-    with a retracted pin (:class:`agents.policies.fixed.FixedHeights`: the no-toe
-    baseline; the paper's toe, whose arch is retracted) are one: on the analytic envs no
-    action value retracts a pin, so the env retracts it itself (``retracted=...``), the
-    first stance included."""
+    with a retracted pin (:class:`agents.policies.fixed.FixedHeights` with
+    ``retract=True``: the no-toe baseline) are one: on the analytic envs no action value
+    retracts a pin, so the env retracts it itself (``retracted=...``), the first stance
+    included. (The paper's toe is not: its arch sits at the top of its travel, an action
+    of the task's own walker.)"""
 
     def walker_kwargs(self, env_id: str) -> dict:
         """Env constructor arguments of the walker this baseline needs on ``env_id``."""
