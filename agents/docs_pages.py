@@ -467,6 +467,36 @@ class Report:
     def label(self) -> str:
         return f"{self.env_id}{', slope course' if self.course else ''}"
 
+    @property
+    def version(self) -> int:
+        """The scored id's version (0 for ``ToeWalker-v0``)."""
+        return int(self.env_id.rsplit("-v", 1)[1])
+
+    @property
+    def task_key(self) -> tuple[str, bool, str]:
+        """What the report measures whatever the id's version: (task name, course,
+        budget). A ``-v0`` course report scored the planar id on its course, which ``-v1``
+        registers as an id of its own (``TaskSpec.course_id``): both are the planar task's."""
+        name = self.env_id.rsplit("-v", 1)[0]
+        if self.course:
+            name = next((t.name for t in TASKS if t.course_id
+                         and t.course_id.rsplit("-v", 1)[0] == name), name)
+        return (name, self.course, self.budget)
+
+
+def split_superseded(reports: list[Report]) -> tuple[list[Report], list[tuple[Report, Report]]]:
+    """(current reports, [(superseded, by)]): a report is superseded by one of the same
+    :attr:`Report.task_key` on a newer version of its id (the ``-v0`` quick reports by the
+    ``-v1`` ones); the superseded stay committed, cited by the journal."""
+    newest: dict[tuple[str, bool, str], Report] = {}
+    for rep in reports:
+        cur = newest.get(rep.task_key)
+        if cur is None or rep.version > cur.version:
+            newest[rep.task_key] = rep
+    current = [r for r in reports if newest[r.task_key].version == r.version]
+    old = [(r, newest[r.task_key]) for r in reports if newest[r.task_key].version != r.version]
+    return current, old
+
 
 def _fmt(x: float) -> str:
     return f"{x:,.1f}"
@@ -565,17 +595,26 @@ def results_page(reports: list[Report]) -> str:
            "`agents/aggregate.py`). Fixed heights and the LQR are deterministic on the "
            "held-out set: one run each, so no CI over training seeds is shown for them (their "
            "CIs over episodes are in each report's per-slope tables).", "",
-           "Each table names the id and version its report scored. The reports committed "
-           "now scored the `-v0` ids; the `-v1` tasks are defined in `toe_env/tasks.py` "
-           "(the spec pages, [envs/](envs/README.md), list what changed in each id's Version "
-           "History).", ""]
-    for rep in reports:
+           "Each table names the id and version its report scored; the tasks are defined "
+           "in `toe_env/tasks.py` (the spec pages, [envs/](envs/README.md), list what "
+           "changed in each id's Version History). A report on a `-v0` id is listed here "
+           "until a report of the same task and budget on its `-v1` id replaces it; then it "
+           "moves to \"Superseded\" below (kept: the journal entries cite it).", ""]
+    current, superseded = split_superseded(reports)
+    for rep in current:
         out += report_table(rep, "compare/")
+    if superseded:
+        out += ["## Superseded", ""]
+        out += [f"- [{old.folder}](compare/{old.folder}/README.md) scored `{old.env_id}`; "
+                f"replaced by [{new.folder}](compare/{new.folder}/README.md) on "
+                f"`{new.env_id}`." for old, new in superseded]
     return "\n".join(out).rstrip() + "\n"
 
 
 def leaderboard_block(reports: list[Report], link_dir: str = "docs/compare/") -> str:
-    """The README's leaderboard: one line per report, one column per rung."""
+    """The README's leaderboard: one line per current report (superseded ones left out,
+    :func:`split_superseded`), one column per rung."""
+    reports = split_superseded(reports)[0]
     columns: list[str] = []
     for rep in reports:
         for r in rep.rungs:

@@ -89,7 +89,11 @@ def test_readme_leaderboard_agrees_with_the_reports():
     assert block == docs_pages.leaderboard_block(reports)
     # and, independently of the generator's formatting, every rung's IQM is in its row
     lines = block.splitlines()
+    superseded = {old.folder for old, _ in docs_pages.split_superseded(reports)[1]}
     for folder in sorted(p.parent for p in (ROOT / "docs/compare").glob("*/aggregate.json")):
+        if folder.name in superseded:
+            assert f"/{folder.name}/" not in block, folder.name
+            continue
         row = next((ln for ln in lines if f"({docs_pages.REPORTS_DIR}/{folder.name}/" in ln),
                    None)
         assert row, f"no leaderboard row for {folder.name}"
@@ -99,13 +103,34 @@ def test_readme_leaderboard_agrees_with_the_reports():
 
 def test_results_page_has_every_rung_with_seeds_and_steps():
     text = (ROOT / docs_pages.RESULTS).read_text()
-    for rep in docs_pages.read_reports(ROOT):
+    current, superseded = docs_pages.split_superseded(docs_pages.read_reports(ROOT))
+    for old, new in superseded:
+        assert f"- [{old.folder}](compare/{old.folder}/README.md)" in text
+        assert f"replaced by [{new.folder}]" in text
+    for rep in current:
         assert f"](compare/{rep.folder}/README.md)" in text
         for rung in rep.rungs:
             assert f"| {rung.name} | " in text
             if rung.trained:
                 assert rung.steps, f"{rep.folder}: no training steps found for {rung.name}"
                 assert f"{min(rung.steps):,}" in text
+
+
+def _report(env_id: str, budget: str = "quick", course: bool = False):
+    return docs_pages.Report(f"{env_id}-{budget}", "t", env_id, budget, course, 1, "b", ())
+
+
+def test_a_v0_report_is_superseded_by_the_v1_report_of_its_task_and_budget():
+    v0q, v0l = _report("ToeWalker-v0"), _report("ToeWalker-v0", "long")
+    v1q = _report("ToeWalker-v1")
+    c0, c1 = _report("ToeWalkerPlanar-v0", course=True), \
+        _report("ToeWalkerPlanarCourse-v1", course=True)
+    p0 = _report("ToeWalkerPlanar-v0")  # the planar id's own, not its course's
+    current, superseded = docs_pages.split_superseded([v0q, v0l, v1q, c0, c1, p0])
+    assert current == [v0l, v1q, c1, p0]
+    assert superseded == [(v0q, v1q), (c0, c1)]
+    block = docs_pages.leaderboard_block([v0q, v1q])
+    assert "ToeWalker-v1-quick" in block and "ToeWalker-v0-quick" not in block
 
 
 def test_readme_is_a_front_page():
