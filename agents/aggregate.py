@@ -210,14 +210,18 @@ def summary_rows(scores: Mapping[str, np.ndarray], baseline: str, *,
 
 def format_summary(rows: Sequence[dict], baseline: str) -> str:
     """:func:`summary_rows` as a Markdown table."""
-    head = (f"| policy | runs | IQM of mean steps [95 % CI] | P(better than {baseline}) "
-            "[95 % CI] |")
+    head = (f"| policy | runs | IQM of mean steps [95 % CI over runs] | P(better than "
+            f"{baseline}) [95 % CI] |")
     lines = [head, "|---|---|---|---|"]
     for r in rows:
         if r["p_improve"] is not None:
             p = f"{r['p_improve']:.2f} [{r['p_ci_low']:.2f}, {r['p_ci_high']:.2f}]"
         else:
             p = "(baseline)" if r["policy"] == baseline else ""
-        lines.append(f"| {r['policy']} | {r['runs']} | {r['iqm']:.1f} "
-                     f"[{r['iqm_ci_low']:.1f}, {r['iqm_ci_high']:.1f}] | {p} |")
+        # One deterministic run has no spread over training seeds: its CI would be a
+        # point ("[98.7, 98.7]") that reads as certainty; its CIs over episodes are in the
+        # per-slope tables.
+        ci = ("" if r["iqm_ci_low"] == r["iqm_ci_high"] else
+              f" [{r['iqm_ci_low']:.1f}, {r['iqm_ci_high']:.1f}]")
+        lines.append(f"| {r['policy']} | {r['runs']} | {r['iqm']:.1f}{ci} | {p} |")
     return "\n".join(lines) + "\n"

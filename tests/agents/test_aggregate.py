@@ -67,9 +67,11 @@ def test_summary_table_and_plot(tmp_path):
     assert rows[0]["p_improve"] is None and rows[1]["runs"] == 3
     assert rows[2]["p_improve"] is None and rows[2]["iqm"] == pytest.approx(2.0)
     text = A.format_summary(rows, "fixed")
-    assert "| fixed | 1 | 30.0 [30.0, 30.0] | (baseline) |" in text
-    assert "| other | 1 | 2.0 [2.0, 2.0] |  |" in text
-    assert f"| PPO | 3 | {rows[1]['iqm']:.1f}" in text
+    # one run: no CI over runs shown (a point interval would read as certainty)
+    assert "| fixed | 1 | 30.0 | (baseline) |" in text
+    assert "| other | 1 | 2.0 |  |" in text
+    assert (f"| PPO | 3 | {rows[1]['iqm']:.1f} [{rows[1]['iqm_ci_low']:.1f}, "
+            f"{rows[1]['iqm_ci_high']:.1f}] |") in text
     png = A.plot_performance_profiles(scores, tmp_path / "profile.png", max_score=100,
                                       reps=REPS, title="test")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
