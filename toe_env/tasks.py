@@ -178,7 +178,8 @@ TASKS: tuple[TaskSpec, ...] = (
     TaskSpec(
         id="TreadmillWalker-v1", entry_point=BULLET_ENTRY, max_episode_steps=300,
         summary="the paper's kneed walker on its 5.5 degree treadmill, in PyBullet",
-        plant={}, interface={}, disturbances={"launch_noise": 0.05, "lateral_push_std": 0.03},
+        plant={}, interface={"action_mode": "relative"},
+        disturbances={"launch_noise": 0.05, "lateral_push_std": 0.03},
         decision="strike",
         decision_why=("the heel strike: the pins of the foot that has just lifted are "
                       "commanded then and held through its swing and next stance, as the "
@@ -188,7 +189,10 @@ TASKS: tuple[TaskSpec, ...] = (
             "added outside the id; in v0 every seed gave the same launch) and a sideways hip "
             "push after the launch and after every heel strike (lateral_push_std 0.03 m/s, "
             "new): without the pushes the best fixed pins walk most launches to the step "
-            "limit and per-swing heights have no headroom (docs/bullet.md, 'Headroom').",
+            "limit and per-swing heights have no headroom (docs/bullet.md, 'Headroom'). "
+            "The action is relative to the tuned pins (action_mode 'relative': 0 is the "
+            "tuned pins, where v0's absolute 0 was mid-travel, 10 mm, which walks a third "
+            "as far; -1 and +1 are flush and retracted in both).",
             "v0: the tuned launch without noise, 300-step limit (was 50).",),
         v0_kwargs={"launch_noise": 0.0, "lateral_push_std": 0.0}, slope_bins=1),
 )

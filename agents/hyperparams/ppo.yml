@@ -70,8 +70,13 @@ ToeWalkerPlanar-v1: &ppo_planar
 # The slope course of the planar walker: the planar entry.
 ToeWalkerPlanarCourse-v1: *ppo_planar
 
+# Treadmill walker: the id's action is relative to the tuned pins over the whole travel
+# (0.02 m per unit), where the heights that walk lie within a few mm of the tuned pins
+# (docs/bullet.md, "Headroom"), so exploration is narrow as on the analytic ids
+# (log_std_init -2.0: a spread of about 2.7 mm around the tuned pins at the start).
 TreadmillWalker-v1:
   <<: *ppo_default
   n_envs: 2
   n_steps: 128
   batch_size: 64
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"

@@ -252,12 +252,14 @@ def test_rl_zoo3_trains_with_shipped_conf(tmp_path):
 @pytest.mark.parametrize("env_id", ["ToeWalker-v1", "ToeWalkerPlanar-v1", "TreadmillWalker-v1"])
 def test_fixed_heights_map_to_the_envs_own_ranges(env_id):
     """A fixed-height policy's action lands on the heights it asked for, on every env
-    (the 3D id in its absolute action form here; the relative one below)."""
+    (the 3D and treadmill ids in their absolute action form here; the relative one
+    below)."""
     import gymnasium as gym
 
     from agents.policies.fixed import FixedHeights
 
-    env = gym.make(env_id, **({"action_mode": "absolute"} if env_id == "ToeWalker-v1" else {}))
+    env = gym.make(env_id, **({"action_mode": "absolute"} if env_id != "ToeWalkerPlanar-v1"
+                              else {}))
     try:
         env.reset(seed=0)
         (tlo, thi), arch_r = env.unwrapped.interface.height_ranges()
@@ -296,6 +298,29 @@ def test_fixed_heights_land_under_the_relative_action():
     assert not term
     assert info["toe_height"] == pytest.approx(toe, abs=1e-9)
     assert info["arch_height"] == pytest.approx(arch, abs=1e-9)
+
+
+def test_fixed_heights_land_under_the_treadmills_relative_action():
+    """The same on the treadmill id, whose action is relative to the tuned pins: the
+    swing foot's pins are held at the policy's heights from its next landing."""
+    import gymnasium as gym
+
+    from agents.policies.fixed import FixedHeights
+
+    env = gym.make("TreadmillWalker-v1", lateral_push_std=0.0)
+    interface = env.unwrapped.interface
+    assert interface.action_mode == "relative"
+    env.reset(seed=0)
+    pol = FixedHeights(0.0016, 0.0006)
+    pol.reset(env)
+    a = pol.act(None, {})
+    np.testing.assert_allclose(interface.heights_from_action(a), [0.0016, 0.0006], atol=1e-8)
+    for _ in range(2):  # the foot set at the first step is the stance foot after the second
+        _, _, term, _, info = env.step(a)
+        assert not term
+    assert info["toe_height"] == pytest.approx(0.0016, abs=2e-4)
+    assert info["arch_height"] == pytest.approx(0.0006, abs=2e-4)
+    env.close()
 
 
 def test_versions_record_the_compiled_stack():

@@ -13,7 +13,7 @@ from toe_env.bullet.disturbance import DisturbanceLaw
 from toe_env.tasks import task
 
 
-def test_fixed_pins_map_to_the_ends_of_the_action_and_the_task_env_has_its_limit():
+def test_fixed_pins_land_on_flush_and_retracted_and_the_task_env_has_its_limit():
     env = make_task_env("TreadmillWalker-v1")
     try:
         assert env.spec.max_episode_steps == task("TreadmillWalker-v1").max_episode_steps
@@ -21,8 +21,10 @@ def test_fixed_pins_map_to_the_ends_of_the_action_and_the_task_env_has_its_limit
         flush, none = FixedPins(0.0, 0.0, "flush"), FixedPins(None, None, "no toe")
         for p in (flush, none):
             p.reset(env)
-        assert flush.act(None, None).tolist() == [-1.0, -1.0]
-        assert none.act(None, None).tolist() == [1.0, 1.0]
+        h = env.unwrapped.interface.heights_from_action
+        np.testing.assert_allclose(h(flush.act(None, None)), [0.0, 0.0], atol=1e-9)
+        np.testing.assert_allclose(h(none.act(None, None)), env.unwrapped.plant.travel,
+                                   atol=1e-9)
     finally:
         env.close()
 

@@ -42,12 +42,11 @@ from toe_env.analytic import (
 from toe_env.analytic.gait import PLANAR_IDX
 
 from .course import SlopeCourse
-from .vocabulary import MAX_FRAME_SIZE, RewardMode, make_reward
+from .vocabulary import ACTION_MODES, MAX_FRAME_SIZE, RewardMode, make_reward
 
 MODELS = ("3d", "planar")
 DECISIONS = ("strike", "mid_stance")
 INITIAL_STATES = ("paper", "gait")
-ACTION_MODES = ("absolute", "relative")
 OBSERVATIONS = ("absolute", "deviation", "sensed")
 RENDER_MODES = ("human", "rgb_array")
 

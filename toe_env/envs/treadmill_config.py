@@ -23,11 +23,11 @@ from typing import Any
 import numpy as np
 
 from toe_env.bullet.params import BulletWalkerParams, SimParams, TreadmillParams
-from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH
+from toe_env.bullet.tuned import TUNED_BELT_SPEED, TUNED_LAUNCH, TUNED_PINS
 from toe_env.bullet.walker import LaunchState
 from toe_env.errors import ParameterError
 
-from .vocabulary import MAX_FRAME_SIZE, RewardMode, make_reward
+from .vocabulary import ACTION_MODES, MAX_FRAME_SIZE, RewardMode, make_reward
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -43,6 +43,13 @@ SLOPE_RANGE: tuple[float, float] = (math.radians(SLOPE_RANGE_DEG[0]),
                                     math.radians(SLOPE_RANGE_DEG[1]))
 #: Largest ``lateral_push_std`` [m/s] (a few times the walker's own sideways speeds).
 LATERAL_PUSH_LIMIT = 1.0
+#: The nominal pin heights (toe, arch) [m] of a relative action (``action_mode="relative"``,
+#: action 0): the hand-tuned pins of :data:`toe_env.bullet.tuned.TUNED_PINS`.
+NOMINAL_PINS: tuple[float, float] = TUNED_PINS
+#: Default ``relative_range`` [m]: the pins' whole travel (20 mm), so that every height
+#: stays reachable (-1 is flush, +1 retracted, as in the absolute form) while action 0 is
+#: the tuned pins instead of mid-travel.
+DEFAULT_RELATIVE_RANGE = 0.02
 #: Reward modes of :mod:`toe_env.envs.vocabulary` this env offers (``"gait_tracking"``
 #: needs a target gait, which the PyBullet walker has none of).
 REWARD_MODES = ("steps", "speed")
@@ -130,7 +137,8 @@ class TreadmillConfig:
     ``reward_fn`` the reward mode's object; ``ranges`` the randomisation's half-widths by
     name (``"slope"`` [deg], ``"belt"`` [m/s], ``"mass"``, ``"friction"``, ``"launch"``);
     ``slope_range`` [rad] the slopes a reset draws from; ``lateral_push_std`` [m/s] the
-    sideways hip pushes' standard deviation; ``sim_params`` with ``slope_deg``;
+    sideways hip pushes' standard deviation; ``action_mode`` and ``relative_range`` [m] the
+    action's form; ``sim_params`` with ``slope_deg``;
     ``gui`` whether the PyBullet GUI opens (``render_mode="human"`` with a display: without
     one the walk runs headless and ``render()`` shows nothing, with one warning)."""
 
@@ -153,6 +161,8 @@ class TreadmillConfig:
     sim_params: SimParams
     launch_pins: tuple[float, float] | None
     lateral_push_std: float = 0.0
+    action_mode: str = "absolute"
+    relative_range: float = DEFAULT_RELATIVE_RANGE
     gui: bool = False
 
 
@@ -161,7 +171,8 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
                 launch, launch_pins, walker_params, treadmill_params, sim_params,
                 slope_range_deg: float, belt_speed_range: float, mass_range: float,
                 friction_range: float, launch_noise: float, lateral_push_std: float,
-                max_step_time: float, width: int, height: int) -> TreadmillConfig:
+                action_mode: str, relative_range: float, max_step_time: float, width: int,
+                height: int) -> TreadmillConfig:
     """The checked :class:`TreadmillConfig` of the env's constructor arguments (module
     docstring); ``ValueError``, ``TypeError`` or (no display) ``RuntimeError`` naming the
     argument."""
@@ -170,6 +181,8 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
                          f" got {render_mode!r}")
     if reward not in REWARD_MODES:
         raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
+    if action_mode not in ACTION_MODES:
+        raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
     lo_deg, hi_deg = SLOPE_RANGE_DEG
     slope = number("slope_deg", slope_deg, lo_deg, hi_deg, "deg")
     belt = None if belt_speed is None else number(
@@ -192,6 +205,7 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
     belt0 = TUNED_BELT_SPEED if belt is None else belt
     _span_check("belt_speed +- belt_speed_range", belt0, ranges["belt"],
                 -BELT_SPEED_LIMIT, BELT_SPEED_LIMIT, "m/s")
+    rel_range = number("relative_range", relative_range, 0.0, 1.0, "m", lo_open=True)
     push_std = number("lateral_push_std", lateral_push_std, 0.0, LATERAL_PUSH_LIMIT, "m/s")
     step_time = number("max_step_time", max_step_time, 0.0, MAX_STEP_TIME_LIMIT, "s",
                        lo_open=True)
@@ -219,4 +233,5 @@ def make_config(*, render_mode: str | None, slope_deg: float, belt_speed: float 
         reward_fn=reward_fn, target_speed=target, speed_weight=weight, fall_penalty=penalty,
         ranges=ranges, slope_range=slope_range, max_step_time=step_time, width=frame[0],
         height=frame[1], launch=start, walker_params=wp, treadmill_params=tp, sim_params=sp,
-        launch_pins=pins, lateral_push_std=push_std, gui=gui)
+        launch_pins=pins, lateral_push_std=push_std, action_mode=action_mode,
+        relative_range=rel_range, gui=gui)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .treadmill_config import SLOPE_RANGE_DEG, number
+from .treadmill_config import NOMINAL_PINS, SLOPE_RANGE_DEG, number
 from .treadmill_plant import TreadmillPlant
 
 OBS_NAMES: tuple[str, ...] = (
@@ -66,6 +66,10 @@ class TreadmillInterface:
         low[22] = math.radians(lo_deg)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        #: The action's form (``"absolute"`` or ``"relative"``) and a relative action's
+        #: step per unit [m] (the env's "Action Space").
+        self.action_mode = plant.config.action_mode
+        self.relative_range = plant.config.relative_range
         self.observation_structure: dict[str, slice] = {
             name: slice(i, i + 1) for i, name in enumerate(OBS_NAMES)}
         """Which slice of the observation is which entry of :data:`OBS_NAMES` (units in
@@ -77,8 +81,9 @@ class TreadmillInterface:
         return (0.0, float(self._travel[0])), (0.0, float(self._travel[1]))
 
     def heights_from_action(self, action) -> np.ndarray:
-        """The action checked (``ValueError``), clipped to [-1, 1] and rescaled to pin
-        heights (toe, arch) [m]."""
+        """The action checked (``ValueError``), clipped to [-1, 1] and mapped to pin
+        heights (toe, arch) [m]: absolute, linearly onto the travel; relative,
+        ``NOMINAL_PINS + a * relative_range`` clipped to the travel."""
         a = np.asarray(action)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,) = (toe pin, arch pin), got shape"
@@ -89,16 +94,21 @@ class TreadmillInterface:
         a = a.astype(np.float64)
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite real numbers, got {a.tolist()}")
-        return (np.clip(a, -1.0, 1.0) + 1.0) / 2.0 * self._travel
+        a = np.clip(a, -1.0, 1.0)
+        if self.action_mode == "relative":
+            return np.clip(NOMINAL_PINS + a * self.relative_range, 0.0, self._travel)
+        return (a + 1.0) / 2.0 * self._travel
 
     def action_for_heights(self, toe: float | None, arch: float | None) -> np.ndarray:
         """The action (float32, (2,)) that sets ``toe`` and ``arch`` [m] on the next
-        landing foot: the inverse of the action's linear map, clipped to [-1, 1]. ``None``
-        means retracted, the top of the pin's travel."""
+        landing foot under this ``action_mode``: the inverse of the action's map, clipped
+        to [-1, 1] (a height beyond a relative action's reach gives its nearest end).
+        ``None`` means retracted, the top of the pin's travel."""
         vals = []
-        for h, hi in zip((toe, arch), self._travel, strict=True):
+        for h, hi, nominal in zip((toe, arch), self._travel, NOMINAL_PINS, strict=True):
             h = float(hi) if h is None else number("height", h, -math.inf, math.inf, "m")
-            vals.append(2.0 * h / float(hi) - 1.0)
+            vals.append((h - nominal) / self.relative_range if self.action_mode == "relative"
+                        else 2.0 * h / float(hi) - 1.0)
         return np.clip(np.asarray(vals, dtype=np.float32), -1.0, 1.0)
 
     # ---- observations ----------------------------------------------------------------

@@ -23,6 +23,7 @@ from toe_env.bullet.walker import LaunchState
 from .base import WalkerEnv, delegate, delegate_settable
 from .treadmill_config import (
     BELT_SPEED_LIMIT,
+    DEFAULT_RELATIVE_RANGE,
     MAX_FRAME_SIZE,
     MAX_STEP_TIME_LIMIT,
     REWARD_MODES,
@@ -64,14 +65,29 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
 
     ## Action Space
 
-    ``Box(-1, 1, (2,), float32)``: the pin heights of the foot that just left the belt
-    (the new swing foot), rescaled linearly to the pins' travel. They take effect while
-    that foot is in the air and are held from the moment it touches the belt.
+    ``Box(-1, 1, (2,), float32)``: the pin heights (toe, arch) of the foot that just left
+    the belt (the new swing foot). They take effect while that foot is in the air and are
+    held from the moment it touches the belt. Values are clipped to [-1, 1]; the map to
+    heights [m] is ``action_mode``'s:
 
-    | Num | Action | Min | Max | Unit after rescaling |
-    |-----|--------|-----|-----|----------------------|
-    | 0 | toe pin height above the sole plane | -1 (0 m) | 1 (``toe_travel``, 0.02 m, retracted) | m |
-    | 1 | arch pin height above the sole plane | -1 (0 m) | 1 (``arch_travel``, 0.02 m, retracted) | m |
+    - ``"absolute"`` (class default): linearly onto each pin's travel, -1 flush (0 m), +1
+      retracted (``toe_travel``, ``arch_travel``: 0.02 m).
+    - ``"relative"`` (``TreadmillWalker-v1``): ``h = NOMINAL_PINS + a * relative_range``,
+      clipped to the travel; action 0 is the hand-tuned pins
+      (:data:`toe_env.envs.treadmill_config.NOMINAL_PINS`, toe 0.8 mm, arch flush) and the
+      default ``relative_range`` is the whole travel (0.02 m), so -1 is still flush and +1
+      retracted. A fresh policy, whose mean action is 0, starts on the tuned pins instead
+      of mid-travel (10 mm), which walks a third as far on ``TreadmillWalker-v1`` (action
+      0 held on held-out launches 1,000,000-1,000,004: 34.8 mean steps absolute, 107.6
+      relative).
+
+    | Num | Action | Min | Max | Unit after mapping |
+    |-----|--------|-----|-----|--------------------|
+    | 0 | toe pin height above the sole plane | -1 (0 m) | 1 (``toe_travel``, retracted) | m |
+    | 1 | arch pin height above the sole plane | -1 (0 m) | 1 (``arch_travel``, retracted) | m |
+
+    ``env.unwrapped.interface.action_for_heights(toe, arch)`` gives the action for heights
+    [m] under either form.
 
     ## Observation Space
 
@@ -195,6 +211,8 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     | ``mass_range`` | 0 | hip mass (with the added weights) scaled by 1 + U(-r, r); r in [0, 0.9] |
     | ``friction_range`` | 0 | sole friction scaled by 1 + U(-r, r); r in [0, 1] |
     | ``launch_noise`` | 0 | launch state randomisation (see Starting State), in [0, 1] |
+    | ``action_mode`` | "absolute" | "absolute" or "relative" (see Action Space) |
+    | ``relative_range`` | 0.02 | a relative action's step per unit [m], in (0, 1] |
     | ``lateral_push_std`` | 0 | sideways hip push after launch and strikes [m/s], in [0, 1] (Disturbances) |
     | ``max_step_time`` | 1.5 | a step longer than this is a fall [s], in (0, 60] |
     | ``width``, ``height`` | 320, 240 | rgb_array frame size [px], whole numbers in [1, 4096] |
@@ -202,8 +220,9 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     ## Version History
 
     * v1: the id draws its launch (``launch_noise`` 0.05) and a sideways hip push after
-      each strike (``lateral_push_std`` 0.03 m/s) from the seed; the constructor's defaults
-      are unchanged (no randomisation), see :mod:`toe_env.tasks`.
+      each strike (``lateral_push_std`` 0.03 m/s) from the seed, and acts relative to the
+      tuned pins (``action_mode="relative"``); the constructor's defaults are unchanged
+      (absolute action, no randomisation), see :mod:`toe_env.tasks`.
     * v0: initial version; reward parts, fall codes, ``slope``, ``slope_range`` and
       ``observation_structure`` shared with the analytic env. Its step limit was raised
       from 50 to 300 steps once the tuned pins walked most noisy launches past 50.
@@ -222,8 +241,9 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
                  sim_params: SimParams | dict | None = None,
                  slope_range_deg: float = 0.0, belt_speed_range: float = 0.0,
                  mass_range: float = 0.0, friction_range: float = 0.0, launch_noise: float = 0.0,
-                 lateral_push_std: float = 0.0, max_step_time: float = 1.5, width: int = 320,
-                 height: int = 240):
+                 lateral_push_std: float = 0.0, action_mode: str = "absolute",
+                 relative_range: float = DEFAULT_RELATIVE_RANGE, max_step_time: float = 1.5,
+                 width: int = 320, height: int = 240):
         kwargs: dict[str, Any] = dict(
             render_mode=render_mode, slope_deg=slope_deg, belt_speed=belt_speed,
             reward=reward, target_speed=target_speed, speed_weight=speed_weight,
@@ -232,7 +252,8 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
             sim_params=sim_params, slope_range_deg=slope_range_deg,
             belt_speed_range=belt_speed_range, mass_range=mass_range,
             friction_range=friction_range, launch_noise=launch_noise,
-            lateral_push_std=lateral_push_std, max_step_time=max_step_time, width=width,
+            lateral_push_std=lateral_push_std, action_mode=action_mode,
+            relative_range=relative_range, max_step_time=max_step_time, width=width,
             height=height)
         EzPickle.__init__(self, **kwargs)
         # Every argument is checked here, before a physics client exists.
@@ -263,3 +284,4 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     frame_every = delegate_settable("plant", "frame_every")
     observation_structure = delegate("interface", "observation_structure")
     height_ranges = delegate("interface", "height_ranges")
+    action_mode = delegate("interface", "action_mode")

@@ -34,6 +34,10 @@ from typing import ClassVar, Protocol
 #: Largest ``rgb_array`` frame side [px] of either env (``width``, ``height``): a frame of
 #: 4096 x 4096 RGB pixels is 48 MiB.
 MAX_FRAME_SIZE = 4096
+#: The action's forms, both envs: ``"absolute"`` maps [-1, 1] onto each pin's whole range;
+#: ``"relative"`` is a step from the nominal heights (action 0), ``relative_range`` [m]
+#: per unit, clipped to the pin's range.
+ACTION_MODES = ("absolute", "relative")
 
 #: Fall code -> what it means (and the env that reports it).
 FALL_DESCRIPTIONS: dict[str, str] = {
