@@ -231,14 +231,20 @@ def summarise_group(eps: Sequence[Episode]) -> dict:
         v = np.array([x for x in vals if math.isfinite(x)])
         return float(v.mean()) if v.size else float("nan")
 
+    # Env steps taken: the completed ones and, in an episode that ended in a fall, the
+    # step that fell (its contacts count too).
+    taken = sum(e.steps + (e.ending not in ("step_limit", "cut")) for e in eps)
+    toe_c, arch_c = sum(e.toe_contacts for e in eps), sum(e.arch_contacts for e in eps)
     return {"n": len(eps), "mean_steps": float(steps.mean()) if len(eps) else float("nan"),
             "median_steps": float(np.median(steps)) if len(eps) else float("nan"),
             "ci_low": lo, "ci_high": hi,
             "share_limit": float(np.mean([e.reached_limit for e in eps])) if eps else float("nan"),
             "speed": fmean([e.speed for e in eps]),
             "energy_per_step": fmean([e.energy_per_step for e in eps]),
-            "toe_contacts": int(sum(e.toe_contacts for e in eps)),
-            "arch_contacts": int(sum(e.arch_contacts for e in eps)),
+            "toe_contacts": int(toe_c), "arch_contacts": int(arch_c), "env_steps": int(taken),
+            # the share of env steps in which each pin touched (either foot)
+            "toe_touch_share": toe_c / taken if taken else float("nan"),
+            "arch_touch_share": arch_c / taken if taken else float("nan"),
             "endings": dict(sorted(endings.items()))}
 
 
@@ -292,8 +298,13 @@ def format_table(rows: Sequence[dict], condition: str = "all") -> str:
     def f(x, fmt=".1f", scale=1.0):
         return "n/a" if x is None or not math.isfinite(x) else format(scale * x, fmt)
 
+    def share(r, pin):  # (rows written before the shares were recorded: n/a)
+        v = r.get(f"{pin}_touch_share")
+        return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.0f} %"
+
     head = ("| policy | mean steps | 95 % CI | median | reach limit | speed [m/s] | "
-            "energy/step [J] | endings |\n|---|---:|---|---:|---:|---:|---:|---|\n")
+            "energy/step [J] | toe touches [% of steps] | arch touches [% of steps] | endings |\n"
+            "|---|---:|---|---:|---:|---:|---:|---:|---:|---|\n")
     body = ""
     for r in rows:
         if r["condition"] != condition:
@@ -302,5 +313,6 @@ def format_table(rows: Sequence[dict], condition: str = "all") -> str:
         body += (f"| {r['policy']} | {f(r['mean_steps'])} | [{f(r['ci_low'])}, "
                  f"{f(r['ci_high'])}] | {f(r['median_steps'], '.0f')} | "
                  f"{f(r['share_limit'], '.0f', 100)} % | {f(r['speed'], '.3f')} | "
-                 f"{f(r['energy_per_step'], '.4f')} | {ends} |\n")
+                 f"{f(r['energy_per_step'], '.4f')} | {share(r, 'toe')} | "
+                 f"{share(r, 'arch')} | {ends} |\n")
     return head + body

@@ -64,6 +64,22 @@ def test_evaluator_is_deterministic():
     assert a == b
 
 
+def test_touch_shares_count_the_steps_taken_falls_included():
+    """The share of env steps in which each pin touched: a fallen episode's last step is a
+    step taken (its contacts were counted), a step-limit one's steps are all completed."""
+    def ep(steps, ending, toe, arch):
+        return E.Episode(policy="p", slope=0.0, seed=0, bin=0, steps=steps,
+                         reached_limit=ending == "step_limit", ending=ending, speed=0.0,
+                         energy_per_step=0.0, mean_toe=0.0, mean_arch=0.0,
+                         toe_contacts=toe, arch_contacts=arch)
+    g = E.summarise_group([ep(9, "hip_low", 5, 0), ep(10, "step_limit", 2, 1)])
+    assert g["env_steps"] == 20
+    assert g["toe_touch_share"] == pytest.approx(7 / 20)
+    assert g["arch_touch_share"] == pytest.approx(1 / 20)
+    table = E.format_table([{"policy": "p", "condition": "all", **g}])
+    assert "| 35 % | 5 % |" in table
+
+
 def test_fixed_heights_equals_manual_rollout():
     cset = C.evaluation_set(ENV, n_per_bin=2)
     toe = 0.03
