@@ -50,28 +50,31 @@ import toe_env
 MIB = 1024.0 * 1024.0
 
 
-def rss_mib() -> float:
-    """This process's resident memory [MiB] now (VmRSS), else its peak so far."""
+def _status_mib(key: str) -> float | None:
+    """The ``key`` line (e.g. ``"VmRSS"``) of /proc/self/status [MiB], None where there is
+    none (not Linux)."""
     try:
         with open("/proc/self/status") as f:
             for line in f:
-                if line.startswith("VmRSS:"):
+                if line.startswith(key + ":"):
                     return float(line.split()[1]) / 1024.0
     except OSError:
         pass
-    return peak_rss_mib()
+    return None
+
+
+def rss_mib() -> float:
+    """This process's resident memory [MiB] now (VmRSS), else its peak so far."""
+    now = _status_mib("VmRSS")
+    return peak_rss_mib() if now is None else now
 
 
 def peak_rss_mib() -> float:
     """This process's peak resident memory [MiB] (VmHWM, else ``ru_maxrss``: KiB on
     Linux, bytes on macOS)."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmHWM:"):
-                    return float(line.split()[1]) / 1024.0
-    except OSError:
-        pass
+    peak_hwm = _status_mib("VmHWM")
+    if peak_hwm is not None:
+        return peak_hwm
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak / MIB if sys.platform == "darwin" else peak / 1024.0
 
