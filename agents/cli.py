@@ -250,7 +250,9 @@ def register(subparsers) -> None:
                     "and per-slope-bin statistics (mean steps with bootstrap CIs).")
     p.add_argument("--policy", action="append", required=True, metavar="SPEC",
                    help=f"a policy: {names}; a tune-heights JSON file (FILE or "
-                        "FILE:per-slope); or an SB3 run dir; repeatable (required)")
+                        "FILE:per-slope); an SB3 run dir; or pretrained:ALGO, a trained "
+                        "agent shipped with the package (agents/pretrained/README.md); "
+                        "repeatable (required)")
     p.add_argument("--n-per-bin", type=per_bin, default=20, metavar="N",
                    help=f"held-out episodes per slope bin, 1 to {MAX_PER_BIN} "
                         "(default %(default)s)")

@@ -14,6 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import toe_env
+
 from ..rundir import read_run_config
 from .base import Policy, PolicyError
 from .fixed import (
@@ -43,6 +45,30 @@ class NamedPolicy:
 #: The policies ``--policy NAME`` knows, by name (:func:`register_policy`).
 NAMED_POLICIES: dict[str, NamedPolicy] = {}
 
+#: Trained agents shipped with the package (``--policy pretrained:ALGO``):
+#: ``PRETRAINED_DIR/<ENV_ID>/<algo>/`` is the run directory (model, config, state,
+#: versions) of one training seed of a committed report; ``PRETRAINED_DIR/README.md``
+#: names the report, the seed and the figures it reproduces.
+PRETRAINED_DIR = Path(__file__).resolve().parent.parent / "pretrained"
+PRETRAINED_PREFIX = "pretrained:"
+
+
+def pretrained_agents() -> list[tuple[str, str]]:
+    """The shipped agents, (env id, algo), sorted."""
+    return sorted((p.parent.parent.name, p.parent.name)
+                  for p in PRETRAINED_DIR.glob("*/*/model.zip"))
+
+
+def pretrained_run(spec: str, env_id: str) -> Path:
+    """The run directory of the shipped agent ``pretrained:ALGO`` on ``env_id``; a
+    :class:`PolicyError` naming the shipped ones if there is none."""
+    algo = spec[len(PRETRAINED_PREFIX):]
+    run = PRETRAINED_DIR / env_id / algo
+    if not (run / "model.zip").is_file():
+        shipped = ", ".join(f"{e} {a}" for e, a in pretrained_agents()) or "none"
+        raise PolicyError(f"no pretrained agent {algo!r} for {env_id}; shipped: {shipped}")
+    return run
+
 
 def register_policy(name: str, help: str):
     """Decorator: register ``make(env_id, runs_root) -> Policy`` under ``name``."""
@@ -63,6 +89,32 @@ def _none(env_id: str, runs_root: Path) -> Policy:
 @register_policy("paper", "the paper's toe height, 8.94 mm")
 def _paper(env_id: str, runs_root: Path) -> Policy:
     return paper_policy()
+
+
+@register_policy("tuned-pins", "the treadmill walker's own tuned pins (toe 0.8 mm, arch "
+                 "flush: toe_env.bullet.tuned.TUNED_PINS, found with the walk's tuning); "
+                 "treadmill ids only")
+def _tuned_pins(env_id: str, runs_root: Path) -> Policy:
+    from toe_env.bullet.tuned import TUNED_PINS  # (lazy: it loads pybullet)
+
+    if env_id not in toe_env.BULLET_ENV_IDS:
+        raise PolicyError(f"'tuned-pins' are the treadmill walker's; {env_id} has no pins of "
+                          f"its own tuned: use hand-tuned")
+    return FixedHeights(*TUNED_PINS, name="tuned pins")
+
+
+@register_policy("sim-planner", "a planner with the simulator as its model, on treadmill "
+                 "ids: at each strike it tries pins around the tuned ones in 2-strike "
+                 "rollouts of the saved world under the task's pushes and keeps the best "
+                 "(agents/sim_planner.py, task_planner); an upper reference, it reads the "
+                 "world")
+def _sim_planner(env_id: str, runs_root: Path) -> Policy:
+    if env_id not in toe_env.BULLET_ENV_IDS:
+        raise PolicyError(f"'sim-planner' plans in the PyBullet world; {env_id} is not a "
+                          f"treadmill id (the analytic ids have 'rollout')")
+    from ..sim_planner import task_planner  # (lazy: it loads pybullet)
+
+    return task_planner(env_id)
 
 
 def _hand_tuned_file(env_id: str, runs_root: Path) -> Path:
@@ -111,14 +163,19 @@ def _rollout(env_id: str, runs_root: Path) -> Policy:
 
 def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:
     """A policy from a spec: a name of :data:`NAMED_POLICIES`, a tune-heights JSON file
-    (``FILE`` or ``FILE:per-slope``), or an SB3 run directory trained on ``env_id``."""
+    (``FILE`` or ``FILE:per-slope``), an SB3 run directory trained on ``env_id``, or
+    ``pretrained:ALGO``, the shipped agent of :data:`PRETRAINED_DIR`."""
     s = str(spec)
     if s in NAMED_POLICIES:
         return NAMED_POLICIES[s].make(env_id, Path(runs_root))
     per_slope = s.endswith(":per-slope")
     path = Path(s[: -len(":per-slope")] if per_slope else s)
+    name = None
+    if s.startswith(PRETRAINED_PREFIX):
+        path = pretrained_run(s, env_id)
+        name = f"{path.name.upper()} pretrained"
     if path.is_dir():
-        pol = SB3Policy(path)
+        pol = SB3Policy(path, name=name)
         if pol.env_id != env_id:
             raise PolicyError(f"run dir {path} was trained on {pol.env_id}, not {env_id}")
         residual = read_run_config(path).get("residual")
@@ -131,8 +188,9 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
     if path.suffix == ".json":
         return load_heights_json(path, per_slope=per_slope)
     if not path.exists():
-        raise PolicyError(f"policy {spec!r} is neither one of {', '.join(NAMED_POLICIES)} nor "
-                          "an existing run directory or heights JSON file")
+        raise PolicyError(f"policy {spec!r} is neither one of {', '.join(NAMED_POLICIES)}, "
+                          "pretrained:ALGO, nor an existing run directory or heights JSON "
+                          "file")
     raise PolicyError(f"policy file {path} is not a run directory or a .json heights file")
 
 
