@@ -40,25 +40,31 @@ predictions: an upper reference for a height policy of this decision point and h
 not a controller (it reads the world). ``TreadmillWalker-v1`` itself pushes the hip
 sideways after every strike (``lateral_push_std``, drawn from the env's seed): give the
 planner that law (``DisturbanceLaw("push_y", 0.03)``) for its rollouts, whose draws are
-its own, not the episode's.
+its own, not the episode's: :func:`task_planner` does (``--policy sim-planner``, the
+planner rung of ``toe-walker compare`` on the treadmill ids).
 
 Cost per decision: ``len(candidates) * horizon`` walking steps plus one save and
 ``len(candidates) + 1`` restores (measured in the journal entry).
 
 The policy protocol of :mod:`agents.policies` (``name``, ``reset(env)``, ``act(obs,
-info)``, ``env_kwargs``, ``as_dict``); imports only ``toe_env`` and numpy.
+info)``, ``env_kwargs``, ``as_dict``); imports only ``toe_env``, Gymnasium and numpy.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from collections.abc import Sequence
 
+import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import EnvSpec
 
 from toe_env.bullet import snapshot
-from toe_env.tasks import HELDOUT_SEED_BASE
+from toe_env.bullet.disturbance import DisturbanceLaw
+from toe_env.bullet.tuned import TUNED_PINS
+from toe_env.tasks import HELDOUT_SEED_BASE, task
 
 #: Toe pin heights [m] of the default grid. The toe pin sits 53 mm ahead of the runners'
 #: lowest point on 0.444 m runners: above R - sqrt(R^2 - d^2) = 3.2 mm it never touches
@@ -97,7 +103,8 @@ class SimPlanner:
 
     def __init__(self, toe: Sequence[float] = DEFAULT_TOE, arch: Sequence[float] = DEFAULT_ARCH,
                  horizon: int = DEFAULT_HORIZON, continuation: tuple[float, float] = (0.0, 0.0),
-                 law=None, seed: int = 0, cost: str = "gait", name: str = "sim planner"):
+                 law=None, seed: int | None = 0, cost: str = "gait",
+                 name: str = "sim planner"):
         if not (isinstance(horizon, int) and horizon >= 1):
             raise ValueError(f"horizon must be an integer >= 1 steps, got {horizon!r}")
         for label, hs in (("toe", toe), ("arch", arch), ("continuation", continuation)):
@@ -111,7 +118,11 @@ class SimPlanner:
             raise ValueError(f"cost must be 'gait' or 'survival', got {cost!r}")
         self.cost = cost
         self.law = law
-        self.seed = int(seed)
+        #: ``seed=None``: each episode's draws are seeded from its first observation (so a
+        #: planner run inside an evaluation job, which does not know the episode's seed,
+        #: meets the same draws wherever the episode runs).
+        self.seed_from_episode = seed is None
+        self.seed = 0 if seed is None else int(seed)
         self._cont = self.continuation  # (as the env maps it: set at each act)
         self.name = name
         self._env = None
@@ -120,23 +131,24 @@ class SimPlanner:
         self.decision_seconds: list[float] = []
         self.rollout_steps = 0
 
-    # ---- the env's action <-> height map (TreadmillWalkerEnv: linear over the travel) ----
+    # ---- the env's action <-> height map (its interface's, absolute or relative) ------
     def _action(self, toe: float, arch: float) -> np.ndarray:
-        (t0, t1), (a0, a1) = self._ranges
-        a = [2.0 * (toe - t0) / (t1 - t0) - 1.0, 2.0 * (arch - a0) / (a1 - a0) - 1.0]
-        return np.clip(np.asarray(a, dtype=np.float32), -1.0, 1.0)
+        return self._interface.action_for_heights(toe, arch)
 
     def _heights(self, action: np.ndarray) -> tuple[float, float]:
         """The heights [m] the env sets for ``action``, computed as the env does."""
-        (t0, t1), (a0, a1) = self._ranges
-        a = np.clip(action.astype(np.float64), -1.0, 1.0)
-        return (float(t0 + (a[0] + 1.0) / 2.0 * (t1 - t0)),
-                float(a0 + (a[1] + 1.0) / 2.0 * (a1 - a0)))
+        h = self._interface.heights_from_action(action)
+        return float(h[0]), float(h[1])
 
     # ---- policy protocol ---------------------------------------------------------------
     def reset(self, env) -> None:
         self._env = env
-        self._ranges = env.unwrapped.interface.height_ranges()
+        self._interface = env.unwrapped.interface
+        if self.seed_from_episode:  # (the same draws whichever process runs the episode)
+            obs, _ = self._interface.observe()
+            self.seed = int.from_bytes(hashlib.blake2b(obs.tobytes(), digest_size=8).digest(),
+                                       "little")
+        self._ranges = self._interface.height_ranges()
         for t, a in self.candidates + [self.continuation]:
             (t0, t1), (a0, a1) = self._ranges
             if not (t0 <= t <= t1 and a0 <= a <= a1):
@@ -205,6 +217,22 @@ class SimPlanner:
                 "cost": self.cost}
 
 
+def task_planner(env_id: str) -> SimPlanner:
+    """The planner as a rung of ``toe-walker compare`` and ``--policy sim-planner`` on a
+    treadmill task: the grid built around the tuned pins (toe {0.8, 0, 1.6, 4} mm x arch
+    {0, 0.6} mm, the tuned pins first, so ties keep them; the same on each later swing
+    foot of a rollout), 2-strike rollouts, the gait cost, and rollouts that meet the
+    task's own sideways pushes (``lateral_push_std`` of :mod:`toe_env.tasks`) with draws of
+    their own, seeded from each episode (the one of the journal's measurements that beat
+    the best fixed pins under these pushes: docs/journal/2026-12-22-treadmill-headroom.md)."""
+    std = float(task(env_id).kwargs.get("lateral_push_std", 0.0))
+    toe0 = round(TUNED_PINS[0], 4)
+    return SimPlanner(toe=(toe0, 0.0, 0.0016, 0.004), arch=(0.0, 0.0006), horizon=2,
+                      continuation=(toe0, 0.0),
+                      law=DisturbanceLaw("push_y", std) if std > 0 else None, seed=None,
+                      name="sim planner")
+
+
 # ---- measurement: planner against fixed pins on held-out launches ------------------------
 
 #: The task measured by default (its spec in :mod:`toe_env.tasks`).
@@ -241,11 +269,6 @@ def make_task_env(task_id: str = DEFAULT_TASK, **overrides):
     """``gym.make`` of the task ``task_id`` of :mod:`toe_env.tasks` (its entry point,
     keyword arguments and step limit; registered or not), ``overrides`` on top of its
     keyword arguments."""
-    import gymnasium as gym
-    from gymnasium.envs.registration import EnvSpec
-
-    from toe_env.tasks import task
-
     t = task(task_id)
     spec = EnvSpec(id=t.id, entry_point=t.entry_point, max_episode_steps=t.max_episode_steps,
                    kwargs={**t.kwargs, **overrides})
@@ -375,8 +398,6 @@ def main(argv: Sequence[str] | None = None) -> None:
     env = make_task_env(args.task, **json.loads(args.env_kwargs))
     law = None
     if args.disturbance:
-        from toe_env.bullet.disturbance import DisturbanceLaw
-
         law = DisturbanceLaw(**json.loads(args.disturbance))
     def grid(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
         return tuple(float(x) for x in text.split(",")) if text else default

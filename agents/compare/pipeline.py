@@ -281,13 +281,18 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
            cset: ConditionSet) -> list[tuple[str, Policy]]:
     """The compared policies, in report order, each with its :func:`load_policy` spec
     (what an evaluation job in another process rebuilds it from): no toe, the paper's toe,
-    the hand-tuned heights of ``out`` (global, and per slope where the held-out set ``cset``
+    the treadmill walker's own tuned pins and the simulator planner (on the treadmill
+    ids), the hand-tuned heights
+    of ``out`` (global, and per slope where the held-out set ``cset``
     has several slope bins: on an env whose slope is fixed there is nothing to retune
     per slope), the LQR controllers (at the strike, at mid-stance) where they can be built
     on this env, then one SB3 agent per run dir (named by algo and seed)."""
     tuned = Path(out) / TUNED_FILE
     specs = ["none", "paper", str(tuned)] + ([f"{tuned}:per-slope"] if len(cset.bins) > 1
                                              else [])
+    if env_id in toe_env.BULLET_ENV_IDS:  # the walker's own tuned pins beside the tuner's,
+        specs.insert(2, "tuned-pins")      # and the simulator planner (an upper reference)
+        specs.append("sim-planner")
     entries = [(spec, load_policy(spec, env_id)) for spec in specs]
     lqr = _lqr_policy(env_id, cset)
     if lqr is not None:
@@ -334,6 +339,20 @@ def _shards(env_id: str, entries, cset: ConditionSet, workers: int) -> list[Eval
             for spec, pol in entries for a, b in itertools.pairwise(bounds.tolist()) if b > a]
 
 
+def _runs_relative(run_dir: str | Path) -> str:
+    """A run directory of :func:`comparison_root` as ``RUNS/compare/<ENV>-<BUDGET>/<run>``
+    (``RUNS``: the ``--runs-root``), so that a committed summary.json names no folder of
+    the machine that made it."""
+    p = Path(run_dir)
+    return str(Path("RUNS", *p.parts[-3:])) if len(p.parts) > 3 else str(p)
+
+
+def _portable_run_dirs(meta: dict) -> dict:
+    """``meta`` (a policy's ``as_dict``) with every ``run_dir`` in it :func:`_runs_relative`."""
+    return {k: _runs_relative(v) if k == "run_dir" else
+            _portable_run_dirs(v) if isinstance(v, dict) else v for k, v in meta.items()}
+
+
 def evaluate_all(env_id: str, budget: str, out: str | Path,
                  run_dirs: dict[str, str | Path] | None = None, progress: bool = True,
                  executor=None, course: bool = False) -> dict:
@@ -358,11 +377,11 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
     for m in meta:
         if m["kind"] in AGENT_KINDS:
             m["seed"] = int(read_run_config(agent_entry(m)["run_dir"])["seed"])
+    algos = list(dict.fromkeys(agent_entry(m)["algo"] for m in meta if m["kind"] in AGENT_KINDS))
+    meta = [_portable_run_dirs(m) for m in meta]
     doc = write_results(out, episodes, cset, meta,
-                        extra={"budget": budget,
-                               "algos": list(dict.fromkeys(agent_entry(m)["algo"] for m in meta
-                                                           if m["kind"] in AGENT_KINDS)),
-                               "run_dirs": {k: str(rd) for k, rd in run_dirs.items()},
+                        extra={"budget": budget, "algos": algos,
+                               "run_dirs": {k: _runs_relative(rd) for k, rd in run_dirs.items()},
                                "versions": versions()})
     best_fixed, best_agent = best_policies(doc["summary"], meta)
     by_name = {p.name: p for p in policies}

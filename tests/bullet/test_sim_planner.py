@@ -53,3 +53,41 @@ def test_disturbance_law_checks_its_arguments_and_repeats_its_draws():
         runs.append([law.draw(rng) for _ in range(20)])
     assert runs[0] == runs[1]
     assert any(v is None for v in runs[0]) and any(v is not None for v in runs[0])
+
+
+def test_the_task_planner_meets_the_tasks_pushes_with_draws_seeded_by_the_episode():
+    from agents.sim_planner import task_planner
+
+    planner = task_planner("TreadmillWalker-v1")
+    assert planner.law == DisturbanceLaw("push_y", 0.03)
+    assert planner.candidates[0] == (0.0008, 0.0)  # the tuned pins first: ties keep them
+    env = make_task_env("TreadmillWalker-v1")
+    try:
+        seeds = []
+        for s in (1_000_000, 1_000_000, 1_000_001):
+            env.reset(seed=s)
+            planner.reset(env)
+            seeds.append(planner.seed)
+        assert seeds[0] == seeds[1] != seeds[2]
+    finally:
+        env.close()
+
+
+def test_the_treadmill_ladder_has_the_tuned_pins_and_the_planner(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    from agents.compare.budgets import TUNED_FILE
+    from agents.compare.pipeline import lineup
+    from agents.conditions import evaluation_set
+    from agents.policies.base import PolicyError
+    from agents.policies.registry import load_policy
+
+    shutil.copy(Path(__file__).resolve().parents[2] / "docs/compare/TreadmillWalker-v0-quick"
+                / TUNED_FILE, tmp_path / TUNED_FILE)
+    cset = evaluation_set("TreadmillWalker-v1", n_per_bin=1)
+    names = [p.name for _, p in lineup("TreadmillWalker-v1", tmp_path, {}, cset)]
+    assert names == ["no toe", "paper toe", "tuned pins", "hand-tuned", "sim planner"]
+    for spec in ("tuned-pins", "sim-planner"):  # treadmill ids only, said by name
+        with pytest.raises(PolicyError, match=spec):
+            load_policy(spec, "ToeWalker-v1")

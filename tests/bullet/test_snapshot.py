@@ -74,7 +74,11 @@ def test_planner_episodes_repeat_exactly_from_the_same_seed():
             planner.reset(env)
             trace = [obs]
             for _ in range(5):
-                obs, _, term, _, info = env.step(planner.act(obs, info))
+                action = planner.act(obs, info)
+                # the action lands on the candidate chosen, under the id's relative action
+                np.testing.assert_allclose(env.unwrapped.interface.heights_from_action(action),
+                                           planner.last_choice, atol=1e-9)
+                obs, _, term, _, info = env.step(action)
                 trace.append(obs)
                 if term:
                     break
