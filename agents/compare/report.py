@@ -149,26 +149,33 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
               "Steps walked = completed heel strikes; limit "
               f"{_step_limit(env_id)}."), "",
              *_version_lines(env_id),
+             "## Verdict", "", verdict_text, "",
              "## Across training seeds", "",
              ("Agarwal et al. (2021), with rliable (agents/aggregate.py): per policy, the "
               "interquartile mean (IQM) of its mean steps per slope bin over all its runs "
               "(training seeds) and bins, with a 95 % stratified-bootstrap CI (runs "
               "resampled within each bin), and for the agents P(better than the best "
               "fixed heights): the chance that one of its runs walks further than the "
-              "baseline in a random bin (ties count half). Fixed heights and LQR are deterministic on the "
-              f"held-out set: one run each. Performance profile: {PROFILE_PLOT}."), "",
-             agg_table, "## All slopes (each seed its own row)", "", format_table(rows, "all")]
+              "baseline in a random bin (ties count half). Fixed heights and LQR are "
+              "deterministic on the held-out set: one run each, no CI over runs (their CIs "
+              "over episodes are in the tables below)."), "",
+             agg_table, f"![Performance profiles: the share of runs and bins walking at "
+             f"least a given mean number of steps]({PROFILE_PLOT})", "",
+             "## All slopes (each seed its own row)", "", format_table(rows, "all")]
     several = len(cset.bins) > 1  # (one bin: its table is the one above)
     if several:
-        lines += ["## Per slope bin", ""]
+        lines += ["![Mean steps per slope bin, per policy](steps_vs_slope.png)", "",
+                  "<details><summary>Per slope bin: the table of each bin</summary>", ""]
         for b in cset.bins:
             lines += [f"### {cset.bin_label(b)}", "", format_table(rows, cset.bin_label(b))]
+        lines += ["</details>", ""]
+    lines += [f"![An example episode of the best fixed heights and the best agent run]"
+              f"({EXAMPLE_FILE.replace('.json', '.png')})", ""]
     per_bin = "; ".join(f"bin {p['bin']}: toe {format_height(p['toe'])}"
                         + ("" if p["arch"] is None else f", arch {format_height(p['arch'])}")
                         for p in tuned["per_slope"])
     lines += ["## Hand-tuned heights", "", summary_line(tuned), ""]
     lines += [f"Per slope bin: {per_bin}", ""] if several else []
-    lines += ["## Verdict", "", verdict_text, ""]
     nt = overall_rows(rows).get("no toe")
     if nt is not None:
         lines += [no_toe_note(doc["env_id"], nt), ""]

@@ -28,6 +28,13 @@ def test_compare_on_the_course_tiny(tmp_path, capsys):
     assert "Held-out course:" in text
     assert "| PPO" in text and "## Verdict" in text
     assert f"report: {out}/README.md" in capsys.readouterr().out
+    # the committed kind of file names no folder of the machine that made it: run dirs
+    # relative to the runs root
+    assert str(tmp_path) not in (out / "summary.json").read_text()
+    runs_of = {f"RUNS/compare/{ENV}-tiny/{name}" for name in ("ppo_seed0", "ppo_residual_seed0")}
+    assert set(doc["run_dirs"].values()) == runs_of
+    assert {m["run_dir"] for m in doc["policies"] if "run_dir" in m} | \
+        {m["agent"]["run_dir"] for m in doc["policies"] if "agent" in m} == runs_of
 
 
 def test_compare_refuses_a_course_on_an_id_without_one(tmp_path, capsys):

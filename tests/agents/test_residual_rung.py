@@ -123,7 +123,8 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     meta = [m for m in doc["policies"] if m["kind"] == "residual"]
     assert len(meta) == 1 and meta[0]["seed"] == 0 and meta[0]["scale"] == 0.2
     rd = runs / "compare" / f"{ENV}-tiny" / "ppo_residual_seed0"
-    assert meta[0]["agent"]["run_dir"] == str(rd)
+    # (named relative to the runs root: RUNS stands for --runs-root)
+    assert meta[0]["agent"]["run_dir"] == f"RUNS/compare/{ENV}-tiny/ppo_residual_seed0"
 
     # the run dir reloads by itself: its copy of the base heights, not the report's file
     shutil.move(out / TUNED_FILE, tmp_path / "tuned.json")
