@@ -9,7 +9,9 @@ boundary). Executors differ only in where ``fn`` runs:
 - :class:`SerialExecutor`: in this process, one job after the other (``--workers 1``).
 - :class:`LocalExecutor` (the default): a ``concurrent.futures.ProcessPoolExecutor`` of
   fresh worker processes (``spawn`` context, so no inherited PyBullet client or torch
-  state), ``max_workers`` = the cores this process may use. No server to start.
+  state), ``max_workers`` = the cores this process may use. No server to start. A worker
+  ends as soon as the process that started it does, however that ends (``kill -9``
+  included: :func:`stop_with_parent`), so no orphaned worker trains on holding a run lock.
 - :class:`RayExecutor`: Ray tasks, one CPU each. ``ray="local"`` starts a Ray instance on
   this machine for the executor's lifetime; any other string is the address of a running
   cluster to join (``"auto"``, ``"ray://head:10001"``; see docs/ray.md).
@@ -36,8 +38,10 @@ import argparse
 import contextlib
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from multiprocessing.connection import wait as wait_for_ready
 from typing import Any
 
 RAY_INSTALL = 'pip install ".[ray]"'
@@ -73,6 +77,28 @@ def run_job(fn: Callable[[Any], Any], job: Any) -> Any:
     """``fn(job)`` with one torch thread: what every executor calls, in whichever process."""
     with one_torch_thread():
         return fn(job)
+
+
+def stop_with_parent() -> None:
+    """The initializer of :class:`LocalExecutor`'s workers: a daemon thread that ends this
+    process (``os._exit``) as soon as its parent process is gone, however the parent ended
+    (SIGKILL included, which runs no clean-up of the parent's). It waits on the parent's
+    sentinel, the pipe from the parent that multiprocessing hands every ``spawn`` and
+    ``forkserver`` child (``multiprocessing.parent_process().sentinel``): the kernel closes
+    the parent's end when the parent dies, and the wait returns. Event-driven (no polling),
+    on every OS, and independent of which of the parent's threads started the worker (unlike
+    Linux's ``PR_SET_PDEATHSIG``, which fires when that thread ends). Does nothing in a
+    process that multiprocessing did not start."""
+    parent = multiprocessing.parent_process()
+    if parent is None or parent.sentinel is None:
+        return
+
+    def watch(sentinel: int) -> None:
+        wait_for_ready([sentinel])
+        os._exit(1)
+
+    threading.Thread(target=watch, args=(parent.sentinel,), name="stop-with-parent",
+                     daemon=True).start()
 
 
 def _progress(total: int, desc: str | None, enabled: bool):
@@ -150,7 +176,8 @@ class LocalExecutor(SerialExecutor):
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             ctx = multiprocessing.get_context(self.start_method)
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                             initializer=stop_with_parent)
         return self._pool
 
     def map(self, fn: Callable[[Any], Any], jobs: Iterable[Any], *, desc: str | None = None,

@@ -3,7 +3,11 @@ order, on every executor."""
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -102,6 +106,68 @@ def test_a_failing_job_raises_its_own_exception_noted_with_the_job(ex):
     with ex() as e, pytest.raises(ValueError, match="three is bad") as err:
         e.map(_fail_on_three, [0, 1, 2, 3, 4], progress=False)
     assert "in job 3 of the executor's map: 3" in "".join(err.value.__notes__)
+
+
+def _note_pid_and_sleep(marker: str) -> None:
+    """A long job that first writes its worker's pid to ``marker``."""
+    Path(marker).write_text(str(os.getpid()))
+    time.sleep(300)
+
+
+# A parent that runs _note_pid_and_sleep in one local worker (argv: tests folder, marker,
+# start method).
+_PARENT = r"""
+import sys
+sys.path.insert(0, sys.argv[1])
+from test_executor import _note_pid_and_sleep
+from toe_env.executor import LocalExecutor
+with LocalExecutor(1, start_method=sys.argv[3]) as ex:
+    ex.map(_note_pid_and_sleep, [sys.argv[2]], progress=False)
+"""
+
+
+def _running(pid: int) -> bool:
+    """``pid`` exists and is not a zombie (an orphan whose new parent never reaps it)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+    except OSError:  # no /proc
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("start_method", ["spawn", "forkserver"])
+def test_workers_end_when_their_parent_is_killed(tmp_path, start_method):
+    """kill -9 of the process running the executor (compare's) ends its workers too, within
+    seconds, instead of leaving them training on with the run lock (issue 27)."""
+    marker = tmp_path / "worker.pid"
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT, str(Path(__file__).parent),
+                               str(marker), start_method],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    worker = None
+    try:
+        deadline = time.time() + 120
+        while not (marker.exists() and marker.read_text()):
+            assert parent.poll() is None, parent.communicate()
+            assert time.time() < deadline, "the worker never started its job"
+            time.sleep(0.1)
+        worker = int(marker.read_text())
+        assert _running(worker)
+        os.kill(parent.pid, signal.SIGKILL)
+        parent.wait(timeout=10)
+        deadline = time.time() + 5
+        while _running(worker) and time.time() < deadline:
+            time.sleep(0.1)
+        assert not _running(worker), f"worker {worker} outlived its parent by 5 s"
+    finally:
+        parent.kill()
+        if worker is not None and _running(worker):
+            os.kill(worker, signal.SIGKILL)
 
 
 def test_make_executor_picks_by_flags():
