@@ -30,8 +30,11 @@ from __future__ import annotations
 
 import ast
 import json
+import shutil
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -81,12 +84,22 @@ def load_hyperparams(algo: str, env_id: str, conf_file: str | Path | None = None
     path = Path(conf_file) if conf_file else hyperparams_path(algo)
     if not path.exists():
         raise FileNotFoundError(f"hyperparameter file {path} does not exist")
-    with open(path) as f:
-        table = yaml.safe_load(f) or {}
-    if env_id in table:
-        return dict(table[env_id])
-    if "default" in table:
-        return dict(table["default"])
+    try:
+        with open(path) as f:
+            table = yaml.safe_load(f) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"hyperparameter file {path} is not valid YAML "
+                         f"({' '.join(str(exc).split())})") from None
+    if not isinstance(table, dict):
+        raise ValueError(f"hyperparameter file {path} holds a {type(table).__name__}, not a "
+                         "mapping of env ids to hyperparameters")
+    for key in (env_id, "default"):
+        if key in table:
+            if not isinstance(table[key], dict):
+                raise ValueError(f"hyperparameter file {path}: the entry {key} is a "
+                                 f"{type(table[key]).__name__}, not a mapping of "
+                                 "hyperparameters")
+            return dict(table[key])
     raise KeyError(f"no hyperparameters for {algo} on {env_id} in {path} "
                    f"(keys: {', '.join(map(str, table))})")
 
@@ -225,8 +238,45 @@ def prepare(hp: dict, algo: str, n_actions: int) -> Prepared:
     return Prepared(policy, n_envs, n_timesteps, norm_kwargs, dict(env_kwargs), hp)
 
 
-# --------------------------------------------------------------------------------------
-# Run directories.
+#: The constructor annotations :func:`check_model_kwargs` checks values against, and how
+#: its message says them.
+_SCALAR_KINDS = {int: "an integer", float: "a number", bool: "true or false",
+                 type(None): "null"}
+
+
+def _is_kind(value, kind: type) -> bool:
+    if kind is bool or isinstance(value, bool):
+        return kind is bool and isinstance(value, bool)
+    if kind is float:
+        return isinstance(value, (int, float))
+    return isinstance(value, kind)
+
+
+def check_model_kwargs(cls, policy, model_kwargs: dict, where: str) -> None:
+    """Refuse, with a ValueError naming the hyperparameter and ``where`` (the file they came
+    from), what the algorithm class ``cls`` would fail on with an obscure error from inside
+    SB3: a ``policy`` name it does not know, a hyperparameter its constructor does not take,
+    and a value of the wrong type where the constructor takes a plain int, float or bool
+    (``n_steps: abc``)."""
+    aliases = getattr(cls, "policy_aliases", {})
+    if isinstance(policy, str) and policy not in aliases:
+        raise ValueError(f"{where}: hyperparameter policy is {policy!r}; {cls.__name__} "
+                         f"knows {', '.join(aliases)}")
+    import inspect
+    import typing
+
+    params = inspect.signature(cls.__init__).parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    for key, value in model_kwargs.items():
+        if key not in params:
+            if takes_any:
+                continue
+            raise ValueError(f"{where}: {cls.__name__} takes no hyperparameter {key!r}")
+        kinds = typing.get_args(params[key].annotation) or (params[key].annotation,)
+        if (all(k in _SCALAR_KINDS for k in kinds)
+                and not any(_is_kind(value, k) for k in kinds)):
+            wanted = " or ".join(_SCALAR_KINDS[k] for k in kinds)
+            raise ValueError(f"{where}: hyperparameter {key} is {value!r}, not {wanted}")
 
 
 # --------------------------------------------------------------------------------------
@@ -417,19 +467,54 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
         if (run_dir / "config.yml").exists():
             raise RunDirError(f"run dir {run_dir} already holds a run; use --resume {run_dir} "
                               "or another --run-dir")
-        if res_cfg is not None:
-            res_cfg = _keep_base_file(res_cfg, run_dir)
-        cfg = {"algo": algo, "env_id": env_id, "seed": int(seed),
-               "n_timesteps": int(float(raw["n_timesteps"])),
-               "n_envs": int(raw.get("n_envs", 1)), "normalize": raw.get("normalize", False),
-               "vec_env": vec_env, "checkpoint_freq": checkpoint_freq, "residual": res_cfg,
-               "curriculum": curriculum.as_dict() if curriculum is not None else None,
-               "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
-               "hyperparams": raw}
-        write_text_atomic(run_dir / "versions.json", json.dumps(versions(), indent=2) + "\n")
-        append_command(run_dir)
-        write_run_config(run_dir, cfg)  # last: its presence marks a run dir
-        return _learn(run_dir, cfg, resume=False, progress=progress, verbose=verbose)
+        with _removed_unless_checkpointed(run_dir):
+            return _start_run(run_dir, algo, env_id, seed, raw, vec_env, checkpoint_freq,
+                              res_cfg, curriculum, conf_file, progress, verbose)
+
+
+@contextmanager
+def _removed_unless_checkpointed(run_dir: Path) -> Iterator[None]:
+    """On an error in the block (not Ctrl-C, which a ``--resume`` continues) while
+    ``run_dir`` has no checkpoint yet, remove what the block made in it (everything that
+    was not there before; the folder itself when it was empty), so that the failed run
+    blocks neither a retry nor another run dir; the error is then re-raised."""
+    before = set(run_dir.iterdir())
+    try:
+        yield
+    except Exception:
+        if not checkpoints(run_dir):
+            for p in set(run_dir.iterdir()) - before:
+                if p.is_dir() and not p.is_symlink():
+                    shutil.rmtree(p, ignore_errors=True)
+                else:
+                    p.unlink(missing_ok=True)
+            if not before:
+                with suppress(OSError):
+                    run_dir.rmdir()
+            what = "the run dir" if not before else "the files the run wrote in"
+            print(f"removed {what} {run_dir}: the run failed before its first checkpoint",
+                  file=sys.stderr)
+        raise
+
+
+def _start_run(run_dir: Path, algo: str, env_id: str, seed: int, raw: dict, vec_env: str,
+               checkpoint_freq: int | None, res_cfg: dict | None,
+               curriculum: DisturbanceCurriculum | None, conf_file: str | Path | None,
+               progress: bool, verbose: int) -> TrainResult:
+    """Write a new run's files into ``run_dir`` (held by :func:`train`) and train it."""
+    if res_cfg is not None:
+        res_cfg = _keep_base_file(res_cfg, run_dir)
+    cfg = {"algo": algo, "env_id": env_id, "seed": int(seed),
+           "n_timesteps": int(float(raw["n_timesteps"])),
+           "n_envs": int(raw.get("n_envs", 1)), "normalize": raw.get("normalize", False),
+           "vec_env": vec_env, "checkpoint_freq": checkpoint_freq, "residual": res_cfg,
+           "curriculum": curriculum.as_dict() if curriculum is not None else None,
+           "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
+           "hyperparams": raw}
+    write_text_atomic(run_dir / "versions.json", json.dumps(versions(), indent=2) + "\n")
+    append_command(run_dir)
+    write_run_config(run_dir, cfg)  # last: its presence marks a run dir
+    return _learn(run_dir, cfg, resume=False, progress=progress, verbose=verbose)
 
 
 def _keep_base_file(res_cfg: dict, run_dir: Path) -> dict:
@@ -504,6 +589,9 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     every = cfg.get("checkpoint_freq") or max(total // 10, 1)
     off_policy = algo in OFF_POLICY
     cls = ALGOS[algo]
+    # (a resume reads them from config.yml, a new run from its hyperparameter file)
+    check_model_kwargs(cls, prep.policy, prep.model_kwargs,
+                       str(run_dir / "config.yml" if resume else cfg["conf_file"]))
 
     curriculum = DisturbanceCurriculum.from_config(cfg.get("curriculum"))
     t0 = time.time()

@@ -351,11 +351,13 @@ def test_hyperparameter_expressions_are_parsed_not_evaluated(tmp_path):
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
 def test_shipped_hyperparameters_parse(algo):
-    from agents.train import hyperparams_path
+    from agents.rundir import ALGOS
+    from agents.train import check_model_kwargs, hyperparams_path
 
     table = yaml.safe_load(hyperparams_path(algo).read_text())
-    for hp in table.values():
-        prepare(hp, algo, 2)
+    for key, hp in table.items():
+        prep = prepare(hp, algo, 2)
+        check_model_kwargs(ALGOS[algo], prep.policy, prep.model_kwargs, key)
 
 
 def test_resume_still_refuses_a_missing_run_dir(tmp_path):
@@ -371,3 +373,55 @@ def test_two_trainings_started_together_get_two_run_dirs(tmp_path):
     first, second = (next_run_dir(tmp_path, "ppo", ENV) for _ in range(2))
     assert first != second and first.is_dir() and second.is_dir()
     assert [first.name, second.name] == [f"{ENV}_1", f"{ENV}_2"]
+
+
+# --------------------------------------------------------------------------------------
+# A train that fails before its first checkpoint, and bad hyperparameter files.
+
+def _conf(tmp: Path, **hp) -> Path:
+    path = tmp / "conf.yml"
+    path.write_text(yaml.safe_dump({ENV: {"n_timesteps": 1024, "n_envs": 2,
+                                          "policy": "MlpPolicy", "n_steps": 256, **hp}}))
+    return path
+
+
+def _last_line(err: str) -> str:
+    return err.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize("bad, named", [({"n_steps": "abc"}, "hyperparameter n_steps is 'abc'"),
+                                        ({"policy": "NoSuchPolicy"}, "policy is 'NoSuchPolicy'"),
+                                        ({"no_such_arg": 1}, "no hyperparameter 'no_such_arg'")])
+def test_a_bad_hyperparameter_is_named_and_leaves_no_run_dir(tmp_path, capsys, bad, named):
+    conf, rd = _conf(tmp_path, **bad), tmp_path / "run"
+    argv = ["train", "--env", ENV, "--conf-file", str(conf), "--run-dir", str(rd),
+            "--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert _last_line(err).startswith("toe-walker train: error: ") and named in err
+    assert str(conf) in _last_line(err)
+    assert not rd.exists()          # nothing for the retry to trip over ("already holds a run")
+    assert main(argv) == 2 and "already holds" not in capsys.readouterr().err
+
+
+def test_a_failed_train_keeps_what_was_in_its_run_dir_before(tmp_path, capsys):
+    rd = tmp_path / "run"
+    rd.mkdir()
+    (rd / "notes.txt").write_text("mine")
+    assert main(["train", "--env", ENV, "--conf-file", str(_conf(tmp_path, n_steps="abc")),
+                 "--run-dir", str(rd), "--no-progress"]) == 2
+    assert "the files the run wrote in" in capsys.readouterr().err
+    assert sorted(p.name for p in rd.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("text, named", [("default: {n_steps: [256", "is not valid YAML"),
+                                         ("- 1\n- 2\n", "holds a list"),
+                                         ("default: [1, 2]\n", "the entry default is a list")])
+def test_a_damaged_conf_file_is_one_line_naming_it(tmp_path, capsys, text, named):
+    conf = tmp_path / "conf.yml"
+    conf.write_text(text)
+    assert main(["train", "--env", ENV, "--conf-file", str(conf), "--run-dir",
+                 str(tmp_path / "run"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(conf) in err and named in err, err
+    assert not (tmp_path / "run").exists()
