@@ -9,6 +9,7 @@ not import the trainer (rl-zoo3 keeps its ``ALGOS`` and run-folder helpers in it
 A run directory holds::
 
     config.yml            algo, env id, seed, n_timesteps, n_envs, normalize, hyperparams
+    config.yml.sha256     its checksum (sha256sum's format): a damaged config.yml is refused
     command.txt           the exact command line(s) (one line per start/resume)
     versions.json         toe_env, SB3, torch, gymnasium, numpy versions; git commit
     checkpoints/          model_<N>_steps.zip + vecnormalize_<N>_steps.pkl
@@ -31,6 +32,7 @@ was trained on (:func:`trained_interface`) and the check that a saved model read
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import importlib.metadata
 import json
@@ -44,6 +46,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import gymnasium as gym
 import yaml
 
 import toe_env
@@ -145,16 +148,27 @@ def next_run_dir(log_dir: str | Path, algo: str, env_id: str) -> Path:
             k += 1
 
 
+#: Beside config.yml: its sha256 in ``sha256sum``'s format (``sha256sum -c`` checks it in
+#: the run dir), written with it, so that a config.yml damaged later is refused rather than
+#: read as another task. A run dir without one (made before it was written) is read as it is.
+CONFIG_CHECKSUM = "config.yml.sha256"
+
+
 def read_run_config(run_dir: str | Path) -> dict:
+    """``run_dir/config.yml``, checked: a RunDirError naming the file when it is unreadable,
+    does not match its checksum (:data:`CONFIG_CHECKSUM`) or holds an entry of the wrong
+    kind (:func:`config_problem`). The one reader of a run's config: resume, loading an
+    agent and compare's reuse check all go through it."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise RunDirError(f"run dir {run_dir} does not exist")
     cfg = run_dir / "config.yml"
     if not cfg.exists():
         raise RunDirError(f"run dir {run_dir} has no config.yml (not a toe-walker run dir)")
+    raw = b""
     try:
-        with open(cfg) as f:
-            data = yaml.safe_load(f)
+        raw = cfg.read_bytes()
+        data = yaml.safe_load(raw)
     except (OSError, yaml.YAMLError) as exc:
         data = str(exc).splitlines()[0]
     if not isinstance(data, dict) or not all(k in data for k in ("algo", "env_id", "n_timesteps")):
@@ -162,7 +176,59 @@ def read_run_config(run_dir: str | Path) -> dict:
         raise RunDirError(f"{cfg} is unreadable ({why}; truncated?): the run's settings are "
                           "lost, so it cannot be resumed; train it again into another "
                           f"--run-dir (or delete {run_dir} first)")
+    checksum = run_dir / CONFIG_CHECKSUM
+    if checksum.exists():
+        recorded = checksum.read_text().split()[:1]
+        if recorded != [hashlib.sha256(raw).hexdigest()]:
+            raise RunDirError(f"{cfg} does not match its checksum {checksum} (damaged, cut "
+                              "off or edited since the run was made): refusing to load or "
+                              "resume another task than the one trained; if the edit was "
+                              f"deliberate, delete {checksum.name}")
+    problem = config_problem(data)
+    if problem:
+        raise RunDirError(f"{cfg}: {problem}; the run cannot be loaded or resumed as it is")
     return data
+
+
+def config_problem(cfg: dict) -> str | None:
+    """None when the entries of a run's config (read from config.yml) are of the kinds
+    ``train`` writes, else what is wrong, naming the entry: ``algo`` a known algorithm,
+    ``env_id`` a registered id, ``n_timesteps`` and ``seed`` integers, ``hyperparams`` a
+    mapping (its ``env_kwargs`` a mapping or an expression string), ``residual`` and
+    ``curriculum`` null or a mapping (the residual's ``base`` a string, its ``scale`` a
+    number)."""
+    def bad(entry: str, value, wanted: str) -> str:
+        text = repr(value)
+        return f"entry {entry} is {text[:80] + '...' if len(text) > 80 else text}, not {wanted}"
+
+    def integer(value) -> bool:
+        return isinstance(value, int) and not isinstance(value, bool)
+
+    if cfg["algo"] not in ALGO_SPECS:
+        return bad("algo", cfg["algo"], f"one of {', '.join(ALGO_NAMES)}")
+    if not isinstance(cfg["env_id"], str) or cfg["env_id"] not in gym.registry:
+        return bad("env_id", cfg["env_id"], "a registered env id")
+    if not (integer(cfg["n_timesteps"]) and cfg["n_timesteps"] > 0):
+        return bad("n_timesteps", cfg["n_timesteps"], "a positive integer")
+    if "seed" in cfg and not (integer(cfg["seed"]) and cfg["seed"] >= 0):
+        return bad("seed", cfg["seed"], "an integer >= 0")
+    hp = cfg.get("hyperparams", {})
+    if not isinstance(hp, dict):
+        return bad("hyperparams", hp, "a mapping of hyperparameters")
+    if not isinstance(hp.get("env_kwargs") or {}, (dict, str)):
+        return bad("hyperparams.env_kwargs", hp["env_kwargs"], "a mapping of env arguments")
+    residual = cfg.get("residual")
+    if residual is not None:
+        if not isinstance(residual, dict):
+            return bad("residual", residual, "null or a mapping with base and scale")
+        if not isinstance(residual.get("base"), str):
+            return bad("residual.base", residual.get("base"), "a base policy's name or file")
+        scale = residual.get("scale")
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)):
+            return bad("residual.scale", scale, "a number")
+    if not isinstance(cfg.get("curriculum") or {}, dict):
+        return bad("curriculum", cfg["curriculum"], "null or a mapping with start and ramp")
+    return None
 
 
 #: The training env arguments that shape what a run's agent sees, what its action means
@@ -279,8 +345,12 @@ def append_command(run_dir: Path) -> None:
 
 
 def write_run_config(run_dir: Path, cfg: dict) -> None:
-    """Write ``run_dir/config.yml`` atomically (its presence marks a run dir)."""
-    write_text_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    """Write ``run_dir/config.yml`` atomically (its presence marks a run dir), then its
+    checksum :data:`CONFIG_CHECKSUM`."""
+    text = yaml.safe_dump(cfg, sort_keys=False)
+    write_text_atomic(run_dir / "config.yml", text)
+    write_text_atomic(run_dir / CONFIG_CHECKSUM,
+                      f"{hashlib.sha256(text.encode()).hexdigest()}  config.yml\n")
 
 
 # What reading a cut-off or damaged file raises (SB3 reports a bad zip as ValueError).

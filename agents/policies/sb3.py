@@ -13,7 +13,14 @@ import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
 
-from ..rundir import ALGOS, checkpoints, read_run_config, saved_model_problem, trained_interface
+from ..rundir import (
+    ALGOS,
+    RunDirError,
+    checkpoints,
+    read_run_config,
+    saved_model_problem,
+    trained_interface,
+)
 from .base import PolicyError, plant_of
 
 
@@ -67,15 +74,19 @@ class SB3Policy:
                               f"{'; '.join(problems)}")
         #: The model file loaded [path]: model.zip or a checkpoint's.
         self.model_path = model_path
-        self.model = ALGOS[self.algo].load(str(model_path), device="cpu")
+        self.model = _load_model(self.run_dir, self.algo, model_path)
         #: The run's frozen VecNormalize, or None for a run trained without normalisation.
         self.vec_normalize = None
         #: The interface the agent was trained on (:func:`agents.rundir.trained_interface`:
         #: {} for the id's own); the evaluation builds its env with it.
         self.trained_interface = trained_interface(cfg)
-        if vn_path.exists():
-            self.vec_normalize = _load_vec_normalize(vn_path, self.env_id,
-                                                     self.trained_interface)
+        env = _trained_env(self.run_dir, self.env_id, self.trained_interface,
+                           self.model, model_path)
+        try:
+            if vn_path.exists():
+                self.vec_normalize = _load_vec_normalize(vn_path, env)
+        finally:
+            env.close()  # normalize_obs needs only the statistics
         self.deterministic = deterministic
         self.name = name or f"{self.algo.upper()} ({self.run_dir.name})"
         #: Where the agent was trained to act (the plant's ``decision``), None where the
@@ -108,18 +119,50 @@ class SB3Policy:
                 "run_dir": str(self.run_dir), "num_timesteps": int(self.model.num_timesteps)}
 
 
-def _load_vec_normalize(path: Path, env_id: str, env_kwargs: dict | None = None):
-    """SB3's ``VecNormalize.load`` on a one-env stand-in of ``env_id`` made with
-    ``env_kwargs`` (it checks the spaces against the saved ones); frozen, observations
-    only."""
+def _load_model(run_dir: Path, algo: str, model_path: Path):
+    """The model file ``model_path`` loaded as the ``algo`` of the run's config.yml; a
+    :class:`RunDirError` naming that entry when it does not load as one (config.yml says
+    ``sac`` beside a PPO model) or holds another algorithm's policy."""
+    cls = ALGOS[algo]
+    mismatch = (f"{run_dir / 'config.yml'}: entry algo is {algo!r}, but {model_path} is not "
+                f"a {cls.__name__} model")
+    try:
+        model = cls.load(str(model_path), device="cpu")
+    except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:
+        raise RunDirError(f"{mismatch} ({type(exc).__name__}: {exc})") from None
+    policies = tuple(getattr(cls, "policy_aliases", {}).values())
+    if policies and not isinstance(model.policy, policies):
+        raise RunDirError(f"{mismatch} (its policy is a {type(model.policy).__name__})")
+    return model
+
+
+def _trained_env(run_dir: Path, env_id: str, interface: dict, model, model_path: Path):
+    """``gym.make(env_id, **interface)``, the env the run's agent was trained on (its
+    config.yml), checked against the saved model: a :class:`RunDirError` naming the
+    config's env arguments when they are not the env's, or when its observations are not
+    of the shape ``model`` was trained on."""
+    cfg_path = run_dir / "config.yml"
+    try:
+        env = gym.make(env_id, **interface)
+    except (TypeError, ValueError) as exc:
+        raise RunDirError(f"{cfg_path}: entry hyperparams.env_kwargs {interface} does not "
+                          f"make {env_id} ({exc})") from None
+    shape, trained = env.observation_space.shape, model.observation_space.shape
+    if shape != trained:
+        env.close()
+        raise RunDirError(f"{cfg_path}: {env_id} made with its env arguments "
+                          f"{interface or '(none)'} gives observations of shape {shape}, but "
+                          f"{model_path} was trained on shape {trained}")
+    return env
+
+
+def _load_vec_normalize(path: Path, env: gym.Env):
+    """SB3's ``VecNormalize.load`` on ``env`` as a one-env stand-in (it checks the spaces
+    against the saved ones); frozen, observations only."""
     # (SB3 imported here: it takes seconds, and the CLI's other commands do not need it)
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    venv = DummyVecEnv([lambda: gym.make(env_id, **(env_kwargs or {}))])
-    try:
-        vn = VecNormalize.load(str(path), venv)
-    finally:
-        venv.close()  # normalize_obs needs only the statistics
+    vn = VecNormalize.load(str(path), DummyVecEnv([lambda: env]))
     vn.training = False
     vn.norm_reward = False
     return vn

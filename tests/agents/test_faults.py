@@ -425,3 +425,62 @@ def test_a_damaged_conf_file_is_one_line_naming_it(tmp_path, capsys, text, named
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(conf) in err and named in err, err
     assert not (tmp_path / "run").exists()
+
+
+# --------------------------------------------------------------------------------------
+# A run dir's config.yml: unexpected entries, damage (its checksum).
+
+def _rewrite_config(rd: Path, change) -> Path:
+    """Change ``rd``'s config with ``change(cfg)`` and write it back as train does (its
+    checksum too): a config.yml that is whole but unexpected."""
+    from agents.rundir import read_run_config, write_run_config
+
+    cfg = read_run_config(rd)
+    change(cfg)
+    write_run_config(rd, cfg)
+    return rd / "config.yml"
+
+
+@pytest.mark.parametrize("change, named", [
+    (lambda c: c.update(hyperparams=[1, 2]), "entry hyperparams is [1, 2], not a mapping"),
+    (lambda c: c.update(env_id="NoSuchWalker-v0"), "entry env_id is 'NoSuchWalker-v0'"),
+    (lambda c: c.update(algo="sac"), "entry algo is 'sac', but"),
+    (lambda c: c.update(residual="lqr"), "entry residual is 'lqr', not null or a mapping"),
+    (lambda c: c["hyperparams"].update(env_kwargs={"observe_slope": False}),
+     "gives observations of shape (5,), but"),
+], ids=["hyperparams-list", "unknown-env-id", "sac-beside-ppo", "residual-string",
+        "observation-shape"])
+def test_evaluate_names_the_unexpected_entry_of_a_run_config(run_copy, tmp_path, capsys,
+                                                              change, named):
+    cfg = _rewrite_config(run_copy, change)
+    assert main(["evaluate", "--env", ENV, "--policy", str(run_copy), "--n-per-bin", "1",
+                 "--out", str(tmp_path / "eval"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"toe-walker evaluate: error: {cfg}: "), err
+    assert named in err, err
+
+
+def test_a_config_cut_before_its_last_line_is_refused_not_resumed(run_copy, tmp_path, capsys):
+    """The run dir detects damage of its own config (issue 27: a config.yml cut before its
+    last line resumed another task, rc 0): its checksum no longer matches."""
+    cfg = run_copy / "config.yml"
+    lines = cfg.read_text().splitlines(keepends=True)
+    cfg.write_text("".join(lines[:-1]))
+    assert {"algo", "env_id", "n_timesteps"} <= set(yaml.safe_load(cfg.read_text()))
+    for argv in (["train", "--resume", str(run_copy)],
+                 ["evaluate", "--env", ENV, "--policy", str(run_copy), "--n-per-bin", "1",
+                  "--out", str(tmp_path / "eval")]):
+        assert main([*argv, "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1, err
+        assert f"{cfg} does not match its checksum {run_copy / 'config.yml.sha256'}" in err
+    # a run dir made before the checksum was written (none beside config.yml) reads as it is
+    (run_copy / "config.yml.sha256").unlink()
+    assert main(["train", "--resume", str(run_copy), "--no-progress"]) == 0
+    assert "already complete" in capsys.readouterr().out
+
+
+def test_the_config_checksum_is_sha256sums(complete_run):
+    check = subprocess.run(["sha256sum", "-c", "config.yml.sha256"], cwd=complete_run,
+                           capture_output=True, text=True, check=False)
+    assert check.returncode == 0 and "config.yml: OK" in check.stdout, check
