@@ -35,6 +35,7 @@ from pathlib import Path
 from toe_env import jsonio
 from toe_env.fileio import (  # noqa: F401  (re-exported: agents' writers import them from here)
     atomic_write,
+    name_too_long,
     remove_stale_temporaries,
     temporary_path,
     write_text_atomic,
@@ -60,6 +61,9 @@ def check_writable_dir(path: str | Path, flag: str) -> Path:
     Raises :class:`OutputPathError` naming ``flag`` (e.g. ``"--out"``) and the path when a
     file stands where a folder should be or the folder cannot be made or written."""
     path = Path(path)
+    too_long = name_too_long(path)
+    if too_long:
+        raise OutputPathError(f"{flag} {path}: {too_long}")
     for p in (path, *path.parents):
         if p.exists() or p.is_symlink():
             if not p.is_dir():
@@ -193,8 +197,9 @@ def write_output(path: str | Path, text: str) -> None:
 def keep_copy(path: str | Path, text: str) -> str:
     """Save ``text``, meant for ``path``, in the system's temporary folder; returns the
     sentence that says where (for an error message)."""
-    fd, kept = tempfile.mkstemp(prefix=f"toe-walker-{Path(path).stem}-",
-                                suffix=Path(path).suffix)
+    # (the name cut short: the file is kept whatever the length of the one it stands for)
+    fd, kept = tempfile.mkstemp(prefix=f"toe-walker-{Path(path).stem[:100]}-",
+                                suffix=Path(path).suffix[:16])
     with os.fdopen(fd, "w") as f:
         f.write(text)
     return f"what was computed is kept in {kept}"

@@ -37,7 +37,7 @@ from toe_env.executor import SerialExecutor
 
 from .conditions import Condition, ConditionSet, tuning_set
 from .evaluate import make_env, rollout
-from .fileio import OutputPathError, check_writable_dir, write_json
+from .fileio import OutputPathError, check_writable_dir, name_too_long, write_json
 from .policies.base import PolicyError, format_height, height_ranges
 from .policies.fixed import FixedHeights
 
@@ -223,6 +223,9 @@ def check_output_file(path: str | Path, flag: str) -> Path:
     else :class:`agents.fileio.OutputPathError` naming ``flag``."""
     path = Path(path)
     check_writable_dir(path.parent, flag)
+    too_long = name_too_long(path)
+    if too_long:
+        raise OutputPathError(f"{flag} {path}: {too_long}")
     if path.is_dir():
         raise OutputPathError(f"{flag} {path}: is a folder; give a file name (e.g. "
                               f"{path / 'heights.json'})")

@@ -30,7 +30,8 @@ BAD = {
         "--param": [["k=abc"], ["zz=1"], ["l=-1"], ["k"], ["g=nan"]],
         "--steps": [["1.5"], ["x"], ["-3"]],
         "--state": [["nan", "0", "0", "0", "0", "0"], ["0", "0", "0"], ["2", "0", "0", "0", "0", "0"]],
-        "--plot": [["/nonexistent-dir/x.png"], ["x.xyz"], ["DIR"], ["FILE/x.png"]],
+        "--plot": [["/nonexistent-dir/x.png"], ["x.xyz"], ["DIR"], ["FILE/x.png"],
+                   ["DIR/" + "p" * 300 + ".png"]],
         "--seed": [["-1"], ["x"]],
         "--dynamics": [["printed"]],
     },
@@ -56,7 +57,7 @@ BAD = {
         "--seed": [["-1"]],
         "--lqr-trials": [["0"]],
         "--starts": [["-1"], ["2.5"]],
-        "--out": [["FILE"], ["FILE/sub"]],
+        "--out": [["FILE"], ["FILE/sub"], ["DIR/" + "d" * 300]],
         "--workers": [["0"], ["x"]],
         "--ray": [[""]],
     },
@@ -75,7 +76,9 @@ def _cases():
     for command, flags in BAD.items():
         for flag, values in flags.items():
             for value in values:
-                yield pytest.param(command, flag, value, id=f"{command}{flag}={'_'.join(value)}")
+                text = "_".join(value)
+                yield pytest.param(command, flag, value,
+                                   id=f"{command}{flag}={text if len(text) < 60 else 'too-long'}")
 
 
 def _actions(command: str) -> list[argparse.Action]:

@@ -25,6 +25,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import NoReturn
 
+from .fileio import name_too_long
+
 
 class CLIParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line on stderr:
@@ -107,6 +109,12 @@ def params_field(params_class: type, name: str) -> Callable[[str], float]:
     return parse
 
 
+def _check_name_length(path: Path, text: str) -> None:
+    too_long = name_too_long(path)
+    if too_long:
+        raise argparse.ArgumentTypeError(f"cannot write {text!r}: {too_long}")
+
+
 def _check_writable_dir(d: Path, what: str) -> None:
     if not d.is_dir():
         raise argparse.ArgumentTypeError(f"cannot write {what}: {str(d)!r} is not a directory")
@@ -122,6 +130,7 @@ def output_file(suffixes: Iterable[str] | Callable[[], Iterable[str]] | None = N
 
     def parse(text: str) -> Path:
         path = Path(text)
+        _check_name_length(path, text)
         if not text or path.is_dir():
             raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file name")
         if suffixes is not None:
@@ -142,6 +151,7 @@ def output_dir(text: str) -> Path:
     """A directory that exists and is writable, or that can be created (its nearest
     existing ancestor is a writable directory)."""
     path = Path(text)
+    _check_name_length(path, text)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} exists and is not a directory")
     ancestor = path

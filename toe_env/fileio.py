@@ -2,7 +2,8 @@
 agents' runs).
 
 :func:`atomic_write`: the data goes to a temporary file in the same folder
-(``.NAME.PID.tmp.EXT``: hidden, so no glob of results picks it up), which is fsynced and
+(``.NAME.PID.tmp.EXT``: hidden, so no glob of results picks it up; NAME cut short where the
+whole would be too long for the file system), which is fsynced and
 then renamed over the final name with ``os.replace``; the folder is fsynced after. A reader
 sees the old file or the whole new one, never a truncated one, whatever ends the writer; a
 killed write leaves only its temporary file, which :func:`remove_stale_temporaries` clears.
@@ -10,6 +11,7 @@ killed write leaves only its temporary file, which :func:`remove_stale_temporari
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 from collections.abc import Iterator
@@ -20,11 +22,47 @@ from typing import Any
 _TEMPORARY = re.compile(r"\..+\.\d+\.tmp(\.[^.]+)?")
 
 
+#: The longest file name [bytes] assumed where the file system cannot say (Linux's, macOS's).
+NAME_MAX = 255
+
+
+def name_limit(folder: str | Path) -> int:
+    """The longest file name [bytes] the file system of ``folder`` (or of its nearest
+    existing ancestor) takes: ``os.pathconf(..., "PC_NAME_MAX")``, else :data:`NAME_MAX`."""
+    folder = Path(os.path.abspath(folder))
+    for p in (folder, *folder.parents):
+        try:
+            return int(os.pathconf(p, "PC_NAME_MAX"))
+        except (OSError, ValueError, AttributeError):  # missing, too long, not POSIX
+            continue
+    return NAME_MAX
+
+
+def name_too_long(path: str | Path) -> str | None:
+    """None when every part of ``path`` is a name its file system takes; else, for an error
+    message, which part is too long and the limit (:func:`name_limit`)."""
+    path = Path(path)
+    for part in (path, *path.parents):
+        size, limit = len(os.fsencode(part.name)), name_limit(part.parent)
+        if size > limit:
+            shown = part.name if len(part.name) <= 40 else part.name[:40] + "..."
+            return f"the name {shown!r} is {size} bytes long, more than the {limit} allowed"
+    return None
+
+
 def temporary_path(path: str | Path) -> Path:
     """The temporary file beside ``path`` that :func:`atomic_write` writes first
-    (``dir/.NAME.PID.tmp.EXT``, keeping the extension, which SB3's savers look at)."""
+    (``dir/.NAME.PID.tmp.EXT``, keeping the extension, which SB3's savers look at). NAME is
+    cut short where the whole would be longer than the folder's file system takes
+    (:func:`name_limit`), so any name the target may have, its temporary file may too."""
     path = Path(path)
-    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    suffix = path.suffix if len(path.suffix) <= 16 else ""  # (a dot in a long name)
+    tail = f".{os.getpid()}.tmp{suffix}"
+    room = name_limit(path.parent) - len(os.fsencode("." + tail))
+    stem = path.stem
+    while len(os.fsencode(stem)) > room and stem:
+        stem = stem[:-1]
+    return path.with_name(f".{stem}{tail}")
 
 
 @contextmanager
@@ -33,6 +71,9 @@ def atomic_write(path: str | Path) -> Iterator[Path]:
     without an error, that file replaces ``path`` in one rename. On an error the temporary
     file is removed and ``path`` is left as it was."""
     path = Path(path)
+    too_long = name_too_long(path)
+    if too_long:
+        raise OSError(errno.ENAMETOOLONG, f"cannot write {path}: {too_long}", str(path))
     tmp = temporary_path(path)
     try:
         yield tmp

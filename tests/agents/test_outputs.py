@@ -43,7 +43,8 @@ def _bad_outputs(tmp_path: Path) -> dict[str, Path]:
     """Output folders that cannot be written, by kind."""
     a_file = tmp_path / "a_file"
     a_file.write_text("x")
-    cases = {"a file": a_file, "under a file": a_file / "sub" / "out"}
+    cases = {"a file": a_file, "under a file": a_file / "sub" / "out",
+             "a name too long": tmp_path / ("d" * 300)}
     try:
         UNWRITABLE.mkdir(parents=True)
     except OSError:
@@ -60,7 +61,7 @@ def _one_error_line(err: str, flag: str) -> str:
     return lines[0]
 
 
-@pytest.mark.parametrize("kind", ["a file", "under a file", "unwritable"])
+@pytest.mark.parametrize("kind", ["a file", "under a file", "unwritable", "a name too long"])
 @pytest.mark.parametrize("command", ["tune-heights", "evaluate", "compare"])
 def test_unwritable_out_is_named_before_any_work(command, kind, tmp_path, monkeypatch, capsys):
     cases = _bad_outputs(tmp_path)
@@ -168,6 +169,20 @@ def test_a_failed_final_write_keeps_what_was_computed(tmp_path):
         assert json.loads(kept.read_text()) == {"steps": [1, 2, None]}
     finally:
         kept.unlink()
+
+
+def test_a_long_name_that_fits_is_written_and_one_too_long_is_named(tmp_path):
+    """A temporary file no longer than its target's name allows (issue 27: a valid
+    245-character --out failed with 'File name too long', the temporary file's name being
+    longer); a name longer than allowed is one error naming it, its text kept elsewhere."""
+    fits = tmp_path / ("h" * 245 + ".json")
+    write_json(fits, {"a": 1})
+    assert json.loads(fits.read_text()) == {"a": 1}
+    assert [p.name for p in tmp_path.iterdir()] == [fits.name]
+    with pytest.raises(OutputPathError, match="is 305 bytes long, more than the 255") as err:
+        write_json(tmp_path / ("h" * 300 + ".json"), {"a": 1})
+    assert "\n" not in str(err.value)
+    Path(str(err.value).rsplit("kept in ", 1)[1]).unlink()
 
 
 def test_results_are_written_atomically(tmp_path, monkeypatch):

@@ -48,3 +48,13 @@ def test_walk_plot_cut_short_keeps_the_old_one(tmp_path, kill_at_rename):
         plot_walk(walker, walk, str(png))
     assert png.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["walk.png"]
+
+
+def test_a_plot_with_the_longest_name_allowed_is_written(tmp_path):
+    """The temporary file of a 255-byte name fits too (issue 27: a 248-character --plot
+    failed with 'File name too long')."""
+    walker = AnalyticWalker()
+    walk = walker.walk(PAPER_INITIAL_STATE, PAPER_TOE, 1, record=True)
+    png = tmp_path / ("w" * 251 + ".png")
+    plot_walk(walker, walk, str(png))
+    assert [p.name for p in tmp_path.iterdir()] == [png.name] and png.stat().st_size > 0
