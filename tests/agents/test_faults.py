@@ -404,6 +404,18 @@ def test_a_bad_hyperparameter_is_named_and_leaves_no_run_dir(tmp_path, capsys, b
     assert main(argv) == 2 and "already holds" not in capsys.readouterr().err
 
 
+def test_a_train_that_fails_in_its_first_rollout_leaves_no_run_dir(tmp_path, capsys):
+    """Slopes where the 3D walker has no gait pass the up-front env check (made, not reset)
+    and fail in the first rollout, after config.yml was written (issue 27)."""
+    rd = tmp_path / "run"
+    argv = ["train", "--env", "ToeWalker-v1", "--env-kwargs", "slope_range=[0.3, 0.35]",
+            "--n-timesteps", "512", "--n-envs", "1", "--run-dir", str(rd), "--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert _last_line(err).startswith("toe-walker train: error: ") and "no gait" in err
+    assert f"removed the run dir {rd}" in err and not rd.exists()
+
+
 def test_a_failed_train_keeps_what_was_in_its_run_dir_before(tmp_path, capsys):
     rd = tmp_path / "run"
     rd.mkdir()
