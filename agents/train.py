@@ -29,6 +29,7 @@ its folder is checked for writing before training starts. ``--resume`` with anot
 from __future__ import annotations
 
 import ast
+import inspect
 import json
 import shutil
 import sys
@@ -38,7 +39,7 @@ from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, cast, get_args
 
 import gymnasium as gym
 import yaml
@@ -262,9 +263,6 @@ def check_model_kwargs(cls, policy, model_kwargs: dict, where: str) -> None:
     if isinstance(policy, str) and policy not in aliases:
         raise ValueError(f"{where}: hyperparameter policy is {policy!r}; {cls.__name__} "
                          f"knows {', '.join(aliases)}")
-    import inspect
-    import typing
-
     params = inspect.signature(cls.__init__).parameters
     takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
     for key, value in model_kwargs.items():
@@ -272,7 +270,7 @@ def check_model_kwargs(cls, policy, model_kwargs: dict, where: str) -> None:
             if takes_any:
                 continue
             raise ValueError(f"{where}: {cls.__name__} takes no hyperparameter {key!r}")
-        kinds = typing.get_args(params[key].annotation) or (params[key].annotation,)
+        kinds = get_args(params[key].annotation) or (params[key].annotation,)
         if (all(k in _SCALAR_KINDS for k in kinds)
                 and not any(_is_kind(value, k) for k in kinds)):
             wanted = " or ".join(_SCALAR_KINDS[k] for k in kinds)

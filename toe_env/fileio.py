@@ -73,7 +73,7 @@ def atomic_write(path: str | Path) -> Iterator[Path]:
     path = Path(path)
     too_long = name_too_long(path)
     if too_long:
-        raise OSError(errno.ENAMETOOLONG, f"cannot write {path}: {too_long}", str(path))
+        raise OSError(errno.ENAMETOOLONG, too_long, str(path))
     tmp = temporary_path(path)
     try:
         yield tmp
