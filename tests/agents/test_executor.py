@@ -140,7 +140,6 @@ def _running(pid: int) -> bool:
         return True
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("start_method", ["spawn", "forkserver"])
 def test_workers_end_when_their_parent_is_killed(tmp_path, start_method):
     """kill -9 of the process running the executor (compare's) ends its workers too, within
