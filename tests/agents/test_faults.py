@@ -351,11 +351,13 @@ def test_hyperparameter_expressions_are_parsed_not_evaluated(tmp_path):
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
 def test_shipped_hyperparameters_parse(algo):
-    from agents.train import hyperparams_path
+    from agents.rundir import ALGOS
+    from agents.train import check_model_kwargs, hyperparams_path
 
     table = yaml.safe_load(hyperparams_path(algo).read_text())
-    for hp in table.values():
-        prepare(hp, algo, 2)
+    for key, hp in table.items():
+        prep = prepare(hp, algo, 2)
+        check_model_kwargs(ALGOS[algo], prep.policy, prep.model_kwargs, key)
 
 
 def test_resume_still_refuses_a_missing_run_dir(tmp_path):
@@ -371,3 +373,126 @@ def test_two_trainings_started_together_get_two_run_dirs(tmp_path):
     first, second = (next_run_dir(tmp_path, "ppo", ENV) for _ in range(2))
     assert first != second and first.is_dir() and second.is_dir()
     assert [first.name, second.name] == [f"{ENV}_1", f"{ENV}_2"]
+
+
+# --------------------------------------------------------------------------------------
+# A train that fails before its first checkpoint, and bad hyperparameter files.
+
+def _conf(tmp: Path, **hp) -> Path:
+    path = tmp / "conf.yml"
+    path.write_text(yaml.safe_dump({ENV: {"n_timesteps": 1024, "n_envs": 2,
+                                          "policy": "MlpPolicy", "n_steps": 256, **hp}}))
+    return path
+
+
+def _last_line(err: str) -> str:
+    return err.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize("bad, named", [({"n_steps": "abc"}, "hyperparameter n_steps is 'abc'"),
+                                        ({"policy": "NoSuchPolicy"}, "policy is 'NoSuchPolicy'"),
+                                        ({"no_such_arg": 1}, "no hyperparameter 'no_such_arg'")])
+def test_a_bad_hyperparameter_is_named_and_leaves_no_run_dir(tmp_path, capsys, bad, named):
+    conf, rd = _conf(tmp_path, **bad), tmp_path / "run"
+    argv = ["train", "--env", ENV, "--conf-file", str(conf), "--run-dir", str(rd),
+            "--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert _last_line(err).startswith("toe-walker train: error: ") and named in err
+    assert str(conf) in _last_line(err)
+    assert not rd.exists()          # nothing for the retry to trip over ("already holds a run")
+    assert main(argv) == 2 and "already holds" not in capsys.readouterr().err
+
+
+def test_a_train_that_fails_in_its_first_rollout_leaves_no_run_dir(tmp_path, capsys):
+    """Slopes where the 3D walker has no gait pass the up-front env check (made, not reset)
+    and fail in the first rollout, after config.yml was written (issue 27)."""
+    rd = tmp_path / "run"
+    argv = ["train", "--env", "ToeWalker-v1", "--env-kwargs", "slope_range=[0.3, 0.35]",
+            "--n-timesteps", "512", "--n-envs", "1", "--run-dir", str(rd), "--no-progress"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert _last_line(err).startswith("toe-walker train: error: ") and "no gait" in err
+    assert f"removed the run dir {rd}" in err and not rd.exists()
+
+
+def test_a_failed_train_keeps_what_was_in_its_run_dir_before(tmp_path, capsys):
+    rd = tmp_path / "run"
+    rd.mkdir()
+    (rd / "notes.txt").write_text("mine")
+    assert main(["train", "--env", ENV, "--conf-file", str(_conf(tmp_path, n_steps="abc")),
+                 "--run-dir", str(rd), "--no-progress"]) == 2
+    assert "the files the run wrote in" in capsys.readouterr().err
+    assert sorted(p.name for p in rd.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("text, named", [("default: {n_steps: [256", "is not valid YAML"),
+                                         ("- 1\n- 2\n", "holds a list"),
+                                         ("default: [1, 2]\n", "the entry default is a list")])
+def test_a_damaged_conf_file_is_one_line_naming_it(tmp_path, capsys, text, named):
+    conf = tmp_path / "conf.yml"
+    conf.write_text(text)
+    assert main(["train", "--env", ENV, "--conf-file", str(conf), "--run-dir",
+                 str(tmp_path / "run"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(conf) in err and named in err, err
+    assert not (tmp_path / "run").exists()
+
+
+# --------------------------------------------------------------------------------------
+# A run dir's config.yml: unexpected entries, damage (its checksum).
+
+def _rewrite_config(rd: Path, change) -> Path:
+    """Change ``rd``'s config with ``change(cfg)`` and write it back as train does (its
+    checksum too): a config.yml that is whole but unexpected."""
+    from agents.rundir import read_run_config, write_run_config
+
+    cfg = read_run_config(rd)
+    change(cfg)
+    write_run_config(rd, cfg)
+    return rd / "config.yml"
+
+
+@pytest.mark.parametrize("change, named", [
+    (lambda c: c.update(hyperparams=[1, 2]), "entry hyperparams is [1, 2], not a mapping"),
+    (lambda c: c.update(env_id="NoSuchWalker-v0"), "entry env_id is 'NoSuchWalker-v0'"),
+    (lambda c: c.update(algo="sac"), "entry algo is 'sac', but"),
+    (lambda c: c.update(residual="lqr"), "entry residual is 'lqr', not null or a mapping"),
+    (lambda c: c["hyperparams"].update(env_kwargs={"observe_slope": False}),
+     "gives observations of shape (5,), but"),
+], ids=["hyperparams-list", "unknown-env-id", "sac-beside-ppo", "residual-string",
+        "observation-shape"])
+def test_evaluate_names_the_unexpected_entry_of_a_run_config(run_copy, tmp_path, capsys,
+                                                              change, named):
+    cfg = _rewrite_config(run_copy, change)
+    assert main(["evaluate", "--env", ENV, "--policy", str(run_copy), "--n-per-bin", "1",
+                 "--out", str(tmp_path / "eval"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"toe-walker evaluate: error: {cfg}: "), err
+    assert named in err, err
+
+
+def test_a_config_cut_before_its_last_line_is_refused_not_resumed(run_copy, tmp_path, capsys):
+    """The run dir detects damage of its own config (issue 27: a config.yml cut before its
+    last line resumed another task, rc 0): its checksum no longer matches."""
+    cfg = run_copy / "config.yml"
+    lines = cfg.read_text().splitlines(keepends=True)
+    cfg.write_text("".join(lines[:-1]))
+    assert {"algo", "env_id", "n_timesteps"} <= set(yaml.safe_load(cfg.read_text()))
+    for argv in (["train", "--resume", str(run_copy)],
+                 ["evaluate", "--env", ENV, "--policy", str(run_copy), "--n-per-bin", "1",
+                  "--out", str(tmp_path / "eval")]):
+        assert main([*argv, "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1, err
+        assert f"{cfg} does not match its checksum {run_copy / 'config.yml.sha256'}" in err
+    # a run dir made before the checksum was written (none beside config.yml) reads as it is
+    (run_copy / "config.yml.sha256").unlink()
+    assert main(["train", "--resume", str(run_copy), "--no-progress"]) == 0
+    assert "already complete" in capsys.readouterr().out
+
+
+def test_the_config_checksum_is_sha256sums(complete_run):
+    check = subprocess.run(["sha256sum", "-c", "config.yml.sha256"], cwd=complete_run,
+                           capture_output=True, text=True, check=False)
+    assert check.returncode == 0 and "config.yml: OK" in check.stdout, check
