@@ -101,9 +101,10 @@ def test_curriculum_run_is_evaluated_on_the_unchanged_held_out_set(tmp_path):
     policy = load_policy(str(rd), ENV)
     assert E.policy_env_kwargs(policy, ENV) == {}
     cset = C.evaluation_set(ENV, n_per_bin=2)
-    assert cset.env_kwargs == HELD_OUT
+    assert cset.env_kwargs == {}  # the held-out set is gym.make(ENV), its disturbances the id's
     episodes = E.run_policy(ENV, policy, cset)
-    env = gym.make(ENV, **HELD_OUT, decision="mid_stance")
+    env = gym.make(ENV)
+    assert env.unwrapped.plant.push_std == HELD_OUT["push_std"]  # at full size
     again = [E.rollout(env, load_policy(str(rd), ENV), c) for c in cset.conditions]
     assert [e.steps for e in episodes] == [e.steps for e in again]
     assert [e.speed for e in episodes] == [e.speed for e in again]
