@@ -202,8 +202,9 @@ def register(subparsers) -> None:
                    help="vector env: all envs in this process (dummy) or one process "
                         "each (subproc) (default %(default)s)")
     p.add_argument("--env-kwargs", nargs="+", default=None, metavar="KEY=VALUE",
-                   help="env arguments over the YAML's env_kwargs, values read as YAML, "
-                        "e.g. decision=mid_stance to act at mid-stance (default: none)")
+                   help="env arguments on top of the id's own, KEY=VALUE or rl_zoo3's "
+                        "KEY:VALUE, values read as YAML, e.g. decision=strike to act at "
+                        "the heel strike: another task than the id's (default: none)")
     p.add_argument("--residual", default=None, choices=tuple(NAMED_POLICIES), metavar="BASE",
                    help="learn a correction added to this policy's action (residual "
                         f"policy learning), one of {', '.join(NAMED_POLICIES)} (default: "

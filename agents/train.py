@@ -366,13 +366,15 @@ def _wrap_training_env(env: gym.Env, residual: dict | None = None,
 
 
 def parse_env_kwargs(items: list[str] | None) -> dict:
-    """``["decision=mid_stance", "push_std=0.05"]`` (``--env-kwargs``) as a dict; each value
-    is read as YAML (numbers, true/false, null, [lists], strings)."""
+    """``["decision=mid_stance", "push_std:0.05"]`` (``--env-kwargs``) as a dict: each item
+    ``KEY=VALUE`` or rl_zoo3's ``KEY:VALUE`` (split at whichever comes first), each value
+    read as YAML (numbers, true/false, null, [lists], strings)."""
     out: dict = {}
     for item in items or ():
-        key, sep, text = item.partition("=")
-        if not sep or not key.isidentifier():
-            raise ValueError(f"--env-kwargs: {item!r} is not KEY=VALUE")
+        cut = min((i for i in (item.find("="), item.find(":")) if i >= 0), default=-1)
+        key, text = (item[:cut], item[cut + 1:]) if cut >= 0 else (item, "")
+        if cut < 0 or not key.isidentifier():
+            raise ValueError(f"--env-kwargs: {item!r} is not KEY=VALUE (or KEY:VALUE)")
         try:
             out[key] = yaml.safe_load(text)
         except yaml.YAMLError:

@@ -93,6 +93,13 @@ def test_parse_env_kwargs():
                                   "slope_range": [0.01, 0.02]}
     with pytest.raises(ValueError, match="--env-kwargs.*'decision' is not KEY=VALUE"):
         parse_env_kwargs(["decision"])
+    # rl_zoo3's KEY:VALUE too, split at the first separator (values keep theirs)
+    assert parse_env_kwargs(["decision:strike", "slope_course:piecewise:10",
+                             "init_heights={toe: null, arch: 0.02}", "push_std:0.05"]) == {
+        "decision": "strike", "slope_course": "piecewise:10",
+        "init_heights": {"toe": None, "arch": 0.02}, "push_std": 0.05}
+    with pytest.raises(ValueError, match="is not KEY=VALUE"):
+        parse_env_kwargs([":strike"])
 
 
 def test_train_cli_at_another_decision_point(tmp_path):
@@ -226,7 +233,7 @@ def test_train_residual_on_hand_tuned_heights_reads_them_from_runs_root(tmp_path
     heights.parent.mkdir(parents=True)
     # (the committed report's heights; the repo's, not the installed package's)
     shutil.copy(Path(__file__).resolve().parents[2] / "docs" / "compare"
-                / "ToeWalkerPlanar-v0-quick" / "hand_tuned_heights.json", heights)
+                / "ToeWalkerPlanar-v1-quick" / "hand_tuned_heights.json", heights)
     monkeypatch.chdir(tmp_path)
     run = tmp_path / "res"
     assert main(["train", "--env", ENV, "--algo", "ars", "--n-timesteps", "200",
@@ -247,7 +254,7 @@ def test_train_cli_refuses_a_bad_residual(tmp_path, capsys):
     heights = root / "tune" / ENV / "heights.json"
     heights.parent.mkdir(parents=True)
     shutil.copy(Path(__file__).resolve().parents[2] / "docs" / "compare"
-                / "ToeWalkerPlanar-v0-quick" / "hand_tuned_heights.json", heights)
+                / "ToeWalkerPlanar-v1-quick" / "hand_tuned_heights.json", heights)
     assert "decides at heel strikes" in _refused_train(
         capsys, tmp_path / "m", "--n-timesteps", "100", "--residual", "mpc", "--runs-root",
         str(root))

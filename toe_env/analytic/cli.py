@@ -137,9 +137,10 @@ def register(sub) -> None:
                           "paper's Appendix and transition rules as printed (docs/model.md "
                           "compares them; no lateral arch) (default: %(default)s)")
     _add_common(sim, simulate=True)
-    sim.add_argument("--steps", type=int_in(0), default=2, metavar="N",
+    sim.add_argument("--steps", type=int_in(0), default=None, metavar="N",
                      help="walking steps to simulate, at most; the walk ends earlier at a fall; "
-                          "0 simulates none (integer >= 0, default: %(default)s)")
+                          "0 simulates none (integer >= 0; default: 2 on the analytic walker, "
+                          "the paper's figures; 20 with --model bullet)")
     sim.add_argument("--state", type=finite_float, nargs=6, default=None, metavar=STATE_NAMES,
                      help="initial post-strike state [rad, rad, rad, rad/s, rad/s, rad/s]; "
                           "analytic only (default: the paper's, docs/model.md)")
@@ -220,7 +221,8 @@ def cmd_simulate(args) -> int:
         state = np.array(args.state if args.state is not None else PAPER_INITIAL_STATE)
         if params.planar:
             state[2] = state[5] = 0.0
-        walk = walker.walk(state, heights, args.steps, record=args.plot is not None)
+        steps = 2 if args.steps is None else args.steps  # (the paper's two steps)
+        walk = walker.walk(state, heights, steps, record=args.plot is not None)
     except (ParameterError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
