@@ -47,7 +47,7 @@ Cost per decision: ``len(candidates) * horizon`` walking steps plus one save and
 ``len(candidates) + 1`` restores (measured in the journal entry).
 
 The policy protocol of :mod:`agents.policies` (``name``, ``reset(env)``, ``act(obs,
-info)``, ``env_kwargs``, ``as_dict``); imports only ``toe_env``, Gymnasium and numpy.
+info)``, ``as_dict``); imports only ``toe_env``, Gymnasium and numpy.
 """
 
 from __future__ import annotations
@@ -207,9 +207,6 @@ class SimPlanner:
         self.decision_seconds.append(time.perf_counter() - t_start)
         return actions[best].copy()
 
-    def env_kwargs(self, env_id: str) -> dict:
-        return {}
-
     def as_dict(self) -> dict:
         return {"kind": "sim_planner", "name": self.name, "candidates": self.candidates,
                 "horizon": self.horizon, "continuation": list(self.continuation),
@@ -257,9 +254,6 @@ class FixedPins:
         if self._action is None:
             raise RuntimeError("call reset(env) before act()")
         return self._action.copy()
-
-    def env_kwargs(self, env_id: str) -> dict:
-        return {}
 
     def as_dict(self) -> dict:
         return {"kind": "fixed", "name": self.name, "toe": self.toe, "arch": self.arch}

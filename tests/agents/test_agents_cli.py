@@ -85,13 +85,14 @@ def test_evaluate_help_lists_every_named_policy():
 
 def test_compare_writes_under_runs_only_and_prints_table_and_verdict(tmp_path, monkeypatch,
                                                                       capsys):
-    """The default output is under runs/ (ignored by git), never the tracked
-    docs/compare/; the job ends by printing the table and the verdict."""
+    """The main job on its embedded default (the 3D walker): the output is under runs/
+    (ignored by git), never the tracked docs/compare/; the job ends by printing the table
+    and the verdict."""
     monkeypatch.chdir(tmp_path)
     assert main(["compare", "--budget", "tiny", "--no-progress"]) == 0
     written = [p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()]
     assert written and all(p.parts[0] == "runs" for p in written), written
-    report = tmp_path / "runs" / "compare" / f"{ENV}-tiny" / "report"
+    report = tmp_path / "runs" / "compare" / f"{C.DEFAULT_ENV}-tiny" / "report"
     assert (report / "README.md").exists()
     out = capsys.readouterr().out
     tail = out[out.rindex("| policy |"):]
@@ -137,8 +138,10 @@ def test_named_policies_come_from_one_registry_and_follow_the_protocol(tmp_path)
 
     tune_heights(ENV, n_coarse=2, n_fine=1, n_per_bin=1, progress=False,
                  out=default_hand_tuned_path(ENV, tmp_path))
+    treadmill_only = {"tuned-pins", "sim-planner"}  # (they refuse the analytic ids by name)
     for name in NAMED_POLICIES:
-        pol = load_policy(name, ENV, runs_root=tmp_path)
+        pol = load_policy(name, "TreadmillWalker-v1" if name in treadmill_only else ENV,
+                          runs_root=tmp_path)
         assert isinstance(pol, Policy), name
         assert pol.as_dict()["name"] == pol.name
         assert not hasattr(pol, "env_kwargs")  # (policies do not say how the env is built)

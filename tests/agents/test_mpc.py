@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import gymnasium as gym
@@ -132,7 +133,10 @@ def test_named_mpc_reads_the_hand_tuned_file(tmp_path):
 
 
 def test_evaluates_on_a_small_held_out_set(tmp_path):
-    cset = C.evaluation_set(ENV, n_per_bin=1)
+    # the heel-strike planner on the id made to decide at the heel strike (an experiment's
+    # kwargs: the id itself decides at mid-stance, where MPC refuses to act)
+    cset = dataclasses.replace(C.evaluation_set(ENV, n_per_bin=1),
+                               env_kwargs={"decision": "strike"})
     pol = ModelPredictiveHeights(horizon=3)
     eps = E.run_policy(ENV, pol, cset)
     assert len(eps) == 5 and all(e.steps >= 1 for e in eps)
@@ -245,4 +249,4 @@ def test_residual_on_fixed_heights_works_at_mid_stance():
         ResidualEnv(gym.make(ENV, decision="mid_stance"),
                     base=ModelPredictiveHeights()).reset(seed=0)
     with pytest.raises(PolicyError, match="decides at mid-stance"):
-        ResidualEnv(gym.make(ENV), base=RolloutHeights()).reset(seed=0)
+        ResidualEnv(gym.make(ENV, decision="strike"), base=RolloutHeights()).reset(seed=0)

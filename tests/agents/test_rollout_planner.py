@@ -108,10 +108,11 @@ def test_it_refuses_envs_it_cannot_model():
     with pytest.raises(PolicyError, match="decides at mid-stance"):
         pol.reset(env)
     # the sensed observation is decoded by the env's interface: the planner serves it,
-    # with the same decision as on the absolute observation of the same episode
+    # with the same decision as on the absolute observation of the same episode (without
+    # the id's pushes, which the planner samples from a seed of the observation it sees)
     decided = []
     for observation in ("absolute", "sensed"):
-        env = gym.make(ENV, decision="mid_stance", observation=observation)
+        env = gym.make(ENV, decision="mid_stance", observation=observation, push_prob=0.0)
         obs, info = env.reset(seed=0)
         pol.reset(env)
         decided.append(pol.act(obs, info))
