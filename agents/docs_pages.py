@@ -465,7 +465,10 @@ class Report:
 
     @property
     def label(self) -> str:
-        return f"{self.env_id}{', slope course' if self.course else ''}"
+        """The scored id, and ", slope course" where the id itself does not say so (a
+        ``-v0`` id on its course; the ``-v1`` course ids are their own)."""
+        own = any(t.course_id == self.env_id for t in TASKS)
+        return f"{self.env_id}{', slope course' if self.course and not own else ''}"
 
     @property
     def version(self) -> int:

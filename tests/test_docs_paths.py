@@ -12,13 +12,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: Folders not checked yet, with the reason. docs/compare/: the compare reports record
-#: their "Made by" command and their run dirs with the paths of the machine that made
-#: them; the reports are re-made on the -v1 ids (portable "Made by" lines, issue 26 item
-#: 5), and then this exception goes.
-KNOWN_EXCEPTIONS: dict[str, str] = {
-    "docs/compare/": "reports re-made on the -v1 ids by the coordinator",
-}
+#: Folders not checked yet, with the reason (none now: the compare reports' "Made by"
+#: lines and run dirs were made portable; a folder added here must say why, and the test
+#: below fails once it is clean).
+KNOWN_EXCEPTIONS: dict[str, str] = {}
 
 MACHINE_PATH = re.compile(
     r"(?<![\w.~/-])/(?:tmp|work|home|root|Users|private/var|var/folders)/"  # absolute roots
