@@ -48,9 +48,10 @@ import numpy as np
 import toe_env
 from toe_env.tasks import HELDOUT_SEED_BASE, SEED_RANGE, TUNING_SEED_BASE, TaskSpec, task
 
-#: The embedded default of the main job (``toe-walker compare``): the planar analytic
-#: walker; ``--env`` picks any other id (the 3D ids start on their gait, docs/env.md).
-DEFAULT_ENV = "ToeWalkerPlanar-v1"
+#: The embedded default of the main job (``toe-walker compare``) and of every command's
+#: ``--env``: the paper's 3D walker with its toe and lateral arch; ``--env`` picks any
+#: other id.
+DEFAULT_ENV = "ToeWalker-v1"
 
 EVAL_SEED_BASE = HELDOUT_SEED_BASE
 TUNE_SEED_BASE = TUNING_SEED_BASE
