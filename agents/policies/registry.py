@@ -95,12 +95,16 @@ def _paper(env_id: str, runs_root: Path) -> Policy:
                  "flush: toe_env.bullet.tuned.TUNED_PINS, found with the walk's tuning); "
                  "treadmill ids only")
 def _tuned_pins(env_id: str, runs_root: Path) -> Policy:
+    _treadmill_only("tuned-pins", env_id, "no pins of its own tuned: use hand-tuned")
     from toe_env.bullet.tuned import TUNED_PINS  # (lazy: it loads pybullet)
 
-    if env_id not in toe_env.BULLET_ENV_IDS:
-        raise PolicyError(f"'tuned-pins' are the treadmill walker's; {env_id} has no pins of "
-                          f"its own tuned: use hand-tuned")
     return FixedHeights(*TUNED_PINS, name="tuned pins")
+
+
+def _treadmill_only(name: str, env_id: str, instead: str) -> None:
+    """A :class:`PolicyError` naming ``name`` unless ``env_id`` is a treadmill id."""
+    if env_id not in toe_env.BULLET_ENV_IDS:
+        raise PolicyError(f"'{name}' serves the treadmill ids only; {env_id} has {instead}")
 
 
 @register_policy("sim-planner", "a planner with the simulator as its model, on treadmill "
@@ -109,9 +113,7 @@ def _tuned_pins(env_id: str, runs_root: Path) -> Policy:
                  "(agents/sim_planner.py, task_planner); an upper reference, it reads the "
                  "world")
 def _sim_planner(env_id: str, runs_root: Path) -> Policy:
-    if env_id not in toe_env.BULLET_ENV_IDS:
-        raise PolicyError(f"'sim-planner' plans in the PyBullet world; {env_id} is not a "
-                          f"treadmill id (the analytic ids have 'rollout')")
+    _treadmill_only("sim-planner", env_id, "no PyBullet world to plan in: use rollout")
     from ..sim_planner import task_planner  # (lazy: it loads pybullet)
 
     return task_planner(env_id)
