@@ -695,6 +695,16 @@ def _run(root: Path, check: bool) -> int:
     return 0
 
 
+def default_root() -> Path:
+    """The checkout to generate: this module's (a plain checkout or an editable install),
+    else the working folder (a package installed from a wheel lives in site-packages, away
+    from any checkout: run the command in the checkout)."""
+    for root in (REPO_ROOT, Path.cwd()):
+        if (root / README).is_file() and (root / "docs").is_dir():
+            return root
+    return Path.cwd()
+
+
 def _checkout(text: str) -> Path:
     """``--root``: a folder holding README.md and docs/ (argparse error otherwise)."""
     root = Path(text)
@@ -708,8 +718,9 @@ def _add_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 naming each generated file that is missing or "
                         "stale (default: rewrite them)")
-    p.add_argument("--root", type=_checkout, default=REPO_ROOT, metavar="DIR",
-                   help="the checkout whose docs to generate (default: this one)")
+    p.add_argument("--root", type=_checkout, default=default_root(), metavar="DIR",
+                   help="the checkout whose docs to generate (default: the one this module "
+                        "is in, else the working folder)")
 
 
 def register(subparsers) -> None:

@@ -184,3 +184,14 @@ def test_register_adds_a_docs_subcommand(capsys):
         parser.parse_args(["docs", "--root", "/nonexistent-checkout"])
     assert exc.value.code == 2
     assert "--root" in capsys.readouterr().err
+
+
+def test_the_default_root_is_the_working_checkout_when_installed_elsewhere(tmp_path, monkeypatch):
+    """Installed from a wheel, the module sits in site-packages (no README.md or docs/
+    there): `toe-walker docs` then works on the checkout it is run in."""
+    monkeypatch.setattr(docs_pages, "REPO_ROOT", tmp_path / "site-packages")
+    monkeypatch.chdir(ROOT)
+    assert docs_pages.default_root() == ROOT
+    monkeypatch.setattr(docs_pages, "REPO_ROOT", ROOT)
+    monkeypatch.chdir(tmp_path)
+    assert docs_pages.default_root() == ROOT
