@@ -54,6 +54,13 @@ class Episode:
     mean_arch: float
     toe_contacts: int = 0
     arch_contacts: int = 0
+    #: The body's mean |roll| and mean pitch [deg] at the first touch of each pin kind in
+    #: the steps where it touched (``info["touch_angles"]``: the treadmill env; NaN where
+    #: the env does not say or the pin never touched).
+    toe_touch_roll: float = math.nan
+    toe_touch_pitch: float = math.nan
+    arch_touch_roll: float = math.nan
+    arch_touch_pitch: float = math.nan
     trajectory: list[dict] | None = field(default=None, repr=False)
     #: The ``reset`` options of the episode (``Condition.reset_options``).
     reset_options: dict = field(default_factory=dict)
@@ -128,6 +135,7 @@ def rollout(env, policy, condition: Condition, record: bool = False,
     reached = False
     n = 0
     n_toe = n_arch = 0
+    touch_angles: dict[str, list[tuple[float, float]]] = {}
     while True:
         action = policy.act(obs, info)
         obs, reward, terminated, truncated, info = env.step(action)
@@ -145,6 +153,8 @@ def rollout(env, policy, condition: Condition, record: bool = False,
         contacts = tuple(info.get("contacts") or ())
         n_toe += contacts.count("toe")
         n_arch += contacts.count("arch")
+        for kind, (roll, pitch) in (info.get("touch_angles") or {}).items():
+            touch_angles.setdefault(kind, []).append((abs(roll), pitch))
         if terminated:
             ending = str(info.get("fall_reason") or "fall")
             break
@@ -166,7 +176,20 @@ def rollout(env, policy, condition: Condition, record: bool = False,
                    bin=int(condition.bin), steps=steps, reached_limit=reached, ending=ending,
                    speed=mean(speeds), energy_per_step=mean(energies), mean_toe=mean(toes),
                    mean_arch=mean(arches), toe_contacts=n_toe, arch_contacts=n_arch,
+                   **_touch_fields(touch_angles),
                    trajectory=traj, reset_options=dict(options))
+
+
+def _touch_fields(angles: dict[str, list[tuple[float, float]]]) -> dict[str, float]:
+    """The Episode's ``<kind>_touch_roll`` / ``_pitch`` [deg] from the (|roll|, pitch)
+    [rad] of each step's first touch of each kind."""
+    out = {}
+    for kind in ("toe", "arch"):
+        vals = np.degrees(np.array(angles.get(kind, []), dtype=float).reshape(-1, 2))
+        out[f"{kind}_touch_roll"], out[f"{kind}_touch_pitch"] = (
+            (float(vals[:, 0].mean()), float(vals[:, 1].mean())) if len(vals)
+            else (math.nan, math.nan))
+    return out
 
 
 def policy_env_kwargs(policy, env_id: str) -> dict:
@@ -245,6 +268,9 @@ def summarise_group(eps: Sequence[Episode]) -> dict:
             # the share of env steps in which each pin touched (either foot)
             "toe_touch_share": toe_c / taken if taken else float("nan"),
             "arch_touch_share": arch_c / taken if taken else float("nan"),
+            # the body at first touch [deg], the mean of the episodes' means
+            **{f"{k}_touch_{a}": fmean([getattr(e, f"{k}_touch_{a}") for e in eps])
+               for k in ("toe", "arch") for a in ("roll", "pitch")},
             "endings": dict(sorted(endings.items()))}
 
 

@@ -6,6 +6,7 @@ tuning and evaluation stages, and the plots (:mod:`agents.compare.plots`).
 from __future__ import annotations
 
 import json
+import math
 import shlex
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,7 +53,7 @@ def report(out: str | Path, timings: dict | None = None, reused=()) -> Report:
     agg = aggregate_across_seeds(doc)
     write_json(out / AGGREGATE_FILE, agg)
     text = verdict(rows, meta, agg["rows"])
-    plot_steps(out, rows, cset)
+    plot_steps(out, doc, cset)
     plot_example(out, example)
     plot_profiles(out, doc)
     agg_table = _aggregate_table(agg)
@@ -129,6 +130,37 @@ def _version_lines(env_id: str) -> list[str]:
             f"{spec.version_history[0]}", ""]
 
 
+def _pins_section(rows) -> list[str]:
+    """"How the pins act": per policy, each pin's share of steps touched and the body's
+    |roll| and pitch at its first touch in a step (envs whose info gives the angles: the
+    treadmill), or nothing."""
+    def num(r, key) -> float:
+        v = r.get(key)
+        return math.nan if v is None else float(v)
+
+    over = [r for r in rows if r["condition"] == "all"]
+    if not any(math.isfinite(num(r, f"{k}_touch_roll")) for r in over for k in ("toe", "arch")):
+        return []
+
+    def pin(r, kind) -> str:
+        share = num(r, f"{kind}_touch_share")
+        roll, pitch = num(r, f"{kind}_touch_roll"), num(r, f"{kind}_touch_pitch")
+        angles = "-" if not math.isfinite(roll) else f"{roll:.1f}, {pitch:.1f}"
+        return f"{'n/a' if not math.isfinite(share) else f'{100 * share:.0f} %'} | {angles}"
+
+    return ["## How the pins act", "",
+            "Per policy, over its held-out episodes: the share of steps in which each pin "
+            "touched the belt (either foot), and the body's |roll| and pitch at the first "
+            "touch of each pin in a step (the mean over episodes of each episode's mean; "
+            "roll + when the walker leans to its right, pitch + with the feet behind the "
+            "hip). A pin that catches a lean first touches at a larger lean than one that "
+            "bears weight in every step.", "",
+            "| policy | toe touches | \\|roll\\|, pitch at first toe touch [deg] | "
+            "arch touches | \\|roll\\|, pitch at first arch touch [deg] |",
+            "|---|---:|---|---:|---|",
+            *(f"| {r['policy']} | {pin(r, 'toe')} | {pin(r, 'arch')} |" for r in over), ""]
+
+
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
                   timings: dict, reused, agg_table: str) -> None:
     rows = doc["summary"]
@@ -171,6 +203,7 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
         lines += ["</details>", ""]
     lines += [f"![An example episode of the best fixed heights and the best agent run]"
               f"({EXAMPLE_FILE.replace('.json', '.png')})", ""]
+    lines += _pins_section(rows)
     per_bin = "; ".join(f"bin {p['bin']}: toe {format_height(p['toe'])}"
                         + ("" if p["arch"] is None else f", arch {format_height(p['arch'])}")
                         for p in tuned["per_slope"])

@@ -63,3 +63,36 @@ def test_reset_option_slope_is_in_rad_like_the_analytic_env():
             env.reset(options={"slope_deg": 3.0})
     finally:
         env.close()
+
+
+def test_each_touched_pin_has_the_body_angles_of_its_first_touch():
+    """``info["touch_angles"]`` names every pin kind of ``info["contacts"]`` with the
+    body's (roll, pitch) at its first touch, within the fall thresholds; the evaluator
+    averages them per episode and the report shows them."""
+    import numpy as np
+
+    from agents.compare.report import _pins_section
+    from agents.evaluate import summarise_group
+
+    env = TreadmillWalkerEnv()
+    try:
+        env.reset(seed=0)
+        for _ in range(6):
+            _, _, term, _, info = env.step(np.array([-1.0, -1.0], np.float32))  # flush
+            assert set(info["touch_angles"]) == set(info["contacts"])
+            for roll, pitch in info["touch_angles"].values():
+                assert abs(roll) <= 0.7 and abs(pitch) <= 1.2  # (body_roll, body_pitch)
+            if term:
+                break
+        ep = rollout(env, paper_policy(), Condition(slope=math.radians(5.5), seed=0, bin=0),
+                     max_steps=10)
+    finally:
+        env.close()
+    assert ep.toe_contacts > 0 and 0.0 <= ep.toe_touch_roll < 40.0
+    assert math.isfinite(ep.toe_touch_pitch)
+    row = {"policy": "paper toe", "condition": "all", **summarise_group([ep])}
+    assert row["toe_touch_roll"] == pytest.approx(ep.toe_touch_roll)
+    text = "\n".join(_pins_section([row]))
+    assert "## How the pins act" in text and f"| {ep.toe_touch_roll:.1f}, " in text
+    # an env that gives no angles (the analytic ones): no section
+    assert _pins_section([{**row, "toe_touch_roll": None, "arch_touch_roll": None}]) == []

@@ -69,6 +69,15 @@ class BulletStepResult:
     """Simulated time since the launch [s]."""
     scuffs: int
     """Swing-foot touches behind the stance foot during the step."""
+    first_touch: tuple[tuple[str, float, float], ...] = ()
+    """Each pin that touched, in the order of their first touches: (pin, roll, pitch of the
+    body [rad] at that first touch, as :meth:`TreadmillWalk.body_angles`): whether a pin
+    catches a lean or bears weight."""
+
+
+def _first_touches(pins: dict[str, tuple[float, float]]) -> tuple[tuple[str, float, float], ...]:
+    """:attr:`BulletStepResult.first_touch` of a step's ``pin -> (roll, pitch)``."""
+    return tuple((p, float(r), float(pt)) for p, (r, pt) in pins.items())
 
 
 class TreadmillWalk:
@@ -268,7 +277,8 @@ class TreadmillWalk:
         sim = self.sim
         tm = self.treadmill
         sw = OTHER[self.stance]
-        pins_touched: set[str] = set()
+        # pin -> (roll, pitch) [rad] at its first touch in this step, in the order touched
+        pins_touched: dict[str, tuple[float, float]] = {}
         scuffs = 0
         t0 = self._t_strike
         n = 0
@@ -281,7 +291,7 @@ class TreadmillWalk:
             if observer is not None and observe_every > 0 and round(self.time / self.dt) % observe_every == 0:
                 observer()
             touch, pins, other = self._contacts()
-            pins_touched |= pins
+            self._note_first_touches(pins, pins_touched)
             if other is not None:
                 return self._fall("body_contact", t0, pins_touched, scuffs)
             for s in SIDE_NAMES:
@@ -310,6 +320,16 @@ class TreadmillWalk:
             if self.time - t0 > self.max_step_time:
                 return self._fall("no_heel_strike", t0, pins_touched, scuffs)
 
+    def _note_first_touches(self, pins: set[str],
+                            touched: dict[str, tuple[float, float]]) -> None:
+        """Add each pin of ``pins`` not yet in ``touched`` with the body's (roll, pitch)
+        [rad] now (read only when a pin touches for the first time in the step)."""
+        new = pins - touched.keys()
+        if new:
+            (roll, pitch, _), _ = self._angles()
+            for p in sorted(new):
+                touched[p] = (roll, pitch)
+
     def _tick(self) -> str | None:
         """Every ``check_every`` physics steps: one update of the belt-speed law (from the
         hip's position and velocity, along x and, on a belt that moves sideways, along y)
@@ -321,7 +341,8 @@ class TreadmillWalk:
             self.treadmill.control(x, vx, y, vy)
         return self._check_fall()
 
-    def _strike(self, side: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:
+    def _strike(self, side: str, t0: float, pins: dict[str, tuple[float, float]],
+                scuffs: int) -> BulletStepResult:
         x = self.foot_x(side)
         length = x - self._prev_print
         dt = self.time - t0
@@ -333,12 +354,13 @@ class TreadmillWalk:
         self._release_knee[old] = True
         self.steps += 1
         return BulletStepResult("heel_strike", side, dt, length, speed, tuple(sorted(pins)), None,
-                          self.time, scuffs)
+                                self.time, scuffs, _first_touches(pins))
 
-    def _fall(self, reason: str, t0: float, pins: set[str], scuffs: int) -> BulletStepResult:
+    def _fall(self, reason: str, t0: float, pins: dict[str, tuple[float, float]],
+              scuffs: int) -> BulletStepResult:
         self.fallen = reason
-        return BulletStepResult("fall", self.stance, self.time - t0, 0.0, 0.0, tuple(sorted(pins)), reason,
-                          self.time, scuffs)
+        return BulletStepResult("fall", self.stance, self.time - t0, 0.0, 0.0, tuple(sorted(pins)),
+                                reason, self.time, scuffs, _first_touches(pins))
 
     def walk(self, max_steps: int, observer=None, observe_every: int = 0) -> list[BulletStepResult]:
         """Step until a fall or ``max_steps`` heel strikes."""

@@ -52,6 +52,16 @@ def contact_kinds(pins) -> tuple[str, ...]:
     return tuple(k for k in CONTACT_KINDS if k in touched)
 
 
+def touch_angles(first_touch) -> dict[str, tuple[float, float]]:
+    """``info["touch_angles"]``: per pin kind of :data:`CONTACT_KINDS` that touched in the
+    step, the body's (roll, pitch) [rad] at the kind's first touch (either foot), from a
+    step result's ``first_touch``."""
+    out: dict[str, tuple[float, float]] = {}
+    for pin, roll, pitch in first_touch:
+        out.setdefault(pin.rsplit("_", 2)[-2], (float(roll), float(pitch)))
+    return out
+
+
 class TreadmillPlant:
     """The PyBullet walker of one env and its episode (module docstring).
 
@@ -214,13 +224,14 @@ class TreadmillPlant:
             "toe_height": float(toe), "arch_height": float(arch),
             "contacts": (), "contact_pins": (), "fall_reason": None, "stance": w.stance,
             "belt_speed": float(w.treadmill.speed), "scuffs": 0, "time": float(w.time),
-            "slope": self.slope, "lateral_push": float(push),
+            "slope": self.slope, "lateral_push": float(push), "touch_angles": {},
         }
         if res is not None:
             info.update(step_time=float(res.step_time), step_length=float(res.step_length),
                         speed=float(res.speed), contacts=contact_kinds(res.contacts),
                         contact_pins=tuple(sorted(res.contacts)),
-                        fall_reason=res.fall_reason, scuffs=int(res.scuffs))
+                        fall_reason=res.fall_reason, scuffs=int(res.scuffs),
+                        touch_angles=touch_angles(res.first_touch))
         return info
 
     # ---- drawing ---------------------------------------------------------------------

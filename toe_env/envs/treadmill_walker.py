@@ -187,7 +187,10 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     ``contact_pins`` (the same contacts by link, e.g. ``("left_toe_pin",)``, sorted),
     ``fall_reason`` (str or None),
     ``stance`` ("left"/"right"), ``belt_speed`` [m/s], ``scuffs``, ``time`` [s], ``slope``
-    [rad], ``lateral_push`` [m/s] (Disturbances), and the ``reward_<part>`` terms.
+    [rad], ``lateral_push`` [m/s] (Disturbances), ``touch_angles`` (per pin kind that
+    touched in the step, the body's (roll, pitch) [rad] at its first touch, as in the
+    observation: whether the pin catches a lean or bears weight), and the
+    ``reward_<part>`` terms.
 
     ## Arguments
 
