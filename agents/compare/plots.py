@@ -17,7 +17,7 @@ from ..aggregate import plot_performance_profiles
 from ..conditions import ConditionSet
 from ..fileio import OutputPathError
 from .budgets import PROFILE_PLOT, budget_of
-from .stats import seed_scores
+from .stats import agent_group, agent_runs, seed_scores
 
 
 def plot_profiles(out: Path, doc: dict) -> None:
@@ -35,28 +35,63 @@ def floats(values) -> np.ndarray:
     return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
-def plot_steps(out: Path, rows, cset: ConditionSet) -> None:
+#: Line styles cycled with the colours, so that no two series of a plot look alike.
+LINE_STYLES = ("-", "--", "-.", ":")
+
+
+def plot_steps(out: Path, doc: dict, cset: ConditionSet) -> None:
+    """Mean steps walked per slope bin: one line per baseline (its 95 % bootstrap CI over
+    episodes as error bars) and one line and band per agent (the mean over its training
+    seeds, the band their range), each its own colour and line style, the legend outside
+    the axes."""
     import matplotlib  # (here, not at the top: start-up time of the CLI, whose parser imports
     # this package; matplotlib is needed only when a report is drawn)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    names = list(dict.fromkeys(r["policy"] for r in rows))
+    rows = [r for r in doc["summary"] if r["condition"] != "all"]
+    runs = agent_runs(doc["policies"])
+    seeds_of = {n: label for label, names in runs.items() for n in names}
+    baselines = [n for n in dict.fromkeys(r["policy"] for r in rows) if n not in seeds_of]
+    bins = sorted({r["bin"] for r in rows})
+
+    def column(name: str, key: str) -> np.ndarray:
+        by_bin = {r["bin"]: r for r in rows if r["policy"] == name}
+        return floats(by_bin[b][key] if b in by_bin else None for b in bins)
+
+    slope = np.array([np.nanmean(floats(r["slope_deg"] for r in rows if r["bin"] == b))
+                      for b in bins])
+    series = len(baselines) + len(runs)
     # (the policies side by side; 0.02 deg apart where all episodes share one slope)
     dodge = 0.004 * math.degrees(cset.bin_edges[-1] - cset.bin_edges[0]) or 0.02
-    for i, n in enumerate(names):
-        rs = [r for r in rows if r["policy"] == n and r["condition"] != "all"]
-        x = floats(r["slope_deg"] for r in rs) + (i - len(names) / 2) * dodge
-        y = floats(r["mean_steps"] for r in rs)
-        err = np.array([y - floats(r["ci_low"] for r in rs),
-                        floats(r["ci_high"] for r in rs) - y])
-        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=n)
+    cmap = plt.get_cmap("tab20" if series > 10 else "tab10")
+    colours = [cmap(k) for k in range(cmap.N)]
+    fig, ax = plt.subplots(figsize=(8.5, 4.2))
+    for i, name in enumerate(baselines + list(runs)):
+        colour, ls = colours[i % len(colours)], LINE_STYLES[i % len(LINE_STYLES)]
+        x = slope + (i - series / 2) * dodge
+        if name in runs:  # an agent: the mean over its seeds, the band their range
+            per_seed = np.array([column(n, "mean_steps") for n in runs[name]])
+            mean = np.nanmean(per_seed, axis=0)
+            ax.plot(x, mean, marker="s", color=colour, ls=ls,
+                    label=agent_group(name, len(runs[name])))
+            if len(per_seed) > 1:
+                ax.fill_between(x, np.nanmin(per_seed, axis=0), np.nanmax(per_seed, axis=0),
+                                color=colour, alpha=0.2)
+        else:
+            y = column(name, "mean_steps")
+            err = np.array([y - column(name, "ci_low"), column(name, "ci_high") - y])
+            ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=name, color=colour, ls=ls)
     ax.set_xlabel("slope [deg]")
-    ax.set_ylabel("steps walked (mean, 95 % bootstrap CI)")
-    ax.set_title(f"{cset.env_id}: held-out set, {len(cset)} episodes per policy")
-    ax.legend(fontsize=7)
+    ax.set_ylabel("steps walked (mean)")
+    ax.set_title(f"{cset.env_id}: held-out set, {len(cset)} episodes per policy\n"
+                 "baselines: 95 % bootstrap CI; agents: mean over seeds, band = their range",
+                 fontsize=9)
+    handles, labels = ax.get_legend_handles_labels()  # (in report order: the baselines
+    order = sorted(range(len(labels)), key=lambda k: (labels[k] not in baselines, k))  # first)
+    ax.legend([handles[k] for k in order], [labels[k] for k in order], fontsize=7,
+              loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     save_figure(fig, out / "steps_vs_slope.png")
