@@ -114,12 +114,14 @@ _3D_INTERFACE = {"action_mode": "relative", "observation": "deviation", "decisio
 _3D_DISTURBANCES = {"init_noise": 0.001, "push_prob": 0.05, "push_std": 0.002}
 _3D_WHY = ("mid-stance: the heights then act half a step sooner; the LQR deciding there "
            "walks several times as far as at the heel strike, and PPO deciding there comes "
-           "close to it (docs/compare/ToeWalker-v0-long, docs/agents.md)")
+           "close to it (docs/compare/ToeWalker-v0-long, docs/compare/ToeWalker-v1-quick, "
+           "docs/journal/2026-12-16-3d-agents.md)")
 _3D_V0 = {"decision": "strike"}
 _3D_HISTORY = (
     "v1: one decision point for every policy, mid-stance (in v0 each algorithm's YAML "
     "chose its own: PPO at the heel strike, ARS at mid-stance); the registered kwargs are "
-    "the scored task.",
+    "the scored task. The quick reports on v0 and on v1, and why their figures differ, "
+    "rung by rung: docs/journal/2026-12-22-v1-quick-reports.md.",
     "v0: start on the 3D toe gait with init_noise 1e-3 and rare pushes (push_prob 0.05, "
     "push_std 0.002 m/s), relative action, deviation observation, 1,000-step limit, "
     "decision at the heel strike by default.",
@@ -130,13 +132,14 @@ _PLANAR_INTERFACE = {"decision": "mid_stance"}
 _PLANAR_DISTURBANCES = {"init_noise": 0.005, "push_prob": 0.1, "push_std": 0.02}
 _PLANAR_WHY = ("mid-stance: the heights then act half a step sooner; PPO, the LQR and the "
                "rollout planner walk further deciding there than at the heel strike "
-               "(docs/agents.md, \"Headroom on the planar default\")")
+               "(docs/journal/2026-12-16-planar-headroom.md)")
 _PLANAR_V0 = {"decision": "strike", "init_noise": 0.0, "push_prob": 0.0}
 _PLANAR_HISTORY = (
     "v1: the disturbances the reports score (init_noise 0.005, push_prob 0.1, push_std "
     "0.02 m/s) are the id's own, and one decision point, mid-stance, for every policy (in "
     "v0 they were added by agents/conditions.py and the YAMLs, and each algorithm chose "
-    "its decision point).",
+    "its decision point). The quick reports on v0 and on v1, and why their figures "
+    "differ, rung by rung: docs/journal/2026-12-22-v1-quick-reports.md.",
     "v0: planar walker on Garcia's gait, no disturbances, decision at the heel strike, "
     "1,000-step limit (was 100, then 300).",
 )
@@ -173,7 +176,8 @@ TASKS: tuple[TaskSpec, ...] = (
             "v1: first registered: the planar held-out course of v0's reports "
             "(ToeWalkerPlanar-v0 with slope_course piecewise:10, added by "
             "agents/conditions.py), with ToeWalkerPlanar-v1's disturbances and decision "
-            "point.",),
+            "point. The quick reports on the v0 course and on v1, and why their figures "
+            "differ, rung by rung: docs/journal/2026-12-22-v1-quick-reports.md.",),
         v0_kwargs=None),
     TaskSpec(
         id="TreadmillWalker-v1", entry_point=BULLET_ENTRY, max_episode_steps=300,
@@ -192,9 +196,11 @@ TASKS: tuple[TaskSpec, ...] = (
             "limit and per-swing heights have no headroom (docs/bullet.md, 'Headroom'). "
             "The action is relative to the tuned pins (action_mode 'relative': 0 is the "
             "tuned pins, where v0's absolute 0 was mid-travel, 10 mm, which walks a third "
-            "as far; -1 and +1 are flush and retracted in both).",
+            "as far; -1 and +1 are flush and retracted in both). The v0 and v1 quick "
+            "reports: docs/journal/2026-12-22-v1-quick-reports.md.",
             "v0: the tuned launch without noise, 300-step limit (was 50).",),
-        v0_kwargs={"launch_noise": 0.0, "lateral_push_std": 0.0}, slope_bins=1),
+        v0_kwargs={"launch_noise": 0.0, "lateral_push_std": 0.0, "action_mode": "absolute"},
+        slope_bins=1),
 )
 
 #: The specs by id.
