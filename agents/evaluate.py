@@ -180,6 +180,10 @@ def rollout(env, policy, condition: Condition, record: bool = False,
                    trajectory=traj, reset_options=dict(options))
 
 
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
 def _touch_fields(angles: dict[str, list[tuple[float, float]]]) -> dict[str, float]:
     """The Episode's ``<kind>_touch_roll`` / ``_pitch`` [deg] from the (|roll|, pitch)
     [rad] of each step's first touch of each kind."""
@@ -268,8 +272,10 @@ def summarise_group(eps: Sequence[Episode]) -> dict:
             # the share of env steps in which each pin touched (either foot)
             "toe_touch_share": toe_c / taken if taken else float("nan"),
             "arch_touch_share": arch_c / taken if taken else float("nan"),
-            # the body at first touch [deg], the mean of the episodes' means
-            **{f"{k}_touch_{a}": fmean([getattr(e, f"{k}_touch_{a}") for e in eps])
+            # the body at first touch [deg], the mean of the episodes' means (None where
+            # no episode has one: the env gives no angles, or the pin never touched)
+            **{f"{k}_touch_{a}": _finite_or_none(fmean([getattr(e, f"{k}_touch_{a}")
+                                                         for e in eps]))
                for k in ("toe", "arch") for a in ("roll", "pitch")},
             "endings": dict(sorted(endings.items()))}
 
