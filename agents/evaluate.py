@@ -324,15 +324,18 @@ def _csv_text(rows: Sequence[dict]) -> str:
     return buf.getvalue()
 
 
+def touch_share_text(row: dict, pin: str) -> str:
+    """A summary row's share of steps in which ``pin`` touched, as "35 %" (n/a in rows
+    written before the shares were recorded, or without steps)."""
+    v = row.get(f"{pin}_touch_share")
+    return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.0f} %"
+
+
 def format_table(rows: Sequence[dict], condition: str = "all") -> str:
     """Markdown table of the rows for one condition (rows as :func:`summarise` makes them
     or as read back from summary.json, where a NaN is null: shown as n/a)."""
     def f(x, fmt=".1f", scale=1.0):
         return "n/a" if x is None or not math.isfinite(x) else format(scale * x, fmt)
-
-    def share(r, pin):  # (rows written before the shares were recorded: n/a)
-        v = r.get(f"{pin}_touch_share")
-        return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.0f} %"
 
     head = ("| policy | mean steps | 95 % CI | median | reach limit | speed [m/s] | "
             "energy/step [J] | toe touches [% of steps] | arch touches [% of steps] | endings |\n"
@@ -345,6 +348,6 @@ def format_table(rows: Sequence[dict], condition: str = "all") -> str:
         body += (f"| {r['policy']} | {f(r['mean_steps'])} | [{f(r['ci_low'])}, "
                  f"{f(r['ci_high'])}] | {f(r['median_steps'], '.0f')} | "
                  f"{f(r['share_limit'], '.0f', 100)} % | {f(r['speed'], '.3f')} | "
-                 f"{f(r['energy_per_step'], '.4f')} | {share(r, 'toe')} | "
-                 f"{share(r, 'arch')} | {ends} |\n")
+                 f"{f(r['energy_per_step'], '.4f')} | {touch_share_text(r, 'toe')} | "
+                 f"{touch_share_text(r, 'arch')} | {ends} |\n")
     return head + body

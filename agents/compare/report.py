@@ -18,7 +18,7 @@ from toe_env.tasks import TASKS, TASKS_BY_ID
 
 from ..aggregate import format_summary
 from ..conditions import ConditionSet
-from ..evaluate import format_table
+from ..evaluate import format_table, touch_share_text
 from ..fileio import write_json, write_output
 from ..hand_tuning import summary_line
 from ..policies.base import format_height, walker_kwargs
@@ -143,10 +143,9 @@ def _pins_section(rows) -> list[str]:
         return []
 
     def pin(r, kind) -> str:
-        share = num(r, f"{kind}_touch_share")
         roll, pitch = num(r, f"{kind}_touch_roll"), num(r, f"{kind}_touch_pitch")
         angles = "-" if not math.isfinite(roll) else f"{roll:.1f}, {pitch:.1f}"
-        return f"{'n/a' if not math.isfinite(share) else f'{100 * share:.0f} %'} | {angles}"
+        return f"{touch_share_text(r, kind)} | {angles}"
 
     return ["## How the pins act", "",
             "Per policy, over its held-out episodes: the share of steps in which each pin "
