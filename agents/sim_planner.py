@@ -43,8 +43,8 @@ planner that law (``DisturbanceLaw("push_y", 0.03)``) for its rollouts, whose dr
 its own, not the episode's: :func:`task_planner` does (``--policy sim-planner``, the
 planner rung of ``toe-walker compare`` on the treadmill ids).
 
-Cost per decision: ``len(candidates) * horizon`` walking steps plus one save and
-``len(candidates) + 1`` restores (measured in the journal entry).
+Cost per decision: ``len(candidates) * samples * horizon`` walking steps plus one save and
+``len(candidates) * samples + 1`` restores (measured in the journal entry).
 
 The policy protocol of :mod:`agents.policies` (``name``, ``reset(env)``, ``act(obs,
 info)``, ``as_dict``); imports only ``toe_env``, Gymnasium and numpy.
@@ -94,9 +94,14 @@ class SimPlanner:
         law: a :class:`~toe_env.bullet.disturbance.DisturbanceLaw` the rollouts meet after
             each step (None: none); its draws come from ``numpy.random.default_rng((seed,
             decision))``, the same for every candidate of a decision.
+        samples: rollouts per candidate (>= 1), each with its own draws of ``law`` (the
+            same ``samples`` draw sequences for every candidate); a candidate's score is
+            the mean over them of (steps completed, margin). Without a law every rollout of
+            a candidate is the same, so ``samples`` must be 1.
         name: shown in reports.
 
-    After ``act``: ``last_scores`` (one (steps, margin) per candidate, grid order),
+    After ``act``: ``last_scores`` (one (steps, margin) per candidate, grid order; means
+    over the samples),
     ``last_choice`` (the chosen (toe, arch) [m]), ``decision_seconds`` (wall time of
     each decision so far in the episode) and ``rollout_steps`` (walking steps simulated).
     """
@@ -104,9 +109,15 @@ class SimPlanner:
     def __init__(self, toe: Sequence[float] = DEFAULT_TOE, arch: Sequence[float] = DEFAULT_ARCH,
                  horizon: int = DEFAULT_HORIZON, continuation: tuple[float, float] = (0.0, 0.0),
                  law=None, seed: int | None = 0, cost: str = "gait",
-                 name: str = "sim planner"):
+                 name: str = "sim planner", samples: int = 1):
         if not (isinstance(horizon, int) and horizon >= 1):
             raise ValueError(f"horizon must be an integer >= 1 steps, got {horizon!r}")
+        if not (isinstance(samples, int) and samples >= 1):
+            raise ValueError(f"samples must be an integer >= 1, got {samples!r}")
+        if samples > 1 and law is None:
+            raise ValueError(f"samples={samples} needs a disturbance law: without one every "
+                             "rollout of a candidate is the same")
+        self.samples = samples
         for label, hs in (("toe", toe), ("arch", arch), ("continuation", continuation)):
             if not hs or not all(isinstance(h, (int, float)) and math.isfinite(h) and h >= 0
                                  for h in hs):
@@ -126,7 +137,7 @@ class SimPlanner:
         self._cont = self.continuation  # (as the env maps it: set at each act)
         self.name = name
         self._env = None
-        self.last_scores: list[tuple[int, float]] = []
+        self.last_scores: list[tuple[float, float]] = []
         self.last_choice: tuple[float, float] | None = None
         self.decision_seconds: list[float] = []
         self.rollout_steps = 0
@@ -189,16 +200,22 @@ class SimPlanner:
         walk = self._env.unwrapped.plant.walk
         self._cont = self._heights(self._action(*self.continuation))
         actions = [self._action(t, a) for t, a in self.candidates]
-        draws: list[float | None] = []
+        draws: list[list[float | None]] = [[]]
         if self.law is not None:
             rng = np.random.default_rng((self.seed, len(self.decision_seconds)))
-            draws = [self.law.draw(rng) for _ in range(self.horizon)]
+            draws = [[self.law.draw(rng) for _ in range(self.horizon)]
+                     for _ in range(self.samples)]
         snap = snapshot.save(walk)
         try:
             scores = []
             for act in actions:
-                scores.append(self.score(walk, self._heights(act), draws))
-                snapshot.restore(walk, snap)
+                runs = []
+                for d in draws:
+                    runs.append(self.score(walk, self._heights(act), d))
+                    snapshot.restore(walk, snap)
+                scores.append(runs[0] if len(runs) == 1 else
+                              (float(np.mean([r[0] for r in runs])),
+                               float(np.mean([r[1] for r in runs]))))
         finally:
             snapshot.discard(walk, snap)
         best = max(range(len(scores)), key=lambda i: (scores[i], -i))
@@ -211,7 +228,7 @@ class SimPlanner:
         return {"kind": "sim_planner", "name": self.name, "candidates": self.candidates,
                 "horizon": self.horizon, "continuation": list(self.continuation),
                 "law": None if self.law is None else vars(self.law), "seed": self.seed,
-                "cost": self.cost}
+                "cost": self.cost, "samples": self.samples}
 
 
 def task_planner(env_id: str) -> SimPlanner:
@@ -371,6 +388,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--first", type=int, default=0, help="first episode index i")
     ap.add_argument("--horizon", type=int, default=DEFAULT_HORIZON)
+    ap.add_argument("--samples", type=int, default=1,
+                    help="planner: rollouts per candidate, each with its own disturbance draws"
+                         " (needs a law: --disturbance or the task's own pushes)")
     ap.add_argument("--cost", choices=("gait", "survival"), default="gait",
                     help="the planner's score of a rollout (SimPlanner)")
     ap.add_argument("--env-kwargs", default="{}",
@@ -378,8 +398,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--reset-options", default=None,
                     help="JSON of reset options applied to every episode")
     ap.add_argument("--disturbance", default=None,
-                    help="JSON of a DisturbanceLaw, e.g. '{\"kind\": \"push_x\", \"size\": 0.05}';"
-                         " the planner's rollouts meet the same law (their own draws)")
+                    help="JSON of a DisturbanceLaw, e.g. '{\"kind\": \"push_x\", \"size\": 0.05}',"
+                         " applied to each episode after every step; the planner's rollouts meet"
+                         " the same law (their own draws). Without it the planner's rollouts meet"
+                         " the env's own sideways pushes (lateral_push_std), if any")
     ap.add_argument("--pins", default="0,0", help="fixed: the (toe, arch) heights [m],"
                     " comma-separated (default flush)")
     ap.add_argument("--continuation", default="0,0", help="planner: the (toe, arch) [m] on"
@@ -393,6 +415,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     law = None
     if args.disturbance:
         law = DisturbanceLaw(**json.loads(args.disturbance))
+    push = float(env.unwrapped.plant.lateral_push_std)
+    plan_law = law if law is not None else (DisturbanceLaw("push_y", push) if push > 0
+                                            else None)
     def grid(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
         return tuple(float(x) for x in text.split(",")) if text else default
 
@@ -403,8 +428,9 @@ def main(argv: Sequence[str] | None = None) -> None:
                 "none": lambda: FixedPins(None, None, "no toe"),
                 "planner": lambda: SimPlanner(grid(args.toe, DEFAULT_TOE),
                                               grid(args.arch, DEFAULT_ARCH),
-                                              horizon=args.horizon, law=law,
-                                              cost=args.cost, continuation=cont)}
+                                              horizon=args.horizon, law=plan_law,
+                                              cost=args.cost, continuation=cont,
+                                              samples=args.samples)}
     policy = policies[args.policy]()
     opts = json.loads(args.reset_options) if args.reset_options else None
     rows = []
@@ -414,6 +440,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                 policy.seed = HELD_OUT_SEED + i
             row = run_episode(env, policy, HELD_OUT_SEED + i, opts, law)
             row.update(policy=args.policy, task=args.task, horizon=args.horizon, cost=args.cost,
+                       samples=args.samples if args.policy == "planner" else None,
                        pins=args.pins if args.policy == "fixed" else None,
                        continuation=args.continuation if args.policy == "planner" else None,
                        grid=getattr(policy, "candidates", None), env_kwargs=args.env_kwargs,

@@ -8,7 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from agents.sim_planner import FixedPins, make_task_env, summarise
+from agents.sim_planner import FixedPins, SimPlanner, make_task_env, summarise
+from toe_env.bullet import snapshot
 from toe_env.bullet.disturbance import DisturbanceLaw
 from toe_env.tasks import task
 
@@ -91,3 +92,50 @@ def test_the_treadmill_ladder_has_the_tuned_pins_and_the_planner(tmp_path):
     for spec in ("tuned-pins", "sim-planner"):  # treadmill ids only, said by name
         with pytest.raises(PolicyError, match=spec):
             load_policy(spec, "ToeWalker-v1")
+
+
+def test_planner_samples_need_a_law_and_a_positive_count():
+    for bad in (0, -1, 1.5):
+        with pytest.raises(ValueError, match="samples must be an integer"):
+            SimPlanner(samples=bad, law=DisturbanceLaw("push_y", 0.03))
+    with pytest.raises(ValueError, match="needs a disturbance law"):
+        SimPlanner(samples=2)
+
+
+def test_a_candidates_score_is_the_mean_over_its_sampled_rollouts():
+    """Each of ``samples`` rollouts meets its own draws; the score is their mean, and the
+    first sample's draws are those a one-sample planner meets (same seed, same decision)."""
+    law = DisturbanceLaw("push_y", 0.05)
+    env = make_task_env("TreadmillWalker-v1")
+    try:
+        scores = {}
+        for k in (1, 3):
+            env.reset(seed=1_000_000)
+            planner = SimPlanner(toe=(0.0008,), arch=(0.0,), horizon=2, law=law, seed=5,
+                                 samples=k, continuation=(0.0008, 0.0))
+            planner.reset(env)
+            planner.act(None, {})
+            assert planner.rollout_steps <= 2 * k
+            scores[k] = planner.last_scores[0]
+        rng = np.random.default_rng((5, 0))
+        draws = [[law.draw(rng) for _ in range(2)] for _ in range(3)]
+        env.reset(seed=1_000_000)
+        planner = SimPlanner(toe=(0.0008,), arch=(0.0,), horizon=2, law=law, seed=5,
+                             continuation=(0.0008, 0.0))
+        planner.reset(env)
+        planner.act(None, {})  # (sets the continuation heights as the env maps them)
+        walk = env.unwrapped.plant.walk
+        one = []
+        for d in draws:
+            snap = snapshot.save(walk)
+            one.append(planner.score(walk, (0.0008, 0.0), d))
+            snapshot.restore(walk, snap)
+            snapshot.discard(walk, snap)
+    finally:
+        env.close()
+    # (approx: the manual rollouts start from restored worlds, whose contact caches differ
+    # from the original's by about 1e-5: toe_env/bullet/snapshot.py)
+    assert len({s[1] for s in one}) > 1  # the samples met different pushes
+    assert scores[1] == pytest.approx(one[0], rel=1e-3, abs=1e-3)
+    assert scores[3] == pytest.approx((np.mean([s[0] for s in one]),
+                                       np.mean([s[1] for s in one])), rel=1e-3, abs=1e-3)
