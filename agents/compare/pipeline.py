@@ -47,9 +47,9 @@ from .stats import agent_entry, best_policies
 @dataclass(frozen=True)
 class ResidualRung:
     """A residual rung (agents/residual.py): ``algo`` learns a correction of at most
-    ``scale`` action units [-1, 1 = the ends of a pin's range] added to the fixed heights
-    ``base``, deciding where the id decides (``TaskSpec.decision``). ``base`` is a
-    residual base spec, set by the comparison from its tuning stage
+    ``scale`` action units added to the fixed heights ``base``, deciding where the id
+    decides (``TaskSpec.decision``). ``base`` is a residual base spec: a named policy
+    (``"tuned-pins"``), or None for the comparison to set it from its tuning stage
     (:func:`residual_base`)."""
 
     algo: str
@@ -61,10 +61,14 @@ class ResidualRung:
 #: timesteps as ``algo``'s plain runs when ``algo`` is among the compared algorithms.
 #: The planar ids: PPO on the per-slope heights, scale 0.2 (agents.residual.DEFAULT_SCALE),
 #: at the id's decision point (docs/agents.md, "Headroom on the planar default", has the
-#: measurements at both points). The 3D ids and the treadmill have none.
+#: measurements at both points). The treadmill: PPO on the walker's own tuned pins, scale
+#: 0.1 (the id's relative action has 0.02 m per unit, so a correction of at most 2 mm per
+#: pin: the heights that walk lie within a few mm of the tuned pins, docs/bullet.md
+#: "Headroom"). The 3D ids have none.
 RESIDUAL_RUNGS: dict[str, ResidualRung] = {
     "ToeWalkerPlanar-v1": ResidualRung("ppo", scale=0.2),
     "ToeWalkerPlanarCourse-v1": ResidualRung("ppo", scale=0.2),
+    "TreadmillWalker-v1": ResidualRung("ppo", scale=0.1, base="tuned-pins"),
 }
 
 
@@ -259,13 +263,16 @@ def _hyperparams(algo: str, env_id: str, n: int, residual: ResidualRung | None) 
 
 def _same_residual(rd: Path, cfg_residual: dict | None, residual: ResidualRung | None) -> bool:
     """Whether a run dir's config.yml ``residual`` entry is the rung ``residual`` (both
-    None for a plain run): the same scale, and base heights that equal those of the rung's
-    base file (the run dir keeps a copy, agents.residual.BASE_FILE)."""
+    None for a plain run): the same scale, and the same named base, or base heights that
+    equal those of the rung's base file (the run dir keeps a copy,
+    agents.residual.BASE_FILE)."""
     if residual is None or cfg_residual is None:
         return residual is None and cfg_residual is None
-    spec = heights_file_spec(str(residual.base))
-    if spec is None or cfg_residual.get("scale") != residual.scale:
+    if cfg_residual.get("scale") != residual.scale:
         return False
+    spec = heights_file_spec(str(residual.base))
+    if spec is None:  # a named base (its heights are the policy's, not a file's)
+        return cfg_residual.get("base") == residual.base
     kept = BASE_FILE + (":per-slope" if spec[1] else "")
     try:
         return (cfg_residual.get("base") == kept and make_base(kept, None, rd).as_dict()
@@ -469,7 +476,8 @@ def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bo
     # each job locks its run dir while it trains (in its own process)
     rung = RESIDUAL_RUNGS.get(env_id)
     if rung is not None and rung.algo in algos:
-        rung = dataclasses.replace(rung, base=residual_base(out))
+        if rung.base is None:
+            rung = dataclasses.replace(rung, base=residual_base(out))
     else:
         rung = None
     runs = train_agents(env_id, budget, algos, runs_root, seed, progress, fresh, n_seeds,

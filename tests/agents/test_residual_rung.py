@@ -168,3 +168,19 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     assert not _same_residual(rd, cfg, ResidualRung(rung.algo, rung.scale, base))
     assert not _same_residual(rd, cfg, ResidualRung(rung.algo, 0.1,
                                                     residual_base(out)))
+
+
+def test_the_treadmill_rung_corrects_the_walkers_own_tuned_pins_and_reuse_compares_the_name(
+        tmp_path):
+    """The treadmill's rung has a named base (the tuned pins), which the comparison keeps
+    (no tuning file stands for it), and a run is the rung's only with the same base name and
+    scale."""
+    from agents.compare.pipeline import RESIDUAL_RUNGS, _same_residual
+
+    rung = RESIDUAL_RUNGS["TreadmillWalker-v1"]
+    assert (rung.algo, rung.base) == ("ppo", "tuned-pins") and 0 < rung.scale <= 0.2
+    cfg = {"base": "tuned-pins", "scale": rung.scale, "runs_root": str(tmp_path)}
+    assert _same_residual(tmp_path, cfg, rung)
+    assert not _same_residual(tmp_path, {**cfg, "scale": 0.2}, rung)
+    assert not _same_residual(tmp_path, {**cfg, "base": "paper"}, rung)
+    assert not _same_residual(tmp_path, None, rung)
