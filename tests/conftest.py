@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import errno
+import os
+from pathlib import Path
+
 import pytest
 
 
@@ -31,3 +35,36 @@ def _sb3_logs_in_pytest_tmp(tmp_path_factory):
     mp.setenv("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3_logs")))
     yield
     mp.undo()
+
+
+def _no_space(*args, **kwargs):
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+@pytest.fixture
+def full_disk(monkeypatch):
+    """``full_disk(stage)``: from then on the atomic writer (toe_env/fileio.py) meets a full
+    disk, ``OSError(ENOSPC)``, at ``stage``: ``"write"`` (its temporary file takes part of
+    the data, then the error: text through ``Path.write_text``, figures through matplotlib's
+    ``savefig``), ``"fsync"`` (the flush of the temporary file, where a file system that
+    allocates late reports it) or ``"replace"`` (the rename over the target)."""
+    def fill(stage: str) -> None:
+        if stage == "write":
+            from matplotlib.figure import Figure
+
+            def write_text(self, data, *args, **kwargs):
+                with open(self, "w") as f:
+                    f.write(data[:len(data) // 2])
+                _no_space()
+
+            def savefig(self, fname, *args, **kwargs):
+                Path(fname).write_bytes(b"\x89PNG\r\n\x1a\n")  # a PNG's first bytes
+                _no_space()
+
+            monkeypatch.setattr(Path, "write_text", write_text)
+            monkeypatch.setattr(Figure, "savefig", savefig)
+        elif stage in ("fsync", "replace"):
+            monkeypatch.setattr(os, stage, _no_space)
+        else:
+            raise ValueError(f"no stage {stage!r}")
+    return fill

@@ -7,6 +7,9 @@ whole would be too long for the file system), which is fsynced and
 then renamed over the final name with ``os.replace``; the folder is fsynced after. A reader
 sees the old file or the whole new one, never a truncated one, whatever ends the writer; a
 killed write leaves only its temporary file, which :func:`remove_stale_temporaries` clears.
+A write that fails (a full disk, a folder that takes no new file) leaves the same: the old
+file, and no temporary file; :func:`write_failure` says why, for the caller's message,
+which names the target (the error's own file name may be the temporary file's).
 """
 
 from __future__ import annotations
@@ -90,6 +93,17 @@ def write_text_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` through :func:`atomic_write`."""
     with atomic_write(path) as tmp:
         tmp.write_text(text)
+
+
+def write_failure(exc: OSError) -> str:
+    """Why a write failed, for an error message that names the file: ``"the disk is full"``
+    (ENOSPC), ``"the disk quota is used up"`` (EDQUOT), else the system's words
+    (``exc.strerror``, e.g. ``"Permission denied"``) or, without them, ``str(exc)``."""
+    if exc.errno == errno.ENOSPC:
+        return "the disk is full"
+    if exc.errno == errno.EDQUOT:
+        return "the disk quota is used up"
+    return exc.strerror or str(exc)
 
 
 def remove_stale_temporaries(folder: str | Path) -> list[Path]:

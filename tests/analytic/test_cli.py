@@ -102,3 +102,41 @@ def test_simulate_json_writes_a_nan_as_null(capsys, monkeypatch):
 
     out = json.loads(capsys.readouterr().out, parse_constant=no_constants)
     assert out["energy_lost_J"] == [None]
+
+
+def _exit_code(argv: list[str]) -> int:
+    """``main(argv)``'s exit code, argparse's own exits (bad flags) included."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+
+
+def test_a_plot_where_no_file_can_be_made_is_one_line_naming_it(capsys):
+    """Issue 27: ``simulate --plot /proc/x.png`` was a traceback from the atomic write's
+    temporary file (for root, /proc passes the folder check: its mode lets root write, yet
+    it takes no new file). Now one line naming --plot and the file, exit code 2 (for any
+    other user the folder check refuses it, in one line too)."""
+    assert _exit_code(["simulate", "--steps", "1", "--plot", "/proc/x.png"]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "--plot" in lines[0] and "/proc/x.png" in lines[0], err
+
+
+@pytest.mark.parametrize("stage", ["write", "fsync", "replace"])
+def test_a_plot_on_a_full_disk_keeps_the_old_one_and_says_so(stage, tmp_path, full_disk,
+                                                              capsys):
+    """Issue 27, full disk: the plot's write failing with ENOSPC leaves the previous plot
+    whole and no temporary file, and is one line naming --plot, the file and the full
+    disk (it was a traceback)."""
+    png = tmp_path / "walk.png"
+    assert main(["simulate", "--steps", "1", "--plot", str(png)]) == 0
+    before = png.read_bytes()
+    capsys.readouterr()
+    full_disk(stage)
+    assert main(["simulate", "--steps", "1", "--plot", str(png)]) == 2
+    out, err = capsys.readouterr()
+    assert "heel_strike" in out      # the walk itself is printed before the plot is drawn
+    assert err.strip() == f"error: --plot {png}: could not write it (the disk is full)"
+    assert png.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["walk.png"]

@@ -18,6 +18,7 @@ from toe_env.cli_types import (
     output_file,
     params_field,
 )
+from toe_env.fileio import write_failure
 
 from .params import (
     PAPER_INITIAL_STATE,
@@ -253,7 +254,12 @@ def cmd_simulate(args) -> int:
         print(f"{walk.n_steps} step(s) completed; {end}")
     if args.plot:
         from .plotting import plot_walk
-        plot_walk(walker, walk, args.plot)
+        try:
+            plot_walk(walker, walk, args.plot)
+        except OSError as exc:  # (the folder check passed: /proc for root, a full disk)
+            print(f"error: --plot {args.plot}: could not write it ({write_failure(exc)})",
+                  file=sys.stderr)
+            return 2
         print(f"wrote {args.plot}", file=sys.stderr)
     return 0
 
