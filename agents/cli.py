@@ -24,9 +24,12 @@ from .argtypes import comma_list, int_in, positive_int, training_seed
 def _guard(fn):
     """Run a subcommand; errors found past the parser (a missing file, a run dir that is
     not one, an optional dependency not installed) end in one line on stderr and exit
-    code 2."""
+    code 2. A result that no file could take (an :class:`agents.fileio.OutputPathError`
+    with ``unsaved`` text: its file and the copy of it both failed, as on a full disk) is
+    printed on stdout, and the line says so."""
     def run(args) -> int:
         # (lazy: start-up time of the CLI, as in each subcommand below)
+        from .fileio import OutputPathError
         from .policies.base import PolicyError
         from .rundir import RunDirError
 
@@ -35,6 +38,10 @@ def _guard(fn):
         except (ValueError, KeyError, FileNotFoundError, ImportError, PolicyError,
                 RunDirError) as exc:
             msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            if isinstance(exc, OutputPathError) and exc.unsaved is not None:
+                sys.stdout.write(exc.unsaved)
+                sys.stdout.flush()
+                msg = f"{msg}; what was computed is printed on stdout instead"
             print(f"toe-walker {args.command}: error: {msg}", file=sys.stderr)
             return 2
     return run

@@ -6,7 +6,8 @@ Atomic writes (:func:`atomic_write`, :func:`write_text_atomic`, ...) live in
 :mod:`toe_env.fileio`, the physics layer's writers use them too; they are re-exported here.
 Result files: :func:`write_output` (atomic, creating its folder; when the write fails,
 the text is kept in the system's temporary folder and :class:`OutputPathError` says
-where) and :func:`write_json`.
+where; when that fails too, as on a full disk, the error carries the text for the command
+line to print) and :func:`write_json`.
 
 JSON (:func:`to_json`): Python's ``json`` writes ``NaN`` and ``Infinity``, which are not
 JSON; a mean over no steps (an episode that fell at once) is NaN. :func:`to_json` is the
@@ -38,6 +39,7 @@ from toe_env.fileio import (  # noqa: F401  (re-exported: agents' writers import
     name_too_long,
     remove_stale_temporaries,
     temporary_path,
+    write_failure,
     write_text_atomic,
 )
 
@@ -45,7 +47,14 @@ from .rundir import command_line
 
 
 class OutputPathError(ValueError):
-    """An output folder that cannot be written; the message names the flag and the path."""
+    """An output folder or file that cannot be written; the message names the flag or the
+    file, and the path. ``unsaved``: the text meant for the file when not even a copy of it
+    could be kept (:func:`write_output`), for the caller to show rather than lose; else
+    None."""
+
+    def __init__(self, message: str, unsaved: str | None = None):
+        super().__init__(message)
+        self.unsaved = unsaved
 
 
 class RunLockedError(ValueError):
@@ -76,7 +85,7 @@ def check_writable_dir(path: str | Path, flag: str) -> Path:
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
-        raise OutputPathError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") \
+        raise OutputPathError(f"{flag} {path}: cannot write there ({write_failure(exc)})") \
             from None
     return path
 
@@ -126,7 +135,7 @@ class RunLock:
             if self.flag is None:
                 raise
             raise OutputPathError(f"{self.flag} {self.path}: cannot create its lock file "
-                                  f"{self.lock_file} ({exc.strerror or exc})") from None
+                                  f"{self.lock_file} ({write_failure(exc)})") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -180,26 +189,39 @@ def write_json(path: str | Path, doc, indent: int | None = 2) -> None:
 
 
 def write_output(path: str | Path, text: str) -> None:
-    """Write a result file: atomically (:func:`write_text_atomic`: a kill
-    leaves the old file or the new one), creating its folder. When the write fails (the
-    folder vanished or turned read-only during the work), ``text`` is kept in the
-    system's temporary folder and :class:`OutputPathError` names ``path``
-    and the kept copy, so a failure at the end loses nothing that was computed."""
+    """Write a result file: atomically (:func:`write_text_atomic`: a kill or a failed
+    write, a full disk included, leaves the old file or the new one), creating its folder.
+    When the write fails (the folder vanished or turned read-only during the work, the
+    disk is full), ``text`` is kept in the system's temporary folder and
+    :class:`OutputPathError` names ``path``, why (:func:`write_failure`) and the kept
+    copy, so a failure at the end loses nothing that was computed. When the copy cannot be
+    written either, the error says so and carries ``text`` as its ``unsaved``."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(path, text)
     except OSError as exc:
-        raise OutputPathError(f"could not write {path} ({exc.strerror or exc}); "
-                              f"{keep_copy(path, text)}") from None
+        failed = f"could not write {path} ({write_failure(exc)})"
+        try:
+            kept = keep_copy(path, text)
+        except OSError as copy_exc:
+            raise OutputPathError(f"{failed}, nor its copy in the system's temporary folder "
+                                  f"({write_failure(copy_exc)}): neither file could be "
+                                  "written", unsaved=text) from None
+        raise OutputPathError(f"{failed}; {kept}") from None
 
 
 def keep_copy(path: str | Path, text: str) -> str:
     """Save ``text``, meant for ``path``, in the system's temporary folder; returns the
-    sentence that says where (for an error message)."""
+    sentence that says where (for an error message). An OSError when it cannot be saved
+    (a copy cut short is removed)."""
     # (the name cut short: the file is kept whatever the length of the one it stands for)
     fd, kept = tempfile.mkstemp(prefix=f"toe-walker-{Path(path).stem[:100]}-",
                                 suffix=Path(path).suffix[:16])
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+    except BaseException:
+        os.unlink(kept)
+        raise
     return f"what was computed is kept in {kept}"

@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.fileio import savefig_atomic
+from toe_env.fileio import savefig_atomic, write_failure
 
 from ..aggregate import plot_performance_profiles
 from ..conditions import ConditionSet
@@ -138,6 +138,6 @@ def save_figure(fig, path: Path) -> None:
     try:
         savefig_atomic(fig, path, dpi=120)
     except OSError as exc:
-        raise OutputPathError(f"could not write {path} ({exc.strerror or exc})") from None
+        raise OutputPathError(f"could not write {path} ({write_failure(exc)})") from None
     finally:
         plt.close(fig)

@@ -10,12 +10,15 @@ fails the test if it is called.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pytest
@@ -201,6 +204,68 @@ def test_results_are_written_atomically(tmp_path, monkeypatch):
         write_json(path, {"new": 2})
     assert json.loads(path.read_text()) == {"old": 1}
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+@pytest.mark.parametrize("stage", ["write", "fsync", "replace"])
+def test_a_full_disk_keeps_the_old_result_and_says_so(stage, tmp_path, monkeypatch,
+                                                      full_disk):
+    """Issue 27, full disk: a result write failing with ENOSPC leaves the previous file
+    whole and no temporary file, and its error names the file and the full disk (the new
+    text kept elsewhere, as for any failed write)."""
+    out, system_tmp = tmp_path / "out", tmp_path / "system_tmp"
+    system_tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(system_tmp))
+    path = out / "summary.json"
+    write_json(path, {"old": 1})
+    full_disk(stage)
+    with pytest.raises(OutputPathError) as err:
+        write_json(path, {"new": 2})
+    msg = str(err.value)
+    assert msg.startswith(f"could not write {path} (the disk is full); "), msg
+    kept = Path(msg.rsplit("kept in ", 1)[1])
+    assert kept.parent == system_tmp and json.loads(kept.read_text()) == {"new": 2}
+    assert json.loads(path.read_text()) == {"old": 1}
+    assert [p.name for p in out.iterdir()] == ["summary.json"]
+
+
+def test_tune_heights_prints_its_result_when_neither_file_can_be_written(tmp_path, monkeypatch,
+                                                                         full_disk, capsys):
+    """Issue 27, full disk: when the result file cannot be written and its copy in the
+    system's temporary folder cannot either, the tuned heights are printed on stdout (the
+    JSON document the file would have held) and one line on stderr says neither file was
+    written; the previous file stays whole and no half-written file is left (it was a
+    traceback from the copy's write, and the result was lost)."""
+    out = tmp_path / "heights.json"
+    out.write_text('{"old": 1}\n')
+    system_tmp = tmp_path / "system_tmp"
+    system_tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(system_tmp))
+    monkeypatch.setattr(hand_tuning, "rollout", lambda env, policy, c: SimpleNamespace(steps=3))
+    full_disk("fsync")
+    fdopen = os.fdopen
+
+    def full_copy(fd, *args, **kwargs):  # the copy's write meets the full disk half-way
+        f = fdopen(fd, *args, **kwargs)
+
+        def write(text):
+            type(f).write(f, text[:len(text) // 2])
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        f.write = write
+        return f
+
+    monkeypatch.setattr(os, "fdopen", full_copy)
+    assert main(["tune-heights", "--env", ENV, "--out", str(out), "--no-progress",
+                 "--n-coarse", "1", "--n-fine", "1", "--n-per-bin", "1", "--workers", "1"]) == 2
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    assert doc["kind"] == "hand_tuned_heights" and doc["env_id"] == ENV
+    line = _one_error_line(captured.err, str(out))
+    assert "(the disk is full)" in line and "neither file could be written" in line
+    assert "printed on stdout" in line
+    assert out.read_text() == '{"old": 1}\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["heights.json", "system_tmp"]
+    assert list(system_tmp.iterdir()) == []
 
 
 # --------------------------------------------------------------------------------------
