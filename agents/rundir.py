@@ -10,7 +10,8 @@ A run directory holds::
 
     config.yml            algo, env id, seed, n_timesteps, n_envs, normalize, hyperparams
     config.yml.sha256     its checksum (sha256sum's format): a damaged config.yml is refused
-    command.txt           the exact command line(s) (one line per start/resume)
+    command.txt           the exact command line(s) (one line per start/resume): the
+                          user's, also for a run compare trains in a worker process
     versions.json         toe_env, SB3, torch, gymnasium, numpy versions; git commit
     checkpoints/          model_<N>_steps.zip + vecnormalize_<N>_steps.pkl
                           (+ replay_buffer_<N>_steps.pkl for the off-policy algos), one of them at
@@ -338,10 +339,12 @@ def command_line() -> str:
     return " ".join(shlex.quote(a) for a in argv)
 
 
-def append_command(run_dir: Path) -> None:
+def append_command(run_dir: Path, command: str | None = None) -> None:
+    """Add ``command`` (default this process's, :func:`command_line`) as a line of
+    ``run_dir/command.txt``."""
     # appended, not replaced: a line cut off by a kill loses only itself
     with open(run_dir / "command.txt", "a") as f:
-        f.write(command_line() + "\n")
+        f.write((command_line() if command is None else command) + "\n")
 
 
 def write_run_config(run_dir: Path, cfg: dict) -> None:

@@ -417,7 +417,8 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
           checkpoint_freq: int | None = None, progress: bool = True, vec_env: str = "dummy",
           verbose: int = 0, extra_env_kwargs: dict | None = None,
           residual: str | None = None, residual_scale: float | None = None,
-          curriculum: DisturbanceCurriculum | None = None) -> TrainResult:
+          curriculum: DisturbanceCurriculum | None = None,
+          command: str | None = None) -> TrainResult:
     """Train a new run. Returns the run dir and timesteps reached. The run dir is checked
     for writing before anything starts and locked while the run trains (agents/fileio.py).
 
@@ -431,7 +432,10 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
     its base reads its files from (``RUNS/tune/ENV/heights.json`` for the hand-tuned bases).
     ``curriculum`` (``--curriculum``) grows the
     training envs' disturbance sizes to the held-out ones over the run
-    (agents/curriculum.py); config.yml keeps it as ``curriculum``."""
+    (agents/curriculum.py); config.yml keeps it as ``curriculum``. ``command``: the
+    command line command.txt records (default this process's,
+    :func:`agents.rundir.command_line`; compare passes the user's, which a worker process
+    running the training does not have)."""
     check_algo(algo)
     check_env_id(env_id)
     check_training_seed(seed)
@@ -469,7 +473,7 @@ def train(env_id: str, algo: str, *, run_dir: str | Path | None = None,
                               "or another --run-dir")
         with _removed_unless_checkpointed(run_dir):
             return _start_run(run_dir, algo, env_id, seed, raw, vec_env, checkpoint_freq,
-                              res_cfg, curriculum, conf_file, progress, verbose)
+                              res_cfg, curriculum, conf_file, progress, verbose, command)
 
 
 @contextmanager
@@ -500,7 +504,7 @@ def _removed_unless_checkpointed(run_dir: Path) -> Iterator[None]:
 def _start_run(run_dir: Path, algo: str, env_id: str, seed: int, raw: dict, vec_env: str,
                checkpoint_freq: int | None, res_cfg: dict | None,
                curriculum: DisturbanceCurriculum | None, conf_file: str | Path | None,
-               progress: bool, verbose: int) -> TrainResult:
+               progress: bool, verbose: int, command: str | None) -> TrainResult:
     """Write a new run's files into ``run_dir`` (held by :func:`train`) and train it."""
     if res_cfg is not None:
         res_cfg = _keep_base_file(res_cfg, run_dir)
@@ -512,7 +516,7 @@ def _start_run(run_dir: Path, algo: str, env_id: str, seed: int, raw: dict, vec_
            "conf_file": str(conf_file) if conf_file else str(hyperparams_path(algo)),
            "hyperparams": raw}
     write_text_atomic(run_dir / "versions.json", json.dumps(versions(), indent=2) + "\n")
-    append_command(run_dir)
+    append_command(run_dir, command)
     write_run_config(run_dir, cfg)  # last: its presence marks a run dir
     return _learn(run_dir, cfg, resume=False, progress=progress, verbose=verbose)
 
@@ -532,11 +536,13 @@ def _keep_base_file(res_cfg: dict, run_dir: Path) -> dict:
 
 
 def resume(run_dir: str | Path, *, progress: bool = True, verbose: int = 0,
-           n_timesteps: int | None = None, extend: bool = False) -> TrainResult:
+           n_timesteps: int | None = None, extend: bool = False,
+           command: str | None = None) -> TrainResult:
     """Continue a cut-off run from its newest intact checkpoint to its total
     ``n_timesteps``. A different ``n_timesteps`` needs ``extend=True`` (``--extend``) and
     must be larger: the run then trains on to it, and config.yml keeps the old totals in
-    ``extended_from``. Refused (RunLockedError) while another process holds the run."""
+    ``extended_from``. Refused (RunLockedError) while another process holds the run.
+    ``command``: the line command.txt gets, as for :func:`train`."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise RunDirError(f"run dir {run_dir} does not exist")
@@ -563,7 +569,7 @@ def resume(run_dir: str | Path, *, progress: bool = True, verbose: int = 0,
         for folder in (run_dir, run_dir / "checkpoints"):
             for p in remove_stale_temporaries(folder):
                 print(f"removed {p}, left by a write that was cut off", file=sys.stderr)
-        append_command(run_dir)
+        append_command(run_dir, command)
         return _learn(run_dir, cfg, resume=True, progress=progress, verbose=verbose)
 
 

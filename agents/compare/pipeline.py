@@ -34,6 +34,7 @@ from ..policies.sb3 import SB3Policy
 from ..rundir import (
     BASE_FILE,
     RunDirError,
+    command_line,
     completed_timesteps,
     read_run_config,
     versions,
@@ -160,7 +161,9 @@ def training_seeds(seed: int, n_seeds: int) -> list[int]:
 
 @dataclass(frozen=True)
 class TrainJob:
-    """One training run for an executor (picklable: plain values only)."""
+    """One training run for an executor (picklable: plain values only). ``command``: the
+    command line the run's command.txt records (the comparison's, taken in the process
+    that made the job; a worker process has its own); None: the training process's."""
 
     env_id: str
     algo: str
@@ -170,6 +173,7 @@ class TrainJob:
     progress: bool
     fresh: bool
     residual: ResidualRung | None = None
+    command: str | None = None
 
 
 def train_one(job: TrainJob) -> TrainedRun:
@@ -180,7 +184,8 @@ def train_one(job: TrainJob) -> TrainedRun:
     # past the parent's redirection of everything but the JSON document (--json)
     with contextlib.redirect_stdout(sys.stderr), RunLock(job.run_dir):
         res, reused = _train_or_reuse(job.env_id, job.algo, job.run_dir, job.n_timesteps,
-                                      job.seed, job.progress, job.fresh, job.residual)
+                                      job.seed, job.progress, job.fresh, job.residual,
+                                      job.command)
     return TrainedRun(job.algo, job.seed, job.run_dir, int(res.num_timesteps),
                       time.time() - t, reused, job.residual is not None)
 
@@ -194,7 +199,8 @@ def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path
     ``comparison_root(...)/<algo>_seed<S>`` (reusing or resuming what is there unless
     ``fresh``), and the ``residual`` rung (its ``base`` set) with the same seeds and its
     algorithm's timesteps into ``<algo>_residual_seed<S>``; the runs as jobs of
-    ``executor`` (default: one after the other in this process). Returns the runs by
+    ``executor`` (default: one after the other in this process), each recording this
+    process's command line in its command.txt. Returns the runs by
     :func:`run_name`, in (algo, seed) order, the residual rung's last. A residual base
     that cannot be built is a ValueError naming it, before any training."""
     b = budget_of(budget, env_id)
@@ -203,15 +209,17 @@ def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path
     executor = executor if executor is not None else SerialExecutor()
     # SB3's own progress bars only when the runs take turns in this process
     bars = progress and executor.workers == 1
+    command = command_line()  # (the user's: a worker process has its own)
     jobs = [TrainJob(env_id, algo, s, root / run_name(algo, s), b["timesteps"][algo], bars,
-                     fresh) for algo in algos for s in seeds]
+                     fresh, command=command) for algo in algos for s in seeds]
     names = [a.upper() for a in algos]
     if residual is not None:
         if residual.base is None:
             raise ValueError("the residual rung needs its base (residual_base)")
         make_base(residual.base, env_id)  # (a bad base: its error, before any training)
         jobs += [TrainJob(env_id, residual.algo, s, root / run_name(residual.algo, s, True),
-                          b["timesteps"][residual.algo], bars, fresh, residual) for s in seeds]
+                          b["timesteps"][residual.algo], bars, fresh, residual, command)
+                 for s in seeds]
         names.append(f"{residual.algo.upper()} residual")
     say(f"training {len(jobs)} runs ({', '.join(names)} x seeds "
          f"{', '.join(map(str, seeds))}) on {executor!r}")
@@ -220,8 +228,9 @@ def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path
 
 
 def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, fresh: bool,
-                    residual: ResidualRung | None = None):
-    """Train ``algo`` into ``rd`` (as the ``residual`` rung if given); unless ``fresh``, a
+                    residual: ResidualRung | None = None, command: str | None = None):
+    """Train ``algo`` into ``rd`` (as the ``residual`` rung if given, recording ``command``
+    in its command.txt: :func:`agents.train.train`); unless ``fresh``, a
     complete run of the same env, algo, seed, budget, residual base heights and scale and
     package version there is reused, and a cut-off one is resumed, so a comparison that
     was interrupted loses no training. Returns (result, reused)."""
@@ -245,7 +254,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
             return TrainResult(rd, done, 0.0), True
         if same:
             say(f"resuming the cut-off {what} run in {rd}")
-            return resume(rd, progress=progress), False
+            return resume(rd, progress=progress, command=command), False
     if (rd / "config.yml").exists():
         shutil.rmtree(rd)
     as_rung: dict = {} if residual is None else {
@@ -253,7 +262,7 @@ def _train_or_reuse(env_id, algo, rd: Path, n: int, seed: int, progress: bool, f
     say(f"training {what} for {n} timesteps"
          + ("" if residual is None else f" on {residual.base}"))
     return train(env_id, algo, run_dir=rd, n_timesteps=n, seed=seed, progress=progress,
-                 **as_rung), False
+                 command=command, **as_rung), False
 
 
 def _hyperparams(algo: str, env_id: str, n: int, residual: ResidualRung | None) -> dict:
