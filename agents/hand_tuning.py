@@ -58,6 +58,30 @@ class HeightsJob:
     conditions: tuple[Condition, ...]
 
 
+def _narrowed(ranges, search: dict) -> tuple:
+    """The env's (toe, arch) height ranges [m] narrowed to ``search`` (tune_heights)."""
+    unknown = set(search) - {"toe", "arch"}
+    if unknown:
+        raise ValueError(f"search_ranges: unknown pin(s) {sorted(unknown)}; known: toe, arch")
+    out = []
+    for name, full in zip(("toe", "arch"), ranges, strict=True):
+        if name not in search:
+            out.append(full)
+            continue
+        if full is None:
+            raise ValueError(f"search_ranges: this env has no {name} pin to search")
+        lo, hi = (float(v) for v in search[name])
+        if not (full[0] - 1e-12 <= lo <= hi <= full[1] + 1e-12):
+            raise ValueError(f"search_ranges: the {name} range ({lo}, {hi}) m is not inside "
+                             f"the env's {name} heights ({full[0]}, {full[1]}) m with lo <= hi")
+        out.append((lo, hi))
+    return tuple(out)
+
+
+def _range_text(r: tuple[float, float]) -> str:
+    return f"{format_height(r[0])} to {format_height(r[1])}"
+
+
 def score_heights(job: HeightsJob) -> np.ndarray:
     """Steps walked on each of ``job.conditions`` with the job's fixed heights (in
     whichever process the executor picked; one env for all of them)."""
@@ -72,14 +96,20 @@ def score_heights(job: HeightsJob) -> np.ndarray:
 def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int = 8,
                  progress: bool = True, out: str | Path | None = None,
                  out_flag: str = "out", executor=None,
-                 n_validation_per_bin: int | None = None) -> dict:
+                 n_validation_per_bin: int | None = None,
+                 search_ranges: dict[str, tuple[float, float]] | None = None) -> dict:
     """Search fixed heights on ``n_per_bin`` fitting episodes per slope bin, then walk the
     global and per-slope heights found on ``n_validation_per_bin`` (default
     ``n_per_bin``) validation episodes per bin; returns (and writes to ``out``) the
     tune-heights document. ``out`` is checked before the search starts
     (:func:`check_output_file`; its error names ``out_flag``, e.g. ``"--out"``), and
     written atomically at the end. Each height tried is a :class:`HeightsJob` of
-    ``executor`` (default: this process), and so is each height validated."""
+    ``executor`` (default: this process), and so is each height validated.
+
+    ``search_ranges`` (``{"toe": (lo, hi), "arch": (lo, hi)}`` [m], either key optional)
+    narrows the grids to part of a pin's range (default: the whole range of the env's
+    heights): a ``ValueError`` naming the pin if a range is not inside the env's or has
+    ``lo > hi``."""
 
     executor = executor if executor is not None else SerialExecutor()
     if out is not None:
@@ -90,7 +120,7 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
                       else n_validation_per_bin, part="validation")
     env = make_env(env_id, cset.env_kwargs)
     env.reset(seed=0)
-    toe_r, arch_r = height_ranges(env)
+    toe_r, arch_r = _narrowed(height_ranges(env), search_ranges or {})
     has_arch = arch_r is not None
     scores: dict[tuple, np.ndarray] = {}
 
@@ -152,7 +182,10 @@ def tune_heights(env_id: str, n_coarse: int = 9, n_fine: int = 5, n_per_bin: int
                   f"then a {n_fine}x{n_fine if has_arch else 1} grid around the best (half a "
                   "coarse cell each way); objective: mean steps walked on the tuning set's "
                   "fitting part (tuning_set); global against per-slope heights scored on "
-                  "its validation part (validation)",
+                  "its validation part (validation)"
+                  + ("" if not search_ranges else
+                     f"; heights searched within toe {_range_text(toe_r)}"
+                     + (f", arch {_range_text(arch_r)}" if has_arch else "")),
         "global": results["global"],
         "per_slope": [{"bin": b, "slope_lo": cset.bin_edges[b], "slope_hi": cset.bin_edges[b + 1],
                        **results[b]} for b in bins],

@@ -18,17 +18,19 @@ BUDGETS = {
     # tiny: seconds, for tests and CI; too small to tell the policies apart
     "tiny": {"timesteps": {"ppo": 2048, "sac": 600, "td3": 600, "tqc": 600, "crossq": 600,
                            "ars": 2048}, "eval_per_bin": 2,
-             "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2, "seeds": 1, "bootstrap_reps": 200},
-    # bootstrap_reps: replications of the stratified bootstraps across seeds (report stage)
+             "tune_per_bin": 2, "n_coarse": 3, "n_fine": 2, "tune_ranges": None, "seeds": 1,
+             "bootstrap_reps": 200},
+    # bootstrap_reps: replications of the stratified bootstraps across seeds (report stage);
+    # tune_ranges: the tuner's search ranges per pin (None: each pin's whole range)
     # quick: the README's main job; 3 seeds (the fewest the statistics across seeds ask
     # for), two at a time on 2 cores (training speeds: docs/agents.md)
     "quick": {"timesteps": {"ppo": 150_000, "sac": 10_000, "td3": 10_000, "tqc": 10_000,
                             "crossq": 10_000, "ars": 150_000}, "eval_per_bin": 20,
-              "tune_per_bin": 8, "n_coarse": 9, "n_fine": 5, "seeds": 3,
+              "tune_per_bin": 8, "n_coarse": 9, "n_fine": 5, "tune_ranges": None, "seeds": 3,
               "bootstrap_reps": 2000},
     "long": {"timesteps": {"ppo": 600_000, "sac": 100_000, "td3": 100_000, "tqc": 100_000,
                            "crossq": 100_000, "ars": 600_000}, "eval_per_bin": 40,
-             "tune_per_bin": 16, "n_coarse": 13, "n_fine": 7, "seeds": 5,
+             "tune_per_bin": 16, "n_coarse": 13, "n_fine": 7, "tune_ranges": None, "seeds": 5,
              "bootstrap_reps": 2000},
 }
 
@@ -47,13 +49,18 @@ AGENT_KINDS = ("sb3", "residual")
 #: entry by entry). TreadmillWalker-v1: one env step is one walking step of the PyBullet
 #: walker, far slower than the analytic walker's, and its slope is fixed, so the held-out
 #: and tuning sets have one slope bin, all their episodes in it (its speeds and the
-#: budgets' durations: docs/bullet.md, "The comparison").
+#: budgets' durations: docs/bullet.md, "The comparison"). Its tuner searches the heights
+#: where fixed pins walk, toe 0 to 2.4 mm and arch 0 to 0.6 mm (``tune_ranges`` [m], the
+#: ``search_ranges`` of :func:`agents.hand_tuning.tune_heights`: toe steps of 0.4 mm, arch
+#: steps of 0.2 mm on the coarse grid), not the whole 20 mm travel, whose coarse grid
+#: steps over them (docs/bullet.md, "Headroom").
+_TREADMILL_TUNE_RANGES = {"toe": (0.0, 0.0024), "arch": (0.0, 0.0006)}
 ENV_BUDGETS: dict[str, dict[str, dict]] = {
     "TreadmillWalker-v1": {
-        "quick": {"timesteps": {"ppo": 3_072}, "eval_per_bin": 20, "tune_per_bin": 4,
-                  "n_coarse": 4, "n_fine": 1},
-        "long": {"timesteps": {"ppo": 20_480}, "eval_per_bin": 40, "tune_per_bin": 8,
-                 "n_coarse": 6, "n_fine": 3},
+        "quick": {"timesteps": {"ppo": 3_072}, "eval_per_bin": 20, "tune_per_bin": 8,
+                  "n_coarse": 7, "n_fine": 3, "tune_ranges": _TREADMILL_TUNE_RANGES},
+        "long": {"timesteps": {"ppo": 20_480}, "eval_per_bin": 40, "tune_per_bin": 16,
+                 "n_coarse": 7, "n_fine": 3, "tune_ranges": _TREADMILL_TUNE_RANGES},
     },
 }
 

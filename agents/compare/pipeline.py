@@ -107,7 +107,8 @@ def tune(env_id: str, budget: str, out: str | Path, progress: bool = True,
     say(f"{env_id}, budget {budget}: tuning fixed heights")
     doc = tune_heights(env_id, n_coarse=b["n_coarse"], n_fine=b["n_fine"],
                        n_per_bin=b["tune_per_bin"], progress=progress,
-                       out=Path(out) / TUNED_FILE, executor=executor)
+                       out=Path(out) / TUNED_FILE, executor=executor,
+                       search_ranges=b["tune_ranges"])
     say(summary_line(doc))
     return doc
 

@@ -62,3 +62,21 @@ def test_better_on_validation_names_the_file_without_scores():
                              "heights.json")
     assert better_on_validation({"validation": {"global_mean_steps": 9.0,
                                                 "per_slope_mean_steps": 9.5}}, "f") == "per_slope"
+
+
+def test_search_ranges_narrow_the_grids_and_bad_ranges_are_refused_by_pin():
+    """``search_ranges`` puts every tried height inside the ranges given (the treadmill's
+    compare tunes within a few mm: agents.compare.ENV_BUDGETS) and says so in the method."""
+    doc = tune_heights(ENV, n_coarse=4, n_fine=2, n_per_bin=1, progress=False,
+                       search_ranges={"toe": (0.01, 0.02)})
+    toes = [s["toe"] for s in doc["all_scores"]]
+    assert min(toes) == pytest.approx(0.01) and max(toes) <= 0.02 + 1e-12
+    assert "heights searched within toe 10 mm to 20 mm" in doc["method"]
+    whole = tune_heights(ENV, n_coarse=4, n_fine=2, n_per_bin=1, progress=False)
+    assert min(s["toe"] for s in whole["all_scores"]) < 0.01
+    for bad, match in (({"toe": (0.02, 0.01)}, "toe range"), ({"toe": (-1.0, 0.01)}, "toe range"),
+                       ({"heel": (0.0, 0.01)}, "unknown pin"),
+                       ({"arch": (0.0, 0.001)}, "no arch pin")):
+        with pytest.raises(ValueError, match=match):
+            tune_heights(ENV, n_coarse=2, n_fine=1, n_per_bin=1, progress=False,
+                         search_ranges=bad)
