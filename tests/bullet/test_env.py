@@ -11,6 +11,7 @@ import pytest
 
 import toe_env
 from toe_env.envs.treadmill_walker import OBS_NAMES, TreadmillWalkerEnv
+from toe_env.envs.vocabulary import WALKING
 
 pytestmark = pytest.mark.bullet
 
@@ -101,9 +102,9 @@ def rollout(seed, n=6, **kw):
             assert isinstance(info["contacts"], tuple)
             assert all(isinstance(c, str) for c in info["contacts"])
             if term or trunc:
-                assert (info["fall_reason"] is not None) == term
+                assert (info["fall_reason"] != WALKING) == term
                 break
-            assert info["fall_reason"] is None
+            assert info["fall_reason"] == WALKING
         return np.array(out), infos
     finally:
         env.close()

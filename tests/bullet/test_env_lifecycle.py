@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from toe_env.envs.treadmill_walker import TreadmillWalkerEnv
+from toe_env.envs.vocabulary import FALL_CODES
 
 ACTION = np.array([-0.5, -1.0], dtype=np.float32)
 
@@ -31,7 +32,7 @@ def test_step_after_a_fall_asks_for_reset_then_reset_walks_again():
     try:
         env.reset(seed=0)
         _, _, terminated, truncated, info = env.step(ACTION)
-        assert terminated and not truncated and info["fall_reason"] is not None
+        assert terminated and not truncated and info["fall_reason"] in FALL_CODES
         with pytest.raises(RuntimeError,
                            match=r"the walker has fallen \(terminated=True\): call reset\(\)"):
             env.step(ACTION)

@@ -188,5 +188,5 @@ def test_a_retracted_toe_starts_on_the_same_gait():
     b = gym.make("ToeWalkerToeOnly-v1", retracted=("toe",), decision="strike")
     oa, _ = a.reset(seed=4)
     ob, ib = b.reset(seed=4)
-    assert ib["initial_state_source"] == "gait" and ib["toe_height"] is None
+    assert ib["initial_state_source"] == "gait" and ib["toe_height"] == math.inf
     np.testing.assert_array_equal(oa[:6], ob[:6])  # the state's deviation from the gait

@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import toe_env  # noqa: F401  (registers the ids)
+from toe_env.envs.vocabulary import WALKING
 
 SETTINGS = settings(max_examples=30, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -39,7 +40,7 @@ def check_episode(env, seed, actions, slope):
         assert env.observation_space.contains(obs), obs
         assert np.isfinite(r)
         assert isinstance(term, bool) and isinstance(trunc, bool)
-        assert (info["fall_reason"] is not None) == term
+        assert (info["fall_reason"] != WALKING) == term
         for key in ("step_time", "step_length", "speed", "energy_lost"):
             assert np.isfinite(info[key])
         if term or trunc:

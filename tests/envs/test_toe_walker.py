@@ -22,6 +22,7 @@ from toe_env.analytic import (
 from toe_env.analytic import gait as gait_module
 from toe_env.analytic.gait import find_gait
 from toe_env.envs.toe_walker import ToeWalkerEnv
+from toe_env.envs.vocabulary import FALL_CODES, WALKING
 
 INFO_KEYS = {"step_time", "step_length", "speed", "energy_lost", "contacts", "toe_height",
              "arch_height", "n_nonlift", "slope", "fall_reason", "push", "reward_alive",
@@ -172,10 +173,10 @@ def test_reward_parts_add_up(env_id, reward):
         assert r == pytest.approx(sum(parts.values()), abs=1e-12)
         if term:
             assert info["reward_fall"] == -2.5 and info["reward_alive"] == 0.0
-            assert info["fall_reason"] is not None
+            assert info["fall_reason"] in FALL_CODES
             env.reset()
         else:
-            assert info["reward_alive"] == 1.0 and info["fall_reason"] is None
+            assert info["reward_alive"] == 1.0 and info["fall_reason"] == WALKING
             assert info["step_time"] > 0 and info["step_length"] > 0
             assert info["speed"] == pytest.approx(info["step_length"] / info["step_time"])
 
@@ -300,7 +301,7 @@ def test_paper_start_is_the_papers():
     obs, info = env.reset(seed=0)
     np.testing.assert_allclose(obs[:6], np.float32(PAPER_INITIAL_STATE))
     assert info["toe_height"] == pytest.approx(PAPER_TOE_HEIGHT)
-    assert info["arch_height"] is None
+    assert info["arch_height"] == math.inf
     lo, hi = env.unwrapped.slope_range
     assert lo <= info["slope"] <= hi
     assert lo < math.radians(1.5) < hi
@@ -385,11 +386,11 @@ def test_retracted_pins_never_touch():
     """retracted=("toe", "arch") is the no-toe baseline: no contact whatever the action."""
     env = gym.make("ToeWalkerPlanar-v1", retracted=("toe",))
     obs, info = env.reset(seed=1, options={"heights": {"toe": None}})
-    assert info["toe_height"] is None
+    assert info["toe_height"] == math.inf
     hi = AnalyticWalkerParams.planar_garcia().toe_height_range()[1]
     for _ in range(5):
         obs, _, term, trunc, info = env.step(np.array([-1.0], np.float32))  # lowest toe asked
-        assert info["contacts"] == () and info["toe_height"] is None
+        assert info["contacts"] == () and info["toe_height"] == math.inf
         assert obs[4] == pytest.approx(hi)  # a retracted pin shows as the top of its range
         if term or trunc:
             break
@@ -400,7 +401,7 @@ def test_retracted_pins_never_touch():
 def test_none_heights_retract_for_one_stance():
     env = gym.make("ToeWalker-v1")
     _, info = env.reset(seed=0, options={"heights": {"toe": None, "arch": None}})
-    assert info["toe_height"] is None and info["arch_height"] is None
+    assert info["toe_height"] == math.inf and info["arch_height"] == math.inf
     _, _, _, _, info = env.step(np.array([0.0, 0.0], np.float32))
     assert info["contacts"] == ()  # the first stance had both pins retracted
 

@@ -9,7 +9,7 @@ import pytest
 
 import toe_env  # noqa: F401  (registers the ids)
 from toe_env.envs.treadmill_walker import TreadmillWalkerEnv
-from toe_env.envs.vocabulary import FALL_CODES
+from toe_env.envs.vocabulary import FALL_CODES, WALKING
 
 ENV_ID = "TreadmillWalker-v1"
 #: The ending codes that say the hip left the belt (before any fall threshold was crossed).
@@ -41,7 +41,7 @@ def test_an_upright_walker_beyond_the_belts_side_ends_off_belt_side_not_as_a_fal
         env.reset(seed=0)
         _shift_sideways(env, half - 0.1)
         _, _, terminated, _, info = env.step(np.ones(2))
-        assert not terminated and info["fall_reason"] is None
+        assert not terminated and info["fall_reason"] == WALKING
         # past the edge, upright: the walk ends at once with the off-belt code
         env.reset(seed=0)
         _shift_sideways(env, half + 0.1)

@@ -30,6 +30,7 @@ from toe_env.analytic.gait import GaitFamily, cached_family, cached_family_from,
 from .analytic_config import SLOPE_LIMIT, ToeWalkerConfig, number
 from .base import PlantStep
 from .course import CoursePlan, SlopeCourse
+from .vocabulary import WALKING
 
 #: A 3D gait of the default walker (k = 0.5 m) on the paper's slope, 1.5 degrees, with the
 #: paper's toe (0.00894 m) and no arch: post-strike (theta, phi, alpha, theta_dot,
@@ -44,6 +45,14 @@ NO_PUSH = (0.0, 0.0)
 RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 _NEED_RESET = "call reset() before step()"
 _FALLEN = "the walker has fallen (terminated=True): call reset()"
+
+
+def info_height(height: float | None) -> float:
+    """A pin height as ``info`` gives it [m]: ``math.inf`` for a retracted pin (``None``:
+    out of reach at any height), so that ``info["toe_height"]`` and ``info["arch_height"]``
+    are floats at every reset and step (inf, unlike NaN, equals itself: Gymnasium's
+    determinism check compares infos with ``==``)."""
+    return math.inf if height is None else float(height)
 
 
 def limit_passed(state: np.ndarray) -> str | None:
@@ -247,8 +256,9 @@ class AnalyticPlant:
         self._error = None
         if self._record:  # what render() draws before the first step
             self._last = (None, state, heights)
-        info = {"slope": slope, "toe_height": heights.toe, "arch_height": heights.arch,
-                "initial_state_source": source, "target_gait": self.target_gait is not None}
+        info = {"slope": slope, "toe_height": info_height(heights.toe),
+                "arch_height": info_height(heights.arch), "initial_state_source": source,
+                "target_gait": self.target_gait is not None}
         if self._mid:
             self.decision_state = self._simulate_to_decision()
             info["at_mid_stance"] = self._pending is not None and self._pending.mid_state is not None
@@ -352,8 +362,9 @@ class AnalyticPlant:
         info = {
             "step_time": duration, "step_length": length, "speed": speed,
             "energy_lost": energy, "contacts": res.contacts,
-            "toe_height": self.heights.toe, "arch_height": self.heights.arch,
-            "n_nonlift": res.n_nonlift, "slope": self._slope, "fall_reason": reason,
+            "toe_height": info_height(self.heights.toe),
+            "arch_height": info_height(self.heights.arch),
+            "n_nonlift": res.n_nonlift, "slope": self._slope, "fall_reason": reason or WALKING,
             "push": push, "target_gait": self.target_gait is not None,
         }
         if self._mid:  # (the observation is the next stance's state at its mid-stance)

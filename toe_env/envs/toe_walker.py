@@ -217,7 +217,7 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     ``retracted=("toe",)`` (and/or ``"arch"``) retracts that pin on every foot whatever
     the action: the baseline "no toe at all". ``init_heights`` and ``options["heights"]``
     also take ``None`` for a retracted pin. A retracted pin shows in the observation as
-    the top of its range and as ``None`` in ``info``.
+    the top of its range and as ``math.inf`` in ``info``.
 
     ## Slope course
 
@@ -282,10 +282,18 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
 
     ``step_time`` [s], ``step_length`` [m] (down-slope heel-to-heel; 0 at a fall),
     ``speed`` [m/s], ``energy_lost`` [J], ``contacts`` (tuple, subset of "toe", "arch",
-    in order), ``toe_height`` / ``arch_height`` [m] now on the stance foot (``None`` when
+    in order), ``toe_height`` / ``arch_height`` [m] now on the stance foot (``inf`` when
     retracted), ``n_nonlift`` (pivot switches where the old pivot would not lift),
-    ``slope`` [rad] (of the stance that starts), ``fall_reason`` (``None`` while walking), ``push`` [m/s], the
-    ``reward_<part>`` entries and ``target_gait``.
+    ``slope`` [rad] (of the stance that starts), ``fall_reason`` (a fall code, ``""``
+    while walking), ``push`` [m/s], the ``reward_<part>`` entries and ``target_gait``.
+    The reset's ``info`` has ``slope``, the heights, ``initial_state_source`` (str),
+    ``target_gait`` (and, with ``decision="mid_stance"``, ``at_mid_stance``).
+
+    Each entry keeps one type at every reset and step (what a reader that takes its
+    format from the first ``info``, such as TorchRL's, needs): Python ``float`` for the
+    numbers in units above and the reward parts, ``int`` for ``n_nonlift``, ``bool`` for
+    ``target_gait`` and ``at_mid_stance``, ``str`` for ``fall_reason``, and tuples of
+    ``str`` (``contacts``) or of two floats (``push``).
 
     ## Arguments
 

@@ -31,6 +31,7 @@ from .treadmill_config import (
     number,
     pin_heights_arg,
 )
+from .vocabulary import WALKING
 
 #: ``reset(options=...)`` keys; ``"slope"`` is in rad, as in the analytic env (the
 #: constructor's ``slope_deg`` stays in degrees, the unit of ``SimParams.slope_deg``).
@@ -222,7 +223,7 @@ class TreadmillPlant:
         info = {
             "step_time": 0.0, "step_length": 0.0, "speed": 0.0,
             "toe_height": float(toe), "arch_height": float(arch),
-            "contacts": (), "contact_pins": (), "fall_reason": None, "stance": w.stance,
+            "contacts": (), "contact_pins": (), "fall_reason": WALKING, "stance": w.stance,
             "belt_speed": float(w.treadmill.speed), "scuffs": 0, "time": float(w.time),
             "slope": self.slope, "lateral_push": float(push), "touch_angles": {},
         }
@@ -230,7 +231,7 @@ class TreadmillPlant:
             info.update(step_time=float(res.step_time), step_length=float(res.step_length),
                         speed=float(res.speed), contacts=contact_kinds(res.contacts),
                         contact_pins=tuple(sorted(res.contacts)),
-                        fall_reason=res.fall_reason, scuffs=int(res.scuffs),
+                        fall_reason=res.fall_reason or WALKING, scuffs=int(res.scuffs),
                         touch_angles=touch_angles(res.first_touch))
         return info
 

@@ -185,12 +185,19 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     ``contacts`` (tuple of the pin kinds that touched the belt this step, a subset of
     ``("toe", "arch")`` in that order, either foot: the analytic env's vocabulary),
     ``contact_pins`` (the same contacts by link, e.g. ``("left_toe_pin",)``, sorted),
-    ``fall_reason`` (str or None),
+    ``fall_reason`` (a fall code, ``""`` while walking),
     ``stance`` ("left"/"right"), ``belt_speed`` [m/s], ``scuffs``, ``time`` [s], ``slope``
     [rad], ``lateral_push`` [m/s] (Disturbances), ``touch_angles`` (per pin kind that
     touched in the step, the body's (roll, pitch) [rad] at its first touch, as in the
     observation: whether the pin catches a lean or bears weight), and the
-    ``reward_<part>`` terms.
+    ``reward_<part>`` terms. The reset's ``info`` has the same entries but the reward
+    parts (no step yet: zeros, empty tuples and dict, ``""``).
+
+    Each entry keeps one type at every reset and step (what a reader that takes its
+    format from the first ``info``, such as TorchRL's, needs): Python ``float`` for the
+    numbers in units above and the reward parts, ``int`` for ``scuffs``, ``str`` for
+    ``fall_reason`` and ``stance``, tuples of ``str`` (``contacts``, ``contact_pins``)
+    and a dict of (float, float) tuples (``touch_angles``).
 
     ## Arguments
 

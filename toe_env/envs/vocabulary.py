@@ -19,8 +19,10 @@ Part names (the same in both envs; ``info[name]``, unitless reward):
 The speed and tracking parts are 0 on a step that did not complete, and the tracking part
 is 0 when the env has no target gait (``tracking_error`` None).
 
-Fall codes (``info["fall_reason"]``, None while walking) are the snake_case strings of
-:data:`FALL_CODES`; :data:`FALL_DESCRIPTIONS` says what each means and which env uses it.
+Fall codes (``info["fall_reason"]``; :data:`WALKING`, the empty string, on a step that
+did not end in a fall, so the entry is a string at every reset and step) are the
+snake_case strings of :data:`FALL_CODES`; :data:`FALL_DESCRIPTIONS` says what each means
+and which env uses it.
 """
 
 from __future__ import annotations
@@ -59,6 +61,9 @@ FALL_DESCRIPTIONS: dict[str, str] = {
 
 #: The fall codes both envs report in ``info["fall_reason"]``.
 FALL_CODES: tuple[str, ...] = tuple(FALL_DESCRIPTIONS)
+#: ``info["fall_reason"]`` at a reset and on a step that did not end in a fall (falsy,
+#: as no fall code is).
+WALKING = ""
 
 
 @dataclass(frozen=True)
