@@ -17,14 +17,16 @@ A run directory holds::
                           the last timestep
     tb/                   TensorBoard logs
     model.zip, vecnormalize.pkl   the final model and normalisation statistics
-    state.json            num_timesteps reached, whether the run is complete
+    state.json            num_timesteps reached, whether the run is complete, the wall
+                          time of its training [s] (train_seconds: null when not known)
     residual_base.json    a residual run's base heights, when given as a file (BASE_FILE)
 
 and beside it ``<run dir>.lock``, the lock of the process training in it (agents/fileio.py).
 
 Here: the algorithm table (:data:`ALGO_SPECS`, :data:`ALGOS`, :data:`OFF_POLICY`), the
 config (:func:`read_run_config`, :func:`write_run_config`), checkpoints
-(:func:`checkpoints`), state (:func:`read_state`, :func:`write_state`), provenance
+(:func:`checkpoints`), state (:func:`read_state`, :func:`write_state`,
+:func:`training_seconds`), provenance
 (:func:`versions`, :func:`command_line`, :func:`append_command`), the interface a run
 was trained on (:func:`trained_interface`) and the check that a saved model reads whole
 (:func:`saved_model_problem`).
@@ -272,11 +274,11 @@ def latest_checkpoint(run_dir: str | Path) -> dict | None:
     return found[0] if found else None
 
 
-def read_state(run_dir: str | Path) -> dict:
+def read_state(run_dir: str | Path, warn: bool = True) -> dict:
     """``state.json`` of ``run_dir`` ({} when there is none). An unreadable one (from a
     run cut off while writing it before state.json was written atomically) is named on
-    stderr and read as {}: the run counts as not complete, and a resume continues it
-    from its newest intact checkpoint."""
+    stderr (unless not ``warn``) and read as {}: the run counts as not complete, and a
+    resume continues it from its newest intact checkpoint."""
     p = Path(run_dir) / "state.json"
     if not p.exists():
         return {}
@@ -285,16 +287,33 @@ def read_state(run_dir: str | Path) -> dict:
         if not isinstance(state, dict):
             raise TypeError("not a JSON object")
     except (OSError, ValueError, TypeError) as exc:
-        print(f"{p} is unreadable ({exc}); taking the run as not complete: a resume "
-              "continues it from its newest intact checkpoint", file=sys.stderr)
+        if warn:
+            print(f"{p} is unreadable ({exc}); taking the run as not complete: a resume "
+                  "continues it from its newest intact checkpoint", file=sys.stderr)
         return {}
     return state
 
 
-def write_state(run_dir: Path, n: int, complete: bool) -> None:
-    """Write ``state.json``: ``n`` timesteps reached, whether the run is ``complete``."""
+def write_state(run_dir: Path, n: int, complete: bool, train_seconds: float | None) -> None:
+    """Write ``state.json``: ``n`` timesteps reached, whether the run is ``complete``, and
+    ``train_seconds``, the wall time [s] its training took so far (its start and every
+    resume; None when a part of it is not known, see :func:`training_seconds`)."""
+    seconds = None if train_seconds is None else round(float(train_seconds), 1)
     write_text_atomic(run_dir / "state.json", json.dumps(
-        {"num_timesteps": n, "complete": complete}, indent=2) + "\n")
+        {"num_timesteps": n, "complete": complete, "train_seconds": seconds}, indent=2) + "\n")
+
+
+def training_seconds(run_dir: str | Path) -> float | None:
+    """The wall time [s] of a run's training, from its start to its end over every resume,
+    as ``state.json`` records it (:func:`agents.train.train` writes it at the end of each
+    start or resume and on Ctrl-C); None when it is not known: a run trained before the
+    time was recorded, or one of whose starts or resumes was killed or failed before it
+    recorded its own time. (An unreadable state.json is None too, without a message:
+    :func:`completed_timesteps`, which every reader of a run asks first, names it.)"""
+    seconds = read_state(run_dir, warn=False).get("train_seconds")
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)):
+        return None
+    return float(seconds)
 
 
 def versions() -> dict:

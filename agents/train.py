@@ -67,6 +67,7 @@ from .rundir import (
     model_file_problem,
     next_run_dir,
     read_run_config,
+    training_seconds,
     versions,
     write_run_config,
     write_state,
@@ -600,6 +601,8 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
         if complete_at is not None:
             print(f"run {run_dir} is already complete ({complete_at} timesteps)")
             return TrainResult(run_dir, complete_at, 0.0)
+    # the training time of the run's earlier starts and resumes (None: not known)
+    before = training_seconds(run_dir) if resume else 0.0
     loaded = _load_newest_checkpoint(run_dir, cls, prep, cfg, curriculum) if resume else None
     if loaded is not None:
         model, ck = loaded
@@ -616,6 +619,14 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
                     tensorboard_log=str(run_dir / "tb"), **prep.model_kwargs)
         done = 0
     last_checkpoint = done if loaded is not None else None
+
+    def spent() -> float | None:
+        """The run's training time [s] up to now, this start or resume included."""
+        return None if before is None else before + time.time() - t0
+
+    # Until this start or resume records its own time (at its end or on Ctrl-C), the
+    # run's time is not known: a kill in between leaves it so for every later resume.
+    write_state(run_dir, done, complete=False, train_seconds=None)
     if total - done > 0:
         cb = _checkpoint_callback(run_dir, every, off_policy)
         callbacks = [cb] if curriculum is None else [cb, curriculum_callback(curriculum, total)]
@@ -623,7 +634,8 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
             model.learn(total - done, callback=callbacks, progress_bar=progress,
                         reset_num_timesteps=loaded is None, tb_log_name=algo)
         except KeyboardInterrupt:
-            write_state(run_dir, int(model.num_timesteps), complete=False)
+            write_state(run_dir, int(model.num_timesteps), complete=False,
+                        train_seconds=spent())
             print(f"interrupted at {model.num_timesteps} timesteps; continue with "
                   f"`toe-walker train --resume {run_dir}` (from the last checkpoint)",
                   file=sys.stderr)
@@ -634,14 +646,14 @@ def _learn(run_dir: Path, cfg: dict, resume: bool, progress: bool, verbose: int)
     # is extended later, a resume starts from here and loses no training.
     if last_checkpoint != n:
         save_checkpoint(model, run_dir / "checkpoints", n, off_policy)
-    _save_final(model, run_dir, n)
+    _save_final(model, run_dir, n, spent())
     model.get_env().close()
     return TrainResult(run_dir, n, time.time() - t0)
 
 
-def _save_final(model, run_dir: Path, n: int) -> None:
-    """model.zip and vecnormalize.pkl, then state.json marking the run complete, each
-    written atomically."""
+def _save_final(model, run_dir: Path, n: int, train_seconds: float | None) -> None:
+    """model.zip and vecnormalize.pkl, then state.json marking the run complete with its
+    training time ``train_seconds`` [s], each written atomically."""
     path = run_dir / "model.zip"
     try:
         with atomic_write(path) as tmp:
@@ -652,7 +664,7 @@ def _save_final(model, run_dir: Path, n: int) -> None:
             with atomic_write(path) as tmp:
                 vn.save(str(tmp))
         path = run_dir / "state.json"
-        write_state(run_dir, n, complete=True)
+        write_state(run_dir, n, complete=True, train_seconds=train_seconds)
     except OSError as exc:
         raise RunDirError(f"could not write {path} ({exc}); the trained model is kept in "
                           f"checkpoint model_{n}_steps.zip: `toe-walker train --resume "

@@ -36,6 +36,7 @@ from ..rundir import (
     RunDirError,
     completed_timesteps,
     read_run_config,
+    training_seconds,
     versions,
 )
 from ..train import TrainResult, load_hyperparams, resume, train
@@ -116,7 +117,11 @@ def tune(env_id: str, budget: str, out: str | Path, progress: bool = True,
 
 @dataclass
 class TrainedRun:
-    """One agent's training run: where it is, how far it got, whether it was reused."""
+    """One agent's training run: where it is, how far it got, whether it was reused.
+    ``seconds`` [s]: what this comparison spent on it (about 0 for a reused run);
+    ``train_seconds`` [s]: the run's own training time as its run dir records it, from its
+    start over every resume (:func:`agents.rundir.training_seconds`; None when not
+    recorded), the time a reused run took when it was trained."""
 
     algo: str
     seed: int
@@ -125,6 +130,7 @@ class TrainedRun:
     seconds: float
     reused: bool
     residual: bool = False
+    train_seconds: float | None = None
 
 
 def run_name(algo: str, seed: int, residual: bool = False) -> str:
@@ -181,8 +187,9 @@ def train_one(job: TrainJob) -> TrainedRun:
     with contextlib.redirect_stdout(sys.stderr), RunLock(job.run_dir):
         res, reused = _train_or_reuse(job.env_id, job.algo, job.run_dir, job.n_timesteps,
                                       job.seed, job.progress, job.fresh, job.residual)
+        recorded = training_seconds(job.run_dir)
     return TrainedRun(job.algo, job.seed, job.run_dir, int(res.num_timesteps),
-                      time.time() - t, reused, job.residual is not None)
+                      time.time() - t, reused, job.residual is not None, recorded)
 
 
 def train_agents(env_id: str, budget: str, algos=("ppo",), runs_root: str | Path = "runs",
@@ -493,7 +500,7 @@ def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bo
                            progress, executor, course)
         timings["evaluate"] = time.time() - t
     timings["total"] = time.time() - t0
-    rep = report(out, timings, reused=[k for k, r in runs.items() if r.reused])
+    rep = report(out, timings, reused={k: r.train_seconds for k, r in runs.items() if r.reused})
     best_fixed, best_agent = best_policies(doc["summary"], doc["policies"])
     say(f"report in {out} ({timings['total']:.0f} s)")
     return {"rows": doc["summary"], "aggregate": rep.aggregate, "timings": timings,

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 import shlex
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,11 +40,13 @@ class Report:
     aggregate_table: str
 
 
-def report(out: str | Path, timings: dict | None = None, reused=()) -> Report:
+def report(out: str | Path, timings: dict | None = None,
+           reused: Mapping[str, float | None] | None = None) -> Report:
     """Write ``out/README.md``, ``steps_vs_slope.png``, ``example_trajectories.png``,
     ``AGGREGATE_FILE`` and ``PROFILE_PLOT`` from the files of :func:`tune` and
     :func:`evaluate_all` in ``out``. ``timings`` [s] per stage and the runs that were
-    ``reused`` go into its "Time" section."""
+    ``reused`` (run name -> the training time [s] its run dir records, None when it
+    records none) go into its "Time" section."""
     out = Path(out)
     doc = json.loads((out / "summary.json").read_text())
     tuned = json.loads((out / TUNED_FILE).read_text())
@@ -57,7 +60,7 @@ def report(out: str | Path, timings: dict | None = None, reused=()) -> Report:
     plot_example(out, example)
     plot_profiles(out, doc)
     agg_table = _aggregate_table(agg)
-    _write_readme(out, doc, tuned, cset, text, timings or {}, reused, agg_table)
+    _write_readme(out, doc, tuned, cset, text, timings or {}, dict(reused or {}), agg_table)
     return Report(out, format_table(rows, "all"), text, agg["rows"], agg_table)
 
 
@@ -160,8 +163,22 @@ def _pins_section(rows) -> list[str]:
             *(f"| {r['policy']} | {pin(r, 'toe')} | {pin(r, 'arch')} |" for r in over), ""]
 
 
+def reused_note(reused: Mapping[str, float | None]) -> str:
+    """The "Time" line's note on the ``reused`` runs (run name -> the training time [s]
+    its run dir records, None when it records none): each with its own training time
+    (and their sum when every one is known), or ``""`` when none was reused."""
+    if not reused:
+        return ""
+    runs = ", ".join(f"{name} {'unknown (not recorded in its run dir)' if t is None else f'{t:.0f} s'}"
+                     for name, t in reused.items())
+    known = [t for t in reused.values() if t is not None]
+    total = f", {sum(known):.0f} s in all" if len(reused) > 1 and len(known) == len(reused) else ""
+    return (" (reused complete runs of this budget, their training time not included; "
+            f"they trained earlier in: {runs}{total})")
+
+
 def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict_text: str,
-                  timings: dict, reused, agg_table: str) -> None:
+                  timings: dict, reused: dict[str, float | None], agg_table: str) -> None:
     rows = doc["summary"]
     env_id = doc["env_id"]
     task_text = (f"`gym.make(\"toe_env:{env_id}\")`, the id's own task (toe_env/tasks.py, "
@@ -213,8 +230,7 @@ def _write_readme(out: Path, doc: dict, tuned: dict, cset: ConditionSet, verdict
         lines += [no_toe_note(doc["env_id"], nt), ""]
     if timings:
         lines += ["## Time", "", ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
-                  + (f" (reused complete runs of this budget, their training time not "
-                     f"included: {', '.join(reused)})" if reused else ""), ""]
+                  + reused_note(reused), ""]
     lines += [("Files: summary.csv / summary.json (per policy and slope bin), episodes.csv, "
                f"{AGGREGATE_FILE} (across seeds), {PROFILE_PLOT}, {TUNED_FILE}, "
                "steps_vs_slope.png, example_trajectories.png/json."), ""]

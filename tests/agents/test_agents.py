@@ -169,7 +169,9 @@ def test_train_resume_same_timesteps_and_checkpoints_load(tmp_path):
     assert latest_checkpoint(tmp_path / "cut")["num_timesteps"] == 1024
     assert main(["train", "--resume", str(tmp_path / "cut"), "--no-progress"]) == 0
     state = json.loads((tmp_path / "cut" / "state.json").read_text())
-    assert state == {"num_timesteps": full.num_timesteps, "complete": True}
+    # (its state.json deleted with the cut: the first start's time is not known)
+    assert state == {"num_timesteps": full.num_timesteps, "complete": True,
+                     "train_seconds": None}
     assert cut.num_timesteps == full.num_timesteps == 2048
     run = tmp_path / "cut"
     for name in ("config.yml", "command.txt", "versions.json", "model.zip", "vecnormalize.pkl"):

@@ -119,7 +119,8 @@ def test_sigkill_during_a_checkpoint_write_then_resume_from_the_newest_intact(tm
     out, err = capsys.readouterr()
     assert "from model_512_steps.zip at 512 / 2048" in out
     assert "cut off" in err and not any(p.exists() for p in leftovers)
-    assert _state(rd) == {"num_timesteps": 2048, "complete": True}
+    # (the killed start recorded no time of its own: the run's is not known)
+    assert _state(rd) == {"num_timesteps": 2048, "complete": True, "train_seconds": None}
     assert (ck / "model_1024_steps.zip").exists() and (ck / "model_2048_steps.zip").exists()
 
 
@@ -136,7 +137,7 @@ def test_resume_falls_back_past_damaged_checkpoints(run_copy, capsys):
         assert name in err, err
     assert "falling back" in err
     assert "from model_512_steps.zip at 512 / 2048" in out
-    assert _state(run_copy) == {"num_timesteps": 2048, "complete": True}
+    assert _state(run_copy) == {"num_timesteps": 2048, "complete": True, "train_seconds": None}
 
 
 def test_a_run_whose_checkpoints_all_fail_is_an_error_not_a_restart(run_copy, capsys):
@@ -156,7 +157,7 @@ def test_damaged_state_json_is_named_and_the_run_continues(run_copy, capsys):
     assert "state.json is unreadable" in err and "newest intact checkpoint" in err
     # nothing retrained: the checkpoint of the end rewrites the final files
     assert "from model_2048_steps.zip at 2048 / 2048" in out
-    assert _state(run_copy) == {"num_timesteps": 2048, "complete": True}
+    assert _state(run_copy) == {"num_timesteps": 2048, "complete": True, "train_seconds": None}
 
 
 def test_damaged_final_vecnormalize_is_written_again(run_copy, capsys):
@@ -201,7 +202,9 @@ def test_a_second_run_on_a_training_run_dir_is_refused_and_deletes_nothing(tmp_p
         release.touch()
         _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
-    assert _state(rd) == {"num_timesteps": 3072, "complete": True}
+    state = _state(rd)
+    assert state.pop("train_seconds") > 0   # (one start, which recorded its time)
+    assert state == {"num_timesteps": 3072, "complete": True}
     assert sorted(int(p.stem.split("_")[1]) for p in (rd / "checkpoints").glob("model_*")) \
         == [512, 1024, 1536, 2048, 2560, 3072]
 
@@ -294,7 +297,8 @@ def test_a_failed_final_write_keeps_the_training(tmp_path, capsys):
     (rd / "model.zip").rmdir()
     assert main(["train", "--resume", str(rd), "--no-progress"]) == 0
     assert "from model_1024_steps.zip at 1024 / 1024" in capsys.readouterr().out
-    assert _state(rd) == {"num_timesteps": 1024, "complete": True}
+    # (the start whose final write failed recorded no time: the run's is not known)
+    assert _state(rd) == {"num_timesteps": 1024, "complete": True, "train_seconds": None}
 
 
 # --------------------------------------------------------------------------------------
@@ -316,7 +320,9 @@ def test_resume_of_a_complete_run_with_other_timesteps_needs_extend(run_copy, ca
     new = yaml.safe_load(cfg.read_text())
     assert new["n_timesteps"] == new["hyperparams"]["n_timesteps"] == 2560
     assert new["extended_from"] == [2048]
-    assert _state(run_copy) == {"num_timesteps": 2560, "complete": True}
+    state = _state(run_copy)
+    assert state.pop("train_seconds") > 0   # (the start's time and the extension's)
+    assert state == {"num_timesteps": 2560, "complete": True}
 
 
 # --------------------------------------------------------------------------------------

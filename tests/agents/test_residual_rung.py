@@ -16,7 +16,7 @@ from agents.policies.base import PolicyError
 from agents.policies.fixed import SlopeScheduledHeights
 from agents.policies.registry import load_policy
 from agents.policies.residual import ResidualPolicy
-from agents.rundir import BASE_FILE
+from agents.rundir import BASE_FILE, training_seconds
 from toe_env.cli import main
 
 ENV = "ToeWalkerPlanar-v1"
@@ -149,10 +149,15 @@ def test_the_rung_in_a_tiny_compare_reloads_and_resumes(tmp_path, capsys):
     # the same again: reused
     assert main(argv) == 0
     assert "reusing the complete PPO residual seed 0 run" in capsys.readouterr().err
-    # the report's time line names the reused runs once, in one note
+    # the report's time line names the reused runs once, in one note, each with the
+    # training time its run dir records (the residual run's was lost with its state.json)
     time_line = (out / "README.md").read_text().split("## Time\n\n")[1].splitlines()[0]
+    plain = training_seconds(rd.parent / "ppo_seed0")
+    assert plain is not None and training_seconds(rd) is None
     assert time_line.endswith(" (reused complete runs of this budget, their training time "
-                              "not included: ppo_seed0, ppo_residual_seed0)"), time_line
+                              f"not included; they trained earlier in: ppo_seed0 {plain:.0f} "
+                              "s, ppo_residual_seed0 unknown (not recorded in its run dir))"), \
+        time_line
     # other base heights (a retuned report): not the same run, so not reused
     from agents.compare.pipeline import RESIDUAL_RUNGS, _same_residual
     from agents.rundir import read_run_config
