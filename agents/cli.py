@@ -7,6 +7,9 @@ one-line usage error (exit 2) before anything runs. The agents' own modules are 
 inside the functions here, lazily, for start-up time (each such import says so): no cycle
 hides behind them (tests/test_import_graph.py). Everything a subcommand writes goes
 under ``--runs-root`` (default ``runs/``, ignored by git) unless ``--out`` says otherwise.
+Every subcommand takes ``--json``: one JSON document on stdout, everything else on stderr.
+:data:`TOOLS` names the agents tools that run as ``python -m`` instead (``toe-walker
+--help`` lists them).
 """
 
 from __future__ import annotations
@@ -19,6 +22,17 @@ from pathlib import Path
 from toe_env.executor import add_executor_flags
 
 from .argtypes import comma_list, int_in, positive_int, training_seed
+
+#: The agents layer's tools that are not ``toe-walker`` subcommands: module -> one line of
+#: what it does. Each runs as ``python -m MODULE`` (``--help`` gives its flags); ``toe-walker
+#: --help`` lists them (:func:`toe_env.cli.build_parser` reads this table).
+TOOLS: dict[str, str] = {
+    "agents.headroom": "held-out falls by steps since the last push",
+    "agents.bullet_video": "a GIF of one policy's walk on the treadmill",
+    "agents.sensing_experiment": "PPO with and without the slope observed, slope course",
+    "agents.hyperparams.zoo_search": "rl-zoo3's train with PPO samplers fitted to the walkers",
+    "agents.sim_planner": "the simulator as the planner's model: the pins' headroom",
+}
 
 
 def _guard(fn):
@@ -53,19 +67,26 @@ def _stdout_for_json(json_out: bool):
 def _train(args) -> int:
     # (lazy: start-up time; each subcommand imports only what it runs)
     from .curriculum import DisturbanceCurriculum
+    from .fileio import to_json
+    from .rundir import training_seconds
     from .train import parse_env_kwargs, resume, train
 
-    if args.resume:
-        res = resume(args.resume, progress=not args.no_progress, n_timesteps=args.n_timesteps,
-                     extend=args.extend)
-    else:
-        res = train(args.env, args.algo, run_dir=args.run_dir, log_dir=args.runs_root,
-                    n_timesteps=args.n_timesteps, seed=args.seed, n_envs=args.n_envs,
-                    conf_file=args.conf_file, checkpoint_freq=args.checkpoint_freq,
-                    progress=not args.no_progress, vec_env=args.vec_env,
-                    extra_env_kwargs=parse_env_kwargs(args.env_kwargs),
-                    residual=args.residual, residual_scale=args.residual_scale,
-                    curriculum=DisturbanceCurriculum() if args.curriculum else None)
+    with _stdout_for_json(args.json):
+        if args.resume:
+            res = resume(args.resume, progress=not args.no_progress,
+                         n_timesteps=args.n_timesteps, extend=args.extend)
+        else:
+            res = train(args.env, args.algo, run_dir=args.run_dir, log_dir=args.runs_root,
+                        n_timesteps=args.n_timesteps, seed=args.seed, n_envs=args.n_envs,
+                        conf_file=args.conf_file, checkpoint_freq=args.checkpoint_freq,
+                        progress=not args.no_progress, vec_env=args.vec_env,
+                        extra_env_kwargs=parse_env_kwargs(args.env_kwargs),
+                        residual=args.residual, residual_scale=args.residual_scale,
+                        curriculum=DisturbanceCurriculum() if args.curriculum else None)
+    if args.json:
+        print(to_json({"run_dir": str(res.run_dir), "num_timesteps": res.num_timesteps,
+                       "seconds": res.seconds, "train_seconds": training_seconds(res.run_dir)}))
+        return 0
     print(f"run dir {res.run_dir}: {res.num_timesteps} timesteps ({res.seconds:.0f} s)")
     return 0
 
@@ -74,14 +95,18 @@ def _tune(args) -> int:
     # (lazy: start-up time; each subcommand imports only what it runs)
     from toe_env.executor import make_executor
 
+    from .fileio import to_json
     from .hand_tuning import summary_line, tune_heights
     from .policies.fixed import default_hand_tuned_path
 
     out = Path(args.out) if args.out else default_hand_tuned_path(args.env, args.runs_root)
-    with make_executor(args.ray, args.workers) as executor:
+    with _stdout_for_json(args.json), make_executor(args.ray, args.workers) as executor:
         doc = tune_heights(args.env, n_coarse=args.n_coarse, n_fine=args.n_fine,
                            n_per_bin=args.n_per_bin, progress=not args.no_progress, out=out,
                            out_flag="--out" if args.out else "--runs-root", executor=executor)
+    if args.json:
+        print(to_json({"out": str(out), **doc}))
+        return 0
     print(summary_line(doc))
     print(f"written {out}")
     return 0
@@ -160,11 +185,12 @@ def common_flags() -> argparse.ArgumentParser:
     return p
 
 
-def _json_flag(p) -> None:
+def _json_flag(p, what: str = "the summary", instead: str = "the table") -> None:
+    """``--json``: one JSON document of ``what`` on stdout instead of ``instead``."""
     p.add_argument("--json", action="store_true",
-                   help="print one JSON document (the summary; NaN as null) on stdout "
-                        "instead of the table; all other output goes to stderr "
-                        "(default: the table)")
+                   help=f"print one JSON document ({what}; NaN as null) on stdout "
+                        f"instead of {instead}; all other output goes to stderr "
+                        f"(default: {instead})")
 
 
 def register(subparsers) -> None:
@@ -222,6 +248,8 @@ def register(subparsers) -> None:
     p.add_argument("--extend", action="store_true",
                    help="with --resume and a larger --n-timesteps: train the run on to it "
                         "(default: refuse to change a run's length)")
+    _json_flag(p, "the run dir, its timesteps, this run's and the run's whole training "
+                  "time [s]", "the line naming them")
     p.set_defaults(func=_guard(_train))
 
     p = subparsers.add_parser(
@@ -242,6 +270,7 @@ def register(subparsers) -> None:
                    help=f"tuning episodes per slope bin, 1 to {MAX_PER_BIN} "
                         "(default %(default)s)")
     add_executor_flags(p, "the heights tried (one job each)")
+    _json_flag(p, "the heights file's content and its path", "its summary line")
     p.set_defaults(func=_guard(_tune))
 
     names = ", ".join(NAMED_POLICIES)

@@ -9,7 +9,9 @@ Sub-commands are contributed by the layers that own them; each module exposes
 - :mod:`agents.cli` -- ``train``, ``tune-heights``, ``evaluate``, ``compare``.
 
 Modules are imported lazily by name so that a missing optional part gives a clear error
-for its own commands only.
+for its own commands only. A module may also list, in ``TOOLS`` (module name -> one line),
+its tools that run as ``python -m MODULE`` rather than as subcommands; the help's epilog
+names each with its command.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import argparse
 import importlib
 import os
 import sys
+import textwrap
 
 from . import __version__
 from .cli_types import CLIParser
@@ -25,18 +28,31 @@ from .cli_types import CLIParser
 _COMMAND_MODULES = ("toe_env.analytic.cli", "toe_env.analysis_cli", "agents.cli", "agents.docs_pages")
 
 
+_DESCRIPTION = ("Passive dynamic walkers stabilised by unactuated toes and lateral arches: "
+                "simulate, find gaits, analyse gait maps, train and compare agents. "
+                "`toe-walker COMMAND --help` documents each command's flags with their "
+                "units and defaults.")
+
+
+def _tools_epilog(tools: dict[str, str]) -> str:
+    """The help's list of the ``python -m`` tools (module -> one line), or ``""``."""
+    if not tools:
+        return ""
+    width = max(len(f"python -m {m}") for m in tools)
+    return "\n".join(["tools that are not subcommands (each takes --help):"]
+                     + [f"  {'python -m ' + m:<{width}}  {line}" for m, line in tools.items()])
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = CLIParser(
-        prog="toe-walker",
-        description="Passive dynamic walkers stabilised by unactuated toes and lateral "
-                    "arches: simulate, find gaits, analyse gait maps, train and compare "
-                    "agents. `toe-walker COMMAND --help` documents each command's flags "
-                    "with their units and defaults.")
+        prog="toe-walker", description=textwrap.fill(_DESCRIPTION, 88),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"toe_env {__version__}",
                         help="print the toe_env version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND",
                                 help="one of the commands below (required)")
     sub.required = True
+    tools: dict[str, str] = {}
     for name in _COMMAND_MODULES:
         try:
             module = importlib.import_module(name)
@@ -45,6 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # that part is not installed / not written yet
             raise
         module.register(sub)
+        tools.update(getattr(module, "TOOLS", {}))
+    parser.epilog = _tools_epilog(tools)
     return parser
 
 
