@@ -28,7 +28,10 @@ def test_non_finite_end_state_never_reaches_the_observation():
         assert info["fall_reason"] == "integration_failure"
         assert np.array_equal(obs, obs0)  # start state, heights of the stance
         assert np.array_equal(u.plant.state, start)
-        assert all(math.isfinite(v) for k, v in info.items() if isinstance(v, float))
+        # no NaN of the physics in info; the planar walker's arch is retracted: inf
+        assert info["arch_height"] == math.inf
+        assert all(math.isfinite(v) for k, v in info.items()
+                   if isinstance(v, float) and k != "arch_height")
 
 
 def test_contact_offsets_geometry():
