@@ -334,6 +334,9 @@ def spec_page(task: TaskSpec) -> str:
                         ("Disturbances", task.disturbances)):
         shown = ", ".join(f"`{k}={v!r}`" for k, v in part.items()) or "(class defaults)"
         out.append(f"- {label}: {shown}")
+    if task.settings_why:
+        out.append("- Why these settings:")
+        out += [f"  - {line}" for line in task.settings_why]
     out += [f"- Decision point: `{task.decision}`. Why: {task.decision_why}.",
             f"- Held-out episodes: {task.slope_bins} slope bin"
             f"{'s' if task.slope_bins != 1 else ''}, seeds `{task.heldout_seed_base:_} "

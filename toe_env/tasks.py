@@ -54,7 +54,8 @@ class TaskSpec:
     fixed). ``v0_kwargs``: the keyword arguments that turn this id into what its
     ``-v0`` was (None: it had no ``-v0``). ``course_id``: the id of this task's
     slope-course variant, if it has one (``toe-walker evaluate --course`` and ``compare
-    --course`` score it).
+    --course`` score it). ``settings_why``: why settings beyond the shared ones are what
+    they are, each with its unit (the spec page lists them).
     """
 
     id: str
@@ -72,6 +73,7 @@ class TaskSpec:
     course_id: str | None = None
     heldout_seed_base: int = HELDOUT_SEED_BASE
     tuning_seed_base: int = TUNING_SEED_BASE
+    settings_why: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("plant", "interface", "disturbances"):
@@ -144,6 +146,51 @@ _PLANAR_HISTORY = (
     "1,000-step limit (was 100, then 300).",
 )
 
+# ToeWalkerRobust-v1: ToeWalkerToeOnly-v1 as a real walker meets it (ToeWalkerEnv,
+# "Robustness"). The ranges and the checks behind them: _ROBUST_WHY.
+_ROBUST_PLANT = {**_3D_PLANT, "use_arch": False,
+                 "params_error": {"l": 0.01, "k": 0.01, "l_fx": 0.002},
+                 "slope_error": 0.000873, "servo_rate": 0.05, "servo_error": 0.0001}
+_ROBUST_INTERFACE = {"action_mode": "relative", "observation": "sensed",
+                     "decision": "mid_stance",
+                     "sensor_noise": (0.0002, 0.0001, 0.0002, 0.001, 0.001, 0.001),
+                     "sensor_delay": 1}
+_ROBUST_DISTURBANCES = {"init_noise": 0.001, "push_prob": 0.1, "push_std": 0.004}
+_ROBUST_WHY = (
+    "params_error: the true leg length l and hip half-width k are drawn within +-0.01 m "
+    "of the nominal 1 m and 0.5 m (1 % and 2 %), the toe length l_fx (where the toe tip "
+    "sits) within +-0.002 m of 0.2 m (1 %): a built walker's lengths differ from its "
+    "drawing by millimetres, and the point-mass model's effective lengths are less "
+    "certain still. The hip mass is not drawn: with massless feet the motion does not "
+    "depend on it. Checked: the true walker's gait on the paper's toe is found (Newton "
+    "from the nominal gait) and reaches the env's mid-stance for every one of the draws "
+    "tried (seeds 0-199: the lqr-oracle design fell back to the nominal one in none); "
+    "with +-0.02 m, +-0.02 m and +-0.005 m (and the slope +-0.1 deg) the nominal LQR "
+    "falls within 6 steps in half the episodes, and l_fx 0.02 m shorter moves the gait's "
+    "stance off the env's mid-stance (theta never falls through it).",
+    "slope_error: the true slope is the nominal (observed) one +-0.000873 rad (0.05 deg), "
+    "an inclinometer's accuracy on a ramp; the gait's stance angles move by about 1 rad "
+    "per rad of slope, so the slope error is of the size of the gait deviations the "
+    "deviation observation scales by 0.01 rad.",
+    "servo_rate 0.05 m/s: on the gait the toe's servo has about 0.14 s from the "
+    "mid-stance decision to the landing, so at most about 7 mm per decision, the "
+    "relative action's half-range (7.5 mm): it binds only on the largest corrections "
+    "(0.02 m/s, 2.8 mm per decision, made the nominal LQR fall within 11 steps in half "
+    "the episodes). servo_error 0.0001 m (0.1 mm): a hobby servo's resolution and "
+    "backlash through a short horn.",
+    "sensor_noise (0.0002, 0.0001, 0.0002) rad on leg pitch, hip angle and leg roll and "
+    "0.001 rad/s on their rates: a filtered IMU and a hip encoder of about 0.1 mrad; "
+    "(0.0005, 0.0002, 0.0005) rad and 0.002 rad/s made the nominal LQR fall within 27 "
+    "steps in half the episodes. sensor_delay 1: each "
+    "observation is the previous decision's (a reading, its filtering and the servo "
+    "command take longer than the 0.14 s from decision to landing).",
+    "pushes: probability 0.1 per step and 0.004 m/s std (forward and lateral), twice "
+    "ToeWalkerToeOnly-v1's in both.",
+    "What the ranges leave: the paper's fixed toe walks about 7 steps, as on "
+    "ToeWalkerToeOnly-v1; the nominal LQR, designed without the delay, no further; "
+    "without the delay the errors each leave it tens to hundreds of steps.",
+)
+
 TASKS: tuple[TaskSpec, ...] = (
     TaskSpec(
         id="ToeWalker-v1", entry_point=ANALYTIC_ENTRY, max_episode_steps=1000,
@@ -158,6 +205,19 @@ TASKS: tuple[TaskSpec, ...] = (
         plant={**_3D_PLANT, "use_arch": False}, interface=_3D_INTERFACE,
         disturbances=_3D_DISTURBANCES, decision="mid_stance", decision_why=_3D_WHY,
         version_history=_3D_HISTORY, v0_kwargs=_3D_V0),
+    TaskSpec(
+        id="ToeWalkerRobust-v1", entry_point=ANALYTIC_ENTRY, max_episode_steps=1000,
+        summary="the paper's 3D walker, toe only, as a real walker meets it: its lengths "
+                "and slope off the nominal ones, a servo with a rate bound and a tracking "
+                "error, noisy sensors one decision late, larger pushes",
+        plant=_ROBUST_PLANT, interface=_ROBUST_INTERFACE, disturbances=_ROBUST_DISTURBANCES,
+        decision="mid_stance", decision_why=_3D_WHY,
+        version_history=(
+            "v1: first registered: ToeWalkerToeOnly-v1's walker, start and decision point "
+            "(mid-stance) with the sensed observation, drawn walker lengths and slope "
+            "error, the servo's rate bound and tracking error, sensor noise and a delay of "
+            "one decision, and twice its pushes (issue 25).",),
+        settings_why=_ROBUST_WHY),
     TaskSpec(
         id="ToeWalkerPlanar-v1", entry_point=ANALYTIC_ENTRY, max_episode_steps=1000,
         summary="the sagittal (planar) limit, k = 0: Garcia's walker with a toe",

@@ -40,9 +40,13 @@ ToeWalker-v1:
   <<: *ars_default
   normalize: false
 
-ToeWalkerToeOnly-v1:
+ToeWalkerToeOnly-v1: &ars_toe_only
   <<: *ars_default
   normalize: false
+
+# The robustness task (toe only, sensed and delayed observations): ToeWalkerToeOnly-v1's
+# entry, not tuned for it.
+ToeWalkerRobust-v1: *ars_toe_only
 
 # Planar walker: the toe heights that help form a narrow band
 # (docs/journal/2026-12-16-planar-reports.md), so the perturbations are small.

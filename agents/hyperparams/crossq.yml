@@ -32,10 +32,14 @@ ToeWalker-v1:
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], qf=[256, 256]), log_std_init=-2.0)"
 
-ToeWalkerToeOnly-v1:
+ToeWalkerToeOnly-v1: &crossq_toe_only
   <<: *crossq_default
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], qf=[256, 256]), log_std_init=-2.0)"
+
+# The robustness task (toe only, sensed and delayed observations): ToeWalkerToeOnly-v1's
+# entry, not tuned for it.
+ToeWalkerRobust-v1: *crossq_toe_only
 
 # Planar walker: the useful toe band is narrow (docs/agents.md): small initial noise.
 ToeWalkerPlanar-v1: &crossq_planar

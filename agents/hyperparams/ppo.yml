@@ -42,13 +42,17 @@ ToeWalker-v1:
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
 
-ToeWalkerToeOnly-v1:
+ToeWalkerToeOnly-v1: &ppo_toe_only
   <<: *ppo_default
   n_envs: 4
   n_steps: 256
   batch_size: 64
   normalize: false
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.0)"
+
+# The robustness task (toe only, sensed and delayed observations): ToeWalkerToeOnly-v1's
+# entry, not tuned for it.
+ToeWalkerRobust-v1: *ppo_toe_only
 
 # Planar walker: the toe heights that help form a narrow band (a lower toe makes the
 # walker fall within a few steps, a higher one never touches), so exploration must be

@@ -24,10 +24,14 @@ ToeWalker-v1:
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"
 
-ToeWalkerToeOnly-v1:
+ToeWalkerToeOnly-v1: &sac_toe_only
   <<: *sac_default
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"
+
+# The robustness task (toe only, sensed and delayed observations): ToeWalkerToeOnly-v1's
+# entry, not tuned for it.
+ToeWalkerRobust-v1: *sac_toe_only
 
 # On ToeWalkerPlanar-v0, trained at mid-stance (--env-kwargs decision=mid_stance), it was
 # not better than PPO's planar entry, for several times its CPU, and this entry kept deciding

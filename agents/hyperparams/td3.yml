@@ -24,9 +24,13 @@ ToeWalker-v1:
   <<: *td3_default
   normalize: false
 
-ToeWalkerToeOnly-v1:
+ToeWalkerToeOnly-v1: &td3_toe_only
   <<: *td3_default
   normalize: false
+
+# The robustness task (toe only, sensed and delayed observations): ToeWalkerToeOnly-v1's
+# entry, not tuned for it.
+ToeWalkerRobust-v1: *td3_toe_only
 
 ToeWalkerPlanar-v1: &td3_planar
   <<: *td3_default

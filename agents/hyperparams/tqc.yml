@@ -30,10 +30,14 @@ ToeWalker-v1:
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
 
-ToeWalkerToeOnly-v1:
+ToeWalkerToeOnly-v1: &tqc_toe_only
   <<: *tqc_default
   normalize: false
   policy_kwargs: "dict(net_arch=[64, 64], n_critics=2, n_quantiles=25, log_std_init=-2.0)"
+
+# The robustness task (toe only, sensed and delayed observations): ToeWalkerToeOnly-v1's
+# entry, not tuned for it.
+ToeWalkerRobust-v1: *tqc_toe_only
 
 # Planar walker: the useful toe band is narrow (docs/agents.md), so the initial policy
 # noise is small, as for PPO (log_std_init -2).

@@ -43,7 +43,8 @@ def run(env, actions, seed):
 
 
 def test_ids_registered():
-    assert toe_env.ANALYTIC_ENV_IDS == ["ToeWalker-v1", "ToeWalkerToeOnly-v1", "ToeWalkerPlanar-v1",
+    assert toe_env.ANALYTIC_ENV_IDS == ["ToeWalker-v1", "ToeWalkerToeOnly-v1", "ToeWalkerRobust-v1",
+                                        "ToeWalkerPlanar-v1",
                                         "ToeWalkerPlanarCourse-v1"]
 
 
@@ -61,7 +62,8 @@ def test_spaces(env_id):
     u = env.unwrapped
     n_act = 2 if env_id == "ToeWalker-v1" else 1
     assert env.action_space == gym.spaces.Box(-1, 1, (n_act,), np.float32)
-    n_obs = {"ToeWalker-v1": 9, "ToeWalkerToeOnly-v1": 8, "ToeWalkerPlanar-v1": 6,
+    n_obs = {"ToeWalker-v1": 9, "ToeWalkerToeOnly-v1": 8, "ToeWalkerRobust-v1": 8,
+             "ToeWalkerPlanar-v1": 6,
              "ToeWalkerPlanarCourse-v1": 6}[env_id]
     assert env.observation_space.shape == (n_obs,)
     assert env.observation_space.dtype == np.float32

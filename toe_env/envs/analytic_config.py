@@ -17,7 +17,10 @@ rule that ties two options together is here, in the order it is checked:
   ``reward="gait_tracking"`` (both refer to one slope's gait), and fits ``slope_range``;
 - the deviation observation's reference depends on the decision point (the gait's
   post-strike or mid-stance state: :meth:`AnalyticPlant.gait_at_decision
-  <toe_env.envs.analytic_plant.AnalyticPlant.gait_at_decision>`, checked at reset).
+  <toe_env.envs.analytic_plant.AnalyticPlant.gait_at_decision>`, checked at reset);
+- the robustness settings (:mod:`toe_env.envs.robustness`): ``params_error`` draws only
+  walkers ``params`` allows, ``slope_error`` keeps the true slope within the physics'
+  slopes.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ from toe_env.analytic import (
 from toe_env.analytic.gait import PLANAR_IDX
 
 from .course import SlopeCourse
+from .robustness import Sensors, Servo, WalkerErrors, sensors, servo, walker_errors
 from .vocabulary import ACTION_MODES, MAX_FRAME_SIZE, RewardMode, make_reward
 
 MODELS = ("3d", "planar")
@@ -103,7 +107,9 @@ class ToeWalkerConfig:
     ``arch_range`` [m] the pins' physical ranges; ``toe_out``, ``arch_out`` whether the
     pin never touches (retracted, or no arch in use); ``init_noise`` (6,) [rad, rad/s];
     ``has_noise``; ``paper_state`` (6,) the paper's start (planar: no roll);
-    ``tracks_gait`` the reward needs a target gait; ``time_unit`` sqrt(l/g) [s]."""
+    ``tracks_gait`` the reward needs a target gait; ``time_unit`` sqrt(l/g) [s];
+    ``walker_errors``, ``servo``, ``sensors`` the robustness settings
+    (:mod:`toe_env.envs.robustness`)."""
 
     model: str
     planar: bool
@@ -136,6 +142,9 @@ class ToeWalkerConfig:
     time_unit: float
     rate_bound: float
     slope_course: SlopeCourse | None
+    walker_errors: WalkerErrors
+    servo: Servo
+    sensors: Sensors
     render_mode: str | None
     width: int
     height: int
@@ -376,6 +385,8 @@ def make_config(*, model: str, use_arch: bool | None, params, slope_range, slope
                 push_prob: float, push_std: float, rate_bound: float | None,
                 retracted, decision: str, action_mode: str, relative_range: float,
                 observation: str, state_scale: float, height_scale: float,
+                params_error, slope_error: float, servo_rate: float | None,
+                servo_error: float, sensor_noise: Any, sensor_delay: int,
                 render_mode: str | None, width: int, height: int) -> ToeWalkerConfig:
     """The checked :class:`ToeWalkerConfig` of the env's constructor arguments (the rules
     of the module docstring); ``ValueError`` or ``TypeError`` naming the argument."""
@@ -429,6 +440,10 @@ def make_config(*, model: str, use_arch: bool | None, params, slope_range, slope
     # The slope course (docs/env.md, "Slope courses").
     course = SlopeCourse.parse(slope_course)
     _check_course(course, planar, observation, tracks_gait, slopes)
+    # What a real walker gets wrong (toe_env/envs/robustness.py).
+    errors = walker_errors(params_error, slope_error, walker, slopes, SLOPE_LIMIT)
+    pins = servo(servo_rate, servo_error)
+    sensing = sensors(sensor_noise, sensor_delay, idx, planar)
     # Rendering.
     if render_mode is not None and render_mode not in RENDER_MODES:
         raise ValueError(f"render_mode must be None or one of {list(RENDER_MODES)}, "
@@ -442,5 +457,6 @@ def make_config(*, model: str, use_arch: bool | None, params, slope_range, slope
         action_mode=action_mode, relative_range=rel, observation=observation,
         state_scale=s_scale, height_scale=h_scale, reward_mode=mode, tracks_gait=tracks_gait,
         push_prob=p_push, push_std=s_push, time_unit=time_unit, rate_bound=bound,
-        slope_course=course, render_mode=render_mode, width=_pixels("width", width),
+        slope_course=course, walker_errors=errors, servo=pins, sensors=sensing,
+        render_mode=render_mode, width=_pixels("width", width),
         height=_pixels("height", height))

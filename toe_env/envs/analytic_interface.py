@@ -193,19 +193,28 @@ class AnalyticInterface:
         self._reference = ref
 
     def observe(self) -> tuple[np.ndarray, bool]:
-        """The observation of the plant's ``decision_state`` with its stance heights and
-        slope (always finite: the plant never keeps a non-finite state)."""
-        return self.encode(self.plant.decision_state, self.plant.heights, self.plant.slope), True
+        """The observation of the plant's ``reading`` (its decision state with the stance
+        heights as commanded, the slope and the sensors' noise, ``sensor_delay`` decisions
+        ago; without the robustness settings, the decision state now); always finite: the
+        plant never keeps a non-finite state."""
+        r = self.plant.reading
+        return self.encode(r.state, r.heights, r.slope, r.gravity_slope, r.noise), True
 
-    def encode(self, state: np.ndarray, heights: FootHeights, slope: float) -> np.ndarray:
+    def encode(self, state: np.ndarray, heights: FootHeights, slope: float,
+               gravity_slope: float | None = None,
+               noise: np.ndarray | None = None) -> np.ndarray:
         """The observation (float32) of a finite state (6,), stance heights and slope: the
-        observed state entries (sensed: :meth:`sensed_state` on ``slope``) clipped to their
-        bounds, the heights (a retracted pin shows as the top of its range) and the slope;
-        with ``observation="deviation"``, each minus its reference over its scale."""
+        observed state entries (sensed: :meth:`sensed_state` on ``gravity_slope``, the
+        true slope, default ``slope``), plus ``noise`` (6,) [rad, rad/s] if given, clipped
+        to their bounds, the heights (a retracted pin shows as the top of its range) and
+        the slope; with ``observation="deviation"``, each minus its reference over its
+        scale."""
         obs = np.empty(self._obs_len)
         n = self._n_state
         if self._sensed:
-            state = self.sensed_state(state, slope)
+            state = self.sensed_state(state, slope if gravity_slope is None else gravity_slope)
+        if noise is not None:
+            state = state + noise
         obs[:n] = np.minimum(np.maximum(state[self._idx], self._state_low), self._state_high)
         obs[n] = _shown(heights.toe, self._toe_range)
         if self._use_arch:
@@ -248,15 +257,18 @@ class AnalyticInterface:
             raise ValueError(f"obs must have {self._obs_len} entries, got shape {o.shape}")
         return o * self._obs_scale + self._obs_ref if self._deviation else o.copy()
 
-    def decode(self, obs) -> tuple[np.ndarray, FootHeights, float]:
+    def decode(self, obs, slope: float | None = None) -> tuple[np.ndarray, FootHeights, float]:
         """(state (6,) [rad, rad/s], stance heights [m], slope [rad]) that an observation
         shows: :meth:`physical_observation`, then (sensed) the inverse of
-        :meth:`sensed_state`. The planar model's roll entries are 0; a retracted pin's
-        height is None; without ``observe_slope`` the slope is the plant's. Exact up to
-        float32 and the observation's clipping."""
+        :meth:`sensed_state` on ``slope`` [rad] (default: the observed slope; without
+        ``observe_slope`` the plant's), which is also the slope returned (one who knows
+        the true slope, ``plant.true_slope``, passes it). The planar model's roll entries
+        are 0; a retracted pin's height is None. Exact up to float32, the observation's
+        clipping and (with ``slope_error``) the slope's error."""
         o = self.physical_observation(obs)
         st = self.observation_structure
-        slope = float(o[st["slope"]][0]) if self.observe_slope else self.plant.slope
+        if slope is None:
+            slope = float(o[st["slope"]][0]) if self.observe_slope else self.plant.slope
         state = np.zeros(6)
         state[self._idx] = o[:self._n_state]
         if self._sensed:  # (leg_pitch, leg_roll) -> (theta, alpha), through the leg's axis

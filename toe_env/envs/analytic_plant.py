@@ -1,5 +1,6 @@
 """The analytic env's plant: one :class:`toe_env.analytic.AnalyticWalker` and what an
-episode draws for it (slope, start, pushes, slope course), and the decision point.
+episode draws for it (slope, start, pushes, slope course, the walker's and the slope's
+errors, the servo's and the sensors' ones), and the decision point.
 
 :class:`AnalyticPlant` knows no Gymnasium space: it walks one step on the heights it is
 given and reports it (:class:`~toe_env.envs.base.PlantStep`). The rules and meanings of
@@ -12,7 +13,8 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Any
+from collections import deque
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -41,6 +43,8 @@ GAIT_GUESS_3D = (-0.12191766712474525, 0.03191354128937971, 0.017392279486039153
                  -0.15340484561255607, -0.06088128203141526, 0.40207431287516854)
 
 NO_PUSH = (0.0, 0.0)
+#: The walker parameters ``info["walker_params"]`` names (all lengths [m]).
+WALKER_PARAM_FIELDS = ("l", "k", "l_fx", "w")
 RESET_OPTIONS = frozenset(("slope", "state", "heights"))
 _NEED_RESET = "call reset() before step()"
 _FALLEN = "the walker has fallen (terminated=True): call reset()"
@@ -58,6 +62,20 @@ def limit_passed(state: np.ndarray) -> str | None:
     if not abs(state[2]) < 0.5 * math.pi:
         return "alpha_limit"
     return None
+
+
+class Reading(NamedTuple):
+    """What the sensors read at one decision (the interface observes it,
+    ``sensor_delay`` decisions later): the walker ``state`` (6,) [rad, rad/s] at the
+    decision point, the stance foot's ``heights`` as commanded [m], the nominal ``slope``
+    [rad] (what the robot believes), the true slope ``gravity_slope`` [rad] (what the IMU
+    measures against) and the sensor ``noise`` (6,) [rad, rad/s] or None."""
+
+    state: np.ndarray
+    heights: FootHeights
+    slope: float
+    gravity_slope: float
+    noise: np.ndarray | None
 
 
 @functools.lru_cache(maxsize=16)
@@ -80,12 +98,15 @@ class AnalyticPlant:
     ``initial_state``, ``init_heights``, ``nominal_heights``, ``retracted``, ``decision``,
     ``push_prob``; ``init_noise`` (6,) [rad, rad/s] and ``push_std`` [m/s], which a
     disturbance curriculum may set between episodes; the episode's ``slope`` [rad],
-    ``state`` (6,) (post-strike, the walker's frame), ``heights`` (on the stance foot),
-    ``decision_state`` (what is observed: ``state``, or the state at mid-stance),
-    ``mid_stance_theta`` [rad], ``target_gait`` (the gait ``"gait_tracking"`` tracks, or
-    None) and ``walker`` (the :class:`AnalyticWalker`, None before the first reset); the
-    model's gaits ``periodic_gait(...)``, ``gait_family(...)`` and
-    ``gait_at_decision(...)``.
+    ``state`` (6,) (post-strike, the walker's frame), ``heights`` (reached, on the stance
+    foot), ``commanded`` (the stance foot's heights as commanded), ``decision_state``
+    (``state``, or the state at mid-stance), ``reading`` (the :class:`Reading` observed
+    now), ``mid_stance_theta`` [rad], ``target_gait`` (the gait ``"gait_tracking"``
+    tracks, or None), ``true_params`` and ``true_slope`` [rad] (the walker and slope the
+    physics runs: ``params`` and ``slope`` unless ``params_error`` / ``slope_error``
+    draw others) and ``walker`` (the :class:`AnalyticWalker` of those, None before the
+    first reset); the nominal model's gaits ``periodic_gait(...)``, ``gait_family(...)``
+    and ``gait_at_decision(...)`` (``params`` on ``slope``: what a controller knows).
     """
 
     def __init__(self, config: ToeWalkerConfig):
@@ -104,12 +125,24 @@ class AnalyticPlant:
         self.init_noise: np.ndarray = c.init_noise.copy()
         self.push_prob, self.push_std = c.push_prob, c.push_std
         self._mid, self._record = c.decision == "mid_stance", c.render_mode is not None
+        self.walker_errors, self.servo, self.sensors = c.walker_errors, c.servo, c.sensors
         # Episode state.
         self.walker: AnalyticWalker | None = None  # the env's own: moved to each slope
+        # (the nominal walker on the nominal slope, for the model's gaits: ``walker``
+        # itself unless the episode drew errors)
+        self._model_walker: AnalyticWalker | None = None
+        self._nominal_walker: AnalyticWalker | None = None
         self._slope = 0.5 * (c.slope_range[0] + c.slope_range[1])
+        #: The walker the physics runs this episode (``params`` with the drawn errors).
+        self.true_params: AnalyticWalkerParams = c.params
+        self._slope_offset = 0.0  # (the true slope minus the nominal one [rad])
         self.state: np.ndarray = np.asarray(PAPER_INITIAL_STATE, dtype=float)
-        self.heights: FootHeights = c.init_heights  # on the stance foot
+        self.heights: FootHeights = c.init_heights  # on the stance foot, as reached
+        self.commanded: FootHeights = c.init_heights  # on the stance foot, as commanded
+        self._swing: FootHeights = c.init_heights  # reached on the foot in the air
         self.decision_state: np.ndarray = self.state
+        self._readings: deque[Reading] = deque(maxlen=c.sensors.delay + 1)
+        self.reading = Reading(self.state, self.heights, self._slope, self._slope, None)
         self.target_gait: np.ndarray | None = None  # the gait tracked (its post-strike state)
         #: Where mid-stance is in this episode (``decision="mid_stance"``): theta falling
         #: through this stance angle [rad] (the env's "Decision point").
@@ -129,8 +162,23 @@ class AnalyticPlant:
     def slope(self) -> float:
         """The slope [rad] under the current stance foot: the episode's, or with a
         ``slope_course`` the current stance's (before the first reset: the middle of
-        ``slope_range``)."""
+        ``slope_range``). The nominal slope: the one observed, and the one a controller
+        assumes; the walker walks on :attr:`true_slope`."""
         return self._slope
+
+    @property
+    def true_slope(self) -> float:
+        """The slope [rad] the walker really walks on: :attr:`slope` plus the episode's
+        drawn error (``slope_error``; without it, :attr:`slope`)."""
+        return self._slope + self._slope_offset
+
+    def walker_info(self) -> dict[str, Any]:
+        """``info``'s entries of the walker the physics runs: ``walker_params`` (a dict of
+        :data:`WALKER_PARAM_FIELDS`: ``l``, ``k``, ``l_fx``, ``w`` [m], the episode's drawn
+        values) and ``true_slope`` [rad]."""
+        p = self.true_params
+        return {"walker_params": {f: float(getattr(p, f)) for f in WALKER_PARAM_FIELDS},
+                "true_slope": self.true_slope}
 
     def gait_family(self, heights: FootHeights | None = None) -> GaitFamily | None:
         """The ``toe_env.analytic.gait.GaitFamily`` of this walker on ``heights``
@@ -167,8 +215,8 @@ class AnalyticPlant:
         if there is no gait. (The deviation observation's reference.)"""
         ref = self.periodic_gait(self._slope, self.nominal_heights)
         if ref is not None and self._mid:
-            assert self.walker is not None  # (reset() moved it to this slope)
-            mid = self.walker.step(ref, self.nominal_heights,
+            assert self._model_walker is not None  # (reset() moved it to this slope)
+            mid = self._model_walker.step(ref, self.nominal_heights,
                                    theta_mid=self.mid_stance_theta).mid_state
             if mid is None or not np.isfinite(mid).all():
                 raise ValueError(f"decision='mid_stance': the gait at slope {self._slope!r} rad "
@@ -192,8 +240,8 @@ class AnalyticPlant:
         gait = self.periodic_gait(slope, self.nominal_heights)
         if gait is None:
             return 0.0
-        assert self.walker is not None  # (reset() moved it to this slope)
-        return mid_stance_theta(self.walker, gait, self.nominal_heights)
+        assert self._model_walker is not None  # (reset() moved it to this slope)
+        return mid_stance_theta(self._model_walker, gait, self.nominal_heights)
 
     # ------------------------------------------------------------------ episodes
     @property
@@ -217,14 +265,14 @@ class AnalyticPlant:
         self._stance = 0
         self._plan = None if self.slope_course is None else \
             self.slope_course.plan(slope, self.slope_range, rng)
-        if self.walker is None:
-            self.walker = AnalyticWalker(self.params, slope)
-        elif self.walker.slope != slope:
-            self.walker.set_slope(slope)
+        # The walker and slope the physics runs (the nominal ones without errors).
+        self.true_params = self.walker_errors.draw_params(self.params, rng)
+        self._slope_offset = self.walker_errors.draw_slope_offset(rng)
+        self._place_walkers()
         gait_heights = heights  # the heights the start's gait walks on
         if heights is None:
             heights, gait_heights = self.init_heights, self.nominal_heights
-        self.heights = heights
+        self.heights = self.commanded = self._swing = heights
         self.target_gait = self.periodic_gait(slope, heights) if self.config.tracks_gait else None
         if self._mid:
             self.mid_stance_theta = self._episode_mid_theta(slope)
@@ -248,11 +296,40 @@ class AnalyticPlant:
         if self._record:  # what render() draws before the first step
             self._last = (None, state, heights)
         info = {"slope": slope, "toe_height": heights.toe, "arch_height": heights.arch,
+                "toe_command": heights.toe, "arch_command": heights.arch,
                 "initial_state_source": source, "target_gait": self.target_gait is not None}
         if self._mid:
             self.decision_state = self._simulate_to_decision()
             info["at_mid_stance"] = self._pending is not None and self._pending.mid_state is not None
+        info.update(self.walker_info())
+        self._readings.clear()
+        self._read(rng)
         return info
+
+    def _place_walkers(self) -> None:
+        """Put the physics' walker (``true_params`` on :attr:`true_slope`) and the model's
+        (``params`` on :attr:`slope`; the same walker when they agree) in place."""
+        true_slope = self.true_slope
+        if self.walker is None or self.walker.params != self.true_params:
+            self.walker = AnalyticWalker(self.true_params, true_slope)
+        elif self.walker.slope != true_slope:
+            self.walker.set_slope(true_slope)
+        if self.true_params == self.params and self._slope_offset == 0.0:
+            self._model_walker = self.walker
+            return
+        if self._nominal_walker is None:
+            self._nominal_walker = AnalyticWalker(self.params, self._slope)
+        elif self._nominal_walker.slope != self._slope:
+            self._nominal_walker.set_slope(self._slope)
+        self._model_walker = self._nominal_walker
+
+    def _read(self, rng: np.random.Generator) -> None:
+        """The sensors read the decision point (noise drawn from ``rng`` with
+        ``sensor_noise``); :attr:`reading` becomes the reading of ``sensor_delay``
+        decisions ago (at the start of an episode, its first)."""
+        self._readings.append(Reading(self.decision_state, self.commanded, self._slope,
+                                      self.true_slope, self.sensors.draw(rng)))
+        self.reading = self._readings[0]
 
     def _reset_options(self, options: dict):
         """The validated (slope [rad], heights, state) of ``reset``'s options, None for
@@ -326,7 +403,12 @@ class AnalyticPlant:
         heel = finite and not res.fell  # the step ended in a heel strike
         reason = None if heel else (res.fall_reason if res.fell else "non_finite_state")
         if heel:
-            self.heights = heights
+            # The servo moved the landing foot's pins from where they were (it lifted
+            # two strikes ago) from the decision to this landing.
+            dt = res.duration - (res.mid_time or 0.0) if self._mid else res.duration
+            reached = self.servo.reach(self._swing, heights, dt,
+                                       (self.config.toe_range, self.config.arch_range), rng)
+            self._swing, self.heights, self.commanded = self.heights, reached, heights
             if self._plan is not None:
                 self._follow_course()
             reason = limit_passed(self.state)
@@ -353,12 +435,15 @@ class AnalyticPlant:
             "step_time": duration, "step_length": length, "speed": speed,
             "energy_lost": energy, "contacts": res.contacts,
             "toe_height": self.heights.toe, "arch_height": self.heights.arch,
+            "toe_command": self.commanded.toe, "arch_command": self.commanded.arch,
             "n_nonlift": res.n_nonlift, "slope": self._slope, "fall_reason": reason,
             "push": push, "target_gait": self.target_gait is not None,
+            **self.walker_info(),
         }
         if self._mid:  # (the observation is the next stance's state at its mid-stance)
             info["at_mid_stance"] = bool(heel and self._pending is not None
                                          and self._pending.mid_state is not None)
+        self._read(rng)
         return PlantStep(fell=fell, completed=heel, speed=speed,
                          tracking_error=self._tracking_error() if heel else None, info=info)
 
@@ -374,8 +459,8 @@ class AnalyticPlant:
             state = self.state.copy()
             state[0] += new - self._slope
             self.state = state
-            self.walker.set_slope(new)
             self._slope = new
+            self._place_walkers()
             if self._mid:  # (the coming stance's mid-stance is that of the new slope)
                 self.mid_stance_theta = self._episode_mid_theta(new)
 
@@ -397,6 +482,7 @@ class AnalyticPlant:
         if self._renderer is None:
             self._renderer = WalkerRenderer(mode, width, height)
         walker = self.walker if self.walker is not None else AnalyticWalker(self.params, self._slope)
+        slope = walker.slope  # (the slope the walker walks on)
         res, start, heights = self._last if self._last is not None else (None, self.state,
                                                                            self.heights)
         offsets = walker.offsets(heights)
@@ -417,8 +503,8 @@ class AnalyticPlant:
             frames.append(walker_points(start, walker.par, np.zeros(3), np.zeros(3), offsets))
             hip = frames[-1]["hip"][None, :]
             title = "start"
-        title += f", slope {math.degrees(self._slope):.2f} deg"
-        return self._renderer.draw(frames, hip, self._slope, title)
+        title += f", slope {math.degrees(slope):.2f} deg"
+        return self._renderer.draw(frames, hip, slope, title)
 
     def close(self) -> None:
         if self._renderer is not None:

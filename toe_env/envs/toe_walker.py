@@ -66,12 +66,13 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     the walker through the following stance. The heights on the current stance foot are
     part of the observation, so the state is Markov.
 
-    Three registered variants (``toe_env/__init__.py``):
+    The registered variants (``toe_env/tasks.py``; the planar ones also as a slope course):
 
     | id                    | model    | action           | note                         |
     |-----------------------|----------|------------------|------------------------------|
     | `ToeWalker-v1`        | `"3d"`   | toe, arch (relative) | the project's extension  |
     | `ToeWalkerToeOnly-v1` | `"3d"`   | toe (relative; arch off) | the paper's configuration |
+    | `ToeWalkerRobust-v1`  | `"3d"`   | toe (relative; arch off) | ToeOnly, a real walker's errors |
     | `ToeWalkerPlanar-v1`  | `"planar"` | toe            | sagittal limit (Garcia 1998) |
 
     The registered 3D ids start 1e-3 off the 3D toe gait of the paper's walker (``k =
@@ -262,6 +263,40 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     The push of the step is in ``info["push"]`` ((forward, lateral) m/s, zeros when none).
     The agent does not observe it in advance.
 
+    ## Robustness
+
+    What a real walker gets wrong (:mod:`toe_env.envs.robustness`), each off by default
+    and drawn from the env's ``np_random`` (nothing is drawn while off):
+
+    - ``params_error``: a dict of walker lengths (``"l"`` leg length, ``"k"`` half hip
+      width, ``"l_fx"`` toe length, i.e. where the toe tip sits, ``"w"`` arch offset) to
+      half-widths [m]. At each reset the physics' walker (``plant.true_params``) is
+      ``params`` with each of them moved by a uniform draw in +-its half-width; ``params``
+      stays the nominal walker the model-based members (``periodic_gait``, the gait
+      family, the start, ``mid_stance_theta``, the deviation's reference) and a controller
+      know. The hip mass is not drawn: with massless feet the motion does not depend on it.
+    - ``slope_error`` [rad]: the true slope (``plant.true_slope``) is the drawn (nominal)
+      slope plus a uniform draw in +-``slope_error``. The nominal slope is the one
+      observed, in ``info["slope"]`` and ``env.unwrapped.slope``; the walker walks on the
+      true one, and the sensed IMU angles are measured against its gravity.
+    - ``servo_rate`` [m/s] and ``servo_error`` [m]: the pin height reached on landing is
+      the commanded one plus Gaussian noise of std ``servo_error`` (clipped to the pin's
+      range), then moved at most ``servo_rate`` times the time from the decision to the
+      landing [s] from the height that foot had before. The observation shows the
+      commanded heights (``info["toe_command"]``); the physics, and ``info["toe_height"]``,
+      the reached ones.
+    - ``sensor_noise`` (a scalar or one value per state entry, rad and rad/s): Gaussian
+      noise added to the observed state entries at each decision (with
+      ``observation="sensed"``, to the sensors' readings), before their clipping.
+    - ``sensor_delay``: whole decisions between a reading and its observation: with 1,
+      each step returns the observation of the previous decision (the reset's, and the
+      first step's, are the reset's reading).
+
+    ``info["walker_params"]`` (``l``, ``k``, ``l_fx``, ``w`` [m]) and
+    ``info["true_slope"]`` [rad] name the episode's drawn walker and slope, at reset and
+    at every step. The ranges ``ToeWalkerRobust-v1`` draws, and why, are on its page
+    (``docs/envs/ToeWalkerRobust-v1.md``, from ``toe_env/tasks.py``).
+
     ## Episode End
 
     - Termination: a fall (``docs/model.md``: the hip drops below half the leg length,
@@ -283,7 +318,9 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     ``step_time`` [s], ``step_length`` [m] (down-slope heel-to-heel; 0 at a fall),
     ``speed`` [m/s], ``energy_lost`` [J], ``contacts`` (tuple, subset of "toe", "arch",
     in order), ``toe_height`` / ``arch_height`` [m] now on the stance foot (``None`` when
-    retracted), ``n_nonlift`` (pivot switches where the old pivot would not lift),
+    retracted; reached), ``toe_command`` / ``arch_command`` [m] (as commanded),
+    ``walker_params`` (dict, [m]) and ``true_slope`` [rad] (see "Robustness"),
+    ``n_nonlift`` (pivot switches where the old pivot would not lift),
     ``slope`` [rad] (of the stance that starts), ``fall_reason`` (``None`` while walking), ``push`` [m/s], the
     ``reward_<part>`` entries and ``target_gait``.
 
@@ -319,6 +356,12 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     | `observation`   | `"absolute"`              | `"absolute"`, `"deviation"` (3D ids) or `"sensed"` |
     | `state_scale`   | `0.01`                    | [rad, rad/s] scale of the deviation's state and slope |
     | `height_scale`  | `0.001`                   | [m] scale of the deviation's heights |
+    | `params_error`  | `None`                    | {field: half-width [m]} of the walker's drawn lengths |
+    | `slope_error`   | `0.0`                     | [rad] half-width of the true slope's drawn error |
+    | `servo_rate`    | `None`                    | [m/s] fastest pin height change (None: no bound) |
+    | `servo_error`   | `0.0`                     | [m] std of the reached height about the command |
+    | `sensor_noise`  | `0.0`                     | [rad, rad/s] std of the observed state's noise |
+    | `sensor_delay`  | `0`                       | decisions between a reading and its observation |
     | `render_mode`   | `None`                    | `"rgb_array"` or `"human"` |
     | `width`, `height` | `640`, `360`            | frame size [px] |
 
@@ -361,6 +404,12 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
         observation: str = "absolute",
         state_scale: float = DEFAULT_STATE_SCALE,
         height_scale: float = DEFAULT_HEIGHT_SCALE,
+        params_error: dict | None = None,
+        slope_error: float = 0.0,
+        servo_rate: float | None = None,
+        servo_error: float = 0.0,
+        sensor_noise: float | Any = 0.0,
+        sensor_delay: int = 0,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 360,
@@ -373,7 +422,9 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
             target_speed=target_speed, speed_weight=speed_weight, push_prob=push_prob,
             push_std=push_std, rate_bound=rate_bound, retracted=retracted, decision=decision,
             action_mode=action_mode, relative_range=relative_range, observation=observation,
-            state_scale=state_scale, height_scale=height_scale, render_mode=render_mode,
+            state_scale=state_scale, height_scale=height_scale, params_error=params_error,
+            slope_error=slope_error, servo_rate=servo_rate, servo_error=servo_error,
+            sensor_noise=sensor_noise, sensor_delay=sensor_delay, render_mode=render_mode,
             width=width, height=height)
         # Pickles as its constructor arguments; a copy made mid-episode replays the
         # episode and goes on from the original's state (toe_env/envs/base.py).
