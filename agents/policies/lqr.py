@@ -23,6 +23,14 @@ toe gait family of the registered ids, k = 0.5 m) on the plant's nominal heights
 controlling the toe; where the env has no gait at the slope it falls back to
 continuation in k from Garcia's gait, and ``reset`` raises
 :class:`agents.policies.base.PolicyError` if that fails too.
+
+The design is that of the nominal walker (``plant.params`` on ``plant.slope``), which is
+all a real robot knows. With ``oracle=True`` (the ``lqr-oracle`` policy) it is the same
+design on the episode's true walker and slope (``plant.true_params`` on
+``plant.true_slope``, which ``ToeWalkerRobust-v1`` draws each episode): built at each
+reset about that walker's gait (Newton from the nominal gait), cached per walker and
+slope, and it decodes the sensed angles on the true slope. On an env without drawn errors
+the two are the same controller.
 """
 
 from __future__ import annotations
@@ -31,7 +39,7 @@ import math
 
 import numpy as np
 
-from toe_env.analytic import AnalyticWalker, FootHeights
+from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams, FootHeights
 from toe_env.analytic.analysis import arch_continuation, k_continuation
 from toe_env.analytic.control import ControlError, MidStanceLQR, StepToStepLQR
 from toe_env.analytic.gait import GaitNotFound, find_gait
@@ -78,12 +86,15 @@ class LQRPolicy:
             point, step-to-step at the heel strike or at mid-stance).
         toe_candidates: the planar walker's nominal toes tried at each slope
             (:data:`PLANAR_TOE_CANDIDATES`).
+        oracle: design on the episode's true walker and slope (``plant.true_params``,
+            ``plant.true_slope``) instead of the nominal ones (module docstring).
     """
 
     def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
                  inputs: tuple[str, ...] | None = None, Q=None, R=None,
                  name: str = "LQR",
-                 toe_candidates: tuple[float, ...] = PLANAR_TOE_CANDIDATES):
+                 toe_candidates: tuple[float, ...] = PLANAR_TOE_CANDIDATES,
+                 oracle: bool = False):
         for label, h in (("toe", toe), ("arch", arch)):
             if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
                 raise PolicyError(f"nominal {label} height must be a finite non-negative "
@@ -93,6 +104,10 @@ class LQRPolicy:
         self.toe_candidates = tuple(toe_candidates)
         self.Q, self.R = Q, R
         self.name = name
+        self.oracle = bool(oracle)
+        #: Resets at which the oracle found no design on the true walker and used the
+        #: nominal one.
+        self.n_nominal_fallback = 0
         self._cache: dict = {}
         self.controller: StepToStepLQR | MidStanceLQR | None = None
         self._env = None  # set by reset(env)
@@ -108,21 +123,46 @@ class LQRPolicy:
         return StepToStepLQR(walker, gait_state, heights, inputs, Q=self.Q, R=self.R,
                              name=self.name)
 
-    def _build(self, plant: AnalyticPlant) -> StepToStepLQR | MidStanceLQR:
-        params = plant.params
-        slope = float(plant.slope)
+    def _model(self, plant: AnalyticPlant) -> tuple[AnalyticWalkerParams, float]:
+        """The walker and slope [rad] designed on: the nominal ones, or the oracle's true
+        ones."""
+        if self.oracle:
+            return plant.true_params, float(plant.true_slope)
+        return plant.params, float(plant.slope)
+
+    @staticmethod
+    def _env_gait(plant: AnalyticPlant, params: AnalyticWalkerParams,
+                  slope: float) -> np.ndarray | None:
+        """The 3D gait (post-strike state (6,)) of ``params`` on ``slope`` [rad] on the
+        plant's nominal heights: for the nominal walker the env's own
+        (``plant.periodic_gait``; None where it has none), for another (the oracle's)
+        Newton from the nominal gait (``GaitNotFound`` if none is found)."""
+        nominal = plant.periodic_gait(float(plant.slope))
+        if params == plant.params and slope == float(plant.slope):
+            return nominal
+        if nominal is None:
+            raise GaitNotFound("the nominal walker has no gait to start the true one's from")
+        try:
+            return find_gait(AnalyticWalker(params, slope), plant.nominal_heights,
+                             guess=nominal).state
+        except np.linalg.LinAlgError as exc:
+            raise GaitNotFound(f"Newton failed: {exc}") from None
+
+    def _build(self, plant: AnalyticPlant, params: AnalyticWalkerParams,
+               slope: float) -> StepToStepLQR | MidStanceLQR:
+        """The controller designed on ``params`` on ``slope`` [rad] (cached)."""
         planar = bool(plant.planar)
         use_arch = bool(plant.use_arch) and not planar
         arch = self.arch if use_arch else None
         inputs = self.inputs or (("toe", "arch") if use_arch and arch is not None else ("toe",))
         theta_mid = float(plant.mid_stance_theta) if plant.decision == "mid_stance" else None
-        key = (id(plant), slope, self.toe, arch, inputs, plant.decision, theta_mid)
+        key = (id(plant), params, slope, self.toe, arch, inputs, plant.decision, theta_mid)
         if key in self._cache:
             return self._cache[key]
         heights = FootHeights(toe=self.toe, arch=arch)
         walker = AnalyticWalker(params, slope)
-        family_gait = None if planar else plant.periodic_gait(slope)  # the env's 3D gait family
         try:
+            family_gait = None if planar else self._env_gait(plant, params, slope)
             if family_gait is not None:
                 # about the env's own gait (its nominal heights; the inputs default to
                 # the toe: the nominal arch of the family does not touch)
@@ -151,7 +191,15 @@ class LQRPolicy:
         if not isinstance(plant, AnalyticPlant):
             raise PolicyError(f"{self.name} needs the analytic walker's model "
                               f"(ToeWalker ids), not {type(plant).__name__}")
-        ctrl = self._build(plant)
+        try:
+            ctrl = self._build(plant, *self._model(plant))
+        except PolicyError:
+            if not self.oracle:
+                raise
+            # The true walker has no gait (or none whose stance reaches the env's
+            # mid-stance): the oracle knows no better design than the nominal one.
+            ctrl = self._build(plant, plant.params, float(plant.slope))
+            self.n_nominal_fallback += 1
         self.controller = ctrl
         ctrl.reset()
         self._env = env
@@ -161,16 +209,26 @@ class LQRPolicy:
         if self.controller is None or self._env is None:
             raise RuntimeError("call reset(env) before act()")
         # the walker state and the stance heights, whatever the observation's form
-        state, stance, _ = interface_of(self._env).decode(obs)
+        interface = interface_of(self._env)
+        slope = float(plant_of(self._env).true_slope) if self.oracle else None
+        state, stance, _ = interface.decode(obs, slope=slope)
         # the arch is among the inputs only where the env has one (``_build``)
         if not self._use_arch:
             stance = FootHeights(toe=stance.toe, arch=None)
         h = self.controller.act(state, stance)
-        return heights_to_action(self._env, h.toe, h.arch if self._use_arch else None)
+        # (the controller clips to its walker's ranges; the oracle's walker may have a
+        # longer toe, and so a longer range, than the env's nominal one)
+        toe_range, arch_range = interface.height_ranges()
+        toe = h.toe if h.toe is None else min(max(h.toe, toe_range[0]), toe_range[1])
+        arch = h.arch if self._use_arch else None
+        if arch is not None and arch_range is not None:
+            arch = min(max(arch, arch_range[0]), arch_range[1])
+        return heights_to_action(self._env, toe, arch)
 
     def as_dict(self) -> dict:
         d = {"kind": "lqr", "name": self.name, "toe": self.toe, "arch": self.arch,
-             "inputs": list(self.inputs) if self.inputs else None}
+             "inputs": list(self.inputs) if self.inputs else None, "oracle": self.oracle,
+             "n_nominal_fallback": self.n_nominal_fallback}
         if self.controller is not None:
             d["controller"] = self.controller.as_dict()
         return d

@@ -1,7 +1,7 @@
 """The named policies and the one way to load a policy from a spec.
 
 Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
-``mpc``, ``rollout``) are the entries of one registry,
+``lqr-oracle``, ``mpc``, ``rollout``) are the entries of one registry,
 :data:`NAMED_POLICIES`; a new one is one :func:`register_policy` call here.
 :func:`load_policy` also takes a heights JSON file or an SB3 run directory.
 
@@ -141,6 +141,13 @@ def _hand_tuned_per_slope(env_id: str, runs_root: Path) -> Policy:
                  "point: heel strike or mid-stance (agents/policies/lqr.py)")
 def _lqr(env_id: str, runs_root: Path) -> Policy:
     return LQRPolicy()
+
+
+@register_policy("lqr-oracle", "the same LQR designed on the episode's true walker and slope "
+                 "(plant.true_params, plant.true_slope: ToeWalkerRobust-v1 draws them), "
+                 "which a real robot does not know; an upper reference for lqr")
+def _lqr_oracle(env_id: str, runs_root: Path) -> Policy:
+    return LQRPolicy(name="LQR oracle", oracle=True)
 
 
 @register_policy("mpc", "model-predictive heights, on an env deciding at the heel strike: at "
