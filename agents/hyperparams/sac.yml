@@ -44,5 +44,11 @@ ToeWalkerPlanar-v1: &sac_planar
 # The slope course of the planar walker: the planar entry.
 ToeWalkerPlanarCourse-v1: *sac_planar
 
+# Treadmill walker: the id's action is relative to the tuned pins over the whole travel
+# (0.02 m per unit), so exploration is narrow, as for PPO (ppo.yml; log_std_init -2.0: a
+# spread of about 2.7 mm). A pilot (seed 0, 10,000 steps, 4 min 44 s on a shared 2-core
+# machine) walked 53.7 mean steps on the 20 held-out launches, its pins moved to toe 12 mm
+# and arch 8 mm, against 99.0 for the tuned pins (docs/journal/2026-12-22-treadmill-agents.md).
 TreadmillWalker-v1:
   <<: *sac_default
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-2.0)"

@@ -29,9 +29,9 @@ def test_non_finite_end_state_never_reaches_the_observation():
         assert np.array_equal(obs, obs0)  # start state, heights of the stance
         assert np.array_equal(u.plant.state, start)
         # no NaN of the physics in info; the planar walker's arch is retracted: inf
-        assert info["arch_height"] == math.inf
+        assert info["arch_height"] == info["arch_command"] == math.inf
         assert all(math.isfinite(v) for k, v in info.items()
-                   if isinstance(v, float) and k != "arch_height")
+                   if isinstance(v, float) and k not in ("arch_height", "arch_command"))
 
 
 def test_contact_offsets_geometry():
