@@ -21,6 +21,7 @@ import numpy as np
 
 import toe_env
 from toe_env.executor import SerialExecutor
+from toe_env.tasks import task
 
 from ..conditions import DEFAULT_ENV, ConditionSet, check_training_seed, course_id, evaluation_set
 from ..evaluate import make_env, policy_env_kwargs, rollout, run_policy, write_results
@@ -309,8 +310,9 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
     ids), the hand-tuned heights
     of ``out`` (global, and per slope where the held-out set ``cset``
     has several slope bins: on an env whose slope is fixed there is nothing to retune
-    per slope), the LQR controllers (at the strike, at mid-stance) where they can be built
-    on this env, then one SB3 agent per run dir (named by algo and seed)."""
+    per slope), the LQR controller where it can be built on this env (and, on an id whose
+    task draws the walker's errors, ``lqr-oracle``, the LQR told the true walker), then
+    one SB3 agent per run dir (named by algo and seed)."""
     tuned = Path(out) / TUNED_FILE
     specs = ["none", "paper", str(tuned)] + ([f"{tuned}:per-slope"] if len(cset.bins) > 1
                                              else [])
@@ -321,6 +323,8 @@ def lineup(env_id: str, out: str | Path, run_dirs: dict[str, str | Path],
     lqr = _lqr_policy(env_id, cset)
     if lqr is not None:
         entries.append(("lqr", lqr))
+        if draws_walker_errors(env_id):
+            entries.append(("lqr-oracle", load_policy("lqr-oracle", env_id)))
     for rd in run_dirs.values():
         with RunLock(rd):
             pol = load_policy(str(rd), env_id)
@@ -425,6 +429,14 @@ def evaluate_all(env_id: str, budget: str, out: str | Path,
                                     "observation_structure": structure,
                                     "trajectories": trajs}, indent=1)
     return doc
+
+
+def draws_walker_errors(env_id: str) -> bool:
+    """Whether the id's task draws a walker or slope other than the nominal one per
+    episode (``params_error``, ``slope_error``: ToeWalkerRobust-v1), where the LQR told
+    the true walker (``lqr-oracle``) differs from the nominal ``lqr``."""
+    plant = task(env_id).plant
+    return bool(plant.get("params_error") or plant.get("slope_error"))
 
 
 def _lqr_policy(env_id: str, cset: ConditionSet):

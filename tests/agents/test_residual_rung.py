@@ -189,3 +189,11 @@ def test_the_treadmill_rung_corrects_the_walkers_own_tuned_pins_and_reuse_compar
     assert not _same_residual(tmp_path, {**cfg, "scale": 0.2}, rung)
     assert not _same_residual(tmp_path, {**cfg, "base": "paper"}, rung)
     assert not _same_residual(tmp_path, None, rung)
+
+
+def test_the_oracle_lqr_is_on_the_ladder_only_where_the_task_draws_the_walkers_errors():
+    from agents.compare.pipeline import draws_walker_errors
+    from toe_env.tasks import TASKS
+
+    drawn = {t.id for t in TASKS if draws_walker_errors(t.id)}
+    assert drawn == {"ToeWalkerRobust-v1"}
