@@ -287,8 +287,9 @@ def register(subparsers) -> None:
                     "and per-slope-bin statistics (mean steps with bootstrap CIs).")
     p.add_argument("--policy", action="append", required=True, metavar="SPEC",
                    help=f"a policy: {names}; a tune-heights JSON file (FILE or "
-                        "FILE:per-slope); an SB3 run dir; or pretrained:ALGO, a trained "
-                        "agent shipped with the package (agents/pretrained/README.md); "
+                        "FILE:per-slope); an SB3 run dir; or pretrained:NAME, a trained "
+                        "agent shipped with the package (pretrained:ppo, "
+                        "pretrained:ppo-residual on some ids: agents/pretrained/README.md); "
                         "repeatable (required)")
     p.add_argument("--n-per-bin", type=per_bin, default=20, metavar="N",
                    help=f"held-out episodes per slope bin, 1 to {MAX_PER_BIN} "

@@ -45,29 +45,44 @@ class NamedPolicy:
 #: The policies ``--policy NAME`` knows, by name (:func:`register_policy`).
 NAMED_POLICIES: dict[str, NamedPolicy] = {}
 
-#: Trained agents shipped with the package (``--policy pretrained:ALGO``):
-#: ``PRETRAINED_DIR/<ENV_ID>/<algo>/`` is the run directory (model, config, state,
-#: versions) of one training seed of a committed report; ``PRETRAINED_DIR/README.md``
-#: names the report, the seed and the figures it reproduces.
+#: Trained agents shipped with the package (``--policy pretrained:NAME``):
+#: ``PRETRAINED_DIR/<ENV_ID>/<NAME>/`` is the run directory (model, config, state,
+#: versions, normalisation statistics, a residual run's base heights) of one training
+#: seed of a committed report, NAME the algo (``ppo``) or, for a residual agent trained
+#: on a base policy, the algo and ``-residual`` (``ppo-residual``);
+#: ``PRETRAINED_DIR/README.md`` names the report, the seed and the figures it reproduces.
 PRETRAINED_DIR = Path(__file__).resolve().parent.parent / "pretrained"
 PRETRAINED_PREFIX = "pretrained:"
+PRETRAINED_RESIDUAL = "-residual"
 
 
 def pretrained_agents() -> list[tuple[str, str]]:
-    """The shipped agents, (env id, algo), sorted."""
+    """The shipped agents, (env id, NAME), sorted."""
     return sorted((p.parent.parent.name, p.parent.name)
                   for p in PRETRAINED_DIR.glob("*/*/model.zip"))
 
 
 def pretrained_run(spec: str, env_id: str) -> Path:
-    """The run directory of the shipped agent ``pretrained:ALGO`` on ``env_id``; a
-    :class:`PolicyError` naming the shipped ones if there is none."""
-    algo = spec[len(PRETRAINED_PREFIX):]
-    run = PRETRAINED_DIR / env_id / algo
+    """The run directory of the shipped agent ``pretrained:NAME`` on ``env_id``; a
+    :class:`PolicyError` naming the shipped ones, id by id, if there is none."""
+    name = spec[len(PRETRAINED_PREFIX):]
+    run = PRETRAINED_DIR / env_id / name
     if not (run / "model.zip").is_file():
-        shipped = ", ".join(f"{e} {a}" for e, a in pretrained_agents()) or "none"
-        raise PolicyError(f"no pretrained agent {algo!r} for {env_id}; shipped: {shipped}")
+        by_id: dict[str, list[str]] = {}
+        for e, n in pretrained_agents():
+            by_id.setdefault(e, []).append(PRETRAINED_PREFIX + n)
+        shipped = "; ".join(f"{e}: {', '.join(ns)}" for e, ns in by_id.items()) or "none"
+        raise PolicyError(f"no pretrained agent {name!r} for {env_id}; shipped: {shipped}")
     return run
+
+
+def pretrained_name(run: Path) -> str:
+    """The policy name of a shipped agent's trained part, from its folder: ``PPO
+    pretrained``, ``PPO residual pretrained`` (a residual agent is then named ``... on``
+    its base by :class:`~agents.policies.residual.ResidualPolicy`)."""
+    residual = run.name.endswith(PRETRAINED_RESIDUAL)
+    algo = run.name[: -len(PRETRAINED_RESIDUAL)] if residual else run.name
+    return f"{algo.upper()}{' residual' if residual else ''} pretrained"
 
 
 def register_policy(name: str, help: str):
@@ -173,7 +188,7 @@ def _rollout(env_id: str, runs_root: Path) -> Policy:
 def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Policy:
     """A policy from a spec: a name of :data:`NAMED_POLICIES`, a tune-heights JSON file
     (``FILE`` or ``FILE:per-slope``), an SB3 run directory trained on ``env_id``, or
-    ``pretrained:ALGO``, the shipped agent of :data:`PRETRAINED_DIR`."""
+    ``pretrained:NAME``, the shipped agent of :data:`PRETRAINED_DIR`."""
     s = str(spec)
     if s in NAMED_POLICIES:
         return NAMED_POLICIES[s].make(env_id, Path(runs_root))
@@ -182,7 +197,7 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
     name = None
     if s.startswith(PRETRAINED_PREFIX):
         path = pretrained_run(s, env_id)
-        name = f"{path.name.upper()} pretrained"
+        name = pretrained_name(path)
     if path.is_dir():
         pol = SB3Policy(path, name=name)
         if pol.env_id != env_id:
@@ -198,7 +213,7 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
         return load_heights_json(path, per_slope=per_slope)
     if not path.exists():
         raise PolicyError(f"policy {spec!r} is neither one of {', '.join(NAMED_POLICIES)}, "
-                          "pretrained:ALGO, nor an existing run directory or heights JSON "
+                          "pretrained:NAME, nor an existing run directory or heights JSON "
                           "file")
     raise PolicyError(f"policy file {path} is not a run directory or a .json heights file")
 

@@ -1,10 +1,11 @@
 """The trained agents shipped in agents/pretrained/: each loads with ``--policy
-pretrained:ALGO`` and walks the held-out episodes of its report exactly as the report
+pretrained:NAME`` and walks the held-out episodes of its report exactly as the report
 says."""
 
 import csv
 import dataclasses
 import json
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -12,20 +13,36 @@ import pytest
 from agents import conditions as C
 from agents import evaluate as E
 from agents.policies.base import PolicyError
+from agents.policies.fixed import heights_file_spec
 from agents.policies.registry import PRETRAINED_DIR, load_policy, pretrained_agents
+from agents.rundir import BASE_FILE, read_run_config
 
 ROOT = Path(__file__).resolve().parents[2]
-#: shipped agent -> (its report folder, the report's policy name of that run)
+#: shipped agent (id, NAME) -> (its report folder, the report's policy name of that run,
+#: the name it loads with)
 SHIPPED = {("ToeWalkerToeOnly-v1", "ppo"): ("ToeWalkerToeOnly-v1-quick",
-                                            "PPO seed 2 (150528 steps)"),
-           ("ToeWalker-v1", "ppo"): ("ToeWalker-v1-quick", "PPO seed 1 (150528 steps)")}
-N_EPISODES = 3  # the first held-out episodes of the first slope bin
+                                            "PPO seed 2 (150528 steps)", "PPO pretrained"),
+           ("ToeWalker-v1", "ppo"): ("ToeWalker-v1-quick", "PPO seed 1 (150528 steps)",
+                                     "PPO pretrained"),
+           ("ToeWalkerPlanar-v1", "ppo"): ("ToeWalkerPlanar-v1-quick",
+                                           "PPO seed 1 (151552 steps)", "PPO pretrained"),
+           ("ToeWalkerPlanar-v1", "ppo-residual"): (
+               "ToeWalkerPlanar-v1-quick", "PPO residual seed 2 (151552 steps)",
+               "PPO residual pretrained on hand-tuned per slope"),
+           ("TreadmillWalker-v1", "ppo"): ("TreadmillWalker-v1-quick",
+                                           "PPO seed 0 (3072 steps)", "PPO pretrained"),
+           ("TreadmillWalker-v1", "ppo-residual"): (
+               "TreadmillWalker-v1-quick", "PPO residual seed 2 (3072 steps)",
+               "PPO residual pretrained on tuned pins")}
+#: the first held-out episodes of the first slope bin (the PyBullet walker's are slower)
+N_EPISODES = {"TreadmillWalker-v1": 2}
+N_EPISODES_ANALYTIC = 3
 
 
 def test_the_shipped_agents_are_the_ones_the_readme_lists():
     assert pretrained_agents() == sorted(SHIPPED)
     readme = (PRETRAINED_DIR / "README.md").read_text()
-    for (env_id, algo), (report, _) in SHIPPED.items():
+    for (env_id, algo), (report, _, _) in SHIPPED.items():
         assert f"`{env_id}`, `pretrained:{algo}`" in readme and report in readme
         cfg = (PRETRAINED_DIR / env_id / algo / "config.yml").read_text()
         assert "/work" not in cfg and "/tmp" not in cfg  # no machine path shipped
@@ -33,25 +50,47 @@ def test_the_shipped_agents_are_the_ones_the_readme_lists():
 
 @pytest.mark.parametrize("env_id, algo", sorted(SHIPPED))
 def test_a_shipped_agent_walks_its_reports_episodes(env_id, algo):
-    report, name = SHIPPED[(env_id, algo)]
+    report, name, loaded_name = SHIPPED[(env_id, algo)]
     with open(ROOT / "docs/compare" / report / "episodes.csv") as f:
         rows = [r for r in csv.DictReader(f) if r["policy"] == name]
     assert rows, f"no rows of {name!r} in {report}/episodes.csv"
-    cset = C.evaluation_set(env_id, n_per_bin=N_EPISODES)
+    n = N_EPISODES.get(env_id, N_EPISODES_ANALYTIC)
+    cset = C.evaluation_set(env_id, n_per_bin=n)
     pol = load_policy(f"pretrained:{algo}", env_id)
-    assert pol.name == f"{algo.upper()} pretrained"
-    eps = E.run_policy(env_id, pol, dataclasses.replace(
-        cset, conditions=cset.conditions[:N_EPISODES]))
+    assert pol.name == loaded_name
+    eps = E.run_policy(env_id, pol, dataclasses.replace(cset, conditions=cset.conditions[:n]))
+    assert len(eps) == n
     want = {int(r["seed"]): int(r["steps"]) for r in rows}
     assert [e.steps for e in eps] == [want[e.seed] for e in eps]
 
 
-def test_an_unknown_pretrained_agent_names_the_shipped_ones():
-    with pytest.raises(PolicyError, match="no pretrained agent 'sac' for ToeWalker-v1; "
-                                          "shipped: ToeWalker-v1 ppo"):
+def test_an_unknown_pretrained_agent_names_the_shipped_ones_id_by_id():
+    shipped = ("shipped: ToeWalker-v1: pretrained:ppo; ToeWalkerPlanar-v1: pretrained:ppo, "
+               "pretrained:ppo-residual; ToeWalkerToeOnly-v1: pretrained:ppo; "
+               "TreadmillWalker-v1: pretrained:ppo, pretrained:ppo-residual")
+    with pytest.raises(PolicyError) as exc:
         load_policy("pretrained:sac", "ToeWalker-v1")
-    with pytest.raises(PolicyError, match="no pretrained agent 'ppo' for TreadmillWalker-v1"):
-        load_policy("pretrained:ppo", "TreadmillWalker-v1")
+    assert str(exc.value) == f"no pretrained agent 'sac' for ToeWalker-v1; {shipped}"
+    with pytest.raises(PolicyError, match="no pretrained agent 'ppo-residual' for "
+                                          "ToeWalker-v1; shipped: ToeWalker-v1: pretrained:ppo;"):
+        load_policy("pretrained:ppo-residual", "ToeWalker-v1")
+    with pytest.raises(PolicyError, match="no pretrained agent 'ppo' for ToeWalkerRobust-v1"):
+        load_policy("pretrained:ppo", "ToeWalkerRobust-v1")
+
+
+def test_a_shipped_agent_carries_what_loading_it_needs():
+    """A run trained with normalised observations ships its statistics; a residual run on a
+    heights file ships that file; no shipped file names a machine path."""
+    for env_id, algo in SHIPPED:
+        run = PRETRAINED_DIR / env_id / algo
+        cfg = read_run_config(run)   # (checks config.yml.sha256 where there is one)
+        assert (run / "vecnormalize.pkl").is_file() == bool(cfg["normalize"]), run
+        residual = cfg["residual"]
+        assert (residual is not None) == algo.endswith("-residual"), run
+        if residual is not None and heights_file_spec(residual["base"]):
+            assert (run / BASE_FILE).is_file(), run
+        with zipfile.ZipFile(run / "model.zip") as z:
+            assert b"/work" not in z.read("data") and b"/tmp" not in z.read("data"), run
 
 
 def test_the_evaluate_command_takes_a_pretrained_agent(tmp_path, capsys):
