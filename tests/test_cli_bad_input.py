@@ -46,7 +46,7 @@ BAD = {
         "--seed": [["-2"], ["1.5"]],
     },
     "analyze": {
-        "--model": [["x"]],
+        "--walker": [["x"]],
         "--slopes": [["0.6"], ["a:b:c"], ["0.1:0.2:0"], ["0.01,nan"]],
         "--toe-heights": [["-1"], ["x"]],
         "--arch-heights": [["x"], ["nan"]],
@@ -67,7 +67,7 @@ REQUIRED = {"gait": ["--planar", "--slope-rad", "0.009"], "simulate": [], "analy
 SLOPE_FLAGS = ("--slope-deg", "--slope-rad")
 # argv that are bad as a whole.
 BAD_ARGV = [[], ["nosuch"], ["--bogus"], ["simulate", "--bogus"], ["gait", "--planar"],
-            ["analyze", "--model", "none"]]
+            ["analyze", "--walker", "none"]]
 # Flags that toe_env.bullet.cli adds to simulate (checked by its own tests).
 BULLET_GROUP = "PyBullet walker"
 
@@ -82,13 +82,16 @@ def _cases():
 
 
 def _actions(command: str) -> list[argparse.Action]:
-    """The flags of ``command`` (without --help and the PyBullet-only group)."""
+    """The flags of ``command`` its help lists (without --help and the PyBullet-only
+    group; a renamed flag, kept only to be refused, is not listed: see
+    :func:`test_a_renamed_flag_is_refused_naming_its_new_name`)."""
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     parser = sub.choices[command]
     bullet = {a.dest for g in parser._action_groups if g.title == BULLET_GROUP
               for a in g._group_actions}
     return [a for a in parser._actions
-            if a.option_strings and a.dest not in bullet and a.dest != "help"]
+            if a.option_strings and a.dest not in bullet and a.dest != "help"
+            and a.help != argparse.SUPPRESS]
 
 
 def _value_flags(command: str) -> set[str]:
@@ -162,6 +165,20 @@ def test_bad_command_line_is_one_line_on_stderr(argv, paths, capsys):
     _assert_one_line_error(code, err, elapsed, argv)
 
 
+@pytest.mark.parametrize("argv", [["analyze", "--model", "3d"], ["analyze", "--model"],
+                                  ["analyze", "--walker", "3d", "--model", "planar"]],
+                         ids=lambda a: " ".join(a))
+def test_a_renamed_flag_is_refused_naming_its_new_name(argv, paths, capsys):
+    """analyze's --model (which walker) is --walker, since --model names the simulator on
+    simulate: the old name stops the command, before any work, with the new one."""
+    code, out, err, elapsed = _run(argv, capsys)
+    _assert_one_line_error(code, err, elapsed, argv)
+    assert "argument --model: renamed, use --walker (planar, 3d, both, none)" in err, err
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert "--model" not in sub.choices["analyze"].format_help()
+    assert not (Path(paths["DIR"]) / "runs").exists()
+
+
 @pytest.mark.parametrize("argv", [["simulate", "--steps", "-1"],
                                   ["analyze", "--out", "/dev/null/x"]])
 def test_bad_input_in_a_real_process_prints_no_traceback(argv):
@@ -204,7 +221,7 @@ def _no_nan(text: str):
 def test_analyze_json_files_have_no_bare_nan_and_json_prints_one_document(tmp_path, capsys):
     """A grid with a point where no gait exists (NaN fields) and one with a gait, and no
     basin estimate: the paper's 3D walker at 1.5 deg without a toe (none) and with its toe."""
-    argv = ["analyze", "--model", "3d", "--slopes", "0.02618", "--toe-heights", "none,0.00894",
+    argv = ["analyze", "--walker", "3d", "--slopes", "0.02618", "--toe-heights", "none,0.00894",
             "--arch-heights", "none", "--basin-trials", "0", "--no-plots", "--no-progress",
             "--out", str(tmp_path), "--json"]
     assert main(argv) == 0

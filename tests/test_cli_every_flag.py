@@ -50,7 +50,7 @@ AGENTS = ["--runs-root", "runs", "--no-progress"]
 BASE: dict[str, list[str]] = {
     "simulate": ["--steps", "1"],
     "gait": [],
-    "analyze": ["--model", "none", "--no-plots", "--no-progress", "--out", "analysis"],
+    "analyze": ["--walker", "none", "--no-plots", "--no-progress", "--out", "analysis"],
     "train": ["--env", ENV, "--n-timesteps", "64", "--n-envs", "1", *AGENTS],
     "tune-heights": ["--env", ENV, "--n-coarse", "1", "--n-fine", "1", "--n-per-bin", "1",
                      *AGENTS],

@@ -25,7 +25,7 @@ NO_FIGURES = {"docs"}
 CHEAP: dict[str, list[str]] = {
     "simulate": ["--steps", "1"],
     "gait": ["--planar", "--slope-rad", "0.009"],
-    "analyze": ["--model", "planar", "--slopes", "0.009", "--toe-heights", "none",
+    "analyze": ["--walker", "planar", "--slopes", "0.009", "--toe-heights", "none",
                 "--starts", "4", "--basin-trials", "0", "--no-plots", "--no-progress",
                 "--out", "analysis"],
     "train": ["--n-timesteps", "64", "--n-envs", "1", *AGENTS],

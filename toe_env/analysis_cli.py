@@ -2,14 +2,14 @@
 
 Examples::
 
-    toe-walker analyze --model planar --slopes 0.002:0.02:37 --toe-heights none,0.04,0.03
-    toe-walker analyze --model 3d                 # the paper's walker, k = 0.5 m
-    toe-walker analyze --model 3d --k 0.3333333333 --slopes 0.0262,0.0785 \\
+    toe-walker analyze --walker planar --slopes 0.002:0.02:37 --toe-heights none,0.04,0.03
+    toe-walker analyze --walker 3d                # the paper's walker, k = 0.5 m
+    toe-walker analyze --walker 3d --k 0.3333333333 --slopes 0.0262,0.0785 \\
         --toe-heights none,0.00894,0.02 --arch-heights none,0.001
-    toe-walker analyze --model none --lqr         # only the controller experiment
+    toe-walker analyze --walker none --lqr        # only the controller experiment
 
-Writes ``<out>/gaits_<model>.csv`` / ``.json`` and ``<out>/analysis_<model>_*.png`` (3D:
-``<model>`` is ``3d_k<k>``); with ``--lqr`` also ``<out>/lqr.json`` and
+Writes ``<out>/gaits_<walker>.csv`` / ``.json`` and ``<out>/analysis_<walker>_*.png`` (3D:
+``<walker>`` is ``3d_k<k>``); with ``--lqr`` also ``<out>/lqr.json`` and
 ``<out>/analysis_lqr.png``. The JSON files are standard JSON (a quantity that does not
 exist, such as the multiplier where no gait was found, is ``null``); ``--json`` prints one
 JSON document that lists them with their summaries.
@@ -27,7 +27,7 @@ import numpy as np
 
 from toe_env import jsonio
 from toe_env.analytic.params import AnalyticWalkerParams
-from toe_env.cli_types import format_height, int_in, output_dir, params_field
+from toe_env.cli_types import RenamedFlag, format_height, int_in, output_dir, params_field
 from toe_env.executor import ExecutorError, add_executor_flags, make_executor
 from toe_env.fileio import write_text_atomic
 
@@ -80,7 +80,10 @@ DEFAULTS: dict[str, dict[str, Any]] = {
            "toes": [None, 0.003, 0.006, 0.00894, 0.012, 0.016, 0.02, 0.025, 0.03, 0.04],
            "arches": [None, 0.0005, 0.001, 0.002, 0.005]},
 }
-"""The grids of each model: slopes [rad], heights [m] (None: retracted)."""
+"""The grids of each walker: slopes [rad], heights [m] (None: retracted)."""
+
+#: ``--walker``: a walker of :data:`DEFAULTS`, both, or none (the LQR experiment only).
+WALKERS = (*DEFAULTS, "both", "none")
 
 
 def _listed(heights) -> str:
@@ -97,9 +100,12 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "analyze", help="gait maps over slope and fixed toe/arch heights; LQR experiment",
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--model", choices=("planar", "3d", "both", "none"), default="planar",
-                   help="which grid to run: the planar (k = 0) or 3D walker, both, or none "
-                        "(with --lqr only) (default: %(default)s)")
+    p.add_argument("--walker", choices=WALKERS, default="planar",
+                   help="which walker's grid to run: the planar (k = 0) or 3D walker, both, "
+                        "or none (with --lqr only) (default: %(default)s)")
+    # (--model was this flag's name; it names the simulator on simulate, so it is refused)
+    p.add_argument("--model", action=RenamedFlag,
+                   now=f"--walker ({', '.join(WALKERS)}); --model is simulate's simulator")
     p.add_argument("--slopes", type=_slopes, default=None, metavar="RAD",
                    help="slopes [rad] in (0, 0.5): START:STOP:N or a comma list (default: "
                         "planar 0.002:0.02:37; 3d 0.5, 1, 1.25, 1.5, 1.75, 2, 3, 4.5 and 6 deg)")
@@ -173,10 +179,10 @@ def _run(args, executor) -> int:
     from toe_env.analytic.gait import GUESS_RANGES
     from toe_env.errors import ParameterError
 
-    if args.model == "none" and not args.lqr:
-        print("error: --model none does nothing without --lqr", file=sys.stderr)
+    if args.walker == "none" and not args.lqr:
+        print("error: --walker none does nothing without --lqr", file=sys.stderr)
         return 2
-    models = {"both": ["planar", "3d"], "none": []}.get(args.model, [args.model])
+    models = {"both": ["planar", "3d"], "none": []}.get(args.walker, [args.walker])
     out: Path = args.out
     sizes = args.basin_sizes or list(DEFAULT_BASIN_SIZES)
     doc: dict = {"out": str(out), "grids": {}, "lqr": None}  # the --json report

@@ -37,6 +37,21 @@ class CLIParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {one_line} (see {self.prog} --help)\n")
 
 
+class RenamedFlag(argparse.Action):
+    """A flag that was renamed, kept only to refuse it: given (with or without a value), it
+    stops the command with an error that names what to use instead (``now``), before
+    any work; it is not listed in ``--help``. ``p.add_argument("--model",
+    action=RenamedFlag, now="--walker (planar, 3d, both or none)")``."""
+
+    def __init__(self, option_strings: list[str], dest: str, now: str, **kwargs):
+        super().__init__(option_strings, dest, nargs="?", help=argparse.SUPPRESS, **kwargs)
+        self.now = now
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values, option_string: str | None = None) -> NoReturn:
+        parser.error(f"argument {option_string}: renamed, use {self.now}")
+
+
 def _interval(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
     left = "(-inf" if lo is None else ("(" if lo_open else "[") + f"{lo:g}"
     right = "inf)" if hi is None else f"{hi:g}" + (")" if hi_open else "]")

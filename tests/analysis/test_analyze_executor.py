@@ -62,7 +62,7 @@ def test_parallel_executors_give_the_same_maps(serial_maps, parallel_executor):
 def test_analyze_command_takes_the_executor_flags(tmp_path, capsys):
     from toe_env.cli import main
 
-    base = ["analyze", "--model", "planar", "--slopes", "0.004,0.012", "--toe-heights",
+    base = ["analyze", "--walker", "planar", "--slopes", "0.004,0.012", "--toe-heights",
             "none,0.03", "--starts", "8", "--basin-trials", "1", "--basin-sizes", "1e-6",
             "--basin-steps", "5", "--no-plots", "--no-progress"]
     tables = []

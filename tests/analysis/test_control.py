@@ -182,7 +182,7 @@ def test_k_continuation_gives_lateral_instability():
 def test_analyze_command_tiny_grid(tmp_path):
     from toe_env.cli import main
 
-    rc = main(["analyze", "--model", "planar", "--slopes", "0.006,0.009", "--toe-heights",
+    rc = main(["analyze", "--walker", "planar", "--slopes", "0.006,0.009", "--toe-heights",
                "none,0.03", "--basin-trials", "2", "--basin-steps", "10", "--basin-sizes",
                "1e-4,1e-2", "--out", str(tmp_path), "--no-progress"])
     assert rc == 0
@@ -203,7 +203,7 @@ def test_analyze_command_bad_input(tmp_path, capsys):
         main(["analyze", "--slopes", "0.6", "--out", str(tmp_path)])
     with pytest.raises(SystemExit):
         main(["analyze", "--toe-heights", "-1", "--out", str(tmp_path)])
-    assert main(["analyze", "--model", "none", "--out", str(tmp_path)]) == 2
+    assert main(["analyze", "--walker", "none", "--out", str(tmp_path)]) == 2
 
 
 def test_resuming_a_stance_at_mid_stance_gives_the_same_strike():

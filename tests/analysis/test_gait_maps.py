@@ -1,5 +1,5 @@
 """The 3D gait maps of ``analyze_grid`` (multi-start search + continuation) and
-``toe-walker analyze --model 3d``."""
+``toe-walker analyze --walker 3d``."""
 
 import json
 import math
@@ -55,7 +55,7 @@ def test_continuation_reaches_what_the_multi_start_alone_misses():
 
 
 def test_analyze_3d_command_writes_maps_named_by_k(tmp_path):
-    rc = main(["analyze", "--model", "3d", "--k", "0.5", "--slopes", "0.0262",
+    rc = main(["analyze", "--walker", "3d", "--k", "0.5", "--slopes", "0.0262",
                "--toe-heights", "none,0.00894", "--arch-heights", "none", "--starts", "64",
                "--basin-trials", "0", "--out", str(tmp_path), "--no-progress"])
     assert rc == 0
@@ -69,6 +69,6 @@ def test_analyze_3d_command_writes_maps_named_by_k(tmp_path):
 
 def test_analyze_rejects_negative_starts(capsys):
     with pytest.raises(SystemExit) as exc:  # refused by the parser, before any work
-        main(["analyze", "--model", "3d", "--starts", "-1", "--no-plots"])
+        main(["analyze", "--walker", "3d", "--starts", "-1", "--no-plots"])
     assert exc.value.code == 2
     assert "--starts" in capsys.readouterr().err
