@@ -17,8 +17,9 @@ agents' one JSON writer, :func:`toe_env.jsonio.dumps`: every non-finite float as
 Locks (:class:`RunLock`): ``fcntl.flock`` on ``<folder>.lock`` beside the folder (beside,
 not inside: a run dir may be deleted and made again while its lock is held). The lock file
 holds the holder's pid, host, start time and command line, for the message of whoever is
-refused. The kernel drops a flock when its process ends, SIGKILL included, so a lock that
-can be taken means its last owner is gone. The lock file is never deleted (deleting it
+refused, or of whoever waits (``RunLock(..., wait=...)``: compare, whose runs another compare
+may be training). The kernel drops a flock when its process ends, SIGKILL included, so a
+lock that can be taken means its last owner is gone. The lock file is never deleted (deleting it
 would let two processes lock two different files of the same name). flock excludes
 processes on one host; on a network file system shared by several hosts it may not.
 """
@@ -31,6 +32,7 @@ import os
 import socket
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from toe_env import jsonio
@@ -98,17 +100,31 @@ def check_writable_dir(path: str | Path, flag: str) -> Path:
 _held: dict[Path, list[int]] = {}
 
 
+#: How often [s] a waiting :class:`RunLock` tries the lock again, and how often [s] it
+#: says it is still waiting.
+WAIT_POLL = 0.2
+WAIT_NOTE_EVERY = 60.0
+
+
 class RunLock:
     """An exclusive lock on the folder ``path`` for this process (see the module
-    docstring); a context manager. ``acquire`` refuses at once, with
-    :class:`RunLockedError` naming the holder, when another live process holds it.
-    Re-entrant within one process. With ``flag`` (the option that named the folder, e.g.
-    ``"--run-dir"``), a lock file that cannot be created (a read-only parent) is an
-    :class:`OutputPathError` naming ``flag``, the folder and the lock file, not an OSError."""
+    docstring); a context manager. Re-entrant within one process. When another live process
+    holds it, ``acquire`` refuses at once with :class:`RunLockedError` naming the holder;
+    with ``wait`` (a function that prints a line, e.g. compare's ``say``) it waits instead,
+    for as long as the holder's pid is alive, telling ``wait`` once what it waits for (the
+    folder, the holder's pid and command line from the lock file) and every
+    :data:`WAIT_NOTE_EVERY` seconds how long it has waited. A lock still held after the
+    pid in its file has ended (a child that inherited it holds it) is a
+    :class:`RunLockedError`: nothing would wake the wait. With ``flag`` (the option that
+    named the folder, e.g. ``"--run-dir"``), a lock file that cannot be created (a
+    read-only parent) is an :class:`OutputPathError` naming ``flag``, the folder and the
+    lock file, not an OSError."""
 
-    def __init__(self, path: str | Path, flag: str | None = None):
+    def __init__(self, path: str | Path, flag: str | None = None,
+                 wait: Callable[[str], None] | None = None):
         self.path = Path(path)
         self.flag = flag
+        self.wait = wait
         where = Path(os.path.abspath(self.path))     # "." and "run/" have a name too
         self.lock_file = where.with_name(where.name + ".lock")
 
@@ -137,12 +153,10 @@ class RunLock:
             raise OutputPathError(f"{self.flag} {self.path}: cannot create its lock file "
                                   f"{self.lock_file} ({write_failure(exc)})") from None
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = _describe_holder(os.pread(fd, 65536, 0))
+            self._take(fd)
+        except BaseException:
             os.close(fd)
-            raise RunLockedError(f"{self.path} is in use by {holder} (lock {self.lock_file}); "
-                                 "run again when that process has ended") from None
+            raise
         info = {"pid": os.getpid(), "host": socket.gethostname(),
                 "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                 "command": command_line()}
@@ -150,6 +164,36 @@ class RunLock:
         os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
         os.fsync(fd)
         _held[key] = [fd, 1]
+
+    def _take(self, fd: int) -> None:
+        """flock ``fd``: at once, or (with ``wait``) once the live holder lets go."""
+        start: float | None = None      # (time.monotonic() of the first refusal)
+        noted = 0.0
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                return
+            except BlockingIOError:
+                info = _holder_info(os.pread(fd, 65536, 0))
+            holder = _describe_holder(info)
+            in_use = f"{self.path} is in use by {holder} (lock {self.lock_file})"
+            if self.wait is None:
+                raise RunLockedError(f"{in_use}; run again when that process has ended") \
+                    from None
+            if info is not None and not _alive(info):
+                raise RunLockedError(f"{self.path}: its holder, {holder}, has ended, yet its "
+                                     f"lock {self.lock_file} is still held (by a process it "
+                                     "started?); run again when that process has ended") \
+                    from None
+            now = time.monotonic()
+            if start is None:
+                start = noted = now
+                self.wait(f"waiting for {in_use} to let go of it")
+            elif now - noted >= WAIT_NOTE_EVERY:
+                noted = now
+                self.wait(f"still waiting for {self.path} ({now - start:.0f} s so far; "
+                          f"{holder})")
+            time.sleep(WAIT_POLL)
 
     def release(self) -> None:
         key = self._key()
@@ -164,14 +208,35 @@ class RunLock:
             os.close(entry[0])
 
 
-def _describe_holder(raw: bytes) -> str:
+def _holder_info(raw: bytes) -> dict | None:
+    """The lock file's description of its holder, or None while there is none (the holder
+    is between flock and write)."""
     try:
         info = json.loads(raw.decode())
-        return (f"pid {info['pid']} on {info['host']}, running since {info['started']} "
-                f"({info['command']})")
+        return {k: info[k] for k in ("pid", "host", "started", "command")}
     except (ValueError, KeyError, TypeError):
-        # taken but not yet described (the holder is between flock and write)
+        return None
+
+
+def _describe_holder(info: dict | None) -> str:
+    if info is None:
         return "another process"
+    return (f"pid {info['pid']} on {info['host']}, running since {info['started']} "
+            f"({info['command']})")
+
+
+def _alive(info: dict) -> bool:
+    """Whether the holder's pid is running; True when that cannot be known (another host,
+    a pid that is not a number)."""
+    if info["host"] != socket.gethostname() or not isinstance(info["pid"], int):
+        return True
+    try:
+        os.kill(info["pid"], 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:      # alive, another user's
+        return True
+    return True
 
 
 # --------------------------------------------------------------------------------------

@@ -186,11 +186,13 @@ class TrainJob:
 
 def train_one(job: TrainJob) -> TrainedRun:
     """Run one :class:`TrainJob` (in whichever process the executor picked), holding the run
-    dir's lock from the decision to reuse/resume/delete it to the end of training."""
+    dir's lock from the decision to reuse/resume/delete it to the end of training. A run dir
+    another live process holds (another compare on the same ``--runs-root`` training or
+    evaluating it) is waited for, saying so, and then decided on as found."""
     t = time.time()
     # a job's messages go to stderr: in a worker process, stdout is the terminal's own,
     # past the parent's redirection of everything but the JSON document (--json)
-    with contextlib.redirect_stdout(sys.stderr), RunLock(job.run_dir):
+    with contextlib.redirect_stdout(sys.stderr), RunLock(job.run_dir, wait=say):
         res, reused = _train_or_reuse(job.env_id, job.algo, job.run_dir, job.n_timesteps,
                                       job.seed, job.progress, job.fresh, job.residual,
                                       job.command)
@@ -475,7 +477,9 @@ def compare(env_id: str = DEFAULT_ENV, budget: str = "quick", algos=("ppo",),
     ``--out`` or ``--runs-root``), and the
     report folder is locked (:class:`agents.fileio.RunLock`) for all four stages, so a
     second compare on the same ``out`` is refused (``RunLockedError``) before it
-    rewrites a file of the first."""
+    rewrites a file of the first. Compares with different ``out`` on one ``runs_root``
+    share training runs: a run dir the other holds is waited for (:func:`train_one`, and
+    the locks around the evaluation), as long as its holder lives."""
     b = budget_of(budget, env_id)
     check_course(env_id, course)
     training_seeds(seed, b["seeds"] if n_seeds is None else n_seeds)  # checked before tuning
@@ -514,9 +518,11 @@ def _compare(env_id: str, budget: str, algos, out: Path, seed: int, progress: bo
     timings["train"] = time.time() - t
     with contextlib.ExitStack() as locks:
         # the run dirs stay locked while their models are evaluated: no other process may
-        # retrain them meanwhile (the evaluation jobs only read them)
-        for r in runs.values():
-            locks.enter_context(RunLock(r.run_dir))
+        # retrain them meanwhile (the evaluation jobs only read them). One another compare
+        # holds is waited for; all are taken in one order (by path), so two compares that
+        # share run dirs cannot each wait for the other.
+        for rd in sorted({r.run_dir for r in runs.values()}):
+            locks.enter_context(RunLock(rd, wait=say))
         t = time.time()
         doc = evaluate_all(env_id, budget, out, {k: r.run_dir for k, r in runs.items()},
                            progress, executor, course)

@@ -185,17 +185,13 @@ def test_damaged_config_yml_is_named(run_copy, capsys):
 def test_a_second_run_on_a_training_run_dir_is_refused_and_deletes_nothing(tmp_path, capsys):
     root = tmp_path / "runs"
     rd = root / "compare" / f"{ENV}-tiny" / "ppo_seed0"   # where `compare --runs-root root` trains PPO
-    # 3072 timesteps: not the tiny budget, so compare would delete the dir and train afresh
+    # (compare waits for a run dir another process holds instead: test_outputs.py)
     proc, release = _start_blocked(tmp_path, "model_1024_steps", truncate=False,
                                    argv=_train_args(rd, n=3072))
     try:
         assert main(["train", "--resume", str(rd), "--no-progress"]) == 2
         err = capsys.readouterr().err
         assert f"in use by pid {proc.pid}" in err and "train --env" in err
-        assert main(["compare", "--env", ENV, "--budget", "tiny", "--out",
-                     str(tmp_path / "report"), "--runs-root", str(root), "--no-progress"]) == 2
-        err = capsys.readouterr().err
-        assert f"in use by pid {proc.pid}" in err
         assert (rd / "config.yml").exists() and (rd / "checkpoints" / "model_512_steps.zip").exists()
         assert yaml.safe_load((rd / "config.yml").read_text())["n_timesteps"] == 3072
     finally:

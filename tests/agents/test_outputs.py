@@ -13,6 +13,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -140,6 +141,120 @@ def test_second_compare_on_the_same_out_is_refused_before_any_work(tmp_path, mon
     finally:
         holder.kill()
         holder.wait()
+
+
+def _hold(folder: Path, seconds: float) -> subprocess.Popen:
+    """Another process that holds ``folder``'s RunLock for ``seconds``, then ends; returned
+    once it holds it."""
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         ("import sys, time; from agents.fileio import RunLock; "
+          "RunLock(sys.argv[1]).acquire(); print('held', flush=True); "
+          "time.sleep(float(sys.argv[2]))"),
+         str(folder), str(seconds)], stdout=subprocess.PIPE, text=True, cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
+    return holder
+
+
+def _waited_for(out: str, run_dir: Path, holder: subprocess.Popen) -> None:
+    """``out`` says, once, which run dir it waited for and who held it, and then that it
+    was still waiting."""
+    first = [ln for ln in out.splitlines() if ln.startswith("[compare] waiting for")]
+    assert len(first) == 1, out
+    assert str(run_dir) in first[0] and f"pid {holder.pid}" in first[0]
+    assert "RunLock(sys.argv[1]).acquire()" in first[0]        # the holder's command line
+    assert f"[compare] still waiting for {run_dir}" in out
+
+
+def test_a_training_job_waits_for_a_run_dir_another_compare_holds(tmp_path, monkeypatch,
+                                                                  capsys):
+    """Two compares on one --runs-root share run dirs: a job whose run dir another live
+    process holds waits for it, then decides (reuse, resume, train) on what it finds."""
+    from agents import fileio
+    from agents.train import TrainResult
+
+    monkeypatch.setattr(fileio, "WAIT_NOTE_EVERY", 0.3)
+    rd = tmp_path / "ppo_seed0"
+    decided = []
+
+    def train_or_reuse(env_id, algo, run_dir, n, *args):
+        decided.append((time.monotonic(), holder.poll()))
+        return TrainResult(run_dir, n, 0.0), True
+
+    monkeypatch.setattr(compare_mod, "_train_or_reuse", train_or_reuse)
+    holder = _hold(rd, 1.0)
+    try:
+        start = time.monotonic()
+        run = compare_mod.train_one(compare_mod.TrainJob(ENV, "ppo", 0, rd, 512, False, False))
+    finally:
+        holder.kill()
+        holder.wait()
+    assert run.reused and run.run_dir == rd
+    # (decided after the holder let go: it had ended by then)
+    assert len(decided) == 1 and decided[0][0] - start >= 0.9 and decided[0][1] is not None
+    _waited_for(capsys.readouterr().err, rd, holder)   # (a job's messages go to stderr)
+
+
+def test_compare_waits_for_a_run_dir_another_process_holds_before_evaluating(
+        tmp_path, monkeypatch, capsys):
+    """The run dirs compare locks around its evaluation: one another live process holds is
+    waited for, not an error halfway."""
+    from agents import fileio
+    from agents.fileio import RunLock, _held
+
+    monkeypatch.setattr(fileio, "WAIT_NOTE_EVERY", 0.3)
+    rd = tmp_path / "runs" / "ppo_seed0"
+    trained = compare_mod.TrainedRun("ppo", 0, rd, 512, 0.0, reused=True)
+    evaluated = []
+
+    def evaluate_all(*args, **kwargs):
+        evaluated.append(RunLock(rd)._key() in _held)
+        return {"summary": [], "policies": []}
+
+    monkeypatch.setattr(compare_mod, "tune", lambda *args: None)
+    monkeypatch.setattr(compare_mod, "residual_base", lambda out: "paper")
+    monkeypatch.setattr(compare_mod, "train_agents", lambda *args: {"ppo_seed0": trained})
+    monkeypatch.setattr(compare_mod, "evaluate_all", evaluate_all)
+    monkeypatch.setattr(compare_mod, "report", lambda *args, **kwargs: SimpleNamespace(
+        aggregate=None, verdict=None, table="", aggregate_table=""))
+    monkeypatch.setattr(compare_mod, "best_policies", lambda *args: (None, None))
+    holder = _hold(rd, 1.0)
+    try:
+        res = compare_mod.compare(ENV, "tiny", out=tmp_path / "report",
+                                  runs_root=tmp_path / "runs", progress=False)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert res["out"] == str(tmp_path / "report") and evaluated == [True]
+    _waited_for(capsys.readouterr().out, rd, holder)
+
+
+def test_a_waiting_lock_refuses_a_lock_its_recorded_holder_no_longer_holds(tmp_path):
+    """A lock held after the pid in its file ended (a child inherited it): nothing would
+    end the wait, so it is refused, naming that pid."""
+    from agents.fileio import RunLock, RunLockedError
+
+    rd = tmp_path / "rd"
+    parent = subprocess.Popen(
+        [sys.executable, "-c",
+         ("import os, sys, time; from agents.fileio import RunLock; "
+          "RunLock(sys.argv[1]).acquire()\n"
+          "if os.fork() == 0:\n"
+          "    print(os.getpid(), flush=True); time.sleep(30)"),
+         str(rd)], stdout=subprocess.PIPE, text=True, cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert parent.stdout is not None
+    child = int(parent.stdout.readline())
+    try:
+        parent.wait(timeout=10)        # the recorded holder ended; its child holds the lock
+        notes: list[str] = []
+        with pytest.raises(RunLockedError, match=f"(?s)its holder, pid {parent.pid} .*, has "
+                                                 "ended, yet its lock .* is still held"):
+            RunLock(rd, wait=notes.append).acquire()
+        assert notes == []
+    finally:
+        os.kill(child, signal.SIGKILL)
 
 
 def test_compare_holds_the_report_lock_through_all_stages(tmp_path, monkeypatch):
