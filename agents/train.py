@@ -45,7 +45,12 @@ import gymnasium as gym
 import yaml
 
 import toe_env  # noqa: F401  (registers the ids)
-from toe_env.fileio import atomic_write, remove_stale_temporaries, write_text_atomic
+from toe_env.fileio import (
+    atomic_write,
+    remove_stale_temporaries,
+    write_failure,
+    write_text_atomic,
+)
 
 from .conditions import check_env_id, check_training_seed
 from .curriculum import DisturbanceCurriculum, DisturbanceScale, curriculum_callback
@@ -315,21 +320,26 @@ def save_checkpoint(model, ck_dir: Path, n: int, off_policy: bool) -> None:
     final name means the whole checkpoint is there; a kill mid-way leaves at most a
     temporary file and companions without a model, which nothing reads."""
     ck = checkpoint_paths(ck_dir, n)
+    path = ck_dir          # what is being written, for the error
     try:
         ck_dir.mkdir(parents=True, exist_ok=True)
         vn = model.get_vec_normalize_env()
         if vn is not None:
-            with atomic_write(ck["vecnormalize"]) as tmp:
+            path = ck["vecnormalize"]
+            with atomic_write(path) as tmp:
                 vn.save(str(tmp))
         if off_policy:
-            with atomic_write(ck["replay_buffer"]) as tmp:
+            path = ck["replay_buffer"]
+            with atomic_write(path) as tmp:
                 model.save_replay_buffer(str(tmp))
-        with atomic_write(ck["model"]) as tmp:
+        path = ck["model"]
+        with atomic_write(path) as tmp:
             model.save(str(tmp))
     except OSError as exc:
-        raise RunDirError(f"could not write checkpoint {ck['model']} ({exc}); `toe-walker "
-                          f"train --resume {ck_dir.parent}` continues from the newest whole "
-                          "checkpoint") from None
+        raise RunDirError(f"could not write checkpoint {path} ({write_failure(exc)}); "
+                          f"`toe-walker train --resume {ck_dir.parent}` continues from the "
+                          "newest whole checkpoint") \
+            from None
 
 
 def _make_venv(env_id: str, n_envs: int, seed: int, env_kwargs: dict, vec_env: str,
@@ -672,7 +682,8 @@ def _save_final(model, run_dir: Path, n: int, train_seconds: float | None) -> No
         path = run_dir / "state.json"
         write_state(run_dir, n, complete=True, train_seconds=train_seconds)
     except OSError as exc:
-        raise RunDirError(f"could not write {path} ({exc}); the trained model is kept in "
+        raise RunDirError(f"could not write {path} ({write_failure(exc)}); the trained "
+                          "model is kept in "
                           f"checkpoint model_{n}_steps.zip: `toe-walker train --resume "
                           f"{run_dir}` writes the final files from it") from None
 

@@ -8,8 +8,9 @@ then renamed over the final name with ``os.replace``; the folder is fsynced afte
 sees the old file or the whole new one, never a truncated one, whatever ends the writer; a
 killed write leaves only its temporary file, which :func:`remove_stale_temporaries` clears.
 A write that fails (a full disk, a folder that takes no new file) leaves the same: the old
-file, and no temporary file; :func:`write_failure` says why, for the caller's message,
-which names the target (the error's own file name may be the temporary file's).
+file, and no temporary file; its OSError names the target as its ``filename`` (where it
+named the temporary file, or none), and :func:`write_failure` says why, for the caller's
+message.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ def temporary_path(path: str | Path) -> Path:
 def atomic_write(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path`` to write the file to; when the block ends
     without an error, that file replaces ``path`` in one rename. On an error the temporary
-    file is removed and ``path`` is left as it was."""
+    file is removed and ``path`` is left as it was; an OSError that named the temporary
+    file, or no file, names ``path`` instead."""
     path = Path(path)
     too_long = name_too_long(path)
     if too_long:
@@ -83,8 +85,10 @@ def atomic_write(path: str | Path) -> Iterator[Path]:
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError) and exc.filename in (None, str(tmp), tmp):
+            exc.filename = str(path)
         raise
     _fsync_dir(path.parent)
 

@@ -297,6 +297,55 @@ def test_a_failed_final_write_keeps_the_training(tmp_path, capsys):
     assert _state(rd) == {"num_timesteps": 1024, "complete": True, "train_seconds": None}
 
 
+class _Saver:
+    """Stands for an SB3 model (and its VecNormalize) in the final and checkpoint writes:
+    ``save`` writes a few bytes."""
+
+    def __init__(self, vec_normalize: bool = False):
+        self.vn = _Saver() if vec_normalize else None
+
+    def get_vec_normalize_env(self):
+        return self.vn
+
+    def save(self, path: str) -> None:
+        Path(path).write_bytes(b"saved")
+
+
+@pytest.mark.parametrize("stage", ["fsync", "replace"])
+def test_a_checkpoint_on_a_full_disk_names_the_file_that_failed(stage, tmp_path, full_disk):
+    """Issue 27: the checkpoint file that could not be written (here the first, the
+    VecNormalize), not the model file nor a temporary file, and why; no temporary file."""
+    from agents.rundir import RunDirError, checkpoint_paths
+    from agents.train import save_checkpoint
+
+    ck_dir = tmp_path / "run" / "checkpoints"
+    full_disk(stage)
+    with pytest.raises(RunDirError) as err:
+        save_checkpoint(_Saver(vec_normalize=True), ck_dir, 512, off_policy=False)
+    assert str(err.value).startswith(
+        f"could not write checkpoint {checkpoint_paths(ck_dir, 512)['vecnormalize']} "
+        "(the disk is full); `toe-walker train --resume")
+    assert list(ck_dir.iterdir()) == []
+
+
+@pytest.mark.parametrize("stage", ["fsync", "replace"])
+def test_a_final_file_on_a_full_disk_names_it_and_why(stage, tmp_path, full_disk):
+    """Issue 27: model.zip that could not be written is named with why (the disk is full),
+    not as the system's words about its temporary file; no temporary file is left."""
+    from agents.rundir import RunDirError
+    from agents.train import _save_final
+
+    rd = tmp_path / "run"
+    rd.mkdir()
+    full_disk(stage)
+    with pytest.raises(RunDirError) as err:
+        _save_final(_Saver(), rd, 1024, 1.0)
+    assert str(err.value).startswith(f"could not write {rd / 'model.zip'} (the disk is "
+                                     "full); the trained model is kept in checkpoint "
+                                     "model_1024_steps.zip")
+    assert list(rd.iterdir()) == []
+
+
 # --------------------------------------------------------------------------------------
 # Resuming with another length.
 
