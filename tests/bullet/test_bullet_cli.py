@@ -111,3 +111,21 @@ def test_launches_json(capsys):
 def test_launches_and_video_do_not_go_together(capsys, tmp_path):
     rc, _, err = simulate(capsys, "--launches", "2", "--video", str(tmp_path / "w.gif"))
     assert rc == 2 and "--launches" in err
+
+
+@pytest.mark.parametrize("stage", ["fsync", "replace"])
+def test_a_video_on_a_full_disk_keeps_the_old_one_and_says_so(stage, capsys, tmp_path,
+                                                              full_disk):
+    """Issue 27: --video is written atomically; a write failing with ENOSPC leaves the
+    previous video whole and no temporary file, and is one line naming --video, the file
+    and the full disk (it was a traceback)."""
+    video = tmp_path / "walk.gif"
+    flags = ("--steps", "1", "--video", str(video), "--video-size", "24", "16")
+    assert simulate(capsys, *flags)[0] == 0
+    before = video.read_bytes()
+    full_disk(stage)
+    rc, _, err = simulate(capsys, *flags)
+    assert rc == 2
+    assert err == f"error: --video {video}: could not write it (the disk is full)\n"
+    assert video.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["walk.gif"]

@@ -23,6 +23,7 @@ import sys
 
 from toe_env.bullet.params import BulletWalkerParams, ParameterError, SimParams
 from toe_env.cli_types import output_file
+from toe_env.fileio import atomic_write, write_failure
 
 # pybullet (behind toe_env.bullet.walk and .tuned) is imported only when a bullet walk
 # runs: importing it prints a banner on stdout, which would spoil the analytic commands'
@@ -289,7 +290,12 @@ def _run_one(s: dict, out) -> int:
     finally:
         walk.close()
     if s["video"] and frames:
-        write_video(s["video"], frames, fps)
+        try:
+            write_video(s["video"], frames, fps)
+        except OSError as exc:  # (the folder check passed: a full disk, a folder gone)
+            sys.stderr.write(f"error: --video {s['video']}: could not write it "
+                             f"({write_failure(exc)})\n")
+            return 2
         if not s["json"]:
             out.write(f"wrote {s['video']} ({len(frames)} frames, {1000.0 / fps:g} ms each)\n")
     if s["json"]:
@@ -313,16 +319,21 @@ def frame(walk, size: tuple[int, int]):
 
 def write_video(path: str, frames, fps: float) -> None:
     """Write ``frames`` (uint8 H x W x 3) to ``path`` at ``fps`` frames per second: a GIF
-    (frame delay 1000 / fps ms, looping), or an MP4 when imageio-ffmpeg is installed."""
+    (frame delay 1000 / fps ms, looping), or an MP4 when imageio-ffmpeg is installed;
+    atomically (:func:`toe_env.fileio.atomic_write`: the temporary file keeps the
+    extension, which picks the format), so a failed write leaves the old file."""
     import imageio.v3 as iio
 
-    if path.lower().endswith(".mp4"):
+    mp4 = path.lower().endswith(".mp4")
+    if mp4:
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError as exc:
             raise RuntimeError("MP4 output needs imageio-ffmpeg: pip install imageio-ffmpeg"
                                " (or write a .gif)") from exc
-        iio.imwrite(path, frames, fps=fps, macro_block_size=1)
-    else:
-        # The pillow plugin of imageio v3 takes the GIF frame duration in milliseconds.
-        iio.imwrite(path, frames, duration=1000.0 / fps, loop=0)
+    with atomic_write(path) as tmp:
+        if mp4:
+            iio.imwrite(tmp, frames, fps=fps, macro_block_size=1)
+        else:
+            # The pillow plugin of imageio v3 takes the GIF frame duration in milliseconds.
+            iio.imwrite(tmp, frames, duration=1000.0 / fps, loop=0)
