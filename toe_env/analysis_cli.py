@@ -29,7 +29,7 @@ from toe_env import jsonio
 from toe_env.analytic.params import AnalyticWalkerParams
 from toe_env.cli_types import RenamedFlag, format_height, int_in, output_dir, params_field
 from toe_env.executor import ExecutorError, add_executor_flags, make_executor
-from toe_env.fileio import write_text_atomic
+from toe_env.fileio import write_failure, write_text_atomic
 
 
 def _slopes(text: str) -> list[float]:
@@ -206,11 +206,14 @@ def _run(args, executor) -> int:
             return 2
         # 3D file names carry k, so the maps of two walkers sit side by side
         tag = model if model == "planar" else f"3d_k{args.k:g}"
-        csv_p, json_p = write_tables(rows, out, f"gaits_{tag}", extra={"settings": {
-            "model": model, "k": 0.0 if model == "planar" else args.k,
-            "n_starts": args.starts, "guess_ranges": GUESS_RANGES,
-            "basin_sizes": sizes, "basin_trials": args.basin_trials,
-            "basin_steps": args.basin_steps, "seed": args.seed}})
+        try:
+            csv_p, json_p = write_tables(rows, out, f"gaits_{tag}", extra={"settings": {
+                "model": model, "k": 0.0 if model == "planar" else args.k,
+                "n_starts": args.starts, "guess_ranges": GUESS_RANGES,
+                "basin_sizes": sizes, "basin_trials": args.basin_trials,
+                "basin_steps": args.basin_steps, "seed": args.seed}})
+        except OSError as exc:
+            return _write_error(out, exc)
         grid_summary = summary(rows)
         say(f"{model}: {sum(r.found for r in rows)}/{len(rows)} gaits found; "
             f"wrote {csv_p} and {json_p}")
@@ -220,7 +223,11 @@ def _run(args, executor) -> int:
             sl = b["slope"]
             say(f"  {lab}: multiplier crosses 1 at slope "
                 f"{'(none in the grid)' if sl is None else f'{sl:.5f} rad'}")
-        plots = [] if args.no_plots else [str(p) for p in plot_maps(rows, out, f"analysis_{tag}")]
+        try:
+            plots = [] if args.no_plots else [str(p) for p in
+                                              plot_maps(rows, out, f"analysis_{tag}")]
+        except OSError as exc:
+            return _write_error(out, exc)
         say(*(f"  wrote {p}" for p in plots))
         doc["grids"][tag] = {"csv": str(csv_p), "json": str(json_p), "plots": plots,
                                "summary": grid_summary}
@@ -231,15 +238,27 @@ def _run(args, executor) -> int:
         except Exception as exc:  # a clear message rather than a traceback
             print(f"error: LQR experiment failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             return 1
-        out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(out / "lqr.json", jsonio.dumps(res, indent=1) + "\n")
-        say(*_lqr_lines(res))
-        plots = [] if args.no_plots else [str(plot_controller(res, out, "analysis_lqr"))]
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(out / "lqr.json", jsonio.dumps(res, indent=1) + "\n")
+            say(*_lqr_lines(res))
+            plots = [] if args.no_plots else [str(plot_controller(res, out, "analysis_lqr"))]
+        except OSError as exc:
+            return _write_error(out, exc)
         say(*(f"  wrote {p}" for p in plots))
         doc["lqr"] = {"json": str(out / "lqr.json"), "plots": plots, "result": res}
     if args.json:
         print(jsonio.dumps(doc, indent=1))
     return 0
+
+
+def _write_error(out: Path, exc: OSError) -> int:
+    """Print the one-line error of an output of ``--out`` that could not be written
+    (``exc``, naming the file: :func:`toe_env.fileio.atomic_write`); returns the exit code,
+    2."""
+    print(f"error: --out {out}: could not write {exc.filename or out} ({write_failure(exc)})",
+          file=sys.stderr)
+    return 2
 
 
 def _lqr_lines(res: dict) -> list[str]:

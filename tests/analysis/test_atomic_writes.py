@@ -58,3 +58,23 @@ def test_a_plot_with_the_longest_name_allowed_is_written(tmp_path):
     png = tmp_path / ("w" * 251 + ".png")
     plot_walk(walker, walk, str(png))
     assert [p.name for p in tmp_path.iterdir()] == [png.name] and png.stat().st_size > 0
+
+
+@pytest.mark.parametrize("stage,failed", [("write", "gaits_planar.json"),
+                                          ("replace", "gaits_planar.csv")])
+def test_analyze_on_a_full_disk_is_one_line_naming_out_and_the_file(stage, failed, tmp_path,
+                                                                     monkeypatch, full_disk,
+                                                                     capsys):
+    """Issue 27: a table of ``analyze`` that cannot be written (ENOSPC) is one line naming
+    --out, the file (not its temporary file) and the full disk (it was a traceback), and
+    leaves no temporary file. (The grid itself is stubbed: only the writes matter.)"""
+    from toe_env.analytic import analysis
+    from toe_env.cli import main
+
+    monkeypatch.setattr(analysis, "analyze_grid", lambda *args, **kwargs: _rows(None))
+    full_disk(stage)
+    assert main(["analyze", "--walker", "planar", "--out", str(tmp_path), "--no-progress",
+                 "--no-plots"]) == 2
+    assert capsys.readouterr().err == (f"error: --out {tmp_path}: could not write "
+                                       f"{tmp_path / failed} (the disk is full)\n")
+    assert not [p.name for p in tmp_path.iterdir() if ".tmp" in p.name]
