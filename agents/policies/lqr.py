@@ -31,18 +31,45 @@ design on the episode's true walker and slope (``plant.true_params`` on
 reset about that walker's gait (Newton from the nominal gait), cached per walker and
 slope, and it decodes the sensed angles on the true slope. On an env without drawn errors
 the two are the same controller.
+
+With ``predict=True`` (the ``lqr-predictor`` and ``lqr-oracle-predictor`` policies) it is
+built for the sensors' delay (the plant's ``sensors.delay``, ``sensor_delay`` decisions:
+``ToeWalkerRobust-v1`` has 1). The observation at decision k shows the decision state
+and the stance heights of decision k - d, d = min(k, delay) (at the start of an episode
+the plant shows its first reading); the policy predicts decision k's from it with the
+controller's own linearised map on z = (state, stance heights) (``Az``, ``Bz`` of
+:class:`~toe_env.analytic.control.MidStanceLQR` or
+:class:`~toe_env.analytic.control.StepToStepLQR`, about its fixed point z* = (state*,
+u*)), iterated over the d heights it commanded since:
+
+    z_(j+1) = z* + Az (z_j - z*) + Bz (a_j - u*),   j = k - d, ..., k - 1
+
+and acts on the predicted z_k as the LQR does on an observed one. The heights ``a_j`` [m]
+are those its actions command, as the env reads them (``interface.heights_from_action``:
+the controller's heights clipped to the pins' ranges and to the action's reach), which
+are also the heights the delayed observation shows on the stance foot. A servo that does
+not reach them (``servo_rate``, ``servo_error``) is not in the prediction: the model is
+the commanded heights, as the LQR's design is. Without a delay it acts exactly as the
+plain LQR.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
 from toe_env.analytic import AnalyticWalker, AnalyticWalkerParams, FootHeights
 from toe_env.analytic.analysis import arch_continuation, k_continuation
-from toe_env.analytic.control import ControlError, MidStanceLQR, StepToStepLQR
-from toe_env.analytic.gait import GaitNotFound, find_gait
+from toe_env.analytic.control import (
+    ControlError,
+    MidStanceLQR,
+    StepToStepLQR,
+    heights_from_vector,
+    heights_vector,
+)
+from toe_env.analytic.gait import GaitNotFound, find_gait, reduced_index
 from toe_env.envs.analytic_plant import AnalyticPlant
 
 from .base import PolicyError, heights_to_action, interface_of, plant_of
@@ -88,13 +115,17 @@ class LQRPolicy:
             (:data:`PLANAR_TOE_CANDIDATES`).
         oracle: design on the episode's true walker and slope (``plant.true_params``,
             ``plant.true_slope``) instead of the nominal ones (module docstring).
+        predict: act on the decision state predicted from the delayed observation and
+            the heights commanded since (module docstring); True or False.
     """
 
     def __init__(self, toe: float = 0.03, arch: float | None = 0.0021,
                  inputs: tuple[str, ...] | None = None, Q=None, R=None,
                  name: str = "LQR",
                  toe_candidates: tuple[float, ...] = PLANAR_TOE_CANDIDATES,
-                 oracle: bool = False):
+                 oracle: bool = False, predict: bool = False):
+        if not isinstance(predict, (bool, np.bool_)):
+            raise PolicyError(f"predict must be True or False, got {predict!r}")
         for label, h in (("toe", toe), ("arch", arch)):
             if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
                 raise PolicyError(f"nominal {label} height must be a finite non-negative "
@@ -105,6 +136,13 @@ class LQRPolicy:
         self.Q, self.R = Q, R
         self.name = name
         self.oracle = bool(oracle)
+        self.predict = bool(predict)
+        #: Decisions the observation is late by (the plant's ``sensors.delay`` with
+        #: ``predict``, else 0), set by ``reset``.
+        self.delay = 0
+        # The heights vectors [m] (controller inputs) of the last ``delay`` actions, oldest
+        # first: as many as the observation is late by (min(decisions, delay)).
+        self._commands: deque[np.ndarray] = deque(maxlen=0)
         #: Resets at which the oracle found no design on the true walker and used the
         #: nominal one.
         self.n_nominal_fallback = 0
@@ -204,6 +242,24 @@ class LQRPolicy:
         ctrl.reset()
         self._env = env
         self._use_arch = bool(plant.use_arch) and not plant.planar
+        self.delay = int(plant.sensors.delay) if self.predict else 0
+        self._commands = deque(maxlen=self.delay)
+
+    def predicted(self, state: np.ndarray, stance: FootHeights) -> tuple[np.ndarray, FootHeights]:
+        """The decision state (reduced) [rad, rad/s] and stance heights [m] now, predicted
+        from the observed ``state`` (6,) and ``stance`` heights of min(decisions since
+        reset, ``delay``) decisions ago through the controller's linearised map and the
+        heights commanded since (module docstring); the observed ones without a delay."""
+        ctrl = self.controller
+        assert ctrl is not None  # (act() checked)
+        idx = reduced_index(ctrl.walker)
+        s = np.asarray(state, dtype=float)[idx]
+        fixed = ctrl.m_star if isinstance(ctrl, MidStanceLQR) else ctrl.x_star
+        z_star = np.concatenate([fixed, ctrl.u_star])
+        z = np.concatenate([s, heights_vector(stance, ctrl.inputs)])
+        for a in self._commands:
+            z = z_star + ctrl.Az @ (z - z_star) + ctrl.Bz @ (a - ctrl.u_star)
+        return z[:idx.size], heights_from_vector(z[idx.size:], ctrl.inputs, stance)
 
     def act(self, obs, info) -> np.ndarray:
         if self.controller is None or self._env is None:
@@ -215,6 +271,7 @@ class LQRPolicy:
         # the arch is among the inputs only where the env has one (``_build``)
         if not self._use_arch:
             stance = FootHeights(toe=stance.toe, arch=None)
+        state, stance = self.predicted(state, stance)
         h = self.controller.act(state, stance)
         # (the controller clips to its walker's ranges; the oracle's walker may have a
         # longer toe, and so a longer range, than the env's nominal one)
@@ -223,11 +280,18 @@ class LQRPolicy:
         arch = h.arch if self._use_arch else None
         if arch is not None and arch_range is not None:
             arch = min(max(arch, arch_range[0]), arch_range[1])
-        return heights_to_action(self._env, toe, arch)
+        action = heights_to_action(self._env, toe, arch)
+        # (the heights this action commands, as the env reads it: for the prediction)
+        commanded = interface.heights_from_action(action)
+        if not self._use_arch:
+            commanded = FootHeights(toe=commanded.toe, arch=None)
+        self._commands.append(heights_vector(commanded, self.controller.inputs))
+        return action
 
     def as_dict(self) -> dict:
         d = {"kind": "lqr", "name": self.name, "toe": self.toe, "arch": self.arch,
              "inputs": list(self.inputs) if self.inputs else None, "oracle": self.oracle,
+             "predict": self.predict, "delay": self.delay,
              "n_nominal_fallback": self.n_nominal_fallback}
         if self.controller is not None:
             d["controller"] = self.controller.as_dict()

@@ -1,8 +1,9 @@
 """The named policies and the one way to load a policy from a spec.
 
 Named policies (``none``, ``paper``, ``hand-tuned``, ``hand-tuned-per-slope``, ``lqr``,
-``lqr-oracle``, ``mpc``, ``rollout``) are the entries of one registry,
-:data:`NAMED_POLICIES`; a new one is one :func:`register_policy` call here.
+``lqr-oracle``, ``lqr-predictor``, ``lqr-oracle-predictor``, ``mpc``, ``rollout``) are the
+entries of one registry, :data:`NAMED_POLICIES`; a new one is one :func:`register_policy`
+call here.
 :func:`load_policy` also takes a heights JSON file or an SB3 run directory.
 
 This is the only module that imports every implementation of :mod:`agents.policies`.
@@ -163,6 +164,21 @@ def _lqr(env_id: str, runs_root: Path) -> Policy:
                  "which a real robot does not know; an upper reference for lqr")
 def _lqr_oracle(env_id: str, runs_root: Path) -> Policy:
     return LQRPolicy(name="LQR oracle", oracle=True)
+
+
+@register_policy("lqr-predictor", "the same LQR acting on the decision state predicted from "
+                 "an observation sensor_delay decisions late (ToeWalkerRobust-v1: one) "
+                 "with its linearised map and the heights it commanded since; the plain "
+                 "LQR without a delay (agents/policies/lqr.py); an upper reference for "
+                 "the delay")
+def _lqr_predictor(env_id: str, runs_root: Path) -> Policy:
+    return LQRPolicy(name="LQR predictor", predict=True)
+
+
+@register_policy("lqr-oracle-predictor", "lqr-oracle with lqr-predictor's prediction over "
+                 "the sensor delay: the true walker and the delay known")
+def _lqr_oracle_predictor(env_id: str, runs_root: Path) -> Policy:
+    return LQRPolicy(name="LQR oracle predictor", oracle=True, predict=True)
 
 
 @register_policy("mpc", "model-predictive heights, on an env deciding at the heel strike: at "
