@@ -288,7 +288,7 @@ def register(subparsers) -> None:
     p.add_argument("--policy", action="append", required=True, metavar="SPEC",
                    help=f"a policy: {names}; a tune-heights JSON file (FILE or "
                         "FILE:per-slope); an SB3 run dir; or pretrained:NAME, a trained "
-                        "agent shipped with the package (pretrained:ppo, "
+                        "agent shipped with the package (pretrained:ppo, pretrained:ars, "
                         "pretrained:ppo-residual on some ids: agents/pretrained/README.md); "
                         "repeatable (required)")
     p.add_argument("--n-per-bin", type=per_bin, default=20, metavar="N",

@@ -49,8 +49,8 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {}
 #: Trained agents shipped with the package (``--policy pretrained:NAME``):
 #: ``PRETRAINED_DIR/<ENV_ID>/<NAME>/`` is the run directory (model, config, state,
 #: versions, normalisation statistics, a residual run's base heights) of one training
-#: seed of a committed report, NAME the algo (``ppo``) or, for a residual agent trained
-#: on a base policy, the algo and ``-residual`` (``ppo-residual``);
+#: seed of a committed report, NAME the algo (``ppo``, ``ars``) or, for a residual agent
+#: trained on a base policy, the algo and ``-residual`` (``ppo-residual``);
 #: ``PRETRAINED_DIR/README.md`` names the report, the seed and the figures it reproduces.
 PRETRAINED_DIR = Path(__file__).resolve().parent.parent / "pretrained"
 PRETRAINED_PREFIX = "pretrained:"

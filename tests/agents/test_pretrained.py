@@ -22,8 +22,14 @@ ROOT = Path(__file__).resolve().parents[2]
 #: the name it loads with)
 SHIPPED = {("ToeWalkerToeOnly-v1", "ppo"): ("ToeWalkerToeOnly-v1-quick",
                                             "PPO seed 2 (150528 steps)", "PPO pretrained"),
+           ("ToeWalkerToeOnly-v1", "ars"): ("ToeWalkerToeOnly-v1-quick",
+                                            "ARS seed 0 (150215 steps)", "ARS pretrained"),
            ("ToeWalker-v1", "ppo"): ("ToeWalker-v1-quick", "PPO seed 1 (150528 steps)",
                                      "PPO pretrained"),
+           ("ToeWalker-v1", "ars"): ("ToeWalker-v1-quick", "ARS seed 2 (150233 steps)",
+                                     "ARS pretrained"),
+           ("ToeWalkerRobust-v1", "ppo"): ("ToeWalkerRobust-v1-quick",
+                                           "PPO seed 2 (150528 steps)", "PPO pretrained"),
            ("ToeWalkerPlanar-v1", "ppo"): ("ToeWalkerPlanar-v1-quick",
                                            "PPO seed 1 (151552 steps)", "PPO pretrained"),
            ("ToeWalkerPlanar-v1", "ppo-residual"): (
@@ -65,17 +71,22 @@ def test_a_shipped_agent_walks_its_reports_episodes(env_id, algo):
 
 
 def test_an_unknown_pretrained_agent_names_the_shipped_ones_id_by_id():
-    shipped = ("shipped: ToeWalker-v1: pretrained:ppo; ToeWalkerPlanar-v1: pretrained:ppo, "
-               "pretrained:ppo-residual; ToeWalkerToeOnly-v1: pretrained:ppo; "
+    shipped = ("shipped: ToeWalker-v1: pretrained:ars, pretrained:ppo; ToeWalkerPlanar-v1: "
+               "pretrained:ppo, pretrained:ppo-residual; ToeWalkerRobust-v1: pretrained:ppo; "
+               "ToeWalkerToeOnly-v1: pretrained:ars, pretrained:ppo; "
                "TreadmillWalker-v1: pretrained:ppo, pretrained:ppo-residual")
     with pytest.raises(PolicyError) as exc:
         load_policy("pretrained:sac", "ToeWalker-v1")
     assert str(exc.value) == f"no pretrained agent 'sac' for ToeWalker-v1; {shipped}"
     with pytest.raises(PolicyError, match="no pretrained agent 'ppo-residual' for "
-                                          "ToeWalker-v1; shipped: ToeWalker-v1: pretrained:ppo;"):
+                                          "ToeWalker-v1; shipped: ToeWalker-v1: pretrained:ars, "
+                                          "pretrained:ppo;"):
         load_policy("pretrained:ppo-residual", "ToeWalker-v1")
-    with pytest.raises(PolicyError, match="no pretrained agent 'ppo' for ToeWalkerRobust-v1"):
-        load_policy("pretrained:ppo", "ToeWalkerRobust-v1")
+    with pytest.raises(PolicyError, match="no pretrained agent 'ars' for ToeWalkerRobust-v1"):
+        load_policy("pretrained:ars", "ToeWalkerRobust-v1")
+    with pytest.raises(PolicyError, match="no pretrained agent 'ppo' for "
+                                          "ToeWalkerPlanarCourse-v1"):
+        load_policy("pretrained:ppo", "ToeWalkerPlanarCourse-v1")
 
 
 def test_a_shipped_agent_carries_what_loading_it_needs():

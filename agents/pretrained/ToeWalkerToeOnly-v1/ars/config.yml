@@ -1,0 +1,21 @@
+algo: ars
+env_id: ToeWalkerToeOnly-v1
+seed: 0
+n_timesteps: 150000
+n_envs: 1
+normalize: false
+vec_env: dummy
+checkpoint_freq: null
+residual: null
+curriculum: null
+conf_file: agents/hyperparams/ars.yml
+hyperparams:
+  n_timesteps: 150000
+  policy: LinearPolicy
+  n_envs: 1
+  normalize: false
+  n_delta: 8
+  n_top: 4
+  learning_rate: 0.02
+  delta_std: 0.05
+  zero_policy: true
