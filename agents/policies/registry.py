@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import toe_env
+from toe_env.tasks import TASKS_BY_ID
 
 from ..rundir import read_run_config
 from .base import Policy, PolicyError
@@ -50,8 +51,10 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {}
 #: ``PRETRAINED_DIR/<ENV_ID>/<NAME>/`` is the run directory (model, config, state,
 #: versions, normalisation statistics, a residual run's base heights) of one training
 #: seed of a committed report, NAME the algo (``ppo``, ``ars``) or, for a residual agent
-#: trained on a base policy, the algo and ``-residual`` (``ppo-residual``);
-#: ``PRETRAINED_DIR/README.md`` names the report, the seed and the figures it reproduces.
+#: trained on a base policy, the algo and ``-residual`` (``ppo-residual``); a course id's
+#: (``ToeWalkerPlanarCourse-v1``) are runs trained on the id it is the course of, scored on
+#: it as its ``compare --course`` report scores them; ``PRETRAINED_DIR/README.md`` names
+#: the report, the seed and the figures it reproduces.
 PRETRAINED_DIR = Path(__file__).resolve().parent.parent / "pretrained"
 PRETRAINED_PREFIX = "pretrained:"
 PRETRAINED_RESIDUAL = "-residual"
@@ -216,7 +219,9 @@ def load_policy(spec: str, env_id: str, runs_root: str | Path = "runs") -> Polic
         name = pretrained_name(path)
     if path.is_dir():
         pol = SB3Policy(path, name=name)
-        if pol.env_id != env_id:
+        # (a run is scored on its id's course variant too, as compare --course scores it)
+        course = TASKS_BY_ID[pol.env_id].course_id if pol.env_id in TASKS_BY_ID else None
+        if env_id not in (pol.env_id, course):
             raise PolicyError(f"run dir {path} was trained on {pol.env_id}, not {env_id}")
         residual = read_run_config(path).get("residual")
         if residual:   # trained with --residual: its action corrects the base's

@@ -12,6 +12,7 @@ import pytest
 
 from agents import conditions as C
 from agents import evaluate as E
+from agents.policies import registry as R
 from agents.policies.base import PolicyError
 from agents.policies.fixed import heights_file_spec
 from agents.policies.registry import PRETRAINED_DIR, load_policy, pretrained_agents
@@ -34,6 +35,12 @@ SHIPPED = {("ToeWalkerToeOnly-v1", "ppo"): ("ToeWalkerToeOnly-v1-quick",
                                            "PPO seed 1 (151552 steps)", "PPO pretrained"),
            ("ToeWalkerPlanar-v1", "ppo-residual"): (
                "ToeWalkerPlanar-v1-quick", "PPO residual seed 2 (151552 steps)",
+               "PPO residual pretrained on hand-tuned per slope"),
+           # (trained on ToeWalkerPlanar-v1, scored on its course: the --course report)
+           ("ToeWalkerPlanarCourse-v1", "ppo"): ("ToeWalkerPlanarCourse-v1-quick",
+                                                 "PPO seed 1 (151552 steps)", "PPO pretrained"),
+           ("ToeWalkerPlanarCourse-v1", "ppo-residual"): (
+               "ToeWalkerPlanarCourse-v1-quick", "PPO residual seed 0 (151552 steps)",
                "PPO residual pretrained on hand-tuned per slope"),
            ("TreadmillWalker-v1", "ppo"): ("TreadmillWalker-v1-quick",
                                            "PPO seed 0 (3072 steps)", "PPO pretrained"),
@@ -70,8 +77,9 @@ def test_a_shipped_agent_walks_its_reports_episodes(env_id, algo):
     assert [e.steps for e in eps] == [want[e.seed] for e in eps]
 
 
-def test_an_unknown_pretrained_agent_names_the_shipped_ones_id_by_id():
+def test_an_unknown_pretrained_agent_names_the_shipped_ones_id_by_id(tmp_path, monkeypatch):
     shipped = ("shipped: ToeWalker-v1: pretrained:ars, pretrained:ppo; ToeWalkerPlanar-v1: "
+               "pretrained:ppo, pretrained:ppo-residual; ToeWalkerPlanarCourse-v1: "
                "pretrained:ppo, pretrained:ppo-residual; ToeWalkerRobust-v1: pretrained:ppo; "
                "ToeWalkerToeOnly-v1: pretrained:ars, pretrained:ppo; "
                "TreadmillWalker-v1: pretrained:ppo, pretrained:ppo-residual")
@@ -84,9 +92,20 @@ def test_an_unknown_pretrained_agent_names_the_shipped_ones_id_by_id():
         load_policy("pretrained:ppo-residual", "ToeWalker-v1")
     with pytest.raises(PolicyError, match="no pretrained agent 'ars' for ToeWalkerRobust-v1"):
         load_policy("pretrained:ars", "ToeWalkerRobust-v1")
-    with pytest.raises(PolicyError, match="no pretrained agent 'ppo' for "
-                                          "ToeWalkerPlanarCourse-v1"):
+    # every id has an agent now: an id without one, and none at all, in a folder of
+    # ToeWalker-v1's PPO alone (the course id's agent is not another id's, nor is one found
+    # where none is shipped)
+    (tmp_path / "ToeWalker-v1").mkdir()
+    (tmp_path / "ToeWalker-v1" / "ppo").symlink_to(PRETRAINED_DIR / "ToeWalker-v1" / "ppo")
+    monkeypatch.setattr(R, "PRETRAINED_DIR", tmp_path)
+    with pytest.raises(PolicyError) as exc:
         load_policy("pretrained:ppo", "ToeWalkerPlanarCourse-v1")
+    assert str(exc.value) == ("no pretrained agent 'ppo' for ToeWalkerPlanarCourse-v1; "
+                              "shipped: ToeWalker-v1: pretrained:ppo")
+    monkeypatch.setattr(R, "PRETRAINED_DIR", tmp_path / "ToeWalker-v1" / "none")
+    with pytest.raises(PolicyError) as exc:
+        load_policy("pretrained:ppo", "ToeWalker-v1")
+    assert str(exc.value) == "no pretrained agent 'ppo' for ToeWalker-v1; shipped: none"
 
 
 def test_a_shipped_agent_carries_what_loading_it_needs():
@@ -102,6 +121,17 @@ def test_a_shipped_agent_carries_what_loading_it_needs():
             assert (run / BASE_FILE).is_file(), run
         with zipfile.ZipFile(run / "model.zip") as z:
             assert b"/work" not in z.read("data") and b"/tmp" not in z.read("data"), run
+
+
+def test_a_course_ids_agents_are_runs_of_the_id_it_is_the_course_of():
+    """ToeWalkerPlanarCourse-v1's agents were trained on ToeWalkerPlanar-v1 and load on the
+    course (the walk test above); a run of another id does not."""
+    for algo in ("ppo", "ppo-residual"):
+        cfg = read_run_config(PRETRAINED_DIR / "ToeWalkerPlanarCourse-v1" / algo)
+        assert cfg["env_id"] == "ToeWalkerPlanar-v1"
+    with pytest.raises(PolicyError, match="trained on ToeWalker-v1, not "
+                                          "ToeWalkerPlanarCourse-v1"):
+        load_policy(str(PRETRAINED_DIR / "ToeWalker-v1" / "ppo"), "ToeWalkerPlanarCourse-v1")
 
 
 def test_the_evaluate_command_takes_a_pretrained_agent(tmp_path, capsys):
