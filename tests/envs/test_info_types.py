@@ -64,7 +64,8 @@ def test_every_info_entry_keeps_one_type(env_id: str) -> None:
         by_path[path].add(name)
     mixed = {path: sorted(names) for path, names in by_path.items() if len(names) > 1}
     assert not mixed, f"{env_id}: info entries of more than one type: {mixed}"
-    # the numbers are Python floats, not numpy scalars (nor None for a retracted pin)
+    # the numbers are numpy float64 scalars (nor None for a retracted pin): Python floats
+    # too, and with the dtype TorchRL's info reader takes
     for key in ("slope", "toe_height", "arch_height", "speed", "step_time", "reward_alive"):
-        assert by_path[key] == {"float"}, (key, by_path[key])
+        assert by_path[key] == {"float64"}, (key, by_path[key])
     assert by_path["fall_reason"] == {"str"}

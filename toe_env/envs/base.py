@@ -121,6 +121,14 @@ class Interface(Protocol):
         """The observation of the plant now, and whether its entries were all finite."""
 
 
+def numpy_floats(info: dict[str, Any]) -> dict[str, Any]:
+    """``info`` with each top-level Python ``float`` as a ``numpy.float64`` (a subclass of
+    ``float``, so ``float()``, ``math`` and JSON take it as before): readers that take an
+    entry's dtype from the value, such as TorchRL's ``default_info_dict_reader``, need the
+    ``dtype``. The other entries (ints, bools, strings, tuples, dicts) are left as they are."""
+    return {k: np.float64(v) if type(v) is float else v for k, v in info.items()}
+
+
 class WalkerEnv(gym.Env):
     """The generic loop over :attr:`plant`, :attr:`interface` and :attr:`reward_fn`
     (module docstring). A subclass builds the three in its constructor, then calls
@@ -160,7 +168,7 @@ class WalkerEnv(gym.Env):
         obs, _ = self.interface.observe()
         if self.render_mode == "human":
             self.render()
-        return obs, info
+        return obs, numpy_floats(info)
 
     def step(self, action):
         error = self.plant.step_error
@@ -187,7 +195,7 @@ class WalkerEnv(gym.Env):
         info.update(parts)
         if render and self.render_mode == "human":
             self.render()
-        return obs, float(sum(parts.values())), fell, False, info
+        return obs, float(sum(parts.values())), fell, False, numpy_floats(info)
 
     def render(self):
         self.plant.check_open("render()")

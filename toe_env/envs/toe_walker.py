@@ -328,11 +328,12 @@ class ToeWalkerEnv(WalkerEnv, EzPickle):
     ``decision="mid_stance"``, ``at_mid_stance``).
 
     Each entry keeps one type at every reset and step (what a reader that takes its
-    format from the first ``info``, such as TorchRL's, needs): Python ``float`` for the
-    numbers in units above and the reward parts, ``int`` for ``n_nonlift``, ``bool`` for
-    ``target_gait`` and ``at_mid_stance``, ``str`` for ``fall_reason``, a dict of
-    floats for ``walker_params``, and tuples of ``str`` (``contacts``) or of two floats
-    (``push``).
+    format from the first ``info``, such as TorchRL's, needs): ``numpy.float64`` for the
+    top-level numbers (a subclass of Python's ``float``, whose ``dtype`` TorchRL's
+    reader needs): those in units above and the reward parts, ``int`` for ``n_nonlift``,
+    ``bool`` for ``target_gait`` and ``at_mid_stance``, ``str`` for ``fall_reason``, a
+    dict of floats for ``walker_params``, and tuples of ``str`` (``contacts``) or of two
+    floats (``push``).
 
     ## Arguments
 

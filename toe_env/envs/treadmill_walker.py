@@ -194,10 +194,11 @@ class TreadmillWalkerEnv(WalkerEnv, EzPickle):
     parts (no step yet: zeros, empty tuples and dict, ``""``).
 
     Each entry keeps one type at every reset and step (what a reader that takes its
-    format from the first ``info``, such as TorchRL's, needs): Python ``float`` for the
-    numbers in units above and the reward parts, ``int`` for ``scuffs``, ``str`` for
-    ``fall_reason`` and ``stance``, tuples of ``str`` (``contacts``, ``contact_pins``)
-    and a dict of (float, float) tuples (``touch_angles``).
+    format from the first ``info``, such as TorchRL's, needs): ``numpy.float64`` for the
+    top-level numbers (a subclass of Python's ``float``, whose ``dtype`` TorchRL's
+    reader needs): those in units above and the reward parts, ``int`` for ``scuffs``,
+    ``str`` for ``fall_reason`` and ``stance``, tuples of ``str`` (``contacts``,
+    ``contact_pins``) and a dict of (float, float) tuples (``touch_angles``).
 
     ## Arguments
 
