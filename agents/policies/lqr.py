@@ -271,7 +271,8 @@ class LQRPolicy:
         # the arch is among the inputs only where the env has one (``_build``)
         if not self._use_arch:
             stance = FootHeights(toe=stance.toe, arch=None)
-        state, stance = self.predicted(state, stance)
+        if self._commands:  # (a delay, and heights commanded since the reading)
+            state, stance = self.predicted(state, stance)
         h = self.controller.act(state, stance)
         # (the controller clips to its walker's ranges; the oracle's walker may have a
         # longer toe, and so a longer range, than the env's nominal one)
@@ -281,11 +282,11 @@ class LQRPolicy:
         if arch is not None and arch_range is not None:
             arch = min(max(arch, arch_range[0]), arch_range[1])
         action = heights_to_action(self._env, toe, arch)
-        # (the heights this action commands, as the env reads it: for the prediction)
-        commanded = interface.heights_from_action(action)
-        if not self._use_arch:
-            commanded = FootHeights(toe=commanded.toe, arch=None)
-        self._commands.append(heights_vector(commanded, self.controller.inputs))
+        if self.delay:  # (the heights this action commands, as the env reads it)
+            commanded = interface.heights_from_action(action)
+            if not self._use_arch:
+                commanded = FootHeights(toe=commanded.toe, arch=None)
+            self._commands.append(heights_vector(commanded, self.controller.inputs))
         return action
 
     def as_dict(self) -> dict:
